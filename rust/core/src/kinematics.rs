@@ -26,7 +26,7 @@ pub struct Rotation {
 impl Rotation {
     #[inline]
     pub fn new(psi: f64) -> Self {
-        let (sin, cos) = psi.sin_cos();
+        let (sin, cos) = crate::trig::sin_cos(psi);
         Self { cos, sin }
     }
 

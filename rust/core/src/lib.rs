@@ -19,6 +19,7 @@
 //! | [`sampling`] | sampled-data control: period, zero-order hold, noise, delay |
 //! | [`environment`] | ocean current (relative velocity), wind, JONSWAP waves |
 //! | [`extended`] | the closed loop with actuators, sampling and environment |
+//! | [`trig`] | `sin` and `cos` of one angle for `R(psi)` (2), inlined (fdlibm's algorithm) |
 //! | [`rng`] | seeded xoshiro256** for noise, gusts and wave phases |
 
 pub mod actuator;
@@ -36,6 +37,7 @@ pub mod reference;
 pub mod rng;
 pub mod sampling;
 pub mod simulation;
+pub mod trig;
 pub mod vessel;
 
 pub use error::{CoreError, CoreResult};

@@ -204,7 +204,7 @@ pub enum Status {
 }
 
 /// Recorded signals, row-major `(samples, 3)` arrays flattened (row `i` is `[3 i, 3 i + 3)`).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Records {
     pub t: Vec<f64>,
     pub eta: Vec<f64>,
@@ -216,6 +216,22 @@ pub struct Records {
     pub disturbance: Vec<f64>,
     /// Empty for controllers without an observer.
     pub d_hat: Vec<f64>,
+    /// Whether every value pushed so far is finite (tracked as they are pushed, so handing the
+    /// records over needs no second pass over them).
+    finite: bool,
+}
+
+/// One recorded sample, as [`Records::push`] takes it.
+pub(crate) struct Row<'a> {
+    pub t: f64,
+    pub eta: Vector3<f64>,
+    pub nu: Vector3<f64>,
+    pub reference: &'a RefSample,
+    pub error: Vector3<f64>,
+    pub tau: Vector3<f64>,
+    pub d: Vector3<f64>,
+    /// `None` for controllers without an observer.
+    pub d_hat: Option<Vector3<f64>>,
 }
 
 /// A vector of `n` reserved slots, or an error instead of the allocator's abort.
@@ -242,7 +258,13 @@ impl Records {
             tau: reserve(n3)?,
             disturbance: reserve(n3)?,
             d_hat: reserve(if observer { n3 } else { 0 })?,
+            finite: true,
         })
+    }
+
+    /// Whether every recorded value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.finite
     }
 
     /// Number of samples.
@@ -255,17 +277,27 @@ impl Records {
         self.t.is_empty()
     }
 
-    fn push(&mut self, t: f64, x: &State, r: &RefSample, aux: &Aux, observer: bool) {
-        self.t.push(t);
-        self.eta.extend_from_slice(&[x[0], x[1], x[2]]);
-        self.nu.extend_from_slice(&[x[3], x[4], x[5]]);
+    /// Append one sample (the one place both loops record through).
+    pub(crate) fn push(&mut self, row: &Row<'_>) {
+        let r = row.reference;
+        let d_hat = row.d_hat.unwrap_or_default();
+        let vectors = [
+            &row.eta, &row.nu, &r.eta, &r.eta_dot, &row.error, &row.tau, &row.d, &d_hat,
+        ];
+        let finite = vectors.iter().fold(row.t.is_finite(), |ok, v| {
+            ok & v.iter().fold(true, |a, x| a & x.is_finite())
+        });
+        self.finite &= finite;
+        self.t.push(row.t);
+        self.eta.extend_from_slice(row.eta.as_slice());
+        self.nu.extend_from_slice(row.nu.as_slice());
         self.eta_d.extend_from_slice(r.eta.as_slice());
         self.eta_d_dot.extend_from_slice(r.eta_dot.as_slice());
-        self.error.extend_from_slice(aux.error.as_slice());
-        self.tau.extend_from_slice(aux.out.tau.as_slice());
-        self.disturbance.extend_from_slice(aux.d.as_slice());
-        if observer {
-            self.d_hat.extend_from_slice(aux.out.d_hat.as_slice());
+        self.error.extend_from_slice(row.error.as_slice());
+        self.tau.extend_from_slice(row.tau.as_slice());
+        self.disturbance.extend_from_slice(row.d.as_slice());
+        if row.d_hat.is_some() {
+            self.d_hat.extend_from_slice(d_hat.as_slice());
         }
     }
 }
@@ -302,6 +334,22 @@ struct Aux {
     out: ControlOutput,
     d: Vector3<f64>,
     error: Vector3<f64>,
+}
+
+impl Aux {
+    /// The record of this stage-1 evaluation at time `t`.
+    fn row<'a>(&self, t: f64, x: &State, reference: &'a RefSample, observer: bool) -> Row<'a> {
+        Row {
+            t,
+            eta: Vector3::new(x[0], x[1], x[2]),
+            nu: Vector3::new(x[3], x[4], x[5]),
+            reference,
+            error: self.error,
+            tau: self.out.tau,
+            d: self.d,
+            d_hat: observer.then_some(self.out.d_hat),
+        }
+    }
 }
 
 /// Plant plus controller as one [`System`].
@@ -642,7 +690,7 @@ impl LoopState {
             }
             if step % cfg.record_every == 0 {
                 self.records
-                    .push(t, &x, &start.reference, &aux, self.observer);
+                    .push(&aux.row(t, &x, &start.reference, self.observer));
             }
             self.summary.add(
                 t,
@@ -695,7 +743,7 @@ impl LoopState {
                 };
             } else {
                 self.records
-                    .push(t_end, &self.x, &self.start.reference, &aux, self.observer);
+                    .push(&aux.row(t_end, &self.x, &self.start.reference, self.observer));
                 self.summary.add(
                     t_end,
                     &aux.error,
@@ -842,6 +890,29 @@ mod tests {
             diff > 1e-3,
             "forms should differ for unequal K, differ by {diff:e}"
         );
+    }
+
+    #[test]
+    fn records_know_whether_every_value_is_finite() {
+        let mut rec = Records::with_capacity(2, true).unwrap();
+        let r = RefSample::default();
+        let v = Vector3::new(1.0, 2.0, 3.0);
+        let row = |d_hat: Vector3<f64>| Row {
+            t: 0.5,
+            eta: v,
+            nu: v,
+            reference: &r,
+            error: v,
+            tau: v,
+            d: v,
+            d_hat: Some(d_hat),
+        };
+        rec.push(&row(v));
+        assert!(rec.is_finite());
+        rec.push(&row(Vector3::new(0.0, f64::NAN, 0.0)));
+        assert!(!rec.is_finite());
+        assert_eq!(rec.len(), 2);
+        assert_eq!(rec.d_hat.len(), 6);
     }
 
     #[test]

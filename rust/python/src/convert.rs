@@ -12,7 +12,7 @@ use std::borrow::Cow;
 use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use usvcore_core::disturbance::{Disturbance, Harmonic, Term};
-use usvcore_core::error::all_finite;
+use usvcore_core::error::{all_finite, slice_is_finite};
 use usvcore_core::reference::RefSample;
 use usvcore_core::vessel::{Vessel, VesselParams, PARAM_NAMES};
 
@@ -308,7 +308,7 @@ pub fn flat<'a>(
 /// Refuse a reference chunk with a non-finite value, naming its stage (`first_stage` numbers the
 /// rows) and column (0-2 `eta_d`, 3-5 `eta_d-dot`, 6-8 `eta_d-ddot`).
 pub fn check_finite(columns: [&[f64]; 3], first_stage: u64) -> PyResult<()> {
-    if columns.iter().all(|c| c.iter().all(|v| v.is_finite())) {
+    if columns.iter().all(|c| slice_is_finite(c)) {
         return Ok(());
     }
     let rows = columns[0].len() / 3;

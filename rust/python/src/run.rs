@@ -13,6 +13,7 @@ use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
+use usvcore_core::error::slice_is_finite;
 use usvcore_core::reference::{RefColumns, TimeGrid};
 use usvcore_core::simulation::{Run, RunConfig, RunOutput, Status};
 
@@ -66,19 +67,7 @@ pub fn config(
 /// finite; that is checked here once more (an internal error otherwise).
 pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<Bound<'py, PyDict>> {
     let rec = &out.records;
-    let all_finite = [
-        &rec.t,
-        &rec.eta,
-        &rec.nu,
-        &rec.eta_d,
-        &rec.eta_d_dot,
-        &rec.error,
-        &rec.tau,
-        &rec.disturbance,
-        &rec.d_hat,
-    ]
-    .iter()
-    .all(|v| v.iter().all(|x| x.is_finite()))
+    let all_finite = rec.is_finite()
         && out.miac.iter().all(|x| x.is_finite())
         && out.extras.as_ref().is_none_or(|x| {
             [
@@ -88,7 +77,7 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
                 &x.waterjet,
             ]
             .iter()
-            .all(|v| v.iter().all(|y| y.is_finite()))
+            .all(|v| slice_is_finite(v))
         });
     if !all_finite {
         let status = if out.status == Status::Ok {

@@ -96,10 +96,13 @@ impl DobSmc {
         self.k.component_mul(&e) + e_dot
     }
 
-    /// Saturation (18), element-wise with boundary layer `Delta`.
+    /// Saturation (18), element-wise with boundary layer `Delta`: `s_i` times `1 / Delta`
+    /// (within an ulp of `s_i / Delta`; the reciprocal does not wait for `s`, where a division
+    /// would add its latency to every RK4 stage).
     #[inline]
     pub fn sat(&self, s: &Vector3<f64>) -> Vector3<f64> {
-        s.map(|si| (si / self.delta).clamp(-1.0, 1.0))
+        let inv_delta = 1.0 / self.delta;
+        s.map(|si| (si * inv_delta).clamp(-1.0, 1.0))
     }
 }
 

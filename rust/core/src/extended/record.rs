@@ -6,7 +6,7 @@ use crate::controller::CtrlState;
 use crate::error::CoreResult;
 use crate::kinematics::pose_error;
 use crate::reference::RefSample;
-use crate::simulation::{reserve, Records, RunConfig, State};
+use crate::simulation::{reserve, Records, Row, RunConfig, State};
 use nalgebra::{SVector, Vector3};
 
 /// Why a state (or, with `derivative`, its derivative) is not acceptable, if it is not; the
@@ -114,20 +114,16 @@ impl Recorder {
     }
 
     pub(super) fn push(&mut self, s: &Sample<'_>) {
-        let r = &mut self.records;
-        r.t.push(s.t);
-        r.eta.extend_from_slice(s.eta.as_slice());
-        r.nu.extend_from_slice(s.nu.as_slice());
-        r.eta_d.extend_from_slice(s.reference.eta.as_slice());
-        r.eta_d_dot
-            .extend_from_slice(s.reference.eta_dot.as_slice());
-        r.error
-            .extend_from_slice(pose_error(&s.eta, &s.reference.eta).as_slice());
-        r.tau.extend_from_slice(s.act.tau.as_slice());
-        r.disturbance.extend_from_slice(s.d.as_slice());
-        if self.observer {
-            r.d_hat.extend_from_slice(s.d_hat.as_slice());
-        }
+        self.records.push(&Row {
+            t: s.t,
+            eta: s.eta,
+            nu: s.nu,
+            reference: s.reference,
+            error: pose_error(&s.eta, &s.reference.eta),
+            tau: s.act.tau,
+            d: s.d,
+            d_hat: self.observer.then_some(s.d_hat),
+        });
         let x = &mut self.extra;
         x.tau_command.extend_from_slice(s.tau_command.as_slice());
         if self.env {
