@@ -27,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import time
@@ -39,7 +40,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import routes  # noqa: E402
 import usvcore  # noqa: E402
-from usvcore.simulation import _prepare, _sample  # noqa: E402
+from usvcore.simulation import _feed, _prepare, _sample  # noqa: E402
 
 TARGET_NUMBA = 0.5  # usvcore time / numba time, at most
 TARGET_IVP = 200.0  # solve_ivp time / usvcore time, at least
@@ -111,6 +112,11 @@ def four_way(quick: bool) -> dict[str, float]:
             routes.scipy_solve_ivp_paper_step,
             1 if quick else 3,
         ),
+        (
+            "(not a target) solve_ivp (RK45), usvcore's SET1.evaluate in the RHS",
+            routes.scipy_solve_ivp_core_set1,
+            1 if quick else 3,
+        ),
     ]
     print("### C3 on SET1: four routes\n")
     print("| route | median | time / usvcore | MIAC x, y, psi | max MIAC difference |")
@@ -151,19 +157,36 @@ def breakdown(quick: bool) -> None:
     sample = median_time(lambda: _sample(prep, 0, n), repeat)
     ref = _sample(prep, 0, n)
 
-    def core() -> None:
+    def fed() -> None:
         run = prep.new_run()
         run.advance(*ref)
         run.finish()
 
-    core_t = median_time(core, repeat)
+    def native(records: bool = True) -> None:
+        run = prep.new_run(records=records)
+        _feed(run, prep)
+        run.finish()
+
+    fed_t = median_time(fed, repeat)
+    native_t = median_time(native, repeat)
+    bare_t = median_time(lambda: native(False), repeat)
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     total = median_time(lambda: usvcore.simulate("SET1", "dobsmc"), repeat)
+    faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / repeat
     print("### Where usvcore.simulate's time goes (SET1, C3, every step recorded)\n")
     print("| part | median |")
     print("|---|---|")
-    print(f"| trajectory sampled on the 65,135 stage times (Python, numpy) | {fmt_time(sample)} |")
-    print(f"| core: the run, records handed over (interpreter released) | {fmt_time(core_t)} |")
-    print(f"| whole call | {fmt_time(total)} |\n")
+    print(
+        f"| `SET1.evaluate` on the 65,135 stage times (the core's code, called from Python) "
+        f"| {fmt_time(sample)} |"
+    )
+    print(f"| core fed those arrays, records handed over | {fmt_time(fed_t)} |")
+    print(
+        f"| core evaluating SET1 itself at each stage, records handed over | {fmt_time(native_t)} |"
+    )
+    print(f"| the same, nothing recorded but t = 0 and t_final | {fmt_time(bare_t)} |")
+    print(f"| whole call (the core evaluates SET1) | {fmt_time(total)} |\n")
+    print(f"Page faults per whole call (getrusage, this process): {faults:.0f}\n")
 
 
 def overhead(quick: bool) -> float:

@@ -13,7 +13,9 @@ loops share no code with usvcore's core.
   (the ``bench`` extra), the best a Python user can do without Rust.
 
 The routes that step on the RK4 grid sample the trajectory on it first (vectorised numpy), as
-``usvcore.simulate`` does; that sampling is part of their timed work.
+``usvcore.simulate`` did before the core evaluated SET1 itself; that sampling is part of their
+timed work. The trajectory of the routes is :class:`NumpySet1`, (45)-(47) in numpy: usvcore's
+own ``SET1.evaluate`` now calls the core, and a route using it would no longer be a numpy route.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import usvcore
 from numpy.typing import NDArray
+from usvcore.trajectory._base import _pieces
 
 FloatArray = NDArray[np.float64]
 
@@ -32,7 +35,7 @@ FloatArray = NDArray[np.float64]
 class Setup:
     """Everything the routes need, as plain arrays."""
 
-    trajectory: usvcore.Trajectory
+    trajectory: NumpySet1 | usvcore.Trajectory
     dt: float
     t_final: float
     x0: FloatArray  # [eta0, nu0, Z0]
@@ -48,9 +51,67 @@ class Setup:
     terms: FloatArray  # rows [channel, kind (0 sin, 1 cos), amplitude, omega, phase]
 
 
+class NumpySet1:
+    """SET1 (45)-(47) in numpy, the way a Python user writes it (and the code usvcore's
+    ``PaperSet1.evaluate`` ran until SET1 moved into the core, verbatim): analytic
+    derivatives per piece."""
+
+    T1 = 10.0
+    T2 = 10.0 + 2.0 * math.pi
+    T3 = 10.0 + 4.0 * math.pi
+    BREAKS = np.array([T1, T2, T3])
+
+    def __init__(self) -> None:
+        ref = usvcore.get_trajectory("SET1")
+        self.eta0, self.nu0, self.t_final = ref.eta0, ref.nu0, ref.t_final
+
+    def evaluate(self, t: float | FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        # The input handling and piece selection of usvcore's Python trajectories (unchanged
+        # helpers), so this costs what SET1.evaluate cost when it was numpy.
+        t = usvcore.Trajectory._as_time_array(t)
+        eta = np.empty((t.size, 3))
+        deta = np.empty((t.size, 3))
+        ddeta = np.zeros((t.size, 3))
+        w = 0.25
+        for piece, m, tm in _pieces(t, self.BREAKS):  # T1 belongs to the first piece
+            if piece == 0:  # straight line north along x = 30
+                eta[m, 0] = 30.0
+                eta[m, 1] = 3.0 * tm
+                eta[m, 2] = math.pi / 2.0
+                deta[m] = (0.0, 3.0, 0.0)
+            elif piece == 1:  # left turn about (18, 30)
+                a = w * (tm - self.T1)
+                ca, sa = np.cos(a), np.sin(a)
+                eta[m, 0] = 18.0 + 12.0 * ca
+                eta[m, 1] = 30.0 + 12.0 * sa
+                eta[m, 2] = math.pi / 2.0 + a
+                deta[m, 0] = -3.0 * sa
+                deta[m, 1] = 3.0 * ca
+                deta[m, 2] = w
+                ddeta[m, 0] = -0.75 * ca
+                ddeta[m, 1] = -0.75 * sa
+            elif piece == 2:  # right turn about (18, 54)
+                a = w * (tm - self.T2)
+                ca, sa = np.cos(a), np.sin(a)
+                eta[m, 0] = 18.0 - 12.0 * sa
+                eta[m, 1] = 54.0 - 12.0 * ca
+                eta[m, 2] = math.pi - a
+                deta[m, 0] = -3.0 * ca
+                deta[m, 1] = 3.0 * sa
+                deta[m, 2] = -w
+                ddeta[m, 0] = 0.75 * sa
+                ddeta[m, 1] = 0.75 * ca
+            else:  # straight line north along x = 6
+                eta[m, 0] = 6.0
+                eta[m, 1] = 54.0 + 3.0 * (tm - self.T3)
+                eta[m, 2] = math.pi / 2.0
+                deta[m] = (0.0, 3.0, 0.0)
+        return eta, deta, ddeta
+
+
 def paper_set1(dt: float = 1e-3) -> Setup:
     """C3 on SET1 with the paper's vessel, gains and disturbance (43)."""
-    traj = usvcore.get_trajectory("SET1")
+    traj = NumpySet1()
     vessel = usvcore.get_vessel("paper")
     ctrl = usvcore.DobSmc()
     dist = usvcore.get_disturbance("paper")
@@ -410,6 +471,14 @@ def scipy_solve_ivp_paper_step(s: Setup) -> FloatArray:
     return scipy_solve_ivp(s, max_step=s.dt)
 
 
+def scipy_solve_ivp_core_set1(s: Setup) -> FloatArray:
+    """:func:`scipy_solve_ivp` with usvcore's ``SET1.evaluate`` (the core's code) in the
+    right-hand side instead of :class:`NumpySet1`: how much of that route is the trajectory."""
+    import dataclasses
+
+    return scipy_solve_ivp(dataclasses.replace(s, trajectory=usvcore.get_trajectory("SET1")))
+
+
 def numba_kernel():
     """The compiled kernel (compiled on first use; call once before timing)."""
     global _numba_kernel
@@ -443,6 +512,6 @@ def numba_rk4(s: Setup) -> FloatArray:
 
 def usvcore_route(s: Setup) -> FloatArray:
     """``usvcore.simulate`` with the paper's settings."""
-    res = usvcore.simulate(s.trajectory, "dobsmc", dt=s.dt, t_final=s.t_final)
+    res = usvcore.simulate("SET1", "dobsmc", dt=s.dt, t_final=s.t_final)
     m = res.miac()
     return np.array([m["x"], m["y"], m["psi"]])

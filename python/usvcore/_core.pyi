@@ -21,6 +21,9 @@ def stage_times(
     dt: float, t_final: float, max_bytes: int = ..., start: int = 0, stop: int | None = None
 ) -> NDArray[np.float64]: ...
 def n_stages(dt: float, t_final: float) -> int: ...
+def paper_path(
+    name: str, t: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
 def check_record_budget(
     dt: float, t_final: float, record_every: int, max_record_bytes: int
 ) -> None: ...
@@ -99,6 +102,7 @@ class Run:
         eta_d_dot: NDArray[np.float64],
         eta_d_ddot: NDArray[np.float64],
     ) -> None: ...
+    def advance_path(self, path: str, stop: int) -> None: ...
     def finish(self, *, records: bool = True) -> dict[str, Any]: ...
 
 def advance_many(
@@ -123,6 +127,7 @@ __all__ = [
     "controller_output",
     "jonswap_density",
     "n_stages",
+    "paper_path",
     "simulate",
     "stage_times",
     "vessel_matrices",

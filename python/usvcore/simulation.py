@@ -499,9 +499,19 @@ def simulate(
         seed=seed,
     )
     run = prep.new_run()
-    for start, stop in _chunks(run.n_stages):
-        run.advance(*_sample(prep, start, stop))
+    _feed(run, prep)
     return _result(run.finish(), prep)
+
+
+def _feed(run: _core.Run, prep: _Prepared) -> None:
+    """Step ``run`` to its end, chunk by chunk: on SET1/SET2 the core evaluates the reference
+    itself (the same code as their ``evaluate``); any other trajectory is sampled here."""
+    path = prep.trajectory._core_path
+    for start, stop in _chunks(run.n_stages):
+        if path is not None:
+            run.advance_path(path, stop)
+        else:
+            run.advance(*_sample(prep, start, stop))
 
 
 def _result(raw: dict[str, Any], prep: _Prepared) -> SimulationResult:

@@ -150,6 +150,12 @@ class Trajectory(abc.ABC):
         """
 
     @property
+    def _core_path(self) -> str | None:
+        """Name of the path the core evaluates itself for this trajectory (``"SET1"``,
+        ``"SET2"``), or None: the run is then fed samples of :meth:`evaluate`."""
+        return None
+
+    @property
     def initial_state(self) -> np.ndarray:
         """Default initial state ``[x, y, psi, u, v, r]`` (``eta0`` followed by ``nu0``)."""
         return np.concatenate([self.eta0, self.nu0])

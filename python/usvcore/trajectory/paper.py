@@ -9,7 +9,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ._base import _TWO_PI, EvaluateResult, Trajectory, _check_name, _pieces, _vector3
+from .. import _core
+from ._base import EvaluateResult, Trajectory, _check_name, _vector3
 
 # --------------------------------------------------------------------------------------------
 # paper trajectories
@@ -65,47 +66,17 @@ class PaperSet1(Trajectory):
         return self._BREAKS.copy()
 
     def evaluate(self, t: Any) -> EvaluateResult:
-        """Evaluate eqs. (45)-(47) with analytic derivatives (see :meth:`Trajectory.evaluate`)."""
-        t = self._as_time_array(t)
-        eta = np.empty((t.size, 3))
-        deta = np.empty((t.size, 3))
-        ddeta = np.zeros((t.size, 3))
-        w = 0.25
+        """Evaluate eqs. (45)-(47) with analytic derivatives (see :meth:`Trajectory.evaluate`).
 
-        for piece, m, tm in _pieces(t, self._BREAKS):
-            if piece == 0:  # straight line north along x = 30
-                eta[m, 0] = 30.0
-                eta[m, 1] = 3.0 * tm
-                eta[m, 2] = math.pi / 2.0
-                deta[m] = (0.0, 3.0, 0.0)
-            elif piece == 1:  # left turn about (18, 30)
-                a = w * (tm - self.T1)
-                ca, sa = np.cos(a), np.sin(a)
-                eta[m, 0] = 18.0 + 12.0 * ca
-                eta[m, 1] = 30.0 + 12.0 * sa
-                eta[m, 2] = math.pi / 2.0 + a
-                deta[m, 0] = -3.0 * sa
-                deta[m, 1] = 3.0 * ca
-                deta[m, 2] = w
-                ddeta[m, 0] = -0.75 * ca
-                ddeta[m, 1] = -0.75 * sa
-            elif piece == 2:  # right turn about (18, 54)
-                a = w * (tm - self.T2)
-                ca, sa = np.cos(a), np.sin(a)
-                eta[m, 0] = 18.0 - 12.0 * sa
-                eta[m, 1] = 54.0 - 12.0 * ca
-                eta[m, 2] = math.pi - a
-                deta[m, 0] = -3.0 * ca
-                deta[m, 1] = 3.0 * sa
-                deta[m, 2] = -w
-                ddeta[m, 0] = 0.75 * sa
-                ddeta[m, 1] = 0.75 * ca
-            else:  # straight line north along x = 6
-                eta[m, 0] = 6.0
-                eta[m, 1] = 54.0 + 3.0 * (tm - self.T3)
-                eta[m, 2] = math.pi / 2.0
-                deta[m] = (0.0, 3.0, 0.0)
-        return eta, deta, ddeta
+        Computed by the core (``usvcore_core::trajectory``), the code a run on SET1 evaluates at
+        its RK4 stage times, so these are, bit for bit, the values the run tracks.
+        """
+        return _core.paper_path("SET1", self._as_time_array(t))
+
+    @property
+    def _core_path(self) -> str | None:
+        """The core's name of this path, unless a subclass changed :meth:`evaluate`."""
+        return "SET1" if type(self).evaluate is PaperSet1.evaluate else None
 
     def __repr__(self) -> str:
         return f"PaperSet1(name={self.name!r}, t_final={self.t_final:.6g})"
@@ -157,37 +128,16 @@ class PaperSet2(Trajectory):
         return self._BREAKS.copy()
 
     def evaluate(self, t: Any) -> EvaluateResult:
-        """Evaluate eqs. (48)-(50) with analytic derivatives (see :meth:`Trajectory.evaluate`)."""
-        t = self._as_time_array(t)
-        eta = np.empty((t.size, 3))
-        deta = np.empty((t.size, 3))
-        ddeta = np.zeros((t.size, 3))
-        w = 0.2
+        """Evaluate eqs. (48)-(50) with analytic derivatives (see :meth:`Trajectory.evaluate`).
 
-        for piece, m, tm in _pieces(t, self._BREAKS):
-            if piece == 0:  # clockwise circle about (0, -15)
-                a = w * tm
-                ca, sa = np.cos(a), np.sin(a)
-                eta[m, 0] = 15.0 * sa
-                eta[m, 1] = -15.0 + 15.0 * ca
-                eta[m, 2] = -a
-                deta[m, 0] = 3.0 * ca
-                deta[m, 1] = -3.0 * sa
-                deta[m, 2] = -w
-                ddeta[m, 0] = -0.6 * sa
-                ddeta[m, 1] = -0.6 * ca
-            else:  # counter-clockwise circle about (0, 15)
-                a = w * (tm - self.T1)
-                ca, sa = np.cos(a), np.sin(a)
-                eta[m, 0] = 15.0 * sa
-                eta[m, 1] = 15.0 - 15.0 * ca
-                eta[m, 2] = a - _TWO_PI
-                deta[m, 0] = 3.0 * ca
-                deta[m, 1] = 3.0 * sa
-                deta[m, 2] = w
-                ddeta[m, 0] = -0.6 * sa
-                ddeta[m, 1] = 0.6 * ca
-        return eta, deta, ddeta
+        Computed by the core, the code a run on SET2 evaluates at its RK4 stage times.
+        """
+        return _core.paper_path("SET2", self._as_time_array(t))
+
+    @property
+    def _core_path(self) -> str | None:
+        """The core's name of this path, unless a subclass changed :meth:`evaluate`."""
+        return "SET2" if type(self).evaluate is PaperSet2.evaluate else None
 
     def __repr__(self) -> str:
         return f"PaperSet2(name={self.name!r}, t_final={self.t_final:.6g})"

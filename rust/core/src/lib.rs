@@ -12,6 +12,7 @@
 //! | [`controller`] | C3 (15)-(18) in [`controller::dobsmc`], C2 (42) in [`controller::pid`], C1 (reconstruction) in [`controller::adsc`], open loop in [`controller::open_loop`] |
 //! | [`observer`] | the disturbance observer (19)-(21) |
 //! | [`integrator`] | classic RK4 |
+//! | [`trajectory`] | the paper's SET1 (45)-(47) and SET2 (48)-(50), evaluated in the core |
 //! | [`simulation`] | the closed loop and its records |
 //! | [`metrics`] | MIAC (44), peak error, control effort, observer error |
 //! | [`batch`] | many runs across threads |
@@ -37,6 +38,7 @@ pub mod reference;
 pub mod rng;
 pub mod sampling;
 pub mod simulation;
+pub mod trajectory;
 pub mod trig;
 pub mod vessel;
 

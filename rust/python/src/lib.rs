@@ -400,6 +400,35 @@ fn wave_loads<'py>(
     rows3(py, out)
 }
 
+/// The paper's trajectory `name` ("SET1" or "SET2") at times `t`: `(eta_d, eta_d_dot,
+/// eta_d_ddot)`, each `(n, 3)`, from the same code a run on it evaluates at its stage times.
+#[pyfunction]
+fn paper_path<'py>(
+    py: Python<'py>,
+    name: &str,
+    t: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+)> {
+    let path = run::paper_path_named(name)?;
+    let t = t.as_array();
+    let n = t.len();
+    let (mut a, mut b, mut c) = (
+        Vec::with_capacity(3 * n),
+        Vec::with_capacity(3 * n),
+        Vec::with_capacity(3 * n),
+    );
+    for &ti in t.iter() {
+        let r = path.sample(ti);
+        a.extend_from_slice(r.eta.as_slice());
+        b.extend_from_slice(r.eta_dot.as_slice());
+        c.extend_from_slice(r.eta_ddot.as_slice());
+    }
+    Ok((rows3(py, a)?, rows3(py, b)?, rows3(py, c)?))
+}
+
 /// The JONSWAP density `S(omega)` of `usvcore_core::environment::waves`.
 #[pyfunction]
 fn jonswap_density<'py>(
@@ -427,8 +456,8 @@ mod _core {
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
     use super::{
-        check_record_budget, controller_output, n_stages, simulate, stage_times, vessel_matrices,
-        waterjet_tau,
+        check_record_budget, controller_output, n_stages, paper_path, simulate, stage_times,
+        vessel_matrices, waterjet_tau,
     };
     #[pymodule_export]
     use super::{jonswap_density, wave_components, wave_elevation, wave_loads};

@@ -16,6 +16,7 @@ use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
 use usvcore_core::error::slice_is_finite;
 use usvcore_core::reference::{RefColumns, TimeGrid};
 use usvcore_core::simulation::{Run, RunConfig, RunOutput, Status};
+use usvcore_core::trajectory::{PaperPath, PathSamples};
 
 /// The run settings from the arguments `usvcore.simulate` builds, validated.
 #[allow(clippy::too_many_arguments)]
@@ -164,6 +165,31 @@ impl PyRun {
     fn get(&self) -> PyResult<&Run> {
         self.run.as_ref().ok_or_else(closed)
     }
+
+    /// The outcome of one `advance`: a core error becomes its exception; after a panic the run
+    /// is closed.
+    fn settle(
+        &mut self,
+        result: std::thread::Result<usvcore_core::CoreResult<()>>,
+        what: &str,
+    ) -> PyResult<()> {
+        match result {
+            Ok(r) => r.map_err(|e| BindError(e).into()),
+            Err(_) => {
+                self.run = None;
+                Err(internal_err(&format!("{what} panicked")))
+            }
+        }
+    }
+}
+
+/// The paper's trajectory of this name, or a configuration error listing the two.
+pub fn paper_path_named(name: &str) -> PyResult<PaperPath> {
+    PaperPath::from_name(name).ok_or_else(|| {
+        config_err(format!(
+            "trajectory: the core evaluates 'SET1' and 'SET2', got {name:?}"
+        ))
+    })
 }
 
 #[pymethods]
@@ -254,13 +280,37 @@ impl PyRun {
         } else {
             py.detach(step)
         };
-        match result {
-            Ok(r) => r.map_err(|e| BindError(e).into()),
-            Err(_) => {
-                self.run = None;
-                Err(internal_err("Run.advance panicked"))
-            }
+        self.settle(result, "Run.advance")
+    }
+
+    /// Step through the stages up to `stop` (exclusive) on the paper's trajectory `path`
+    /// ("SET1" or "SET2"), evaluated by the core at each stage time: `advance` without the
+    /// reference arrays. The chunk rules of `advance` apply to `stop`.
+    fn advance_path(&mut self, py: Python<'_>, path: &str, stop: u64) -> PyResult<()> {
+        let path = paper_path_named(path)?;
+        let run = self.run.as_mut().ok_or_else(closed)?;
+        let first = run.stages_received();
+        if stop <= first || stop > self.n_stages {
+            return Err(config_err(format!(
+                "advance_path: stop must be in ({first}, {}], got {stop}",
+                self.n_stages
+            )));
         }
+        let grid = run.config().grid;
+        let len = (stop - first) as usize;
+        let samples = PathSamples {
+            path,
+            grid: &grid,
+            first,
+            len,
+        };
+        let mut step = || catch_unwind(AssertUnwindSafe(|| run.advance(&samples)));
+        let result = if len < DETACH_ROWS {
+            step()
+        } else {
+            py.detach(step)
+        };
+        self.settle(result, "Run.advance_path")
     }
 
     /// Close the run and return its output (records only if asked).
