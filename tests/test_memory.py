@@ -59,3 +59,56 @@ def test_an_hour_at_1khz_adds_under_50_mb_to_the_peak() -> None:
     # The records alone are 7.2 MB, so the run must show at least that much.
     assert grown_mb > 7.0, f"peak RSS grew by only {grown_mb:.1f} MB: is the measure blind?"
     assert m["probe_kib"] * 1024 / 1e6 > 100.0
+
+
+RECYCLE_SCRIPT = r"""
+import json, resource
+import numpy as np
+import usvcore
+
+def faults():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+
+def run():
+    return usvcore.simulate("SET1", "dobsmc")  # 6.5 MB of records
+
+keep = run()                                   # imports, first allocation
+run(); run()
+f0 = faults()
+for _ in range(5):
+    res = run()
+    del res
+recycled = (faults() - f0) / 5
+# A result that is kept holds its buffers: the next run needs new memory and pays for it.
+f0 = faults()
+held = [run() for _ in range(3)]
+fresh = (faults() - f0) / 3
+a, b = held[0], held[1]
+print(json.dumps({
+    "recycled": recycled,
+    "fresh": fresh,
+    "distinct": not np.shares_memory(a.eta, b.eta),
+    "same_values": bool(np.array_equal(a.eta, b.eta) and np.array_equal(a.tau, keep.tau)),
+}))
+"""
+
+
+def test_repeated_runs_reuse_their_record_buffers() -> None:
+    """Dropped results give their record buffers back (usvcore_core::pool): a SET1 run whose
+    predecessor's result is gone takes no page faults for its 6.5 MB of records, while kept
+    results keep theirs (not shared, values intact)."""
+    out = subprocess.run(
+        [sys.executable, "-c", RECYCLE_SCRIPT], capture_output=True, text=True, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    m = json.loads(out.stdout)
+    # 6.5 MB in 4 kB pages is about 1,600 faults; recycled buffers take (almost) none.
+    assert m["recycled"] < 100, m
+    try:
+        with open("/sys/kernel/mm/transparent_hugepage/enabled") as fh:
+            huge_always = "[always]" in fh.read()
+    except OSError:
+        huge_always = False
+    if not huge_always:  # with 2 MB pages everywhere fresh memory faults too rarely to see
+        assert m["fresh"] > 800, m  # the measure sees new memory (here about 1,060 a run)
+    assert m["distinct"] and m["same_values"], m

@@ -21,6 +21,7 @@
 //! | [`environment`] | ocean current (relative velocity), wind, JONSWAP waves |
 //! | [`extended`] | the closed loop with actuators, sampling and environment |
 //! | [`trig`] | `sin` and `cos` of one angle for `R(psi)` (2), inlined (fdlibm's algorithm) |
+//! | [`pool`] | recycled record buffers (no page faults for the records of repeated runs) |
 //! | [`rng`] | seeded xoshiro256** for noise, gusts and wave phases |
 
 pub mod actuator;
@@ -34,6 +35,7 @@ pub mod integrator;
 pub mod kinematics;
 pub mod metrics;
 pub mod observer;
+pub mod pool;
 pub mod reference;
 pub mod rng;
 pub mod sampling;

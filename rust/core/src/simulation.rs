@@ -235,7 +235,11 @@ pub(crate) struct Row<'a> {
 }
 
 /// A vector of `n` reserved slots, or an error instead of the allocator's abort.
+/// A recycled buffer from [`crate::pool`] when one fits.
 pub(crate) fn reserve(n: usize) -> CoreResult<Vec<f64>> {
+    if let Some(v) = crate::pool::take(n) {
+        return Ok(v);
+    }
     let mut v = Vec::new();
     v.try_reserve_exact(n).map_err(|_| CoreError::Allocation {
         what: "the records".into(),

@@ -8,7 +8,7 @@ mod error;
 mod run;
 
 use error::{config_err, internal_err, BindError};
-use numpy::ndarray::Array2;
+use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -24,6 +24,49 @@ fn rows3(py: Python<'_>, v: Vec<f64>) -> PyResult<Bound<'_, PyArray2<f64>>> {
     let n = v.len() / 3;
     let a = Array2::from_shape_vec((n, 3), v).map_err(|e| internal_err(&e.to_string()))?;
     Ok(a.into_pyarray(py))
+}
+
+/// The owner of a record buffer behind numpy arrays: when the last array is collected the
+/// buffer goes back to `usvcore_core::pool` for the next run instead of to the allocator.
+#[pyclass(frozen, module = "usvcore._core", name = "RecordBuffer")]
+struct RecordBuffer {
+    data: Vec<f64>,
+}
+
+impl Drop for RecordBuffer {
+    fn drop(&mut self) {
+        usvcore_core::pool::give_back(std::mem::take(&mut self.data));
+    }
+}
+
+/// A run's record column as a numpy array over its buffer, `(n, cols)` (`cols = 0`: 1-D),
+/// without a copy; the buffer is recycled once the array is gone.
+fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyAny>> {
+    let rows = v.len().checked_div(cols); // None: 1-D
+    let shape_err = |e: numpy::ndarray::ShapeError| internal_err(&e.to_string());
+    if v.capacity() * 8 < usvcore_core::pool::MIN_POOLED_BYTES {
+        // Not worth pooling: numpy takes the Vec over.
+        return Ok(match rows {
+            None => v.into_pyarray(py).into_any(),
+            Some(n) => Array2::from_shape_vec((n, cols), v)
+                .map_err(shape_err)?
+                .into_pyarray(py)
+                .into_any(),
+        });
+    }
+    let owner = Bound::new(py, RecordBuffer { data: v })?;
+    let data = &owner.get().data[..];
+    let base = owner.clone().into_any();
+    // SAFETY: `owner` becomes the array's base object, so the array cannot outlive it, and the
+    // buffer is never touched again (the pyclass is frozen and has no methods) until `owner` is
+    // dropped, when no array can refer to it any more.
+    Ok(match rows {
+        None => unsafe { PyArray1::borrow_from_array(&ArrayView1::from(data), base) }.into_any(),
+        Some(n) => {
+            let view = ArrayView2::from_shape((n, cols), data).map_err(shape_err)?;
+            unsafe { PyArray2::borrow_from_array(&view, base) }.into_any()
+        }
+    })
 }
 
 /// Run `f`; a panic becomes a usvcore error instead of reaching Python as `PanicException`.
@@ -299,24 +342,21 @@ fn extra_records(
         d.set_item("limited_updates", 0)?;
         return Ok(());
     };
-    d.set_item("tau_command", rows3(py, x.tau_command)?)?;
+    d.set_item("tau_command", record_array(py, x.tau_command, 3)?)?;
     if x.environment_load.is_empty() {
         d.set_item("environment_load", py.None())?;
     } else {
-        d.set_item("environment_load", rows3(py, x.environment_load)?)?;
+        d.set_item("environment_load", record_array(py, x.environment_load, 3)?)?;
     }
     if x.wave_elevation.is_empty() {
         d.set_item("wave_elevation", py.None())?;
     } else {
-        d.set_item("wave_elevation", x.wave_elevation.into_pyarray(py))?;
+        d.set_item("wave_elevation", record_array(py, x.wave_elevation, 0)?)?;
     }
     if x.waterjet.is_empty() {
         d.set_item("waterjet", py.None())?;
     } else {
-        let n = x.waterjet.len() / 2;
-        let a =
-            Array2::from_shape_vec((n, 2), x.waterjet).map_err(|e| internal_err(&e.to_string()))?;
-        d.set_item("waterjet", a.into_pyarray(py))?;
+        d.set_item("waterjet", record_array(py, x.waterjet, 2)?)?;
     }
     d.set_item("actuator_updates", x.actuator_updates)?;
     d.set_item("limited_updates", x.limited_updates)?;
@@ -400,6 +440,13 @@ fn wave_loads<'py>(
     rows3(py, out)
 }
 
+/// Three `(n, 3)` arrays.
+type Triple<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+);
+
 /// The paper's trajectory `name` ("SET1" or "SET2") at times `t`: `(eta_d, eta_d_dot,
 /// eta_d_ddot)`, each `(n, 3)`, from the same code a run on it evaluates at its stage times.
 #[pyfunction]
@@ -407,11 +454,7 @@ fn paper_path<'py>(
     py: Python<'py>,
     name: &str,
     t: PyReadonlyArray1<'py, f64>,
-) -> PyResult<(
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<f64>>,
-)> {
+) -> PyResult<Triple<'py>> {
     let path = run::paper_path_named(name)?;
     let t = t.as_array();
     let n = t.len();

@@ -7,7 +7,7 @@
 
 use crate::convert;
 use crate::error::{config_err, internal_err, BindError};
-use numpy::{IntoPyArray, PyReadonlyArray2};
+use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -99,18 +99,21 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
     let d = PyDict::new(py);
     if records {
         let rec = out.records;
-        d.set_item("t", rec.t.into_pyarray(py))?;
-        d.set_item("eta", crate::rows3(py, rec.eta)?)?;
-        d.set_item("nu", crate::rows3(py, rec.nu)?)?;
-        d.set_item("eta_d", crate::rows3(py, rec.eta_d)?)?;
-        d.set_item("eta_d_dot", crate::rows3(py, rec.eta_d_dot)?)?;
-        d.set_item("error", crate::rows3(py, rec.error)?)?;
-        d.set_item("tau", crate::rows3(py, rec.tau)?)?;
-        d.set_item("disturbance", crate::rows3(py, rec.disturbance)?)?;
+        d.set_item("t", crate::record_array(py, rec.t, 0)?)?;
+        d.set_item("eta", crate::record_array(py, rec.eta, 3)?)?;
+        d.set_item("nu", crate::record_array(py, rec.nu, 3)?)?;
+        d.set_item("eta_d", crate::record_array(py, rec.eta_d, 3)?)?;
+        d.set_item("eta_d_dot", crate::record_array(py, rec.eta_d_dot, 3)?)?;
+        d.set_item("error", crate::record_array(py, rec.error, 3)?)?;
+        d.set_item("tau", crate::record_array(py, rec.tau, 3)?)?;
+        d.set_item("disturbance", crate::record_array(py, rec.disturbance, 3)?)?;
         if rec.d_hat.is_empty() {
             d.set_item("disturbance_estimate", py.None())?;
         } else {
-            d.set_item("disturbance_estimate", crate::rows3(py, rec.d_hat)?)?;
+            d.set_item(
+                "disturbance_estimate",
+                crate::record_array(py, rec.d_hat, 3)?,
+            )?;
         }
         crate::extra_records(py, &d, out.extras)?;
     }
