@@ -1,7 +1,8 @@
 //! The time grid of a run and the reference trajectory sampled on it.
 //!
-//! The trajectory lives in Python; the core receives `eta_d`, `eta_d-dot` and `eta_d-ddot` at
-//! every RK4 stage time, so the loop never calls back into Python. A run of `N` steps has `2N + 1`
+//! A trajectory defined in Python reaches the core as `eta_d`, `eta_d-dot` and `eta_d-ddot` at
+//! every RK4 stage time, so the loop never calls back into Python (the paper's SET1 and SET2 the
+//! core evaluates itself: [`crate::trajectory`]). A run of `N` steps has `2N + 1`
 //! stage times: `t_0, t_0 + h_0/2, t_1, t_1 + h_1/2, ..., t_N`. Steps are `dt` long except a last,
 //! shorter one when `t_final` is not a multiple of `dt`, so the run ends exactly at `t_final`.
 

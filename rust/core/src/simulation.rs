@@ -20,8 +20,8 @@ use crate::controller::{
 use crate::disturbance::{Disturbance, StageDisturbance};
 use crate::error::{all_finite, positive, CoreError, CoreResult};
 use crate::extended::{ExtRun, ExtraRecords, Extras};
-use crate::integrator::{rk4_step_from_k1, System};
-use crate::kinematics::{eta_dot, pose_error};
+use crate::integrator::System;
+use crate::kinematics::{pose_error, Rotation};
 use crate::metrics::{Metrics, Summary};
 use crate::reference::{RefSample, StageSamples, TimeGrid};
 use crate::vessel::Vessel;
@@ -365,18 +365,25 @@ struct ClosedLoop<'a, C: Controller> {
 impl<C: Controller> ClosedLoop<'_, C> {
     #[inline]
     fn evaluate(&self, t: f64, x: &State, input: &StageInput) -> (State, Aux) {
+        self.evaluate_rotated(t, x, input, Rotation::new(x[2]))
+    }
+
+    /// [`ClosedLoop::evaluate`] with `rot = R(x[2])` computed by the caller.
+    #[inline]
+    fn evaluate_rotated(
+        &self,
+        t: f64,
+        x: &State,
+        input: &StageInput,
+        rot: Rotation,
+    ) -> (State, Aux) {
         let eta = Vector3::new(x[0], x[1], x[2]);
         let nu = Vector3::new(x[3], x[4], x[5]);
         let ctrl = CtrlState::from_fn(|i, _| x[6 + i]);
-        let m = Measurement {
-            t,
-            eta,
-            nu,
-            reference: &input.reference,
-        };
+        let m = Measurement::with_rotation(t, eta, nu, &input.reference, rot);
         let out = self.controller.control(&m, &ctrl);
         let d = input.disturbance;
-        let eta_dot = eta_dot(eta[2], &nu);
+        let eta_dot = rot.apply(&nu); // kinematics (1)
         let nu_dot = self.plant.acceleration(&nu, &(out.tau + d));
         let mut dx = State::zeros();
         dx.fixed_rows_mut::<3>(0).copy_from(&eta_dot);
@@ -389,6 +396,47 @@ impl<C: Controller> ClosedLoop<'_, C> {
             error: pose_error(&eta, &input.reference.eta),
         };
         (dx, aux)
+    }
+}
+
+/// `R` of the second RK4 stage's heading, `psi + r h/2`, known before `k1` is evaluated.
+#[inline]
+fn second_stage_rotation(x: &State, h: f64) -> Rotation {
+    Rotation::new(x[2] + x[5] * (0.5 * h))
+}
+
+/// Headings of the RK4 stages are known a stage early: the heading entry of `f` is the yaw
+/// rate `r`, a state, so stage `j + 1`'s `psi = psi_0 + c h r_j` is fixed once stage `j`'s state
+/// is. [`ClosedLoop::rk4_step`] computes each `R(psi)` a stage ahead, where it runs alongside
+/// the stage before instead of heading the chain of dependent operations of its own stage (the
+/// loop's speed is that chain's length, and `sin_cos` was the largest part of it).
+impl<C: Controller> ClosedLoop<'_, C> {
+    /// One RK4 step from `(t, x)` given `(k1, rot2)`, `rot2` from
+    /// [`second_stage_rotation`], and the inputs at the midpoint and end: the
+    /// tableau of [`crate::integrator::rk4_step_from_k1`], bit for bit, with each stage's
+    /// `R(psi)` computed during the stage before. Returns the new state and `R` of its heading.
+    #[inline]
+    fn rk4_step(
+        &self,
+        t: f64,
+        h: f64,
+        x: &State,
+        (k1, rot2): (&State, Rotation),
+        mid: &StageInput,
+        end: &StageInput,
+    ) -> (State, Rotation) {
+        let half = 0.5 * h;
+        let x2 = x + k1 * half;
+        let rot3 = Rotation::new(x[2] + x2[5] * half); // k2[2] = r of x2
+        let k2 = self.evaluate_rotated(t + half, &x2, mid, rot2).0;
+        let x3 = x + k2 * half;
+        let rot4 = Rotation::new(x[2] + x3[5] * h);
+        let k3 = self.evaluate_rotated(t + half, &x3, mid, rot3).0;
+        let x4 = x + k3 * h;
+        // The heading entry of the combination below, with k4[2] = r of x4.
+        let rot_next = Rotation::new(x[2] + (k1[2] + (k2[2] + k3[2]) * 2.0 + x4[5]) * (h / 6.0));
+        let k4 = self.evaluate_rotated(t + h, &x4, end, rot4).0;
+        (x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), rot_next)
     }
 }
 
@@ -656,12 +704,7 @@ impl LoopState {
         let mut k = 0;
         if self.stages == 0 {
             let r0 = samples.get(0);
-            let m0 = Measurement {
-                t: 0.0,
-                eta: cfg.eta0,
-                nu: cfg.nu0,
-                reference: &r0,
-            };
+            let m0 = Measurement::new(0.0, cfg.eta0, cfg.nu0, &r0);
             let z0 = controller.initial_state(&m0);
             self.x.fixed_rows_mut::<CTRL_STATES>(6).copy_from(&z0);
             self.start = StageInput {
@@ -680,10 +723,12 @@ impl LoopState {
             controller,
         };
         let (mut x, mut start, mut step) = (self.x, self.start, self.step);
+        let mut rot = Rotation::new(x[2]);
         while k + 1 < samples.len() {
             let t = grid.step_start(step);
             let h = grid.step_len(step);
-            let (k1, aux) = sys.evaluate(t, &x, &start);
+            let rot2 = second_stage_rotation(&x, h);
+            let (k1, aux) = sys.evaluate_rotated(t, &x, &start, rot);
             if let Some(reason) = divergence(&x, &k1, cfg.divergence_bound) {
                 self.status = Status::Diverged {
                     time: t,
@@ -710,7 +755,7 @@ impl LoopState {
                 reference: samples.get(k + 1),
                 disturbance: self.disturbance.at(2 * step + 2),
             };
-            x = rk4_step_from_k1(&sys, t, h, &x, &k1, &mid, &end);
+            (x, rot) = sys.rk4_step(t, h, &x, (&k1, rot2), &mid, &end);
             start = end;
             step += 1;
             k += 2;
@@ -894,6 +939,47 @@ mod tests {
             diff > 1e-3,
             "forms should differ for unequal K, differ by {diff:e}"
         );
+    }
+
+    #[test]
+    fn the_pipelined_step_is_the_integrators_step_bit_for_bit() {
+        use crate::integrator::rk4_step_from_k1;
+        let plant = paper_vessel();
+        for spec in [
+            dobsmc(Vector3::new(2.0, 5.0, 9.0), LawForm::Exact),
+            ControllerSpec::Pid(Pid::paper()),
+        ] {
+            with_controller!(&spec, c => {
+                let sys = ClosedLoop { plant: &plant, controller: c };
+                let mut x = State::zeros();
+                // Headings near a quadrant boundary and far from zero, a large yaw rate.
+                for (i, v) in [3.0, -1.0, 1.57, 0.4, -0.2, 2.5, 0.1, -0.3, 0.2].iter().enumerate() {
+                    x[i] = *v;
+                }
+                let r = |t: f64| crate::trajectory::PaperPath::Set2.sample(t);
+                let (start, mid, end) = (
+                    StageInput { reference: r(0.3), disturbance: Vector3::new(1.0, -2.0, 0.5) },
+                    StageInput { reference: r(0.35), disturbance: Vector3::new(1.1, -2.1, 0.4) },
+                    StageInput { reference: r(0.4), disturbance: Vector3::new(1.2, -2.2, 0.3) },
+                );
+                let h = 2e-3; // RK4 is stable at the paper's gains for h below about 5e-3
+                let mut xa = x;
+                let mut xb = x;
+                let mut rot = Rotation::new(x[2]);
+                for step in 0..500 {
+                    let t = 0.3 + step as f64 * h;
+                    let k1 = sys.evaluate(t, &xa, &start).0;
+                    xa = rk4_step_from_k1(&sys, t, h, &xa, &k1, &mid, &end);
+                    let rot2 = second_stage_rotation(&xb, h);
+                    let k1b = sys.evaluate_rotated(t, &xb, &start, rot).0;
+                    (xb, rot) = sys.rk4_step(t, h, &xb, (&k1b, rot2), &mid, &end);
+                    assert!(xb.iter().all(|v| v.is_finite()));
+                    assert_eq!(rot, Rotation::new(xb[2]));
+                    let bits = |v: &State| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&xa), bits(&xb), "step {step}");
+                }
+            });
+        }
     }
 
     #[test]

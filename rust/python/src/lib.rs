@@ -216,12 +216,12 @@ fn controller_output<'py>(
         eta_dot: nalgebra::Vector3::new(r[3], r[4], r[5]),
         eta_ddot: nalgebra::Vector3::new(r[6], r[7], r[8]),
     };
-    let m = Measurement {
+    let m = Measurement::new(
         t,
-        eta: nalgebra::Vector3::from(eta),
-        nu: nalgebra::Vector3::from(nu),
-        reference: &sample,
-    };
+        nalgebra::Vector3::from(eta),
+        nalgebra::Vector3::from(nu),
+        &sample,
+    );
     fn eval<C: Controller>(
         c: &C,
         m: &Measurement<'_>,

@@ -305,12 +305,12 @@ mod tests {
             eta_dot: Vector3::new(0.3, -0.2, 0.1),
             eta_ddot: Vector3::zeros(),
         };
-        let m = Measurement {
-            t: 0.0,
-            eta: Vector3::new(1.5, 1.0, 0.7),
-            nu: Vector3::new(0.2, 0.1, -0.05),
-            reference: &r,
-        };
+        let m = Measurement::new(
+            0.0,
+            Vector3::new(1.5, 1.0, 0.7),
+            Vector3::new(0.2, 0.1, -0.05),
+            &r,
+        );
         let x0 = c.initial_state(&m);
         let (alpha, _) = c.virtual_control(&m);
         assert_eq!(x0.fixed_rows::<3>(0).clone_owned(), alpha);

@@ -122,7 +122,7 @@ impl Controller for DobSmc {
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
         let model = &self.model;
         let (nu, r) = (m.nu, m.reference);
-        let rot = Rotation::new(m.eta[2]);
+        let rot = m.rot;
         let r_nu = rot.apply(&nu); // eta-dot (1)
         let s = self.sliding_surface(m, &rot);
         let sat = self.sat(&s);

@@ -18,6 +18,7 @@ pub use dobsmc::DobSmc;
 pub use open_loop::OpenLoop;
 pub use pid::Pid;
 
+use crate::kinematics::Rotation;
 use crate::reference::RefSample;
 use crate::vessel::Vessel;
 use nalgebra::{SVector, Vector3};
@@ -35,6 +36,35 @@ pub struct Measurement<'a> {
     pub eta: Vector3<f64>,
     pub nu: Vector3<f64>,
     pub reference: &'a RefSample,
+    /// `R(psi)` of (2) at `psi = eta[2]`, computed once for the controller and the plant.
+    pub rot: Rotation,
+}
+
+impl<'a> Measurement<'a> {
+    /// The measurement at `t`, with `R(eta[2])`.
+    #[inline]
+    pub fn new(t: f64, eta: Vector3<f64>, nu: Vector3<f64>, reference: &'a RefSample) -> Self {
+        Self::with_rotation(t, eta, nu, reference, Rotation::new(eta[2]))
+    }
+
+    /// The measurement with `rot` already computed (it must be `Rotation::new(eta[2])`): the
+    /// paper's loop computes it a stage ahead, off the chain of dependent operations.
+    #[inline]
+    pub fn with_rotation(
+        t: f64,
+        eta: Vector3<f64>,
+        nu: Vector3<f64>,
+        reference: &'a RefSample,
+        rot: Rotation,
+    ) -> Self {
+        Self {
+            t,
+            eta,
+            nu,
+            reference,
+            rot,
+        }
+    }
 }
 
 /// What a controller returns at one instant.

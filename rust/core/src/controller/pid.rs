@@ -8,7 +8,7 @@
 
 use super::{ControlOutput, Controller, CtrlState, Measurement};
 use crate::error::{all_finite, CoreResult};
-use crate::kinematics::{pose_error, Rotation};
+use crate::kinematics::pose_error;
 use nalgebra::Vector3;
 
 /// PID gains (diagonal).
@@ -48,7 +48,7 @@ impl Controller for Pid {
 
     #[inline]
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
-        let rot = Rotation::new(m.eta[2]);
+        let rot = m.rot;
         // eta_d - eta, heading wrapped.
         let err = -pose_error(&m.eta, &m.reference.eta);
         let err_dot = m.reference.eta_dot - rot.apply(&m.nu);

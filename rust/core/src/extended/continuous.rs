@@ -40,12 +40,7 @@ impl<C: Controller> ContinuousLoop<'_, C> {
     #[inline]
     pub(super) fn evaluate(&self, t: f64, x: &State, inp: &StageIn) -> (State, Aux) {
         let (eta, nu, ctrl) = split(x);
-        let m = Measurement {
-            t,
-            eta,
-            nu,
-            reference: &inp.r,
-        };
+        let m = Measurement::new(t, eta, nu, &inp.r);
         let out = self.controller.control(&m, &ctrl);
         let act = self.actuator.apply(&out.tau, &self.idle, None);
         let state_dot = if self.actuator.is_active() {

@@ -336,23 +336,13 @@ impl ExtRun {
         let start = self.start;
         match &mut self.mode {
             Mode::Continuous { x } => {
-                let m0 = Measurement {
-                    t: 0.0,
-                    eta: self.cfg.eta0,
-                    nu: self.cfg.nu0,
-                    reference: &start,
-                };
+                let m0 = Measurement::new(0.0, self.cfg.eta0, self.cfg.nu0, &start);
                 x.fixed_rows_mut::<CTRL_STATES>(6)
                     .copy_from(&controller.initial_state(&m0));
             }
             Mode::Sampled(s) => {
                 let (eta, nu) = s.first.unwrap_or((self.cfg.eta0, self.cfg.nu0));
-                let m0 = Measurement {
-                    t: 0.0,
-                    eta,
-                    nu,
-                    reference: &start,
-                };
+                let m0 = Measurement::new(0.0, eta, nu, &start);
                 s.z = controller.initial_state(&m0);
             }
         }

@@ -125,12 +125,7 @@ impl ExtRun {
             };
             s.delay_line.push_back(y);
             let (eta_m, nu_m) = s.delay_line.pop_front().unwrap_or(y);
-            let m = Measurement {
-                t,
-                eta: eta_m,
-                nu: nu_m,
-                reference: &self.start,
-            };
+            let m = Measurement::new(t, eta_m, nu_m, &self.start);
             let out = controller.control(&m, &s.z);
             s.act = cfg.extras.actuator.apply(&out.tau, &s.act, Some(s.period));
             s.z += controller.state_dot_applied(&out, &s.act.tau) * s.period;
