@@ -102,36 +102,50 @@ def four_way(quick: bool) -> dict[str, float]:
     routes.numba_kernel()
     routes.numba_rk4(s)  # compile
     compile_s = time.perf_counter() - t0
+    # (name, route, timed calls per round). The routes are timed in rounds, each route its
+    # share of calls per round, so that the load of this shared machine, which drifts over
+    # seconds, falls on every route alike; medians over all rounds.
     rows = [
-        ("usvcore.simulate", routes.usvcore_route, 10 if quick else 30),
-        ("numba, scalar closed loop", routes.numba_rk4, 10 if quick else 30),
-        ("numpy RK4 loop", routes.numpy_rk4, 1 if quick else 3),
-        ("scipy solve_ivp (RK45)", routes.scipy_solve_ivp, 1 if quick else 3),
-        (
-            "scipy solve_ivp (RK45, max_step = dt)",
-            routes.scipy_solve_ivp_paper_step,
-            1 if quick else 3,
-        ),
+        ("usvcore.simulate", routes.usvcore_route, 10),
+        ("numba, scalar closed loop", routes.numba_rk4, 10),
+        ("numpy RK4 loop", routes.numpy_rk4, 1),
+        ("scipy solve_ivp (RK45)", routes.scipy_solve_ivp, 1),
+        ("scipy solve_ivp (RK45, max_step = dt)", routes.scipy_solve_ivp_paper_step, 1),
         (
             "(not a target) solve_ivp (RK45), usvcore's SET1.evaluate in the RHS",
             routes.scipy_solve_ivp_core_set1,
-            1 if quick else 3,
+            1,
         ),
     ]
-    print("### C3 on SET1: four routes\n")
-    print("| route | median | time / usvcore | MIAC x, y, psi | max MIAC difference |")
-    print("|---|---|---|---|---|")
-    medians: dict[str, float] = {}
-    for name, fn, repeat in rows:
+    rounds = 1 if quick else 3
+    miacs: dict[str, np.ndarray] = {}
+    diffs: dict[str, float] = {}
+    for name, fn, _ in rows:
         miac = fn(s)
         diff = float(np.max(np.abs(miac / ref - 1.0)))
         if diff > 0.01:
             raise SystemExit(f"{name}: MIAC {miac} differs from usvcore's {ref} by {diff:.2%}")
-        medians[name] = median_time(lambda fn=fn: fn(s), repeat)
-        m = ", ".join(f"{v:.4e}" for v in miac)
+        miacs[name], diffs[name] = miac, diff
+    samples: dict[str, list[float]] = {name: [] for name, _, _ in rows}
+    for _ in range(rounds):
+        for name, fn, calls in rows:
+            for _ in range(calls):
+                t0 = time.perf_counter()
+                fn(s)
+                samples[name].append(time.perf_counter() - t0)
+    print("### C3 on SET1: four routes\n")
+    print(
+        f"Timed in {rounds} interleaved round(s): per round 10 calls of usvcore and numba, one of "
+        "each other route; medians.\n"
+    )
+    print("| route | median | time / usvcore | MIAC x, y, psi | max MIAC difference |")
+    print("|---|---|---|---|---|")
+    medians = {name: float(np.median(v)) for name, v in samples.items()}
+    for name, _, _ in rows:
+        m = ", ".join(f"{v:.4e}" for v in miacs[name])
         print(
             f"| {name} | {fmt_time(medians[name])} | "
-            f"{medians[name] / medians['usvcore.simulate']:.2f} | {m} | {diff:.1e} |"
+            f"{medians[name] / medians['usvcore.simulate']:.2f} | {m} | {diffs[name]:.1e} |"
         )
     u = medians["usvcore.simulate"]
     r_numba = u / medians["numba, scalar closed loop"]
@@ -154,7 +168,6 @@ def breakdown(quick: bool) -> None:
     prep = _prepare("SET1", "dobsmc")
     n = prep.new_run().n_stages
     repeat = 10 if quick else 30
-    sample = median_time(lambda: _sample(prep, 0, n), repeat)
     ref = _sample(prep, 0, n)
 
     def fed() -> None:
@@ -167,12 +180,22 @@ def breakdown(quick: bool) -> None:
         _feed(run, prep)
         run.finish()
 
-    fed_t = median_time(fed, repeat)
-    native_t = median_time(native, repeat)
-    bare_t = median_time(lambda: native(False), repeat)
+    parts = {
+        "sample": lambda: _sample(prep, 0, n),
+        "fed": fed,
+        "native": native,
+        "bare": lambda: native(False),
+        "total": lambda: usvcore.simulate("SET1", "dobsmc"),
+    }
+    times: dict[str, list[float]] = {k: [] for k in parts}
     faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-    total = median_time(lambda: usvcore.simulate("SET1", "dobsmc"), repeat)
+    for _ in range(repeat):  # interleaved, as the routes above
+        for k, fn in parts.items():
+            t0 = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t0)
     faults = (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults) / repeat
+    sample, fed_t, native_t, bare_t, total = (float(np.median(times[k])) for k in parts)
     print("### Where usvcore.simulate's time goes (SET1, C3, every step recorded)\n")
     print("| part | median |")
     print("|---|---|")
@@ -186,7 +209,7 @@ def breakdown(quick: bool) -> None:
     )
     print(f"| the same, nothing recorded but t = 0 and t_final | {fmt_time(bare_t)} |")
     print(f"| whole call (the core evaluates SET1) | {fmt_time(total)} |\n")
-    print(f"Page faults per whole call (getrusage, this process): {faults:.0f}\n")
+    print(f"Page faults per round of the five (getrusage, this process): {faults:.0f}\n")
 
 
 def overhead(quick: bool) -> float:
