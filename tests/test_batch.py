@@ -14,6 +14,7 @@ import usvcore
 from usvcore import _core
 from usvcore.errors import ConfigurationError, MemoryLimitError
 from usvcore.simulation import _chunks, _prepare, _result, _sample
+from usvcore.trajectory import Arc, Line, SegmentTrajectory
 
 ARRAYS = ("t", "eta", "nu", "eta_d", "eta_d_dot", "error", "tau", "disturbance")
 
@@ -30,6 +31,11 @@ def _scenarios() -> list[usvcore.Scenario]:
         base.replace(controller=usvcore.DobSmc(k=-10.0), t_final=20.0),  # diverges
         # 40000 steps: several chunks of reference (CHUNK_STEPS = 4096 steps).
         base.replace(t_final=40.0, record_every=100),
+        # Sampled in Python and fed as arrays, in the same core calls as the SET1/SET2 runs
+        # whose reference the core evaluates itself.
+        base.replace(
+            trajectory=SegmentTrajectory((30.0, 0.0, math.pi / 2), 3.0, [Line(3), Arc(12, 1.0)])
+        ),
     ]
 
 
@@ -185,7 +191,14 @@ def test_core_batch_entry_point_refuses_misuse() -> None:
     later = (5, *_sample(prep, 5, 21))
     with pytest.raises(ConfigurationError, match=r"has 0 stage samples, its reference chunk"):
         _core.advance_many([run], [later], [0], threads=1)
-    assert _core.advance_many([run], [ref], [0], threads=1) == [None]
+    with pytest.raises(ConfigurationError, match=r"the core evaluates 'SET1' and 'SET2'"):
+        _core.advance_many([run], [(0, 21, "S3")], [0], threads=1)
+    with pytest.raises(ConfigurationError, match=r"a path chunk needs first < stop, got 21 and 21"):
+        _core.advance_many([run], [(21, 21, "SET1")], [0], threads=1)
+    other = _prepare("SET1", "pid", t_final=0.01, dt=5e-4).new_run()
+    with pytest.raises(ConfigurationError, match=r"^runs\[1\]: its time grid differs"):
+        _core.advance_many([run, other], [(0, 21, "SET1")], [0, 0], threads=1)
+    assert _core.advance_many([run], [(0, 21, "SET1")], [0], threads=1) == [None]
     out = run.finish()
     assert out["steps"] == 10 and math.isfinite(out["miac"][0])
     with pytest.raises(ConfigurationError, match=r"this run is finished"):

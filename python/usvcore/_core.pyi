@@ -107,7 +107,10 @@ class Run:
 
 def advance_many(
     runs: Sequence[Run],
-    references: Sequence[tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]],
+    references: Sequence[
+        tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+        | tuple[int, int, str]
+    ],
     which: Sequence[int],
     *,
     threads: int,

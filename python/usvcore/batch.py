@@ -308,7 +308,10 @@ def _step(
     queue = deque(groups.values())
     while queue:
         # One call into the core: the next chunk of as many groups as the budget allows.
-        refs: list[tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = []
+        refs: list[
+            tuple[int, NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
+            | tuple[int, int, str]
+        ] = []
         which: list[int] = []
         members: list[int] = []
         taken: list[_Group] = []
@@ -318,8 +321,12 @@ def _step(
             taken.append(group)
             assert group.pending is not None
             start, stop = group.pending
-            refs.append((start, *_sample(group.prep, start, stop)))
-            size += (stop - start) * 72
+            path = group.prep.trajectory._core_path
+            if path is not None:  # SET1/SET2: the core evaluates it, no arrays
+                refs.append((start, stop, path))
+            else:
+                refs.append((start, *_sample(group.prep, start, stop)))
+                size += (stop - start) * 72
             live = [i for i in group.members if failures[i] is None]
             members += live
             which += [len(refs) - 1] * len(live)

@@ -121,14 +121,14 @@ fn set2(t: f64) -> RefSample {
 /// The stage samples `first..first + len` of `grid`, evaluated from `path` as the run asks for
 /// them (nothing is stored).
 #[derive(Debug, Clone, Copy)]
-pub struct PathSamples<'a> {
+pub struct PathSamples {
     pub path: PaperPath,
-    pub grid: &'a TimeGrid,
+    pub grid: TimeGrid,
     pub first: u64,
     pub len: usize,
 }
 
-impl StageSamples for PathSamples<'_> {
+impl StageSamples for PathSamples {
     #[inline]
     fn len(&self) -> usize {
         self.len
@@ -215,7 +215,7 @@ mod tests {
         let grid = TimeGrid::new(0.3, 1.0).unwrap(); // steps 0.3, 0.3, 0.3, 0.1
         let s = PathSamples {
             path: PaperPath::Set1,
-            grid: &grid,
+            grid,
             first: 3,
             len: 4,
         };

@@ -14,7 +14,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
 use usvcore_core::error::slice_is_finite;
-use usvcore_core::reference::{RefColumns, TimeGrid};
+use usvcore_core::reference::{RefColumns, RefSample, StageSamples, TimeGrid};
 use usvcore_core::simulation::{Run, RunConfig, RunOutput, Status};
 use usvcore_core::trajectory::{PaperPath, PathSamples};
 
@@ -303,7 +303,7 @@ impl PyRun {
         let len = (stop - first) as usize;
         let samples = PathSamples {
             path,
-            grid: &grid,
+            grid,
             first,
             len,
         };
@@ -330,13 +330,51 @@ impl PyRun {
 /// One run's share of a batch call.
 struct Item<'a> {
     run: Run,
-    samples: &'a RefColumns<'a>,
+    samples: &'a BatchSamples<'a>,
     failure: Option<String>,
 }
 
+/// A reference chunk of a batch as Python passes it: `(first_stage, eta_d, eta_d_dot,
+/// eta_d_ddot)`, or `(first_stage, stop, path)` for a trajectory the core evaluates itself.
+#[derive(FromPyObject)]
+pub enum RefArg<'py> {
+    Arrays(
+        u64,
+        PyReadonlyArray2<'py, f64>,
+        PyReadonlyArray2<'py, f64>,
+        PyReadonlyArray2<'py, f64>,
+    ),
+    Path(u64, u64, String),
+}
+
+/// A batch's reference chunk, read in place or evaluated by the core.
+enum BatchSamples<'a> {
+    Columns(RefColumns<'a>),
+    Path(PathSamples),
+}
+
+impl StageSamples for BatchSamples<'_> {
+    #[inline]
+    fn len(&self) -> usize {
+        match self {
+            Self::Columns(c) => c.len(),
+            Self::Path(p) => p.len(),
+        }
+    }
+
+    #[inline]
+    fn get(&self, k: usize) -> RefSample {
+        match self {
+            Self::Columns(c) => c.get(k),
+            Self::Path(p) => p.get(k),
+        }
+    }
+}
+
 /// Advance each of `runs` by one chunk, `references[which[i]]` for run `i`, on `threads` threads
-/// with the interpreter released. A reference is `(first_stage, eta_d, eta_d_dot, eta_d_ddot)`;
-/// runs may share one. `progress(steps)` is called every tick with the steps taken so far in this
+/// with the interpreter released. A reference is `(first_stage, eta_d, eta_d_dot, eta_d_ddot)`,
+/// or `(first_stage, stop, path)` with `path` "SET1" or "SET2" (evaluated by the core on the
+/// grid of the runs that use it, which must share it); runs may share one. `progress(steps)` is called every tick with the steps taken so far in this
 /// call. Ctrl-C stops the batch (runs being stepped finish their chunk) and raises. Returns, per
 /// run, `None` or the message of its failure (a core error or panic; that run is closed).
 #[pyfunction]
@@ -345,12 +383,7 @@ struct Item<'a> {
 pub fn advance_many(
     py: Python<'_>,
     runs: Vec<Bound<'_, PyRun>>,
-    references: Vec<(
-        u64,
-        PyReadonlyArray2<'_, f64>,
-        PyReadonlyArray2<'_, f64>,
-        PyReadonlyArray2<'_, f64>,
-    )>,
+    references: Vec<RefArg<'_>>,
     which: Vec<usize>,
     threads: usize,
     progress: Option<Py<PyAny>>,
@@ -365,22 +398,77 @@ pub fn advance_many(
             which.len()
         )));
     }
+    // The arrays, flattened (or borrowed) once; paths need the grid of their first run.
     let mut flats = Vec::with_capacity(references.len());
-    for (first, a, b, c) in &references {
-        let rows = a.as_array().nrows();
-        let cols = [
-            convert::flat(a, "eta_d", rows)?,
-            convert::flat(b, "eta_d_dot", rows)?,
-            convert::flat(c, "eta_d_ddot", rows)?,
-        ];
-        convert::check_finite([&cols[0], &cols[1], &cols[2]], *first)?;
-        flats.push(cols);
+    let mut firsts = Vec::with_capacity(references.len());
+    for r in &references {
+        match r {
+            RefArg::Arrays(first, a, b, c) => {
+                let rows = a.as_array().nrows();
+                let cols = [
+                    convert::flat(a, "eta_d", rows)?,
+                    convert::flat(b, "eta_d_dot", rows)?,
+                    convert::flat(c, "eta_d_ddot", rows)?,
+                ];
+                convert::check_finite([&cols[0], &cols[1], &cols[2]], *first)?;
+                flats.push(Some(cols));
+                firsts.push(*first);
+            }
+            RefArg::Path(first, stop, name) => {
+                paper_path_named(name)?;
+                if stop <= first {
+                    return Err(config_err(format!(
+                        "references: a path chunk needs first < stop, got {first} and {stop}"
+                    )));
+                }
+                flats.push(None);
+                firsts.push(*first);
+            }
+        }
     }
-    let firsts: Vec<u64> = references.iter().map(|r| r.0).collect();
+    let mut grids: Vec<Option<TimeGrid>> = vec![None; references.len()];
+    for (i, (r, &w)) in runs.iter().zip(&which).enumerate() {
+        let Some(slot) = grids.get_mut(w) else {
+            return Err(config_err(format!("which[{i}]: no reference {w}")));
+        };
+        let grid = r
+            .try_borrow()
+            .map_err(|_| {
+                config_err(format!(
+                    "runs[{i}]: the same run appears twice in one batch"
+                ))
+            })?
+            .get()?
+            .config()
+            .grid;
+        match slot {
+            None => *slot = Some(grid),
+            Some(g) if *g != grid => {
+                return Err(config_err(format!(
+                    "runs[{i}]: its time grid differs from that of the other runs on reference {w}"
+                )))
+            }
+            Some(_) => {}
+        }
+    }
     // Read in place while the interpreter is released (see `PyRun::advance`).
-    let samples = flats
+    let samples = references
         .iter()
-        .map(|[a, b, c]| RefColumns::new(a, b, c).map_err(|e| BindError(e).into()))
+        .zip(&flats)
+        .zip(&grids)
+        .map(|((r, flat), grid)| match (r, flat) {
+            (RefArg::Path(first, stop, name), _) => Ok(BatchSamples::Path(PathSamples {
+                path: paper_path_named(name)?,
+                // A reference no run uses is never read; any grid will do.
+                grid: grid.unwrap_or(TimeGrid::new(1.0, 1.0).map_err(BindError)?),
+                first: *first,
+                len: (stop - first) as usize,
+            })),
+            (_, Some([a, b, c])) => RefColumns::new(a, b, c)
+                .map(BatchSamples::Columns)
+                .map_err(|e| BindError(e).into()),
+            (RefArg::Arrays(..), None) => unreachable!("arrays were flattened above"),
+        })
         .collect::<PyResult<Vec<_>>>()?;
     // Check everything before taking any run out of its object.
     let mut guards = Vec::with_capacity(runs.len());
