@@ -136,7 +136,8 @@ fn check_record_budget(
     })
 }
 
-type Matrices<'py> = (
+/// Three 2-D arrays (the matrices of a vessel, the three parts of a reference).
+type Triple<'py> = (
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
     Bound<'py, PyArray2<f64>>,
@@ -148,7 +149,7 @@ fn vessel_matrices<'py>(
     py: Python<'py>,
     vessel: &Bound<'py, PyDict>,
     nu: Vec<f64>,
-) -> PyResult<Matrices<'py>> {
+) -> PyResult<Triple<'py>> {
     guarded("vessel_matrices", || {
         let v = convert::vessel(vessel, "vessel")?;
         convert::finite_vec(&nu, "nu", 3)?;
@@ -439,13 +440,6 @@ fn wave_loads<'py>(
     }
     rows3(py, out)
 }
-
-/// Three `(n, 3)` arrays.
-type Triple<'py> = (
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<f64>>,
-    Bound<'py, PyArray2<f64>>,
-);
 
 /// The paper's trajectory `name` ("SET1" or "SET2") at times `t`: `(eta_d, eta_d_dot,
 /// eta_d_ddot)`, each `(n, 3)`, from the same code a run on it evaluates at its stage times.

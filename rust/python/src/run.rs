@@ -169,13 +169,23 @@ impl PyRun {
         self.run.as_ref().ok_or_else(closed)
     }
 
-    /// The outcome of one `advance`: a core error becomes its exception; after a panic the run
-    /// is closed.
-    fn settle(
+    /// Step the run through `samples`, with the interpreter released unless the chunk is short
+    /// (under a millisecond of work: releasing and taking it back would cost more). A core error
+    /// becomes its exception; after a panic the run is closed.
+    fn step_through<S: StageSamples + Sync>(
         &mut self,
-        result: std::thread::Result<usvcore_core::CoreResult<()>>,
+        py: Python<'_>,
+        samples: &S,
         what: &str,
     ) -> PyResult<()> {
+        let rows = samples.len();
+        let run = self.run.as_mut().ok_or_else(closed)?;
+        let mut step = || catch_unwind(AssertUnwindSafe(|| run.advance(samples)));
+        let result = if rows < DETACH_ROWS {
+            step()
+        } else {
+            py.detach(step)
+        };
         match result {
             Ok(r) => r.map_err(|e| BindError(e).into()),
             Err(_) => {
@@ -274,16 +284,7 @@ impl PyRun {
         // The arrays are read in place while the interpreter is released: the Python layer
         // makes them for this call and does not touch them until it returns.
         let samples = RefColumns::new(&a, &b, &c).map_err(BindError)?;
-        let run = self.run.as_mut().ok_or_else(closed)?;
-        let mut step = || catch_unwind(AssertUnwindSafe(|| run.advance(&samples)));
-        // A short chunk (under a millisecond of work) keeps the interpreter: releasing and
-        // taking it back would cost more than the chunk.
-        let result = if rows < DETACH_ROWS {
-            step()
-        } else {
-            py.detach(step)
-        };
-        self.settle(result, "Run.advance")
+        self.step_through(py, &samples, "Run.advance")
     }
 
     /// Step through the stages up to `stop` (exclusive) on the paper's trajectory `path`
@@ -299,21 +300,13 @@ impl PyRun {
                 self.n_stages
             )));
         }
-        let grid = run.config().grid;
-        let len = (stop - first) as usize;
         let samples = PathSamples {
             path,
-            grid,
+            grid: run.config().grid,
             first,
-            len,
+            len: (stop - first) as usize,
         };
-        let mut step = || catch_unwind(AssertUnwindSafe(|| run.advance(&samples)));
-        let result = if len < DETACH_ROWS {
-            step()
-        } else {
-            py.detach(step)
-        };
-        self.settle(result, "Run.advance_path")
+        self.step_through(py, &samples, "Run.advance_path")
     }
 
     /// Close the run and return its output (records only if asked).
