@@ -401,42 +401,58 @@ impl<C: Controller> ClosedLoop<'_, C> {
 
 /// `R` of the second RK4 stage's heading, `psi + r h/2`, known before `k1` is evaluated.
 #[inline]
-fn second_stage_rotation(x: &State, h: f64) -> Rotation {
+pub(crate) fn second_stage_rotation(x: &State, h: f64) -> Rotation {
     Rotation::new(x[2] + x[5] * (0.5 * h))
 }
 
+/// A closed loop on the 12-entry [`State`] (`x[2] = psi`, `x[5] = r`) whose derivative takes
+/// `R(psi)` computed by the caller, and whose heading entry is the yaw rate (kinematics (1):
+/// the third row of `R` is `[0, 0, 1]`).
+pub(crate) trait RotatedSystem {
+    type Input;
+    /// `f(t, x, input)` with `rot = R(x[2])`.
+    fn derivative_rotated(&self, t: f64, x: &State, input: &Self::Input, rot: Rotation) -> State;
+}
+
+/// One RK4 step from `(t, x)` given `(k1, rot2)`, `rot2` from [`second_stage_rotation`], and
+/// the inputs at the midpoint and end: the tableau of
+/// [`crate::integrator::rk4_step_from_k1`], bit for bit, with each stage's `R(psi)` computed
+/// during the stage before. Returns the new state and `R` of its heading.
+///
 /// Headings of the RK4 stages are known a stage early: the heading entry of `f` is the yaw
 /// rate `r`, a state, so stage `j + 1`'s `psi = psi_0 + c h r_j` is fixed once stage `j`'s state
-/// is. [`ClosedLoop::rk4_step`] computes each `R(psi)` a stage ahead, where it runs alongside
-/// the stage before instead of heading the chain of dependent operations of its own stage (the
-/// loop's speed is that chain's length, and `sin_cos` was the largest part of it).
-impl<C: Controller> ClosedLoop<'_, C> {
-    /// One RK4 step from `(t, x)` given `(k1, rot2)`, `rot2` from
-    /// [`second_stage_rotation`], and the inputs at the midpoint and end: the
-    /// tableau of [`crate::integrator::rk4_step_from_k1`], bit for bit, with each stage's
-    /// `R(psi)` computed during the stage before. Returns the new state and `R` of its heading.
+/// is. Computed here, each `R(psi)` runs alongside the stage before instead of heading the
+/// chain of dependent operations of its own stage (the loop's speed is that chain's length,
+/// and `sin_cos` was the largest part of it).
+#[inline]
+pub(crate) fn rk4_step_rotated<S: RotatedSystem>(
+    sys: &S,
+    t: f64,
+    h: f64,
+    x: &State,
+    (k1, rot2): (&State, Rotation),
+    mid: &S::Input,
+    end: &S::Input,
+) -> (State, Rotation) {
+    let half = 0.5 * h;
+    let x2 = x + k1 * half;
+    let rot3 = Rotation::new(x[2] + x2[5] * half); // k2[2] = r of x2
+    let k2 = sys.derivative_rotated(t + half, &x2, mid, rot2);
+    let x3 = x + k2 * half;
+    let rot4 = Rotation::new(x[2] + x3[5] * h);
+    let k3 = sys.derivative_rotated(t + half, &x3, mid, rot3);
+    let x4 = x + k3 * h;
+    // The heading entry of the combination below, with k4[2] = r of x4.
+    let rot_next = Rotation::new(x[2] + (k1[2] + (k2[2] + k3[2]) * 2.0 + x4[5]) * (h / 6.0));
+    let k4 = sys.derivative_rotated(t + h, &x4, end, rot4);
+    (x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), rot_next)
+}
+
+impl<C: Controller> RotatedSystem for ClosedLoop<'_, C> {
+    type Input = StageInput;
     #[inline]
-    fn rk4_step(
-        &self,
-        t: f64,
-        h: f64,
-        x: &State,
-        (k1, rot2): (&State, Rotation),
-        mid: &StageInput,
-        end: &StageInput,
-    ) -> (State, Rotation) {
-        let half = 0.5 * h;
-        let x2 = x + k1 * half;
-        let rot3 = Rotation::new(x[2] + x2[5] * half); // k2[2] = r of x2
-        let k2 = self.evaluate_rotated(t + half, &x2, mid, rot2).0;
-        let x3 = x + k2 * half;
-        let rot4 = Rotation::new(x[2] + x3[5] * h);
-        let k3 = self.evaluate_rotated(t + half, &x3, mid, rot3).0;
-        let x4 = x + k3 * h;
-        // The heading entry of the combination below, with k4[2] = r of x4.
-        let rot_next = Rotation::new(x[2] + (k1[2] + (k2[2] + k3[2]) * 2.0 + x4[5]) * (h / 6.0));
-        let k4 = self.evaluate_rotated(t + h, &x4, end, rot4).0;
-        (x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0), rot_next)
+    fn derivative_rotated(&self, t: f64, x: &State, input: &StageInput, rot: Rotation) -> State {
+        self.evaluate_rotated(t, x, input, rot).0
     }
 }
 
@@ -755,7 +771,7 @@ impl LoopState {
                 reference: samples.get(k + 1),
                 disturbance: self.disturbance.at(2 * step + 2),
             };
-            (x, rot) = sys.rk4_step(t, h, &x, (&k1, rot2), &mid, &end);
+            (x, rot) = rk4_step_rotated(&sys, t, h, &x, (&k1, rot2), &mid, &end);
             start = end;
             step += 1;
             k += 2;
@@ -972,7 +988,7 @@ mod tests {
                     xa = rk4_step_from_k1(&sys, t, h, &xa, &k1, &mid, &end);
                     let rot2 = second_stage_rotation(&xb, h);
                     let k1b = sys.evaluate_rotated(t, &xb, &start, rot).0;
-                    (xb, rot) = sys.rk4_step(t, h, &xb, (&k1b, rot2), &mid, &end);
+                    (xb, rot) = rk4_step_rotated(&sys, t, h, &xb, (&k1b, rot2), &mid, &end);
                     assert!(xb.iter().all(|v| v.is_finite()));
                     assert_eq!(rot, Rotation::new(xb[2]));
                     let bits = |v: &State| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();

@@ -6,10 +6,9 @@ use super::{ExtRun, Mode};
 use crate::actuator::{Actuator, ActuatorOutput};
 use crate::controller::{ControlOutput, Controller, Measurement, CTRL_STATES};
 use crate::environment::{EnvRuntime, EnvStage};
-use crate::integrator::{rk4_step_from_k1, System};
-use crate::kinematics::{eta_dot, pose_error};
+use crate::kinematics::{pose_error, Rotation};
 use crate::reference::RefSample;
-use crate::simulation::{State, N_STATE};
+use crate::simulation::{rk4_step_rotated, second_stage_rotation, RotatedSystem, State};
 use crate::vessel::Vessel;
 use nalgebra::Vector3;
 
@@ -39,8 +38,14 @@ pub(super) struct ContinuousLoop<'a, C: Controller> {
 impl<C: Controller> ContinuousLoop<'_, C> {
     #[inline]
     pub(super) fn evaluate(&self, t: f64, x: &State, inp: &StageIn) -> (State, Aux) {
+        self.evaluate_rotated(t, x, inp, Rotation::new(x[2]))
+    }
+
+    /// [`ContinuousLoop::evaluate`] with `rot = R(x[2])` computed by the caller.
+    #[inline]
+    fn evaluate_rotated(&self, t: f64, x: &State, inp: &StageIn, rot: Rotation) -> (State, Aux) {
         let (eta, nu, ctrl) = split(x);
-        let m = Measurement::new(t, eta, nu, &inp.r);
+        let m = Measurement::with_rotation(t, eta, nu, &inp.r, rot);
         let out = self.controller.control(&m, &ctrl);
         let act = self.actuator.apply(&out.tau, &self.idle, None);
         let state_dot = if self.actuator.is_active() {
@@ -53,18 +58,18 @@ impl<C: Controller> ContinuousLoop<'_, C> {
             .env
             .acceleration(self.plant, &inp.env, &eta, &nu, &(act.tau + d));
         let mut dx = State::zeros();
-        dx.fixed_rows_mut::<3>(0).copy_from(&eta_dot(eta[2], &nu));
+        dx.fixed_rows_mut::<3>(0).copy_from(&rot.apply(&nu)); // kinematics (1)
         dx.fixed_rows_mut::<3>(3).copy_from(&nu_dot);
         dx.fixed_rows_mut::<CTRL_STATES>(6).copy_from(&state_dot);
         (dx, Aux { out, act, d })
     }
 }
 
-impl<C: Controller> System<N_STATE> for ContinuousLoop<'_, C> {
+impl<C: Controller> RotatedSystem for ContinuousLoop<'_, C> {
     type Input = StageIn;
     #[inline]
-    fn derivative(&self, t: f64, x: &State, inp: &StageIn) -> State {
-        self.evaluate(t, x, inp).0
+    fn derivative_rotated(&self, t: f64, x: &State, inp: &StageIn, rot: Rotation) -> State {
+        self.evaluate_rotated(t, x, inp, rot).0
     }
 }
 
@@ -113,6 +118,7 @@ impl ExtRun {
                 env: stages[2],
             },
         ];
+        let rot2 = second_stage_rotation(x, h);
         let (k1, aux) = sys.evaluate(t, x, &inp[0]);
         if let Some(reason) = state_problem(x, cfg.divergence_bound, false)
             .or_else(|| state_problem(&k1, f64::INFINITY, true))
@@ -143,7 +149,7 @@ impl ExtRun {
             &aux.act.tau,
             self.observer.then(|| aux.d + env_load - aux.out.d_hat),
         );
-        *x = rk4_step_from_k1(&sys, t, h, x, &k1, &inp[1], &inp[2]);
+        *x = rk4_step_rotated(&sys, t, h, x, (&k1, rot2), &inp[1], &inp[2]).0;
         self.env.advance(h);
         self.step += 1;
     }
