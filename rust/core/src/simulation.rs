@@ -20,7 +20,6 @@ use crate::controller::{
 use crate::disturbance::{Disturbance, StageDisturbance};
 use crate::error::{all_finite, positive, CoreError, CoreResult};
 use crate::extended::{ExtRun, ExtraRecords, Extras};
-use crate::integrator::System;
 use crate::kinematics::{pose_error, Rotation};
 use crate::metrics::{Metrics, Summary};
 use crate::reference::{RefSample, StageSamples, TimeGrid};
@@ -332,31 +331,14 @@ pub struct StageInput {
     pub disturbance: Vector3<f64>,
 }
 
-/// Quantities computed at a stage-1 evaluation that the records keep.
+/// Quantities computed at a stage-1 evaluation that the records and indices keep.
 #[derive(Debug, Clone, Copy)]
 struct Aux {
     out: ControlOutput,
     d: Vector3<f64>,
-    error: Vector3<f64>,
 }
 
-impl Aux {
-    /// The record of this stage-1 evaluation at time `t`.
-    fn row<'a>(&self, t: f64, x: &State, reference: &'a RefSample, observer: bool) -> Row<'a> {
-        Row {
-            t,
-            eta: Vector3::new(x[0], x[1], x[2]),
-            nu: Vector3::new(x[3], x[4], x[5]),
-            reference,
-            error: self.error,
-            tau: self.out.tau,
-            d: self.d,
-            d_hat: observer.then_some(self.out.d_hat),
-        }
-    }
-}
-
-/// Plant plus controller as one [`System`].
+/// Plant plus controller: the derivative of the 12-entry state at one RK4 stage.
 struct ClosedLoop<'a, C: Controller> {
     plant: &'a Vessel,
     controller: &'a C,
@@ -390,12 +372,7 @@ impl<C: Controller> ClosedLoop<'_, C> {
         dx.fixed_rows_mut::<3>(3).copy_from(&nu_dot);
         dx.fixed_rows_mut::<CTRL_STATES>(6)
             .copy_from(&out.state_dot);
-        let aux = Aux {
-            out,
-            d,
-            error: pose_error(&eta, &input.reference.eta),
-        };
-        (dx, aux)
+        (dx, Aux { out, d })
     }
 }
 
@@ -453,14 +430,6 @@ impl<C: Controller> RotatedSystem for ClosedLoop<'_, C> {
     #[inline]
     fn derivative_rotated(&self, t: f64, x: &State, input: &StageInput, rot: Rotation) -> State {
         self.evaluate_rotated(t, x, input, rot).0
-    }
-}
-
-impl<C: Controller> System<N_STATE> for ClosedLoop<'_, C> {
-    type Input = StageInput;
-    #[inline]
-    fn derivative(&self, t: f64, x: &State, input: &StageInput) -> State {
-        self.evaluate(t, x, input).0
     }
 }
 
@@ -696,6 +665,27 @@ impl Run {
 }
 
 impl LoopState {
+    /// Add the stage-1 evaluation at `(t, x)` to the run's indices (MIAC, peak error, effort,
+    /// observer error) and, if `record`, to its records.
+    fn keep(&mut self, t: f64, x: &State, reference: &RefSample, aux: &Aux, record: bool) {
+        let eta = Vector3::new(x[0], x[1], x[2]);
+        let error = pose_error(&eta, &reference.eta);
+        if record {
+            self.records.push(&Row {
+                t,
+                eta,
+                nu: Vector3::new(x[3], x[4], x[5]),
+                reference,
+                error,
+                tau: aux.out.tau,
+                d: aux.d,
+                d_hat: self.observer.then_some(aux.out.d_hat),
+            });
+        }
+        let observer_error = self.observer.then(|| aux.d - aux.out.d_hat);
+        self.summary.add(t, &error, &aux.out.tau, observer_error);
+    }
+
     fn advance<C: Controller, S: StageSamples + ?Sized>(
         &mut self,
         cfg: &RunConfig,
@@ -753,16 +743,7 @@ impl LoopState {
                 };
                 break;
             }
-            if step % cfg.record_every == 0 {
-                self.records
-                    .push(&aux.row(t, &x, &start.reference, self.observer));
-            }
-            self.summary.add(
-                t,
-                &aux.error,
-                &aux.out.tau,
-                self.observer.then(|| aux.d - aux.out.d_hat),
-            );
+            self.keep(t, &x, &start.reference, &aux, step % cfg.record_every == 0);
             let mid = StageInput {
                 reference: samples.get(k),
                 disturbance: self.disturbance.at(2 * step + 1),
@@ -807,14 +788,8 @@ impl LoopState {
                     last_valid: n.checked_sub(1).map(|j| cfg.grid.step_start(j)),
                 };
             } else {
-                self.records
-                    .push(&aux.row(t_end, &self.x, &self.start.reference, self.observer));
-                self.summary.add(
-                    t_end,
-                    &aux.error,
-                    &aux.out.tau,
-                    self.observer.then(|| aux.d - aux.out.d_hat),
-                );
+                let (x, reference) = (self.x, self.start.reference);
+                self.keep(t_end, &x, &reference, &aux, true);
             }
         }
         let metrics = self.summary.value();
@@ -835,6 +810,7 @@ mod tests {
     use super::*;
     use crate::controller::dobsmc::LawForm;
     use crate::controller::{DobSmc, Pid};
+    use crate::integrator::System;
     use crate::vessel::VesselParams;
     use nalgebra::Matrix3;
 
@@ -955,6 +931,15 @@ mod tests {
             diff > 1e-3,
             "forms should differ for unequal K, differ by {diff:e}"
         );
+    }
+
+    /// The closed loop as a plain [`System`], for the generic integrator the pipelined step is
+    /// checked against.
+    impl<C: Controller> System<N_STATE> for ClosedLoop<'_, C> {
+        type Input = StageInput;
+        fn derivative(&self, t: f64, x: &State, input: &StageInput) -> State {
+            self.evaluate(t, x, input).0
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@ use super::{ExtRun, Mode};
 use crate::actuator::{Actuator, ActuatorOutput};
 use crate::controller::{ControlOutput, Controller, Measurement, CTRL_STATES};
 use crate::environment::{EnvRuntime, EnvStage};
-use crate::kinematics::{pose_error, Rotation};
+use crate::kinematics::Rotation;
 use crate::reference::RefSample;
 use crate::simulation::{rk4_step_rotated, second_stage_rotation, RotatedSystem, State};
 use crate::vessel::Vessel;
@@ -129,8 +129,9 @@ impl ExtRun {
         self.updates += 1;
         self.limited += u64::from(aux.act.limited);
         let env_load = self.env.load(&cfg.plant, &stages[0], &eta, &nu);
-        if self.step % cfg.record_every == 0 {
-            self.rec.push(&Sample {
+        self.rec.keep(
+            &mut self.summary,
+            &Sample {
                 t,
                 eta,
                 nu,
@@ -141,13 +142,8 @@ impl ExtRun {
                 d_hat: aux.out.d_hat,
                 env_load,
                 zeta,
-            });
-        }
-        self.summary.add(
-            t,
-            &pose_error(&eta, &self.start.eta),
-            &aux.act.tau,
-            self.observer.then(|| aux.d + env_load - aux.out.d_hat),
+            },
+            self.step % cfg.record_every == 0,
         );
         *x = rk4_step_rotated(&sys, t, h, x, (&k1, rot2), &inp[1], &inp[2]).0;
         self.env.advance(h);

@@ -42,7 +42,6 @@ use crate::controller::{Controller, ControllerSpec, CtrlState, Measurement, CTRL
 use crate::disturbance::StageDisturbance;
 use crate::environment::{EnvRuntime, Environment};
 use crate::error::{CoreError, CoreResult};
-use crate::kinematics::pose_error;
 use crate::metrics::Summary;
 use crate::reference::{RefSample, StageSamples};
 use crate::rng::{Rng, Stream};
@@ -191,7 +190,6 @@ pub struct ExtRun {
     summary: Summary,
     /// `d` of (43) on the stage grid, as the paper's loop tabulates it.
     disturbance: StageDisturbance,
-    observer: bool,
     status: Status,
     updates: u64,
     limited: u64,
@@ -247,7 +245,6 @@ impl ExtRun {
             rec,
             summary: Summary::new(),
             disturbance,
-            observer,
             status: Status::Ok,
             updates: 0,
             limited: 0,
@@ -400,23 +397,21 @@ impl ExtRun {
                         };
                     } else {
                         let env_load = self.env.load(&cfg.plant, &stages[0], &eta, &nu);
-                        self.rec.push(&Sample {
-                            t: t_end,
-                            eta,
-                            nu,
-                            reference: &last,
-                            act: &aux.act,
-                            tau_command: aux.out.tau,
-                            d: aux.d,
-                            d_hat: aux.out.d_hat,
-                            env_load,
-                            zeta,
-                        });
-                        self.summary.add(
-                            t_end,
-                            &pose_error(&eta, &last.eta),
-                            &aux.act.tau,
-                            self.observer.then(|| aux.d + env_load - aux.out.d_hat),
+                        self.rec.keep(
+                            &mut self.summary,
+                            &Sample {
+                                t: t_end,
+                                eta,
+                                nu,
+                                reference: &last,
+                                act: &aux.act,
+                                tau_command: aux.out.tau,
+                                d: aux.d,
+                                d_hat: aux.out.d_hat,
+                                env_load,
+                                zeta,
+                            },
+                            true,
                         );
                     }
                 }
@@ -444,23 +439,21 @@ impl ExtRun {
                         };
                     } else {
                         let env_load = self.env.load(&cfg.plant, &stages[0], &eta, &nu);
-                        self.rec.push(&Sample {
-                            t: t_end,
-                            eta,
-                            nu,
-                            reference: &last,
-                            act: &s.act,
-                            tau_command: s.tau_command,
-                            d,
-                            d_hat: s.d_hat,
-                            env_load,
-                            zeta,
-                        });
-                        self.summary.add(
-                            t_end,
-                            &pose_error(&eta, &last.eta),
-                            &s.act.tau,
-                            self.observer.then(|| d + env_load - s.d_hat),
+                        self.rec.keep(
+                            &mut self.summary,
+                            &Sample {
+                                t: t_end,
+                                eta,
+                                nu,
+                                reference: &last,
+                                act: &s.act,
+                                tau_command: s.tau_command,
+                                d,
+                                d_hat: s.d_hat,
+                                env_load,
+                                zeta,
+                            },
+                            true,
                         );
                     }
                 }

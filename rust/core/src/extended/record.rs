@@ -5,6 +5,7 @@ use crate::actuator::{Actuator, ActuatorOutput};
 use crate::controller::CtrlState;
 use crate::error::CoreResult;
 use crate::kinematics::pose_error;
+use crate::metrics::Summary;
 use crate::reference::RefSample;
 use crate::simulation::{reserve, Records, Row, RunConfig, State};
 use nalgebra::{SVector, Vector3};
@@ -113,13 +114,24 @@ impl Recorder {
         })
     }
 
-    pub(super) fn push(&mut self, s: &Sample<'_>) {
+    /// Add `s` to the run's indices (MIAC, peak error, effort, observer error) in `summary`
+    /// and, if `record`, to the records.
+    pub(super) fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) {
+        let error = pose_error(&s.eta, &s.reference.eta);
+        if record {
+            self.push(s, error);
+        }
+        let observer_error = self.observer.then(|| s.d + s.env_load - s.d_hat);
+        summary.add(s.t, &error, &s.act.tau, observer_error);
+    }
+
+    fn push(&mut self, s: &Sample<'_>, error: Vector3<f64>) {
         self.records.push(&Row {
             t: s.t,
             eta: s.eta,
             nu: s.nu,
             reference: s.reference,
-            error: pose_error(&s.eta, &s.reference.eta),
+            error,
             tau: s.act.tau,
             d: s.d,
             d_hat: self.observer.then_some(s.d_hat),

@@ -7,7 +7,7 @@ use crate::actuator::ActuatorOutput;
 use crate::controller::{Controller, CtrlState, Measurement};
 use crate::environment::{EnvRuntime, EnvStage};
 use crate::integrator::{rk4_step_from_k1, System};
-use crate::kinematics::{eta_dot, pose_error};
+use crate::kinematics::eta_dot;
 use crate::reference::RefSample;
 use crate::rng::Rng;
 use crate::sampling::{Sampling, Schedule};
@@ -174,8 +174,9 @@ impl ExtRun {
             return;
         }
         let env_load = self.env.load(&cfg.plant, &stages[0], &eta, &nu);
-        if self.step % cfg.record_every == 0 {
-            self.rec.push(&Sample {
+        self.rec.keep(
+            &mut self.summary,
+            &Sample {
                 t,
                 eta,
                 nu,
@@ -186,13 +187,8 @@ impl ExtRun {
                 d_hat: s.d_hat,
                 env_load,
                 zeta,
-            });
-        }
-        self.summary.add(
-            t,
-            &pose_error(&eta, &self.start.eta),
-            &s.act.tau,
-            self.observer.then(|| d + env_load - s.d_hat),
+            },
+            self.step % cfg.record_every == 0,
         );
         s.x = rk4_step_from_k1(&sys, t, h, &s.x, &k1, &inp[1], &inp[2]);
         // The reference samples of the stages are not used by the held plant; the controller
