@@ -331,13 +331,6 @@ pub struct StageInput {
     pub disturbance: Vector3<f64>,
 }
 
-/// Quantities computed at a stage-1 evaluation that the records and indices keep.
-#[derive(Debug, Clone, Copy)]
-struct Aux {
-    out: ControlOutput,
-    d: Vector3<f64>,
-}
-
 /// Plant plus controller: the derivative of the 12-entry state at one RK4 stage.
 struct ClosedLoop<'a, C: Controller> {
     plant: &'a Vessel,
@@ -346,7 +339,7 @@ struct ClosedLoop<'a, C: Controller> {
 
 impl<C: Controller> ClosedLoop<'_, C> {
     #[inline]
-    fn evaluate(&self, t: f64, x: &State, input: &StageInput) -> (State, Aux) {
+    fn evaluate(&self, t: f64, x: &State, input: &StageInput) -> (State, ControlOutput) {
         self.evaluate_rotated(t, x, input, Rotation::new(x[2]))
     }
 
@@ -358,7 +351,7 @@ impl<C: Controller> ClosedLoop<'_, C> {
         x: &State,
         input: &StageInput,
         rot: Rotation,
-    ) -> (State, Aux) {
+    ) -> (State, ControlOutput) {
         let eta = Vector3::new(x[0], x[1], x[2]);
         let nu = Vector3::new(x[3], x[4], x[5]);
         let ctrl = CtrlState::from_fn(|i, _| x[6 + i]);
@@ -372,7 +365,7 @@ impl<C: Controller> ClosedLoop<'_, C> {
         dx.fixed_rows_mut::<3>(3).copy_from(&nu_dot);
         dx.fixed_rows_mut::<CTRL_STATES>(6)
             .copy_from(&out.state_dot);
-        (dx, Aux { out, d })
+        (dx, out)
     }
 }
 
@@ -667,7 +660,8 @@ impl Run {
 impl LoopState {
     /// Add the stage-1 evaluation at `(t, x)` to the run's indices (MIAC, peak error, effort,
     /// observer error) and, if `record`, to its records.
-    fn keep(&mut self, t: f64, x: &State, reference: &RefSample, aux: &Aux, record: bool) {
+    fn keep(&mut self, t: f64, x: &State, input: &StageInput, out: &ControlOutput, record: bool) {
+        let (reference, d) = (&input.reference, input.disturbance);
         let eta = Vector3::new(x[0], x[1], x[2]);
         let error = pose_error(&eta, &reference.eta);
         if record {
@@ -677,13 +671,13 @@ impl LoopState {
                 nu: Vector3::new(x[3], x[4], x[5]),
                 reference,
                 error,
-                tau: aux.out.tau,
-                d: aux.d,
-                d_hat: self.observer.then_some(aux.out.d_hat),
+                tau: out.tau,
+                d,
+                d_hat: self.observer.then_some(out.d_hat),
             });
         }
-        let observer_error = self.observer.then(|| aux.d - aux.out.d_hat);
-        self.summary.add(t, &error, &aux.out.tau, observer_error);
+        let observer_error = self.observer.then(|| d - out.d_hat);
+        self.summary.add(t, &error, &out.tau, observer_error);
     }
 
     fn advance<C: Controller, S: StageSamples + ?Sized>(
@@ -734,7 +728,7 @@ impl LoopState {
             let t = grid.step_start(step);
             let h = grid.step_len(step);
             let rot2 = second_stage_rotation(&x, h);
-            let (k1, aux) = sys.evaluate_rotated(t, &x, &start, rot);
+            let (k1, out) = sys.evaluate_rotated(t, &x, &start, rot);
             if let Some(reason) = divergence(&x, &k1, cfg.divergence_bound) {
                 self.status = Status::Diverged {
                     time: t,
@@ -743,7 +737,7 @@ impl LoopState {
                 };
                 break;
             }
-            self.keep(t, &x, &start.reference, &aux, step % cfg.record_every == 0);
+            self.keep(t, &x, &start, &out, step % cfg.record_every == 0);
             let mid = StageInput {
                 reference: samples.get(k),
                 disturbance: self.disturbance.at(2 * step + 1),
@@ -780,7 +774,7 @@ impl LoopState {
                 controller,
             };
             t_end = cfg.grid.t_final;
-            let (dx, aux) = sys.evaluate(t_end, &self.x, &self.start);
+            let (dx, out) = sys.evaluate(t_end, &self.x, &self.start);
             if let Some(reason) = divergence(&self.x, &dx, cfg.divergence_bound) {
                 self.status = Status::Diverged {
                     time: t_end,
@@ -788,8 +782,8 @@ impl LoopState {
                     last_valid: n.checked_sub(1).map(|j| cfg.grid.step_start(j)),
                 };
             } else {
-                let (x, reference) = (self.x, self.start.reference);
-                self.keep(t_end, &x, &reference, &aux, true);
+                let (x, start) = (self.x, self.start);
+                self.keep(t_end, &x, &start, &out, true);
             }
         }
         let metrics = self.summary.value();

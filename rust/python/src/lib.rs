@@ -20,10 +20,15 @@ use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
 use usvcore_core::CoreError;
 
-fn rows3(py: Python<'_>, v: Vec<f64>) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    let n = v.len() / 3;
-    let a = Array2::from_shape_vec((n, 3), v).map_err(|e| internal_err(&e.to_string()))?;
+/// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
+fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let n = v.len() / cols;
+    let a = Array2::from_shape_vec((n, cols), v).map_err(|e| internal_err(&e.to_string()))?;
     Ok(a.into_pyarray(py))
+}
+
+fn rows3(py: Python<'_>, v: Vec<f64>) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    rows(py, v, 3)
 }
 
 /// The owner of a record buffer behind numpy arrays: when the last array is collected the
@@ -42,16 +47,13 @@ impl Drop for RecordBuffer {
 /// A run's record column as a numpy array over its buffer, `(n, cols)` (`cols = 0`: 1-D),
 /// without a copy; the buffer is recycled once the array is gone.
 fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyAny>> {
-    let rows = v.len().checked_div(cols); // None: 1-D
+    let n_rows = v.len().checked_div(cols); // None: 1-D
     let shape_err = |e: numpy::ndarray::ShapeError| internal_err(&e.to_string());
     if v.capacity() * 8 < usvcore_core::pool::MIN_POOLED_BYTES {
         // Not worth pooling: numpy takes the Vec over.
-        return Ok(match rows {
+        return Ok(match n_rows {
             None => v.into_pyarray(py).into_any(),
-            Some(n) => Array2::from_shape_vec((n, cols), v)
-                .map_err(shape_err)?
-                .into_pyarray(py)
-                .into_any(),
+            Some(_) => rows(py, v, cols)?.into_any(),
         });
     }
     let owner = Bound::new(py, RecordBuffer { data: v })?;
@@ -60,7 +62,7 @@ fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, 
     // SAFETY: `owner` becomes the array's base object, so the array cannot outlive it, and the
     // buffer is never touched again (the pyclass is frozen and has no methods) until `owner` is
     // dropped, when no array can refer to it any more.
-    Ok(match rows {
+    Ok(match n_rows {
         None => unsafe { PyArray1::borrow_from_array(&ArrayView1::from(data), base) }.into_any(),
         Some(n) => {
             let view = ArrayView2::from_shape((n, cols), data).map_err(shape_err)?;
