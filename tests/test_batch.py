@@ -198,6 +198,8 @@ def test_core_batch_entry_point_refuses_misuse() -> None:
     other = _prepare("SET1", "pid", t_final=0.01, dt=5e-4).new_run()
     with pytest.raises(ConfigurationError, match=r"^runs\[1\]: its time grid differs"):
         _core.advance_many([run, other], [(0, 21, "SET1")], [0, 0], threads=1)
+    with pytest.raises(ConfigurationError, match=r"^references\[1\]: no run uses this path chunk$"):
+        _core.advance_many([run], [ref, (0, 21, "SET1")], [0], threads=1)
     assert _core.advance_many([run], [(0, 21, "SET1")], [0], threads=1) == [None]
     out = run.finish()
     assert out["steps"] == 10 and math.isfinite(out["miac"][0])

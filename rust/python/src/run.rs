@@ -340,6 +340,12 @@ pub enum RefArg<'py> {
     Path(u64, u64, String),
 }
 
+/// A batch's reference chunk once checked: the three columns, or a path and its length.
+enum Prepared<'a> {
+    Columns([std::borrow::Cow<'a, [f64]>; 3]),
+    Path(PaperPath, usize),
+}
+
 /// A batch's reference chunk, read in place or evaluated by the core.
 enum BatchSamples<'a> {
     Columns(RefColumns<'a>),
@@ -392,10 +398,10 @@ pub fn advance_many(
         )));
     }
     // The arrays, flattened (or borrowed) once; paths need the grid of their first run.
-    let mut flats = Vec::with_capacity(references.len());
-    let mut firsts = Vec::with_capacity(references.len());
+    // Each reference checked once: arrays flattened (or borrowed), paths named.
+    let mut prepared = Vec::with_capacity(references.len());
     for r in &references {
-        match r {
+        prepared.push(match r {
             RefArg::Arrays(first, a, b, c) => {
                 let rows = a.as_array().nrows();
                 let cols = [
@@ -404,21 +410,20 @@ pub fn advance_many(
                     convert::flat(c, "eta_d_ddot", rows)?,
                 ];
                 convert::check_finite([&cols[0], &cols[1], &cols[2]], *first)?;
-                flats.push(Some(cols));
-                firsts.push(*first);
+                (*first, Prepared::Columns(cols))
             }
             RefArg::Path(first, stop, name) => {
-                paper_path_named(name)?;
+                let path = paper_path_named(name)?;
                 if stop <= first {
                     return Err(config_err(format!(
                         "references: a path chunk needs first < stop, got {first} and {stop}"
                     )));
                 }
-                flats.push(None);
-                firsts.push(*first);
+                (*first, Prepared::Path(path, (stop - first) as usize))
             }
-        }
+        });
     }
+    // The time grid of each reference's runs (a path is evaluated on it; they must share it).
     let mut grids: Vec<Option<TimeGrid>> = vec![None; references.len()];
     for (i, (r, &w)) in runs.iter().zip(&which).enumerate() {
         let Some(slot) = grids.get_mut(w) else {
@@ -444,23 +449,24 @@ pub fn advance_many(
             Some(_) => {}
         }
     }
+    let firsts: Vec<u64> = prepared.iter().map(|(first, _)| *first).collect();
     // Read in place while the interpreter is released (see `PyRun::advance`).
-    let samples = references
+    let samples = prepared
         .iter()
-        .zip(&flats)
         .zip(&grids)
-        .map(|((r, flat), grid)| match (r, flat) {
-            (RefArg::Path(first, stop, name), _) => Ok(BatchSamples::Path(PathSamples {
-                path: paper_path_named(name)?,
-                // A reference no run uses is never read; any grid will do.
-                grid: grid.unwrap_or(TimeGrid::new(1.0, 1.0).map_err(BindError)?),
-                first: *first,
-                len: (stop - first) as usize,
-            })),
-            (_, Some([a, b, c])) => RefColumns::new(a, b, c)
+        .enumerate()
+        .map(|(j, ((first, p), grid))| match p {
+            Prepared::Columns([a, b, c]) => RefColumns::new(a, b, c)
                 .map(BatchSamples::Columns)
                 .map_err(|e| BindError(e).into()),
-            (RefArg::Arrays(..), None) => unreachable!("arrays were flattened above"),
+            Prepared::Path(path, len) => Ok(BatchSamples::Path(PathSamples {
+                path: *path,
+                grid: grid.ok_or_else(|| {
+                    config_err(format!("references[{j}]: no run uses this path chunk"))
+                })?,
+                first: *first,
+                len: *len,
+            })),
         })
         .collect::<PyResult<Vec<_>>>()?;
     // Check everything before taking any run out of its object.
