@@ -129,11 +129,16 @@ def test_defaults_names_and_identified() -> None:
     np.testing.assert_array_equal(c.gamma, [0.01] * 3)
     np.testing.assert_array_equal(c.a, usvcore.controllers.ADSC_A_PAPER)
     np.testing.assert_array_equal(c.b, usvcore.controllers.ADSC_B_PAPER)
-    cs = usvcore.Adsc.identified("cybership2", k_v=50.0)
     ident = usvcore.identify("cybership2")
+    cs = ident.adsc(k_v=50.0)
     np.testing.assert_array_equal(cs.a, ident.a)
     np.testing.assert_array_equal(cs.b, ident.b)
     assert cs.k_v == 50.0
+    with pytest.raises(
+        TypeError,
+        match=r"^adsc: unknown gain 'a'; expected one of \['d_w', 'gamma', 'k_c1', 'k_c2', 'k_v', 'tau'\]$",
+    ):
+        ident.adsc(a=[1.0, 1.0, 1.0])
 
 
 @pytest.mark.parametrize(

@@ -117,11 +117,17 @@ def test_diverged_runs_are_reported_not_raised() -> None:
     assert repr(batch) == "BatchResult(2 runs: ok 1, diverged 1)"
 
 
-def test_bad_scenarios_raise_naming_their_index_before_running() -> None:
+def test_a_scenario_that_cannot_run_fails_alone_naming_its_index() -> None:
     good = usvcore.Scenario("SET1", "pid", t_final=0.1)
     year = good.replace(t_final=365 * 86400.0)
-    with pytest.raises(MemoryLimitError, match=r"^scenarios\[1\]: record_every: the run would"):
-        usvcore.simulate_batch([good, year])
+    batch = usvcore.simulate_batch([good, year, good], metrics_only=False)
+    assert batch.status.tolist() == ["ok", "failed", "ok"]
+    assert batch.messages[1].startswith("scenarios[1]: record_every: the run would")
+    assert batch.results is not None and batch.results[1] is None
+    np.testing.assert_array_equal(batch.results[2].eta, good.run().eta)
+    assert np.isnan(batch.miac[1]).all() and batch.steps[1] == 0
+    with pytest.raises(MemoryLimitError, match=r"^record_every: the run would"):
+        year.run()
     with pytest.raises(TypeError, match=r"^scenarios\[0\]: expected a usvcore.Scenario, got dict"):
         usvcore.simulate_batch([{"trajectory": "SET1"}])  # type: ignore[list-item]
     with pytest.raises(ConfigurationError, match=r"^threads: must be >= 1, got 0$"):

@@ -14,7 +14,7 @@ import numpy as np
 import usvcore
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
-from usvcore import Scenario, UsvcoreError, _core
+from usvcore import Scenario, UsvcoreError, _core, _toml
 
 ARRAYS = ("t", "eta", "nu", "eta_d", "eta_d_dot", "error", "tau", "disturbance")
 SETTINGS = settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -245,7 +245,7 @@ def test_scenario_loader_with_arbitrary_documents(changes) -> None:
             else:
                 table[path[-1]] = new
     try:
-        text = usvcore.scenario._toml.dumps(doc)
+        text = _toml.dumps(doc)
     except UsvcoreError:
         return
     scenario = _call(Scenario.from_toml, text)

@@ -16,8 +16,8 @@ from usvcore.robustness import (
     available_controllers,
     draw_case,
     run_study,
-    write_report,
 )
+from usvcore.robustness_report import write_report
 
 SMALL = {"n": 4, "t_final": 4.0, "controllers": ("pid", "dobsmc")}
 

@@ -182,7 +182,7 @@ def test_scenarios_and_result_files_carry_the_optional_stages(tmp_path) -> None:
     np.testing.assert_array_equal(loaded.waterjet, res.waterjet)
     np.testing.assert_array_equal(loaded.tau_command, res.tau_command)
     assert loaded.limited_updates == res.limited_updates and loaded.actuator == res.actuator
-    np.testing.assert_array_equal(loaded.scenario.run().tau, res.tau)
+    np.testing.assert_array_equal(usvcore.Scenario.of(loaded.spec).run().tau, res.tau)
     with pytest.raises(ConfigurationError, match=r"actuator\.maximum: unknown key"):
         usvcore.Scenario.from_toml(jet.to_toml().replace("thrust_rate", "maximum"))
     with pytest.raises(ConfigurationError, match=r"sampling\.period: missing key"):

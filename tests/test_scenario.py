@@ -109,11 +109,11 @@ def test_result_npz_round_trip(name, tmp_path) -> None:
     res.save(path)
     back = usvcore.load_result(path)
     _assert_identical(res, back)
-    assert back.scenario == res.scenario
-    _assert_identical(back.scenario.run(), res)
+    assert back.spec == res.spec
+    _assert_identical(Scenario.of(back.spec).run(), res)
     with np.load(path, allow_pickle=False) as raw:  # plain numpy can read it, no pickle
         assert int(raw["usvcore_result"]) == 1
-        assert Scenario.from_toml(str(raw["scenario"])) == res.scenario
+        assert Scenario.from_toml(str(raw["scenario"])) == res.spec
 
 
 def test_diverged_result_round_trip(tmp_path) -> None:
@@ -256,10 +256,13 @@ def test_load_names_the_file(tmp_path) -> None:
 
 def test_bad_result_file(tmp_path) -> None:
     np.savez(tmp_path / "r.npz", t=np.zeros(3))
-    with pytest.raises(ConfigurationError, match="missing key 'usvcore_result'"):
+    with pytest.raises(ConfigurationError) as info:
         usvcore.load_result(tmp_path / "r.npz")
-    (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(ConfigurationError, match="not a readable NPZ file"):
+    assert str(info.value) == (
+        f"{tmp_path / 'r.npz'}: not a usvcore result file (an NPZ archive without 'usvcore_result')"
+    )
+    (tmp_path / "junk.npz").write_bytes(b"PK\x03\x04 not a zip")
+    with pytest.raises(ConfigurationError, match=r"not a usvcore result file \(a damaged NPZ"):
         usvcore.load_result(tmp_path / "junk.npz")
 
 

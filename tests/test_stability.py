@@ -162,3 +162,28 @@ def test_certify_with_a_designed_gain_and_an_explicit_gamma():
     assert cert.sigma == pytest.approx(d.decay_rate, rel=1e-9)
     with pytest.raises(ConfigurationError, match="tol: must be a finite number >= 0"):
         certify(res, tol=-1.0)
+
+
+@pytest.mark.parametrize("vessel", ["paper", "cybership2"])
+def test_certify_uses_the_cores_coriolis_which_is_linear_in_nu(vessel) -> None:
+    # certify builds C(nu) s from the three C(e_k) of Vessel.coriolis (the core's C of (5)):
+    # exact only because C is linear in nu, checked here against the core at random velocities.
+    from usvcore.stability import _coriolis_times
+
+    v = usvcore.get_vessel(vessel)
+    rng = np.random.default_rng(5)
+    nu = rng.normal(size=(20, 3)) * [3.0, 1.0, 0.5]
+    x = rng.normal(size=(20, 3))
+    want = np.array([v.coriolis(n) @ xi for n, xi in zip(nu, x, strict=True)])
+    np.testing.assert_allclose(_coriolis_times(v, nu, x), want, rtol=1e-13, atol=1e-12)
+
+
+def test_certify_of_something_that_is_not_a_result() -> None:
+    with pytest.raises(TypeError) as info:
+        certify({"t": [0.0]})
+    assert str(info.value) == (
+        "result: expected a usvcore.SimulationResult (a run of usvcore.simulate), got dict"
+    )
+    res = usvcore.simulate("SET1", "dobsmc", t_final=0.05)
+    with pytest.raises(TypeError, match=r"^tol: expected a number, got str$"):
+        certify(res, tol="1e-9")  # type: ignore[arg-type]

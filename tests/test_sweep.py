@@ -8,7 +8,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 import usvcore
-from usvcore.errors import ConfigurationError, MemoryLimitError
+from usvcore.errors import ConfigurationError
 
 FIELDS = (
     "status",
@@ -85,6 +85,8 @@ def test_bad_arguments_and_failing_chunks() -> None:
         usvcore.sweep([sc[0], "SET1"])  # type: ignore[list-item]
     year = sc[0].replace(t_final=365 * 86400.0)
     # The message names the scenario's place in the sweep, not in its chunk.
-    with ThreadPoolExecutor(2) as ex, pytest.raises(MemoryLimitError, match=r"^scenarios\[3\]"):
-        usvcore.sweep([sc[0], sc[1], sc[0], year], executor=ex, chunk_size=2)
+    with ThreadPoolExecutor(2) as ex:
+        got = usvcore.sweep([sc[0], sc[1], sc[0], year], executor=ex, chunk_size=2)
+    assert got.status.tolist() == ["ok", "ok", "ok", "failed"]
+    assert got.messages[3].startswith("scenarios[3]: record_every: the run would")
     assert len(usvcore.sweep([])) == 0

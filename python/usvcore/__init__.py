@@ -14,6 +14,7 @@ controller of the paper's [11] (:class:`Adsc`). ``usvcore reproduce`` writes the
 
 from __future__ import annotations
 
+from ._version import __version__ as __version__
 from .actuators import ForceLimits, WaterJet
 from .batch import BatchResult, simulate_batch
 from .controllers import Adsc, DobSmc, OpenLoop, Pid, get_controller
@@ -30,8 +31,6 @@ from .sweep import sweep
 from .trajectory import Arc, ArrayTrajectory, Line, SegmentTrajectory, Trajectory, get_trajectory
 from .uncertainty import perturb, random_plant
 from .vessel import Vessel, get_vessel, waterjet_tau
-
-__version__ = "0.1.0"
 
 # Modules that pull in cvxpy load on first use, so `import usvcore` stays fast.
 _LAZY = {

@@ -18,66 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from .actuators import Actuator, ForceLimits, WaterJet
+from .actuators import ForceLimits, WaterJet
 from .environment import Current, Environment, Hull, Waves, Wind, WindCoefficients
 from .errors import ConfigurationError
 from .sampling import SampledControl
-
-#: Seeds at or above this do not fit a TOML integer; they are written as decimal strings.
-_I64 = 2**63
-
-
-def _value(v: Any) -> Any:
-    if isinstance(v, np.ndarray):
-        return np.asarray(v, dtype=np.float64).tolist()
-    if isinstance(v, tuple):
-        return [float(x) for x in v]
-    if isinstance(v, (np.floating, np.integer)):
-        return v.item()
-    return v
-
-
-def _fields_doc(obj: Any, skip: tuple[str, ...] = ()) -> dict[str, Any]:
-    doc: dict[str, Any] = {}
-    for f in dataclasses.fields(obj):
-        if f.name in skip:
-            continue
-        v = getattr(obj, f.name)
-        if v is None:
-            continue
-        doc[f.name] = _value(v)
-    return doc
-
-
-def stages_doc(
-    actuator: Actuator | None,
-    sampling: SampledControl | None,
-    environment: Environment | None,
-    seed: int,
-) -> dict[str, Any]:
-    """The optional stages as scenario-file data (empty when all are off)."""
-    doc: dict[str, Any] = {}
-    if seed:
-        doc["seed"] = seed if seed < _I64 else str(seed)
-    if actuator is not None:
-        doc["actuator"] = {"kind": actuator.kind, **_fields_doc(actuator)}
-    if sampling is not None:
-        doc["sampling"] = _fields_doc(sampling)
-    if environment is not None and not environment.is_empty:
-        env: dict[str, Any] = {}
-        if environment.current is not None:
-            env["current"] = _fields_doc(environment.current)
-        if environment.wind is not None:
-            w = _fields_doc(environment.wind, skip=("coefficients",))
-            c = environment.wind.coefficients
-            w["coefficients"] = {"kind": c.kind, **_fields_doc(c, skip=("kind",))}
-            env["wind"] = w
-        if environment.waves is not None:
-            waves = _fields_doc(environment.waves, skip=("hull",))
-            waves["hull"] = _fields_doc(environment.waves.hull)
-            env["waves"] = waves
-        doc["environment"] = env
-    return doc
 
 
 def _kwargs(t: Any, cls: type, skip: tuple[str, ...] = ()) -> dict[str, Any]:
@@ -184,4 +128,4 @@ def stages_from(top: Any, build: Any) -> dict[str, Any]:
     return out
 
 
-__all__ = ["stages_doc", "stages_from"]
+__all__ = ["stages_from"]

@@ -27,8 +27,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
+from .errors import ConfigurationError, UsvcoreError
 from .scenario import Scenario
-from .simulation import SimulationResult, _chunks, _prepare, _Prepared, _result, _sample
+from .simulation import SimulationResult, _chunks, _Prepared, _result, _sample, prepare
 
 #: Reference bytes sampled per call into the core (three ``(m, 3)`` float arrays per chunk): runs
 #: of different trajectories are stepped together up to this much.
@@ -61,8 +62,9 @@ class BatchResult:
     scenarios : tuple of Scenario
     status : (n,) str
         ``"ok"``, ``"diverged"`` (stopped at the divergence bound or a non-finite state; the
-        indices cover the valid part) or ``"failed"`` (the core reported an error for this run;
-        indices NaN). ``messages[i]`` says why a run is not ok.
+        indices cover the valid part) or ``"failed"`` (the run could not be made or fed: a bad
+        scenario, a reference that cannot be sampled; indices NaN). ``messages[i]`` says why a
+        run is not ok; a failed run's message starts ``scenarios[i]:``.
     messages : tuple of str
         ``""`` for an ok run.
     steps : (n,) int
@@ -168,27 +170,23 @@ def _threads(threads: int | None) -> int:
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)):
         raise TypeError(f"threads: expected an integer or None, got {threads!r}")
     if threads < 1:
-        from .errors import ConfigurationError
-
         raise ConfigurationError(f"threads: must be >= 1, got {threads}")
     return int(threads)
 
 
-def _prepare_at(s: Any, i: int) -> _Prepared:
-    """Scenario ``i`` resolved; its errors name it."""
+def _check_scenario(s: Any, i: int) -> Scenario:
     if not isinstance(s, Scenario):
         raise TypeError(f"scenarios[{i}]: expected a usvcore.Scenario, got {type(s).__name__}")
-    try:
-        return _prepare(**s.simulate_kwargs())
-    except (ValueError, TypeError) as exc:
-        raise type(exc)(f"scenarios[{i}]: {exc}") from None
+    return s
 
 
-def _new_run(prep: _Prepared, i: int, metrics_only: bool) -> _core.Run:
+def _prepare_at(s: Scenario, i: int, metrics_only: bool) -> tuple[_Prepared, _core.Run] | str:
+    """Scenario ``i`` made into a core run, or the message of its failure (naming it)."""
     try:
-        return prep.new_run(records=not metrics_only)
-    except (ValueError, TypeError) as exc:
-        raise type(exc)(f"scenarios[{i}]: {exc}") from None
+        prep = prepare(s)
+        return prep, prep.new_run(records=not metrics_only)
+    except UsvcoreError as exc:
+        return f"scenarios[{i}]: {exc}"
 
 
 class _Group:
@@ -244,13 +242,19 @@ def simulate_batch(
     Returns
     -------
     BatchResult
-        Diverged and failed runs are reported in ``status`` and ``messages``, not raised.
+        Diverged and failed runs are reported in ``status`` and ``messages``, not raised: a
+        run that :func:`usvcore.simulate` would refuse (a trajectory that ends before
+        ``t_final``, records over the memory budget) or whose reference cannot be sampled
+        part-way (a NaN from a user trajectory) gets status ``"failed"`` and a message that
+        starts ``scenarios[i]:``; every other run keeps its result.
 
     Raises
     ------
-    ConfigurationError, TypeError
-        A scenario that :func:`usvcore.simulate` would refuse (the message names its index),
-        before anything runs.
+    ConfigurationError
+        Bad ``threads``.
+    TypeError
+        An item that is not a :class:`usvcore.Scenario` (naming its index), or bad
+        ``threads``.
     KeyboardInterrupt
         Ctrl-C: the runs being stepped finish their chunk, the rest stop, nothing is returned.
     """
@@ -271,22 +275,33 @@ def _batch(
     n = len(scenarios)
     if not n:
         return _empty()
-    # Check every scenario before anything runs, keeping only the step counts: the runs are
-    # built and stepped WAVE at a time, so a large batch holds a bounded number of them.
-    steps = [_prepare_at(s, first_index + i).n_steps() for i, s in enumerate(scenarios)]
+    for i, s in enumerate(scenarios):
+        _check_scenario(s, first_index + i)
+    # Every run is checked before anything runs (a scenario that cannot run fails alone, with
+    # its message): the runs are built and stepped WAVE at a time, so a large batch holds a
+    # bounded number of them.
+    total = 0
+    for s in scenarios:
+        try:
+            total += prepare(s).n_steps()
+        except UsvcoreError:
+            pass
     out = _Outcome(n, metrics_only)
-    bar = _progress_bar(progress, sum(steps), n)
+    bar = _progress_bar(progress, total, n)
     try:
         for w0 in range(0, n, WAVE):
             wave = range(w0, min(n, w0 + WAVE))
-            preps = [_prepare_at(scenarios[i], first_index + i) for i in wave]
-            runs = [
-                _new_run(p, first_index + i, metrics_only) for p, i in zip(preps, wave, strict=True)
-            ]
-            failures = _step(preps, runs, n_threads, bar)
-            for k, i in enumerate(wave):
+            made = [_prepare_at(scenarios[i], first_index + i, metrics_only) for i in wave]
+            live = [(i, m) for i, m in zip(wave, made, strict=True) if not isinstance(m, str)]
+            for i, m in zip(wave, made, strict=True):
+                if isinstance(m, str):
+                    out.fail(i, m)
+            preps = [m[0] for _, m in live]
+            runs = [m[1] for _, m in live]
+            failures = _step(preps, runs, [first_index + i for i, _ in live], n_threads, bar)
+            for k, (i, _) in enumerate(live):
                 out.set(i, preps[k], runs[k], failures[k], metrics_only)
-            del preps, runs
+            del preps, runs, made, live
     finally:
         if bar is not None:
             bar.close()
@@ -294,9 +309,11 @@ def _batch(
 
 
 def _step(
-    preps: list[_Prepared], runs: list[_core.Run], n_threads: int, bar: Any
+    preps: list[_Prepared], runs: list[_core.Run], names: list[int], n_threads: int, bar: Any
 ) -> list[str | None]:
-    """Step every run to its end; the failure message of each run, or None."""
+    """Step every run to its end; the failure message of each run (naming it as
+    ``scenarios[names[i]]``), or None. A reference that cannot be sampled fails the runs that
+    share it, and only them."""
     failures: list[str | None] = [None] * len(runs)
     groups: dict[tuple[Any, float, float], _Group] = {}
     for i, p in enumerate(preps):
@@ -322,15 +339,24 @@ def _step(
             assert group.pending is not None
             start, stop = group.pending
             path = group.prep.trajectory._core_path
+            live = [i for i in group.members if failures[i] is None]
             if path is not None:  # SET1/SET2: the core evaluates it, no arrays
                 refs.append((start, stop, path))
             else:
-                refs.append((start, *_sample(group.prep, start, stop)))
+                try:
+                    refs.append((start, *_sample(group.prep, start, stop)))
+                except UsvcoreError as exc:
+                    for i in live:
+                        failures[i] = f"scenarios[{names[i]}]: {exc}"
+                    group.pending = None
+                    continue
                 size += (stop - start) * 72
-            live = [i for i in group.members if failures[i] is None]
             members += live
             which += [len(refs) - 1] * len(live)
             group.pending = next(group.chunks, None)
+        if not members:
+            queue.extend(g for g in taken if g.pending is not None)
+            continue
         base = 0 if bar is None else bar.n
         before = [runs[i].steps_taken for i in members]
         outcome = _core.advance_many(
@@ -342,7 +368,7 @@ def _step(
         )
         for i, failure in zip(members, outcome, strict=True):
             if failure is not None:
-                failures[i] = failure
+                failures[i] = f"scenarios[{names[i]}]: {failure}"
         # A group's next chunk goes into a later call, after the other groups' chunks.
         queue.extend(g for g in taken if g.pending is not None)
         if bar is not None:
@@ -367,12 +393,15 @@ class _Outcome:
         self.messages = [""] * n
         self.results: list[SimulationResult | None] | None = None if metrics_only else [None] * n
 
+    def fail(self, i: int, message: str) -> None:
+        self.status[i] = "failed"
+        self.messages[i] = message
+
     def set(
         self, i: int, prep: _Prepared, run: _core.Run, failure: str | None, metrics_only: bool
     ) -> None:
         if failure is not None:
-            self.status[i] = "failed"
-            self.messages[i] = failure
+            self.fail(i, failure)
             return
         raw = run.finish(records=not metrics_only)
         self.status[i] = raw["status"]

@@ -181,7 +181,8 @@ def _add_robustness(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
-    from .robustness import StudySettings, run_study, write_report
+    from .robustness import StudySettings, run_study
+    from .robustness_report import write_report
 
     settings = StudySettings(
         n=args.n,

@@ -167,7 +167,8 @@ class Adsc:
         The identified model ``nu_i-dot = -a_i nu_i + b_i tau_i + w_i`` per axis (surge, sway,
         yaw): decay rates ``a_i`` (1/s, also ``a-hat(0)``) and input gains ``b_i`` (nonzero).
         Default: :data:`ADSC_A_PAPER`, :data:`ADSC_B_PAPER`, identified on the paper's vessel
-        at u0 = 3 m/s. For another vessel or speed use :meth:`Adsc.identified`.
+        at u0 = 3 m/s. For another vessel or speed,
+        ``usvcore.identify(vessel, u0).adsc()`` (:meth:`usvcore.Identification.adsc`).
     k_v, k_c1, k_c2, d_w : float
         Gains. Paper: 100, 1, 1, 0.1.
     tau : float
@@ -208,17 +209,6 @@ class Adsc:
         if np.any(gamma < 0):
             raise ConfigurationError(f"controller.gamma: must be >= 0, got {gamma.tolist()}")
         object.__setattr__(self, "gamma", gamma)
-
-    @classmethod
-    def identified(cls, vessel: Any = "paper", u0: float = 3.0, **gains: Any) -> Adsc:
-        """C1 on the model :func:`usvcore.identify` finds for ``vessel`` at speed ``u0``.
-
-        ``gains`` are the other parameters (``k_v``, ``tau``, ...), paper values by default.
-        """
-        from .identification import identify
-
-        ident = identify(vessel, u0)
-        return cls(a=ident.a, b=ident.b, **gains)
 
     def to_core(self) -> dict[str, Any]:
         return {

@@ -29,13 +29,14 @@ coefficients of (9)-(11), the same way it does from the exact Jacobian, so the t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm, logm
 
 from ._validate import frozen, real
-from .controllers import OpenLoop
+from .controllers import Adsc, OpenLoop
 from .errors import ConfigurationError, UsvcoreError
 from .linear import LinearModel, first_order, linearize
 from .simulation import SimulationResult, simulate
@@ -43,6 +44,9 @@ from .trajectory import Line, SegmentTrajectory
 from .vessel import Vessel, get_vessel
 
 FloatArray = NDArray[np.float64]
+
+#: The gains of C1 besides its model (``a``, ``b``).
+_ADSC_GAINS = frozenset({"k_v", "k_c1", "k_c2", "d_w", "tau", "gamma"})
 
 #: Thrust step of the surge experiment, as a fraction of T0.
 SURGE_STEP = 0.05
@@ -105,6 +109,33 @@ class Identification:
     coefficients: dict[str, float]
     linear: LinearModel
     responses: tuple[StepResponse, ...]
+
+    def adsc(self, **gains: Any) -> Adsc:
+        """C1 (:class:`usvcore.Adsc`) on this identified per-axis model ``a``, ``b``.
+
+        Parameters
+        ----------
+        **gains
+            The other parameters of :class:`usvcore.Adsc` (``k_v``, ``k_c1``, ``k_c2``,
+            ``d_w``, ``tau``, ``gamma``); the paper's values by default.
+
+        Returns
+        -------
+        Adsc
+
+        Raises
+        ------
+        ConfigurationError
+            A gain :class:`usvcore.Adsc` refuses.
+        TypeError
+            An unknown gain, or one of the wrong type.
+        """
+        unknown = sorted(set(gains) - _ADSC_GAINS)
+        if unknown:
+            raise TypeError(
+                f"adsc: unknown gain {unknown[0]!r}; expected one of {sorted(_ADSC_GAINS)}"
+            )
+        return Adsc(a=self.a, b=self.b, **gains)
 
     def table(self) -> list[tuple[str, str, float, float, float | None]]:
         """Rows ``(quantity, unit, identified, exact linearisation, paper's closed form)``.

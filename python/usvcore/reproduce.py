@@ -26,7 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, plots
+from . import plots
+from ._version import __version__
 from .controllers import H_PAPER, Adsc, DobSmc, Pid
 from .disturbance import Disturbance
 from .identification import Identification, identify
@@ -74,6 +75,8 @@ ROBUST_WIDTH = 0.1
 #: Recorded samples: every 10th step (MIAC always uses every step).
 RECORD_EVERY = 10
 _CHANNEL_TEX = {"x": "x_e", "y": "y_e", "psi": "ψ_e"}
+#: End of SET1's arcs, T3 = 10 + 4 pi s (its last straight leg follows).
+_T3 = 10.0 + 4.0 * math.pi
 
 
 def fmt(x: float | None) -> str:
@@ -185,15 +188,11 @@ def _percent(a: float, b: float) -> float:
     return 100.0 * a / b if b != 0 else math.nan
 
 
-def build_results(
-    runs: dict[tuple[Any, ...], SimulationResult], ident: Identification, c1: Adsc, dt: float
-) -> dict[str, Any]:
-    """Every number of the report, from the runs."""
-    miac = {s: {c: _miac(runs[("main", s, c)]) for c in CONTROLLERS} for s in SETS}
-    paper = {
-        s: {c: dict(zip(CHANNELS, PAPER_MIAC[s][c], strict=True)) for c in CONTROLLERS}
-        for s in SETS
-    }
+def _percentages(
+    miac: dict[str, Any], paper: dict[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """C3 as a percentage of C1 and C2 (paper's text, paper's table, usvcore), and whether C3
+    has the lowest MIAC, per SET and channel."""
     percentages: dict[str, Any] = {}
     lowest: dict[str, Any] = {}
     for s in SETS:
@@ -215,51 +214,46 @@ def build_results(
             }
             others = min(miac[s]["C1"][ch], miac[s]["C2"][ch])
             lowest[s][ch] = bool(miac[s]["C3"][ch] < others)
+    return percentages, lowest
 
-    # Sensitivity of C3.
+
+def _sensitivity(
+    runs: dict[tuple[Any, ...], SimulationResult], miac: dict[str, Any]
+) -> dict[str, list[dict[str, Any]]]:
+    """C3's MIAC against Delta, dt and the observer's initial state (the base run where a row
+    is the paper's setting)."""
+
     def c3(key: tuple[Any, ...], s: str) -> dict[str, float]:
         return _miac(runs[key]) if key in runs else miac[s]["C3"]
 
-    sens_delta: list[dict[str, Any]] = [
-        {"value": d, **{s: c3(("delta", s, d), s) for s in SETS}} for d in DELTAS
-    ]
-    sens_dt: list[dict[str, Any]] = [
-        {"value": h, **{s: c3(("dt", s, h), s) for s in SETS}} for h in DTS
-    ]
-    variants = _observer_variants()
-    sens_obs: list[dict[str, Any]] = [
-        {
-            "value": key,
-            "meaning": meaning,
-            "d_hat0": [float(v) for v in d_hat0],
-            **{s: c3(("d_hat0", s, key), s) for s in SETS},
-        }
-        for key, meaning, d_hat0 in variants
-    ]
-    vessel = Vessel.paper()
+    return {
+        "delta": [{"value": d, **{s: c3(("delta", s, d), s) for s in SETS}} for d in DELTAS],
+        "dt": [{"value": h, **{s: c3(("dt", s, h), s) for s in SETS}} for h in DTS],
+        "d_hat0": [
+            {
+                "value": key,
+                "meaning": meaning,
+                "d_hat0": [float(v) for v in d_hat0],
+                **{s: c3(("d_hat0", s, key), s) for s in SETS},
+            }
+            for key, meaning, d_hat0 in _observer_variants()
+        ],
+    }
+
+
+def _c1_heading(r1: SimulationResult, c1: Adsc, vessel: Vessel) -> dict[str, float]:
+    """C1's heading offset on SET1's last straight leg (t > T3 + 5 s, near steady state): the
+    per-axis model's unmodelled term w = nu-dot + a nu - b tau at the leg's mean state, and the
+    offset that k_v alone leaves against it, z1_psi = w_3 / (k_v + k_c2 / k_c1) / k_c1."""
     mass = vessel.mass_matrix()
     m_inv = np.linalg.inv(mass)
-    eps, delta = 100.0, 0.1
-    # Inside the boundary layer M s-dot = -(eps / Delta) s + ...: the fastest rate RK4 must resolve.
-    lam_bl = float(np.max(np.abs(np.linalg.eigvals(m_inv * eps / delta))))
-    l_obs = np.linalg.eigvals(np.linalg.inv(np.eye(3) * H_PAPER) @ m_inv)
-    slowest_obs = float(np.min(np.abs(l_obs)))
-    sources = {
-        s: {c: {d: _miac(runs[("source", s, c, d)]) for d in ("none", "bias")} for c in CONTROLLERS}
-        for s in SETS
-    }
-    # C1's heading offset on SET1's last straight leg (t > T3 + 5 s, near steady state): the
-    # per-axis model's unmodelled term w = nu-dot + a nu - b tau at the leg's mean state, and the
-    # offset that k_v alone leaves against it, z1_psi = w_3 / (k_v + k_c2 / k_c1) / k_c1.
-    r1 = runs[("main", "SET1", "C1")]
-    t3 = 10.0 + 4.0 * math.pi
-    leg = r1.t > t3 + 5.0
+    leg = r1.t > _T3 + 5.0
     nu_l = r1.nu[leg].mean(axis=0)
     tau_l = r1.tau[leg].mean(axis=0)
     d_l = r1.disturbance[leg].mean(axis=0)
     nu_dot = m_inv @ (tau_l + d_l - (vessel.coriolis(nu_l) + vessel.damping(nu_l)) @ nu_l)
     w = nu_dot + c1.a * nu_l - c1.b * tau_l
-    c1_heading = {
+    return {
         "mean_psi_e_last_leg": float(np.mean(r1.error[leg, 2])),
         "mean_v_last_leg": float(nu_l[1]),
         "mean_u_last_leg": float(nu_l[0]),
@@ -269,21 +263,36 @@ def build_results(
         "predicted_psi_e": float(w[2] / (c1.k_v + c1.k_c2 / c1.k_c1) / c1.k_c1),
     }
 
-    # C2 on SET1: mean position-error norm and mean |psi_e| per segment, without d and with
-    # the bias only.
-    def legs_arcs(res: SimulationResult) -> dict[str, dict[str, float]]:
-        parts = {
-            "first leg": res.t <= 10.0,
-            "arcs": (res.t > 10.0) & (res.t <= t3),
-            "last leg": res.t > t3,
-        }
-        pos = np.hypot(res.error[:, 0], res.error[:, 1])
-        psi = np.abs(res.error[:, 2])
-        return {
-            k: {"pos": float(pos[m].mean()), "psi": float(psi[m].mean())} for k, m in parts.items()
-        }
 
-    c2_where = {d: legs_arcs(runs[("source", "SET1", "C2", d)]) for d in ("none", "bias")}
+def _legs_arcs(res: SimulationResult) -> dict[str, dict[str, float]]:
+    """Mean position-error norm and mean |psi_e| on SET1's first leg, arcs and last leg."""
+    parts = {
+        "first leg": res.t <= 10.0,
+        "arcs": (res.t > 10.0) & (res.t <= _T3),
+        "last leg": res.t > _T3,
+    }
+    pos = np.hypot(res.error[:, 0], res.error[:, 1])
+    psi = np.abs(res.error[:, 2])
+    return {k: {"pos": float(pos[m].mean()), "psi": float(psi[m].mean())} for k, m in parts.items()}
+
+
+def _account(
+    runs: dict[tuple[Any, ...], SimulationResult],
+    miac: dict[str, Any],
+    paper: dict[str, Any],
+    sens: dict[str, list[dict[str, Any]]],
+    sources: dict[str, Any],
+    vessel: Vessel,
+) -> dict[str, Any]:
+    """The numbers of the account of where and why usvcore's MIAC differs from the paper's."""
+    m_inv = np.linalg.inv(vessel.mass_matrix())
+    eps, delta = 100.0, 0.1
+    # Inside the boundary layer M s-dot = -(eps / Delta) s + ...: the fastest rate RK4 must resolve.
+    lam_bl = float(np.max(np.abs(np.linalg.eigvals(m_inv * eps / delta))))
+    l_obs = np.linalg.eigvals(np.linalg.inv(np.eye(3) * H_PAPER) @ m_inv)
+    slowest_obs = float(np.min(np.abs(l_obs)))
+    # C2 on SET1: by segment, without d and with the bias only.
+    c2_where = {d: _legs_arcs(runs[("source", "SET1", "C2", d)]) for d in ("none", "bias")}
     share = {
         d: [sources[s]["C2"][d][ch] / miac[s]["C2"][ch] for s in SETS for ch in CHANNELS]
         for d in ("none", "bias")
@@ -293,6 +302,7 @@ def build_results(
         for s in SETS
     }
     base = {s: miac[s]["C3"] for s in SETS}
+    sens_delta, sens_dt, sens_obs = sens["delta"], sens["dt"], sens["d_hat0"]
     dt_fine = sens_dt[-1]
     dt_change_xy = max(abs(dt_fine[s][ch] / base[s][ch] - 1.0) for s in SETS for ch in ("x", "y"))
     coarse = sens_dt[0]
@@ -303,7 +313,7 @@ def build_results(
 
     factors = [worst_factor(row) for row in sens_delta]
     best = int(np.argmin(factors))
-    account = {
+    return {
         "paper_over_usvcore": ratios,
         "delta_best": sens_delta[best]["value"],
         "delta_best_worst_factor": factors[best],
@@ -327,42 +337,82 @@ def build_results(
             s: {ch: base[s][ch] / sens_obs[2][s][ch] for ch in CHANNELS} for s in SETS
         },
     }
+
+
+def _settings(ident: Identification, c1: Adsc, dt: float, vessel: Vessel) -> dict[str, Any]:
+    """The settings of the reproduction, as the report states them."""
+    return {
+        "vessel": "paper (Table 1 as printed)",
+        "disturbance": "paper (43)",
+        "dt": dt,
+        "record_every": RECORD_EVERY,
+        "t_final": {s: get_trajectory(s).t_final for s in SETS},
+        "C3": {"k": 10.0, "epsilon": 100.0, "h": H_PAPER, "delta": 0.1, "d_hat0": [0.0] * 3},
+        "C2": {"kp": 100.0, "kd": 100.0, "ki": 20.0},
+        "C1": {
+            "k_v": c1.k_v,
+            "k_c1": c1.k_c1,
+            "k_c2": c1.k_c2,
+            "d_w": c1.d_w,
+            "tau": c1.tau,
+            "gamma": [float(g) for g in c1.gamma],
+            "robust_width": ROBUST_WIDTH,
+            "a": [float(v) for v in c1.a],
+            "b": [float(v) for v in c1.b],
+        },
+        "x_delta": ident.x_delta,
+        "hull_length": 1.255,  # CyberShip II, ../shared/paper/cybership2.md
+        "x_g": vessel.xg,
+        "u0": ident.u0,
+    }
+
+
+def build_results(
+    runs: dict[tuple[Any, ...], SimulationResult], ident: Identification, c1: Adsc, dt: float
+) -> dict[str, Any]:
+    """Every number of the report, from the runs.
+
+    Parameters
+    ----------
+    runs : dict
+        The runs of the reproduction by key (``("main", SET, controller)``, ...).
+    ident : Identification
+        The identification C1's model comes from.
+    c1 : Adsc
+        C1 as run.
+    dt : float
+        RK4 step of the main runs (s).
+
+    Returns
+    -------
+    dict
+        What results.json holds (before its floats are made JSON-ready).
+    """
+    miac = {s: {c: _miac(runs[("main", s, c)]) for c in CONTROLLERS} for s in SETS}
+    paper = {
+        s: {c: dict(zip(CHANNELS, PAPER_MIAC[s][c], strict=True)) for c in CONTROLLERS}
+        for s in SETS
+    }
+    percentages, lowest = _percentages(miac, paper)
+    sens = _sensitivity(runs, miac)
+    vessel = Vessel.paper()
+    sources = {
+        s: {c: {d: _miac(runs[("source", s, c, d)]) for d in ("none", "bias")} for c in CONTROLLERS}
+        for s in SETS
+    }
     return {
         "usvcore_version": __version__,
         "command": "usvcore reproduce",
-        "settings": {
-            "vessel": "paper (Table 1 as printed)",
-            "disturbance": "paper (43)",
-            "dt": dt,
-            "record_every": RECORD_EVERY,
-            "t_final": {s: get_trajectory(s).t_final for s in SETS},
-            "C3": {"k": 10.0, "epsilon": 100.0, "h": H_PAPER, "delta": 0.1, "d_hat0": [0.0] * 3},
-            "C2": {"kp": 100.0, "kd": 100.0, "ki": 20.0},
-            "C1": {
-                "k_v": c1.k_v,
-                "k_c1": c1.k_c1,
-                "k_c2": c1.k_c2,
-                "d_w": c1.d_w,
-                "tau": c1.tau,
-                "gamma": [float(g) for g in c1.gamma],
-                "robust_width": ROBUST_WIDTH,
-                "a": [float(v) for v in c1.a],
-                "b": [float(v) for v in c1.b],
-            },
-            "x_delta": ident.x_delta,
-            "hull_length": 1.255,  # CyberShip II, ../shared/paper/cybership2.md
-            "x_g": vessel.xg,
-            "u0": ident.u0,
-        },
+        "settings": _settings(ident, c1, dt, vessel),
         "miac": miac,
         "paper_miac": paper,
         "percentages": percentages,
         "c3_lowest": lowest,
         "identification": _ident_results(ident),
-        "sensitivity": {"delta": sens_delta, "dt": sens_dt, "d_hat0": sens_obs},
+        "sensitivity": sens,
         "error_sources": sources,
-        "c1_heading": c1_heading,
-        "account": account,
+        "c1_heading": _c1_heading(runs[("main", "SET1", "C1")], c1, vessel),
+        "account": _account(runs, miac, paper, sens, sources, vessel),
         "status": {f"{k[1]}/{k[2]}": runs[k].status for k in runs if k[0] == "main"},
     }
 
@@ -482,21 +532,10 @@ def _claim(res: dict[str, Any]) -> str:
     )
 
 
-def render_report(res: dict[str, Any], figures: list[str]) -> str:
-    """report.md from the results."""
+def _report_head(res: dict[str, Any]) -> list[str]:
+    """Title, settings, Tables 2 and 3, the claim and the percentages."""
     st = res["settings"]
-    acc = res["account"]
-    ident = res["identification"]
-    c1s = st["C1"]
-    r = acc["paper_over_usvcore"]
-    ratio_c3 = [r[s]["C3"][ch] for s in SETS for ch in CHANNELS]
-    ratio_c2 = [r[s]["C2"][ch] for s in SETS for ch in CHANNELS]
-    d1 = acc["delta_1_over_0p1"]
-    gain = acc["exact_d_hat0_gain"]
-    head = res["c1_heading"]
-    sh_none, sh_bias = acc["c2_share_none"], acc["c2_share_bias"]
-    where = acc["c2_set1_mean_abs_error"]
-    lines = [
+    return [
         "# The paper's comparison, reproduced by usvcore",
         "",
         f"Written by `usvcore reproduce` (usvcore {res['usvcore_version']}). Paper: "
@@ -521,6 +560,14 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "recomputed from the paper's own tables, and from usvcore's runs.",
         "",
         *_percent_table(res),
+    ]
+
+
+def _report_open_settings(res: dict[str, Any]) -> list[str]:
+    """The settings the paper leaves open, and how usvcore sets them."""
+    st = res["settings"]
+    c1s = st["C1"]
+    return [
         "## The settings the paper leaves open",
         "",
         f"- Boundary layer Δ of (18): {fmt(st['C3']['delta'])} (usvcore's default).",
@@ -547,6 +594,13 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "- The PID integral starts at 0; the simulation is continuous-time (no sampling or "
         "zero-order hold).",
         "",
+    ]
+
+
+def _report_identification(res: dict[str, Any]) -> list[str]:
+    """The linear model and the identification, with its table."""
+    ident = res["identification"]
+    return [
         "## The linear model and the identification",
         "",
         "Open-loop step responses of the nonlinear plant at the equilibrium (8) "
@@ -564,6 +618,18 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "reading note B[3,1] = b_r/τ_r it is off by 1/τ_r.",
         "",
         *_ident_table(res),
+    ]
+
+
+def _report_c3(res: dict[str, Any]) -> list[str]:
+    """Why C3's numbers differ: the sensitivity tables and what they show."""
+    st = res["settings"]
+    acc = res["account"]
+    r = acc["paper_over_usvcore"]
+    ratio_c3 = [r[s]["C3"][ch] for s in SETS for ch in CHANNELS]
+    d1 = acc["delta_1_over_0p1"]
+    gain = acc["exact_d_hat0_gain"]
+    return [
         "## Where our numbers differ from the paper's, and why",
         "",
         "**C3** comes out far below the paper's values: the paper's MIAC is "
@@ -603,6 +669,17 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         f"{fmt(gain['SET1']['x'])} (SET1). Z(0) = 0 instead of d̂(0) = 0 changes little. "
         "Neither brings C3 to the paper's values.",
         "",
+    ]
+
+
+def _report_c2(res: dict[str, Any]) -> list[str]:
+    """Why C2's numbers differ: the error by disturbance and by segment."""
+    acc = res["account"]
+    r = acc["paper_over_usvcore"]
+    ratio_c2 = [r[s]["C2"][ch] for s in SETS for ch in CHANNELS]
+    sh_none, sh_bias = acc["c2_share_none"], acc["c2_share_bias"]
+    where = acc["c2_set1_mean_abs_error"]
+    return [
         "**C2** comes out above the paper's values (the paper's MIAC is "
         f"{fmt(min(ratio_c2))} to {fmt(max(ratio_c2))} times ours). Where the error comes from, "
         "by disturbance:",
@@ -631,6 +708,13 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "smaller C2 values would need a different PID or disturbance set-up than its text "
         "describes; we cannot tell which.",
         "",
+    ]
+
+
+def _report_c1(res: dict[str, Any]) -> list[str]:
+    """Why C1's numbers differ: its heading offset on SET1's last leg."""
+    head = res["c1_heading"]
+    return [
         "**C1** is a reconstruction, so its numbers cannot be expected to match the paper's. "
         "Its heading error dominates: on SET1's last straight leg the mean ψ_e is "
         f"{fmt(head['mean_psi_e_last_leg'])} rad. The per-axis model has no integral action, so "
@@ -642,6 +726,31 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         f"{fmt(head['predicted_psi_e'])} rad. Adaptation cannot remove a bias: âᵢνᵢ is zero where "
         "νᵢ is (r on the straight legs).",
         "",
+    ]
+
+
+def render_report(res: dict[str, Any], figures: list[str]) -> str:
+    """report.md from the results.
+
+    Parameters
+    ----------
+    res : dict
+        What results.json holds (:func:`build_results`, JSON-ready).
+    figures : list of str
+        File names of the figures, listed at the end.
+
+    Returns
+    -------
+    str
+        The report's markdown.
+    """
+    lines = [
+        *_report_head(res),
+        *_report_open_settings(res),
+        *_report_identification(res),
+        *_report_c3(res),
+        *_report_c2(res),
+        *_report_c1(res),
         "## Figures",
         "",
     ]

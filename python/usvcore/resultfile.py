@@ -15,6 +15,10 @@ key                        dtype/shape  content
 ``tau`` ``disturbance``
 ``disturbance_estimate``   f8 (n, 3)    absent for controllers without an observer
 ``miac``                   f8 (3,)      MIAC (44) of x, y, psi over ``[0, last_valid_time]``
+``peak_error``             f8 (3,)      ``max |e_j|`` over every RK4 step
+``control_effort``         f8 (3,)      mean ``|tau_j|`` over every RK4 step
+``observer_error``         f8 (3,)      ``d - d-hat`` at the last valid time (absent without an
+                                        observer)
 ``status``                 str ()       ``"ok"`` or ``"diverged"``
 ``status_reason``          str ()       why a run stopped early (empty when ok)
 ``status_time``            f8 (0,)|(1,) when it stopped (empty when ok)
@@ -28,8 +32,11 @@ key                        dtype/shape  content
 ``limited_updates``        int64 ()
 =========================  ===========  ========================================================
 
-:func:`load_result` checks every key and shape and returns a
-:class:`usvcore.SimulationResult` equal, array for array, to the one saved.
+:func:`load_result` checks the file before it trusts it: every key, dtype and shape; a known
+status; finite numbers (every array, and every index of an ``"ok"`` run); a time vector that
+starts at 0 and increases; step counts >= 0; and that the embedded scenario matches the arrays
+(start time and state, end time, number of steps and samples). It returns a
+:class:`usvcore.SimulationResult` equal, array for array and index for index, to the one saved.
 """
 
 from __future__ import annotations
@@ -40,153 +47,240 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
+from ._resultformat import (
+    FORMAT_VERSION,
+    METRICS,
+    ROWS3,
+    STAGE_ARRAYS,
+    STATUSES,
+    write_result,
+)
 from ._validate import frozen
 from .errors import ConfigurationError
 from .scenario import Scenario
-
-#: Version of the result file format.
-FORMAT_VERSION = 1
-
-_ROWS3 = ("eta", "nu", "eta_d", "eta_d_dot", "error", "tau", "disturbance")
-#: Arrays of the optional stages and their shapes after the sample axis.
-_STAGE_ARRAYS: dict[str, tuple[int, ...]] = {
-    "tau_command": (3,),
-    "environment_load": (3,),
-    "wave_elevation": (),
-    "waterjet": (2,),
-}
+from .simulation import SimulationResult
 
 
-def _optional(x: float | None) -> np.ndarray:
-    return np.array([] if x is None else [x], dtype=np.float64)
+def save_result(result: SimulationResult, path: str | os.PathLike[str]) -> None:
+    """Write ``result`` to ``path`` as NPZ, with its scenario embedded.
 
-
-def save_result(result: Any, path: str | os.PathLike[str]) -> None:
-    """Write ``result`` (a :class:`usvcore.SimulationResult`) to ``path`` as NPZ.
+    Parameters
+    ----------
+    result : SimulationResult
+    path : str or os.PathLike
 
     Raises
     ------
     ConfigurationError
-        The run's trajectory cannot be written to a scenario (a user Trajectory subclass).
+        The run's trajectory cannot be written to a scenario (a user Trajectory subclass), or
+        the file cannot be written.
+    TypeError
+        ``result`` is not a SimulationResult.
     """
-    from . import __version__
-
-    scenario = result.scenario.to_toml()
-    arrays: dict[str, np.ndarray] = {
-        "usvcore_result": np.array(FORMAT_VERSION, dtype=np.int64),
-        "usvcore_version": np.array(__version__),
-        "scenario": np.array(scenario),
-        "t": np.asarray(result.t),
-    }
-    for key in _ROWS3:
-        arrays[key] = np.asarray(getattr(result, key))
-    if result.disturbance_estimate is not None:
-        arrays["disturbance_estimate"] = np.asarray(result.disturbance_estimate)
-    arrays["miac"] = np.array(result._miac, dtype=np.float64)
-    arrays["status"] = np.array(result.status)
-    arrays["status_reason"] = np.array(result.status_reason)
-    arrays["status_time"] = _optional(result.status_time)
-    arrays["last_valid_time"] = _optional(result.last_valid_time)
-    arrays["steps"] = np.array(result.steps, dtype=np.int64)
-    for key in _STAGE_ARRAYS:
-        value = getattr(result, key)
-        if value is not None:
-            arrays[key] = np.asarray(value)
-    if result.actuator_updates:
-        arrays["actuator_updates"] = np.array(result.actuator_updates, dtype=np.int64)
-        arrays["limited_updates"] = np.array(result.limited_updates, dtype=np.int64)
-    with open(path, "wb") as fh:
-        np.savez(fh, **arrays)  # type: ignore[arg-type]
+    if not isinstance(result, SimulationResult):
+        raise TypeError(f"result: expected a usvcore.SimulationResult, got {type(result).__name__}")
+    write_result(result, path)
 
 
-def load_result(path: str | os.PathLike[str]) -> Any:
-    """Read a result written by :func:`save_result`.
+class _File:
+    """The arrays of a result file, read with checks whose errors name the file and the key."""
+
+    def __init__(self, where: str, data: dict[str, np.ndarray]) -> None:
+        self.where = where
+        self.data = data
+
+    def error(self, key: str, what: str) -> ConfigurationError:
+        return ConfigurationError(f"{self.where}: {key}: {what}")
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def get(self, key: str, shape: tuple[int | None, ...], kind: str = "f") -> np.ndarray:
+        if key not in self.data:
+            raise ConfigurationError(f"{self.where}: missing key {key!r}")
+        arr = self.data[key]
+        if arr.dtype.kind != kind:
+            raise self.error(key, f"expected dtype kind {kind!r}, got {arr.dtype}")
+        if arr.ndim != len(shape) or any(
+            s is not None and s != a for s, a in zip(shape, arr.shape, strict=True)
+        ):
+            raise self.error(key, f"expected shape {shape}, got {arr.shape}")
+        if kind == "f" and not np.all(np.isfinite(arr)):
+            raise self.error(key, "holds NaN or inf; a result's records are finite")
+        return arr
+
+    def count(self, key: str) -> int:
+        value = int(self.get(key, (), "i"))
+        if value < 0:
+            raise self.error(key, f"must be >= 0, got {value}")
+        return value
+
+    def text(self, key: str) -> str:
+        return str(self.get(key, (), "U"))
+
+    def optional(self, key: str) -> float | None:
+        arr = self.get(key, (None,))
+        if arr.shape[0] > 1:
+            raise self.error(key, f"expected 0 or 1 values, got {arr.shape[0]}")
+        return float(arr[0]) if arr.size else None
+
+    def metric(self, key: str, ok: bool) -> tuple[float, float, float]:
+        if key not in self.data:
+            raise ConfigurationError(f"{self.where}: missing key {key!r}")
+        arr = self.data[key]
+        if arr.dtype.kind != "f" or arr.shape != (3,):
+            raise self.error(key, f"expected 3 floats, got {arr.dtype} {arr.shape}")
+        if ok and not np.all(np.isfinite(arr)):
+            raise self.error(key, f"must be finite under status 'ok', got {arr.tolist()}")
+        return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+def _read(path: str | os.PathLike[str]) -> _File:
+    where = os.fspath(path)
+    try:
+        fh = open(path, "rb")  # closed by the with below, whatever np.load does
+    except OSError as exc:
+        raise ConfigurationError(f"{where}: cannot read the file ({exc.strerror or exc})") from None
+    with fh:
+        if fh.read(4) not in (b"PK\x03\x04", b"PK\x05\x06"):
+            raise ConfigurationError(
+                f"{where}: not a usvcore result file (an NPZ archive written by "
+                "SimulationResult.save)"
+            )
+        fh.seek(0)
+        try:
+            with np.load(fh, allow_pickle=False) as npz:
+                data = {k: npz[k] for k in npz.files}
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+            raise ConfigurationError(
+                f"{where}: not a usvcore result file (a damaged NPZ archive: {exc})"
+            ) from None
+    if "usvcore_result" not in data:
+        raise ConfigurationError(
+            f"{where}: not a usvcore result file (an NPZ archive without 'usvcore_result')"
+        )
+    return _File(where, data)
+
+
+def _check_against(
+    f: _File,
+    scenario: Scenario,
+    t: np.ndarray,
+    status: str,
+    steps: int,
+    last_valid: float | None,
+    rows: dict[str, np.ndarray],
+    has_d_hat: bool,
+) -> None:
+    """The arrays must be those of the embedded scenario's run."""
+    n = t.shape[0]
+    if n and t[0] != 0.0:
+        raise f.error("t", f"must start at 0, got {t[0]!r}")
+    if np.any(np.diff(t) <= 0.0):
+        i = int(np.flatnonzero(np.diff(t) <= 0.0)[0])
+        raise f.error("t", f"must increase, got t[{i}] = {t[i]!r} then t[{i + 1}] = {t[i + 1]!r}")
+    tf = scenario.end_time
+    x0 = scenario.start_state
+    if n and not (np.array_equal(rows["eta"][0], x0[:3]) and np.array_equal(rows["nu"][0], x0[3:])):
+        raise f.error(
+            "eta", f"the first sample does not match the scenario's initial state {x0.tolist()}"
+        )
+    observer = scenario.controller.kind == "dobsmc"
+    if has_d_hat != observer:
+        raise f.error(
+            "disturbance_estimate",
+            f"{'missing' if observer else 'present'} for a {scenario.controller.kind!r} controller",
+        )
+    if status == "ok":
+        want = (_core.n_stages(scenario.dt, tf) - 1) // 2
+        if steps != want:
+            raise f.error("steps", f"the scenario's run takes {want} steps, got {steps}")
+        k = scenario.record_every
+        samples = steps // k + 1 + (1 if steps % k else 0)
+        if n != samples:
+            raise f.error("t", f"the scenario's run records {samples} samples, got {n}")
+        if t[-1] != tf:
+            raise f.error("t", f"must end at the scenario's t_final = {tf!r}, got {t[-1]!r}")
+        if last_valid != tf:
+            raise f.error(
+                "last_valid_time", f"must be t_final = {tf!r} when ok, got {last_valid!r}"
+            )
+    elif n and last_valid is not None and t[-1] > last_valid:
+        raise f.error("t", f"ends at {t[-1]!r}, after last_valid_time = {last_valid!r}")
+
+
+def load_result(path: str | os.PathLike[str]) -> SimulationResult:
+    """Read a result written by :func:`save_result`, checking it first (module docstring).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
 
     Returns
     -------
     SimulationResult
+        Equal, array for array and index for index, to the one saved.
 
     Raises
     ------
     ConfigurationError
-        Not a usvcore result file, a missing key or a wrong shape (the message names the key),
-        or an embedded scenario that does not load.
+        Not a usvcore result file; a missing key, a wrong dtype or shape, NaN or inf, a time
+        vector that does not increase, an unknown status, a negative count, or an embedded
+        scenario that does not load or does not match the arrays (the message names the file
+        and the key).
     """
-    from .simulation import SimulationResult
-
-    where = os.fspath(path)
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            data = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise ConfigurationError(f"{where}: not a readable NPZ file ({exc})") from None
-
-    def get(key: str, shape: tuple[int | None, ...] | None = None, kind: str = "f") -> np.ndarray:
-        if key not in data:
-            raise ConfigurationError(f"{where}: missing key {key!r}")
-        arr = data[key]
-        if arr.dtype.kind != kind:
-            raise ConfigurationError(
-                f"{where}: {key}: expected dtype kind {kind!r}, got {arr.dtype}"
-            )
-        if shape is not None and (
-            arr.ndim != len(shape)
-            or any(s is not None and s != a for s, a in zip(shape, arr.shape, strict=True))
-        ):
-            raise ConfigurationError(f"{where}: {key}: expected shape {shape}, got {arr.shape}")
-        return arr
-
-    version = int(get("usvcore_result", (), "i"))
+    f = _read(path)
+    version = int(f.get("usvcore_result", (), "i"))
     if version != FORMAT_VERSION:
-        raise ConfigurationError(
-            f"{where}: usvcore_result: this usvcore reads format {FORMAT_VERSION}, got {version}"
+        raise f.error(
+            "usvcore_result", f"this usvcore reads format {FORMAT_VERSION}, got {version}"
         )
-    scenario = Scenario.from_toml(str(get("scenario", (), "U")), source=f"{where}: scenario")
-    t = get("t", (None,))
+    scenario = Scenario.from_toml(f.text("scenario"), source=f"{f.where}: scenario")
+    status = f.text("status")
+    if status not in STATUSES:
+        raise f.error("status", f"expected one of {list(STATUSES)}, got {status!r}")
+    ok = status == "ok"
+    t = f.get("t", (None,))
     n = t.shape[0]
-    rows: dict[str, Any] = {key: frozen(get(key, (n, 3))) for key in _ROWS3}
-    d_hat = frozen(get("disturbance_estimate", (n, 3))) if "disturbance_estimate" in data else None
-    miac = get("miac", (3,))
-
-    def optional(key: str) -> float | None:
-        arr = get(key, (None,))
-        if arr.shape[0] > 1:
-            raise ConfigurationError(f"{where}: {key}: expected 0 or 1 values, got {arr.shape[0]}")
-        return float(arr[0]) if arr.size else None
-
+    rows: dict[str, Any] = {key: frozen(f.get(key, (n, 3))) for key in ROWS3}
+    has_d_hat = f.has("disturbance_estimate")
+    d_hat = frozen(f.get("disturbance_estimate", (n, 3))) if has_d_hat else None
+    metrics = {key: f.metric(key, ok) for key in METRICS}
+    observer = f.metric("observer_error", ok) if f.has("observer_error") else None
+    if observer is None and has_d_hat:
+        raise ConfigurationError(f"{f.where}: missing key 'observer_error'")
     stages: dict[str, Any] = {
-        key: frozen(get(key, (n, *tail))) if key in data else None
-        for key, tail in _STAGE_ARRAYS.items()
+        key: frozen(f.get(key, (n, *tail))) if f.has(key) else None
+        for key, tail in STAGE_ARRAYS.items()
     }
     for key in ("actuator_updates", "limited_updates"):
-        stages[key] = int(get(key, (), "i")) if key in data else 0
-    traj = scenario.trajectory
-    x0 = scenario.initial_state
-    if x0 is None:
-        x0 = frozen(np.concatenate([traj.eta0, traj.nu0]))
+        stages[key] = f.count(key) if f.has(key) else 0
+    if stages["limited_updates"] > stages["actuator_updates"]:
+        raise f.error(
+            "limited_updates",
+            f"{stages['limited_updates']} exceeds actuator_updates = {stages['actuator_updates']}",
+        )
+    steps = f.count("steps")
+    status_time = f.optional("status_time")
+    last_valid = f.optional("last_valid_time")
+    if ok and status_time is not None:
+        raise f.error("status_time", f"must be empty when ok, got {status_time!r}")
+    _check_against(f, scenario, t, status, steps, last_valid, rows, has_d_hat)
     return SimulationResult(
         t=frozen(t),
         **rows,
         disturbance_estimate=d_hat,
-        controller=scenario.controller,
-        vessel=scenario.vessel,
-        disturbance_model=scenario.disturbance,
-        trajectory=traj,
-        dt=scenario.dt,
-        t_final=traj.t_final if scenario.t_final is None else scenario.t_final,
-        record_every=scenario.record_every,
-        steps=int(get("steps", (), "i")),
-        status=str(get("status", (), "U")),
-        status_time=optional("status_time"),
-        status_reason=str(get("status_reason", (), "U")),
-        last_valid_time=optional("last_valid_time"),
-        initial_state=x0,
-        divergence_bound=scenario.divergence_bound,
-        _miac=tuple(float(v) for v in miac),  # type: ignore[arg-type]
-        actuator=scenario.actuator,
-        sampling=scenario.sampling,
-        environment=scenario.environment,
-        seed=scenario.seed,
+        spec=scenario,
+        steps=steps,
+        status=status,
+        status_time=status_time,
+        status_reason=f.text("status_reason"),
+        last_valid_time=last_valid,
+        _miac=metrics["miac"],
+        _peak_error=metrics["peak_error"],
+        _control_effort=metrics["control_effort"],
+        _observer_error=observer,
         **stages,
     )
 

@@ -27,10 +27,8 @@ controller, the failed cases), ``cases.csv`` (one row per case and controller), 
 from __future__ import annotations
 
 import math
-import os
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -336,20 +334,6 @@ def run_study(settings: StudySettings, *, progress: bool = True) -> StudyResult:
     return StudyResult(settings, cases, outcomes, seconds, missing)
 
 
-def report_markdown(study: StudyResult) -> str:
-    """The study's report as markdown (see :mod:`usvcore.robustness_report`)."""
-    from .robustness_report import report_markdown as _report
-
-    return _report(study)
-
-
-def write_report(study: StudyResult, out: str | os.PathLike[str]) -> Path:
-    """Write report.md, cases.csv, results.json, miac.png and effort.png to ``out``."""
-    from .robustness_report import write_report as _write
-
-    return _write(study, out)
-
-
 __all__ = [
     "Case",
     "Outcome",
@@ -357,7 +341,5 @@ __all__ = [
     "StudySettings",
     "available_controllers",
     "draw_case",
-    "report_markdown",
     "run_study",
-    "write_report",
 ]

@@ -17,7 +17,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._validate import ArrayFieldsEq, frozen, real, real_array
+from .controllers import DobSmc
 from .errors import ConfigurationError
+from .vessel import get_vessel
 
 
 def _std3(name: str, value: Any) -> NDArray[np.float64]:
@@ -80,50 +82,12 @@ def boundary_layer_period_limit(controller: Any = None, vessel: Any = "paper") -
     s_k``, is stable for ``T_c < 2 Delta / max|eig(M^-1 eps)|``; beyond it the sampled loop
     chatters inside the layer. Paper: 3.64 ms (M of Table 1, eps = 100 I, Delta = 0.1).
     """
-    from .controllers import DobSmc
-    from .vessel import get_vessel
-
     c = DobSmc() if controller is None else controller
     if not isinstance(c, DobSmc):
         raise TypeError(f"controller: expected a usvcore.DobSmc, got {type(c).__name__}")
     m = (c.model if c.model is not None else get_vessel(vessel)).mass_matrix()
     lam = np.max(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(c.epsilon)))))
     return float(2.0 * c.delta / lam)
-
-
-def convergence_table(
-    trajectory: str = "SET1",
-    controllers: tuple[str, ...] = ("dobsmc", "pid"),
-    periods: tuple[float, ...] = (0.00025, 0.0005, 0.001, 0.002, 0.003, 0.004, 0.005, 0.01, 0.02),
-    dt: float = 2.5e-4,
-) -> str:
-    """MIAC of sampled-data control against the control period, beside continuous time.
-
-    Every run uses the RK4 step ``min(dt, T_c)`` (so ``T_c`` is a whole multiple) and the
-    paper's vessel and disturbance (43); the continuous-time row uses ``dt``. Returns a markdown
-    table with MIAC x, y, psi and the largest relative deviation from continuous time.
-    """
-    from .simulation import simulate
-
-    lines = [
-        "| controller | T_c (ms) | MIAC x | MIAC y | MIAC psi | max rel. deviation |",
-        "|---|---|---|---|---|---|",
-    ]
-    for c in controllers:
-        base = simulate(trajectory, c, dt=dt)
-        bm = base.miac()
-        lines.append(f"| {c} | continuous | {bm['x']:.4g} | {bm['y']:.4g} | {bm['psi']:.4g} | 0 |")
-        for tc in periods:
-            res = simulate(trajectory, c, dt=min(dt, tc), sampling=tc)
-            if not res.ok:
-                lines.append(f"| {c} | {1e3 * tc:g} | diverged at {res.status_time:.3g} s | | | |")
-                continue
-            m = res.miac()
-            dev = max(abs(m[k] - bm[k]) / bm[k] for k in bm)
-            lines.append(
-                f"| {c} | {1e3 * tc:g} | {m['x']:.4g} | {m['y']:.4g} | {m['psi']:.4g} | {dev:.3g} |"
-            )
-    return "\n".join(lines)
 
 
 def check_sampling(value: Any) -> SampledControl | None:
@@ -138,4 +102,4 @@ def check_sampling(value: Any) -> SampledControl | None:
     )
 
 
-__all__ = ["SampledControl", "boundary_layer_period_limit", "check_sampling", "convergence_table"]
+__all__ = ["SampledControl", "boundary_layer_period_limit", "check_sampling"]

@@ -74,151 +74,101 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
 
-from . import _core, _toml
-from ._scenario_stages import stages_doc, stages_from
-from ._validate import _describe, frozen, positive_int, real, real_array
-from .actuators import Actuator, check_actuator
-from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid, get_controller
-from .disturbance import Disturbance, get_disturbance
-from .environment import Environment, _seed, get_environment
+from . import _core
+from ._scenario_stages import stages_from
+from ._validate import _describe, positive_int, real, real_array
+from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid
+from .disturbance import Disturbance
 from .errors import ConfigurationError, UsvcoreError
-from .sampling import SampledControl, check_sampling
+from .simulation import SimulationResult, run_spec
+from .spec import (
+    _ADSC_SCALARS,
+    DIVERGENCE_BOUND,
+    FORMAT_VERSION,
+    TRAJECTORY_PRESETS,
+    VESSEL_PRESETS,
+    RunSpec,
+)
 from .trajectory import (
     Arc,
     ArrayTrajectory,
     Line,
-    PaperSet1,
-    PaperSet2,
     SegmentTrajectory,
     Trajectory,
-    get_trajectory,
 )
-from .vessel import Vessel, get_vessel
+from .vessel import Vessel
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-#: Version of the scenario file format written by :meth:`Scenario.to_toml`.
-FORMAT_VERSION = 1
-
-#: Default divergence bound (same as :func:`usvcore.simulate`'s).
-DIVERGENCE_BOUND = 1e8
-
-_VESSEL_PRESETS = {"paper": Vessel.paper, "cybership2": Vessel.cybership2}
-_TRAJ_PRESETS: dict[str, type[PaperSet1] | type[PaperSet2]] = {"SET1": PaperSet1, "SET2": PaperSet2}
-
 
 @dataclass(frozen=True, eq=False)
-class Scenario:
-    """One run of :func:`usvcore.simulate`, as data.
+class Scenario(RunSpec):
+    """One run of :func:`usvcore.simulate`, as data that runs and saves: a
+    :class:`usvcore.spec.RunSpec` (the fields, their defaults and checks are RunSpec's, the
+    parameters of :func:`usvcore.simulate`) with file conversion.
 
-    Parameters are those of :func:`usvcore.simulate`; names (``"SET1"``, ``"dobsmc"``,
-    ``"paper"``, ...) are resolved to objects at construction, so every attribute is a validated
-    object. ``t_final`` and ``initial_state`` may stay None (the trajectory's own).
-
-    Two scenarios are equal when they write the same file. :meth:`run` simulates;
-    :meth:`to_toml` / :meth:`from_toml` and :meth:`save` / :meth:`load` convert.
+    ``t_final`` and ``initial_state`` may stay None (the trajectory's own). Two scenarios are
+    equal when they write the same file. :meth:`run` simulates; :meth:`to_toml` /
+    :meth:`from_toml` and :meth:`save` / :meth:`load` convert.
     """
 
-    trajectory: Trajectory
-    controller: Controller
-    vessel: Vessel = "paper"  # type: ignore[assignment]
-    disturbance: Disturbance = "paper"  # type: ignore[assignment]
-    dt: float = 1e-3
-    t_final: float | None = None
-    initial_state: NDArray[np.float64] | None = None
-    record_every: int = 1
-    divergence_bound: float = DIVERGENCE_BOUND
-    max_record_bytes: int = _core.DEFAULT_MAX_RECORD_BYTES
-    actuator: Actuator | None = None
-    sampling: SampledControl | None = None
-    environment: Environment | None = None
-    seed: int = 0
+    @classmethod
+    def of(cls, spec: RunSpec) -> Scenario:
+        """The scenario of a :class:`usvcore.spec.RunSpec` (e.g. ``result.spec``).
 
-    def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "actuator", check_actuator(self.actuator))
-        set_(self, "sampling", check_sampling(self.sampling))
-        set_(self, "environment", get_environment(self.environment))
-        set_(self, "seed", _seed(self.seed))
-        set_(self, "trajectory", get_trajectory(self.trajectory))
-        set_(self, "controller", get_controller(self.controller))
-        set_(self, "vessel", get_vessel(self.vessel))
-        set_(self, "disturbance", get_disturbance(self.disturbance))
-        set_(self, "dt", real("dt", self.dt, positive=True))
-        if self.t_final is not None:
-            set_(self, "t_final", real("t_final", self.t_final, positive=True))
-        if self.initial_state is not None:
-            set_(
-                self,
-                "initial_state",
-                frozen(real_array("initial_state", self.initial_state, shape=(6,))),
-            )
-        set_(self, "record_every", positive_int("record_every", self.record_every))
-        set_(
-            self, "divergence_bound", real("divergence_bound", self.divergence_bound, positive=True)
-        )
-        set_(self, "max_record_bytes", positive_int("max_record_bytes", self.max_record_bytes))
+        Parameters
+        ----------
+        spec : RunSpec
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        TypeError
+            ``spec`` is not a RunSpec.
+        """
+        if isinstance(spec, cls):
+            return spec
+        if not isinstance(spec, RunSpec):
+            raise TypeError(f"spec: expected a usvcore RunSpec, got {type(spec).__name__}")
+        return cls(**{name: getattr(spec, name) for name in RunSpec.fields()})
 
     # -- running --------------------------------------------------------------------------
 
     def simulate_kwargs(self) -> dict[str, Any]:
         """The keyword arguments of :func:`usvcore.simulate` this scenario stands for."""
-        return {
-            "trajectory": self.trajectory,
-            "controller": self.controller,
-            "vessel": self.vessel,
-            "disturbance": self.disturbance,
-            "dt": self.dt,
-            "t_final": self.t_final,
-            "initial_state": self.initial_state,
-            "record_every": self.record_every,
-            "divergence_bound": self.divergence_bound,
-            "max_record_bytes": self.max_record_bytes,
-            "actuator": self.actuator,
-            "sampling": self.sampling,
-            "environment": self.environment,
-            "seed": self.seed,
-        }
+        return {name: getattr(self, name) for name in RunSpec.fields()}
 
-    def run(self) -> Any:
-        """Simulate: ``usvcore.simulate(**self.simulate_kwargs())``, a SimulationResult."""
-        from .simulation import simulate
+    def run(self) -> SimulationResult:
+        """Simulate this scenario (:func:`usvcore.simulate` of its fields).
 
-        return simulate(**self.simulate_kwargs())
+        Returns
+        -------
+        SimulationResult
+        """
+        return run_spec(self)
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Fields of :class:`usvcore.spec.RunSpec` and their new values.
+
+        Returns
+        -------
+        Scenario
+        """
         return dataclasses.replace(self, **changes)
 
     # -- conversion -----------------------------------------------------------------------
-
-    def to_dict(self) -> dict[str, Any]:
-        """The scenario as plain data (the TOML document), floats exact.
-
-        Raises
-        ------
-        ConfigurationError
-            The trajectory is a user subclass that the file format cannot describe.
-        """
-        doc: dict[str, Any] = {"usvcore_scenario": FORMAT_VERSION, "dt": self.dt}
-        if self.t_final is not None:
-            doc["t_final"] = self.t_final
-        if self.initial_state is not None:
-            doc["initial_state"] = _floats(self.initial_state)
-        doc["record_every"] = self.record_every
-        doc["divergence_bound"] = self.divergence_bound
-        doc["max_record_bytes"] = self.max_record_bytes
-        doc["vessel"] = _vessel_doc(self.vessel)
-        doc["disturbance"] = _disturbance_doc(self.disturbance)
-        doc["controller"] = _controller_doc(self.controller)
-        doc["trajectory"] = _trajectory_doc(self.trajectory)
-        doc.update(stages_doc(self.actuator, self.sampling, self.environment, self.seed))
-        return doc
 
     @classmethod
     def from_dict(cls, doc: Any, *, source: str = "scenario") -> Scenario:
@@ -235,14 +185,6 @@ class Scenario:
             return _scenario_from(_Table(doc, ""))
         except (UsvcoreError, TypeError) as exc:
             raise type(exc)(f"{source}: {exc}") from None
-
-    def to_toml(self) -> str:
-        """The scenario as TOML text (format :data:`FORMAT_VERSION`)."""
-        return _toml.dumps(
-            self.to_dict(),
-            header="usvcore scenario; load with usvcore.Scenario.load(path), "
-            "run with `usvcore simulate --scenario FILE`",
-        )
 
     @classmethod
     def from_toml(cls, text: str, *, source: str = "scenario") -> Scenario:
@@ -275,149 +217,10 @@ class Scenario:
             raise ConfigurationError(f"{os.fspath(path)}: not UTF-8 text ({exc.reason})") from None
         return cls.from_toml(text, source=os.fspath(path))
 
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, Scenario):
-            return NotImplemented
-        try:
-            return _canonical(self.to_dict()) == _canonical(other.to_dict())
-        except ConfigurationError:
-            return self is other
-
-    __hash__ = None  # type: ignore[assignment]
-
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     """Read a scenario file (:meth:`Scenario.load`)."""
     return Scenario.load(path)
-
-
-# -- writing ----------------------------------------------------------------------------------
-
-
-def _floats(a: ArrayLike) -> Any:
-    return np.asarray(a, dtype=np.float64).tolist()
-
-
-def _canonical(value: Any) -> Any:
-    """Floats by their bits, so that equality is exact and NaN-safe."""
-    if isinstance(value, float):
-        return ("f", np.float64(value).tobytes())
-    if isinstance(value, dict):
-        return tuple(sorted((k, _canonical(v)) for k, v in value.items()))
-    if isinstance(value, list):
-        return tuple(_canonical(v) for v in value)
-    return value
-
-
-def _vessel_params(v: Vessel) -> dict[str, Any]:
-    return {"name": v.name, **v.to_dict()}
-
-
-def _vessel_doc(v: Vessel) -> Any:
-    preset = _VESSEL_PRESETS.get(v.name)
-    if preset is not None and _vessel_params(preset()) == _vessel_params(v):
-        return v.name
-    return _vessel_params(v)
-
-
-def _disturbance_doc(d: Disturbance) -> Any:
-    for name, make in (("paper", Disturbance.paper), ("none", Disturbance.none)):
-        p = make()
-        if d.name == name and np.array_equal(d.bias, p.bias) and np.array_equal(d.terms, p.terms):
-            return name
-    return {"name": d.name, "bias": _floats(d.bias), "terms": _floats(d.terms)}
-
-
-def _dobsmc_doc(c: DobSmc) -> dict[str, Any]:
-    doc: dict[str, Any] = {
-        "kind": "dobsmc",
-        "k": _floats(c.k),
-        "epsilon": _floats(c.epsilon),
-        "h": _floats(c.h),
-        "delta": c.delta,
-        "d_hat0": _floats(c.d_hat0),
-        "form": c.form,
-    }
-    if c.model is not None:
-        doc["model"] = _vessel_doc(c.model)
-    return doc
-
-
-def _controller_doc(c: Controller) -> Any:
-    """A preset name when ``c`` equals the preset, else a table."""
-    if isinstance(c, DobSmc):
-        doc = _dobsmc_doc(c)
-        return "dobsmc" if _canonical(doc) == _canonical(_dobsmc_doc(DobSmc())) else doc
-    if isinstance(c, Adsc):
-        doc = _adsc_doc(c)
-        return "adsc" if _canonical(doc) == _canonical(_adsc_doc(Adsc())) else doc
-    if isinstance(c, OpenLoop):
-        return {"kind": "open_loop", "tau": _floats(c.tau)}
-    doc = _pid_doc(c)
-    return "pid" if _canonical(doc) == _canonical(_pid_doc(Pid())) else doc
-
-
-_ADSC_SCALARS = ("k_v", "k_c1", "k_c2", "d_w", "tau")
-
-
-def _adsc_doc(c: Adsc) -> dict[str, Any]:
-    doc: dict[str, Any] = {"kind": "adsc", "a": _floats(c.a), "b": _floats(c.b)}
-    doc.update({k: getattr(c, k) for k in _ADSC_SCALARS})
-    doc["gamma"] = _floats(c.gamma)
-    return doc
-
-
-def _pid_doc(c: Pid) -> dict[str, Any]:
-    return {"kind": "pid", "kp": _floats(c.kp), "kd": _floats(c.kd), "ki": _floats(c.ki)}
-
-
-def _trajectory_doc(t: Trajectory) -> Any:
-    if isinstance(t, (PaperSet1, PaperSet2)):
-        preset = "SET1" if isinstance(t, PaperSet1) else "SET2"
-        if t == _TRAJ_PRESETS[preset]():
-            return preset
-        return {
-            "kind": "preset",
-            "preset": preset,
-            "name": t.name,
-            "eta0": _floats(t.eta0),
-            "nu0": _floats(t.nu0),
-        }
-    if isinstance(t, SegmentTrajectory):
-        segments = [
-            {"type": "line", "length": s.length}
-            if isinstance(s, Line)
-            else {"type": "arc", "radius": s.radius, "angle": s.angle}
-            for s in t.segments
-        ]
-        return {
-            "kind": "segments",
-            "name": t.name,
-            "start": _floats(t.start),
-            "speed": t.speed,
-            "t0": t.t0,
-            "eta0": _floats(t.eta0),
-            "nu0": _floats(t.nu0),
-            "segments": segments,
-        }
-    if isinstance(t, ArrayTrajectory):
-        doc: dict[str, Any] = {
-            "kind": "arrays",
-            "name": t.name,
-            "t": _floats(t.t),
-            "eta_d": _floats(t.eta_d),
-        }
-        if t.eta_d_dot is not None:
-            doc["eta_d_dot"] = _floats(t.eta_d_dot)
-        if t.eta_d_ddot is not None:
-            doc["eta_d_ddot"] = _floats(t.eta_d_ddot)
-        doc["eta0"] = _floats(t.eta0)
-        doc["nu0"] = _floats(t.nu0)
-        return doc
-    raise ConfigurationError(
-        f"trajectory: a {type(t).__name__} cannot be written to a scenario file; use SET1, SET2, "
-        "a SegmentTrajectory or an ArrayTrajectory"
-    )
 
 
 # -- reading ----------------------------------------------------------------------------------
@@ -600,7 +403,7 @@ def _preset(parent: _Table, name: str, presets: Mapping[str, Any], default: Any 
 
 
 def _vessel_from(parent: _Table, name: str) -> Vessel:
-    preset = _preset(parent, name, _VESSEL_PRESETS, "paper")
+    preset = _preset(parent, name, VESSEL_PRESETS, "paper")
     if preset is not None:
         return preset()
     t = parent.table(name)
@@ -674,16 +477,16 @@ def _controller_from(parent: _Table) -> Controller:
 
 
 def _trajectory_from(parent: _Table) -> Trajectory:
-    preset = _preset(parent, "trajectory", _TRAJ_PRESETS)
+    preset = _preset(parent, "trajectory", TRAJECTORY_PRESETS)
     if preset is not None:
         return preset()
     t = parent.table("trajectory")
     kind = t.string("kind")
     if kind == "preset":
         which = t.string("preset")
-        if which not in _TRAJ_PRESETS:
+        if which not in TRAJECTORY_PRESETS:
             raise ConfigurationError(f"{t.key('preset')}: expected 'SET1' or 'SET2', got {which!r}")
-        cls = _TRAJ_PRESETS[which]
+        cls = TRAJECTORY_PRESETS[which]
         kwargs: dict[str, Any] = {
             "name": t.string("name", which),
             "eta0": t.array("eta0", None),
@@ -744,4 +547,4 @@ def _segments_from(t: _Table) -> list[Line | Arc]:
     return out
 
 
-__all__ = ["FORMAT_VERSION", "Scenario", "load_scenario"]
+__all__ = ["DIVERGENCE_BOUND", "FORMAT_VERSION", "Scenario", "load_scenario"]

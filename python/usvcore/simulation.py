@@ -8,33 +8,30 @@ including ``t = 0`` and ``t_final``.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from . import _core
-from ._validate import _describe, positive_int, real, real_array
-from .actuators import Actuator, check_actuator
-from .controllers import Controller, DobSmc, get_controller
-from .disturbance import Disturbance, get_disturbance
-from .environment import Environment, Source, _seed, get_environment
+from ._resultformat import write_result
+from ._validate import _describe
+from .actuators import Actuator
+from .controllers import Controller, DobSmc
+from .disturbance import Disturbance
+from .environment import Environment
 from .errors import ConfigurationError, DivergenceError, MemoryLimitError, UsvcoreError
-from .sampling import SampledControl, check_sampling
-from .trajectory import Trajectory, get_trajectory
-from .vessel import Vessel, get_vessel
-
-if TYPE_CHECKING:
-    from .scenario import Scenario
+from .sampling import SampledControl
+from .spec import DIVERGENCE_BOUND, RunSpec
+from .trajectory import ArrayTrajectory, Trajectory
+from .vessel import Vessel
 
 _CHANNELS = ("x", "y", "psi")
-
-#: Default bound on any state entry beyond which a run is declared diverged.
-DIVERGENCE_BOUND = 1e8
 
 #: RK4 steps per chunk of reference handed to the core. A run samples its trajectory chunk by
 #: chunk, so it never holds more than ``2 * CHUNK_STEPS + 1`` stage samples whatever its length
@@ -89,20 +86,12 @@ class SimulationResult:
     tau: NDArray[np.float64]
     disturbance: NDArray[np.float64]
     disturbance_estimate: NDArray[np.float64] | None
-    controller: Controller
-    vessel: Vessel
-    disturbance_model: Disturbance
-    trajectory: Trajectory
-    dt: float
-    t_final: float
-    record_every: int
+    spec: RunSpec
     steps: int
     status: str
     status_time: float | None
     status_reason: str
     last_valid_time: float | None
-    initial_state: NDArray[np.float64]
-    divergence_bound: float
     _miac: tuple[float, float, float]
     _peak_error: tuple[float, float, float] = (math.nan, math.nan, math.nan)
     _control_effort: tuple[float, float, float] = (math.nan, math.nan, math.nan)
@@ -113,10 +102,6 @@ class SimulationResult:
     waterjet: NDArray[np.float64] | None = None
     actuator_updates: int = 0
     limited_updates: int = 0
-    actuator: Actuator | None = None
-    sampling: SampledControl | None = None
-    environment: Environment | None = None
-    seed: int = 0
 
     def __post_init__(self) -> None:
         for name in _ARRAY_FIELDS:
@@ -182,33 +167,89 @@ class SimulationResult:
                     f"({self.status_reason}) before it had a valid step"
                 )
 
-    @property
-    def scenario(self) -> Scenario:
-        """The :class:`usvcore.Scenario` that reproduces this run."""
-        from .scenario import Scenario
+    # The run's settings, from its spec (the keyword set of :func:`simulate`, defined once).
 
-        return Scenario(
-            trajectory=self.trajectory,
-            controller=self.controller,
-            vessel=self.vessel,
-            disturbance=self.disturbance_model,
-            dt=self.dt,
-            t_final=self.t_final,
-            initial_state=self.initial_state,
-            record_every=self.record_every,
-            divergence_bound=self.divergence_bound,
-            actuator=self.actuator,
-            sampling=self.sampling,
-            environment=self.environment,
-            seed=self.seed,
-        )
+    @property
+    def trajectory(self) -> Trajectory:
+        """The reference tracked."""
+        return self.spec.trajectory
+
+    @property
+    def controller(self) -> Controller:
+        """The controller."""
+        return self.spec.controller
+
+    @property
+    def vessel(self) -> Vessel:
+        """The simulated plant."""
+        return self.spec.vessel
+
+    @property
+    def disturbance_model(self) -> Disturbance:
+        """The disturbance model d(t) (``disturbance`` is its record)."""
+        return self.spec.disturbance
+
+    @property
+    def dt(self) -> float:
+        """The RK4 step (s)."""
+        return self.spec.dt
+
+    @property
+    def t_final(self) -> float:
+        """The end time asked for (s): the spec's, or the trajectory's own."""
+        return self.spec.end_time
+
+    @property
+    def initial_state(self) -> NDArray[np.float64]:
+        """``[x, y, psi, u, v, r]`` at ``t = 0``, ``(6,)``, read-only."""
+        return self.spec.start_state
+
+    @property
+    def record_every(self) -> int:
+        """Every how many steps a sample was recorded."""
+        return self.spec.record_every
+
+    @property
+    def divergence_bound(self) -> float:
+        """The state bound beyond which the run counts as diverged."""
+        return self.spec.divergence_bound
+
+    @property
+    def actuator(self) -> Actuator | None:
+        """The actuator stage, or None (ideal actuators)."""
+        return self.spec.actuator
+
+    @property
+    def sampling(self) -> SampledControl | None:
+        """The sampled-data control stage, or None (continuous time)."""
+        return self.spec.sampling
+
+    @property
+    def environment(self) -> Environment | None:
+        """The environment stage, or None."""
+        return self.spec.environment
+
+    @property
+    def seed(self) -> int:
+        """The seed of the run's random sources."""
+        return self.spec.seed
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the result to an NPZ file with its scenario embedded (see
-        :func:`usvcore.save_result`)."""
-        from .resultfile import save_result
+        """Write the result to an NPZ file with its spec embedded as a scenario (see
+        :func:`usvcore.save_result`).
 
-        save_result(self, path)
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write.
+
+        Raises
+        ------
+        ConfigurationError
+            The run's trajectory cannot be written to a scenario (a user Trajectory subclass),
+            or the file cannot be written.
+        """
+        write_result(self, path)
 
     @property
     def ok(self) -> bool:
@@ -251,7 +292,6 @@ _ARRAY_FIELDS = (
     "tau",
     "disturbance",
     "disturbance_estimate",
-    "initial_state",
     "tau_command",
     "environment_load",
     "wave_elevation",
@@ -259,31 +299,27 @@ _ARRAY_FIELDS = (
 )
 
 
-def _initial_state(value: ArrayLike | None, trajectory: Trajectory) -> NDArray[np.float64]:
-    if value is None:
-        return np.concatenate([trajectory.eta0, trajectory.nu0]).astype(np.float64, copy=False)
-    return real_array("initial_state", value, shape=(6,))
-
-
 @dataclass(frozen=True, slots=True)
 class _Prepared:
-    """One run's resolved arguments: the core's keyword arguments and what the result keeps."""
+    """One run ready for the core: its spec, the resolved end time and initial state, and the
+    core's keyword arguments."""
 
-    trajectory: Trajectory
-    controller: Controller
-    vessel: Vessel
-    disturbance: Disturbance
-    dt: float
+    spec: RunSpec
     t_final: float
-    record_every: int
-    max_record_bytes: int
     initial_state: NDArray[np.float64]
-    divergence_bound: float
     core: dict[str, Any]
-    actuator: Actuator | None = None
-    sampling: SampledControl | None = None
-    environment: Environment | None = None
-    seed: int = 0
+
+    @property
+    def trajectory(self) -> Trajectory:
+        return self.spec.trajectory
+
+    @property
+    def dt(self) -> float:
+        return self.spec.dt
+
+    @property
+    def max_record_bytes(self) -> int:
+        return self.spec.max_record_bytes
 
     def n_steps(self) -> int:
         """RK4 steps of the run."""
@@ -295,36 +331,45 @@ class _Prepared:
         return _core.Run(**kwargs)
 
 
-def _prepare(
-    trajectory: str | Trajectory,
-    controller: str | Controller,
-    *,
-    vessel: str | Vessel = "paper",
-    disturbance: str | Disturbance | None = "paper",
-    dt: float = 1e-3,
-    t_final: float | None = None,
-    initial_state: ArrayLike | None = None,
-    record_every: int = 1,
-    max_record_bytes: int = _core.DEFAULT_MAX_RECORD_BYTES,
-    divergence_bound: float = DIVERGENCE_BOUND,
-    actuator: Actuator | None = None,
-    sampling: SampledControl | float | None = None,
-    environment: Environment | Source | tuple[Source, ...] | None = None,
-    seed: int = 0,
-) -> _Prepared:
-    """Resolve and check the arguments of :func:`simulate` (the memory budget first)."""
-    traj = get_trajectory(trajectory)
-    ctrl = get_controller(controller)
-    plant = get_vessel(vessel)
-    dist = get_disturbance(disturbance)
-    dt = real("dt", dt, positive=True)
-    tf = traj.t_final if t_final is None else real("t_final", t_final, positive=True)
-    record_every = positive_int("record_every", record_every)
-    max_record_bytes = positive_int("max_record_bytes", max_record_bytes)
-    divergence_bound = real("divergence_bound", divergence_bound, positive=True)
-    x0 = _initial_state(initial_state, traj)  # a fresh array
-    x0.setflags(write=False)
-    _core.check_record_budget(dt, tf, record_every, max_record_bytes)
+def _check_span(traj: Trajectory, t_final: float) -> None:
+    """A sampled trajectory must cover ``[0, t_final]``: checked before the run starts."""
+    if not isinstance(traj, ArrayTrajectory):
+        return
+    lo, hi = float(traj.t[0]), float(traj.t[-1])
+    tol = 1e-9 * max(1.0, abs(lo), abs(hi))
+    if lo > tol:
+        raise ConfigurationError(
+            f"trajectory: {traj.name!r} starts at t = {lo!r} s, after the run's start t = 0"
+        )
+    if t_final > hi + tol:
+        raise ConfigurationError(
+            f"t_final: {t_final!r} s is after the end of trajectory {traj.name!r} "
+            f"(t = {hi!r} s); use t_final <= {hi!r} or a longer trajectory"
+        )
+
+
+def prepare(spec: RunSpec) -> _Prepared:
+    """Check what only a run can check (the trajectory's span, the memory budget) and build
+    the core's arguments.
+
+    Parameters
+    ----------
+    spec : RunSpec
+
+    Returns
+    -------
+    _Prepared
+
+    Raises
+    ------
+    ConfigurationError, MemoryLimitError
+        The trajectory does not cover ``[0, t_final]``; the records would not fit.
+    """
+    tf = spec.end_time
+    _check_span(spec.trajectory, tf)
+    x0 = spec.start_state
+    plant, ctrl, dist = spec.vessel, spec.controller, spec.disturbance
+    _core.check_record_budget(spec.dt, tf, spec.record_every, spec.max_record_bytes)
     model = ctrl.model if isinstance(ctrl, DobSmc) else None
     core = {
         "plant": plant.to_dict(),
@@ -332,41 +377,38 @@ def _prepare(
         "controller_model": None if model is None else model.to_dict(),
         "disturbance_bias": dist.bias.tolist(),
         "disturbance_terms": np.ascontiguousarray(dist.terms),
-        "dt": dt,
+        "dt": spec.dt,
         "t_final": tf,
         "initial_state": x0.tolist(),
-        "record_every": record_every,
-        "max_record_bytes": max_record_bytes,
-        "divergence_bound": divergence_bound,
+        "record_every": spec.record_every,
+        "max_record_bytes": spec.max_record_bytes,
+        "divergence_bound": spec.divergence_bound,
     }
-    act = check_actuator(actuator)
-    smp = check_sampling(sampling)
-    env = get_environment(environment)
-    seed = _seed(seed)
+    act, smp, env = spec.actuator, spec.sampling, spec.environment
     if act is not None or smp is not None or (env is not None and not env.is_empty):
         core["extras"] = {
-            "seed": seed,
+            "seed": spec.seed,
             "actuator": None if act is None else act.to_core(plant.x_delta),
             "sampling": None if smp is None else smp.to_core(),
             **(env.to_core() if env is not None else {}),
         }
-    return _Prepared(
-        traj,
-        ctrl,
-        plant,
-        dist,
-        dt,
-        tf,
-        record_every,
-        max_record_bytes,
-        x0,
-        divergence_bound,
-        core,
-        act,
-        smp,
-        env,
-        seed,
-    )
+    return _Prepared(spec, tf, x0, core)
+
+
+def _spec_of(where: str, trajectory: Any, controller: Any, options: dict[str, Any]) -> RunSpec:
+    """The RunSpec of ``simulate``-style arguments; an unknown keyword names ``where``."""
+    fields = RunSpec.fields()
+    for key in options:
+        if key not in fields or key in ("trajectory", "controller"):
+            raise TypeError(
+                f"{where}: unexpected keyword argument {key!r}; expected one of {list(fields[2:])}"
+            )
+    return RunSpec(trajectory, controller, **options)
+
+
+def _prepare(trajectory: Any, controller: Any, **options: Any) -> _Prepared:
+    """:func:`prepare` of the arguments of :func:`simulate`."""
+    return prepare(_spec_of("simulate", trajectory, controller, options))
 
 
 def _chunks(n_stages: int, chunk_steps: int = CHUNK_STEPS) -> Iterator[tuple[int, int]]:
@@ -409,23 +451,7 @@ def _sample(
     return parts[0], parts[1], parts[2]
 
 
-def simulate(
-    trajectory: str | Trajectory,
-    controller: str | Controller,
-    *,
-    vessel: str | Vessel = "paper",
-    disturbance: str | Disturbance | None = "paper",
-    dt: float = 1e-3,
-    t_final: float | None = None,
-    initial_state: ArrayLike | None = None,
-    record_every: int = 1,
-    max_record_bytes: int = _core.DEFAULT_MAX_RECORD_BYTES,
-    divergence_bound: float = DIVERGENCE_BOUND,
-    actuator: Actuator | None = None,
-    sampling: SampledControl | float | None = None,
-    environment: Environment | Source | tuple[Source, ...] | None = None,
-    seed: int = 0,
-) -> SimulationResult:
+def simulate(trajectory: Any, controller: Any, **options: Any) -> SimulationResult:
     """Simulate the closed loop: plant (1)-(3) under ``controller`` tracking ``trajectory``.
 
     RK4 with step ``dt`` (a last, shorter step ends the run exactly at ``t_final``); the
@@ -482,22 +508,46 @@ def simulate(
     TypeError
         An argument of the wrong type.
     """
-    prep = _prepare(
-        trajectory,
-        controller,
-        vessel=vessel,
-        disturbance=disturbance,
-        dt=dt,
-        t_final=t_final,
-        initial_state=initial_state,
-        record_every=record_every,
-        max_record_bytes=max_record_bytes,
-        divergence_bound=divergence_bound,
-        actuator=actuator,
-        sampling=sampling,
-        environment=environment,
-        seed=seed,
+    return run_spec(_spec_of("simulate", trajectory, controller, options))
+
+
+def _signature() -> inspect.Signature:
+    """simulate's signature, from RunSpec's fields (shown by ``help(usvcore.simulate)``)."""
+    params = list(inspect.signature(RunSpec).parameters.values())
+    kinds = [inspect.Parameter.POSITIONAL_OR_KEYWORD] * 2 + [inspect.Parameter.KEYWORD_ONLY] * (
+        len(params) - 2
     )
+    return inspect.Signature(
+        [p.replace(kind=k) for p, k in zip(params, kinds, strict=True)],
+        return_annotation="SimulationResult",
+    )
+
+
+simulate.__signature__ = _signature()  # type: ignore[attr-defined]
+
+
+def run_spec(spec: RunSpec) -> SimulationResult:
+    """Simulate one :class:`usvcore.spec.RunSpec` (what :func:`simulate` and
+    :meth:`usvcore.Scenario.run` do).
+
+    Parameters
+    ----------
+    spec : RunSpec
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ConfigurationError, MemoryLimitError
+        As :func:`simulate`.
+    TypeError
+        ``spec`` is not a RunSpec.
+    """
+    if not isinstance(spec, RunSpec):
+        raise TypeError(f"spec: expected a usvcore RunSpec, got {type(spec).__name__}")
+    prep = prepare(spec)
     run = prep.new_run()
     _feed(run, prep)
     return _result(run.finish(), prep)
@@ -527,20 +577,12 @@ def _result(raw: dict[str, Any], prep: _Prepared) -> SimulationResult:
         tau=raw["tau"],
         disturbance=raw["disturbance"],
         disturbance_estimate=raw["disturbance_estimate"],
-        controller=prep.controller,
-        vessel=prep.vessel,
-        disturbance_model=prep.disturbance,
-        trajectory=prep.trajectory,
-        dt=prep.dt,
-        t_final=prep.t_final,
-        record_every=prep.record_every,
+        spec=prep.spec,
         steps=int(raw["steps"]),
         status=str(raw["status"]),
         status_time=raw["status_time"],
         status_reason=str(raw["status_reason"]),
         last_valid_time=raw["last_valid_time"],
-        initial_state=prep.initial_state,
-        divergence_bound=prep.divergence_bound,
         _miac=raw["miac"],
         _peak_error=raw["peak_error"],
         _control_effort=raw["control_effort"],
@@ -551,11 +593,7 @@ def _result(raw: dict[str, Any], prep: _Prepared) -> SimulationResult:
         waterjet=raw.get("waterjet"),
         actuator_updates=int(raw.get("actuator_updates", 0)),
         limited_updates=int(raw.get("limited_updates", 0)),
-        actuator=prep.actuator,
-        sampling=prep.sampling,
-        environment=prep.environment,
-        seed=prep.seed,
     )
 
 
-__all__ = ["SimulationResult", "simulate"]
+__all__ = ["DIVERGENCE_BOUND", "RunSpec", "SimulationResult", "run_spec", "simulate"]

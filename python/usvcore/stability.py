@@ -87,8 +87,11 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from .design import decay_rate
+from .controllers import DobSmc
+from .design import _gamma_matrix, decay_rate
 from .errors import ConfigurationError
+from .simulation import SimulationResult
+from .vessel import Vessel
 
 __all__ = ["Certificate", "certify"]
 
@@ -254,11 +257,12 @@ def _rotate(psi: FloatArray, v: FloatArray) -> FloatArray:
     return np.column_stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1], v[:, 2]])
 
 
-def _coriolis_times(m: FloatArray, nu: FloatArray, x: FloatArray) -> FloatArray:
-    """``C(nu) x`` row by row, C of (5) built from M as the core does."""
-    a = m[1, 1] * nu[:, 1] + m[1, 2] * nu[:, 2]
-    b = m[0, 0] * nu[:, 0]
-    return np.column_stack([-a * x[:, 2], b * x[:, 2], a * x[:, 0] - b * x[:, 1]])
+def _coriolis_times(vessel: Vessel, nu: FloatArray, x: FloatArray) -> FloatArray:
+    """``C(nu) x`` row by row. C of (5) is linear in nu, ``C(nu) = sum_k nu_k C(e_k)``, so the
+    three matrices :meth:`usvcore.Vessel.coriolis` (the core's C) gives for the unit
+    velocities are all that is needed."""
+    basis = np.array([vessel.coriolis(e) for e in np.eye(3)])  # (k, i, j) = C(e_k)[i, j]
+    return np.einsum("nk,kij,nj->ni", nu, basis, x)
 
 
 def _quad(x: FloatArray, a: FloatArray, y: FloatArray) -> FloatArray:
@@ -371,6 +375,345 @@ def _fmt_times(times: FloatArray) -> str:
     return f"{times.size} samples in [{times.min():.4g}, {times.max():.4g}] s"
 
 
+@dataclass(frozen=True)
+class _Loop:
+    """The matrices of the run's C3 and the series of (33)-(40) along its records."""
+
+    t: FloatArray
+    psi: FloatArray
+    m: FloatArray
+    ms: FloatArray
+    m_inv: FloatArray
+    h: FloatArray
+    p: FloatArray
+    eps: FloatArray
+    delta: float
+    gam: FloatArray
+    s: FloatArray
+    d_tilde: FloatArray
+    d_dot: FloatArray
+    v_s: FloatArray
+    v_d: FloatArray
+    v_m: FloatArray
+    s_norm: FloatArray
+    in_layer: NDArray[np.bool_]
+    vm_dot: FloatArray
+    fd_err: FloatArray
+    mrm_d: FloatArray
+    c_s: FloatArray
+    b_res: FloatArray
+    a_mat: FloatArray
+    vm_dot_derived: FloatArray
+    vm_dot_paper: FloatArray
+
+
+def _checked_controller(result: Any, tol: float) -> tuple[DobSmc, float]:
+    """The run's C3 and ``tol``, or the error that says why the Theorem does not apply."""
+    if not isinstance(result, SimulationResult):
+        raise TypeError(
+            f"result: expected a usvcore.SimulationResult (a run of usvcore.simulate), got "
+            f"{type(result).__name__}"
+        )
+    ctrl = result.controller
+    if result.disturbance_estimate is None or not isinstance(ctrl, DobSmc):
+        raise ConfigurationError(
+            f"result: certify needs a run of the DOB-SMC controller (C3), whose observer (19) "
+            f"gives d-hat; this run used {ctrl.kind!r} without "
+            "an observer, so V_d (27) and the Theorem do not apply"
+        )
+    if ctrl.model is not None and ctrl.model != result.vessel:
+        raise ConfigurationError(
+            "result: the controller's model differs from the simulated vessel; the observer then "
+            "estimates d plus the model error, which the run does not record, so d~ and the "
+            "Theorem's terms cannot be evaluated"
+        )
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
+        raise TypeError(f"tol: expected a number, got {type(tol).__name__}")
+    tol = float(tol)
+    if not (np.isfinite(tol) and tol >= 0.0):
+        raise ConfigurationError(f"tol: must be a finite number >= 0, got {tol!r}")
+    return ctrl, tol
+
+
+def _loop(result: SimulationResult, ctrl: DobSmc, gamma: ArrayLike | None) -> _Loop:
+    """V_s, V_d, V_m of (27), (33) and the terms of (35)-(40) along the run."""
+    m = np.asarray(result.vessel.mass_matrix(), dtype=np.float64)
+    ms = (m + m.T) / 2.0
+    m_inv = np.asarray(np.linalg.inv(m), dtype=np.float64)
+    h = np.asarray(ctrl.h, dtype=np.float64)
+    p = h.T @ ms @ h
+    k = np.asarray(ctrl.k, dtype=np.float64)
+    eps = np.asarray(ctrl.epsilon, dtype=np.float64)
+    delta = float(ctrl.delta)
+    gam = h + h.T if gamma is None else _gamma_matrix(gamma)
+
+    t = np.asarray(result.t, dtype=np.float64)
+    psi = np.asarray(result.eta, dtype=np.float64)[:, 2]
+    nu = np.asarray(result.nu, dtype=np.float64)
+    r_nu = _rotate(psi, nu)
+    s = k * np.asarray(result.error, dtype=np.float64) + r_nu - np.asarray(result.eta_d_dot)
+    d_hat = np.asarray(result.disturbance_estimate)
+    d_tilde = np.asarray(result.disturbance, dtype=np.float64) - d_hat
+    d_dot = _disturbance_rate(result)
+
+    v_s = 0.5 * _quad(s, ms, s)
+    v_d = _quad(d_tilde, p, d_tilde)
+    v_m = v_s + v_d
+    s_norm = np.linalg.norm(s, axis=1)
+    vm_dot, fd_err = _finite_difference(t, v_m)
+
+    # Terms of (35)-(40).
+    r_minv_d = _rotate(psi, d_tilde @ m_inv.T)  # R M^-1 d~
+    mrm_d = r_minv_d @ m.T  # M R M^-1 d~
+    c_s = _coriolis_times(result.vessel, nu, s)
+    sat = np.clip(s / delta, -1.0, 1.0)
+    if ctrl.form == "printed":
+        a_sat = eps * (sat @ m_inv.T)  # eps M^-1 sat(s)
+        b_res = k * r_nu - _rotate(psi, k * nu)  # (K R - R K) nu
+        a_mat = np.diag(eps) @ m_inv
+    else:
+        a_sat = (eps * sat) @ m_inv.T  # M^-1 eps sat(s)
+        b_res = np.zeros_like(s)
+        a_mat = m_inv @ np.diag(eps)
+    s_dot = -a_sat - c_s @ m_inv.T + r_minv_d + b_res
+    g_mat = m_inv.T @ ms
+    vd_dot_derived = -_quad(d_tilde, g_mat @ h + h.T @ g_mat.T, d_tilde) + 2.0 * _quad(
+        d_tilde, p, d_dot
+    )
+    vm_dot_paper = np.einsum("ni,ni->n", s, -eps * sat - c_s + mrm_d) - _quad(
+        d_tilde, h + h.T, d_tilde
+    )
+    return _Loop(
+        t=t,
+        psi=psi,
+        m=m,
+        ms=ms,
+        m_inv=m_inv,
+        h=h,
+        p=p,
+        eps=eps,
+        delta=delta,
+        gam=gam,
+        s=s,
+        d_tilde=d_tilde,
+        d_dot=d_dot,
+        v_s=v_s,
+        v_d=v_d,
+        v_m=v_m,
+        s_norm=s_norm,
+        in_layer=s_norm <= delta,
+        vm_dot=vm_dot,
+        fd_err=fd_err,
+        mrm_d=mrm_d,
+        c_s=c_s,
+        b_res=b_res,
+        a_mat=a_mat,
+        vm_dot_derived=_quad(s, ms, s_dot) + vd_dot_derived,
+        vm_dot_paper=vm_dot_paper,
+    )
+
+
+def _cuts(
+    result: SimulationResult, n: int
+) -> tuple[list[tuple[float, float, int]], NDArray[np.bool_], NDArray[np.bool_]]:
+    """The discontinuities, the samples checked, and the cuts between samples.
+
+    Samples whose difference stencils straddle a discontinuity of the reference are left out:
+    the jump between samples j and j+1 reaches D_h at j, j+1 and D_2h at j-1 .. j+2.
+    """
+    disc = _discontinuities(result)
+    excluded = np.zeros(n, dtype=bool)
+    cuts = np.zeros(n - 1, dtype=bool)
+    for _, _, j in disc:
+        excluded[max(0, j - 1) : j + 3] = True
+        cuts[j] = True
+    return disc, ~excluded, cuts
+
+
+def _hypothesis_38(lp: _Loop) -> dict[str, Any]:
+    """(38): ``min(eps) > max_t ||M R(psi(t)) M^-1 d~(0)||``."""
+    eps_min = float(lp.eps.min())
+    w0 = np.tile(lp.m_inv @ lp.d_tilde[0], (lp.t.size, 1))
+    term0 = np.linalg.norm(_rotate(lp.psi, w0) @ lp.m.T, axis=1)
+    term_38 = float(term0.max())
+    term_run = float(np.linalg.norm(lp.mrm_d, axis=1).max())
+    return {
+        "hypothesis_38_holds": bool(eps_min > term_38),
+        "epsilon_min": eps_min,
+        "term_38": term_38,
+        "term_38_at_start": float(term0[0]),
+        "margin_38": eps_min - term_38,
+        "margin_38_run": eps_min - term_run,
+    }
+
+
+def _decrease_outside(
+    lp: _Loop, checked: NDArray[np.bool_], tol: float
+) -> tuple[dict[str, Any], NDArray[np.bool_]]:
+    """``V_m' <= 0`` outside the layer; the fields and the samples that violate it."""
+    scale_dot = float(np.abs(lp.vm_dot[checked]).max()) if checked.any() else 0.0
+    outside = (~lp.in_layer) & checked
+    viol_out = outside & (lp.vm_dot > lp.fd_err + tol * scale_dot)
+    n_out = int(outside.sum())
+    fields = {
+        "decrease_outside_holds": not bool(viol_out.any()),
+        "n_outside": n_out,
+        "decrease_violations": _readonly(lp.t[viol_out]),
+        "max_vm_dot_outside": float(lp.vm_dot[outside].max()) if n_out else float("nan"),
+    }
+    return fields, viol_out
+
+
+def _bound_32(
+    lp: _Loop, cuts: NDArray[np.bool_], tol: float
+) -> tuple[dict[str, Any], NDArray[np.bool_]]:
+    """(32) in the layer, derived and printed readings; the fields and the samples where the
+    printed bound fails."""
+    t, v_m, in_layer = lp.t, lp.v_m, lp.in_layer
+    n_mat = lp.ms @ lp.m_inv
+    alpha = decay_rate(lp.h, lp.m)
+    sigma_s = (2.0 / lp.delta) * _gen_min_eig(lp.ms @ lp.a_mat, lp.ms)
+    sigma = min(sigma_s, alpha)
+    mu_t = (
+        _quad(lp.s, n_mat, lp.mrm_d - lp.c_s)
+        + _quad(lp.s, lp.ms, lp.b_res)
+        + 2.0 * _quad(lp.d_tilde, lp.p, lp.d_dot)
+    )
+    eps_min = float(lp.eps.min())
+    sigma_p = 2.0 * eps_min / (lp.delta * float(np.linalg.eigvalsh(lp.ms).max()))
+    mu_p_t = np.einsum("ni,ni->n", lp.s, lp.mrm_d) - _quad(lp.d_tilde, lp.gam, lp.d_tilde)
+    scale_v = float(v_m.max())
+    bound = np.full(t.size, np.nan)
+    bound_p = np.full(t.size, np.nan)
+    mu = mu_p = -np.inf
+    stretches = _stretches(in_layer, cuts)
+    for a, b in stretches:
+        tt = t[a : b + 1] - t[a]
+        mu_ab = float(mu_t[a : b + 1].max())
+        mu_p_ab = float(mu_p_t[a : b + 1].max())
+        mu, mu_p = max(mu, mu_ab), max(mu_p, mu_p_ab)
+        if sigma > 0.0:
+            decay = np.exp(-sigma * tt)
+            bound[a : b + 1] = decay * v_m[a] + mu_ab / sigma * (1.0 - decay)
+        decay_p = np.exp(-sigma_p * tt)
+        bound_p[a : b + 1] = decay_p * lp.v_s[a] + mu_p_ab / sigma_p * (1.0 - decay_p)
+    layer_idx = np.flatnonzero(in_layer)
+    starts = np.array([a for a, _ in stretches], dtype=int)
+    after_start = np.setdiff1d(layer_idx, starts)
+    slack = bound - v_m
+    slack_p = bound_p - v_m
+    viol_b = in_layer & ~(slack >= -tol * scale_v)  # nan (sigma <= 0) counts as a violation
+    viol_bp = in_layer & ~(slack_p >= -tol * scale_v)
+    fields = {
+        "bound_holds": (not viol_b.any()) and (sigma > 0.0 or layer_idx.size == 0),
+        "bound_violations": _readonly(t[viol_b]),
+        "bound_margin": (
+            float(np.nanmin(slack[after_start])) if after_start.size and sigma > 0 else float("nan")
+        ),
+        "sigma": float(sigma),
+        "mu": float(mu),
+        "sigma_s": float(sigma_s),
+        "observer_decay_rate": float(alpha),
+        "bound_printed_holds": not bool(viol_bp.any()),
+        "bound_printed_violations": _readonly(t[viol_bp]),
+        "bound_printed_margin": (
+            float(np.nanmin(slack_p[layer_idx])) if layer_idx.size else float("nan")
+        ),
+        "sigma_printed": float(sigma_p),
+        "mu_printed": float(mu_p),
+    }
+    return fields, viol_bp
+
+
+def _notes(result: SimulationResult, lp: _Loop, f: dict[str, Any]) -> tuple[str, ...]:
+    """Remarks on the run: diverged, vacuous statements, inaccurate records, sigma <= 0."""
+    notes: list[str] = []
+    if result.status != "ok":
+        notes.append(
+            f"the run did not reach t_final ({result.status}); only its records are checked"
+        )
+    if f["n_outside"] == 0:
+        notes.append(
+            "||s|| <= Delta at every checked sample: 'V_m' <= 0 outside the layer' is vacuous"
+        )
+    if f["identity_error_derived"] > 1e-3 * max(1.0, float(lp.v_m.max())):
+        lam = float(np.abs(np.linalg.eigvals(lp.a_mat)).max()) / lp.delta
+        notes.append(
+            f"the derived V_m' does not integrate to the recorded V_m (drift "
+            f"{f['identity_error_derived']:.3g}): "
+            "the records are not an accurate solution of the closed loop; the boundary-layer "
+            f"dynamics s' = -(1/Delta) M^-1 eps s have rate {lam:.4g} 1/s, and RK4 needs "
+            f"dt < 2.785 / rate = {2.785 / lam:.3g} s (this run: {result.dt:.3g} s)"
+        )
+    if f["sigma"] <= 0.0:
+        notes.append(f"sigma = {f['sigma']:.6g} <= 0: the derived bound (32) gives nothing")
+    return tuple(notes)
+
+
+def _discrepancies(
+    lp: _Loop,
+    f: dict[str, Any],
+    disc: list[tuple[float, float, int]],
+    viol_out: NDArray[np.bool_],
+    viol_bp: NDArray[np.bool_],
+    tol: float,
+) -> tuple[str, ...]:
+    """The paper's claims that the run contradicts, with the numbers."""
+    m, t = lp.m, lp.t
+    out: list[str] = []
+    if not np.array_equal(m, m.T):
+        out.append(
+            f"M is not symmetric (m23 = {m[1, 2]:.6g}, m32 = {m[2, 1]:.6g}): (28) and (34)-(36) "
+            "use M^-T M = I and d/dt(s^T M s / 2) = s^T M s'; the exact derivatives carry "
+            "N = Ms M^-1 and G = M^-T Ms"
+        )
+    id_paper, id_derived = f["identity_error_paper"], f["identity_error_derived"]
+    if id_paper > 10.0 * id_derived + tol * float(lp.v_m.max()):
+        out.append(
+            f"V_m' of (36) with (28), integrated along the run, drifts from the recorded V_m by "
+            f"up to {id_paper:.4g} (the derived expression: {id_derived:.3g})"
+        )
+    if f["max_d_dot"] > 0.0:
+        out.append(
+            f"Assumption 1 (d' = 0) fails for this disturbance: max ||d'|| = "
+            f"{f['max_d_dot']:.4g}, "
+            "which adds 2 d~^T H^T Ms H d' to V_d' and keeps d~ from converging to 0"
+        )
+    if not f["d_tilde_bounded_by_initial"]:
+        dt_norm = np.linalg.norm(lp.d_tilde, axis=1)
+        i = int(np.argmax(dt_norm))
+        out.append(
+            f"||d~(t)|| <= ||d~(0)|| (used for (38)) fails: ||d~|| = {dt_norm[i]:.4g} at "
+            f"t = {t[i]:.4g} > ||d~(0)|| = {dt_norm[0]:.4g}"
+        )
+    eps_min, term_run = f["epsilon_min"], f["epsilon_min"] - f["margin_38_run"]
+    if f["hypothesis_38_holds"] and eps_min <= term_run:
+        out.append(
+            f"(38) holds for d~(0) but not along the run: max ||M R M^-1 d~(t)|| = {term_run:.4g} "
+            f">= min(eps) = {eps_min:.4g}"
+        )
+    if viol_bp.any():
+        first = t[np.flatnonzero(viol_bp)[0]]
+        out.append(
+            f"(32) as printed fails at {int(viol_bp.sum())} samples in the layer (first "
+            f"t = {first:.4g} s, worst excess {-f['bound_printed_margin']:.4g}): (40) equates "
+            f"-(eps/Delta) s^T s with -sigma V_m, but V_m also contains V_d (V_d(0) = "
+            f"{lp.v_d[0]:.4g}), which decays at most at the observer's rate (alpha = "
+            f"{f['observer_decay_rate']:.4g}, not sigma = {f['sigma_printed']:.4g}) and which "
+            "d' != 0 keeps away from 0; the paper's mu subtracts d~^T gamma d~ instead of "
+            "bounding it"
+        )
+    if disc:
+        out.append(
+            "eta_d' is discontinuous at t = "
+            + ", ".join(f"{tb:.6g} s (jump {jump:.3g})" for tb, jump, _ in disc)
+            + ": the paper assumes it continuous; s and V_m jump there (excluded from the checks)"
+        )
+    if viol_out.any():
+        out.append(f"V_m' <= 0 outside the layer (39) fails: {_fmt_times(t[viol_out])}")
+    return tuple(out)
+
+
 def certify(result: Any, *, gamma: ArrayLike | None = None, tol: float = 1e-9) -> Certificate:
     """Check the Theorem of Section III.C along a DOB-SMC run (module docstring for the reading).
 
@@ -392,259 +735,43 @@ def certify(result: Any, *, gamma: ArrayLike | None = None, tol: float = 1e-9) -
 
     Raises
     ------
+    TypeError
+        ``result`` is not a :class:`usvcore.SimulationResult`, or ``tol`` is not a number.
     ConfigurationError
         ``result`` comes from a controller without an observer (PID), from a DobSmc whose model
         differs from the simulated vessel (the lumped disturbance the observer estimates is then
         not recorded), or has fewer than 5 samples; ``tol`` is not a finite number >= 0.
     """
-    ctrl = result.controller
-    d_hat = result.disturbance_estimate
-    if d_hat is None or getattr(ctrl, "kind", None) != "dobsmc":
-        raise ConfigurationError(
-            f"result: certify needs a run of the DOB-SMC controller (C3), whose observer (19) "
-            f"gives d-hat; this run used {getattr(ctrl, 'kind', type(ctrl).__name__)!r} without "
-            "an observer, so V_d (27) and the Theorem do not apply"
-        )
-    if ctrl.model is not None and ctrl.model != result.vessel:
-        raise ConfigurationError(
-            "result: the controller's model differs from the simulated vessel; the observer then "
-            "estimates d plus the model error, which the run does not record, so d~ and the "
-            "Theorem's terms cannot be evaluated"
-        )
-    tol = float(tol)
-    if not (np.isfinite(tol) and tol >= 0.0):
-        raise ConfigurationError(f"tol: must be a finite number >= 0, got {tol!r}")
-
-    m = np.asarray(result.vessel.mass_matrix(), dtype=np.float64)
-    ms = (m + m.T) / 2.0
-    m_inv = np.linalg.inv(m)
-    n_mat = ms @ m_inv
-    g_mat = m_inv.T @ ms
-    h = np.asarray(ctrl.h, dtype=np.float64)
-    p = h.T @ ms @ h
-    k = np.asarray(ctrl.k, dtype=np.float64)
-    eps = np.asarray(ctrl.epsilon, dtype=np.float64)
-    delta = float(ctrl.delta)
-    form = getattr(ctrl, "form", "exact")
-    if gamma is None:
-        gam = h + h.T
-    else:
-        from .design import _gamma_matrix
-
-        gam = _gamma_matrix(gamma)
-
-    t = np.asarray(result.t, dtype=np.float64)
-    psi = np.asarray(result.eta, dtype=np.float64)[:, 2]
-    nu = np.asarray(result.nu, dtype=np.float64)
-    r_nu = _rotate(psi, nu)
-    s = k * np.asarray(result.error, dtype=np.float64) + r_nu - np.asarray(result.eta_d_dot)
-    d_tilde = np.asarray(result.disturbance, dtype=np.float64) - np.asarray(d_hat)
-    d_dot = _disturbance_rate(result)
-
-    v_s = 0.5 * _quad(s, ms, s)
-    v_d = _quad(d_tilde, p, d_tilde)
-    v_m = v_s + v_d
-    s_norm = np.linalg.norm(s, axis=1)
-    in_layer = s_norm <= delta
-    vm_dot, fd_err = _finite_difference(t, v_m)
-
-    # Terms of (35)-(40).
-    r_minv_d = _rotate(psi, d_tilde @ m_inv.T)  # R M^-1 d~
-    mrm_d = r_minv_d @ m.T  # M R M^-1 d~
-    c_s = _coriolis_times(m, nu, s)
-    sat = np.clip(s / delta, -1.0, 1.0)
-    if form == "printed":
-        a_sat = eps * (sat @ m_inv.T)  # eps M^-1 sat(s)
-        b_res = k * r_nu - _rotate(psi, k * nu)  # (K R - R K) nu
-        a_mat = np.diag(eps) @ m_inv
-    else:
-        a_sat = (eps * sat) @ m_inv.T  # M^-1 eps sat(s)
-        b_res = np.zeros_like(s)
-        a_mat = m_inv @ np.diag(eps)
-    s_dot = -a_sat - c_s @ m_inv.T + r_minv_d + b_res
-    vd_dot_derived = -_quad(d_tilde, g_mat @ h + h.T @ g_mat.T, d_tilde) + 2.0 * _quad(
-        d_tilde, p, d_dot
+    ctrl, tol = _checked_controller(result, tol)
+    lp = _loop(result, ctrl, gamma)
+    disc, checked, cuts = _cuts(result, lp.t.size)
+    fields: dict[str, Any] = _hypothesis_38(lp)
+    decrease, viol_out = _decrease_outside(lp, checked, tol)
+    bound, viol_bp = _bound_32(lp, cuts, tol)
+    fields.update(decrease)
+    fields.update(bound)
+    dt_norm = np.linalg.norm(lp.d_tilde, axis=1)
+    fields.update(
+        identity_error_paper=_integrated_drift(lp.t, lp.v_m, lp.vm_dot_paper, cuts),
+        identity_error_derived=_integrated_drift(lp.t, lp.v_m, lp.vm_dot_derived, cuts),
+        fd_error=float(lp.fd_err[checked].max()),
+        d_tilde_bounded_by_initial=bool(np.all(dt_norm <= dt_norm[0] * (1.0 + 1e-12) + 1e-12)),
+        max_d_dot=float(np.linalg.norm(lp.d_dot, axis=1).max()),
     )
-    vm_dot_derived = _quad(s, ms, s_dot) + vd_dot_derived
-    vm_dot_paper = np.einsum("ni,ni->n", s, -eps * sat - c_s + mrm_d) - _quad(
-        d_tilde, h + h.T, d_tilde
-    )
-
-    # Samples whose difference stencils straddle a discontinuity of the reference: the jump
-    # between samples j and j+1 reaches D_h at j, j+1 and D_2h at j-1 .. j+2.
-    disc = _discontinuities(result)
-    excluded = np.zeros(t.size, dtype=bool)
-    cuts = np.zeros(t.size - 1, dtype=bool)
-    for _, _, j in disc:
-        excluded[max(0, j - 1) : j + 3] = True
-        cuts[j] = True
-    checked = ~excluded
-
-    # (38).
-    eps_min = float(eps.min())
-    w0 = np.tile(m_inv @ d_tilde[0], (t.size, 1))
-    term0 = np.linalg.norm(_rotate(psi, w0) @ m.T, axis=1)
-    term_38 = float(term0.max())
-    term_run = float(np.linalg.norm(mrm_d, axis=1).max())
-    hyp_38 = eps_min > term_38
-
-    # V_m' <= 0 outside the layer.
-    scale_dot = float(np.abs(vm_dot[checked]).max()) if checked.any() else 0.0
-    outside = (~in_layer) & checked
-    viol_out = outside & (vm_dot > fd_err + tol * scale_dot)
-    n_out = int(outside.sum())
-    max_out = float(vm_dot[outside].max()) if n_out else float("nan")
-
-    # (32) in the layer, derived and printed readings.
-    alpha = decay_rate(h, m)
-    sigma_s = (2.0 / delta) * _gen_min_eig(ms @ a_mat, ms)
-    sigma = min(sigma_s, alpha)
-    mu_t = _quad(s, n_mat, mrm_d - c_s) + _quad(s, ms, b_res) + 2.0 * _quad(d_tilde, p, d_dot)
-    sigma_p = 2.0 * eps_min / (delta * float(np.linalg.eigvalsh(ms).max()))
-    mu_p_t = np.einsum("ni,ni->n", s, mrm_d) - _quad(d_tilde, gam, d_tilde)
-    scale_v = float(v_m.max())
-    bound = np.full(t.size, np.nan)
-    bound_p = np.full(t.size, np.nan)
-    mu = mu_p = -np.inf
-    for a, b in _stretches(in_layer, cuts):
-        tt = t[a : b + 1] - t[a]
-        mu_ab = float(mu_t[a : b + 1].max())
-        mu_p_ab = float(mu_p_t[a : b + 1].max())
-        mu, mu_p = max(mu, mu_ab), max(mu_p, mu_p_ab)
-        if sigma > 0.0:
-            decay = np.exp(-sigma * tt)
-            bound[a : b + 1] = decay * v_m[a] + mu_ab / sigma * (1.0 - decay)
-        decay_p = np.exp(-sigma_p * tt)
-        bound_p[a : b + 1] = decay_p * v_s[a] + mu_p_ab / sigma_p * (1.0 - decay_p)
-    layer_idx = np.flatnonzero(in_layer)
-    starts = np.array([a for a, _ in _stretches(in_layer, cuts)], dtype=int)
-    after_start = np.setdiff1d(layer_idx, starts)
-    slack = bound - v_m
-    slack_p = bound_p - v_m
-    viol_b = in_layer & ~(slack >= -tol * scale_v)  # nan (sigma <= 0) counts as a violation
-    viol_bp = in_layer & ~(slack_p >= -tol * scale_v)
-    b_margin = (
-        float(np.nanmin(slack[after_start])) if after_start.size and sigma > 0 else float("nan")
-    )
-    bp_margin = float(np.nanmin(slack_p[layer_idx])) if layer_idx.size else float("nan")
-
-    id_paper = _integrated_drift(t, v_m, vm_dot_paper, cuts)
-    id_derived = _integrated_drift(t, v_m, vm_dot_derived, cuts)
-    fd_max = float(fd_err[checked].max())
-    dt_norm = np.linalg.norm(d_tilde, axis=1)
-    dt_bounded = bool(np.all(dt_norm <= dt_norm[0] * (1.0 + 1e-12) + 1e-12))
-    max_d_dot = float(np.linalg.norm(d_dot, axis=1).max())
-
-    decrease_holds = not viol_out.any()
-    bound_holds = (not viol_b.any()) and (sigma > 0.0 or layer_idx.size == 0)
-    passed = hyp_38 and decrease_holds and bound_holds
-
-    notes: list[str] = []
-    if getattr(result, "status", "ok") != "ok":
-        notes.append(
-            f"the run did not reach t_final ({result.status}); only its records are checked"
-        )
-    if n_out == 0:
-        notes.append(
-            "||s|| <= Delta at every checked sample: 'V_m' <= 0 outside the layer' is vacuous"
-        )
-    if id_derived > 1e-3 * max(1.0, scale_v):
-        lam = float(np.abs(np.linalg.eigvals(a_mat)).max()) / delta
-        notes.append(
-            f"the derived V_m' does not integrate to the recorded V_m (drift {id_derived:.3g}): "
-            "the records are not an accurate solution of the closed loop; the boundary-layer "
-            f"dynamics s' = -(1/Delta) M^-1 eps s have rate {lam:.4g} 1/s, and RK4 needs "
-            f"dt < 2.785 / rate = {2.785 / lam:.3g} s (this run: {result.dt:.3g} s)"
-        )
-    if sigma <= 0.0:
-        notes.append(f"sigma = {sigma:.6g} <= 0: the derived bound (32) gives nothing")
-
-    disc_list: list[str] = []
-    if not np.array_equal(m, m.T):
-        disc_list.append(
-            f"M is not symmetric (m23 = {m[1, 2]:.6g}, m32 = {m[2, 1]:.6g}): (28) and (34)-(36) "
-            "use M^-T M = I and d/dt(s^T M s / 2) = s^T M s'; the exact derivatives carry "
-            "N = Ms M^-1 and G = M^-T Ms"
-        )
-    if id_paper > 10.0 * id_derived + tol * scale_v:
-        disc_list.append(
-            f"V_m' of (36) with (28), integrated along the run, drifts from the recorded V_m by "
-            f"up to {id_paper:.4g} (the derived expression: {id_derived:.3g})"
-        )
-    if max_d_dot > 0.0:
-        disc_list.append(
-            f"Assumption 1 (d' = 0) fails for this disturbance: max ||d'|| = {max_d_dot:.4g}, "
-            "which adds 2 d~^T H^T Ms H d' to V_d' and keeps d~ from converging to 0"
-        )
-    if not dt_bounded:
-        i = int(np.argmax(dt_norm))
-        disc_list.append(
-            f"||d~(t)|| <= ||d~(0)|| (used for (38)) fails: ||d~|| = {dt_norm[i]:.4g} at "
-            f"t = {t[i]:.4g} > ||d~(0)|| = {dt_norm[0]:.4g}"
-        )
-    if hyp_38 and eps_min <= term_run:
-        disc_list.append(
-            f"(38) holds for d~(0) but not along the run: max ||M R M^-1 d~(t)|| = {term_run:.4g} "
-            f">= min(eps) = {eps_min:.4g}"
-        )
-    if viol_bp.any():
-        first = t[np.flatnonzero(viol_bp)[0]]
-        disc_list.append(
-            f"(32) as printed fails at {int(viol_bp.sum())} samples in the layer (first "
-            f"t = {first:.4g} s, worst excess {-bp_margin:.4g}): (40) equates "
-            f"-(eps/Delta) s^T s with -sigma V_m, but V_m also contains V_d (V_d(0) = "
-            f"{v_d[0]:.4g}), which decays at most at the observer's rate (alpha = {alpha:.4g}, "
-            f"not sigma = {sigma_p:.4g}) and which d' != 0 keeps away from 0; the paper's mu "
-            f"subtracts d~^T gamma d~ instead of bounding it"
-        )
-    if disc:
-        disc_list.append(
-            "eta_d' is discontinuous at t = "
-            + ", ".join(f"{tb:.6g} s (jump {jump:.3g})" for tb, jump, _ in disc)
-            + ": the paper assumes it continuous; s and V_m jump there (excluded from the checks)"
-        )
-    if viol_out.any():
-        disc_list.append(f"V_m' <= 0 outside the layer (39) fails: {_fmt_times(t[viol_out])}")
-
+    passed = fields["hypothesis_38_holds"] and fields["decrease_outside_holds"]
     return Certificate(
-        passed=bool(passed),
-        hypothesis_38_holds=bool(hyp_38),
-        epsilon_min=eps_min,
-        term_38=term_38,
-        term_38_at_start=float(term0[0]),
-        margin_38=eps_min - term_38,
-        margin_38_run=eps_min - term_run,
-        decrease_outside_holds=bool(decrease_holds),
-        n_outside=n_out,
-        decrease_violations=_readonly(t[viol_out]),
-        max_vm_dot_outside=max_out,
-        bound_holds=bool(bound_holds),
-        bound_violations=_readonly(t[viol_b]),
-        bound_margin=b_margin,
-        sigma=float(sigma),
-        mu=float(mu),
-        sigma_s=float(sigma_s),
-        observer_decay_rate=float(alpha),
-        bound_printed_holds=not bool(viol_bp.any()),
-        bound_printed_violations=_readonly(t[viol_bp]),
-        bound_printed_margin=bp_margin,
-        sigma_printed=float(sigma_p),
-        mu_printed=float(mu_p),
-        identity_error_paper=id_paper,
-        identity_error_derived=id_derived,
-        fd_error=fd_max,
-        d_tilde_bounded_by_initial=dt_bounded,
-        max_d_dot=max_d_dot,
+        passed=bool(passed and fields["bound_holds"]),
+        **fields,
         discontinuities=_readonly(np.array([(tb, jump) for tb, jump, _ in disc]).reshape(-1, 2)),
-        t=_readonly(t),
-        v_s=_readonly(v_s),
-        v_d=_readonly(v_d),
-        v_m=_readonly(v_m),
-        v_m_dot=_readonly(vm_dot),
-        s_norm=_readonly(s_norm),
-        in_layer=_readonly(in_layer),
-        gamma=_readonly(gam),
+        t=_readonly(lp.t),
+        v_s=_readonly(lp.v_s),
+        v_d=_readonly(lp.v_d),
+        v_m=_readonly(lp.v_m),
+        v_m_dot=_readonly(lp.vm_dot),
+        s_norm=_readonly(lp.s_norm),
+        in_layer=_readonly(lp.in_layer),
+        gamma=_readonly(lp.gam),
         tol=tol,
-        paper_discrepancies=tuple(disc_list),
-        notes=tuple(notes),
+        paper_discrepancies=_discrepancies(lp, fields, disc, viol_out, viol_bp, tol),
+        notes=_notes(result, lp, fields),
     )

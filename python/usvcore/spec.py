@@ -1,0 +1,401 @@
+"""The keyword set of a run, defined once: :class:`RunSpec`.
+
+A :class:`RunSpec` holds everything one closed-loop run needs: the trajectory, controller, vessel
+and disturbance, the integration and recording settings, and the optional stages (actuators,
+sampled-data control, environment and their seed). :func:`usvcore.simulate` takes its fields as
+keyword arguments, :class:`usvcore.Scenario` is a RunSpec that runs and reads and writes TOML
+files, and a :class:`usvcore.SimulationResult` keeps the RunSpec of its run (the result files
+embed it). Names (``"SET1"``, ``"dobsmc"``, ``"paper"``, ...) are resolved at construction and
+every field is checked there, so each attribute is a validated object.
+
+This module also writes a RunSpec as plain data (:meth:`RunSpec.to_dict`, the document of the
+scenario file format ``usvcore_scenario = 1`` described in :mod:`usvcore.scenario`, which reads
+it back): every float exact, presets by name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core, _toml
+from ._validate import frozen, positive_int, real, real_array
+from .actuators import Actuator, check_actuator
+from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid, get_controller
+from .disturbance import Disturbance, get_disturbance
+from .environment import Environment, _seed, get_environment
+from .errors import ConfigurationError
+from .sampling import SampledControl, check_sampling
+from .trajectory import (
+    ArrayTrajectory,
+    Line,
+    PaperSet1,
+    PaperSet2,
+    SegmentTrajectory,
+    Trajectory,
+    get_trajectory,
+)
+from .vessel import Vessel, get_vessel
+
+#: Version of the scenario file format written by :meth:`RunSpec.to_toml`.
+FORMAT_VERSION = 1
+
+#: Default bound on any state entry beyond which a run is declared diverged.
+DIVERGENCE_BOUND = 1e8
+
+VESSEL_PRESETS = {"paper": Vessel.paper, "cybership2": Vessel.cybership2}
+TRAJECTORY_PRESETS: dict[str, type[PaperSet1] | type[PaperSet2]] = {
+    "SET1": PaperSet1,
+    "SET2": PaperSet2,
+}
+
+
+@dataclass(frozen=True, eq=False)
+class RunSpec:
+    """One run of :func:`usvcore.simulate`, as data: its arguments, resolved and checked.
+
+    Parameters
+    ----------
+    trajectory : "SET1", "SET2" or Trajectory
+        The reference (45)-(50) or any :class:`usvcore.Trajectory`.
+    controller : "dobsmc" (C3), "pid" (C2), "adsc" (C1) or a controller object
+    vessel : "paper", "cybership2" or Vessel
+        The simulated plant. The controller's nominal model is ``controller.model`` if set,
+        else this vessel.
+    disturbance : "paper" (43), "none", None or Disturbance
+    dt : float
+        RK4 step (s).
+    t_final : float, optional
+        End time (s); None: the trajectory's own (SET1: 20 + 4 pi, SET2: 20 pi).
+    initial_state : (6,), optional
+        ``[x, y, psi, u, v, r]``; None: the trajectory's (the paper's initial conditions).
+    record_every : int
+        Record every k-th step (and always ``t_final``).
+    divergence_bound : float
+        A state entry beyond this magnitude stops the run with status ``"diverged"``.
+    max_record_bytes : int
+        Memory budget of the run's records and reference (bytes).
+    actuator : ForceLimits or WaterJet, optional
+    sampling : SampledControl or float (a period in s), optional
+    environment : Environment, Current, Wind, Waves or a tuple of them, optional
+    seed : int
+        Seed of every random source (noise, gusts, current variation, wave phases).
+
+    Raises
+    ------
+    ConfigurationError
+        A bad value; the message names the parameter.
+    TypeError
+        A value of the wrong type; the message names the parameter.
+
+    Two specs are equal when they write the same document (:meth:`to_dict`), floats bit for
+    bit.
+    """
+
+    trajectory: Trajectory
+    controller: Controller
+    vessel: Vessel = "paper"  # type: ignore[assignment]
+    disturbance: Disturbance = "paper"  # type: ignore[assignment]
+    dt: float = 1e-3
+    t_final: float | None = None
+    initial_state: NDArray[np.float64] | None = None
+    record_every: int = 1
+    divergence_bound: float = DIVERGENCE_BOUND
+    max_record_bytes: int = _core.DEFAULT_MAX_RECORD_BYTES
+    actuator: Actuator | None = None
+    sampling: SampledControl | None = None
+    environment: Environment | None = None
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "trajectory", get_trajectory(self.trajectory))
+        set_(self, "controller", get_controller(self.controller))
+        set_(self, "vessel", get_vessel(self.vessel))
+        set_(self, "disturbance", get_disturbance(self.disturbance))
+        set_(self, "dt", real("dt", self.dt, positive=True))
+        if self.t_final is not None:
+            set_(self, "t_final", real("t_final", self.t_final, positive=True))
+        set_(self, "record_every", positive_int("record_every", self.record_every))
+        set_(self, "max_record_bytes", positive_int("max_record_bytes", self.max_record_bytes))
+        set_(
+            self, "divergence_bound", real("divergence_bound", self.divergence_bound, positive=True)
+        )
+        if self.initial_state is not None:
+            set_(
+                self,
+                "initial_state",
+                frozen(real_array("initial_state", self.initial_state, shape=(6,))),
+            )
+        set_(self, "actuator", check_actuator(self.actuator))
+        set_(self, "sampling", check_sampling(self.sampling))
+        set_(self, "environment", get_environment(self.environment))
+        set_(self, "seed", _seed(self.seed))
+
+    @classmethod
+    def fields(cls) -> tuple[str, ...]:
+        """The names of the run's keyword set, in order (the parameters of
+        :func:`usvcore.simulate`)."""
+        return tuple(f.name for f in dataclasses.fields(RunSpec))
+
+    @property
+    def end_time(self) -> float:
+        """``t_final``, or the trajectory's own end when it is None (s)."""
+        return self.trajectory.t_final if self.t_final is None else self.t_final
+
+    @property
+    def start_state(self) -> NDArray[np.float64]:
+        """``initial_state``, or the trajectory's ``[eta0, nu0]`` when it is None (read-only)."""
+        if self.initial_state is not None:
+            return self.initial_state
+        traj = self.trajectory
+        return frozen(np.concatenate([traj.eta0, traj.nu0]))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The run as plain data: the document of a scenario file, floats exact.
+
+        Returns
+        -------
+        dict
+            The TOML document (see :mod:`usvcore.scenario` for the format).
+
+        Raises
+        ------
+        ConfigurationError
+            The trajectory is a user subclass that the file format cannot describe.
+        """
+        doc: dict[str, Any] = {"usvcore_scenario": FORMAT_VERSION, "dt": self.dt}
+        if self.t_final is not None:
+            doc["t_final"] = self.t_final
+        if self.initial_state is not None:
+            doc["initial_state"] = _floats(self.initial_state)
+        doc["record_every"] = self.record_every
+        doc["divergence_bound"] = self.divergence_bound
+        doc["max_record_bytes"] = self.max_record_bytes
+        doc["vessel"] = _vessel_doc(self.vessel)
+        doc["disturbance"] = _disturbance_doc(self.disturbance)
+        doc["controller"] = _controller_doc(self.controller)
+        doc["trajectory"] = _trajectory_doc(self.trajectory)
+        doc.update(stages_doc(self.actuator, self.sampling, self.environment, self.seed))
+        return doc
+
+    def to_toml(self) -> str:
+        """The run as TOML text (scenario format :data:`FORMAT_VERSION`).
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        ConfigurationError
+            As :meth:`to_dict`, or a value TOML cannot hold (an integer over 64 bits).
+        """
+        return _toml.dumps(
+            self.to_dict(),
+            header="usvcore scenario; load with usvcore.Scenario.load(path), "
+            "run with `usvcore simulate --scenario FILE`",
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RunSpec):
+            return NotImplemented
+        try:
+            return _canonical(self.to_dict()) == _canonical(other.to_dict())
+        except ConfigurationError:
+            return self is other
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+# -- writing ----------------------------------------------------------------------------------
+
+
+def _floats(a: ArrayLike) -> Any:
+    return np.asarray(a, dtype=np.float64).tolist()
+
+
+def _canonical(value: Any) -> Any:
+    """Floats by their bits, so that equality is exact and NaN-safe."""
+    if isinstance(value, float):
+        return ("f", np.float64(value).tobytes())
+    if isinstance(value, dict):
+        return tuple(sorted((k, _canonical(v)) for k, v in value.items()))
+    if isinstance(value, list):
+        return tuple(_canonical(v) for v in value)
+    return value
+
+
+def _vessel_params(v: Vessel) -> dict[str, Any]:
+    return {"name": v.name, **v.to_dict()}
+
+
+def _vessel_doc(v: Vessel) -> Any:
+    preset = VESSEL_PRESETS.get(v.name)
+    if preset is not None and _vessel_params(preset()) == _vessel_params(v):
+        return v.name
+    return _vessel_params(v)
+
+
+def _disturbance_doc(d: Disturbance) -> Any:
+    for name, make in (("paper", Disturbance.paper), ("none", Disturbance.none)):
+        p = make()
+        if d.name == name and np.array_equal(d.bias, p.bias) and np.array_equal(d.terms, p.terms):
+            return name
+    return {"name": d.name, "bias": _floats(d.bias), "terms": _floats(d.terms)}
+
+
+def _dobsmc_doc(c: DobSmc) -> dict[str, Any]:
+    doc: dict[str, Any] = {
+        "kind": "dobsmc",
+        "k": _floats(c.k),
+        "epsilon": _floats(c.epsilon),
+        "h": _floats(c.h),
+        "delta": c.delta,
+        "d_hat0": _floats(c.d_hat0),
+        "form": c.form,
+    }
+    if c.model is not None:
+        doc["model"] = _vessel_doc(c.model)
+    return doc
+
+
+def _controller_doc(c: Controller) -> Any:
+    """A preset name when ``c`` equals the preset, else a table."""
+    if isinstance(c, DobSmc):
+        doc = _dobsmc_doc(c)
+        return "dobsmc" if _canonical(doc) == _canonical(_dobsmc_doc(DobSmc())) else doc
+    if isinstance(c, Adsc):
+        doc = _adsc_doc(c)
+        return "adsc" if _canonical(doc) == _canonical(_adsc_doc(Adsc())) else doc
+    if isinstance(c, OpenLoop):
+        return {"kind": "open_loop", "tau": _floats(c.tau)}
+    doc = _pid_doc(c)
+    return "pid" if _canonical(doc) == _canonical(_pid_doc(Pid())) else doc
+
+
+_ADSC_SCALARS = ("k_v", "k_c1", "k_c2", "d_w", "tau")
+
+
+def _adsc_doc(c: Adsc) -> dict[str, Any]:
+    doc: dict[str, Any] = {"kind": "adsc", "a": _floats(c.a), "b": _floats(c.b)}
+    doc.update({k: getattr(c, k) for k in _ADSC_SCALARS})
+    doc["gamma"] = _floats(c.gamma)
+    return doc
+
+
+def _pid_doc(c: Pid) -> dict[str, Any]:
+    return {"kind": "pid", "kp": _floats(c.kp), "kd": _floats(c.kd), "ki": _floats(c.ki)}
+
+
+def _trajectory_doc(t: Trajectory) -> Any:
+    if isinstance(t, (PaperSet1, PaperSet2)):
+        preset = "SET1" if isinstance(t, PaperSet1) else "SET2"
+        if t == TRAJECTORY_PRESETS[preset]():
+            return preset
+        return {
+            "kind": "preset",
+            "preset": preset,
+            "name": t.name,
+            "eta0": _floats(t.eta0),
+            "nu0": _floats(t.nu0),
+        }
+    if isinstance(t, SegmentTrajectory):
+        segments = [
+            {"type": "line", "length": s.length}
+            if isinstance(s, Line)
+            else {"type": "arc", "radius": s.radius, "angle": s.angle}
+            for s in t.segments
+        ]
+        return {
+            "kind": "segments",
+            "name": t.name,
+            "start": _floats(t.start),
+            "speed": t.speed,
+            "t0": t.t0,
+            "eta0": _floats(t.eta0),
+            "nu0": _floats(t.nu0),
+            "segments": segments,
+        }
+    if isinstance(t, ArrayTrajectory):
+        doc: dict[str, Any] = {
+            "kind": "arrays",
+            "name": t.name,
+            "t": _floats(t.t),
+            "eta_d": _floats(t.eta_d),
+        }
+        if t.eta_d_dot is not None:
+            doc["eta_d_dot"] = _floats(t.eta_d_dot)
+        if t.eta_d_ddot is not None:
+            doc["eta_d_ddot"] = _floats(t.eta_d_ddot)
+        doc["eta0"] = _floats(t.eta0)
+        doc["nu0"] = _floats(t.nu0)
+        return doc
+    raise ConfigurationError(
+        f"trajectory: a {type(t).__name__} cannot be written to a scenario file; use SET1, SET2, "
+        "a SegmentTrajectory or an ArrayTrajectory"
+    )
+
+
+#: Seeds at or above this do not fit a TOML integer; they are written as decimal strings.
+_I64 = 2**63
+
+
+def _value(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return np.asarray(v, dtype=np.float64).tolist()
+    if isinstance(v, tuple):
+        return [float(x) for x in v]
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    return v
+
+
+def _fields_doc(obj: Any, skip: tuple[str, ...] = ()) -> dict[str, Any]:
+    doc: dict[str, Any] = {}
+    for f in dataclasses.fields(obj):
+        if f.name in skip:
+            continue
+        v = getattr(obj, f.name)
+        if v is None:
+            continue
+        doc[f.name] = _value(v)
+    return doc
+
+
+def stages_doc(
+    actuator: Actuator | None,
+    sampling: SampledControl | None,
+    environment: Environment | None,
+    seed: int,
+) -> dict[str, Any]:
+    """The optional stages as scenario-file data (empty when all are off)."""
+    doc: dict[str, Any] = {}
+    if seed:
+        doc["seed"] = seed if seed < _I64 else str(seed)
+    if actuator is not None:
+        doc["actuator"] = {"kind": actuator.kind, **_fields_doc(actuator)}
+    if sampling is not None:
+        doc["sampling"] = _fields_doc(sampling)
+    if environment is not None and not environment.is_empty:
+        env: dict[str, Any] = {}
+        if environment.current is not None:
+            env["current"] = _fields_doc(environment.current)
+        if environment.wind is not None:
+            w = _fields_doc(environment.wind, skip=("coefficients",))
+            c = environment.wind.coefficients
+            w["coefficients"] = {"kind": c.kind, **_fields_doc(c, skip=("kind",))}
+            env["wind"] = w
+        if environment.waves is not None:
+            waves = _fields_doc(environment.waves, skip=("hull",))
+            waves["hull"] = _fields_doc(environment.waves.hull)
+            env["waves"] = waves
+        doc["environment"] = env
+    return doc
+
+
+__all__ = ["DIVERGENCE_BOUND", "FORMAT_VERSION", "RunSpec"]
