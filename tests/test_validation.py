@@ -220,7 +220,7 @@ def test_user_trajectories_that_misbehave() -> None:
     )
     _raises(
         CE,
-        "trajectory: the reference is not finite at stage 5 (column 1: NaN)",
+        "trajectory: _NaNReference.evaluate returned nan in eta_d[:, 1] at t = 0.0025 s",
         usvcore.simulate,
         _NaNReference(),
         "pid",

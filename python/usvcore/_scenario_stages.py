@@ -55,7 +55,7 @@ def stages_from(top: Any, build: Any) -> dict[str, Any]:
     out: dict[str, Any] = {"actuator": None, "sampling": None, "environment": None, "seed": 0}
     if top.has("seed"):
         raw = top.raw("seed")
-        if isinstance(raw, str) and raw.isdigit():
+        if isinstance(raw, str) and raw.isascii() and raw.isdigit():
             out["seed"] = int(raw)
         elif isinstance(raw, int) and not isinstance(raw, bool):
             out["seed"] = raw

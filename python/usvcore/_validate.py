@@ -45,14 +45,36 @@ def resolve(
     raise TypeError(f"{param}: expected {type_hint}, got {type(spec).__name__}")
 
 
+def _refuse_lossy(name: str, value: Any) -> None:
+    """Complex and masked arrays would lose their imaginary part or mask in a float array."""
+    if isinstance(value, np.ma.MaskedArray):
+        raise TypeError(
+            f"{name}: expected a plain array of real numbers, got a masked array (its mask "
+            "would be dropped); pass value.filled(...) or the unmasked part"
+        )
+    if isinstance(value, complex) or np.iscomplexobj(value):
+        raise TypeError(
+            f"{name}: expected real numbers, got complex values (the imaginary part would be "
+            "dropped)"
+        )
+
+
 def real_array(
     name: str, value: ArrayLike, shape: tuple[int, ...] | None = None
 ) -> NDArray[np.float64]:
-    """`value` as a finite float array (of `shape` if given); raises naming `name`."""
+    """`value` as a finite float array (of `shape` if given); raises naming `name`.
+
+    Complex and masked arrays are refused (TypeError), not converted.
+    """
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name}: expected numbers, got {_describe(value)}")
+    _refuse_lossy(name, value)
     try:
         arr = np.array(value, dtype=np.float64)
+    except OverflowError:
+        raise ConfigurationError(
+            f"{name}: a value is too large for a float (over 1.8e308)"
+        ) from None
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name}: expected numbers, got {_describe(value)}") from exc
     if shape is not None and arr.shape != shape:
@@ -76,7 +98,13 @@ def real(name: str, value: Any, *, positive: bool = False) -> float:
     """A finite float (strictly positive if asked)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name}: expected a number, got {_describe(value)}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:
+        raise ConfigurationError(
+            f"{name}: must be finite, got an integer of {len(str(abs(value)))} digits (over "
+            "1.8e308)"
+        ) from None
     if not np.isfinite(x):
         raise ConfigurationError(f"{name}: must be finite, got {x}")
     if positive and not x > 0:
@@ -84,12 +112,18 @@ def real(name: str, value: Any, *, positive: bool = False) -> float:
     return x
 
 
+#: The largest integer a count may take: 64-bit signed, what scenario files can hold.
+INT_MAX = 2**63 - 1
+
+
 def positive_int(name: str, value: Any) -> int:
-    """An integer >= 1."""
+    """An integer in ``1 ..= 2**63 - 1`` (a 64-bit count that TOML files can hold)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"{name}: expected an integer, got {_describe(value)}")
     if value < 1:
         raise ConfigurationError(f"{name}: must be >= 1, got {value}")
+    if value > INT_MAX:
+        raise ConfigurationError(f"{name}: must be <= 2**63 - 1, got {value}")
     return int(value)
 
 

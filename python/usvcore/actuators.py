@@ -153,9 +153,19 @@ class WaterJet(ArrayFieldsEq):
         object.__setattr__(self, "delta_rate", _limit("actuator.delta_rate", self.delta_rate))
         if self.x_delta is not None:
             object.__setattr__(self, "x_delta", real("actuator.x_delta", self.x_delta))
-        w = _limit3("actuator.weights", self.weights)
-        if not np.all(np.isfinite(w)):
-            raise ConfigurationError(f"actuator.weights: must be finite, got {w.tolist()}")
+        w = real_array("actuator.weights", self.weights)
+        if w.ndim == 0:
+            w = np.full(3, float(w))
+        if w.shape != (3,):
+            raise ConfigurationError(
+                f"actuator.weights: expected a scalar or 3 values, got shape {w.shape}"
+            )
+        if np.any(w <= 0):
+            raise ConfigurationError(
+                "actuator.weights: the allocation's weights of X, Y, N must be > 0, got "
+                f"{w.tolist()}"
+            )
+        w = frozen(w)
         object.__setattr__(self, "weights", w)
         object.__setattr__(
             self, "initial_thrust", real("actuator.initial_thrust", self.initial_thrust)

@@ -11,9 +11,11 @@ Exit status: 0 ok, 2 bad input, 3 the run diverged.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 from .controllers import get_controller
 from .disturbance import get_disturbance
@@ -47,10 +49,37 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
     )
 
 
+def _check_writable(path: str, option: str) -> None:
+    """Refuse an output file that cannot be written, before the run (not after it).
+
+    Opens ``path`` for appending (creating it if needed; a file made here is removed again).
+    """
+    if os.path.isdir(path):
+        raise ConfigurationError(f"{option}: {path!r} is a directory, not a file")
+    existed = os.path.exists(path)
+    try:
+        with open(path, "ab"):
+            pass
+    except OSError as exc:
+        raise ConfigurationError(
+            f"{option}: cannot write {path!r} ({exc.strerror or exc})"
+        ) from None
+    if not existed:
+        os.remove(path)
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     scenario = _scenario_from_args(args)
+    for path, option in ((args.out, "--out"), (args.save_scenario, "--save-scenario")):
+        if path is not None:
+            _check_writable(path, option)
     if args.save_scenario is not None:
-        scenario.save(args.save_scenario)
+        try:
+            scenario.save(args.save_scenario)
+        except OSError as exc:
+            raise ConfigurationError(
+                f"--save-scenario: cannot write {args.save_scenario!r} ({exc.strerror or exc})"
+            ) from None
     start = time.perf_counter()
     res = scenario.run()
     elapsed = time.perf_counter() - start
@@ -63,7 +92,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         f"status {res.status}, {elapsed * 1e3:.1f} ms"
     )
     if args.out is not None:
-        res.save(args.out)
+        try:
+            res.save(args.out)
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"--out: {exc}") from None
         print(f"result written to {args.out}")
     if res.status != "ok":
         print(
@@ -83,6 +115,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import CONTROLLERS, PAPER_MIAC_PRINTED, SETS, fmt, reproduce  # loads matplotlib
 
+    _out_dir(args.out)
     start = time.perf_counter()
     rep = reproduce(args.out, dt=args.dt)
     elapsed = time.perf_counter() - start
@@ -128,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--t-final", type=float, default=None, help="end time (default: the trajectory's)"
     )
     s.add_argument(
-        "--record-every", type=int, default=None, help="record every k-th step (default 1)"
+        "--record-every", type=_ascii_int, default=None, help="record every k-th step (default 1)"
     )
     s.add_argument(
         "--save-scenario",
@@ -159,11 +192,13 @@ def _add_robustness(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "robustness",
         help="Monte Carlo over model uncertainty, sea state and noise for C1, C2, C3",
     )
-    r.add_argument("--n", type=int, default=1000, help="number of cases (default 1000)")
+    r.add_argument("--n", type=_ascii_int, default=1000, help="number of cases (default 1000)")
     r.add_argument("--out", default="robustness", help="output directory (default ./robustness)")
-    r.add_argument("--seed", type=int, default=0, help="seed of the whole study (default 0)")
+    r.add_argument("--seed", type=_ascii_int, default=0, help="seed of the whole study (default 0)")
     r.add_argument("--trajectory", default="SET1", help="SET1 or SET2 (default SET1)")
-    r.add_argument("--threads", type=int, default=None, help="worker threads (default: all cores)")
+    r.add_argument(
+        "--threads", type=_ascii_int, default=None, help="worker threads (default: all cores)"
+    )
     r.add_argument(
         "--paper-disturbance", action="store_true", help="add the lumped disturbance (43) too"
     )
@@ -180,6 +215,22 @@ def _add_robustness(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     r.set_defaults(func=_cmd_robustness)
 
 
+def _out_dir(path: str) -> None:
+    """Create the output directory before the run; an existing file or an unwritable place is
+    refused (as ``--out``)."""
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ConfigurationError(f"--out: {path!r} is a file, not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigurationError(
+            f"--out: cannot create the directory {path!r} ({exc.strerror or exc})"
+        ) from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise ConfigurationError(f"--out: the directory {path!r} is not writable")
+
+
 def _cmd_robustness(args: argparse.Namespace) -> int:
     from .robustness import StudySettings, run_study
     from .robustness_report import write_report
@@ -193,6 +244,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         rate_limits=None if args.rate_limits is None else tuple(args.rate_limits),
         threads=args.threads,
     )
+    _out_dir(args.out)
     study = run_study(settings, progress=not args.no_progress)
     out = write_report(study, args.out)
     failed = len(study.failures())
@@ -205,14 +257,45 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ascii_int(text: str) -> int:
+    """An integer written in ASCII digits (``int`` also reads other scripts' digits)."""
+    body = text[1:] if text[:1] in "+-" else text
+    if not (body.isascii() and body.isdigit()):
+        raise argparse.ArgumentTypeError(f"expected an integer in ASCII digits, got {text!r}")
+    return int(text)
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split("\n"))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status.
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        0 ok, 2 bad input (every usvcore error, with a one-line message and no traceback),
+        3 the run diverged, 130 interrupted (Ctrl-C).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
     except (UsvcoreError, TypeError) as exc:
-        print(f"usvcore: error: {exc}", file=sys.stderr)
+        print(f"usvcore: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"usvcore: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("usvcore: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -295,6 +295,12 @@ class Waves:
         if self.omega_range is None:
             wp = 2 * math.pi / self.tp
             band = (0.5 * wp, 3.0 * wp)
+            if not math.isfinite(band[1]):
+                raise ConfigurationError(
+                    f"waves.tp: {self.tp!r} s puts the spectrum's band (0.5 to 3 times "
+                    "2 pi / tp) beyond the largest float; tp must be > "
+                    f"{6 * math.pi / 1.79e308:.3g} s"
+                )
         else:
             r = real_array("waves.omega_range", self.omega_range, shape=(2,))
             if not 0 < r[0] < r[1]:

@@ -28,6 +28,7 @@ coefficients of (9)-(11), the same way it does from the exact Jacobian, so the t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -40,6 +41,7 @@ from .controllers import Adsc, OpenLoop
 from .errors import ConfigurationError, UsvcoreError
 from .linear import LinearModel, first_order, linearize
 from .simulation import SimulationResult, simulate
+from .spec import DIVERGENCE_BOUND
 from .trajectory import Line, SegmentTrajectory
 from .vessel import Vessel, get_vessel
 
@@ -280,6 +282,12 @@ def identify(
     Identification
     """
     v = get_vessel(vessel)
+    u0 = real("u0", u0, positive=True)
+    if u0 >= DIVERGENCE_BOUND:
+        raise ConfigurationError(
+            f"u0: the experiments start at u = u0, which must be below their divergence bound "
+            f"{DIVERGENCE_BOUND:g} m/s, got {u0:.6g}"
+        )
     lin = linearize(v, u0, None, x_delta)
     u0, t0, xd = lin.u0, lin.T0, lin.x_delta
     dt = real("dt", dt, positive=True)
@@ -295,6 +303,11 @@ def identify(
                 f"{name}: the fit needs at least 10 samples ({10 * h:g} s at dt = {dt:g}), "
                 f"got {window:g} s"
             )
+    if not math.isfinite(u0 * max(surge_window, lateral_window)):
+        raise ConfigurationError(
+            f"u0: the experiments' straight path u0 * window = {u0:.6g} m/s * "
+            f"{max(surge_window, lateral_window):.6g} s is not finite; use a smaller u0 or window"
+        )
     base = np.array([t0, 0.0, 0.0])
 
     # Surge: thrust step, u alone.

@@ -53,6 +53,7 @@ ahead of midships, and a water-jet nozzle sits at the transom, 1.255 / 2 + 0.046
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -190,7 +191,14 @@ def linearize(
     v = get_vessel(vessel)
     u0 = real("u0", u0, positive=True)
     xd = v.x_delta if x_delta is None else real("x_delta", x_delta)
-    t_eq = equilibrium_thrust(v, u0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        t_eq = equilibrium_thrust(v, u0)
+        slopes = damping_slopes(v, u0)
+    if not (math.isfinite(t_eq) and np.all(np.isfinite(slopes))):
+        raise ConfigurationError(
+            f"u0: the equilibrium (8) at u0 = {u0:.6g} m/s is not finite (T0 = d11(u0) u0 = "
+            f"{t_eq:.6g} N overflows); use a speed the vessel can hold"
+        )
     if T0 is None:
         t0 = t_eq
     else:
@@ -200,25 +208,31 @@ def linearize(
                 f"T0: (8) is an equilibrium only for T0 = d11(u0) u0 = {t_eq:.6g} N at "
                 f"u0 = {u0:g} m/s, got {t0:g}"
             )
-    mass = v.mass_matrix()
-    m_inv = np.asarray(np.linalg.inv(mass), dtype=np.float64)
-    n_mat = damping_slopes(v, u0) + coriolis_slopes(mass, u0)  # d((C + D) nu)/d nu
-    a_nu = -m_inv @ n_mat
-    b_nu = m_inv
+    with np.errstate(over="ignore", invalid="ignore"):
+        mass = v.mass_matrix()
+        m_inv = np.asarray(np.linalg.inv(mass), dtype=np.float64)
+        n_mat = damping_slopes(v, u0) + coriolis_slopes(mass, u0)  # d((C + D) nu)/d nu
+        a_nu = -m_inv @ n_mat
+        b_nu = m_inv
 
-    # Exact Jacobian in x = [u, beta, psi, r] (v = u0 beta), delta = [T, delta_r].
-    jet = np.array([[1.0, 0.0], [0.0, -t0], [0.0, xd * t0]])  # d tau / d (T, delta) at (8)
-    s = np.diag([1.0, u0, 1.0])
-    s_inv = np.diag([1.0, 1.0 / u0, 1.0])
-    a_sub = s_inv @ a_nu @ s
-    b_sub = s_inv @ m_inv @ jet
-    idx = [0, 1, 3]  # rows/columns of u, beta, r in x
-    a_exact = np.zeros((4, 4))
-    b_exact = np.zeros((4, 2))
-    for i, ii in enumerate(idx):
-        b_exact[ii] = b_sub[i]
-        for j, jj in enumerate(idx):
-            a_exact[ii, jj] = a_sub[i, j]
+        # Exact Jacobian in x = [u, beta, psi, r] (v = u0 beta), delta = [T, delta_r].
+        jet = np.array([[1.0, 0.0], [0.0, -t0], [0.0, xd * t0]])  # d tau / d (T, delta) at (8)
+        s = np.diag([1.0, u0, 1.0])
+        s_inv = np.diag([1.0, 1.0 / u0, 1.0])
+        a_sub = s_inv @ a_nu @ s
+        b_sub = s_inv @ m_inv @ jet
+        idx = [0, 1, 3]  # rows/columns of u, beta, r in x
+        a_exact = np.zeros((4, 4))
+        b_exact = np.zeros((4, 2))
+        for i, ii in enumerate(idx):
+            b_exact[ii] = b_sub[i]
+            for j, jj in enumerate(idx):
+                a_exact[ii, jj] = a_sub[i, j]
+    if not (np.all(np.isfinite(a_exact)) and np.all(np.isfinite(b_exact))):
+        raise ConfigurationError(
+            f"u0: the Jacobian of (3) at the equilibrium (8), u0 = {u0:.6g} m/s, overflows; use "
+            "a speed the vessel can hold"
+        )
     a_exact[2, 3] = 1.0  # psi-dot = r
 
     m11, m22, m33 = mass[0, 0], mass[1, 1], mass[2, 2]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -27,9 +28,11 @@ from typing import Any
 import numpy as np
 
 from . import plots
+from ._validate import positive_int, real
 from ._version import __version__
 from .controllers import H_PAPER, Adsc, DobSmc, Pid
 from .disturbance import Disturbance
+from .errors import ConfigurationError
 from .identification import Identification, identify
 from .simulation import SimulationResult, simulate
 from .trajectory import get_trajectory
@@ -184,6 +187,18 @@ def _ident_results(ident: Identification) -> dict[str, Any]:
     }
 
 
+def _extent(values: list[Any]) -> tuple[float | None, float | None]:
+    """``(min, max)`` of the values that exist (a diverged run's are NaN, or None in
+    results.json); ``(None, None)`` when none does."""
+    known = [v for v in values if v is not None and math.isfinite(v)]
+    return (min(known), max(known)) if known else (None, None)
+
+
+def _times(a: float, b: float | None) -> float | None:
+    """``a * b``, or None where ``b`` does not exist (a diverged run's number)."""
+    return None if b is None else a * b
+
+
 def _percent(a: float, b: float) -> float:
     return 100.0 * a / b if b != 0 else math.nan
 
@@ -248,6 +263,14 @@ def _c1_heading(r1: SimulationResult, c1: Adsc, vessel: Vessel) -> dict[str, flo
     mass = vessel.mass_matrix()
     m_inv = np.linalg.inv(mass)
     leg = r1.t > _T3 + 5.0
+    if not r1.ok or not leg.any():  # the run did not reach the leg: no numbers (n/a)
+        keys = ("mean_psi_e_last_leg", "mean_v_last_leg", "mean_u_last_leg", "munk_moment")
+        return {
+            **dict.fromkeys(keys, math.nan),
+            "bias_yaw": float(Disturbance.paper().bias[2]),
+            "w3": math.nan,
+            "predicted_psi_e": math.nan,
+        }
     nu_l = r1.nu[leg].mean(axis=0)
     tau_l = r1.tau[leg].mean(axis=0)
     d_l = r1.disturbance[leg].mean(axis=0)
@@ -273,6 +296,8 @@ def _legs_arcs(res: SimulationResult) -> dict[str, dict[str, float]]:
     }
     pos = np.hypot(res.error[:, 0], res.error[:, 1])
     psi = np.abs(res.error[:, 2])
+    if not res.ok:  # a diverged run has no mean over the segments (n/a)
+        return {k: {"pos": math.nan, "psi": math.nan} for k in parts}
     return {k: {"pos": float(pos[m].mean()), "psi": float(psi[m].mean())} for k, m in parts.items()}
 
 
@@ -330,8 +355,8 @@ def _account(
         "rk4_dt_limit": RK4_LIMIT / lam_bl,
         "observer_slowest_rate": slowest_obs,
         "observer_slowest_time_constant": 1.0 / slowest_obs,
-        "c2_share_none": [100 * min(share["none"]), 100 * max(share["none"])],
-        "c2_share_bias": [100 * min(share["bias"]), 100 * max(share["bias"])],
+        "c2_share_none": [None if v is None else 100 * v for v in _extent(share["none"])],
+        "c2_share_bias": [None if v is None else 100 * v for v in _extent(share["bias"])],
         "c2_set1_mean_abs_error": c2_where,
         "exact_d_hat0_gain": {
             s: {ch: base[s][ch] / sens_obs[2][s][ch] for ch in CHANNELS} for s in SETS
@@ -633,7 +658,8 @@ def _report_c3(res: dict[str, Any]) -> list[str]:
         "## Where our numbers differ from the paper's, and why",
         "",
         "**C3** comes out far below the paper's values: the paper's MIAC is "
-        f"{fmt(min(ratio_c3))} to {fmt(max(ratio_c3))} times ours across the six entries. "
+        f"{fmt(_extent(ratio_c3)[0])} to {fmt(_extent(ratio_c3)[1])} times ours across the six "
+        "entries. "
         "Sensitivity of C3's MIAC to what the paper leaves open (each row changes one setting; "
         "the others as above):",
         "",
@@ -655,7 +681,7 @@ def _report_c3(res: dict[str, Any]) -> list[str]:
         f"the closest Δ of the table, {fmt(acc['delta_best'])}, still leaves an entry "
         f"{fmt(acc['delta_best_worst_factor'])} times off the paper's (we did not tune Δ).",
         "- dt: x_e and y_e are converged (at most "
-        f"{fmt(100 * acc['dt_fine_rel_change_xy'])} % change from dt = {fmt(st['dt'])} to "
+        f"{fmt(_times(100, acc['dt_fine_rel_change_xy']))} % change from dt = {fmt(st['dt'])} to "
         f"{fmt(DTS[-1])} s). The boundary layer's fastest rate, the largest |λ| of εM⁻¹/Δ, "
         f"is {fmt(acc['boundary_layer_rate'])} 1/s, which puts RK4's stability limit at "
         f"dt ≈ {fmt(acc['rk4_dt_limit'])} s: at dt = {fmt(DTS[0])} s the yaw loop chatters and "
@@ -681,7 +707,8 @@ def _report_c2(res: dict[str, Any]) -> list[str]:
     where = acc["c2_set1_mean_abs_error"]
     return [
         "**C2** comes out above the paper's values (the paper's MIAC is "
-        f"{fmt(min(ratio_c2))} to {fmt(max(ratio_c2))} times ours). Where the error comes from, "
+        f"{fmt(_extent(ratio_c2)[0])} to {fmt(_extent(ratio_c2)[1])} times ours). Where the error "
+        "comes from, "
         "by disturbance:",
         "",
         *_sources_table(res),
@@ -804,6 +831,22 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+def _out_dir(out: str | Path) -> Path:
+    """The output directory, created; an existing file or an unwritable place is refused."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ConfigurationError(f"out: {str(path)!r} is a file, not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigurationError(
+            f"out: cannot create the directory {str(path)!r} ({exc.strerror or exc})"
+        ) from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ConfigurationError(f"out: the directory {str(path)!r} is not writable")
+    return path
+
+
 def reproduce(
     out: str | Path = "reproduction", *, dt: float = 1e-3, workers: int = 2
 ) -> Reproduction:
@@ -814,12 +857,26 @@ def reproduce(
     out : path
         Output directory (created if needed; existing files of the same names are replaced).
     dt : float
-        RK4 step of the main runs (s); the paper's setting is 1e-3.
+        RK4 step of the main runs (s); the paper's setting is 1e-3. A run that diverges at a
+        coarse step has no MIAC: the report writes "n/a" for its numbers.
     workers : int
         Threads running simulations at once (the core releases the interpreter).
+
+    Returns
+    -------
+    Reproduction
+
+    Raises
+    ------
+    ConfigurationError
+        ``dt`` is not a finite number > 0, ``workers`` < 1, or ``out`` is an existing file or
+        cannot be created (checked before anything runs).
+    TypeError
+        ``dt`` or ``workers`` of the wrong type.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    dt = real("dt", dt, positive=True)
+    workers = positive_int("workers", workers)
+    out = _out_dir(out)
     ident = identify("paper", 3.0)
     c1 = Adsc(a=ident.a, b=ident.b)
     figures: list[Path] = []

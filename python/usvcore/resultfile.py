@@ -176,10 +176,11 @@ def _check_against(
     """The arrays must be those of the embedded scenario's run."""
     n = t.shape[0]
     if n and t[0] != 0.0:
-        raise f.error("t", f"must start at 0, got {t[0]!r}")
+        raise f.error("t", f"must start at 0, got {float(t[0])!r}")
     if np.any(np.diff(t) <= 0.0):
         i = int(np.flatnonzero(np.diff(t) <= 0.0)[0])
-        raise f.error("t", f"must increase, got t[{i}] = {t[i]!r} then t[{i + 1}] = {t[i + 1]!r}")
+        a, b = float(t[i]), float(t[i + 1])
+        raise f.error("t", f"must increase, got t[{i}] = {a!r} then t[{i + 1}] = {b!r}")
     tf = scenario.end_time
     x0 = scenario.start_state
     if n and not (np.array_equal(rows["eta"][0], x0[:3]) and np.array_equal(rows["nu"][0], x0[3:])):
@@ -187,7 +188,7 @@ def _check_against(
             "eta", f"the first sample does not match the scenario's initial state {x0.tolist()}"
         )
     observer = scenario.controller.kind == "dobsmc"
-    if has_d_hat != observer:
+    if has_d_hat != observer and (n or has_d_hat):  # a run without samples records no d-hat
         raise f.error(
             "disturbance_estimate",
             f"{'missing' if observer else 'present'} for a {scenario.controller.kind!r} controller",
@@ -201,13 +202,13 @@ def _check_against(
         if n != samples:
             raise f.error("t", f"the scenario's run records {samples} samples, got {n}")
         if t[-1] != tf:
-            raise f.error("t", f"must end at the scenario's t_final = {tf!r}, got {t[-1]!r}")
+            raise f.error("t", f"must end at the scenario's t_final = {tf!r}, got {float(t[-1])!r}")
         if last_valid != tf:
             raise f.error(
                 "last_valid_time", f"must be t_final = {tf!r} when ok, got {last_valid!r}"
             )
     elif n and last_valid is not None and t[-1] > last_valid:
-        raise f.error("t", f"ends at {t[-1]!r}, after last_valid_time = {last_valid!r}")
+        raise f.error("t", f"ends at {float(t[-1])!r}, after last_valid_time = {last_valid!r}")
 
 
 def load_result(path: str | os.PathLike[str]) -> SimulationResult:

@@ -188,13 +188,19 @@ class Scenario(RunSpec):
 
     @classmethod
     def from_toml(cls, text: str, *, source: str = "scenario") -> Scenario:
-        """Parse TOML text; see :meth:`from_dict` for the errors."""
+        """Parse TOML text (a leading UTF-8 byte-order mark is skipped); see :meth:`from_dict`
+        for the errors."""
         if not isinstance(text, str):
             raise TypeError(f"{source}: expected TOML text (str), got {_describe(text)}")
+        text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark, as some editors write
         try:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ConfigurationError(f"{source}: not valid TOML: {exc}") from None
+        except RecursionError:
+            raise ConfigurationError(
+                f"{source}: not a scenario: arrays or tables nested too deeply for TOML's reader"
+            ) from None
         return cls.from_dict(doc, source=source)
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -262,6 +268,7 @@ class _Table:
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise TypeError(f"{self.key(name)}: expected a number, got {_type_name(value)}")
+        _check_float_range(value, self.key(name))
         return float(value)
 
     def integer(self, name: str, default: Any = _MISSING) -> Any:
@@ -303,12 +310,32 @@ class _Table:
             )
 
 
-def _check_numbers(value: Any, key: str) -> None:
+def _check_float_range(value: int | float, key: str) -> None:
+    """An integer of the file that no float can hold (TOML integers are unbounded in Python)."""
+    if isinstance(value, int) and abs(value) > _FLOAT_MAX:
+        raise ConfigurationError(
+            f"{key}: an integer of {len(str(abs(value)))} digits is too large for a float "
+            "(over 1.8e308)"
+        )
+
+
+_FLOAT_MAX = int(np.finfo(np.float64).max)
+#: Nesting of arrays in a scenario file beyond any field's (a (n, 3) array has depth 2).
+_MAX_DEPTH = 4
+
+
+def _check_numbers(value: Any, key: str, depth: int = 0) -> None:
     if isinstance(value, list):
+        if depth >= _MAX_DEPTH:
+            raise ConfigurationError(
+                f"{key}: arrays nested more than {_MAX_DEPTH} deep; no field has that shape"
+            )
         for i, v in enumerate(value):
-            _check_numbers(v, f"{key}[{i}]")
+            _check_numbers(v, f"{key}[{i}]", depth + 1)
     elif isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TypeError(f"{key}: expected numbers, got {_type_name(value)}")
+    else:
+        _check_float_range(value, key)
 
 
 def _rectangular(value: Any) -> bool:

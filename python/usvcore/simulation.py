@@ -275,10 +275,15 @@ class SimulationResult:
         return self.disturbance - self.disturbance_estimate
 
     def __repr__(self) -> str:
-        m = ", ".join(f"{k}={v:.4g}" for k, v in zip(_CHANNELS, self._miac, strict=True))
+        if self.status == "ok":
+            m = "MIAC: " + ", ".join(
+                f"{k}={v:.4g}" for k, v in zip(_CHANNELS, self._miac, strict=True)
+            )
+        else:
+            m = f"{self.status} at t = {self.status_time:.6g}: {self.status_reason}"
         return (
             f"SimulationResult({self.trajectory.name}, {self.controller.kind}, "
-            f"t_final={self.t_final:.6g}, samples={self.t.size}, status={self.status!r}, MIAC: {m})"
+            f"t_final={self.t_final:.6g}, samples={self.t.size}, status={self.status!r}, {m})"
         )
 
 
@@ -448,6 +453,14 @@ def _sample(
             f"trajectory: {type(trajectory).__name__}.evaluate must return three arrays of shape "
             f"({n}, 3), got shapes {[p.shape for p in parts]}"
         )
+    for name, part in zip(("eta_d", "eta_d_dot", "eta_d_ddot"), parts, strict=True):
+        bad = ~np.isfinite(part)
+        if bad.any():
+            i, j = (int(k[0]) for k in np.nonzero(bad))
+            raise ConfigurationError(
+                f"trajectory: {type(trajectory).__name__}.evaluate returned {part[i, j]} in "
+                f"{name}[:, {j}] at t = {times[i]:.9g} s"
+            )
     return parts[0], parts[1], parts[2]
 
 

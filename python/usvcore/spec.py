@@ -113,7 +113,7 @@ class RunSpec:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "trajectory", get_trajectory(self.trajectory))
+        set_(self, "trajectory", _checked_trajectory(get_trajectory(self.trajectory)))
         set_(self, "controller", get_controller(self.controller))
         set_(self, "vessel", get_vessel(self.vessel))
         set_(self, "disturbance", get_disturbance(self.disturbance))
@@ -210,6 +210,21 @@ class RunSpec:
             return self is other
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def _checked_trajectory(traj: Trajectory) -> Trajectory:
+    """A trajectory with the attributes a run reads (a user subclass may lack them)."""
+    kind = type(traj).__name__
+    for attr in ("name", "t_final", "eta0", "nu0"):
+        if not hasattr(traj, attr):
+            raise TypeError(
+                f"trajectory.{attr}: {kind} has no attribute {attr!r}; a Trajectory subclass "
+                "must set name (str), t_final (s), eta0 and nu0 (3 values each)"
+            )
+    real(f"trajectory.t_final ({kind})", traj.t_final, positive=True)
+    for attr in ("eta0", "nu0"):
+        real_array(f"trajectory.{attr} ({kind})", getattr(traj, attr), shape=(3,))
+    return traj
 
 
 # -- writing ----------------------------------------------------------------------------------
