@@ -186,6 +186,16 @@ def test_toml_overflow_and_recursion_are_usvcore_errors(tmp_path) -> None:
         Scenario.from_toml,
         HEAD + "initial_state = " + "[" * 50 + "]" * 50 + "\n",
     )
+    deep = _tampered(
+        tmp_path,
+        _set("scenario", np.array(HEAD + "initial_state = " + "[" * 5000 + "]" * 5000 + "\n")),
+    )
+    _raises(
+        ConfigurationError,
+        f"{deep}: scenario: not a scenario: arrays or tables nested too deeply for TOML's reader",
+        usvcore.load_result,
+        deep,
+    )
     path = tmp_path / "deep.toml"
     path.write_text(HEAD + "initial_state = " + "[" * 5000 + "]" * 5000 + "\n")
     out = _cli("simulate", "--scenario", str(path))
@@ -402,3 +412,26 @@ def test_refused_not_converted(tmp_path) -> None:
     path = tmp_path / "bom.toml"
     path.write_bytes(b"\xef\xbb\xbf" + HEAD.encode())
     assert usvcore.load_scenario(path) == Scenario("SET1", "pid")
+
+
+def test_simulate_takes_the_keyword_set_of_runspec() -> None:
+    import inspect
+
+    from usvcore.spec import RunSpec
+
+    params = inspect.signature(usvcore.simulate).parameters
+    assert list(params) == list(RunSpec.fields())
+    assert params["dt"].default == 1e-3 and params["dt"].kind is inspect.Parameter.KEYWORD_ONLY
+    _raises(
+        TypeError,
+        "simulate: unexpected keyword argument 'dT'; expected one of ['vessel', 'disturbance', "
+        "'dt', 't_final', 'initial_state', 'record_every', 'divergence_bound', "
+        "'max_record_bytes', 'actuator', 'sampling', 'environment', 'seed']",
+        usvcore.simulate,
+        "SET1",
+        "pid",
+        dT=0.01,
+    )
+    res = usvcore.simulate("SET1", "pid", t_final=0.05)
+    assert res.spec == Scenario("SET1", "pid", t_final=0.05)
+    assert (res.dt, res.t_final, res.record_every) == (1e-3, 0.05, 1)

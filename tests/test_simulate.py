@@ -182,7 +182,7 @@ def test_singular_or_indefinite_mass_matrix():
 def test_bad_controller_parameters():
     with pytest.raises(ConfigurationError, match=r"controller.delta: must be > 0, got 0.0"):
         usvcore.DobSmc(delta=0.0)
-    with pytest.raises(ConfigurationError, match=r"controller.h: H must be invertible"):
+    with pytest.raises(ConfigurationError, match=r"controller.h: H is singular"):
         usvcore.DobSmc(h=np.zeros((3, 3)))
     with pytest.raises(
         ConfigurationError, match=r"controller.k: expected a scalar or 3 values, got shape \(2,\)"

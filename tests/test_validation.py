@@ -138,8 +138,21 @@ def test_controller_and_vessel_constructors() -> None:
         usvcore.DobSmc,
         form="typo",
     )
-    with pytest.raises(CE, match=r"^controller\.h: H must be invertible \(singular values"):
-        usvcore.DobSmc(h=np.zeros((3, 3)))
+    _raises(
+        CE,
+        "controller.h: H is singular (singular values [0.0, 0.0, 0.0]); the observer (19) needs "
+        "H^-1, got [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]",
+        usvcore.DobSmc,
+        h=np.zeros((3, 3)),
+    )
+    _raises(
+        CE,
+        "controller.h: H is ill-conditioned (condition number 1e+13 > 1e12, singular values "
+        "[1.0, 1.0, 1e-13]); the observer (19) needs an accurate H^-1, got "
+        "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1e-13]]",
+        usvcore.DobSmc,
+        h=np.diag([1.0, 1.0, 1e-13]),
+    )
     _raises(
         TypeError,
         "controller.model: expected a usvcore.Vessel, got str",

@@ -90,10 +90,16 @@ class DobSmc:
                 f"controller.model: expected a usvcore.Vessel, got {type(self.model).__name__}"
             )
         sv = np.linalg.svd(self.h, compute_uv=False)
+        if not sv[-1] > 0.0:
+            raise ConfigurationError(
+                f"controller.h: H is singular (singular values {sv.tolist()}); the observer (19) "
+                f"needs H^-1, got {self.h.tolist()}"
+            )
         if not sv[-1] > 1e-12 * sv[0]:
             raise ConfigurationError(
-                f"controller.h: H must be invertible (singular values {sv.tolist()}), "
-                f"got {self.h.tolist()}"
+                f"controller.h: H is ill-conditioned (condition number {sv[0] / sv[-1]:.3g} > "
+                f"1e12, singular values {sv.tolist()}); the observer (19) needs an accurate "
+                f"H^-1, got {self.h.tolist()}"
             )
 
     def to_core(self) -> dict[str, Any]:

@@ -79,12 +79,14 @@ def sweep(
     Returns
     -------
     BatchResult
-        In the order of ``scenarios``.
+        In the order of ``scenarios``. A run that cannot be made or fed gets status
+        ``"failed"`` and a message starting ``scenarios[i]:`` (its place in the whole sweep),
+        as in :func:`usvcore.simulate_batch`; the others keep their results.
 
     Raises
     ------
     ConfigurationError, TypeError
-        A bad scenario (raised from the task that met it) or bad arguments.
+        Bad arguments, or an item that is not a :class:`usvcore.Scenario` (naming its index).
     KeyboardInterrupt
         Ctrl-C: tasks not started are cancelled (a pool made here is shut down).
     """
