@@ -15,8 +15,29 @@ def convergence_table(
     """MIAC of sampled-data control against the control period, beside continuous time.
 
     Every run uses the RK4 step ``min(dt, T_c)`` (so ``T_c`` is a whole multiple) and the
-    paper's vessel and disturbance (43); the continuous-time row uses ``dt``. Returns a markdown
-    table with MIAC x, y, psi and the largest relative deviation from continuous time.
+    paper's vessel and disturbance (43); the continuous-time row uses ``dt``.
+
+    Parameters
+    ----------
+    trajectory : str
+        ``"SET1"`` or ``"SET2"``.
+    controllers : tuple of str
+        Controller names (as :func:`usvcore.simulate` takes them).
+    periods : tuple of float
+        Control periods ``T_c`` (s).
+    dt : float
+        RK4 step of the continuous-time runs (s).
+
+    Returns
+    -------
+    str
+        A markdown table with MIAC x, y, psi and the largest relative deviation from continuous
+        time.
+
+    Raises
+    ------
+    ConfigurationError, TypeError
+        As :func:`usvcore.simulate` for a bad argument.
     """
     lines = [
         "| controller | T_c (ms) | MIAC x | MIAC y | MIAC psi | max rel. deviation |",

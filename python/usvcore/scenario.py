@@ -174,6 +174,17 @@ class Scenario(RunSpec):
     def from_dict(cls, doc: Any, *, source: str = "scenario") -> Scenario:
         """Build from plain data as :meth:`to_dict` writes it; every key is checked.
 
+        Parameters
+        ----------
+        doc : mapping
+            The document (as ``tomllib`` reads a scenario file).
+        source : str
+            Where it comes from; the errors start with it.
+
+        Returns
+        -------
+        Scenario
+
         Raises
         ------
         ConfigurationError
@@ -188,8 +199,25 @@ class Scenario(RunSpec):
 
     @classmethod
     def from_toml(cls, text: str, *, source: str = "scenario") -> Scenario:
-        """Parse TOML text (a leading UTF-8 byte-order mark is skipped); see :meth:`from_dict`
-        for the errors."""
+        """Parse TOML text (a leading UTF-8 byte-order mark is skipped).
+
+        Parameters
+        ----------
+        text : str
+        source : str
+            Where it comes from; the errors start with it.
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ConfigurationError
+            Not valid TOML, nested too deeply, or a bad key (see :meth:`from_dict`).
+        TypeError
+            ``text`` is not a str, or a value of the wrong type.
+        """
         if not isinstance(text, str):
             raise TypeError(f"{source}: expected TOML text (str), got {_describe(text)}")
         text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark, as some editors write
@@ -204,14 +232,43 @@ class Scenario(RunSpec):
         return cls.from_dict(doc, source=source)
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write :meth:`to_toml` to ``path``."""
+        """Write :meth:`to_toml` to ``path``.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+
+        Raises
+        ------
+        ConfigurationError
+            The trajectory cannot be written to a scenario file (a user Trajectory subclass).
+        OSError
+            The file cannot be written.
+        """
         text = self.to_toml()
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(text)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Scenario:
-        """Read a scenario file; errors name the file and the key."""
+        """Read a scenario file (UTF-8, a byte-order mark allowed).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        ConfigurationError
+            The file cannot be read or is not a valid scenario; the message names the file and
+            the key.
+        TypeError
+            A value of the wrong type (naming the file and the key).
+        """
         try:
             with open(path, "rb") as fh:
                 raw = fh.read()

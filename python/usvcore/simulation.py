@@ -65,6 +65,12 @@ class SimulationResult:
         the last step start at which the state was still valid (None if even the initial
         state was not). Every array ends at or before it and holds only finite numbers.
     initial_state : (6,) ``[x, y, psi, u, v, r]`` at ``t = 0``
+    spec : RunSpec
+        The run's settings (:class:`usvcore.spec.RunSpec`, the keyword set of
+        :func:`simulate`); ``trajectory``, ``controller``, ``vessel``, ``disturbance_model``,
+        ``dt``, ``t_final`` (resolved), ``initial_state`` (resolved), ``record_every``,
+        ``divergence_bound``, ``actuator``, ``sampling``, ``environment`` and ``seed`` are
+        read from it. ``Scenario.of(result.spec)`` runs it again.
 
     A diverged run keeps its valid part: the arrays are truncated there (never padded with NaN),
     and :meth:`miac` raises :class:`DivergenceError` unless asked for the valid part explicitly.
@@ -474,7 +480,7 @@ def simulate(trajectory: Any, controller: Any, **options: Any) -> SimulationResu
     ----------
     trajectory : "SET1", "SET2" or Trajectory
         The reference (45)-(50) or any :class:`usvcore.Trajectory`.
-    controller : "dobsmc" (C3), "pid" (C2), or a DobSmc / Pid instance
+    controller : "dobsmc" (C3), "pid" (C2), "adsc" (C1), or a DobSmc / Pid / Adsc / OpenLoop
     vessel : "paper", "cybership2" or Vessel
         The simulated plant. The controller's nominal model is ``controller.model`` if set,
         else this vessel.
@@ -519,7 +525,12 @@ def simulate(trajectory: Any, controller: Any, **options: Any) -> SimulationResu
         The records would not fit (the reference is fed to the core :data:`CHUNK_STEPS` steps
         at a time, so its size does not grow with the run).
     TypeError
-        An argument of the wrong type.
+        An argument of the wrong type, or an unknown keyword.
+
+    Notes
+    -----
+    The keywords are the fields of :class:`usvcore.spec.RunSpec` (defined there once, with
+    their defaults and checks); ``inspect.signature(simulate)`` shows them.
     """
     return run_spec(_spec_of("simulate", trajectory, controller, options))
 
