@@ -140,7 +140,7 @@ class RunSpec:
     def fields(cls) -> tuple[str, ...]:
         """The names of the run's keyword set, in order (the parameters of
         :func:`usvcore.simulate`)."""
-        return tuple(f.name for f in dataclasses.fields(RunSpec))
+        return _FIELDS
 
     @property
     def end_time(self) -> float:
@@ -212,8 +212,15 @@ class RunSpec:
     __hash__ = None  # type: ignore[assignment]
 
 
+_FIELDS = tuple(f.name for f in dataclasses.fields(RunSpec))
+#: usvcore's trajectories, which check their attributes when they are made.
+_OWN_TRAJECTORIES = (PaperSet1, PaperSet2, SegmentTrajectory, ArrayTrajectory)
+
+
 def _checked_trajectory(traj: Trajectory) -> Trajectory:
     """A trajectory with the attributes a run reads (a user subclass may lack them)."""
+    if type(traj) in _OWN_TRAJECTORIES:
+        return traj
     kind = type(traj).__name__
     for attr in ("name", "t_final", "eta0", "nu0"):
         if not hasattr(traj, attr):
