@@ -402,6 +402,20 @@ def test_refused_not_converted(tmp_path) -> None:
     )
     assert Scenario.from_toml(HEAD + 'seed = "12"\n').seed == 12
     _raises(
+        TypeError,
+        "actuator.max: expected real numbers, got complex values (the imaginary part would be "
+        "dropped)",
+        usvcore.ForceLimits,
+        max=np.array([1.0, 2.0, 3.0]) + 0j,
+    )
+    _raises(
+        TypeError,
+        "t must be a plain array, got a masked array (its mask would be lost)",
+        usvcore.ArrayTrajectory,
+        np.ma.masked_array([0.0, 1.0], mask=[0, 1]),
+        np.zeros((2, 3)),
+    )
+    _raises(
         ConfigurationError,
         "record_every: must be <= 2**63 - 1, got 9223372036854775808",
         Scenario,

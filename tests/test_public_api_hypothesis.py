@@ -243,21 +243,32 @@ def _assert_equal(a: usvcore.SimulationResult, b: usvcore.SimulationResult) -> N
     assert a.spec == b.spec
 
 
-def _round_trip(res: usvcore.SimulationResult) -> None:
+def _round_trip(res: usvcore.SimulationResult, cut: float) -> None:
     if isinstance(res.trajectory, (_NanAfter, _NoEnd)):
         return  # a user Trajectory subclass cannot be written to a scenario file
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "r.npz"
         res.save(path)
         _assert_equal(usvcore.load_result(path), res)
+        # A truncated copy is refused with a usvcore error naming the file, nothing else.
+        data = path.read_bytes()
+        short = Path(tmp) / "short.npz"
+        short.write_bytes(data[: int(cut * len(data))])
+        try:
+            usvcore.load_result(short)
+        except UsvcoreError as exc:
+            assert str(exc).startswith(f"{short}: ")
+        else:
+            raise AssertionError("a truncated result file was accepted")
 
 
 @settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     how=st.sampled_from(["simulate", "scenario", "batch"]),
     runs=st.lists(st.tuples(trajectories, controllers, options), min_size=1, max_size=3),
+    cut=st.floats(0.0, 0.99),
 )
-def test_the_public_api_raises_only_usvcore_errors_and_keeps_every_result(how, runs) -> None:
+def test_the_public_api_raises_only_usvcore_errors_and_keeps_every_result(how, runs, cut) -> None:
     built = []
     for traj, ctrl_spec, opts in runs:
         ctrl = _controller(ctrl_spec)
@@ -297,4 +308,7 @@ def test_the_public_api_raises_only_usvcore_errors_and_keeps_every_result(how, r
             results = [r for r in batch.results if r is not None]
     for res in results:
         _check_ok_is_finite(res)
-        _round_trip(res)
+        _round_trip(res, cut)
+        cert = _call(usvcore.certify, res)  # a C3 run: the Theorem's check runs on it
+        if cert is not None:
+            event(f"certificate {'passed' if cert.passed else 'failed'}")

@@ -45,7 +45,7 @@ def resolve(
     raise TypeError(f"{param}: expected {type_hint}, got {type(spec).__name__}")
 
 
-def _refuse_lossy(name: str, value: Any) -> None:
+def refuse_lossy(name: str, value: Any) -> None:
     """Complex and masked arrays would lose their imaginary part or mask in a float array."""
     if isinstance(value, np.ma.MaskedArray):
         raise TypeError(
@@ -68,7 +68,7 @@ def real_array(
     """
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name}: expected numbers, got {_describe(value)}")
-    _refuse_lossy(name, value)
+    refuse_lossy(name, value)
     try:
         arr = np.array(value, dtype=np.float64)
     except OverflowError:

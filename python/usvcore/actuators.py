@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import ArrayFieldsEq, frozen, real, real_array
+from ._validate import ArrayFieldsEq, frozen, real, real_array, refuse_lossy
 from .errors import ConfigurationError
 
 
@@ -32,6 +32,7 @@ def _limit3(name: str, value: ArrayLike) -> NDArray[np.float64]:
     """Three strictly positive limits; ``inf`` means no limit."""
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name}: expected numbers, got {value!r}")
+    refuse_lossy(name, value)
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:

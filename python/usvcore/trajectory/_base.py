@@ -54,6 +54,10 @@ def _numeric_array(value: Any, param: str) -> np.ndarray:
     """Convert ``value`` to a float64 array, raising ``TypeError`` for non-numeric input."""
     if isinstance(value, str | bytes):
         raise TypeError(f"{param} must be numeric array-like, got {type(value).__name__}")
+    if isinstance(value, np.ma.MaskedArray):
+        raise TypeError(
+            f"{param} must be a plain array, got a masked array (its mask would be lost)"
+        )
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError) as exc:  # ragged nested sequences
