@@ -4,7 +4,8 @@ stage and model constructors with them. Whatever is drawn:
 
 - the only errors raised are usvcore errors (ValueError subclasses) or TypeError;
 - every ``"ok"`` result holds only finite numbers, records and indices alike;
-- every saved result loads back equal, array for array and index for index.
+- every saved result loads back equal, array for array and index for index (and every
+  scenario a file can hold reads back equal; ``sweep`` gives ``simulate_batch``'s outcome).
 
 At least 500 examples (``settings(max_examples=...)`` here; CI runs it derandomised through the
 hypothesis profile that ``CI=true`` selects). Runs stay short: ``t_final`` at most 0.5 s and a
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -262,6 +264,15 @@ def _round_trip(res: usvcore.SimulationResult, cut: float) -> None:
             raise AssertionError("a truncated result file was accepted")
 
 
+def _scenario_round_trip(scenario: Scenario) -> None:
+    """A scenario that a file can hold reads back equal."""
+    text = _call(scenario.to_toml)
+    if text is not None:
+        assert Scenario.from_toml(text) == scenario
+    else:  # only a user Trajectory subclass has no file form
+        assert isinstance(scenario.trajectory, (_NanAfter, _NoEnd))
+
+
 @settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     how=st.sampled_from(["simulate", "scenario", "batch"]),
@@ -290,6 +301,7 @@ def test_the_public_api_raises_only_usvcore_errors_and_keeps_every_result(how, r
         if not scenarios:
             return
         if how == "scenario":
+            _scenario_round_trip(scenarios[0])
             res = _call(scenarios[0].run)
             results = [] if res is None else [res]
         else:
@@ -306,6 +318,11 @@ def test_the_public_api_raises_only_usvcore_errors_and_keeps_every_result(how, r
             assert np.isfinite(batch.miac[ok]).all() and np.isfinite(batch.peak_error[ok]).all()
             assert np.isfinite(batch.control_effort[ok]).all()
             results = [r for r in batch.results if r is not None]
+            with ThreadPoolExecutor(2) as pool:  # sweep: the same runs, chunk by chunk
+                swept = usvcore.sweep(scenarios, executor=pool, chunk_size=1, progress=False)
+            assert swept.status.tolist() == batch.status.tolist()
+            assert swept.messages == batch.messages
+            assert np.array_equal(swept.miac, batch.miac, equal_nan=True)
     for res in results:
         _check_ok_is_finite(res)
         _round_trip(res, cut)
