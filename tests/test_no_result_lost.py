@@ -449,3 +449,20 @@ def test_simulate_takes_the_keyword_set_of_runspec() -> None:
     res = usvcore.simulate("SET1", "pid", t_final=0.05)
     assert res.spec == Scenario("SET1", "pid", t_final=0.05)
     assert (res.dt, res.t_final, res.record_every) == (1e-3, 0.05, 1)
+
+
+def test_reproduce_at_a_coarse_dt_writes_n_a_for_the_runs_that_diverged(tmp_path, capsys) -> None:
+    # dt = 0.5 s is beyond RK4's stability limit for every main run: no numpy warning (they are
+    # errors here), no misleading "nu: all values must be finite", the runs named instead.
+    import json
+
+    assert main(["reproduce", "--dt", "0.5", "--out", str(tmp_path)]) == 0
+    runs = "SET1/C1, SET1/C2, SET1/C3, SET2/C1, SET2/C2, SET2/C3"
+    err = capsys.readouterr().err
+    assert err == f"note: at dt = 0.5 s these runs diverged (their numbers are n/a): {runs}\n"
+    report = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert f"**Diverged at dt = 0.5 s:** {runs}: these runs did not reach t_final" in report
+    assert "| MIAC_x_e | n/a | 0.0066 |" in report
+    results = json.loads((tmp_path / "results.json").read_text(encoding="utf-8"))
+    assert results["miac"]["SET1"]["C3"] == {"x": None, "y": None, "psi": None}
+    assert results["c1_heading"]["w3"] is None

@@ -113,7 +113,14 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import CONTROLLERS, PAPER_MIAC_PRINTED, SETS, fmt, reproduce  # loads matplotlib
+    from .reproduce import (  # loads matplotlib
+        CONTROLLERS,
+        PAPER_MIAC_PRINTED,
+        SETS,
+        diverged_runs,
+        fmt,
+        reproduce,
+    )
 
     _out_dir(args.out)
     start = time.perf_counter()
@@ -134,6 +141,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         f"\nwrote {rep.report}, {rep.results_json} and {len(rep.figures)} figures "
         f"in {elapsed:.2f} s"
     )
+    bad = diverged_runs(res)
+    if bad:
+        print(
+            f"note: at dt = {args.dt:g} s these runs diverged (their numbers are n/a): "
+            f"{', '.join(bad)}",
+            file=sys.stderr,
+        )
     return 0
 
 

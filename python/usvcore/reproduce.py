@@ -557,6 +557,25 @@ def _claim(res: dict[str, Any]) -> str:
     )
 
 
+def diverged_runs(res: dict[str, Any]) -> list[str]:
+    """The main runs (``"SET1/C1"``, ...) that did not reach t_final."""
+    return [k for k, status in res["status"].items() if status != "ok"]
+
+
+def _diverged_note(res: dict[str, Any]) -> list[str]:
+    """A paragraph naming the main runs that diverged (none at the paper's settings)."""
+    bad = diverged_runs(res)
+    if not bad:
+        return []
+    return [
+        "",
+        f"**Diverged at dt = {fmt(res['settings']['dt'])} s:** {', '.join(bad)}: these runs did "
+        "not reach t_final, so their MIAC and the numbers derived from it are n/a (RK4's "
+        f"stability limit for C3's boundary layer is dt ≈ {fmt(res['account']['rk4_dt_limit'])} "
+        "s).",
+    ]
+
+
 def _report_head(res: dict[str, Any]) -> list[str]:
     """Title, settings, Tables 2 and 3, the claim and the percentages."""
     st = res["settings"]
@@ -578,6 +597,7 @@ def _report_head(res: dict[str, Any]) -> list[str]:
         *_miac_table(res, "SET1", 2),
         *_miac_table(res, "SET2", 3),
         _claim(res),
+        *_diverged_note(res),
         "",
         "## The percentages the paper quotes",
         "",
@@ -891,4 +911,4 @@ def reproduce(
     return Reproduction(results=results, report=report, results_json=rj, figures=tuple(figures))
 
 
-__all__ = ["PAPER_MIAC", "PAPER_PERCENT_TEXT", "Reproduction", "fmt", "reproduce"]
+__all__ = ["PAPER_MIAC", "PAPER_PERCENT_TEXT", "Reproduction", "diverged_runs", "fmt", "reproduce"]
