@@ -340,6 +340,9 @@ def _step(
             start, stop = group.pending
             path = group.prep.trajectory._core_path
             live = [i for i in group.members if failures[i] is None]
+            if not live:  # every run of the group failed: its reference is not needed
+                group.pending = None
+                continue
             if path is not None:  # SET1/SET2: the core evaluates it, no arrays
                 refs.append((start, stop, path))
             else:
