@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validate import ArrayFieldsEq, frozen, real, real_array
+from ._validate import ArrayFieldsEq, frozen, real, real_array, refuse_lossy
 from .errors import ConfigurationError
 
 
@@ -32,6 +32,7 @@ def _limit3(name: str, value: ArrayLike) -> NDArray[np.float64]:
     """Three strictly positive limits; ``inf`` means no limit."""
     if isinstance(value, (str, bytes)) or value is None:
         raise TypeError(f"{name}: expected numbers, got {value!r}")
+    refuse_lossy(name, value)
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -153,9 +154,19 @@ class WaterJet(ArrayFieldsEq):
         object.__setattr__(self, "delta_rate", _limit("actuator.delta_rate", self.delta_rate))
         if self.x_delta is not None:
             object.__setattr__(self, "x_delta", real("actuator.x_delta", self.x_delta))
-        w = _limit3("actuator.weights", self.weights)
-        if not np.all(np.isfinite(w)):
-            raise ConfigurationError(f"actuator.weights: must be finite, got {w.tolist()}")
+        w = real_array("actuator.weights", self.weights)
+        if w.ndim == 0:
+            w = np.full(3, float(w))
+        if w.shape != (3,):
+            raise ConfigurationError(
+                f"actuator.weights: expected a scalar or 3 values, got shape {w.shape}"
+            )
+        if np.any(w <= 0):
+            raise ConfigurationError(
+                "actuator.weights: the allocation's weights of X, Y, N must be > 0, got "
+                f"{w.tolist()}"
+            )
+        w = frozen(w)
         object.__setattr__(self, "weights", w)
         object.__setattr__(
             self, "initial_thrust", real("actuator.initial_thrust", self.initial_thrust)

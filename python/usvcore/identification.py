@@ -28,21 +28,27 @@ coefficients of (9)-(11), the same way it does from the exact Jacobian, so the t
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm, logm
 
 from ._validate import frozen, real
-from .controllers import OpenLoop
+from .controllers import Adsc, OpenLoop
 from .errors import ConfigurationError, UsvcoreError
 from .linear import LinearModel, first_order, linearize
 from .simulation import SimulationResult, simulate
+from .spec import DIVERGENCE_BOUND
 from .trajectory import Line, SegmentTrajectory
 from .vessel import Vessel, get_vessel
 
 FloatArray = NDArray[np.float64]
+
+#: The gains of C1 besides its model (``a``, ``b``).
+_ADSC_GAINS = frozenset({"k_v", "k_c1", "k_c2", "d_w", "tau", "gamma"})
 
 #: Thrust step of the surge experiment, as a fraction of T0.
 SURGE_STEP = 0.05
@@ -105,6 +111,33 @@ class Identification:
     coefficients: dict[str, float]
     linear: LinearModel
     responses: tuple[StepResponse, ...]
+
+    def adsc(self, **gains: Any) -> Adsc:
+        """C1 (:class:`usvcore.Adsc`) on this identified per-axis model ``a``, ``b``.
+
+        Parameters
+        ----------
+        **gains
+            The other parameters of :class:`usvcore.Adsc` (``k_v``, ``k_c1``, ``k_c2``,
+            ``d_w``, ``tau``, ``gamma``); the paper's values by default.
+
+        Returns
+        -------
+        Adsc
+
+        Raises
+        ------
+        ConfigurationError
+            A gain :class:`usvcore.Adsc` refuses.
+        TypeError
+            An unknown gain, or one of the wrong type.
+        """
+        unknown = sorted(set(gains) - _ADSC_GAINS)
+        if unknown:
+            raise TypeError(
+                f"adsc: unknown gain {unknown[0]!r}; expected one of {sorted(_ADSC_GAINS)}"
+            )
+        return Adsc(a=self.a, b=self.b, **gains)
 
     def table(self) -> list[tuple[str, str, float, float, float | None]]:
         """Rows ``(quantity, unit, identified, exact linearisation, paper's closed form)``.
@@ -249,6 +282,12 @@ def identify(
     Identification
     """
     v = get_vessel(vessel)
+    u0 = real("u0", u0, positive=True)
+    if u0 >= DIVERGENCE_BOUND:
+        raise ConfigurationError(
+            f"u0: the experiments start at u = u0, which must be below their divergence bound "
+            f"{DIVERGENCE_BOUND:g} m/s, got {u0:.6g}"
+        )
     lin = linearize(v, u0, None, x_delta)
     u0, t0, xd = lin.u0, lin.T0, lin.x_delta
     dt = real("dt", dt, positive=True)
@@ -264,6 +303,11 @@ def identify(
                 f"{name}: the fit needs at least 10 samples ({10 * h:g} s at dt = {dt:g}), "
                 f"got {window:g} s"
             )
+    if not math.isfinite(u0 * max(surge_window, lateral_window)):
+        raise ConfigurationError(
+            f"u0: the experiments' straight path u0 * window = {u0:.6g} m/s * "
+            f"{max(surge_window, lateral_window):.6g} s is not finite; use a smaller u0 or window"
+        )
     base = np.array([t0, 0.0, 0.0])
 
     # Surge: thrust step, u alone.

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -26,9 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__, plots
+from . import plots
+from ._validate import positive_int, real
+from ._version import __version__
 from .controllers import H_PAPER, Adsc, DobSmc, Pid
 from .disturbance import Disturbance
+from .errors import ConfigurationError
 from .identification import Identification, identify
 from .simulation import SimulationResult, simulate
 from .trajectory import get_trajectory
@@ -74,6 +78,8 @@ ROBUST_WIDTH = 0.1
 #: Recorded samples: every 10th step (MIAC always uses every step).
 RECORD_EVERY = 10
 _CHANNEL_TEX = {"x": "x_e", "y": "y_e", "psi": "ψ_e"}
+#: End of SET1's arcs, T3 = 10 + 4 pi s (its last straight leg follows).
+_T3 = 10.0 + 4.0 * math.pi
 
 
 def fmt(x: float | None) -> str:
@@ -181,19 +187,27 @@ def _ident_results(ident: Identification) -> dict[str, Any]:
     }
 
 
+def _extent(values: list[Any]) -> tuple[float | None, float | None]:
+    """``(min, max)`` of the values that exist (a diverged run's are NaN, or None in
+    results.json); ``(None, None)`` when none does."""
+    known = [v for v in values if v is not None and math.isfinite(v)]
+    return (min(known), max(known)) if known else (None, None)
+
+
+def _times(a: float, b: float | None) -> float | None:
+    """``a * b``, or None where ``b`` does not exist (a diverged run's number)."""
+    return None if b is None else a * b
+
+
 def _percent(a: float, b: float) -> float:
     return 100.0 * a / b if b != 0 else math.nan
 
 
-def build_results(
-    runs: dict[tuple[Any, ...], SimulationResult], ident: Identification, c1: Adsc, dt: float
-) -> dict[str, Any]:
-    """Every number of the report, from the runs."""
-    miac = {s: {c: _miac(runs[("main", s, c)]) for c in CONTROLLERS} for s in SETS}
-    paper = {
-        s: {c: dict(zip(CHANNELS, PAPER_MIAC[s][c], strict=True)) for c in CONTROLLERS}
-        for s in SETS
-    }
+def _percentages(
+    miac: dict[str, Any], paper: dict[str, Any]
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """C3 as a percentage of C1 and C2 (paper's text, paper's table, usvcore), and whether C3
+    has the lowest MIAC, per SET and channel."""
     percentages: dict[str, Any] = {}
     lowest: dict[str, Any] = {}
     for s in SETS:
@@ -215,51 +229,54 @@ def build_results(
             }
             others = min(miac[s]["C1"][ch], miac[s]["C2"][ch])
             lowest[s][ch] = bool(miac[s]["C3"][ch] < others)
+    return percentages, lowest
 
-    # Sensitivity of C3.
+
+def _sensitivity(
+    runs: dict[tuple[Any, ...], SimulationResult], miac: dict[str, Any]
+) -> dict[str, list[dict[str, Any]]]:
+    """C3's MIAC against Delta, dt and the observer's initial state (the base run where a row
+    is the paper's setting)."""
+
     def c3(key: tuple[Any, ...], s: str) -> dict[str, float]:
         return _miac(runs[key]) if key in runs else miac[s]["C3"]
 
-    sens_delta: list[dict[str, Any]] = [
-        {"value": d, **{s: c3(("delta", s, d), s) for s in SETS}} for d in DELTAS
-    ]
-    sens_dt: list[dict[str, Any]] = [
-        {"value": h, **{s: c3(("dt", s, h), s) for s in SETS}} for h in DTS
-    ]
-    variants = _observer_variants()
-    sens_obs: list[dict[str, Any]] = [
-        {
-            "value": key,
-            "meaning": meaning,
-            "d_hat0": [float(v) for v in d_hat0],
-            **{s: c3(("d_hat0", s, key), s) for s in SETS},
-        }
-        for key, meaning, d_hat0 in variants
-    ]
-    vessel = Vessel.paper()
+    return {
+        "delta": [{"value": d, **{s: c3(("delta", s, d), s) for s in SETS}} for d in DELTAS],
+        "dt": [{"value": h, **{s: c3(("dt", s, h), s) for s in SETS}} for h in DTS],
+        "d_hat0": [
+            {
+                "value": key,
+                "meaning": meaning,
+                "d_hat0": [float(v) for v in d_hat0],
+                **{s: c3(("d_hat0", s, key), s) for s in SETS},
+            }
+            for key, meaning, d_hat0 in _observer_variants()
+        ],
+    }
+
+
+def _c1_heading(r1: SimulationResult, c1: Adsc, vessel: Vessel) -> dict[str, float]:
+    """C1's heading offset on SET1's last straight leg (t > T3 + 5 s, near steady state): the
+    per-axis model's unmodelled term w = nu-dot + a nu - b tau at the leg's mean state, and the
+    offset that k_v alone leaves against it, z1_psi = w_3 / (k_v + k_c2 / k_c1) / k_c1."""
     mass = vessel.mass_matrix()
     m_inv = np.linalg.inv(mass)
-    eps, delta = 100.0, 0.1
-    # Inside the boundary layer M s-dot = -(eps / Delta) s + ...: the fastest rate RK4 must resolve.
-    lam_bl = float(np.max(np.abs(np.linalg.eigvals(m_inv * eps / delta))))
-    l_obs = np.linalg.eigvals(np.linalg.inv(np.eye(3) * H_PAPER) @ m_inv)
-    slowest_obs = float(np.min(np.abs(l_obs)))
-    sources = {
-        s: {c: {d: _miac(runs[("source", s, c, d)]) for d in ("none", "bias")} for c in CONTROLLERS}
-        for s in SETS
-    }
-    # C1's heading offset on SET1's last straight leg (t > T3 + 5 s, near steady state): the
-    # per-axis model's unmodelled term w = nu-dot + a nu - b tau at the leg's mean state, and the
-    # offset that k_v alone leaves against it, z1_psi = w_3 / (k_v + k_c2 / k_c1) / k_c1.
-    r1 = runs[("main", "SET1", "C1")]
-    t3 = 10.0 + 4.0 * math.pi
-    leg = r1.t > t3 + 5.0
+    leg = r1.t > _T3 + 5.0
+    if not r1.ok or not leg.any():  # the run did not reach the leg: no numbers (n/a)
+        keys = ("mean_psi_e_last_leg", "mean_v_last_leg", "mean_u_last_leg", "munk_moment")
+        return {
+            **dict.fromkeys(keys, math.nan),
+            "bias_yaw": float(Disturbance.paper().bias[2]),
+            "w3": math.nan,
+            "predicted_psi_e": math.nan,
+        }
     nu_l = r1.nu[leg].mean(axis=0)
     tau_l = r1.tau[leg].mean(axis=0)
     d_l = r1.disturbance[leg].mean(axis=0)
     nu_dot = m_inv @ (tau_l + d_l - (vessel.coriolis(nu_l) + vessel.damping(nu_l)) @ nu_l)
     w = nu_dot + c1.a * nu_l - c1.b * tau_l
-    c1_heading = {
+    return {
         "mean_psi_e_last_leg": float(np.mean(r1.error[leg, 2])),
         "mean_v_last_leg": float(nu_l[1]),
         "mean_u_last_leg": float(nu_l[0]),
@@ -269,21 +286,38 @@ def build_results(
         "predicted_psi_e": float(w[2] / (c1.k_v + c1.k_c2 / c1.k_c1) / c1.k_c1),
     }
 
-    # C2 on SET1: mean position-error norm and mean |psi_e| per segment, without d and with
-    # the bias only.
-    def legs_arcs(res: SimulationResult) -> dict[str, dict[str, float]]:
-        parts = {
-            "first leg": res.t <= 10.0,
-            "arcs": (res.t > 10.0) & (res.t <= t3),
-            "last leg": res.t > t3,
-        }
-        pos = np.hypot(res.error[:, 0], res.error[:, 1])
-        psi = np.abs(res.error[:, 2])
-        return {
-            k: {"pos": float(pos[m].mean()), "psi": float(psi[m].mean())} for k, m in parts.items()
-        }
 
-    c2_where = {d: legs_arcs(runs[("source", "SET1", "C2", d)]) for d in ("none", "bias")}
+def _legs_arcs(res: SimulationResult) -> dict[str, dict[str, float]]:
+    """Mean position-error norm and mean |psi_e| on SET1's first leg, arcs and last leg."""
+    parts = {
+        "first leg": res.t <= 10.0,
+        "arcs": (res.t > 10.0) & (res.t <= _T3),
+        "last leg": res.t > _T3,
+    }
+    pos = np.hypot(res.error[:, 0], res.error[:, 1])
+    psi = np.abs(res.error[:, 2])
+    if not res.ok:  # a diverged run has no mean over the segments (n/a)
+        return {k: {"pos": math.nan, "psi": math.nan} for k in parts}
+    return {k: {"pos": float(pos[m].mean()), "psi": float(psi[m].mean())} for k, m in parts.items()}
+
+
+def _account(
+    runs: dict[tuple[Any, ...], SimulationResult],
+    miac: dict[str, Any],
+    paper: dict[str, Any],
+    sens: dict[str, list[dict[str, Any]]],
+    sources: dict[str, Any],
+    vessel: Vessel,
+) -> dict[str, Any]:
+    """The numbers of the account of where and why usvcore's MIAC differs from the paper's."""
+    m_inv = np.linalg.inv(vessel.mass_matrix())
+    eps, delta = 100.0, 0.1
+    # Inside the boundary layer M s-dot = -(eps / Delta) s + ...: the fastest rate RK4 must resolve.
+    lam_bl = float(np.max(np.abs(np.linalg.eigvals(m_inv * eps / delta))))
+    l_obs = np.linalg.eigvals(np.linalg.inv(np.eye(3) * H_PAPER) @ m_inv)
+    slowest_obs = float(np.min(np.abs(l_obs)))
+    # C2 on SET1: by segment, without d and with the bias only.
+    c2_where = {d: _legs_arcs(runs[("source", "SET1", "C2", d)]) for d in ("none", "bias")}
     share = {
         d: [sources[s]["C2"][d][ch] / miac[s]["C2"][ch] for s in SETS for ch in CHANNELS]
         for d in ("none", "bias")
@@ -293,6 +327,7 @@ def build_results(
         for s in SETS
     }
     base = {s: miac[s]["C3"] for s in SETS}
+    sens_delta, sens_dt, sens_obs = sens["delta"], sens["dt"], sens["d_hat0"]
     dt_fine = sens_dt[-1]
     dt_change_xy = max(abs(dt_fine[s][ch] / base[s][ch] - 1.0) for s in SETS for ch in ("x", "y"))
     coarse = sens_dt[0]
@@ -303,7 +338,7 @@ def build_results(
 
     factors = [worst_factor(row) for row in sens_delta]
     best = int(np.argmin(factors))
-    account = {
+    return {
         "paper_over_usvcore": ratios,
         "delta_best": sens_delta[best]["value"],
         "delta_best_worst_factor": factors[best],
@@ -320,49 +355,89 @@ def build_results(
         "rk4_dt_limit": RK4_LIMIT / lam_bl,
         "observer_slowest_rate": slowest_obs,
         "observer_slowest_time_constant": 1.0 / slowest_obs,
-        "c2_share_none": [100 * min(share["none"]), 100 * max(share["none"])],
-        "c2_share_bias": [100 * min(share["bias"]), 100 * max(share["bias"])],
+        "c2_share_none": [None if v is None else 100 * v for v in _extent(share["none"])],
+        "c2_share_bias": [None if v is None else 100 * v for v in _extent(share["bias"])],
         "c2_set1_mean_abs_error": c2_where,
         "exact_d_hat0_gain": {
             s: {ch: base[s][ch] / sens_obs[2][s][ch] for ch in CHANNELS} for s in SETS
         },
     }
+
+
+def _settings(ident: Identification, c1: Adsc, dt: float, vessel: Vessel) -> dict[str, Any]:
+    """The settings of the reproduction, as the report states them."""
+    return {
+        "vessel": "paper (Table 1 as printed)",
+        "disturbance": "paper (43)",
+        "dt": dt,
+        "record_every": RECORD_EVERY,
+        "t_final": {s: get_trajectory(s).t_final for s in SETS},
+        "C3": {"k": 10.0, "epsilon": 100.0, "h": H_PAPER, "delta": 0.1, "d_hat0": [0.0] * 3},
+        "C2": {"kp": 100.0, "kd": 100.0, "ki": 20.0},
+        "C1": {
+            "k_v": c1.k_v,
+            "k_c1": c1.k_c1,
+            "k_c2": c1.k_c2,
+            "d_w": c1.d_w,
+            "tau": c1.tau,
+            "gamma": [float(g) for g in c1.gamma],
+            "robust_width": ROBUST_WIDTH,
+            "a": [float(v) for v in c1.a],
+            "b": [float(v) for v in c1.b],
+        },
+        "x_delta": ident.x_delta,
+        "hull_length": 1.255,  # CyberShip II, ../shared/paper/cybership2.md
+        "x_g": vessel.xg,
+        "u0": ident.u0,
+    }
+
+
+def build_results(
+    runs: dict[tuple[Any, ...], SimulationResult], ident: Identification, c1: Adsc, dt: float
+) -> dict[str, Any]:
+    """Every number of the report, from the runs.
+
+    Parameters
+    ----------
+    runs : dict
+        The runs of the reproduction by key (``("main", SET, controller)``, ...).
+    ident : Identification
+        The identification C1's model comes from.
+    c1 : Adsc
+        C1 as run.
+    dt : float
+        RK4 step of the main runs (s).
+
+    Returns
+    -------
+    dict
+        What results.json holds (before its floats are made JSON-ready).
+    """
+    miac = {s: {c: _miac(runs[("main", s, c)]) for c in CONTROLLERS} for s in SETS}
+    paper = {
+        s: {c: dict(zip(CHANNELS, PAPER_MIAC[s][c], strict=True)) for c in CONTROLLERS}
+        for s in SETS
+    }
+    percentages, lowest = _percentages(miac, paper)
+    sens = _sensitivity(runs, miac)
+    vessel = Vessel.paper()
+    sources = {
+        s: {c: {d: _miac(runs[("source", s, c, d)]) for d in ("none", "bias")} for c in CONTROLLERS}
+        for s in SETS
+    }
     return {
         "usvcore_version": __version__,
         "command": "usvcore reproduce",
-        "settings": {
-            "vessel": "paper (Table 1 as printed)",
-            "disturbance": "paper (43)",
-            "dt": dt,
-            "record_every": RECORD_EVERY,
-            "t_final": {s: get_trajectory(s).t_final for s in SETS},
-            "C3": {"k": 10.0, "epsilon": 100.0, "h": H_PAPER, "delta": 0.1, "d_hat0": [0.0] * 3},
-            "C2": {"kp": 100.0, "kd": 100.0, "ki": 20.0},
-            "C1": {
-                "k_v": c1.k_v,
-                "k_c1": c1.k_c1,
-                "k_c2": c1.k_c2,
-                "d_w": c1.d_w,
-                "tau": c1.tau,
-                "gamma": [float(g) for g in c1.gamma],
-                "robust_width": ROBUST_WIDTH,
-                "a": [float(v) for v in c1.a],
-                "b": [float(v) for v in c1.b],
-            },
-            "x_delta": ident.x_delta,
-            "hull_length": 1.255,  # CyberShip II, ../shared/paper/cybership2.md
-            "x_g": vessel.xg,
-            "u0": ident.u0,
-        },
+        "settings": _settings(ident, c1, dt, vessel),
         "miac": miac,
         "paper_miac": paper,
         "percentages": percentages,
         "c3_lowest": lowest,
         "identification": _ident_results(ident),
-        "sensitivity": {"delta": sens_delta, "dt": sens_dt, "d_hat0": sens_obs},
+        "sensitivity": sens,
         "error_sources": sources,
-        "c1_heading": c1_heading,
-        "account": account,
+        "c1_heading": _c1_heading(runs[("main", "SET1", "C1")], c1, vessel),
+        "account": _account(runs, miac, paper, sens, sources, vessel),
         "status": {f"{k[1]}/{k[2]}": runs[k].status for k in runs if k[0] == "main"},
     }
 
@@ -482,21 +557,29 @@ def _claim(res: dict[str, Any]) -> str:
     )
 
 
-def render_report(res: dict[str, Any], figures: list[str]) -> str:
-    """report.md from the results."""
+def diverged_runs(res: dict[str, Any]) -> list[str]:
+    """The main runs (``"SET1/C1"``, ...) that did not reach t_final."""
+    return [k for k, status in res["status"].items() if status != "ok"]
+
+
+def _diverged_note(res: dict[str, Any]) -> list[str]:
+    """A paragraph naming the main runs that diverged (none at the paper's settings)."""
+    bad = diverged_runs(res)
+    if not bad:
+        return []
+    return [
+        "",
+        f"**Diverged at dt = {fmt(res['settings']['dt'])} s:** {', '.join(bad)}: these runs did "
+        "not reach t_final, so their MIAC and the numbers derived from it are n/a (RK4's "
+        f"stability limit for C3's boundary layer is dt ≈ {fmt(res['account']['rk4_dt_limit'])} "
+        "s).",
+    ]
+
+
+def _report_head(res: dict[str, Any]) -> list[str]:
+    """Title, settings, Tables 2 and 3, the claim and the percentages."""
     st = res["settings"]
-    acc = res["account"]
-    ident = res["identification"]
-    c1s = st["C1"]
-    r = acc["paper_over_usvcore"]
-    ratio_c3 = [r[s]["C3"][ch] for s in SETS for ch in CHANNELS]
-    ratio_c2 = [r[s]["C2"][ch] for s in SETS for ch in CHANNELS]
-    d1 = acc["delta_1_over_0p1"]
-    gain = acc["exact_d_hat0_gain"]
-    head = res["c1_heading"]
-    sh_none, sh_bias = acc["c2_share_none"], acc["c2_share_bias"]
-    where = acc["c2_set1_mean_abs_error"]
-    lines = [
+    return [
         "# The paper's comparison, reproduced by usvcore",
         "",
         f"Written by `usvcore reproduce` (usvcore {res['usvcore_version']}). Paper: "
@@ -514,6 +597,7 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         *_miac_table(res, "SET1", 2),
         *_miac_table(res, "SET2", 3),
         _claim(res),
+        *_diverged_note(res),
         "",
         "## The percentages the paper quotes",
         "",
@@ -521,6 +605,14 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "recomputed from the paper's own tables, and from usvcore's runs.",
         "",
         *_percent_table(res),
+    ]
+
+
+def _report_open_settings(res: dict[str, Any]) -> list[str]:
+    """The settings the paper leaves open, and how usvcore sets them."""
+    st = res["settings"]
+    c1s = st["C1"]
+    return [
         "## The settings the paper leaves open",
         "",
         f"- Boundary layer Δ of (18): {fmt(st['C3']['delta'])} (usvcore's default).",
@@ -547,6 +639,13 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "- The PID integral starts at 0; the simulation is continuous-time (no sampling or "
         "zero-order hold).",
         "",
+    ]
+
+
+def _report_identification(res: dict[str, Any]) -> list[str]:
+    """The linear model and the identification, with its table."""
+    ident = res["identification"]
+    return [
         "## The linear model and the identification",
         "",
         "Open-loop step responses of the nonlinear plant at the equilibrium (8) "
@@ -564,10 +663,23 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "reading note B[3,1] = b_r/τ_r it is off by 1/τ_r.",
         "",
         *_ident_table(res),
+    ]
+
+
+def _report_c3(res: dict[str, Any]) -> list[str]:
+    """Why C3's numbers differ: the sensitivity tables and what they show."""
+    st = res["settings"]
+    acc = res["account"]
+    r = acc["paper_over_usvcore"]
+    ratio_c3 = [r[s]["C3"][ch] for s in SETS for ch in CHANNELS]
+    d1 = acc["delta_1_over_0p1"]
+    gain = acc["exact_d_hat0_gain"]
+    return [
         "## Where our numbers differ from the paper's, and why",
         "",
         "**C3** comes out far below the paper's values: the paper's MIAC is "
-        f"{fmt(min(ratio_c3))} to {fmt(max(ratio_c3))} times ours across the six entries. "
+        f"{fmt(_extent(ratio_c3)[0])} to {fmt(_extent(ratio_c3)[1])} times ours across the six "
+        "entries. "
         "Sensitivity of C3's MIAC to what the paper leaves open (each row changes one setting; "
         "the others as above):",
         "",
@@ -589,7 +701,7 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         f"the closest Δ of the table, {fmt(acc['delta_best'])}, still leaves an entry "
         f"{fmt(acc['delta_best_worst_factor'])} times off the paper's (we did not tune Δ).",
         "- dt: x_e and y_e are converged (at most "
-        f"{fmt(100 * acc['dt_fine_rel_change_xy'])} % change from dt = {fmt(st['dt'])} to "
+        f"{fmt(_times(100, acc['dt_fine_rel_change_xy']))} % change from dt = {fmt(st['dt'])} to "
         f"{fmt(DTS[-1])} s). The boundary layer's fastest rate, the largest |λ| of εM⁻¹/Δ, "
         f"is {fmt(acc['boundary_layer_rate'])} 1/s, which puts RK4's stability limit at "
         f"dt ≈ {fmt(acc['rk4_dt_limit'])} s: at dt = {fmt(DTS[0])} s the yaw loop chatters and "
@@ -603,8 +715,20 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         f"{fmt(gain['SET1']['x'])} (SET1). Z(0) = 0 instead of d̂(0) = 0 changes little. "
         "Neither brings C3 to the paper's values.",
         "",
+    ]
+
+
+def _report_c2(res: dict[str, Any]) -> list[str]:
+    """Why C2's numbers differ: the error by disturbance and by segment."""
+    acc = res["account"]
+    r = acc["paper_over_usvcore"]
+    ratio_c2 = [r[s]["C2"][ch] for s in SETS for ch in CHANNELS]
+    sh_none, sh_bias = acc["c2_share_none"], acc["c2_share_bias"]
+    where = acc["c2_set1_mean_abs_error"]
+    return [
         "**C2** comes out above the paper's values (the paper's MIAC is "
-        f"{fmt(min(ratio_c2))} to {fmt(max(ratio_c2))} times ours). Where the error comes from, "
+        f"{fmt(_extent(ratio_c2)[0])} to {fmt(_extent(ratio_c2)[1])} times ours). Where the error "
+        "comes from, "
         "by disturbance:",
         "",
         *_sources_table(res),
@@ -631,6 +755,13 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         "smaller C2 values would need a different PID or disturbance set-up than its text "
         "describes; we cannot tell which.",
         "",
+    ]
+
+
+def _report_c1(res: dict[str, Any]) -> list[str]:
+    """Why C1's numbers differ: its heading offset on SET1's last leg."""
+    head = res["c1_heading"]
+    return [
         "**C1** is a reconstruction, so its numbers cannot be expected to match the paper's. "
         "Its heading error dominates: on SET1's last straight leg the mean ψ_e is "
         f"{fmt(head['mean_psi_e_last_leg'])} rad. The per-axis model has no integral action, so "
@@ -642,6 +773,31 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         f"{fmt(head['predicted_psi_e'])} rad. Adaptation cannot remove a bias: âᵢνᵢ is zero where "
         "νᵢ is (r on the straight legs).",
         "",
+    ]
+
+
+def render_report(res: dict[str, Any], figures: list[str]) -> str:
+    """report.md from the results.
+
+    Parameters
+    ----------
+    res : dict
+        What results.json holds (:func:`build_results`, JSON-ready).
+    figures : list of str
+        File names of the figures, listed at the end.
+
+    Returns
+    -------
+    str
+        The report's markdown.
+    """
+    lines = [
+        *_report_head(res),
+        *_report_open_settings(res),
+        *_report_identification(res),
+        *_report_c3(res),
+        *_report_c2(res),
+        *_report_c1(res),
         "## Figures",
         "",
     ]
@@ -695,6 +851,22 @@ def _jsonable(x: Any) -> Any:
     return x
 
 
+def _out_dir(out: str | Path) -> Path:
+    """The output directory, created; an existing file or an unwritable place is refused."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ConfigurationError(f"out: {str(path)!r} is a file, not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigurationError(
+            f"out: cannot create the directory {str(path)!r} ({exc.strerror or exc})"
+        ) from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ConfigurationError(f"out: the directory {str(path)!r} is not writable")
+    return path
+
+
 def reproduce(
     out: str | Path = "reproduction", *, dt: float = 1e-3, workers: int = 2
 ) -> Reproduction:
@@ -705,12 +877,26 @@ def reproduce(
     out : path
         Output directory (created if needed; existing files of the same names are replaced).
     dt : float
-        RK4 step of the main runs (s); the paper's setting is 1e-3.
+        RK4 step of the main runs (s); the paper's setting is 1e-3. A run that diverges at a
+        coarse step has no MIAC: the report writes "n/a" for its numbers.
     workers : int
         Threads running simulations at once (the core releases the interpreter).
+
+    Returns
+    -------
+    Reproduction
+
+    Raises
+    ------
+    ConfigurationError
+        ``dt`` is not a finite number > 0, ``workers`` < 1, or ``out`` is an existing file or
+        cannot be created (checked before anything runs).
+    TypeError
+        ``dt`` or ``workers`` of the wrong type.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    dt = real("dt", dt, positive=True)
+    workers = positive_int("workers", workers)
+    out = _out_dir(out)
     ident = identify("paper", 3.0)
     c1 = Adsc(a=ident.a, b=ident.b)
     figures: list[Path] = []
@@ -725,4 +911,4 @@ def reproduce(
     return Reproduction(results=results, report=report, results_json=rj, figures=tuple(figures))
 
 
-__all__ = ["PAPER_MIAC", "PAPER_PERCENT_TEXT", "Reproduction", "fmt", "reproduce"]
+__all__ = ["PAPER_MIAC", "PAPER_PERCENT_TEXT", "Reproduction", "diverged_runs", "fmt", "reproduce"]
