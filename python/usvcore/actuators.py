@@ -68,6 +68,13 @@ class ForceLimits(ArrayFieldsEq):
         control.
     initial : scalar or (3,)
         The delivered force before the first command (default 0).
+
+    Raises
+    ------
+    TypeError
+        If a value is not numeric.
+    ConfigurationError
+        If a limit is not > 0 (``inf`` for none), or a value is not a scalar or 3 values.
     """
 
     max: NDArray[np.float64]
@@ -92,6 +99,19 @@ class ForceLimits(ArrayFieldsEq):
         return bool(np.any(np.isfinite(self.rate)))
 
     def to_core(self, x_delta: float) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Parameters
+        ----------
+        x_delta : float
+            The simulated vessel's nozzle distance; unused by force limits (the signature is
+            shared with :meth:`WaterJet.to_core`).
+
+        Returns
+        -------
+        dict
+            ``kind``, ``max``, ``rate`` and ``initial``.
+        """
         del x_delta
         return {
             "kind": "forces",
@@ -123,6 +143,14 @@ class WaterJet(ArrayFieldsEq):
         Weights ``w`` of the allocation ``min sum w_i (tau_i(T, delta) - tau_c,i)^2``; default 1.
     initial_thrust, initial_delta : float
         The water-jet's state before the first command (default 0, 0).
+
+    Raises
+    ------
+    TypeError
+        If a value is not numeric.
+    ConfigurationError
+        If ``thrust_max <= thrust_min``, ``delta_max`` is not in (0, pi/2], a rate limit is
+        not > 0, or a weight is not finite and > 0.
     """
 
     thrust_max: float
@@ -170,6 +198,18 @@ class WaterJet(ArrayFieldsEq):
         return math.isfinite(self.thrust_rate) or math.isfinite(self.delta_rate)
 
     def to_core(self, x_delta: float) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Parameters
+        ----------
+        x_delta : float
+            The simulated vessel's nozzle-to-CG distance, used unless ``self.x_delta`` is set.
+
+        Returns
+        -------
+        dict
+            The limits, rates, weights, initial state and the ``x_delta`` of (7) in use.
+        """
         return {
             "kind": "waterjet",
             "x_delta": float(self.x_delta if self.x_delta is not None else x_delta),
@@ -188,7 +228,23 @@ Actuator = ForceLimits | WaterJet
 
 
 def check_actuator(value: Any) -> Actuator | None:
-    """``None`` or an actuator; TypeError otherwise."""
+    """Check the ``actuator`` argument of :func:`usvcore.simulate`.
+
+    Parameters
+    ----------
+    value : ForceLimits, WaterJet or None
+        The actuator (None: ideal actuators, the paper's assumption).
+
+    Returns
+    -------
+    ForceLimits, WaterJet or None
+        ``value`` unchanged.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is anything else.
+    """
     if value is None or isinstance(value, (ForceLimits, WaterJet)):
         return value
     raise TypeError(

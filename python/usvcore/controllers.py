@@ -62,6 +62,14 @@ class DobSmc:
         equal for K = k I and eps = e I (the paper's gains).
     model : Vessel, optional
         The nominal model the controller and observer use; default: the simulated vessel.
+
+    Raises
+    ------
+    TypeError
+        If a gain is not numeric or ``model`` is not a :class:`usvcore.Vessel`.
+    ConfigurationError
+        If a gain has the wrong shape or is not finite, ``delta`` is not > 0, ``form`` is
+        unknown, or H is singular.
     """
 
     k: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 10.0))
@@ -97,7 +105,13 @@ class DobSmc:
             )
 
     def to_core(self) -> dict[str, Any]:
-        """The settings as the core takes them."""
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind`` and the gains (H row-major); a fresh copy.
+        """
         return dict(self._core_spec)
 
     @functools.cached_property
@@ -118,7 +132,20 @@ class DobSmc:
 class Pid:
     """C2: the PID law (42), ``tau = R^T (Kp (eta_d - eta) + Kd (eta_d-dot - eta-dot) + Ki xi)``.
 
-    Gains are diagonals (scalar or 3 values). Paper: Kp = Kd = 100, Ki = 20.
+    ``xi`` is the integral of the pose error ``eta_d - eta``.
+
+    Parameters
+    ----------
+    kp, kd, ki : scalar or (3,)
+        Diagonals of the proportional, derivative and integral gains. Paper: Kp = Kd = 100,
+        Ki = 20.
+
+    Raises
+    ------
+    TypeError
+        If a gain is not numeric.
+    ConfigurationError
+        If a gain is not a scalar or 3 finite values.
     """
 
     kp: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 100.0))
@@ -133,7 +160,13 @@ class Pid:
             object.__setattr__(self, name, frozen(vec3(f"controller.{name}", getattr(self, name))))
 
     def to_core(self) -> dict[str, Any]:
-        """The settings as the core takes them."""
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``kp``, ``kd`` and ``ki``; a fresh copy.
+        """
         return dict(self._core_spec)
 
     @functools.cached_property
@@ -174,6 +207,14 @@ class Adsc:
         Dynamic-surface filter time constant (s). Paper: 0.1.
     gamma : scalar or (3,)
         Adaptation rates gamma_u, gamma_beta, gamma_r. Paper: 0.01.
+
+    Raises
+    ------
+    TypeError
+        If a value is not numeric.
+    ConfigurationError
+        If an input gain ``b_i`` is 0, ``k_v``, ``k_c1``, ``k_c2`` or ``tau`` is not > 0, or
+        ``d_w`` or ``gamma`` is negative.
     """
 
     a: NDArray[np.float64] = field(default_factory=lambda: np.array(ADSC_A_PAPER))
@@ -213,7 +254,26 @@ class Adsc:
     def identified(cls, vessel: Any = "paper", u0: float = 3.0, **gains: Any) -> Adsc:
         """C1 on the model :func:`usvcore.identify` finds for ``vessel`` at speed ``u0``.
 
-        ``gains`` are the other parameters (``k_v``, ``tau``, ...), paper values by default.
+        Parameters
+        ----------
+        vessel : str or Vessel
+            The vessel to identify; default ``"paper"``.
+        u0 : float
+            The surge speed of the equilibrium (m/s); default 3.
+        **gains : float
+            The other parameters (``k_v``, ``tau``, ...); paper values by default.
+
+        Returns
+        -------
+        Adsc
+            C1 with ``a`` and ``b`` from the identification.
+
+        Raises
+        ------
+        ConfigurationError
+            If the vessel or speed is not admissible, or a gain is out of range.
+        TypeError
+            If a gain is not a parameter of :class:`Adsc` or not numeric.
         """
         from .identification import identify
 
@@ -221,6 +281,13 @@ class Adsc:
         return cls(a=ident.a, b=ident.b, **gains)
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind``, the model ``a``, ``b`` and the gains.
+        """
         return {
             "kind": "adsc",
             "a": list(self.a),
@@ -240,6 +307,18 @@ class OpenLoop:
 
     For open-loop experiments, e.g. step responses from an equilibrium (``usvcore.identify``).
     ``usvcore.waterjet_tau(T, delta)`` gives the force of the water-jet inputs (7).
+
+    Parameters
+    ----------
+    tau : scalar or (3,)
+        The force; default 0.
+
+    Raises
+    ------
+    TypeError
+        If ``tau`` is not numeric.
+    ConfigurationError
+        If ``tau`` is not a scalar or 3 finite values.
     """
 
     tau: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
@@ -251,6 +330,13 @@ class OpenLoop:
         object.__setattr__(self, "tau", frozen(vec3("controller.tau", self.tau)))
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind`` and ``tau``.
+        """
         return {"kind": "open_loop", "tau": list(self.tau)}
 
 
@@ -273,8 +359,27 @@ def _named(name: str) -> Controller:
 
 
 def get_controller(spec: str | Controller) -> Controller:
-    """A controller from a name (``"dobsmc"``/``"c3"``, ``"pid"``/``"c2"``, ``"adsc"``/``"c1"``)
-    or an instance (:class:`DobSmc`, :class:`Pid`, :class:`Adsc`, :class:`OpenLoop`)."""
+    """Resolve the ``controller`` argument of :func:`usvcore.simulate`.
+
+    Parameters
+    ----------
+    spec : str or controller
+        A name, ``"dobsmc"``/``"c3"``, ``"pid"``/``"c2"``, ``"adsc"``/``"c1"``
+        (case-insensitive; the paper's gains), or an instance of :class:`DobSmc`,
+        :class:`Pid`, :class:`Adsc` or :class:`OpenLoop` (returned unchanged).
+
+    Returns
+    -------
+    DobSmc, Pid, Adsc or OpenLoop
+        The controller; named ones are built once and shared (controllers are immutable).
+
+    Raises
+    ------
+    ConfigurationError
+        For an unknown name (the message lists the names).
+    TypeError
+        For anything that is neither a str nor a controller.
+    """
     controller: Controller = resolve(
         spec,
         param="controller",

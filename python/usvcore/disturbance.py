@@ -23,12 +23,27 @@ _PI = np.pi
 class Disturbance:
     """Bias plus harmonic terms per channel (0 surge force, 1 sway force, 2 yaw moment).
 
-    Attributes
+    ``d_i(t) = bias_i + sum a sin(omega t + phase) + sum a cos(omega t + phase)`` over the terms
+    of channel ``i``, in the body frame (N, N, N m), as ``d(t)`` enters (3). Disturbances add:
+    ``Disturbance.paper() + Disturbance.constant([1, 0, 0])``.
+
+    Parameters
     ----------
-    bias : ndarray, shape (3,)
-    terms : ndarray, shape (n, 5)
-        Rows ``[channel, kind, amplitude, omega, phase]``, ``kind`` 0 for sine, 1 for cosine.
+    bias : array_like, shape (3,)
+        Constant part per channel; default 0.
+    terms : array_like, shape (n, 5)
+        Rows ``[channel, kind, amplitude, omega, phase]``, ``kind`` 0 for sine, 1 for cosine,
+        ``omega`` in rad/s; default none. :meth:`sinusoids` builds them from tuples.
     name : str
+        A label; default ``"custom"``.
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a str or the arrays are not numeric.
+    ConfigurationError
+        If ``bias`` does not have 3 finite values, ``terms`` is not ``(n, 5)`` and finite, or a
+        row has a channel other than 0, 1, 2 or a kind other than 0, 1.
     """
 
     bias: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
@@ -57,12 +72,36 @@ class Disturbance:
 
     @classmethod
     def none(cls) -> Disturbance:
-        """No disturbance."""
+        """No disturbance: ``d(t) = 0``.
+
+        Returns
+        -------
+        Disturbance
+            The zero disturbance, named ``"none"``.
+        """
         return cls(name="none")
 
     @classmethod
     def constant(cls, d: ArrayLike) -> Disturbance:
-        """A constant body-frame load ``d`` (3 values, or a scalar for all channels)."""
+        """A constant body-frame load.
+
+        Parameters
+        ----------
+        d : float or array_like, shape (3,)
+            The load ``[X (N), Y (N), N (N m)]``; a scalar applies to every channel.
+
+        Returns
+        -------
+        Disturbance
+            ``d(t) = d``, named ``"constant"``.
+
+        Raises
+        ------
+        TypeError
+            If ``d`` is not numeric.
+        ConfigurationError
+            If ``d`` is not a scalar or 3 finite values.
+        """
         return cls(bias=vec3("d", d), name="constant")
 
     @classmethod
@@ -73,7 +112,37 @@ class Disturbance:
         cos: Iterable[Sequence[float]] = (),
         name: str = "sinusoids",
     ) -> Disturbance:
-        """Bias plus ``sin`` and ``cos`` terms given as ``(channel, amplitude, omega, phase)``."""
+        """Bias plus sine and cosine terms, each given as a tuple.
+
+        Parameters
+        ----------
+        bias : float or array_like, shape (3,)
+            Constant part; a scalar applies to every channel. Default 0.
+        sin : iterable of (channel, amplitude, omega, phase)
+            Terms ``amplitude sin(omega t + phase)`` added to ``channel`` (0, 1 or 2).
+        cos : iterable of (channel, amplitude, omega, phase)
+            Terms ``amplitude cos(omega t + phase)``.
+        name : str
+            A label; default ``"sinusoids"``.
+
+        Returns
+        -------
+        Disturbance
+            The disturbance.
+
+        Raises
+        ------
+        TypeError
+            If ``sin`` or ``cos`` is not an iterable of tuples, or a value is not numeric.
+        ConfigurationError
+            If a term does not have 4 finite values or names a channel other than 0, 1, 2.
+
+        Examples
+        --------
+        >>> d = Disturbance.sinusoids(bias=[1.0, 0.0, 0.0], sin=[(2, 0.5, 0.3, 0.0)])
+        >>> d.evaluate([0.0]).round(3).tolist()
+        [[1.0, 0.0, 0.0]]
+        """
         rows = []
         for kind, terms in ((0.0, sin), (1.0, cos)):
             label = "sin" if kind == 0.0 else "cos"
@@ -94,7 +163,15 @@ class Disturbance:
 
     @classmethod
     def paper(cls) -> Disturbance:
-        """The paper's disturbance (43)."""
+        """The paper's disturbance (43).
+
+        ``d = [15 + 0.2 sin(0.1 pi t - pi/3) + 0.3 cos(0.3 pi t + pi/4), 17 + ..., 19 + ...]``.
+
+        Returns
+        -------
+        Disturbance
+            (43), named ``"paper"``.
+        """
         return cls.sinusoids(
             bias=[15.0, 17.0, 19.0],
             sin=[
@@ -111,7 +188,25 @@ class Disturbance:
         )
 
     def evaluate(self, t: ArrayLike) -> NDArray[np.float64]:
-        """``d(t)``, shape ``(len(t), 3)``."""
+        """The disturbance at given times.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Times (s).
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            ``d(t)``, one row per time (a scalar ``t`` gives one row).
+
+        Raises
+        ------
+        TypeError
+            If ``t`` is not numeric.
+        ConfigurationError
+            If ``t`` is not finite.
+        """
         tt = np.atleast_1d(real_array("t", t))
         out = np.tile(self.bias, (tt.size, 1))
         for ch, kind, amp, omega, phase in self.terms:
@@ -139,7 +234,26 @@ def _preset(name: str) -> Disturbance:
 
 
 def get_disturbance(spec: str | Disturbance | None) -> Disturbance:
-    """A :class:`Disturbance` from ``"paper"``, ``"none"``, ``None`` or a Disturbance."""
+    """Resolve the ``disturbance`` argument of :func:`usvcore.simulate`.
+
+    Parameters
+    ----------
+    spec : str, Disturbance or None
+        ``"paper"`` (43) or ``"none"`` (case-insensitive), ``None`` (no disturbance) or a
+        :class:`Disturbance` (returned unchanged).
+
+    Returns
+    -------
+    Disturbance
+        The disturbance.
+
+    Raises
+    ------
+    ConfigurationError
+        For an unknown preset name.
+    TypeError
+        For anything else.
+    """
     if spec is None:
         return Disturbance.none()
     disturbance: Disturbance = resolve(

@@ -53,9 +53,34 @@ def _nonneg(name: str, value: Any) -> float:
 class Current:
     """Ocean current of ``speed`` (m/s) towards ``direction`` (rad, earth frame).
 
-    ``speed_std`` / ``direction_std`` > 0 make it slowly varying: first-order Gauss-Markov
-    deviations about the mean with these stationary standard deviations and correlation times
-    (s), updated once per RK4 step (Fossen 2021, Sec. 10.3). The speed is kept >= 0.
+    The current enters through the relative velocity ``nu_r = nu - nu_c`` in the damping and
+    Coriolis terms of (3). ``speed_std`` / ``direction_std`` > 0 make it slowly varying:
+    first-order Gauss-Markov deviations about the mean with these stationary standard
+    deviations and correlation times, updated once per RK4 step (Fossen 2021, Sec. 10.3). The
+    speed is kept >= 0.
+
+    Parameters
+    ----------
+    speed : float
+        Mean speed (m/s), >= 0.
+    direction : float
+        Direction the current flows towards (rad, from the earth x axis); default 0.
+    speed_std : float
+        Stationary standard deviation of the speed (m/s), >= 0; default 0 (constant).
+    speed_time_constant : float
+        Correlation time of the speed's variation (s), > 0; default 60.
+    direction_std : float
+        Stationary standard deviation of the direction (rad), >= 0; default 0.
+    direction_time_constant : float
+        Correlation time of the direction's variation (s), > 0; default 60.
+
+    Raises
+    ------
+    TypeError
+        If a value is not a number.
+    ConfigurationError
+        If a value is not finite, a speed or standard deviation is negative, or a time
+        constant is not positive.
     """
 
     speed: float
@@ -78,6 +103,13 @@ class Current:
             )
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            Field name to value.
+        """
         return {
             "speed": self.speed,
             "direction": self.direction,
@@ -95,6 +127,25 @@ class WindCoefficients(ArrayFieldsEq):
     Use :meth:`uniform` (Fossen's ``C_X = -c_x cos g``, ``C_Y = c_y sin g``, ``C_N = c_n sin 2g``)
     or :meth:`table` (linear interpolation of measured or published coefficients over
     ``gamma`` in [-pi, pi]; ``gamma = 0`` is wind from ahead).
+
+    Parameters
+    ----------
+    kind : {"uniform", "table"}
+        Which model.
+    cx, cy, cn : float or array_like
+        ``"uniform"``: the numbers ``c_x``, ``c_y``, ``c_n``; ``"table"``: the coefficients at
+        the angles ``gamma``.
+    gamma : array_like, optional
+        ``"table"`` only: strictly increasing angles (rad) covering [-pi, pi].
+
+    Raises
+    ------
+    TypeError
+        If a value is not numeric.
+    ConfigurationError
+        If ``kind`` is unknown, a uniform coefficient is not a number, or a table's ``gamma``
+        is missing, not increasing, does not cover [-pi, pi] or does not match the
+        coefficients' length.
     """
 
     kind: str = "uniform"
@@ -141,19 +192,77 @@ class WindCoefficients(ArrayFieldsEq):
 
     @classmethod
     def uniform(cls, cx: float = 0.7, cy: float = 0.8, cn: float = 0.1) -> WindCoefficients:
-        """Fossen's uniform-flow coefficients; he gives ``c_x`` 0.50-0.90, ``c_y`` 0.70-0.95,
-        ``c_n`` 0.05-0.20 (defaults mid-range)."""
+        """Fossen's uniform-flow coefficients.
+
+        Fossen gives ``c_x`` 0.50-0.90, ``c_y`` 0.70-0.95, ``c_n`` 0.05-0.20; the defaults are
+        mid-range.
+
+        Parameters
+        ----------
+        cx, cy, cn : float
+            ``C_X = -cx cos(gamma)``, ``C_Y = cy sin(gamma)``, ``C_N = cn sin(2 gamma)``.
+
+        Returns
+        -------
+        WindCoefficients
+            The uniform model.
+
+        Raises
+        ------
+        TypeError
+            If a value is not a number.
+        ConfigurationError
+            If a value is not finite.
+        """
         return cls("uniform", np.array(cx), np.array(cy), np.array(cn))
 
     @classmethod
     def table(
         cls, gamma: ArrayLike, cx: ArrayLike, cy: ArrayLike, cn: ArrayLike
     ) -> WindCoefficients:
-        """Tabulated coefficients over ``gamma`` (rad, increasing, covering [-pi, pi])."""
+        """Tabulated coefficients, linearly interpolated.
+
+        Parameters
+        ----------
+        gamma : array_like, shape (n,)
+            Relative wind angles (rad), strictly increasing, covering [-pi, pi], n >= 2.
+        cx, cy, cn : array_like, shape (n,)
+            ``C_X``, ``C_Y``, ``C_N`` at those angles.
+
+        Returns
+        -------
+        WindCoefficients
+            The table.
+
+        Raises
+        ------
+        TypeError
+            If a value is not numeric.
+        ConfigurationError
+            If the angles are not increasing or do not cover [-pi, pi], or the lengths differ.
+        """
         return cls("table", np.asarray(cx), np.asarray(cy), np.asarray(cn), np.asarray(gamma))
 
     def evaluate(self, gamma: ArrayLike) -> NDArray[np.float64]:
-        """``(C_X, C_Y, C_N)`` at angles ``gamma``, shape ``(n, 3)``."""
+        """The coefficients at given relative wind angles.
+
+        Parameters
+        ----------
+        gamma : float or array_like, shape (n,)
+            Relative wind angles (rad); 0 is wind from ahead.
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            ``(C_X, C_Y, C_N)`` per angle.
+
+        Raises
+        ------
+        TypeError
+            If ``gamma`` is not numeric.
+        ConfigurationError
+            If ``gamma`` is not finite.
+        """
         g = np.atleast_1d(real_array("gamma", gamma))
         if self.kind == "uniform":
             return np.stack(
@@ -163,6 +272,13 @@ class WindCoefficients(ArrayFieldsEq):
         return np.stack([np.interp(g, self.gamma, c) for c in (self.cx, self.cy, self.cn)], axis=1)
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind`` and the coefficients (and ``gamma`` for a table).
+        """
         if self.kind == "uniform":
             return {
                 "kind": "uniform",
@@ -190,6 +306,33 @@ class Wind:
     Geometry defaults are CyberShip II scale: ``L_oa = 1.255 m``; the above-water projections are
     not published and are assumed, ``A_Fw = 0.029 m^2`` (0.29 m x 0.10 m), ``A_Lw = 0.126 m^2``
     (1.255 m x 0.10 m).
+
+    Parameters
+    ----------
+    speed : float
+        Mean wind speed (m/s), >= 0.
+    direction : float
+        Direction the wind blows towards (rad, earth frame); default 0.
+    gust_std : float
+        Stationary standard deviation of the gusts (m/s), >= 0; default 0.
+    gust_time_constant : float
+        Correlation time of the gusts (s), > 0; default 2.
+    coefficients : WindCoefficients
+        ``C_X, C_Y, C_N``; default :meth:`WindCoefficients.uniform`.
+    air_density : float
+        ``rho_a`` (kg/m^3); default 1.226.
+    frontal_area, lateral_area : float
+        Projected areas above water ``A_Fw``, ``A_Lw`` (m^2).
+    length : float
+        Length overall ``L_oa`` (m).
+
+    Raises
+    ------
+    TypeError
+        If a value is not a number or ``coefficients`` is not a :class:`WindCoefficients`.
+    ConfigurationError
+        If a value is not finite, the speed or ``gust_std`` is negative, or a time constant,
+        density, area or length is not positive.
     """
 
     speed: float
@@ -215,6 +358,13 @@ class Wind:
             )
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            Field name to value, the coefficients as :meth:`WindCoefficients.to_core`.
+        """
         return {
             "speed": self.speed,
             "direction": self.direction,
@@ -234,6 +384,22 @@ class Hull:
 
     Default: CyberShip II's length and beam, and the draft of a box with the paper's mass,
     ``23.8 / (1025 * 1.255 * 0.29) = 0.0638 m``.
+
+    Parameters
+    ----------
+    length : float
+        Length (m), > 0; default 1.255.
+    beam : float
+        Beam (m), > 0; default 0.29.
+    draft : float
+        Draft (m), > 0; default 0.0638.
+
+    Raises
+    ------
+    TypeError
+        If a value is not a number.
+    ConfigurationError
+        If a value is not finite and positive.
     """
 
     length: float = CS2_LENGTH
@@ -268,6 +434,17 @@ class Waves:
     hull : Hull
         The box the Froude-Krylov loads act on.
 
+    Raises
+    ------
+    TypeError
+        If a value has the wrong type (``n_components`` must be an integer, ``hull`` a
+        :class:`Hull`).
+    ConfigurationError
+        If ``hs`` is negative, ``tp`` or ``gamma`` is not positive, ``n_components`` is not in
+        1..=100000, or ``omega_range`` is not ``0 < omega_min < omega_max``.
+
+    Notes
+    -----
     The realisation (random frequencies within bins, random phases) is fixed by the run's seed;
     :meth:`components`, :meth:`elevation` and :meth:`loads` give the same realisation for the
     same seed. Amplitudes are scaled so that ``4 sqrt(m0) = hs`` exactly.
@@ -307,6 +484,13 @@ class Waves:
             raise TypeError(f"waves.hull: expected usvcore.Hull, got {type(self.hull).__name__}")
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            The sea state, the band and the hull's dimensions.
+        """
         assert self.omega_range is not None
         return {
             "hs": self.hs,
@@ -322,26 +506,107 @@ class Waves:
         }
 
     def spectrum(self, omega: ArrayLike) -> NDArray[np.float64]:
-        """The JONSWAP density ``S(omega)`` (m^2 s/rad) before the exact-``hs`` scaling."""
+        """The JONSWAP spectral density before the exact-``hs`` scaling.
+
+        Parameters
+        ----------
+        omega : float or array_like, shape (n,)
+            Frequencies (rad/s).
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            ``S(omega)`` (m^2 s/rad).
+
+        Raises
+        ------
+        TypeError
+            If ``omega`` is not numeric.
+        ConfigurationError
+            If ``omega`` is not finite.
+        """
         w = np.ascontiguousarray(np.atleast_1d(real_array("omega", omega)), dtype=np.float64)
         return np.asarray(_core.jonswap_density(self.hs, self.tp, self.gamma, w))
 
     def components(self, seed: int = 0) -> dict[str, NDArray[np.float64]]:
-        """The realised components ``{"omega", "amplitude", "phase", "k"}`` of ``seed``."""
+        """The realised regular components of the sea for a seed.
+
+        Parameters
+        ----------
+        seed : int
+            The run's seed, in [0, 2^64).
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``"omega"`` (rad/s), ``"amplitude"`` (m), ``"phase"`` (rad) and the wave number
+            ``"k"`` (rad/m), each of shape ``(n_components,)``.
+
+        Raises
+        ------
+        TypeError
+            If ``seed`` is not an integer.
+        ConfigurationError
+            If ``seed`` is out of range.
+        """
         w, a, p, k = _core.wave_components(self.to_core(), _seed(seed))
         return {"omega": w, "amplitude": a, "phase": p, "k": k}
 
     def elevation(
         self, t: ArrayLike, seed: int = 0, x: float = 0.0, y: float = 0.0
     ) -> NDArray[np.float64]:
-        """Elevation ``zeta(x, y, t)`` (m) of the realisation of ``seed``."""
+        """The wave elevation at a point of the realisation of a seed.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Times (s).
+        seed : int
+            The run's seed.
+        x, y : float
+            Earth-frame position (m); default the origin.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            ``zeta(x, y, t)`` (m).
+
+        Raises
+        ------
+        TypeError
+            If an argument has the wrong type.
+        ConfigurationError
+            If a value is not finite or ``seed`` is out of range.
+        """
         tt = np.ascontiguousarray(np.atleast_1d(real_array("t", t)), dtype=np.float64)
         return np.asarray(
             _core.wave_elevation(self.to_core(), _seed(seed), tt, real("x", x), real("y", y))
         )
 
     def loads(self, t: ArrayLike, eta: ArrayLike, seed: int = 0) -> NDArray[np.float64]:
-        """Body-frame wave loads ``(n, 3)`` on a hull held at pose ``eta``."""
+        """The first-order wave loads on the hull held at a fixed pose.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Times (s).
+        eta : array_like, shape (3,)
+            Pose ``[x, y, psi]`` of the hull (m, m, rad).
+        seed : int
+            The run's seed.
+
+        Returns
+        -------
+        ndarray, shape (n, 3)
+            Body-frame loads ``[X (N), Y (N), N (N m)]``.
+
+        Raises
+        ------
+        TypeError
+            If an argument has the wrong type.
+        ConfigurationError
+            If a value is not finite, ``eta`` does not have 3 values or ``seed`` is out of range.
+        """
         tt = np.ascontiguousarray(np.atleast_1d(real_array("t", t)), dtype=np.float64)
         e = real_array("eta", eta, shape=(3,))
         return np.asarray(_core.wave_loads(self.to_core(), _seed(seed), tt, list(e)))
@@ -357,7 +622,19 @@ def _seed(seed: Any) -> int:
 
 @dataclass(frozen=True)
 class Environment:
-    """Any combination of a current, a wind and a wave field (each optional)."""
+    """Any combination of a current, a wind and a wave field (each optional).
+
+    Parameters
+    ----------
+    current : Current, optional
+    wind : Wind, optional
+    waves : Waves, optional
+
+    Raises
+    ------
+    TypeError
+        If a source has the wrong type.
+    """
 
     current: Current | None = None
     wind: Wind | None = None
@@ -378,6 +655,13 @@ class Environment:
         return self.current is None and self.wind is None and self.waves is None
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``"current"``, ``"wind"``, ``"waves"``: each source's :meth:`to_core`, or None.
+        """
         return {
             "current": None if self.current is None else self.current.to_core(),
             "wind": None if self.wind is None else self.wind.to_core(),
@@ -389,7 +673,26 @@ Source = Current | Wind | Waves
 
 
 def get_environment(spec: Environment | Source | Iterable[Source] | None) -> Environment | None:
-    """An :class:`Environment` from None, an Environment, one source or several sources."""
+    """Resolve the ``environment`` argument of :func:`usvcore.simulate`.
+
+    Parameters
+    ----------
+    spec : Environment, Current, Wind, Waves, iterable of them, or None
+        None (no environment), an :class:`Environment` (returned unchanged), one source, or
+        several sources of different kinds.
+
+    Returns
+    -------
+    Environment or None
+        The environment (None for None).
+
+    Raises
+    ------
+    TypeError
+        If ``spec`` or one of its items is not an environment source.
+    ConfigurationError
+        If two sources of the same kind are given.
+    """
     if spec is None or isinstance(spec, Environment):
         return spec
     sources = [spec] if isinstance(spec, (Current, Wind, Waves)) else None

@@ -46,6 +46,17 @@ class SampledControl(ArrayFieldsEq):
     noise_nu : scalar or (3,)
         Standard deviation of the noise on ``[u, v, r]`` (m/s, m/s, rad/s); default 0.
 
+    Raises
+    ------
+    TypeError
+        If a value is not numeric.
+    ConfigurationError
+        If ``period`` is not > 0, ``delay`` or a standard deviation is negative, or a noise is
+        not a scalar or 3 values. (That ``period`` is a multiple of ``dt`` and ``delay`` of
+        ``period`` is checked by :func:`usvcore.simulate`, which knows ``dt``.)
+
+    Notes
+    -----
     The noise is seeded by ``simulate(..., seed=...)``: the same seed gives the same run.
     """
 
@@ -64,6 +75,13 @@ class SampledControl(ArrayFieldsEq):
         object.__setattr__(self, "noise_nu", _std3("sampling.noise_nu", self.noise_nu))
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``period``, ``delay``, ``noise_eta`` and ``noise_nu``.
+        """
         return {
             "period": self.period,
             "delay": self.delay,
@@ -79,6 +97,25 @@ def boundary_layer_period_limit(controller: Any = None, vessel: Any = "paper") -
     with an exact observer). Forward Euler with a hold, ``s_{k+1} = (I - T_c M^-1 eps / Delta)
     s_k``, is stable for ``T_c < 2 Delta / max|eig(M^-1 eps)|``; beyond it the sampled loop
     chatters inside the layer. Paper: 3.64 ms (M of Table 1, eps = 100 I, Delta = 0.1).
+
+    Parameters
+    ----------
+    controller : DobSmc, optional
+        The controller (its ``epsilon``, ``delta`` and ``model``); default ``DobSmc()``.
+    vessel : str or Vessel
+        The vessel whose M is used when the controller has no ``model``; default ``"paper"``.
+
+    Returns
+    -------
+    float
+        ``2 Delta / max|eig(M^-1 eps)|`` (s).
+
+    Raises
+    ------
+    TypeError
+        If ``controller`` is not a :class:`usvcore.DobSmc`.
+    ConfigurationError
+        If ``vessel`` is an unknown preset.
     """
     from .controllers import DobSmc
     from .vessel import get_vessel
@@ -100,8 +137,24 @@ def convergence_table(
     """MIAC of sampled-data control against the control period, beside continuous time.
 
     Every run uses the RK4 step ``min(dt, T_c)`` (so ``T_c`` is a whole multiple) and the
-    paper's vessel and disturbance (43); the continuous-time row uses ``dt``. Returns a markdown
-    table with MIAC x, y, psi and the largest relative deviation from continuous time.
+    paper's vessel and disturbance (43); the continuous-time row uses ``dt``.
+
+    Parameters
+    ----------
+    trajectory : str
+        ``"SET1"`` or ``"SET2"``.
+    controllers : tuple of str
+        Controller names (see :func:`usvcore.controllers.get_controller`).
+    periods : tuple of float
+        Control periods ``T_c`` (s).
+    dt : float
+        The RK4 step of the continuous-time reference (s).
+
+    Returns
+    -------
+    str
+        A markdown table with MIAC x, y, psi per controller and period and the largest
+        relative deviation from continuous time; a diverged run says when it diverged.
     """
     from .simulation import simulate
 
@@ -127,7 +180,26 @@ def convergence_table(
 
 
 def check_sampling(value: Any) -> SampledControl | None:
-    """``None`` or a :class:`SampledControl`; a bare number is taken as the period."""
+    """Check the ``sampling`` argument of :func:`usvcore.simulate`.
+
+    Parameters
+    ----------
+    value : SampledControl, float or None
+        None (continuous-time control), a :class:`SampledControl`, or a bare number taken as
+        the control period (s).
+
+    Returns
+    -------
+    SampledControl or None
+        The sampled-data settings.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is anything else.
+    ConfigurationError
+        If a bare period is not > 0.
+    """
     if value is None or isinstance(value, SampledControl):
         return value
     if isinstance(value, (int, float)) and not isinstance(value, bool):

@@ -76,6 +76,7 @@ def perturb(
     Parameters
     ----------
     vessel : Vessel
+        The nominal vessel.
     mass, inertia, added_mass, damping, nonlinear_damping : float
         Relative perturbation of each group (see the module docstring), each > -1.
     parameters : mapping, optional
@@ -84,8 +85,15 @@ def perturb(
     name : str, optional
         Name of the result (default ``"<vessel.name>-perturbed"``).
 
+    Returns
+    -------
+    Vessel
+        The perturbed plant.
+
     Raises
     ------
+    TypeError
+        If ``vessel`` is not a :class:`usvcore.Vessel` or a perturbation is not a number.
     ConfigurationError
         A perturbation <= -1, an unknown parameter, or a perturbed M that is not invertible with
         a positive-definite symmetric part.
@@ -126,12 +134,29 @@ def random_plant(
     Parameters
     ----------
     vessel : Vessel
-    rng : numpy Generator or int seed
-    spread : float or mapping group -> float
-        Half-width of the relative perturbation, per group if a mapping (groups missing from it
-        are not perturbed). Each in [0, 1).
+        The nominal vessel.
+    rng : numpy.random.Generator or int
+        The random generator, or a seed for ``numpy.random.default_rng``. Draws are made in
+        a fixed order, so the same seed gives the same plant.
+    spread : float or mapping of str to float
+        Half-width of the relative perturbation, per group of :data:`GROUPS` if a mapping
+        (groups missing from it are not perturbed). Each in [0, 1).
     per_parameter : bool
         Draw each parameter of a group independently (default) or one factor per group.
+    name : str, optional
+        Name of the result (default ``"<vessel.name>-random"``).
+
+    Returns
+    -------
+    Vessel
+        The drawn plant.
+
+    Raises
+    ------
+    TypeError
+        If ``vessel`` is not a :class:`usvcore.Vessel` or a spread is not a number.
+    ConfigurationError
+        If a group is unknown, a spread is not in [0, 1), or the drawn M is not admissible.
     """
     gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     spreads = dict.fromkeys(GROUPS, spread) if not isinstance(spread, Mapping) else dict(spread)

@@ -26,9 +26,40 @@ X_DELTA_CYBERSHIP2 = 0.6735
 class Vessel:
     """Rigid-body and hydrodynamic parameters of a 3-DOF surface vessel (SI units, SNAME names).
 
-    ``x_absu_u`` is X_{|u|u}, ``y_absr_v`` is Y_{|r|v}, and so on; the nonlinear terms default to
-    zero (the paper's linear damping (6)). ``x_delta`` is the water-jet nozzle's distance to the
-    centre of gravity in (7).
+    The parameters enter the mass matrix M (4), the Coriolis and centripetal matrix C(nu) (5)
+    and the damping D(nu) (6) of the model (3), all computed by the Rust core. The presets are
+    :meth:`paper` (Table 1) and :meth:`cybership2`.
+
+    Parameters
+    ----------
+    m : float
+        Mass (kg).
+    iz : float
+        Moment of inertia about the z axis (kg m^2).
+    xg : float
+        Longitudinal position of the centre of gravity (m).
+    x_udot, y_vdot, y_rdot, n_vdot, n_rdot : float
+        Added-mass derivatives X_u-dot, Y_v-dot, Y_r-dot, N_v-dot, N_r-dot of (4).
+    x_u, y_v, y_r, n_v, n_r : float
+        Linear damping derivatives X_u, Y_v, Y_r, N_v, N_r of (6).
+    x_absu_u, x_uuu, y_absv_v, y_absr_v, y_absv_r, y_absr_r : float
+        Nonlinear damping X_{|u|u}, X_{uuu}, Y_{|v|v}, Y_{|r|v}, Y_{|v|r}, Y_{|r|r}; default 0
+        (the paper's linear damping (6)).
+    n_absv_v, n_absr_v, n_absv_r, n_absr_r : float
+        Nonlinear damping N_{|v|v}, N_{|r|v}, N_{|v|r}, N_{|r|r}; default 0.
+    x_delta : float
+        Distance of the water-jet nozzle to the centre of gravity in (7) (m); default
+        :data:`X_DELTA_CYBERSHIP2` = 0.6735 m.
+    name : str
+        A label (``"paper"``, ``"cybership2"``, ``"custom"``...).
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a str or a parameter is not a number.
+    ConfigurationError
+        If a parameter is not finite, or M is singular or its symmetric part is not
+        positive definite.
     """
 
     m: float
@@ -68,7 +99,15 @@ class Vessel:
 
     @classmethod
     def paper(cls) -> Vessel:
-        """Table 1 of the paper exactly as printed (``Y_rdot = N_rdot = -0.1``: M non-symmetric)."""
+        """Table 1 of the paper exactly as printed.
+
+        ``Y_rdot = N_rdot = -0.1`` as printed makes M non-symmetric; the damping is linear (6).
+
+        Returns
+        -------
+        Vessel
+            The paper's vessel, named ``"paper"``.
+        """
         return cls(
             m=23.8,
             iz=1.76,
@@ -88,7 +127,13 @@ class Vessel:
 
     @classmethod
     def cybership2(cls) -> Vessel:
-        """The published nonlinear CyberShip II model (Skjetne, Smogeli, Fossen 2004)."""
+        """The published nonlinear CyberShip II model (Skjetne, Smogeli, Fossen 2004).
+
+        Returns
+        -------
+        Vessel
+            CyberShip II with its nonlinear damping terms, named ``"cybership2"``.
+        """
         return cls(
             m=23.8,
             iz=1.76,
@@ -117,11 +162,35 @@ class Vessel:
         )
 
     def replace(self, **changes: Any) -> Vessel:
-        """A copy with some parameters changed (validated again)."""
+        """A copy with some parameters changed, validated again.
+
+        Parameters
+        ----------
+        **changes : float or str
+            New values of fields, e.g. ``m=25.0`` or ``name="heavier"``.
+
+        Returns
+        -------
+        Vessel
+            The new vessel.
+
+        Raises
+        ------
+        TypeError
+            If a name is not a field or a value has the wrong type.
+        ConfigurationError
+            If a value is not finite or the new M is not admissible.
+        """
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, float]:
-        """The 24 numeric parameters, as the core takes them."""
+        """The 24 numeric parameters, as the core takes them.
+
+        Returns
+        -------
+        dict of str to float
+            Parameter name to value (every field but ``name``).
+        """
         return dict(self._core_params)
 
     @functools.cached_property
@@ -133,15 +202,57 @@ class Vessel:
         return tuple(_core.vessel_matrices(self.to_dict(), list(vec3("nu", nu))))
 
     def mass_matrix(self) -> NDArray[np.float64]:
-        """M of (4), rigid body plus added mass."""
-        return self._matrices([0.0, 0.0, 0.0])[0]
+        """The mass matrix M of (4), rigid body plus added mass.
+
+        Returns
+        -------
+        ndarray, shape (3, 3)
+            M, in the order surge, sway, yaw.
+        """
+        return _core.vessel_matrices(self.to_dict(), [0.0, 0.0, 0.0])[0]
 
     def coriolis(self, nu: ArrayLike) -> NDArray[np.float64]:
-        """C(nu) of (5)."""
+        """The Coriolis and centripetal matrix C(nu) of (5).
+
+        Parameters
+        ----------
+        nu : array_like, shape (3,)
+            Body-frame velocity ``[u, v, r]`` (m/s, m/s, rad/s).
+
+        Returns
+        -------
+        ndarray, shape (3, 3)
+            C(nu).
+
+        Raises
+        ------
+        TypeError
+            If ``nu`` is not numeric.
+        ConfigurationError
+            If ``nu`` does not have 3 finite values.
+        """
         return self._matrices(nu)[1]
 
     def damping(self, nu: ArrayLike = (0.0, 0.0, 0.0)) -> NDArray[np.float64]:
-        """D(nu): (6) plus the nonlinear terms."""
+        """The damping matrix D(nu): (6) plus the nonlinear terms.
+
+        Parameters
+        ----------
+        nu : array_like, shape (3,)
+            Body-frame velocity ``[u, v, r]``; default 0 (the linear damping alone).
+
+        Returns
+        -------
+        ndarray, shape (3, 3)
+            D(nu), positive for a dissipative vessel (the model is ``... + D(nu) nu = tau``).
+
+        Raises
+        ------
+        TypeError
+            If ``nu`` is not numeric.
+        ConfigurationError
+            If ``nu`` does not have 3 finite values.
+        """
         return self._matrices(nu)[2]
 
 
@@ -155,7 +266,26 @@ def _preset(name: str) -> Vessel:
 
 
 def get_vessel(spec: str | Vessel) -> Vessel:
-    """A :class:`Vessel` from a preset name (``"paper"``, ``"cybership2"``) or a Vessel."""
+    """Resolve the ``vessel`` argument of :func:`usvcore.simulate`.
+
+    Parameters
+    ----------
+    spec : str or Vessel
+        A preset name, ``"paper"`` (Table 1) or ``"cybership2"``, case-insensitive, or a
+        :class:`Vessel` (returned unchanged).
+
+    Returns
+    -------
+    Vessel
+        The vessel; presets are built once and shared (vessels are immutable).
+
+    Raises
+    ------
+    ConfigurationError
+        For an unknown preset name (the message lists the presets).
+    TypeError
+        For anything that is neither a str nor a Vessel.
+    """
     vessel: Vessel = resolve(
         spec,
         param="vessel",
@@ -172,7 +302,31 @@ def get_vessel(spec: str | Vessel) -> Vessel:
 def waterjet_tau(
     thrust: float, delta: float, x_delta: float = X_DELTA_CYBERSHIP2
 ) -> NDArray[np.float64]:
-    """Water-jet mapping (7): ``tau = [T cos d, -T sin d, x_delta T sin d]``."""
+    """The force of the water-jet inputs, mapping (7).
+
+    ``tau = [T cos(delta), -T sin(delta), x_delta T sin(delta)]``.
+
+    Parameters
+    ----------
+    thrust : float
+        Thrust T (N).
+    delta : float
+        Nozzle angle (rad).
+    x_delta : float
+        Nozzle-to-CG distance (m); default :data:`X_DELTA_CYBERSHIP2`.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Body-frame force ``[X (N), Y (N), N (N m)]``.
+
+    Raises
+    ------
+    TypeError
+        If an argument is not a number.
+    ConfigurationError
+        If an argument is not finite.
+    """
     return np.array(
         _core.waterjet_tau(real("thrust", thrust), real("delta", delta), real("x_delta", x_delta))
     )

@@ -71,6 +71,15 @@ class ArrayTrajectory(Trajectory):
     t_final : float
         ``t[-1]``.
 
+    Raises
+    ------
+    TypeError
+        If an argument is not numeric or ``name`` is not a str.
+    ConfigurationError
+        If ``t`` is not 1-D, finite and strictly increasing with at least 2 samples, a sample
+        array is not ``(len(t), 3)`` and finite, or ``eta_d_ddot`` is given without
+        ``eta_d_dot``.
+
     Notes
     -----
     Evaluating outside ``[t[0], t[-1]]`` raises :class:`~usvcore.errors.ConfigurationError`;
@@ -157,7 +166,45 @@ class ArrayTrajectory(Trajectory):
         eta0: Any = None,
         nu0: Any = None,
     ) -> ArrayTrajectory:
-        """Build a trajectory from samples; parameters as documented on the class."""
+        """Build a trajectory from samples.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Sample times (s), finite and strictly increasing, ``n >= 2``.
+        eta_d : array_like, shape (n, 3)
+            Desired poses ``[x_d, y_d, psi_d]``; the heading may be wrapped.
+        eta_d_dot, eta_d_ddot : array_like, shape (n, 3), optional
+            Time derivatives at the samples, which select the interpolation (see the class).
+            ``eta_d_ddot`` requires ``eta_d_dot``.
+        name : str
+            A label; default ``"arrays"``.
+        eta0 : array_like, shape (3,), optional
+            Default initial pose of a simulation; ``eta_d[0]`` if omitted.
+        nu0 : array_like, shape (3,), optional
+            Default initial body velocity; ``R(psi0)^T eta_d_dot(t[0])`` if omitted.
+
+        Returns
+        -------
+        ArrayTrajectory
+            The interpolating trajectory, defined on ``[t[0], t[-1]]``.
+
+        Raises
+        ------
+        TypeError
+            If an argument is not numeric or ``name`` is not a str.
+        ConfigurationError
+            If the samples are not admissible (see the class).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> t = np.linspace(0.0, 10.0, 11)
+        >>> eta = np.column_stack([2.0 * t, np.zeros_like(t), np.zeros_like(t)])
+        >>> traj = ArrayTrajectory.from_arrays(t, eta)
+        >>> traj.evaluate(2.5)[0].tolist()
+        [[5.0, 0.0, 0.0]]
+        """
         return cls(
             t=t,
             eta_d=eta_d,
@@ -171,10 +218,24 @@ class ArrayTrajectory(Trajectory):
     def evaluate(self, t: Any) -> EvaluateResult:
         """Interpolate the samples; see :meth:`Trajectory.evaluate`.
 
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Times (s); a scalar is one time.
+
+        Returns
+        -------
+        eta_d, eta_d_dot, eta_d_ddot : numpy.ndarray, each shape (n, 3)
+            The desired pose ``[x_d, y_d, psi_d]`` (heading continuous, not wrapped) and its
+            first and second time derivatives.
+
         Raises
         ------
+        TypeError
+            If ``t`` is not numeric.
         ConfigurationError
-            If any time lies outside ``[t[0], t[-1]]`` (beyond the rounding tolerance).
+            If ``t`` is not a finite scalar or 1-D array, or any time lies outside
+            ``[t[0], t[-1]]`` (beyond the rounding tolerance).
         """
         t = self._as_time_array(t)
         lo, hi = float(self.t[0]), float(self.t[-1])

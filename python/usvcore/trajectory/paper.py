@@ -39,6 +39,13 @@ class PaperSet1(Trajectory):
     ----------
     t_final : float
         ``T4 = 20 + 4 pi``.
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a str or ``eta0``/``nu0`` is not numeric.
+    ConfigurationError
+        If ``eta0`` or ``nu0`` is not 3 finite values.
     """
 
     T1: ClassVar[float] = 10.0
@@ -70,6 +77,24 @@ class PaperSet1(Trajectory):
 
         Computed by the core (``usvcore_core::trajectory``), the code a run on SET1 evaluates at
         its RK4 stage times, so these are, bit for bit, the values the run tracks.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Times (s); a scalar is one time.
+
+        Returns
+        -------
+        eta_d, eta_d_dot, eta_d_ddot : numpy.ndarray, each shape (n, 3)
+            The desired pose ``[x_d, y_d, psi_d]`` (heading continuous, not wrapped) and its
+            first and second time derivatives.
+
+        Raises
+        ------
+        TypeError
+            If ``t`` is not numeric.
+        ConfigurationError
+            If ``t`` is not a finite scalar or 1-D array.
         """
         return _core.paper_path("SET1", self._as_time_array(t))
 
@@ -103,6 +128,13 @@ class PaperSet2(Trajectory):
     ----------
     t_final : float
         ``T2 = 20 pi``.
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a str or ``eta0``/``nu0`` is not numeric.
+    ConfigurationError
+        If ``eta0`` or ``nu0`` is not 3 finite values.
     """
 
     T1: ClassVar[float] = 10.0 * math.pi
@@ -131,6 +163,24 @@ class PaperSet2(Trajectory):
         """Evaluate eqs. (48)-(50) with analytic derivatives (see :meth:`Trajectory.evaluate`).
 
         Computed by the core, the code a run on SET2 evaluates at its RK4 stage times.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Times (s); a scalar is one time.
+
+        Returns
+        -------
+        eta_d, eta_d_dot, eta_d_ddot : numpy.ndarray, each shape (n, 3)
+            The desired pose ``[x_d, y_d, psi_d]`` (heading continuous, not wrapped) and its
+            first and second time derivatives.
+
+        Raises
+        ------
+        TypeError
+            If ``t`` is not numeric.
+        ConfigurationError
+            If ``t`` is not a finite scalar or 1-D array.
         """
         return _core.paper_path("SET2", self._as_time_array(t))
 
@@ -144,10 +194,22 @@ class PaperSet2(Trajectory):
 
 
 def set1() -> PaperSet1:
-    """Return the SET1 trajectory of eqs. (45)-(47) with the paper's initial state."""
+    """The SET1 trajectory of eqs. (45)-(47) with the paper's initial state.
+
+    Returns
+    -------
+    PaperSet1
+        SET1; ``usvcore.get_trajectory("SET1")`` returns a shared instance of it.
+    """
     return PaperSet1()
 
 
 def set2() -> PaperSet2:
-    """Return the SET2 trajectory of eqs. (48)-(50) with the paper's initial state."""
+    """The SET2 trajectory of eqs. (48)-(50) with the paper's initial state.
+
+    Returns
+    -------
+    PaperSet2
+        SET2; ``usvcore.get_trajectory("SET2")`` returns a shared instance of it.
+    """
     return PaperSet2()

@@ -33,6 +33,13 @@ class Line:
     ----------
     length : float
         Segment length [m], finite and positive.
+
+    Raises
+    ------
+    TypeError
+        If ``length`` is not a real number.
+    ConfigurationError
+        If ``length`` is not finite and positive.
     """
 
     length: float
@@ -58,6 +65,13 @@ class Arc:
         Signed turn angle [rad], finite and non-zero. ``angle > 0`` turns left
         (counter-clockwise, the heading increases), ``angle < 0`` turns right. Values beyond
         ``2 pi`` in magnitude travel the circle several times.
+
+    Raises
+    ------
+    TypeError
+        If a value is not a real number.
+    ConfigurationError
+        If ``radius`` is not finite and positive or ``angle`` is not finite and non-zero.
     """
 
     radius: float
@@ -118,6 +132,15 @@ class SegmentTrajectory(Trajectory):
     ----------
     t_final : float
         ``t0 + total length / speed``.
+
+    Raises
+    ------
+    TypeError
+        If ``segments`` is not an iterable of :class:`Line` and :class:`Arc`, a value is not
+        numeric, or ``name`` is not a str.
+    ConfigurationError
+        If ``segments`` is empty, ``start``, ``eta0`` or ``nu0`` is not 3 finite values, or
+        ``speed`` is not finite and positive.
 
     Notes
     -----
@@ -212,7 +235,26 @@ class SegmentTrajectory(Trajectory):
         return np.array(self._t_start[1:])
 
     def evaluate(self, t: Any) -> EvaluateResult:
-        """Evaluate the path pose and its analytic derivatives; see :meth:`Trajectory.evaluate`."""
+        """Evaluate the path pose and its analytic derivatives; see :meth:`Trajectory.evaluate`.
+
+        Parameters
+        ----------
+        t : float or array_like, shape (n,)
+            Times (s); a scalar is one time.
+
+        Returns
+        -------
+        eta_d, eta_d_dot, eta_d_ddot : numpy.ndarray, each shape (n, 3)
+            The desired pose ``[x_d, y_d, psi_d]`` (heading continuous, not wrapped) and its
+            first and second time derivatives.
+
+        Raises
+        ------
+        TypeError
+            If ``t`` is not numeric.
+        ConfigurationError
+            If ``t`` is not a finite scalar or 1-D array.
+        """
         t = self._as_time_array(t)
         k = _piece_index(t, self._t_start[1:])
         s = self.speed * (t - self._t_start[k])
