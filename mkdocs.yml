@@ -47,8 +47,6 @@ markdown_extensions:
       permalink: true
   - pymdownx.highlight
   - pymdownx.superfences
-  - pymdownx.arithmatex:
-      generic: true
 
 plugins:
   - search
@@ -59,8 +57,8 @@ plugins:
       default_handler: python
       handlers:
         python:
-          # The installed package (with its compiled usvcore._core) is what is documented;
-          # griffe reads the sources of python/usvcore and inspects the compiled module.
+          # griffe reads the sources in python/ (static analysis); the compiled usvcore._core,
+          # which is not there in a clone, it inspects in the installed package.
           paths: [python]
           options:
             extensions:
