@@ -16,6 +16,7 @@ from __future__ import annotations
 import ast
 import builtins
 import dataclasses
+import doctest
 import functools
 import importlib
 import inspect
@@ -286,6 +287,26 @@ def test_every_covered_module_has_public_items() -> None:
     counts = {m: sum(1 for w, _ in ITEMS if w.startswith(m + ".")) for m in COVERED_MODULES}
     assert all(counts[m] > 0 for m in COVERED_MODULES), counts
     assert len(ITEMS) >= 80
+
+
+@pytest.mark.parametrize("module_name", COVERED_MODULES)
+def test_docstring_examples_run(module_name: str) -> None:
+    """The ``>>>`` examples of the covered modules' docstrings give what they show."""
+    module = importlib.import_module(module_name)
+    finder = doctest.DocTestFinder(exclude_empty=True)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    for test in finder.find(module, module_name, globs=vars(module).copy()):
+        runner.run(test)
+    result = runner.summarize(verbose=False)
+    assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed"
+
+
+def test_some_covered_docstrings_have_examples() -> None:
+    finder = doctest.DocTestFinder(exclude_empty=True)
+    examples = sum(
+        len(t.examples) for m in COVERED_MODULES for t in finder.find(importlib.import_module(m), m)
+    )
+    assert examples >= 4
 
 
 # --------------------------------------------------------------------------------------------
