@@ -48,6 +48,17 @@ class SampledControl(ArrayFieldsEq):
     noise_nu : scalar or (3,)
         Standard deviation of the noise on ``[u, v, r]`` (m/s, m/s, rad/s); default 0.
 
+    Raises
+    ------
+    TypeError
+        If a value is not numeric.
+    ConfigurationError
+        If ``period`` is not > 0, ``delay`` or a standard deviation is negative, or a noise is
+        not a scalar or 3 values. (That ``period`` is a multiple of ``dt`` and ``delay`` of
+        ``period`` is checked by :func:`usvcore.simulate`, which knows ``dt``.)
+
+    Notes
+    -----
     The noise is seeded by ``simulate(..., seed=...)``: the same seed gives the same run.
     """
 
@@ -66,6 +77,13 @@ class SampledControl(ArrayFieldsEq):
         object.__setattr__(self, "noise_nu", _std3("sampling.noise_nu", self.noise_nu))
 
     def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``period``, ``delay``, ``noise_eta`` and ``noise_nu``.
+        """
         return {
             "period": self.period,
             "delay": self.delay,
@@ -81,6 +99,25 @@ def boundary_layer_period_limit(controller: Any = None, vessel: Any = "paper") -
     with an exact observer). Forward Euler with a hold, ``s_{k+1} = (I - T_c M^-1 eps / Delta)
     s_k``, is stable for ``T_c < 2 Delta / max|eig(M^-1 eps)|``; beyond it the sampled loop
     chatters inside the layer. Paper: 3.64 ms (M of Table 1, eps = 100 I, Delta = 0.1).
+
+    Parameters
+    ----------
+    controller : DobSmc, optional
+        The controller (its ``epsilon``, ``delta`` and ``model``); default ``DobSmc()``.
+    vessel : str or Vessel
+        The vessel whose M is used when the controller has no ``model``; default ``"paper"``.
+
+    Returns
+    -------
+    float
+        ``2 Delta / max|eig(M^-1 eps)|`` (s).
+
+    Raises
+    ------
+    TypeError
+        If ``controller`` is not a :class:`usvcore.DobSmc`.
+    ConfigurationError
+        If ``vessel`` is an unknown preset.
     """
     c = DobSmc() if controller is None else controller
     if not isinstance(c, DobSmc):
@@ -91,7 +128,26 @@ def boundary_layer_period_limit(controller: Any = None, vessel: Any = "paper") -
 
 
 def check_sampling(value: Any) -> SampledControl | None:
-    """``None`` or a :class:`SampledControl`; a bare number is taken as the period."""
+    """Check the ``sampling`` argument of :func:`usvcore.simulate`.
+
+    Parameters
+    ----------
+    value : SampledControl, float or None
+        None (continuous-time control), a :class:`SampledControl`, or a bare number taken as
+        the control period (s).
+
+    Returns
+    -------
+    SampledControl or None
+        The sampled-data settings.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is anything else.
+    ConfigurationError
+        If a bare period is not > 0.
+    """
     if value is None or isinstance(value, SampledControl):
         return value
     if isinstance(value, (int, float)) and not isinstance(value, bool):
