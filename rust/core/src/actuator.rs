@@ -91,7 +91,7 @@ pub struct ActuatorOutput {
 }
 
 impl ActuatorOutput {
-    fn forces(tau: Vector3<f64>) -> Self {
+    pub(crate) fn forces(tau: Vector3<f64>) -> Self {
         Self {
             tau,
             thrust: 0.0,

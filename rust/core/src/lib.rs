@@ -11,15 +11,14 @@
 //! | [`reference`] | the time grid and the reference sampled on its RK4 stages |
 //! | [`controller`] | C3 (15)-(18) in [`controller::dobsmc`], C2 (42) in [`controller::pid`], C1 (reconstruction) in [`controller::adsc`], open loop in [`controller::open_loop`] |
 //! | [`observer`] | the disturbance observer (19)-(21) |
-//! | [`integrator`] | classic RK4 |
+//! | [`integrator`] | the one RK4, with the one-stage-ahead option |
 //! | [`trajectory`] | the paper's SET1 (45)-(47) and SET2 (48)-(50), evaluated in the core |
-//! | [`simulation`] | the closed loop and its records |
+//! | [`simulation`] | the one closed loop, generic over its stages; configuration, records, divergence, resumable runs |
 //! | [`metrics`] | MIAC (44), peak error, control effort, observer error |
 //! | [`batch`] | many runs across threads |
 //! | [`actuator`] | force and rate limits, the water-jet (7) with least-squares allocation |
 //! | [`sampling`] | sampled-data control: period, zero-order hold, noise, delay |
 //! | [`environment`] | ocean current (relative velocity), wind, JONSWAP waves |
-//! | [`extended`] | the closed loop with actuators, sampling and environment |
 //! | [`trig`] | `sin` and `cos` of one angle for `R(psi)` (2), inlined (fdlibm's algorithm) |
 //! | [`pool`] | recycled record buffers (no page faults for the records of repeated runs) |
 //! | [`rng`] | seeded xoshiro256** for noise, gusts and wave phases |
@@ -30,7 +29,6 @@ pub mod controller;
 pub mod disturbance;
 pub mod environment;
 pub mod error;
-pub mod extended;
 pub mod integrator;
 pub mod kinematics;
 pub mod metrics;

@@ -371,6 +371,32 @@ pub fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> Vector3<f64> {
     Vector3::new(thrust * c, -thrust * s, x_delta * thrust * s)
 }
 
+/// The plant stage of the closed loop ([`crate::simulation::stages`]): the body-frame dynamics
+/// (3) of a 3-DOF surface vessel. A new vessel model implements this.
+pub trait Plant {
+    /// `nu-dot = M^-1 (force - C(nu) nu - D(nu) nu)`.
+    fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64>;
+    /// `(C(nu) + D(nu)) nu`.
+    fn velocity_forces(&self, nu: &Vector3<f64>) -> Vector3<f64>;
+    /// The mass matrix `M` (4).
+    fn mass(&self) -> &Matrix3<f64>;
+}
+
+impl Plant for Vessel {
+    #[inline(always)]
+    fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
+        Vessel::acceleration(self, nu, force)
+    }
+    #[inline(always)]
+    fn velocity_forces(&self, nu: &Vector3<f64>) -> Vector3<f64> {
+        Vessel::velocity_forces(self, nu)
+    }
+    #[inline(always)]
+    fn mass(&self) -> &Matrix3<f64> {
+        &self.mass
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,8 +10,8 @@ use usvcore_core::actuator::{Actuator, ForceLimits, WaterJet};
 use usvcore_core::environment::{
     Current, Environment, GaussMarkov, Hull, Jonswap, WaveSpec, Wind, WindCoefficients,
 };
-use usvcore_core::extended::Extras;
 use usvcore_core::sampling::Sampling;
+use usvcore_core::simulation::Extras;
 
 /// A sub-dict that may be missing or None.
 fn section<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyDict>>> {

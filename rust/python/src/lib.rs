@@ -15,9 +15,9 @@ use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use usvcore_core::environment::{Jonswap, WaveField};
 use usvcore_core::error::finite;
-use usvcore_core::extended::ExtraRecords;
 use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
+use usvcore_core::simulation::ExtraRecords;
 use usvcore_core::CoreError;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.

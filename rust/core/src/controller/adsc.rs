@@ -165,7 +165,7 @@ impl Controller for Adsc {
         x
     }
 
-    #[inline]
+    #[inline(always)] // one call site per loop: inside the stage evaluation
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
         let (alpha, rt_z1) = self.virtual_control(m);
         let alpha_f = Vector3::new(state[0], state[1], state[2]);

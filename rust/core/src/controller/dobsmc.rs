@@ -118,7 +118,7 @@ impl Controller for DobSmc {
         z
     }
 
-    #[inline]
+    #[inline(always)] // one call site per loop: inside the stage evaluation
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
         let model = &self.model;
         let (nu, r) = (m.nu, m.reference);

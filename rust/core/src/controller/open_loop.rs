@@ -31,7 +31,7 @@ impl Controller for OpenLoop {
         CtrlState::zeros()
     }
 
-    #[inline]
+    #[inline(always)] // one call site per loop: inside the stage evaluation
     fn control(&self, _m: &Measurement<'_>, _state: &CtrlState) -> ControlOutput {
         ControlOutput {
             tau: self.tau,

@@ -46,7 +46,7 @@ impl Controller for Pid {
         CtrlState::zeros()
     }
 
-    #[inline]
+    #[inline(always)] // one call site per loop: inside the stage evaluation
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
         let rot = m.rot;
         // eta_d - eta, heading wrapped.

@@ -26,7 +26,7 @@ pub use wind::{Wind, WindCoefficients};
 
 use crate::error::CoreResult;
 use crate::rng::{Rng, Stream};
-use crate::vessel::Vessel;
+use crate::vessel::Plant;
 use gauss_markov::GaussMarkovState;
 use nalgebra::{Vector2, Vector3};
 
@@ -193,9 +193,9 @@ impl EnvRuntime {
 
     /// `nu-dot` of the plant under `force` (control plus lumped disturbance) and the environment.
     #[inline]
-    pub fn acceleration(
+    pub fn acceleration<P: Plant>(
         &self,
-        plant: &Vessel,
+        plant: &P,
         stage: &EnvStage,
         eta: &Vector3<f64>,
         nu: &Vector3<f64>,
@@ -219,9 +219,9 @@ impl EnvRuntime {
 
     /// The environment's load on the hull relative to the still-water plant: wind plus waves plus
     /// the current's `(C(nu) + D(nu)) nu - (C(nu_r) + D(nu_r)) nu_r + M nu_c-dot`.
-    pub fn load(
+    pub fn load<P: Plant>(
         &self,
-        plant: &Vessel,
+        plant: &P,
         stage: &EnvStage,
         eta: &Vector3<f64>,
         nu: &Vector3<f64>,
@@ -235,7 +235,7 @@ impl EnvRuntime {
             let nu_c = current::body_current(&vc, s, c);
             let nu_r = nu - nu_c;
             f += plant.velocity_forces(nu) - plant.velocity_forces(&nu_r)
-                + plant.mass * current::body_current_rate(&nu_c, nu[2]);
+                + plant.mass() * current::body_current_rate(&nu_c, nu[2]);
         }
         f
     }

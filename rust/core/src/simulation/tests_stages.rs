@@ -1,11 +1,16 @@
-//! Tests of the extended loops.
+//! Tests of the optional stages: actuators, sampled-data control, environment.
 
 use super::*;
+use crate::actuator::Actuator;
 use crate::actuator::ForceLimits;
+use crate::controller::ControllerSpec;
 use crate::controller::{DobSmc, Pid};
 use crate::disturbance::Disturbance;
+use crate::reference::RefSample;
 use crate::reference::TimeGrid;
+use crate::sampling::Sampling;
 use crate::vessel::{Vessel, VesselParams};
+use nalgebra::Vector3;
 
 /// A straight line along x at 1 m/s, sampled on the stage grid.
 fn line(grid: &TimeGrid) -> Vec<RefSample> {
@@ -48,14 +53,14 @@ fn infinite_limits_reproduce_the_paper_path_bit_for_bit() {
     for c in controllers() {
         let base = config(c, 2.0);
         let reference = line(&base.grid);
-        let a = crate::simulation::simulate(&base, &reference).unwrap();
+        let a = simulate(&base, &reference).unwrap();
         let mut ext = base.clone();
         ext.extras.actuator = Actuator::Forces(ForceLimits {
             max: Vector3::repeat(f64::INFINITY),
             rate: Vector3::repeat(f64::INFINITY),
             initial: Vector3::zeros(),
         });
-        let b = crate::simulation::simulate(&ext, &reference).unwrap();
+        let b = simulate(&ext, &reference).unwrap();
         assert!(a.extras.is_none() && b.extras.is_some());
         assert_eq!(a.records, b.records);
         assert_eq!(a.miac, b.miac);
@@ -67,7 +72,7 @@ fn sampled_data_converges_to_continuous_at_first_order() {
     for c in controllers() {
         let base = config_dt(c, 2.0, 2.5e-4);
         let reference = line(&base.grid);
-        let cont = crate::simulation::simulate(&base, &reference).unwrap();
+        let cont = simulate(&base, &reference).unwrap();
         let n = cont.records.t.len();
         let end = |r: &RunOutput| {
             Vector3::new(
@@ -85,7 +90,7 @@ fn sampled_data_converges_to_continuous_at_first_order() {
                 noise_eta: Vector3::zeros(),
                 noise_nu: Vector3::zeros(),
             });
-            let out = crate::simulation::simulate(&cfg, &reference).unwrap();
+            let out = simulate(&cfg, &reference).unwrap();
             assert_eq!(out.status, Status::Ok);
             let miac_err = (0..3)
                 .map(|j| (out.miac[j] - cont.miac[j]).abs())
@@ -124,7 +129,7 @@ fn force_limits_hold_in_the_records() {
         noise_eta: Vector3::repeat(0.01),
         noise_nu: Vector3::repeat(0.01),
     });
-    let out = crate::simulation::simulate(&cfg, &reference).unwrap();
+    let out = simulate(&cfg, &reference).unwrap();
     let tau = &out.records.tau;
     let ext = out.extras.unwrap();
     assert!(
@@ -144,10 +149,10 @@ fn force_limits_hold_in_the_records() {
         }
     }
     // Same seed, same run; another seed, another noise.
-    let again = crate::simulation::simulate(&cfg, &reference).unwrap();
+    let again = simulate(&cfg, &reference).unwrap();
     assert_eq!(again.records, out.records);
     cfg.extras.seed = 1;
-    let other = crate::simulation::simulate(&cfg, &reference).unwrap();
+    let other = simulate(&cfg, &reference).unwrap();
     assert_ne!(other.records.eta, out.records.eta);
 }
 
@@ -184,7 +189,7 @@ fn chunks_give_the_one_chunk_result_bit_for_bit() {
         }
         let reference = line(&cfg.grid);
         let whole = simulate(&cfg, &reference).unwrap();
-        let mut run = ExtRun::new(cfg.clone()).unwrap();
+        let mut run = Run::new(cfg.clone()).unwrap();
         // Chunks of 1 + 2*37 samples, then 2*37, ..., and the rest.
         let mut at = 0;
         let mut first = true;
@@ -197,7 +202,7 @@ fn chunks_give_the_one_chunk_result_bit_for_bit() {
         let chunked = run.finish().unwrap();
         assert_eq!(chunked, whole, "sampled = {sampled}");
         // A chunk that does not end on a step boundary is refused.
-        let mut bad = ExtRun::new(cfg).unwrap();
+        let mut bad = Run::new(cfg).unwrap();
         assert!(bad.advance(&reference[..4]).is_err());
     }
 }

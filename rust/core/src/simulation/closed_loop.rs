@@ -1,0 +1,455 @@
+//! The closed loop: one loop, generic over its stages ([`crate::simulation::stages`]), stepped
+//! by the one RK4 of [`crate::integrator`] with `R(psi)` computed a stage ahead.
+//!
+//! Per step `[t, t + h]`:
+//!
+//! 1. the sampling stage updates the controller if a control instant is due (sampled-data);
+//! 2. the environment gives its stage inputs for the step (current, wind, waves);
+//! 3. the first RK4 stage is evaluated: controller (continuous time) or held output (sampled),
+//!    actuator, disturbance `d(t)`, plant; the state and its derivative are checked
+//!    ([`crate::simulation::divergence`]);
+//! 4. the recorder keeps the sample (records every `record_every`-th step, indices always);
+//! 5. the RK4 step completes and the environment advances.
+//!
+//! The state is `[eta, nu, controller states]` ([`State`]); with continuous-time control the
+//! controller states are integrated with the plant, with sampled-data control they are the
+//! sampling stage's own and `x[6..]` stays zero.
+
+use crate::actuator::ActuatorOutput;
+use crate::controller::{Controller, CtrlState, Measurement, CTRL_STATES};
+use crate::error::{CoreError, CoreResult};
+use crate::integrator::{rk4_step_from_k1, System};
+use crate::kinematics::Rotation;
+use crate::metrics::Summary;
+use crate::reference::{RefSample, StageSamples, TimeGrid};
+use crate::simulation::config::{State, N_STATE};
+use crate::simulation::divergence::{divergence, Status};
+use crate::simulation::records::{ExtraRecords, Recorder, Records, Sample};
+use crate::simulation::stages::{
+    ActuatorCounts, ActuatorStage, DisturbanceStage, EnvironmentStage, Plant, SamplingStage,
+};
+use nalgebra::Vector3;
+
+/// What the loop needs at one RK4 stage besides time and state.
+#[derive(Debug, Clone, Copy)]
+pub struct StageIn<S: Copy> {
+    /// The reference at the stage time.
+    pub reference: RefSample,
+    /// `d(t)` at the stage time.
+    pub d: Vector3<f64>,
+    /// The environment at the stage time.
+    pub env: S,
+}
+
+/// The right-hand side of the loop at one RK4 stage: sampling stage (controller or held output),
+/// actuator, environment and plant.
+pub struct StageSystem<'a, P, C, A, M, E> {
+    pub plant: &'a P,
+    pub controller: &'a C,
+    pub actuator: &'a A,
+    /// The actuator's initial output (continuous-time control has no previous output).
+    pub idle: ActuatorOutput,
+    pub sampling: &'a M,
+    pub env: &'a E,
+}
+
+impl<P, C, A, M, E> StageSystem<'_, P, C, A, M, E>
+where
+    P: Plant,
+    C: Controller,
+    A: ActuatorStage,
+    M: SamplingStage,
+    E: EnvironmentStage,
+{
+    /// The derivative of the loop state at `(t, x)` with `rot = R(x[2])`, and what the
+    /// controller side gave (the first stage of a step, whose sample is recorded).
+    ///
+    /// Out of line, as [`StageSystem::derivative_of`] is: each is one function with the
+    /// controller and the plant inlined into it, called where the stages need it.
+    #[inline(never)]
+    pub fn evaluate(
+        &self,
+        t: f64,
+        x: &State,
+        input: &StageIn<E::Stage>,
+        rot: Rotation,
+    ) -> (State, crate::simulation::stages::StageForce) {
+        self.stage(t, x, input, rot)
+    }
+
+    /// The derivative alone (the later RK4 stages): what the controller side gave is not
+    /// written out.
+    #[inline(never)]
+    pub fn derivative_of(
+        &self,
+        t: f64,
+        x: &State,
+        input: &StageIn<E::Stage>,
+        rot: Rotation,
+    ) -> State {
+        self.stage(t, x, input, rot).0
+    }
+
+    #[inline(always)]
+    fn stage(
+        &self,
+        t: f64,
+        x: &State,
+        input: &StageIn<E::Stage>,
+        rot: Rotation,
+    ) -> (State, crate::simulation::stages::StageForce) {
+        let eta = Vector3::new(x[0], x[1], x[2]);
+        let nu = Vector3::new(x[3], x[4], x[5]);
+        let z = CtrlState::from_fn(|i, _| x[6 + i]);
+        let m = Measurement::with_rotation(t, eta, nu, &input.reference, rot);
+        let force = self
+            .sampling
+            .stage(self.controller, self.actuator, &self.idle, &m, &z);
+        let nu_dot = self.env.acceleration(
+            self.plant,
+            &input.env,
+            &eta,
+            &nu,
+            &(force.act.tau + input.d),
+        );
+        let mut dx = State::zeros();
+        dx.fixed_rows_mut::<3>(0).copy_from(&rot.apply(&nu)); // kinematics (1)
+        dx.fixed_rows_mut::<3>(3).copy_from(&nu_dot);
+        dx.fixed_rows_mut::<CTRL_STATES>(6).copy_from(&force.z_dot);
+        (dx, force)
+    }
+}
+
+/// The vessel's loop computes `R(psi)` one stage ahead: `x[2] = psi`, and the heading entry of
+/// the derivative is the yaw rate `x[5]` (the third row of `R` is `[0, 0, 1]`).
+impl<P, C, A, M, E> System<N_STATE> for StageSystem<'_, P, C, A, M, E>
+where
+    P: Plant,
+    C: Controller,
+    A: ActuatorStage,
+    M: SamplingStage,
+    E: EnvironmentStage,
+{
+    type Input = StageIn<E::Stage>;
+    type Ahead = Rotation;
+    #[inline]
+    fn derivative(&self, t: f64, x: &State, input: &Self::Input, rot: Rotation) -> State {
+        self.derivative_of(t, x, input, rot)
+    }
+    #[inline]
+    fn ahead(&self, x: &State) -> Rotation {
+        Rotation::new(x[2])
+    }
+    #[inline]
+    fn ahead_of_stage(&self, x0: &State, xs: &State, a: f64) -> Rotation {
+        Rotation::new(x0[2] + xs[5] * a)
+    }
+    #[inline]
+    fn ahead_of_result(&self, x0: &State, k: [&State; 3], x4: &State, b: f64) -> Rotation {
+        Rotation::new(x0[2] + (k[0][2] + (k[1][2] + k[2][2]) * 2.0 + x4[5]) * b)
+    }
+}
+
+/// The closed loop in progress, with its stages: disturbance `D`, actuator `A`, sampling `M`,
+/// environment `E`, recorder `R` (the plant, controller and reference source are handed to
+/// each [`ClosedLoop::advance`]).
+///
+/// The reference comes in chunks of stage samples, in order: the first chunk holds stages
+/// `0..=2 m` (the start and `m` steps), every later chunk the `2 m` samples of its `m` steps, so
+/// every chunk ends on a step boundary. One chunk or many give the same result bit for bit. A
+/// run that diverges stops stepping; later chunks are accepted and ignored.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop<D, A, M, E, R> {
+    x: State,
+    /// Steps taken.
+    step: u64,
+    /// Stage samples received.
+    stages: u64,
+    /// The reference and `d` at the start of the next step (stage `2 step`).
+    start: (RefSample, Vector3<f64>),
+    disturbance: D,
+    actuator: A,
+    sampling: M,
+    env: E,
+    recorder: R,
+    summary: Summary,
+    status: Status,
+    counts: ActuatorCounts,
+}
+
+/// What a finished loop hands over.
+pub struct Finished {
+    pub records: Records,
+    pub extras: Option<ExtraRecords>,
+    pub summary: Summary,
+    pub status: Status,
+    pub steps: u64,
+    pub t_end: f64,
+}
+
+/// The settings the loop reads at every step.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopSettings<'a> {
+    pub grid: &'a TimeGrid,
+    pub record_every: u64,
+    pub divergence_bound: f64,
+}
+
+impl<D, A, M, E, R> ClosedLoop<D, A, M, E, R>
+where
+    D: DisturbanceStage,
+    A: ActuatorStage,
+    M: SamplingStage,
+    E: EnvironmentStage,
+    R: Recorder,
+{
+    /// A loop at the initial plant state `x0 = [eta0, nu0]` (the controller's states are set
+    /// from the first reference sample, at the first [`ClosedLoop::advance`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        eta0: &Vector3<f64>,
+        nu0: &Vector3<f64>,
+        disturbance: D,
+        actuator: A,
+        sampling: M,
+        env: E,
+        recorder: R,
+    ) -> Self {
+        Self {
+            x: initial_state(eta0, nu0),
+            step: 0,
+            stages: 0,
+            start: (RefSample::default(), Vector3::zeros()),
+            disturbance,
+            actuator,
+            sampling,
+            env,
+            recorder,
+            summary: Summary::new(),
+            status: Status::Ok,
+            counts: ActuatorCounts::default(),
+        }
+    }
+
+    /// RK4 steps taken so far.
+    pub fn steps_taken(&self) -> u64 {
+        self.step
+    }
+
+    /// Stage samples received so far (the index of the next one expected).
+    pub fn stages_received(&self) -> u64 {
+        self.stages
+    }
+
+    /// How the run stands: `Ok` while it steps, `Diverged` once it stopped.
+    pub fn status(&self) -> &Status {
+        &self.status
+    }
+
+    /// The status of a run that stops at the start `t` of step `step`.
+    fn diverged(grid: &TimeGrid, step: u64, t: f64, reason: String) -> Status {
+        Status::Diverged {
+            time: t,
+            reason,
+            last_valid: step.checked_sub(1).map(|j| grid.step_start(j)),
+        }
+    }
+
+    /// Take the next chunk of stage samples and step through it.
+    pub fn advance<P: Plant, C: Controller, S: StageSamples + ?Sized>(
+        &mut self,
+        set: &LoopSettings<'_>,
+        plant: &P,
+        controller: &C,
+        (eta0, nu0): (&Vector3<f64>, &Vector3<f64>),
+        samples: &S,
+    ) -> CoreResult<()> {
+        let grid = set.grid;
+        let total = grid.n_stages();
+        let received = self.stages + samples.len() as u64;
+        if samples.is_empty() || received > total || received % 2 == 0 {
+            return Err(CoreError::Invalid {
+                name: "reference".into(),
+                reason: format!(
+                    "a chunk of {} stage samples after {} of {total} does not end on a step boundary \
+                     (the first chunk has 2 m + 1 samples, later ones 2 m)",
+                    samples.len(),
+                    self.stages
+                ),
+            });
+        }
+        // Index in `samples` of the first step's midpoint (the first chunk also holds stage 0).
+        let mut k = 0;
+        if self.stages == 0 {
+            let r0 = samples.get(0);
+            self.sampling
+                .initialise(controller, &mut self.x, eta0, nu0, &r0);
+            self.start = (r0, self.disturbance.at(0));
+            k = 1;
+        }
+        self.stages = received;
+        if self.status != Status::Ok {
+            return Ok(());
+        }
+        let (mut x, mut start, mut step) = (self.x, self.start, self.step);
+        let mut rot = Rotation::new(x[2]);
+        let idle = self.actuator.initial();
+        while k + 1 < samples.len() {
+            let t = grid.step_start(step);
+            let h = grid.step_len(step);
+            if let Some(reason) = self.sampling.update(
+                controller,
+                &self.actuator,
+                step,
+                t,
+                &x,
+                &start.0,
+                &mut self.counts,
+                set.divergence_bound,
+            ) {
+                self.status = Self::diverged(grid, step, t, reason);
+                break;
+            }
+            let eta = Vector3::new(x[0], x[1], x[2]);
+            let nu = Vector3::new(x[3], x[4], x[5]);
+            let (env, zeta) = self.env.stages(t, h, &eta, &nu);
+            let sys = StageSystem {
+                plant,
+                controller,
+                actuator: &self.actuator,
+                idle,
+                sampling: &self.sampling,
+                env: &self.env,
+            };
+            let rot2 = sys.ahead_of_stage(&x, &x, 0.5 * h);
+            let first = StageIn {
+                reference: start.0,
+                d: start.1,
+                env: env[0],
+            };
+            let (k1, force) = sys.evaluate(t, &x, &first, rot);
+            if let Some(reason) = divergence(&x, &k1, set.divergence_bound) {
+                self.status = Self::diverged(grid, step, t, reason);
+                break;
+            }
+            self.sampling.count_step(&force, &mut self.counts);
+            let env_load = self.env.load(plant, &env[0], &eta, &nu);
+            self.recorder.keep(
+                &mut self.summary,
+                &Sample {
+                    t,
+                    eta,
+                    nu,
+                    reference: &start.0,
+                    act: &force.act,
+                    tau_command: force.tau_command,
+                    d: start.1,
+                    d_hat: force.d_hat,
+                    env_load,
+                    zeta,
+                },
+                step % set.record_every == 0,
+            );
+            let mid = StageIn {
+                reference: samples.get(k),
+                d: self.disturbance.at(2 * step + 1),
+                env: env[1],
+            };
+            let end = StageIn {
+                reference: samples.get(k + 1),
+                d: self.disturbance.at(2 * step + 2),
+                env: env[2],
+            };
+            (x, rot) = rk4_step_from_k1(&sys, t, h, &x, (&k1, rot2), &mid, &end);
+            self.env.advance(h);
+            start = (end.reference, end.d);
+            step += 1;
+            k += 2;
+        }
+        (self.x, self.start, self.step) = (x, start, step);
+        Ok(())
+    }
+
+    /// Close the run at `t_final` (or where it diverged): the last sample, and the records.
+    pub fn finish<P: Plant, C: Controller>(
+        mut self,
+        set: &LoopSettings<'_>,
+        plant: &P,
+        controller: &C,
+    ) -> CoreResult<Finished> {
+        let grid = set.grid;
+        let n = grid.n_steps();
+        let t_end;
+        if let Status::Diverged { time, .. } = self.status {
+            t_end = time;
+        } else if self.step < n {
+            return Err(CoreError::Invalid {
+                name: "reference".into(),
+                reason: format!(
+                    "the run has taken {} of its {n} steps; give it the remaining stage samples before finishing",
+                    self.step
+                ),
+            });
+        } else {
+            t_end = grid.t_final;
+            let x = self.x;
+            let eta = Vector3::new(x[0], x[1], x[2]);
+            let nu = Vector3::new(x[3], x[4], x[5]);
+            let (env, zeta) = self.env.stages(t_end, 0.0, &eta, &nu);
+            let sys = StageSystem {
+                plant,
+                controller,
+                actuator: &self.actuator,
+                idle: self.actuator.initial(),
+                sampling: &self.sampling,
+                env: &self.env,
+            };
+            let last = StageIn {
+                reference: self.start.0,
+                d: self.start.1,
+                env: env[0],
+            };
+            let (dx, force) = sys.evaluate(t_end, &x, &last, Rotation::new(x[2]));
+            if let Some(reason) = divergence(&x, &dx, set.divergence_bound) {
+                self.status = Self::diverged(grid, n, t_end, reason);
+            } else {
+                let env_load = self.env.load(plant, &env[0], &eta, &nu);
+                self.recorder.keep(
+                    &mut self.summary,
+                    &Sample {
+                        t: t_end,
+                        eta,
+                        nu,
+                        reference: &self.start.0,
+                        act: &force.act,
+                        tau_command: force.tau_command,
+                        d: self.start.1,
+                        d_hat: force.d_hat,
+                        env_load,
+                        zeta,
+                    },
+                    true,
+                );
+            }
+        }
+        let (records, extras) = self
+            .recorder
+            .finish(self.counts.updates, self.counts.limited);
+        Ok(Finished {
+            records,
+            extras,
+            summary: self.summary,
+            status: self.status,
+            steps: self.step,
+            t_end,
+        })
+    }
+}
+
+/// The loop state at `[eta0, nu0]` with zero controller states.
+pub fn initial_state(eta0: &Vector3<f64>, nu0: &Vector3<f64>) -> State {
+    let mut x = State::zeros();
+    x.fixed_rows_mut::<3>(0).copy_from(eta0);
+    x.fixed_rows_mut::<3>(3).copy_from(nu0);
+    x
+}

@@ -1,0 +1,257 @@
+//! A run's configuration and its validation: the plant, disturbance, controller, time grid,
+//! initial state, records budget and divergence bound of [`RunConfig`], and the optional stages
+//! of [`Extras`] (actuator, sampled-data control, environment).
+
+use crate::actuator::Actuator;
+use crate::controller::{ControllerSpec, CTRL_STATES};
+use crate::disturbance::Disturbance;
+use crate::environment::Environment;
+use crate::error::{all_finite, positive, CoreError, CoreResult};
+use crate::reference::TimeGrid;
+use crate::sampling::{Sampling, Schedule};
+use crate::vessel::Vessel;
+use nalgebra::{SVector, Vector3};
+
+/// Number of entries in the closed-loop state.
+pub const N_STATE: usize = 6 + CTRL_STATES;
+/// The closed-loop state.
+pub type State = SVector<f64, N_STATE>;
+
+/// f64 values stored per recorded sample (t plus eight 3-vectors).
+pub const VALUES_PER_SAMPLE: u64 = 1 + 8 * 3;
+
+/// Default budget for records: 4 GiB.
+pub const DEFAULT_MAX_RECORD_BYTES: u64 = 4 << 30;
+
+/// Default bound on |state| entries beyond which a run is declared diverged.
+pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e8;
+
+/// Bytes budgeted per RK4 stage time for the reference: the float arrays the Python layer builds
+/// for a chunk, their temporaries while the trajectory is evaluated, and the core's copy
+/// (4 x 9 x 8 bytes).
+pub const REFERENCE_BYTES_PER_STAGE: u64 = 4 * 9 * 8;
+
+/// RK4 steps per chunk of reference a [`Run`] is fed by the Python layer: a run holds at most
+/// `2 CHUNK_STEPS + 1` stage samples at a time, however long it is. Chunks this small (590 kB of
+/// reference arrays) stay in the allocator's reused memory and in cache; larger ones cost fresh
+/// pages on every call, smaller ones more calls.
+pub const CHUNK_STEPS: u64 = 1 << 12;
+
+/// Stage samples a run on `grid` holds at a time when fed in chunks of [`CHUNK_STEPS`].
+pub fn stages_at_once(grid: &TimeGrid) -> u64 {
+    grid.n_stages().min(2 * CHUNK_STEPS + 1)
+}
+
+/// Check, before anything is allocated, that a run on `grid` recording every `record_every`-th
+/// step fits in `limit` bytes: first the records (the error names a `record_every` that fits),
+/// then the reference samples it holds at a time ([`stages_at_once`], which `record_every` does
+/// not shrink but the length of the run does not grow either).
+pub fn check_record_budget(grid: &TimeGrid, record_every: u64, limit: u64) -> CoreResult<()> {
+    if record_every == 0 {
+        return Err(CoreError::Invalid {
+            name: "record_every".into(),
+            reason: "must be >= 1, got 0".into(),
+        });
+    }
+    let per_sample = VALUES_PER_SAMPLE * 8;
+    if limit < 2 * per_sample {
+        return Err(CoreError::Invalid {
+            name: "max_record_bytes".into(),
+            reason: format!(
+                "must be at least {} bytes (the first and the last sample), got {limit}",
+                2 * per_sample
+            ),
+        });
+    }
+    let stages = stages_at_once(grid);
+    let ref_bytes = stages.saturating_mul(REFERENCE_BYTES_PER_STAGE);
+    let samples = n_records(grid, record_every);
+    let bytes = samples.saturating_mul(per_sample);
+    if bytes > limit {
+        let fit = (limit / per_sample).saturating_sub(2).max(1);
+        let suggested = grid
+            .n_steps()
+            .div_ceil(fit)
+            .max(record_every.saturating_add(1));
+        let note = if ref_bytes > limit {
+            format!(
+                "; the reference it holds at a time ({stages} RK4 stage times, {ref_bytes} bytes) \
+                 would not fit either, whatever record_every is: also raise max_record_bytes"
+            )
+        } else {
+            String::new()
+        };
+        return Err(CoreError::TooLarge {
+            samples,
+            bytes,
+            limit,
+            suggested_record_every: suggested,
+            note,
+        });
+    }
+    if ref_bytes > limit {
+        return Err(CoreError::ReferenceTooLarge {
+            stages,
+            bytes: ref_bytes,
+            limit,
+        });
+    }
+    Ok(())
+}
+
+/// Number of recorded samples of a run: steps `0, k, 2k, ...` and the final time.
+pub fn n_records(grid: &TimeGrid, record_every: u64) -> u64 {
+    let n = grid.n_steps();
+    let k = record_every.max(1);
+    n / k + 1 + u64::from(n % k != 0)
+}
+
+/// Everything a run needs besides the reference samples.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// The true plant.
+    pub plant: Vessel,
+    pub disturbance: Disturbance,
+    pub controller: ControllerSpec,
+    pub grid: TimeGrid,
+    pub eta0: Vector3<f64>,
+    pub nu0: Vector3<f64>,
+    /// Record every `record_every`-th step (and always the final time).
+    pub record_every: u64,
+    pub max_record_bytes: u64,
+    /// A state entry beyond this magnitude ends the run as diverged.
+    pub divergence_bound: f64,
+    /// Actuators, sampled-data control, environment; off by default (the paper's loop).
+    pub extras: Extras,
+}
+
+impl RunConfig {
+    /// A run with the default record budget and divergence bound.
+    pub fn new(
+        plant: Vessel,
+        disturbance: Disturbance,
+        controller: ControllerSpec,
+        grid: TimeGrid,
+        eta0: Vector3<f64>,
+        nu0: Vector3<f64>,
+    ) -> Self {
+        Self {
+            plant,
+            disturbance,
+            controller,
+            grid,
+            eta0,
+            nu0,
+            record_every: 1,
+            max_record_bytes: DEFAULT_MAX_RECORD_BYTES,
+            divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+            extras: Extras::default(),
+        }
+    }
+
+    /// Number of recorded samples: steps `0, k, 2k, ...` and the final time.
+    pub fn n_records(&self) -> u64 {
+        n_records(&self.grid, self.record_every)
+    }
+
+    /// Validate the settings and the memory the records need (the optional stages of
+    /// [`RunConfig::extras`] are checked by [`RunConfig::validate_extras`]).
+    pub fn validate(&self) -> CoreResult<()> {
+        all_finite(
+            "initial_state",
+            &[
+                self.eta0[0],
+                self.eta0[1],
+                self.eta0[2],
+                self.nu0[0],
+                self.nu0[1],
+                self.nu0[2],
+            ],
+        )?;
+        self.disturbance.validate()?;
+        positive("divergence_bound", self.divergence_bound)?;
+        check_record_budget(&self.grid, self.record_every, self.max_record_bytes)
+    }
+}
+
+impl RunConfig {
+    /// Validate the optional stages against the RK4 step and the records they add to the
+    /// budget; returns the sampled-data schedule, if any.
+    pub fn validate_extras(&self) -> CoreResult<Option<Schedule>> {
+        let schedule = self.extras.validate(self.grid.dt)?;
+        check_budget(self)?;
+        Ok(schedule)
+    }
+}
+
+/// The optional stages of a run. The default is the paper's loop (all off).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Extras {
+    pub actuator: Actuator,
+    /// Sampled-data control; `None` is continuous-time control.
+    pub sampling: Option<Sampling>,
+    pub environment: Environment,
+    /// Seed of every random source of the run (noise, gusts, current, wave phases).
+    pub seed: u64,
+}
+
+impl Extras {
+    /// Whether the run needs this module's loops.
+    pub fn is_active(&self) -> bool {
+        self.actuator.is_active() || self.sampling.is_some() || self.environment.is_active()
+    }
+
+    /// Validate against the RK4 step; returns the sampled-data schedule, if any.
+    pub fn validate(&self, dt: f64) -> CoreResult<Option<Schedule>> {
+        let schedule = match &self.sampling {
+            Some(s) => Some(s.schedule(dt)?),
+            None => None,
+        };
+        self.actuator.validate(schedule.is_some())?;
+        self.environment.validate()?;
+        Ok(schedule)
+    }
+
+    /// f64 values recorded per sample besides [`VALUES_PER_SAMPLE`].
+    pub fn extra_values_per_sample(&self) -> u64 {
+        let mut n = 3; // tau_command
+        if self.environment.is_active() {
+            n += 3;
+        }
+        if self.environment.waves.is_some() {
+            n += 1;
+        }
+        if matches!(self.actuator, Actuator::WaterJet(_)) {
+            n += 2;
+        }
+        n
+    }
+}
+
+fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
+    // The paper path's budget (records and reference) was checked by `cfg.validate()`; here the
+    // optional records come on top.
+    let per_sample = (VALUES_PER_SAMPLE + cfg.extras.extra_values_per_sample()) * 8;
+    let samples = cfg.n_records();
+    let bytes = samples.saturating_mul(per_sample);
+    if bytes > cfg.max_record_bytes {
+        let fit = (cfg.max_record_bytes / per_sample).saturating_sub(2).max(1);
+        let suggested = cfg
+            .grid
+            .n_steps()
+            .div_ceil(fit)
+            .max(cfg.record_every.saturating_add(1));
+        return Err(CoreError::TooLarge {
+            samples,
+            bytes,
+            limit: cfg.max_record_bytes,
+            suggested_record_every: suggested,
+            note: format!(
+                " (with the {} extra values per sample the actuators, sampling and environment \
+                 record)",
+                cfg.extras.extra_values_per_sample()
+            ),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,298 @@
+//! What a run keeps: the records of [`Records`] (and [`ExtraRecords`] of the optional stages),
+//! and the recorder stage of the loop, which adds each step's sample to the records and to the
+//! indices of [`crate::metrics`].
+
+use crate::actuator::ActuatorOutput;
+use crate::error::{CoreError, CoreResult};
+use crate::kinematics::pose_error;
+use crate::metrics::{Metrics, Summary};
+use crate::reference::RefSample;
+use crate::simulation::config::RunConfig;
+use crate::simulation::divergence::Status;
+use nalgebra::Vector3;
+
+/// Recorded signals, row-major `(samples, 3)` arrays flattened (row `i` is `[3 i, 3 i + 3)`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Records {
+    pub t: Vec<f64>,
+    pub eta: Vec<f64>,
+    pub nu: Vec<f64>,
+    pub eta_d: Vec<f64>,
+    pub eta_d_dot: Vec<f64>,
+    pub error: Vec<f64>,
+    pub tau: Vec<f64>,
+    pub disturbance: Vec<f64>,
+    /// Empty for controllers without an observer.
+    pub d_hat: Vec<f64>,
+    /// Whether every value pushed so far is finite (tracked as they are pushed, so handing the
+    /// records over needs no second pass over them).
+    finite: bool,
+}
+
+/// One recorded sample, as [`Records::push`] takes it.
+pub(crate) struct Row<'a> {
+    pub t: f64,
+    pub eta: Vector3<f64>,
+    pub nu: Vector3<f64>,
+    pub reference: &'a RefSample,
+    pub error: Vector3<f64>,
+    pub tau: Vector3<f64>,
+    pub d: Vector3<f64>,
+    /// `None` for controllers without an observer.
+    pub d_hat: Option<Vector3<f64>>,
+}
+
+/// A vector of `n` reserved slots, or an error instead of the allocator's abort.
+/// A recycled buffer from [`crate::pool`] when one fits.
+pub(crate) fn reserve(n: usize) -> CoreResult<Vec<f64>> {
+    if let Some(v) = crate::pool::take(n) {
+        return Ok(v);
+    }
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| CoreError::Allocation {
+        what: "the records".into(),
+        bytes: (n as u64).saturating_mul(8),
+    })?;
+    Ok(v)
+}
+
+impl Records {
+    /// Buffers for `n` samples, reserved fallibly (no `d_hat` column without an observer).
+    pub(crate) fn with_capacity(n: usize, observer: bool) -> CoreResult<Self> {
+        let n3 = n.saturating_mul(3);
+        Ok(Self {
+            t: reserve(n)?,
+            eta: reserve(n3)?,
+            nu: reserve(n3)?,
+            eta_d: reserve(n3)?,
+            eta_d_dot: reserve(n3)?,
+            error: reserve(n3)?,
+            tau: reserve(n3)?,
+            disturbance: reserve(n3)?,
+            d_hat: reserve(if observer { n3 } else { 0 })?,
+            finite: true,
+        })
+    }
+
+    /// Whether every recorded value is finite.
+    pub fn is_finite(&self) -> bool {
+        self.finite
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Append one sample (the one place the loop records through).
+    pub(crate) fn push(&mut self, row: &Row<'_>) {
+        let r = row.reference;
+        let d_hat = row.d_hat.unwrap_or_default();
+        let vectors = [
+            &row.eta, &row.nu, &r.eta, &r.eta_dot, &row.error, &row.tau, &row.d, &d_hat,
+        ];
+        let finite = vectors.iter().fold(row.t.is_finite(), |ok, v| {
+            ok & v.iter().fold(true, |a, x| a & x.is_finite())
+        });
+        self.finite &= finite;
+        self.t.push(row.t);
+        self.eta.extend_from_slice(row.eta.as_slice());
+        self.nu.extend_from_slice(row.nu.as_slice());
+        self.eta_d.extend_from_slice(r.eta.as_slice());
+        self.eta_d_dot.extend_from_slice(r.eta_dot.as_slice());
+        self.error.extend_from_slice(row.error.as_slice());
+        self.tau.extend_from_slice(row.tau.as_slice());
+        self.disturbance.extend_from_slice(row.d.as_slice());
+        if row.d_hat.is_some() {
+            self.d_hat.extend_from_slice(d_hat.as_slice());
+        }
+    }
+}
+
+/// What a run returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOutput {
+    pub records: Records,
+    /// MIAC (44) of x, y, psi over the run (over the valid part if it diverged).
+    pub miac: [f64; 3],
+    /// MIAC, peak error, control effort and final observer error (over the valid part).
+    pub metrics: Metrics,
+    pub status: Status,
+    /// RK4 steps taken.
+    pub steps: u64,
+    /// Time the run reached.
+    pub t_end: f64,
+    /// Records of the optional stages; `None` on the paper's path.
+    pub extras: Option<ExtraRecords>,
+}
+
+/// Records of the optional stages, row-major like [`Records`]; empty when not applicable.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ExtraRecords {
+    /// The controller's command `(samples, 3)`.
+    pub tau_command: Vec<f64>,
+    /// Environment's load on the hull `(samples, 3)`, if there is an environment.
+    pub environment_load: Vec<f64>,
+    /// Wave elevation at the body origin `(samples,)`, if there are waves.
+    pub wave_elevation: Vec<f64>,
+    /// Water-jet `[thrust, delta]` `(samples, 2)`, for a water-jet.
+    pub waterjet: Vec<f64>,
+    /// Actuator updates (RK4 steps in continuous time, control periods in sampled data).
+    pub actuator_updates: u64,
+    /// Updates in which a magnitude or rate limit was active.
+    pub limited_updates: u64,
+}
+
+/// One step's sample, as the loop hands it to its [`Recorder`]: the state at the step start, the
+/// reference, and what the stage evaluation there gave.
+pub struct Sample<'a> {
+    pub t: f64,
+    pub eta: Vector3<f64>,
+    pub nu: Vector3<f64>,
+    pub reference: &'a RefSample,
+    /// What the actuator delivered (`act.tau` is the force on the plant).
+    pub act: &'a ActuatorOutput,
+    /// The controller's command.
+    pub tau_command: Vector3<f64>,
+    /// `d(t)` of the disturbance stage.
+    pub d: Vector3<f64>,
+    /// The observer's estimate (zero without an observer).
+    pub d_hat: Vector3<f64>,
+    /// The environment's load on the hull (zero without an environment).
+    pub env_load: Vector3<f64>,
+    /// Wave elevation at the body origin (zero without waves).
+    pub zeta: f64,
+}
+
+/// The recorder stage: what the loop keeps of each step.
+pub trait Recorder: Sized {
+    /// Buffers for the records of `cfg` (reserved before the loop).
+    fn new(cfg: &RunConfig, observer: bool) -> CoreResult<Self>;
+    /// Add `s` to the run's indices (MIAC, peak error, effort, observer error) in `summary` and,
+    /// if `record`, to the records.
+    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool);
+    /// The records, and those of the optional stages (with the actuator counts).
+    fn finish(self, updates: u64, limited: u64) -> (Records, Option<ExtraRecords>);
+}
+
+/// The paper's records: the signals of [`Records`] and nothing else.
+#[derive(Debug, Clone)]
+pub struct PaperRecorder {
+    records: Records,
+    observer: bool,
+}
+
+impl Recorder for PaperRecorder {
+    fn new(cfg: &RunConfig, observer: bool) -> CoreResult<Self> {
+        let n = usize::try_from(cfg.n_records()).unwrap_or(usize::MAX);
+        Ok(Self {
+            records: Records::with_capacity(n, observer)?,
+            observer,
+        })
+    }
+
+    #[inline(always)]
+    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) {
+        let error = pose_error(&s.eta, &s.reference.eta);
+        if record {
+            self.records.push(&Row {
+                t: s.t,
+                eta: s.eta,
+                nu: s.nu,
+                reference: s.reference,
+                error,
+                tau: s.act.tau,
+                d: s.d,
+                d_hat: self.observer.then_some(s.d_hat),
+            });
+        }
+        let observer_error = self.observer.then(|| s.d - s.d_hat);
+        summary.add(s.t, &error, &s.act.tau, observer_error);
+    }
+
+    fn finish(self, _: u64, _: u64) -> (Records, Option<ExtraRecords>) {
+        (self.records, None)
+    }
+}
+
+/// The records of a run with optional stages: [`Records`] plus [`ExtraRecords`].
+#[derive(Debug, Clone)]
+pub struct FullRecorder {
+    records: Records,
+    extra: ExtraRecords,
+    observer: bool,
+    env: bool,
+    waves: bool,
+    waterjet: bool,
+}
+
+impl Recorder for FullRecorder {
+    fn new(cfg: &RunConfig, observer: bool) -> CoreResult<Self> {
+        let n = usize::try_from(cfg.n_records()).unwrap_or(usize::MAX);
+        let n3 = n.saturating_mul(3);
+        let e = &cfg.extras;
+        let env = e.environment.is_active();
+        let waves = e.environment.waves.is_some();
+        let waterjet = matches!(e.actuator, crate::actuator::Actuator::WaterJet(_));
+        let records = Records::with_capacity(n, observer)?;
+        let extra = ExtraRecords {
+            tau_command: reserve(n3)?,
+            environment_load: reserve(if env { n3 } else { 0 })?,
+            wave_elevation: reserve(if waves { n } else { 0 })?,
+            waterjet: reserve(if waterjet { 2 * n } else { 0 })?,
+            actuator_updates: 0,
+            limited_updates: 0,
+        };
+        Ok(Self {
+            records,
+            extra,
+            observer,
+            env,
+            waves,
+            waterjet,
+        })
+    }
+
+    #[inline]
+    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) {
+        let error = pose_error(&s.eta, &s.reference.eta);
+        if record {
+            self.records.push(&Row {
+                t: s.t,
+                eta: s.eta,
+                nu: s.nu,
+                reference: s.reference,
+                error,
+                tau: s.act.tau,
+                d: s.d,
+                d_hat: self.observer.then_some(s.d_hat),
+            });
+            let x = &mut self.extra;
+            x.tau_command.extend_from_slice(s.tau_command.as_slice());
+            if self.env {
+                x.environment_load.extend_from_slice(s.env_load.as_slice());
+            }
+            if self.waves {
+                x.wave_elevation.push(s.zeta);
+            }
+            if self.waterjet {
+                x.waterjet.extend_from_slice(&[s.act.thrust, s.act.delta]);
+            }
+        }
+        // The observer sees the lumped disturbance: (43) plus the environment's load.
+        let observer_error = self.observer.then(|| s.d + s.env_load - s.d_hat);
+        summary.add(s.t, &error, &s.act.tau, observer_error);
+    }
+
+    fn finish(self, updates: u64, limited: u64) -> (Records, Option<ExtraRecords>) {
+        let mut extra = self.extra;
+        extra.actuator_updates = updates;
+        extra.limited_updates = limited;
+        (self.records, Some(extra))
+    }
+}

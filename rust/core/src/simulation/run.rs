@@ -1,0 +1,207 @@
+//! Resumable runs: [`Run`] picks the stages of the loop once from its [`RunConfig`] and is fed
+//! the reference in chunks; this is the one place that lists the controllers and the stage
+//! combinations the loop is compiled for.
+
+use crate::actuator::Actuator;
+use crate::controller::{Controller, ControllerSpec};
+use crate::disturbance::StageDisturbance;
+use crate::environment::EnvRuntime;
+use crate::error::CoreResult;
+use crate::reference::StageSamples;
+use crate::simulation::closed_loop::{initial_state, ClosedLoop, Finished, LoopSettings};
+use crate::simulation::config::RunConfig;
+use crate::simulation::divergence::Status;
+use crate::simulation::records::{FullRecorder, PaperRecorder, Recorder, RunOutput};
+use crate::simulation::stages::{Continuous, Ideal, Sampled, StillWater};
+
+/// The paper's loop: ideal actuator, continuous-time control, still water, the paper's records.
+/// Every stage but the disturbance is zero-sized.
+type PaperLoop = ClosedLoop<StageDisturbance, Ideal, Continuous, StillWater, PaperRecorder>;
+/// Continuous-time control with the optional actuator and environment.
+type ContinuousLoop = ClosedLoop<StageDisturbance, Actuator, Continuous, EnvRuntime, FullRecorder>;
+/// Sampled-data control with the optional actuator and environment.
+type SampledLoop = ClosedLoop<StageDisturbance, Actuator, Sampled, EnvRuntime, FullRecorder>;
+
+/// Binds `$c` to the concrete controller inside `$spec` and evaluates `$body` (the one place
+/// that lists the controllers the loop is compiled for).
+macro_rules! with_controller {
+    ($spec:expr, $c:ident => $body:expr) => {
+        match $spec {
+            ControllerSpec::DobSmc($c) => $body,
+            ControllerSpec::Pid($c) => $body,
+            ControllerSpec::Adsc($c) => $body,
+            ControllerSpec::OpenLoop($c) => $body,
+        }
+    };
+}
+
+/// Binds `$l` to the loop inside `$imp` and evaluates `$body`.
+macro_rules! with_loop {
+    ($imp:expr, $l:ident => $body:expr) => {
+        match $imp {
+            Imp::Paper($l) => $body,
+            Imp::Continuous($l) => $body,
+            Imp::Sampled($l) => $body,
+        }
+    };
+}
+
+/// The stages a run was set up with (chosen once, in [`Run::new`]).
+// The paper's loop state stays inline (no indirection on its path); the others are boxed.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum Imp {
+    Paper(PaperLoop),
+    Continuous(Box<ContinuousLoop>),
+    Sampled(Box<SampledLoop>),
+}
+
+/// A closed-loop run in progress, fed its reference in chunks (see
+/// [`crate::simulation::closed_loop::ClosedLoop`] for the chunks it takes). [`Run::finish`]
+/// closes it once all `2 N + 1` stage samples are in.
+#[derive(Debug, Clone)]
+pub struct Run {
+    cfg: RunConfig,
+    imp: Imp,
+}
+
+impl Run {
+    /// Validate `cfg` and set up the loop with its stages.
+    pub fn new(cfg: RunConfig) -> CoreResult<Self> {
+        cfg.validate()?;
+        let observer = with_controller!(&cfg.controller, c => c.has_observer());
+        let disturbance = StageDisturbance::new(&cfg.disturbance, &cfg.grid);
+        let (eta0, nu0) = (&cfg.eta0, &cfg.nu0);
+        let imp = if !cfg.extras.is_active() {
+            let rec = PaperRecorder::new(&cfg, observer)?;
+            Imp::Paper(ClosedLoop::new(
+                eta0,
+                nu0,
+                disturbance,
+                Ideal,
+                Continuous,
+                StillWater,
+                rec,
+            ))
+        } else {
+            let schedule = cfg.validate_extras()?;
+            let e = &cfg.extras;
+            let env = EnvRuntime::new(&e.environment, cfg.grid.dt, e.seed)?;
+            let rec = FullRecorder::new(&cfg, observer)?;
+            let actuator = e.actuator.clone();
+            match (schedule, &e.sampling) {
+                (Some(schedule), Some(smp)) => {
+                    let x0 = initial_state(eta0, nu0);
+                    let sampled = Sampled::new(schedule, smp, actuator.initial(), &x0, e.seed);
+                    Imp::Sampled(Box::new(ClosedLoop::new(
+                        eta0,
+                        nu0,
+                        disturbance,
+                        actuator,
+                        sampled,
+                        env,
+                        rec,
+                    )))
+                }
+                _ => Imp::Continuous(Box::new(ClosedLoop::new(
+                    eta0,
+                    nu0,
+                    disturbance,
+                    actuator,
+                    Continuous,
+                    env,
+                    rec,
+                ))),
+            }
+        };
+        Ok(Self { cfg, imp })
+    }
+
+    /// The run's settings.
+    pub fn config(&self) -> &RunConfig {
+        &self.cfg
+    }
+
+    fn settings(cfg: &RunConfig) -> LoopSettings<'_> {
+        LoopSettings {
+            grid: &cfg.grid,
+            record_every: cfg.record_every,
+            divergence_bound: cfg.divergence_bound,
+        }
+    }
+
+    /// RK4 steps taken so far.
+    pub fn steps_taken(&self) -> u64 {
+        with_loop!(&self.imp, l => l.steps_taken())
+    }
+
+    /// Stage samples received so far (the index of the next one expected).
+    pub fn stages_received(&self) -> u64 {
+        with_loop!(&self.imp, l => l.stages_received())
+    }
+
+    /// How the run stands: `Ok` while it steps, `Diverged` once it stopped.
+    pub fn status(&self) -> &Status {
+        with_loop!(&self.imp, l => l.status())
+    }
+
+    /// Take the next chunk of stage samples and step through it.
+    pub fn advance<S: StageSamples + ?Sized>(&mut self, samples: &S) -> CoreResult<()> {
+        let Self { cfg, imp } = self;
+        with_controller!(&cfg.controller, c => Self::advance_loop(cfg, imp, c, samples))
+    }
+
+    /// [`Run::advance`] with a controller of the caller's own in place of `cfg.controller`.
+    pub fn advance_with<C: Controller, S: StageSamples + ?Sized>(
+        &mut self,
+        controller: &C,
+        samples: &S,
+    ) -> CoreResult<()> {
+        Self::advance_loop(&self.cfg, &mut self.imp, controller, samples)
+    }
+
+    fn advance_loop<C: Controller, S: StageSamples + ?Sized>(
+        cfg: &RunConfig,
+        imp: &mut Imp,
+        controller: &C,
+        samples: &S,
+    ) -> CoreResult<()> {
+        let set = Self::settings(cfg);
+        let x0 = (&cfg.eta0, &cfg.nu0);
+        with_loop!(imp, l => l.advance(&set, &cfg.plant, controller, x0, samples))
+    }
+
+    /// Close the run at `t_final` (or where it diverged) and hand over its records and indices.
+    pub fn finish(self) -> CoreResult<RunOutput> {
+        let Self { cfg, imp } = self;
+        with_controller!(&cfg.controller, c => Self::finish_loop(&cfg, imp, c))
+    }
+
+    /// [`Run::finish`] with the controller given to [`Run::advance_with`].
+    pub fn finish_with<C: Controller>(self, controller: &C) -> CoreResult<RunOutput> {
+        Self::finish_loop(&self.cfg, self.imp, controller)
+    }
+
+    fn finish_loop<C: Controller>(
+        cfg: &RunConfig,
+        imp: Imp,
+        controller: &C,
+    ) -> CoreResult<RunOutput> {
+        let set = Self::settings(cfg);
+        let done: Finished = match imp {
+            Imp::Paper(l) => l.finish(&set, &cfg.plant, controller)?,
+            Imp::Continuous(l) => l.finish(&set, &cfg.plant, controller)?,
+            Imp::Sampled(l) => l.finish(&set, &cfg.plant, controller)?,
+        };
+        let metrics = done.summary.value();
+        Ok(RunOutput {
+            records: done.records,
+            miac: metrics.miac,
+            metrics,
+            status: done.status,
+            steps: done.steps,
+            t_end: done.t_end,
+            extras: done.extras,
+        })
+    }
+}
