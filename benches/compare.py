@@ -10,7 +10,10 @@ Prints Markdown tables (the ones recorded in BENCHMARKS.md):
 1. C3 on SET1 (paper settings, dt = 1e-3, 32,567 RK4 steps) four ways: ``usvcore.simulate``, a
    plain numpy RK4 loop, ``scipy.integrate.solve_ivp`` (RK45) with a numpy right-hand side,
    with scipy's default tolerances (adaptive steps) and with its step bounded by the paper's
-   dt, and the scalar closed loop compiled with numba (``benches/routes.py``).
+   dt, and the scalar closed loop compiled with numba two ways (``benches/routes.py``): the
+   tight peer (the best a numba user would write: scalar code, the reference and d(t)
+   computed inline, no arrays in the right-hand side), and the first numba route (reference
+   sampled beforehand, small arrays in the right-hand side).
    Every route's MIAC is checked against usvcore's to 1% before it is timed; medians and ratios.
 2. Where usvcore's time goes: trajectory sampling, the core, the rest.
 3. The calling overhead: ``simulate`` of 10 steps.
@@ -42,7 +45,9 @@ import routes  # noqa: E402
 import usvcore  # noqa: E402
 from usvcore.simulation import _feed, _prepare, _sample  # noqa: E402
 
-TARGET_NUMBA = 0.5  # usvcore time / numba time, at most
+TARGET_NUMBA = 0.5  # usvcore time / the tight numba peer's time, at most
+NUMBA_TIGHT = "numba, tight scalar peer (reference and d(t) inline, no arrays in the RHS)"
+NUMBA_FIRST = "numba, first route (reference sampled beforehand, arrays in the RHS)"
 TARGET_IVP = 200.0  # solve_ivp time / usvcore time, at least
 TARGET_OVERHEAD_US = 50.0
 TARGET_THREADS = 1.8
@@ -99,15 +104,16 @@ def four_way(quick: bool) -> dict[str, float]:
     s = routes.paper_set1()
     ref = routes.usvcore_route(s)
     t0 = time.perf_counter()
-    routes.numba_kernel()
-    routes.numba_rk4(s)  # compile
+    routes.numba_tight(s)  # compile
     compile_s = time.perf_counter() - t0
+    routes.numba_rk4(s)  # compile the first route too
     # (name, route, timed calls per round). The routes are timed in rounds, each route its
     # share of calls per round, so that the load of this shared machine, which drifts over
     # seconds, falls on every route alike; medians over all rounds.
     rows = [
         ("usvcore.simulate", routes.usvcore_route, 10),
-        ("numba, scalar closed loop", routes.numba_rk4, 10),
+        (NUMBA_TIGHT, routes.numba_tight, 10),
+        (NUMBA_FIRST, routes.numba_rk4, 10),
         ("numpy RK4 loop", routes.numpy_rk4, 1),
         ("scipy solve_ivp (RK45)", routes.scipy_solve_ivp, 1),
         ("scipy solve_ivp (RK45, max_step = dt)", routes.scipy_solve_ivp_paper_step, 1),
@@ -135,8 +141,9 @@ def four_way(quick: bool) -> dict[str, float]:
                 samples[name].append(time.perf_counter() - t0)
     print("### C3 on SET1: four routes\n")
     print(
-        f"Timed in {rounds} interleaved round(s): per round 10 calls of usvcore and numba, one of "
-        "each other route; medians.\n"
+        f"Timed in {rounds} interleaved round(s): per round 10 calls of usvcore and of each numba "
+        "route, one of each other route; medians (and minima, less sensitive to the load of "
+        "the shared machine, for the usvcore/numba ratios).\n"
     )
     print("| route | median | time / usvcore | MIAC x, y, psi | max MIAC difference |")
     print("|---|---|---|---|---|")
@@ -148,11 +155,18 @@ def four_way(quick: bool) -> dict[str, float]:
             f"{medians[name] / medians['usvcore.simulate']:.2f} | {m} | {diffs[name]:.1e} |"
         )
     u = medians["usvcore.simulate"]
-    r_numba = u / medians["numba, scalar closed loop"]
-    print(f"\nnumba compile time (excluded above): {compile_s:.1f} s")
+    r_numba = u / medians[NUMBA_TIGHT]
+    minima = {name: float(np.min(v)) for name, v in samples.items()}
+    r_min = minima["usvcore.simulate"] / minima[NUMBA_TIGHT]
+    print(f"\nnumba compile time of the tight peer (excluded above): {compile_s:.1f} s")
     print(
-        f"\n- usvcore / numba = {r_numba:.2f} (target <= {TARGET_NUMBA})"
-        f" {'met' if r_numba <= TARGET_NUMBA else 'NOT met'}"
+        f"\n- usvcore / tight numba peer = {r_numba:.2f} by medians, {r_min:.2f} by minima "
+        f"(target <= {TARGET_NUMBA}) {'met' if max(r_numba, r_min) <= TARGET_NUMBA else 'NOT met'}"
+    )
+    print(
+        f"- first numba route / tight numba peer = "
+        f"{medians[NUMBA_FIRST] / medians[NUMBA_TIGHT]:.2f} by medians, "
+        f"{minima[NUMBA_FIRST] / minima[NUMBA_TIGHT]:.2f} by minima"
     )
     for name in ("scipy solve_ivp (RK45)", "scipy solve_ivp (RK45, max_step = dt)"):
         r = medians[name] / u

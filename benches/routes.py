@@ -10,7 +10,11 @@ loops share no code with usvcore's core.
 - :func:`scipy_solve_ivp`: ``scipy.integrate.solve_ivp`` (adaptive RK45) with a numpy
   right-hand side that evaluates the trajectory at each call.
 - :func:`numba_rk4`: the closed loop written as scalar code and compiled with numba
-  (the ``bench`` extra), the best a Python user can do without Rust.
+  (the ``bench`` extra), fed the reference sampled beforehand, with small arrays in the
+  right-hand side (the route as first written).
+- :func:`numba_tight`: the best a numba user would write: scalar code throughout, SET1 and
+  ``d(t)`` evaluated inline at each stage, the state in scalars, the model numbers a tuple of
+  floats (no arrays in the right-hand side).
 
 The routes that step on the RK4 grid sample the trajectory on it first (vectorised numpy), as
 ``usvcore.simulate`` did before the core evaluated SET1 itself; that sampling is part of their
@@ -464,6 +468,290 @@ def _build_numba():  # one scalar kernel, written out on purpose
         return np.array([acc0 / span, acc1 / span, acc2 / span])
 
     return loop
+
+
+# ------------------------------------------------------------------------------------------
+# numba, the tight peer: scalar code, the reference and d(t) computed inline
+# ------------------------------------------------------------------------------------------
+
+_numba_tight = None
+
+
+def _build_numba_tight():  # the best a numba user would write: no arrays in the right-hand side
+    import numba
+
+    @numba.njit(cache=False, inline="always")
+    def set1(t):
+        """SET1 (45)-(47) at t: eta_d, eta_d-dot, eta_d-ddot as nine scalars."""
+        t1 = 10.0
+        t2 = 10.0 + 2.0 * math.pi
+        t3 = 10.0 + 4.0 * math.pi
+        w = 0.25
+        if t <= t1:
+            return 30.0, 3.0 * t, 0.5 * math.pi, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0
+        if t <= t2:
+            a = w * (t - t1)
+            ca = math.cos(a)
+            sa = math.sin(a)
+            return (
+                18.0 + 12.0 * ca,
+                30.0 + 12.0 * sa,
+                0.5 * math.pi + a,
+                -3.0 * sa,
+                3.0 * ca,
+                w,
+                -0.75 * ca,
+                -0.75 * sa,
+                0.0,
+            )
+        if t <= t3:
+            a = w * (t - t2)
+            ca = math.cos(a)
+            sa = math.sin(a)
+            return (
+                18.0 - 12.0 * sa,
+                54.0 - 12.0 * ca,
+                math.pi - a,
+                -3.0 * ca,
+                3.0 * sa,
+                -w,
+                0.75 * sa,
+                0.75 * ca,
+                0.0,
+            )
+        return 6.0, 54.0 + 3.0 * (t - t3), 0.5 * math.pi, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0
+
+    @numba.njit(cache=False, inline="always")
+    def rhs(t, x0, x1, x2, x3, x4, x5, z0, z1, z2, p):
+        """Plant (1)-(3), C3 (15)-(18) exact form, observer (19)-(21), d(t) of (43)."""
+        (m00, m11, m12, m21, m22) = p[0:5]
+        (a00, a01, a02, a10, a11, a12, a20, a21, a22) = p[5:14]  # M^-1
+        (d00, d11, d12, d21, d22) = p[14:19]  # linear damping D
+        (k0, k1, k2, e0, e1, e2, idelta, hi0, hi1, hi2) = p[19:29]  # H^-1 diagonal
+        (l00, l01, l02, l10, l11, l12, l20, l21, l22) = p[29:38]  # L = H^-1 M^-1
+        (b0, b1, b2) = p[38:41]
+        (s0a, s0w, s0p, c0a, c0w, c0p) = p[41:47]
+        (s1a, s1w, s1p, c1a, c1w, c1p) = p[47:53]
+        (s2a, s2w, s2p, c2a, c2w, c2p) = p[53:59]
+        rx, ry, rpsi, rxd, ryd, rpsid, rxdd, rydd, rpsidd = set1(t)
+        u, v, r = x3, x4, x5
+        c = math.cos(x2)
+        sn = math.sin(x2)
+        xd = c * u - sn * v
+        yd = sn * u + c * v
+        er0 = x0 - rx
+        er1 = x1 - ry
+        er2 = math.pi - (math.pi - (x2 - rpsi)) % (2.0 * math.pi)
+        s0 = k0 * er0 + xd - rxd
+        s1 = k1 * er1 + yd - ryd
+        s2 = k2 * er2 + r - rpsid
+        q0 = min(max(s0 * idelta, -1.0), 1.0) * e0
+        q1 = min(max(s1 * idelta, -1.0), 1.0) * e1
+        q2 = min(max(s2 * idelta, -1.0), 1.0) * e2
+        ca = m11 * v + m12 * r
+        cb = m00 * u
+        f0 = -ca * r + d00 * u
+        f1 = cb * r + d11 * v + d12 * r
+        f2 = ca * u - cb * v + d21 * v + d22 * r
+        g0 = q0 - ca * s2
+        g1 = q1 + cb * s2
+        g2 = q2 + ca * s0 - cb * s1
+        me0 = a00 * g0 + a01 * g1 + a02 * g2
+        me1 = a10 * g0 + a11 * g1 + a12 * g2
+        me2 = a20 * g0 + a21 * g1 + a22 * g2
+        dh0 = z0 + hi0 * u
+        dh1 = z1 + hi1 * v
+        dh2 = z2 + hi2 * r
+        i0 = k0 * rxd + rxdd - r * (-sn * u - c * v) - me0 - k0 * xd
+        i1 = k1 * ryd + rydd - r * (c * u - sn * v) - me1 - k1 * yd
+        i2 = k2 * rpsid + rpsidd - me2 - k2 * r
+        w0 = c * i0 + sn * i1
+        w1 = -sn * i0 + c * i1
+        tau0 = m00 * w0 + f0 - dh0
+        tau1 = m11 * w1 + m12 * i2 + f1 - dh1
+        tau2 = m21 * w1 + m22 * i2 + f2 - dh2
+        dd0 = b0 + s0a * math.sin(s0w * t + s0p) + c0a * math.cos(c0w * t + c0p)
+        dd1 = b1 + s1a * math.sin(s1w * t + s1p) + c1a * math.cos(c1w * t + c1p)
+        dd2 = b2 + s2a * math.sin(s2w * t + s2p) + c2a * math.cos(c2w * t + c2p)
+        n0 = tau0 + dd0 - f0
+        n1 = tau1 + dd1 - f1
+        n2 = tau2 + dd2 - f2
+        o0 = f0 - tau0 - dh0
+        o1 = f1 - tau1 - dh1
+        o2 = f2 - tau2 - dh2
+        return (
+            xd,
+            yd,
+            r,
+            a00 * n0 + a01 * n1 + a02 * n2,
+            a10 * n0 + a11 * n1 + a12 * n2,
+            a20 * n0 + a21 * n1 + a22 * n2,
+            l00 * o0 + l01 * o1 + l02 * o2,
+            l10 * o0 + l11 * o1 + l12 * o2,
+            l20 * o0 + l21 * o1 + l22 * o2,
+            er0,
+            er1,
+            er2,
+            tau0,
+            tau1,
+            tau2,
+            dd0,
+            dd1,
+            dd2,
+            dh0,
+            dh1,
+            dh2,
+        )
+
+    @numba.njit(cache=False)
+    def loop(dt, t_final, x, p, rec):
+        """RK4 on usvcore's grid; records [x (9), error, tau, d, d_hat] at every step start
+        (``rec`` has a row per step start and t_final), returns MIAC (44)."""
+        n_full = math.floor(t_final / dt + 1e-9)
+        n = n_full + 1 if t_final - n_full * dt > 1e-9 * dt else n_full
+        x0, x1, x2, x3, x4, x5, x6, x7, x8 = x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8]
+        acc0 = 0.0
+        acc1 = 0.0
+        acc2 = 0.0
+        pe0 = 0.0
+        pe1 = 0.0
+        pe2 = 0.0
+        t = 0.0
+        for i in range(n + 1):
+            t = t_final if i == n else i * dt
+            k = rhs(t, x0, x1, x2, x3, x4, x5, x6, x7, x8, p)
+            rec[i, 0] = x0
+            rec[i, 1] = x1
+            rec[i, 2] = x2
+            rec[i, 3] = x3
+            rec[i, 4] = x4
+            rec[i, 5] = x5
+            rec[i, 6] = x6
+            rec[i, 7] = x7
+            rec[i, 8] = x8
+            for j in range(12):
+                rec[i, 9 + j] = k[9 + j]
+            if i > 0:  # MIAC (44): trapezoid over the step just taken
+                w = 0.5 * (t - (i - 1) * dt)
+                acc0 += w * (pe0 + abs(k[9]))
+                acc1 += w * (pe1 + abs(k[10]))
+                acc2 += w * (pe2 + abs(k[11]))
+            pe0 = abs(k[9])
+            pe1 = abs(k[10])
+            pe2 = abs(k[11])
+            if i == n:
+                break
+            h = t_final - t if i == n - 1 and n != n_full else dt
+            hh = 0.5 * h
+            a = rhs(
+                t + hh,
+                x0 + hh * k[0],
+                x1 + hh * k[1],
+                x2 + hh * k[2],
+                x3 + hh * k[3],
+                x4 + hh * k[4],
+                x5 + hh * k[5],
+                x6 + hh * k[6],
+                x7 + hh * k[7],
+                x8 + hh * k[8],
+                p,
+            )
+            b = rhs(
+                t + hh,
+                x0 + hh * a[0],
+                x1 + hh * a[1],
+                x2 + hh * a[2],
+                x3 + hh * a[3],
+                x4 + hh * a[4],
+                x5 + hh * a[5],
+                x6 + hh * a[6],
+                x7 + hh * a[7],
+                x8 + hh * a[8],
+                p,
+            )
+            c = rhs(
+                t + h,
+                x0 + h * b[0],
+                x1 + h * b[1],
+                x2 + h * b[2],
+                x3 + h * b[3],
+                x4 + h * b[4],
+                x5 + h * b[5],
+                x6 + h * b[6],
+                x7 + h * b[7],
+                x8 + h * b[8],
+                p,
+            )
+            h6 = h / 6.0
+            x0 += h6 * (k[0] + 2.0 * a[0] + 2.0 * b[0] + c[0])
+            x1 += h6 * (k[1] + 2.0 * a[1] + 2.0 * b[1] + c[1])
+            x2 += h6 * (k[2] + 2.0 * a[2] + 2.0 * b[2] + c[2])
+            x3 += h6 * (k[3] + 2.0 * a[3] + 2.0 * b[3] + c[3])
+            x4 += h6 * (k[4] + 2.0 * a[4] + 2.0 * b[4] + c[4])
+            x5 += h6 * (k[5] + 2.0 * a[5] + 2.0 * b[5] + c[5])
+            x6 += h6 * (k[6] + 2.0 * a[6] + 2.0 * b[6] + c[6])
+            x7 += h6 * (k[7] + 2.0 * a[7] + 2.0 * b[7] + c[7])
+            x8 += h6 * (k[8] + 2.0 * a[8] + 2.0 * b[8] + c[8])
+        return acc0 / t_final, acc1 / t_final, acc2 / t_final
+
+    return loop
+
+
+def tight_params(s: Setup) -> tuple[float, ...]:
+    """The model numbers of :func:`numba_tight` as one flat tuple of floats (scalars in the
+    compiled code). Checks that the setup has the structure the scalar code is written for."""
+    m, minv, dl, hinv, lo = s.m, s.minv, s.d_lin, s.hinv, s.l_obs
+    assert m[0, 1] == m[0, 2] == m[1, 0] == m[2, 0] == 0.0, "surge decoupled in M"
+    assert dl[0, 1] == dl[0, 2] == dl[1, 0] == dl[2, 0] == 0.0, "surge decoupled in D"
+    assert np.count_nonzero(hinv - np.diag(np.diag(hinv))) == 0, "H diagonal"
+    # C(nu) of (5) from M: -(m22 v + m23 r) r, m11 u r, (m22 v + m23 r) u - m11 u v (the
+    # symmetric part of M: the paper's C uses m23 in both places).
+    terms: dict[tuple[int, int], tuple[float, float, float]] = {}
+    for ch, kind, amp, omega, phase in s.terms:
+        key = (int(ch), int(kind))
+        assert key not in terms, "one sine and one cosine per channel"
+        terms[key] = (float(amp), float(omega), float(phase))
+    dist: list[float] = []
+    for ch in range(3):
+        dist += [*terms[(ch, 0)], *terms[(ch, 1)]]
+    return (
+        float(m[0, 0]),
+        float(m[1, 1]),
+        float(m[1, 2]),
+        float(m[2, 1]),
+        float(m[2, 2]),
+        *map(float, minv.reshape(-1)),
+        float(dl[0, 0]),
+        float(dl[1, 1]),
+        float(dl[1, 2]),
+        float(dl[2, 1]),
+        float(dl[2, 2]),
+        *map(float, s.k),
+        *map(float, s.eps),
+        1.0 / s.delta,
+        *map(float, np.diag(hinv)),
+        *map(float, lo.reshape(-1)),
+        *map(float, s.bias),
+        *dist,
+    )
+
+
+def numba_tight_kernel():
+    """The tight kernel (compiled on first use; call once before timing)."""
+    global _numba_tight
+    if _numba_tight is None:
+        _numba_tight = _build_numba_tight()
+    return _numba_tight
+
+
+def numba_tight(s: Setup) -> FloatArray:
+    """The closed loop as a numba user writes it at best: scalar code, SET1 and d(t) evaluated
+    inline at each stage, the state in scalars, every step recorded (21 signals)."""
+    kernel = numba_tight_kernel()
+    n_full = math.floor(s.t_final / s.dt + 1e-9)
+    extra = 1 if s.t_final - n_full * s.dt > 1e-9 * s.dt else 0
+    rec = np.empty((n_full + extra + 1, 21))
+    return np.array(kernel(s.dt, s.t_final, s.x0, tight_params(s), rec))
 
 
 def scipy_solve_ivp_paper_step(s: Setup) -> FloatArray:
