@@ -166,19 +166,19 @@ impl Actuator {
                 finite("actuator.thrust_min", w.thrust_min)?;
                 finite("actuator.thrust_max", w.thrust_max)?;
                 if w.thrust_max <= w.thrust_min {
-                    return Err(CoreError::Invalid {
-                        name: "actuator.thrust_max".into(),
-                        reason: format!(
-                            "must be > thrust_min = {}, got {}",
-                            w.thrust_min, w.thrust_max
-                        ),
+                    return Err(CoreError::NotAbove {
+                        name: "actuator.thrust_max",
+                        value: w.thrust_max,
+                        other: "thrust_min",
+                        bound: w.thrust_min,
                     });
                 }
                 check_positive("actuator.delta_max", w.delta_max)?;
                 if w.delta_max > std::f64::consts::FRAC_PI_2 {
-                    return Err(CoreError::Invalid {
-                        name: "actuator.delta_max".into(),
-                        reason: format!("must be <= pi/2, got {}", w.delta_max),
+                    return Err(CoreError::AboveLimit {
+                        name: "actuator.delta_max",
+                        value: w.delta_max,
+                        limit: "pi/2",
                     });
                 }
                 check_positive("actuator.thrust_rate", w.thrust_rate)?;
@@ -192,12 +192,7 @@ impl Actuator {
             }
         }
         if !sampled && self.has_rate_limit() {
-            return Err(CoreError::Invalid {
-                name: "actuator.rate".into(),
-                reason: "rate limits need sampled-data control (a control period); with \
-                         continuous-time control only magnitude limits apply"
-                    .into(),
-            });
+            return Err(CoreError::RateLimitNeedsSampling);
         }
         Ok(())
     }

@@ -92,9 +92,9 @@ impl Disturbance {
         }
         for (i, term) in self.terms.iter().enumerate() {
             if term.channel > 2 {
-                return Err(CoreError::Invalid {
-                    name: format!("disturbance.terms[{i}].channel"),
-                    reason: format!("must be 0, 1 or 2, got {}", term.channel),
+                return Err(CoreError::BadChannel {
+                    index: i,
+                    channel: term.channel,
                 });
             }
             finite(&format!("disturbance.terms[{i}].amplitude"), term.amplitude)?;

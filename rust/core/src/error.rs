@@ -1,5 +1,6 @@
 //! The core's one error type. Every fallible entry point returns [`CoreError`]; the binding crate
-//! maps it to Python exceptions in a single `From<CoreError> for PyErr`.
+//! maps it to Python exceptions in a single `From<CoreError> for PyErr`. Each variant carries
+//! the offending values as fields (no free text): its message is built from them, here.
 
 use thiserror::Error;
 
@@ -12,12 +13,125 @@ pub enum CoreError {
     /// A number that must be strictly positive is not.
     #[error("{name} must be > 0, got {value}")]
     NotPositive { name: String, value: f64 },
-    /// Any other bad value, with the reason.
-    #[error("{name}: {reason}")]
-    Invalid { name: String, reason: String },
+    /// A number that must be `>= 0` is negative.
+    #[error("{name}: must be >= 0, got {value}")]
+    Negative { name: String, value: f64 },
+    /// A number that must be finite and `>= 0` is not.
+    #[error("{name}: must be finite and >= 0, got {value}")]
+    NotNonNegative { name: String, value: f64 },
+    /// An upper bound not above its lower bound `other`.
+    #[error("{name}: must be > {other} = {bound}, got {value}")]
+    NotAbove {
+        name: &'static str,
+        value: f64,
+        other: &'static str,
+        bound: f64,
+    },
+    /// A number above its largest admissible value (`limit`, as written).
+    #[error("{name}: must be <= {limit}, got {value}")]
+    AboveLimit {
+        name: &'static str,
+        value: f64,
+        limit: &'static str,
+    },
+    /// A count outside `lo..=hi`.
+    #[error("{name}: must be in {lo}..={hi}, got {value}")]
+    CountOutOfRange {
+        name: &'static str,
+        value: usize,
+        lo: usize,
+        hi: usize,
+    },
+    /// A disturbance term acting on a channel other than surge, sway and yaw.
+    #[error("disturbance.terms[{index}].channel: must be 0, 1 or 2, got {channel}")]
+    BadChannel { index: usize, channel: usize },
+    /// A duration that must be a whole multiple of `unit` (named `unit_name`).
+    #[error(
+        "{name}: must be a whole multiple of {unit_name} = {unit}, got {value} ({ratio:.6} {unit_name})"
+    )]
+    NotMultiple {
+        name: &'static str,
+        value: f64,
+        unit: f64,
+        unit_name: &'static str,
+        ratio: f64,
+    },
+    /// A control period shorter than the RK4 step.
+    #[error("sampling.period: must be >= dt = {dt}, got {period}")]
+    PeriodBelowStep { period: f64, dt: f64 },
+    /// A measurement delay of more control periods than the delay line holds.
+    #[error("sampling.delay: at most {max} control periods, got {periods}")]
+    DelayTooLong { periods: u64, max: usize },
+    /// A run of more RK4 steps than the grid allows.
+    #[error("dt: t_final / dt = {steps:.3e} steps is more than the {max} a run may take")]
+    TooManySteps { steps: f64, max: u64 },
+    /// A run shorter than one RK4 step.
+    #[error("t_final: must be at least dt = {dt}, got {t_final}")]
+    ShorterThanStep { t_final: f64, dt: f64 },
+    /// Rate limits with continuous-time control.
+    #[error(
+        "actuator.rate: rate limits need sampled-data control (a control period); with \
+         continuous-time control only magnitude limits apply"
+    )]
+    RateLimitNeedsSampling,
+    /// The observer's `H` of (20) cannot be inverted.
+    #[error("controller.h: H must be invertible, got det(H) = {det:e}")]
+    SingularObserverGain { det: f64 },
+    /// An input gain of C1 that is zero.
+    #[error(
+        "controller.b[{index}]: the input gain must be nonzero (the law divides by it), got 0"
+    )]
+    ZeroInputGain { index: usize },
+    /// A wind-coefficient table whose columns differ in length or are too short.
+    #[error(
+        "wind.coefficients: gamma, cx, cy, cn must have the same length >= 2, got {gamma}, {cx}, {cy}, {cn}"
+    )]
+    WindTableLengths {
+        gamma: usize,
+        cx: usize,
+        cy: usize,
+        cn: usize,
+    },
+    /// Wind-coefficient angles not strictly increasing.
+    #[error("wind.coefficients.gamma: must be strictly increasing")]
+    WindAnglesNotIncreasing,
+    /// Wind-coefficient angles not covering a full turn.
+    #[error("wind.coefficients.gamma: must cover [-pi, pi], got [{first}, {last}]")]
+    WindAnglesNotCovering { first: f64, last: f64 },
+    /// The three reference arrays of a chunk differ in length.
+    #[error(
+        "reference: eta_d, eta_d_dot and eta_d_ddot must be (m, 3) arrays of one length, got {eta}, {eta_dot} and {eta_ddot} values"
+    )]
+    ReferenceColumns {
+        eta: usize,
+        eta_dot: usize,
+        eta_ddot: usize,
+    },
+    /// `record_every = 0`.
+    #[error("record_every: must be >= 1, got 0")]
+    ZeroRecordEvery,
+    /// A records budget too small for the first and last sample.
+    #[error(
+        "max_record_bytes: must be at least {min} bytes (the first and the last sample), got {limit}"
+    )]
+    BudgetBelowTwoSamples { limit: u64, min: u64 },
+    /// A chunk of reference samples that does not end on a step boundary.
+    #[error(
+        "reference: a chunk of {len} stage samples after {received} of {total} does not end on a step boundary (the first chunk has 2 m + 1 samples, later ones 2 m)"
+    )]
+    ChunkBoundary {
+        len: usize,
+        received: u64,
+        total: u64,
+    },
+    /// A run finished before it had all its reference samples.
+    #[error(
+        "reference: the run has taken {taken} of its {total} steps; give it the remaining stage samples before finishing"
+    )]
+    Unfinished { taken: u64, total: u64 },
     /// The mass matrix cannot be inverted, or its symmetric part is not positive definite.
-    #[error("{name}: the mass matrix M of (4) must be invertible with a positive-definite symmetric part ({reason})")]
-    BadMassMatrix { name: String, reason: String },
+    #[error("{name}: the mass matrix M of (4) must be invertible with a positive-definite symmetric part ({problem})")]
+    BadMassMatrix { name: String, problem: MassProblem },
     /// The reference handed in does not cover the stage grid.
     #[error("reference: expected {expected} samples on the RK4 stage grid, got {got}")]
     ReferenceLength { expected: usize, got: usize },
@@ -32,7 +146,7 @@ pub enum CoreError {
         bytes: u64,
         limit: u64,
         suggested_record_every: u64,
-        note: String,
+        note: BudgetNote,
     },
     /// The reference samples on the RK4 stage grid would not fit in the memory budget.
     #[error(
@@ -43,7 +157,35 @@ pub enum CoreError {
     ReferenceTooLarge { stages: u64, bytes: u64, limit: u64 },
     /// The allocator refused memory the budget allowed.
     #[error("could not allocate {bytes} bytes for {what}; lower max_record_bytes or use a larger record_every")]
-    Allocation { what: String, bytes: u64 },
+    Allocation { what: &'static str, bytes: u64 },
+}
+
+/// Why a mass matrix was refused ([`CoreError::BadMassMatrix`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum MassProblem {
+    #[error("entry {index} (column-major) of M overflows to {value}")]
+    Overflow { index: usize, value: f64 },
+    #[error("smallest eigenvalue of (M + M^T)/2 is {min_eigenvalue:.6e}")]
+    NotPositiveDefinite { min_eigenvalue: f64 },
+    #[error("M is singular")]
+    Singular,
+}
+
+/// What [`CoreError::TooLarge`] adds to its advice.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BudgetNote {
+    #[error("")]
+    None,
+    /// The reference samples a run holds at a time would not fit either.
+    #[error(
+        "; the reference it holds at a time ({stages} RK4 stage times, {bytes} bytes) would not fit either, whatever record_every is: also raise max_record_bytes"
+    )]
+    ReferenceToo { stages: u64, bytes: u64 },
+    /// The records include the optional stages' values.
+    #[error(
+        " (with the {values} extra values per sample the actuators, sampling and environment record)"
+    )]
+    ExtraValues { values: u64 },
 }
 
 /// Result alias of the core.

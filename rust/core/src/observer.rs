@@ -41,9 +41,8 @@ impl DisturbanceObserver {
                 inv.iter().all(|v| v.is_finite())
                     && (h * inv - Matrix3::identity()).abs().max() < 1e-9
             })
-            .ok_or_else(|| CoreError::Invalid {
-                name: "controller.h".into(),
-                reason: format!("H must be invertible, got det(H) = {:e}", h.determinant()),
+            .ok_or_else(|| CoreError::SingularObserverGain {
+                det: h.determinant(),
             })?;
         let l = h_inv * model.mass_inv;
         let diagonal = (0..3).all(|i| (0..3).all(|j| i == j || h[(i, j)] == 0.0));

@@ -64,15 +64,10 @@ impl<'a> RefColumns<'a> {
     /// The three arrays, flattened; they must have the same length, a multiple of 3.
     pub fn new(eta: &'a [f64], eta_dot: &'a [f64], eta_ddot: &'a [f64]) -> CoreResult<Self> {
         if eta.len() % 3 != 0 || eta_dot.len() != eta.len() || eta_ddot.len() != eta.len() {
-            return Err(CoreError::Invalid {
-                name: "reference".into(),
-                reason: format!(
-                    "eta_d, eta_d_dot and eta_d_ddot must be (m, 3) arrays of one length, got {}, \
-                     {} and {} values",
-                    eta.len(),
-                    eta_dot.len(),
-                    eta_ddot.len()
-                ),
+            return Err(CoreError::ReferenceColumns {
+                eta: eta.len(),
+                eta_dot: eta_dot.len(),
+                eta_ddot: eta_ddot.len(),
             });
         }
         Ok(Self {
@@ -120,21 +115,16 @@ impl TimeGrid {
         positive("t_final", t_final)?;
         let ratio = t_final / dt;
         if ratio > MAX_STEPS as f64 {
-            return Err(CoreError::Invalid {
-                name: "dt".into(),
-                reason: format!(
-                    "t_final / dt = {ratio:.3e} steps is more than the {MAX_STEPS} a run may take"
-                ),
+            return Err(CoreError::TooManySteps {
+                steps: ratio,
+                max: MAX_STEPS,
             });
         }
         // A remainder below 1e-9 dt is rounding in t_final / dt, not a step of its own.
         let n_full = (ratio + 1e-9).floor() as u64;
         let partial = t_final - n_full as f64 * dt > 1e-9 * dt;
         if n_full == 0 && !partial {
-            return Err(CoreError::Invalid {
-                name: "t_final".into(),
-                reason: format!("must be at least dt = {dt}, got {t_final}"),
-            });
+            return Err(CoreError::ShorterThanStep { t_final, dt });
         }
         Ok(Self {
             dt,

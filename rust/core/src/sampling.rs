@@ -47,15 +47,16 @@ pub struct Schedule {
 /// Largest measurement delay in control periods (the delay line is allocated before the loop).
 pub const MAX_DELAY_PERIODS: usize = 1 << 20;
 
-fn multiple(name: &str, value: f64, unit: f64, unit_name: &str) -> CoreResult<u64> {
+fn multiple(name: &'static str, value: f64, unit: f64, unit_name: &'static str) -> CoreResult<u64> {
     let ratio = value / unit;
     let n = ratio.round();
     if (ratio - n).abs() > 1e-6 * ratio.max(1.0) || n > (1u64 << 40) as f64 {
-        return Err(CoreError::Invalid {
-            name: name.into(),
-            reason: format!(
-                "must be a whole multiple of {unit_name} = {unit}, got {value} ({ratio:.6} {unit_name})"
-            ),
+        return Err(CoreError::NotMultiple {
+            name,
+            value,
+            unit,
+            unit_name,
+            ratio,
         });
     }
     Ok(n as u64)
@@ -72,24 +73,24 @@ impl Sampling {
             });
         }
         if self.period < dt * (1.0 - 1e-9) {
-            return Err(CoreError::Invalid {
-                name: "sampling.period".into(),
-                reason: format!("must be >= dt = {dt}, got {}", self.period),
+            return Err(CoreError::PeriodBelowStep {
+                period: self.period,
+                dt,
             });
         }
         let substeps = multiple("sampling.period", self.period, dt, "dt")?;
         finite("sampling.delay", self.delay)?;
         if self.delay < 0.0 {
-            return Err(CoreError::Invalid {
+            return Err(CoreError::Negative {
                 name: "sampling.delay".into(),
-                reason: format!("must be >= 0, got {}", self.delay),
+                value: self.delay,
             });
         }
         let delay_periods = multiple("sampling.delay", self.delay, self.period, "the period")?;
         if delay_periods as usize > MAX_DELAY_PERIODS {
-            return Err(CoreError::Invalid {
-                name: "sampling.delay".into(),
-                reason: format!("at most {MAX_DELAY_PERIODS} control periods, got {delay_periods}"),
+            return Err(CoreError::DelayTooLong {
+                periods: delay_periods,
+                max: MAX_DELAY_PERIODS,
             });
         }
         for i in 0..3 {
@@ -98,9 +99,9 @@ impl Sampling {
                 ("noise_nu", self.noise_nu[i]),
             ] {
                 if !(v.is_finite() && v >= 0.0) {
-                    return Err(CoreError::Invalid {
+                    return Err(CoreError::NotNonNegative {
                         name: format!("sampling.{name}[{i}]"),
-                        reason: format!("must be finite and >= 0, got {v}"),
+                        value: v,
                     });
                 }
             }

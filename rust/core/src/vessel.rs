@@ -3,7 +3,7 @@
 //!
 //! `M nu-dot + C(nu) nu + D(nu) nu = tau + d`, state `nu = [u, v, r]` in the body frame.
 
-use crate::error::{all_finite, CoreError, CoreResult};
+use crate::error::{all_finite, CoreError, CoreResult, MassProblem};
 use nalgebra::{Matrix3, Vector3};
 
 /// Hydrodynamic and rigid-body parameters (SI units) in SNAME notation.
@@ -232,19 +232,24 @@ impl Vessel {
         if let Some(i) = mass.iter().position(|v| !v.is_finite()) {
             return Err(CoreError::BadMassMatrix {
                 name: name.to_string(),
-                reason: format!("entry {i} (column-major) of M overflows to {}", mass[i]),
+                problem: MassProblem::Overflow {
+                    index: i,
+                    value: mass[i],
+                },
             });
         }
         let min_eig = min_sym_eigenvalue(&mass);
         if min_eig.is_nan() || min_eig <= 1e-12 * mass.abs().max() {
             return Err(CoreError::BadMassMatrix {
                 name: name.to_string(),
-                reason: format!("smallest eigenvalue of (M + M^T)/2 is {min_eig:.6e}"),
+                problem: MassProblem::NotPositiveDefinite {
+                    min_eigenvalue: min_eig,
+                },
             });
         }
         let mass_inv = mass.try_inverse().ok_or_else(|| CoreError::BadMassMatrix {
             name: name.to_string(),
-            reason: "M is singular".to_string(),
+            problem: MassProblem::Singular,
         })?;
         let p = &params;
         let linear_damping = [

@@ -100,10 +100,7 @@ impl Adsc {
         all_finite("controller.a", a.as_slice())?;
         all_finite("controller.b", b.as_slice())?;
         if let Some(i) = b.iter().position(|&bi| bi == 0.0) {
-            return Err(CoreError::Invalid {
-                name: format!("controller.b[{i}]"),
-                reason: "the input gain must be nonzero (the law divides by it), got 0".into(),
-            });
+            return Err(CoreError::ZeroInputGain { index: i });
         }
         positive("controller.k_v", k_v)?;
         positive("controller.k_c1", k_c1)?;
@@ -145,9 +142,9 @@ fn non_negative(name: &str, value: f64) -> CoreResult<f64> {
     if value >= 0.0 {
         Ok(value)
     } else {
-        Err(CoreError::Invalid {
+        Err(CoreError::Negative {
             name: name.to_string(),
-            reason: format!("must be >= 0, got {value}"),
+            value,
         })
     }
 }

@@ -57,9 +57,9 @@ impl Current {
     pub fn validate(&self) -> CoreResult<()> {
         finite("current.speed", self.speed)?;
         if self.speed < 0.0 {
-            return Err(CoreError::Invalid {
+            return Err(CoreError::Negative {
                 name: "current.speed".into(),
-                reason: format!("must be >= 0, got {}", self.speed),
+                value: self.speed,
             });
         }
         finite("current.direction", self.direction)?;

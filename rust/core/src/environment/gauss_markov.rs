@@ -34,9 +34,9 @@ impl GaussMarkov {
     /// Validate; `name` prefixes the messages.
     pub fn validate(&self, name: &str) -> CoreResult<()> {
         if !(self.std.is_finite() && self.std >= 0.0) {
-            return Err(CoreError::Invalid {
+            return Err(CoreError::NotNonNegative {
                 name: format!("{name}_std"),
-                reason: format!("must be finite and >= 0, got {}", self.std),
+                value: self.std,
             });
         }
         if !(self.time_constant.is_finite() && self.time_constant > 0.0) {

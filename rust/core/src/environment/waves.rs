@@ -114,29 +114,30 @@ impl WaveSpec {
     pub fn validate(&self) -> CoreResult<()> {
         finite("waves.hs", self.spectrum.hs)?;
         if self.spectrum.hs < 0.0 {
-            return Err(CoreError::Invalid {
+            return Err(CoreError::Negative {
                 name: "waves.hs".into(),
-                reason: format!("must be >= 0, got {}", self.spectrum.hs),
+                value: self.spectrum.hs,
             });
         }
         positive("waves.tp", self.spectrum.tp)?;
         positive("waves.gamma", self.spectrum.gamma)?;
         finite("waves.direction", self.direction)?;
         if self.n_components == 0 || self.n_components > MAX_COMPONENTS {
-            return Err(CoreError::Invalid {
-                name: "waves.n_components".into(),
-                reason: format!("must be in 1..={MAX_COMPONENTS}, got {}", self.n_components),
+            return Err(CoreError::CountOutOfRange {
+                name: "waves.n_components",
+                value: self.n_components,
+                lo: 1,
+                hi: MAX_COMPONENTS,
             });
         }
         positive("waves.omega_min", self.omega_min)?;
         positive("waves.omega_max", self.omega_max)?;
         if self.omega_max <= self.omega_min {
-            return Err(CoreError::Invalid {
-                name: "waves.omega_max".into(),
-                reason: format!(
-                    "must be > omega_min = {}, got {}",
-                    self.omega_min, self.omega_max
-                ),
+            return Err(CoreError::NotAbove {
+                name: "waves.omega_max",
+                value: self.omega_max,
+                other: "omega_min",
+                bound: self.omega_min,
             });
         }
         positive("waves.hull.length", self.hull.length)?;

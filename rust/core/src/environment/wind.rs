@@ -63,9 +63,9 @@ impl Wind {
     pub fn validate(&self) -> CoreResult<()> {
         finite("wind.speed", self.speed)?;
         if self.speed < 0.0 {
-            return Err(CoreError::Invalid {
+            return Err(CoreError::Negative {
                 name: "wind.speed".into(),
-                reason: format!("must be >= 0, got {}", self.speed),
+                value: self.speed,
             });
         }
         finite("wind.direction", self.direction)?;
@@ -83,35 +83,24 @@ impl Wind {
             WindCoefficients::Table { gamma, cx, cy, cn } => {
                 let n = gamma.len();
                 if n < 2 || cx.len() != n || cy.len() != n || cn.len() != n {
-                    return Err(CoreError::Invalid {
-                        name: "wind.coefficients".into(),
-                        reason: format!(
-                            "gamma, cx, cy, cn must have the same length >= 2, got {}, {}, {}, {}",
-                            n,
-                            cx.len(),
-                            cy.len(),
-                            cn.len()
-                        ),
+                    return Err(CoreError::WindTableLengths {
+                        gamma: n,
+                        cx: cx.len(),
+                        cy: cy.len(),
+                        cn: cn.len(),
                     });
                 }
                 for (name, v) in [("gamma", gamma), ("cx", cx), ("cy", cy), ("cn", cn)] {
                     crate::error::all_finite(&format!("wind.coefficients.{name}"), v)?;
                 }
                 if gamma.windows(2).any(|w| w[1] <= w[0]) {
-                    return Err(CoreError::Invalid {
-                        name: "wind.coefficients.gamma".into(),
-                        reason: "must be strictly increasing".into(),
-                    });
+                    return Err(CoreError::WindAnglesNotIncreasing);
                 }
                 let pi = std::f64::consts::PI;
                 if gamma[0] > -pi + 1e-9 || gamma[n - 1] < pi - 1e-9 {
-                    return Err(CoreError::Invalid {
-                        name: "wind.coefficients.gamma".into(),
-                        reason: format!(
-                            "must cover [-pi, pi], got [{}, {}]",
-                            gamma[0],
-                            gamma[n - 1]
-                        ),
+                    return Err(CoreError::WindAnglesNotCovering {
+                        first: gamma[0],
+                        last: gamma[n - 1],
                     });
                 }
             }

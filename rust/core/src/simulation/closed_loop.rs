@@ -268,14 +268,10 @@ where
         let total = grid.n_stages();
         let received = self.stages + samples.len() as u64;
         if samples.is_empty() || received > total || received % 2 == 0 {
-            return Err(CoreError::Invalid {
-                name: "reference".into(),
-                reason: format!(
-                    "a chunk of {} stage samples after {} of {total} does not end on a step boundary \
-                     (the first chunk has 2 m + 1 samples, later ones 2 m)",
-                    samples.len(),
-                    self.stages
-                ),
+            return Err(CoreError::ChunkBoundary {
+                len: samples.len(),
+                received: self.stages,
+                total,
             });
         }
         // Index in `samples` of the first step's midpoint (the first chunk also holds stage 0).
@@ -383,12 +379,9 @@ where
         if let Status::Diverged { time, .. } = self.status {
             t_end = time;
         } else if self.step < n {
-            return Err(CoreError::Invalid {
-                name: "reference".into(),
-                reason: format!(
-                    "the run has taken {} of its {n} steps; give it the remaining stage samples before finishing",
-                    self.step
-                ),
+            return Err(CoreError::Unfinished {
+                taken: self.step,
+                total: n,
             });
         } else {
             t_end = grid.t_final;

@@ -6,7 +6,7 @@ use crate::actuator::Actuator;
 use crate::controller::{ControllerSpec, CTRL_STATES};
 use crate::disturbance::Disturbance;
 use crate::environment::Environment;
-use crate::error::{all_finite, positive, CoreError, CoreResult};
+use crate::error::{all_finite, positive, BudgetNote, CoreError, CoreResult};
 use crate::reference::TimeGrid;
 use crate::sampling::{Sampling, Schedule};
 use crate::vessel::Vessel;
@@ -48,19 +48,13 @@ pub fn stages_at_once(grid: &TimeGrid) -> u64 {
 /// not shrink but the length of the run does not grow either).
 pub fn check_record_budget(grid: &TimeGrid, record_every: u64, limit: u64) -> CoreResult<()> {
     if record_every == 0 {
-        return Err(CoreError::Invalid {
-            name: "record_every".into(),
-            reason: "must be >= 1, got 0".into(),
-        });
+        return Err(CoreError::ZeroRecordEvery);
     }
     let per_sample = VALUES_PER_SAMPLE * 8;
     if limit < 2 * per_sample {
-        return Err(CoreError::Invalid {
-            name: "max_record_bytes".into(),
-            reason: format!(
-                "must be at least {} bytes (the first and the last sample), got {limit}",
-                2 * per_sample
-            ),
+        return Err(CoreError::BudgetBelowTwoSamples {
+            limit,
+            min: 2 * per_sample,
         });
     }
     let stages = stages_at_once(grid);
@@ -74,12 +68,12 @@ pub fn check_record_budget(grid: &TimeGrid, record_every: u64, limit: u64) -> Co
             .div_ceil(fit)
             .max(record_every.saturating_add(1));
         let note = if ref_bytes > limit {
-            format!(
-                "; the reference it holds at a time ({stages} RK4 stage times, {ref_bytes} bytes) \
-                 would not fit either, whatever record_every is: also raise max_record_bytes"
-            )
+            BudgetNote::ReferenceToo {
+                stages,
+                bytes: ref_bytes,
+            }
         } else {
-            String::new()
+            BudgetNote::None
         };
         return Err(CoreError::TooLarge {
             samples,
@@ -246,11 +240,9 @@ fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
             bytes,
             limit: cfg.max_record_bytes,
             suggested_record_every: suggested,
-            note: format!(
-                " (with the {} extra values per sample the actuators, sampling and environment \
-                 record)",
-                cfg.extras.extra_values_per_sample()
-            ),
+            note: BudgetNote::ExtraValues {
+                values: cfg.extras.extra_values_per_sample(),
+            },
         });
     }
     Ok(())

@@ -50,7 +50,7 @@ pub(crate) fn reserve(n: usize) -> CoreResult<Vec<f64>> {
     }
     let mut v = Vec::new();
     v.try_reserve_exact(n).map_err(|_| CoreError::Allocation {
-        what: "the records".into(),
+        what: "the records",
         bytes: (n as u64).saturating_mul(8),
     })?;
     Ok(v)
