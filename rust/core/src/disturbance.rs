@@ -94,7 +94,7 @@ impl Disturbance {
             if term.channel > 2 {
                 return Err(CoreError::BadChannel {
                     index: i,
-                    channel: term.channel,
+                    channel: term.channel as f64,
                 });
             }
             finite(&format!("disturbance.terms[{i}].amplitude"), term.amplitude)?;

@@ -44,7 +44,7 @@ pub enum CoreError {
     },
     /// A disturbance term acting on a channel other than surge, sway and yaw.
     #[error("disturbance.terms[{index}].channel: must be 0, 1 or 2, got {channel}")]
-    BadChannel { index: usize, channel: usize },
+    BadChannel { index: usize, channel: f64 },
     /// A duration that must be a whole multiple of `unit` (named `unit_name`).
     #[error(
         "{name}: must be a whole multiple of {unit_name} = {unit}, got {value} ({ratio:.6} {unit_name})"
@@ -106,6 +106,143 @@ pub enum CoreError {
         eta: usize,
         eta_dot: usize,
         eta_ddot: usize,
+    },
+    /// A reference value that is NaN or infinite.
+    #[error("trajectory: the reference is not finite at stage {stage} (column {column}: {value})")]
+    NonFiniteReference {
+        stage: u64,
+        column: usize,
+        value: f64,
+    },
+    /// A path chunk of a batch call with nothing in it.
+    #[error("references: a path chunk needs first < stop, got {first} and {stop}")]
+    PathChunk { first: u64, stop: u64 },
+    /// A path chunk of a batch call that no run uses.
+    #[error("references[{reference}]: no run uses this path chunk")]
+    UnusedChunk { reference: usize },
+    /// A batch call on no threads.
+    #[error("threads: must be >= 1, got 0")]
+    ZeroThreads,
+    /// A batch call whose reference indices do not match its runs.
+    #[error("which: expected one reference index per run ({runs}), got {got}")]
+    WhichLength { runs: usize, got: usize },
+    /// A run pointing at a reference chunk that does not exist.
+    #[error("which[{run}]: no reference {reference}")]
+    NoReference { run: usize, reference: usize },
+    /// A run whose grid differs from that of the other runs of its path chunk.
+    #[error(
+        "runs[{run}]: its time grid differs from that of the other runs on reference {reference}"
+    )]
+    GridMismatch { run: usize, reference: usize },
+    /// A run not at the first stage of its chunk.
+    #[error("runs[{run}]: has {got} stage samples, its reference chunk starts at stage {first}")]
+    ChunkStart { run: usize, got: u64, first: u64 },
+    /// The same run twice in one batch call.
+    #[error("runs[{run}]: the same run appears twice in one batch")]
+    RunTwice { run: usize },
+    /// A run used after it finished or failed.
+    #[error("run: this run is finished (or failed); make a new one")]
+    RunClosed,
+    /// A name that is not one of the paper's paths.
+    #[error("trajectory: the core evaluates 'SET1' and 'SET2', got {name:?}")]
+    UnknownPath { name: String },
+    /// `advance_path` to a stage outside the run.
+    #[error("advance_path: stop must be in ({first}, {n_stages}], got {stop}")]
+    PathStop {
+        first: u64,
+        n_stages: u64,
+        stop: u64,
+    },
+    /// An initial state of the wrong length.
+    #[error("initial_state: expected 6 values [x, y, psi, u, v, r], got {got}")]
+    InitialStateLength { got: usize },
+    /// A Python value of the wrong type (the binding raises a `TypeError`).
+    #[error("{name}: expected {expected}, got {got}")]
+    WrongType {
+        name: String,
+        expected: String,
+        got: String,
+    },
+    /// An integer argument out of its range.
+    #[error("{name}: must be an integer >= {min} (and < 2**64), got {got}")]
+    BadInteger { name: String, min: u64, got: String },
+    /// A sequence with the wrong number of values.
+    #[error("{name}: expected {expected} values, got {got}")]
+    WrongLength {
+        name: String,
+        expected: usize,
+        got: usize,
+    },
+    /// A required key missing from a settings dict.
+    #[error("{what}: missing key '{key}'")]
+    MissingKey { what: String, key: String },
+    /// A key that is not a parameter of the vessel.
+    #[error("{what}: unknown parameter '{name}'; expected {expected}")]
+    UnknownParameter {
+        what: String,
+        name: String,
+        expected: String,
+    },
+    /// A `kind` that is not one of the known ones.
+    #[error("{what}: unknown kind '{got}'; expected {expected}")]
+    UnknownKind {
+        what: &'static str,
+        got: String,
+        expected: &'static str,
+    },
+    /// A string setting that is not one of its choices.
+    #[error("{name}: expected {expected}, got '{got}'")]
+    BadChoice {
+        name: &'static str,
+        expected: &'static str,
+        got: String,
+    },
+    /// C3 without a nominal model.
+    #[error("controller: dobsmc needs a model")]
+    NoModel,
+    /// An array of the wrong shape.
+    #[error("{name}: expected shape {expected}, got {got:?}")]
+    WrongShape {
+        name: String,
+        expected: String,
+        got: Vec<usize>,
+    },
+    /// A disturbance term that is neither a sine nor a cosine.
+    #[error("disturbance.terms[{index}].kind: must be 0 (sin) or 1 (cos), got {value}")]
+    BadTermKind { index: usize, value: f64 },
+    /// A settings section that is not a dict.
+    #[error("{key}: expected a dict or None")]
+    NotADict { key: String },
+    /// A setting that is not a sequence of floats.
+    #[error("{name}: expected a sequence of floats")]
+    NotFloats { name: String },
+    /// A setting that is not an integer.
+    #[error("{name}: expected an integer")]
+    NotAnInteger { name: &'static str },
+    /// An integer setting below its least value.
+    #[error("{name}: must be >= {min}, got {got}")]
+    IntegerBelow {
+        name: &'static str,
+        min: i64,
+        got: i64,
+    },
+    /// An integer setting too large for the platform.
+    #[error("{name}: too large")]
+    IntegerTooLarge { name: &'static str },
+    /// A seed that is not an integer in `[0, 2^64)`.
+    #[error("seed: expected an integer in [0, 2^64)")]
+    BadSeed,
+    /// Times that are not all finite.
+    #[error("t: all times must be finite, got {value}")]
+    NonFiniteTimes { value: f64 },
+    /// A range of stage indices outside the grid.
+    #[error(
+        "stage_times: need 0 <= start <= stop <= {n_stages}, got start = {start}, stop = {stop}"
+    )]
+    StageRange {
+        start: u64,
+        stop: u64,
+        n_stages: u64,
     },
     /// `record_every = 0`.
     #[error("record_every: must be >= 1, got 0")]

@@ -42,6 +42,13 @@ impl PaperPath {
         }
     }
 
+    /// [`PaperPath::from_name`], or the error naming the two paths.
+    pub fn named(name: &str) -> crate::error::CoreResult<Self> {
+        Self::from_name(name).ok_or_else(|| crate::error::CoreError::UnknownPath {
+            name: name.to_string(),
+        })
+    }
+
     /// `eta_d`, `eta_d-dot` and `eta_d-ddot` at time `t`.
     #[inline]
     pub fn sample(&self, t: f64) -> RefSample {

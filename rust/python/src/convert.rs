@@ -1,10 +1,9 @@
 //! Conversions from Python values to core types. Everything from Python is checked here or in the
 //! core; nothing is unwrapped.
 
-use crate::error::{config_err, BindError};
+use crate::error::BindError;
 use nalgebra::{Matrix3, Vector3};
 use numpy::PyReadonlyArray2;
-use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyInt};
 use pyo3::types::{PyDict, PyDictMethods};
@@ -12,9 +11,10 @@ use std::borrow::Cow;
 use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use usvcore_core::disturbance::{Disturbance, Harmonic, Term};
-use usvcore_core::error::{all_finite, slice_is_finite};
+use usvcore_core::error::all_finite;
 use usvcore_core::reference::RefSample;
 use usvcore_core::vessel::{Vessel, VesselParams, PARAM_NAMES};
+use usvcore_core::CoreError;
 
 /// A short `repr` of a Python value for messages.
 pub fn describe(obj: &Bound<'_, PyAny>) -> String {
@@ -31,10 +31,16 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
 
 /// A `TypeError` naming the argument, what was expected and what was given.
 pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> PyErr {
-    PyTypeError::new_err(format!(
-        "{name}: expected {expected}, got {}",
-        describe(obj)
-    ))
+    err(CoreError::WrongType {
+        name: name.into(),
+        expected: expected.into(),
+        got: describe(obj),
+    })
+}
+
+/// The exception of a core error.
+pub fn err(e: CoreError) -> PyErr {
+    BindError(e).into()
 }
 
 /// An integer argument `>= min` (bools refused).
@@ -44,20 +50,22 @@ pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {
     }
     match obj.extract::<u64>() {
         Ok(v) if v >= min => Ok(v),
-        _ => Err(config_err(format!(
-            "{name}: must be an integer >= {min} (and < 2**64), got {}",
-            describe(obj)
-        ))),
+        _ => Err(err(CoreError::BadInteger {
+            name: name.into(),
+            min,
+            got: describe(obj),
+        })),
     }
 }
 
 /// A vector of exactly `n` finite floats.
 pub fn finite_vec(v: &[f64], name: &str, n: usize) -> PyResult<()> {
     if v.len() != n {
-        return Err(config_err(format!(
-            "{name}: expected {n} values, got {}",
-            v.len()
-        )));
+        return Err(err(CoreError::WrongLength {
+            name: name.into(),
+            expected: n,
+            got: v.len(),
+        }));
     }
     all_finite(name, v).map_err(BindError)?;
     Ok(())
@@ -76,8 +84,12 @@ pub(crate) fn item<'py>(
     what: &str,
     key: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?
-        .ok_or_else(|| config_err(format!("{what}: missing key '{key}'")))
+    d.get_item(key)?.ok_or_else(|| {
+        err(CoreError::MissingKey {
+            what: what.into(),
+            key: key.into(),
+        })
+    })
 }
 
 /// A float-vector entry of exactly `n` values.
@@ -91,10 +103,11 @@ pub(crate) fn vec_n(d: &Bound<'_, PyDict>, what: &str, key: &str, n: usize) -> P
         )
     })?;
     if v.len() != n {
-        return Err(config_err(format!(
-            "{what}.{key}: expected {n} values, got {}",
-            v.len()
-        )));
+        return Err(err(CoreError::WrongLength {
+            name: format!("{what}.{key}"),
+            expected: n,
+            got: v.len(),
+        }));
     }
     Ok(v)
 }
@@ -134,10 +147,11 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
             .extract()
             .map_err(|_| type_err(&format!("{what} parameter name"), "a str", &key))?;
         if !PARAM_NAMES.contains(&k.as_str()) {
-            return Err(config_err(format!(
-                "{what}: unknown parameter '{k}'; expected {}",
-                PARAM_NAMES.join(", ")
-            )));
+            return Err(err(CoreError::UnknownParameter {
+                what: what.into(),
+                name: k,
+                expected: PARAM_NAMES.join(", "),
+            }));
         }
     }
     let mut a = [0.0; 24];
@@ -152,16 +166,18 @@ pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> PyResult<Cont
     let kind = string(d, "controller", "kind")?;
     match kind.as_str() {
         "dobsmc" => {
-            let model = model.ok_or_else(|| config_err("controller: dobsmc needs a model"))?;
+            let model = model.ok_or_else(|| err(CoreError::NoModel))?;
             let h = vec_n(d, "controller", "h", 9)?;
             let form = string(d, "controller", "form")?;
             let form = match form.as_str() {
                 "exact" => LawForm::Exact,
                 "printed" => LawForm::Printed,
                 other => {
-                    return Err(config_err(format!(
-                        "controller.form: expected 'exact' or 'printed', got '{other}'"
-                    )))
+                    return Err(err(CoreError::BadChoice {
+                        name: "controller.form",
+                        expected: "'exact' or 'printed'",
+                        got: other.into(),
+                    }))
                 }
             };
             let c = DobSmc::new(
@@ -203,9 +219,11 @@ pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> PyResult<Cont
             let c = OpenLoop::new(vec3(d, "controller", "tau")?).map_err(BindError)?;
             Ok(ControllerSpec::OpenLoop(c))
         }
-        other => Err(config_err(format!(
-            "controller: unknown kind '{other}'; expected 'dobsmc', 'pid', 'adsc' or 'open_loop'"
-        ))),
+        other => Err(err(CoreError::UnknownKind {
+            what: "controller",
+            got: other.into(),
+            expected: "'dobsmc', 'pid', 'adsc' or 'open_loop'",
+        })),
     }
 }
 
@@ -213,35 +231,35 @@ pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> PyResult<Cont
 /// phase]` rows, `kind` 0 for sine and 1 for cosine.
 pub fn disturbance(bias: Vec<f64>, terms: PyReadonlyArray2<'_, f64>) -> PyResult<Disturbance> {
     if bias.len() != 3 {
-        return Err(config_err(format!(
-            "disturbance.bias: expected 3 values, got {}",
-            bias.len()
-        )));
+        return Err(err(CoreError::WrongLength {
+            name: "disturbance.bias".into(),
+            expected: 3,
+            got: bias.len(),
+        }));
     }
     let arr = terms.as_array();
     if arr.ncols() != 5 {
-        return Err(config_err(format!(
-            "disturbance.terms: expected shape (n, 5), got {:?}",
-            arr.shape()
-        )));
+        return Err(err(CoreError::WrongShape {
+            name: "disturbance.terms".into(),
+            expected: "(n, 5)".into(),
+            got: arr.shape().to_vec(),
+        }));
     }
     let mut out = Vec::with_capacity(arr.nrows());
     for (i, row) in arr.rows().into_iter().enumerate() {
         let channel = row[0];
         if !(channel == 0.0 || channel == 1.0 || channel == 2.0) {
-            return Err(config_err(format!(
-                "disturbance.terms[{i}].channel: must be 0, 1 or 2, got {channel}"
-            )));
+            return Err(err(CoreError::BadChannel { index: i, channel }));
         }
         let kind = if row[1] == 0.0 {
             Harmonic::Sin
         } else if row[1] == 1.0 {
             Harmonic::Cos
         } else {
-            return Err(config_err(format!(
-                "disturbance.terms[{i}].kind: must be 0 (sin) or 1 (cos), got {}",
-                row[1]
-            )));
+            return Err(err(CoreError::BadTermKind {
+                index: i,
+                value: row[1],
+            }));
         };
         out.push(Term {
             channel: channel as usize,
@@ -263,18 +281,20 @@ pub fn disturbance(bias: Vec<f64>, terms: PyReadonlyArray2<'_, f64>) -> PyResult
 pub fn reference(arr: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<RefSample>> {
     let a = arr.as_array();
     if a.ncols() != 9 {
-        return Err(config_err(format!(
-            "reference: expected shape (n_stages, 9), got {:?}",
-            a.shape()
-        )));
+        return Err(err(CoreError::WrongShape {
+            name: "reference".into(),
+            expected: "(n_stages, 9)".into(),
+            got: a.shape().to_vec(),
+        }));
     }
     let mut out = Vec::with_capacity(a.nrows());
     for (i, row) in a.rows().into_iter().enumerate() {
         if let Some(j) = row.iter().position(|v| !v.is_finite()) {
-            return Err(config_err(format!(
-                "trajectory: the reference is not finite at stage {i} (column {j}: {})",
-                row[j]
-            )));
+            return Err(err(CoreError::NonFiniteReference {
+                stage: i as u64,
+                column: j,
+                value: row[j],
+            }));
         }
         out.push(RefSample {
             eta: Vector3::new(row[0], row[1], row[2]),
@@ -294,37 +314,14 @@ pub fn flat<'a>(
 ) -> PyResult<Cow<'a, [f64]>> {
     let v = a.as_array();
     if v.ncols() != 3 || v.nrows() != rows {
-        return Err(config_err(format!(
-            "reference.{name}: expected shape ({rows}, 3), got {:?}",
-            v.shape()
-        )));
+        return Err(err(CoreError::WrongShape {
+            name: format!("reference.{name}"),
+            expected: format!("({rows}, 3)"),
+            got: v.shape().to_vec(),
+        }));
     }
     Ok(match a.as_slice() {
         Ok(s) => Cow::Borrowed(s),
         Err(_) => Cow::Owned(v.iter().copied().collect()),
     })
-}
-
-/// Refuse a reference chunk with a non-finite value, naming its stage (`first_stage` numbers the
-/// rows) and column (0-2 `eta_d`, 3-5 `eta_d-dot`, 6-8 `eta_d-ddot`).
-pub fn check_finite(columns: [&[f64]; 3], first_stage: u64) -> PyResult<()> {
-    if columns.iter().all(|c| slice_is_finite(c)) {
-        return Ok(());
-    }
-    let rows = columns[0].len() / 3;
-    for i in 0..rows {
-        for (block, c) in columns.iter().enumerate() {
-            for j in 0..3 {
-                let v = c[3 * i + j];
-                if !v.is_finite() {
-                    return Err(config_err(format!(
-                        "trajectory: the reference is not finite at stage {} (column {}: {v})",
-                        first_stage + i as u64,
-                        3 * block + j
-                    )));
-                }
-            }
-        }
-    }
-    Ok(())
 }

@@ -2,8 +2,11 @@
 //! dicts the Python layer builds (`usvcore.actuators`, `usvcore.sampling`,
 //! `usvcore.environment`). Every value is checked again by the core.
 
-use crate::convert::{float, item, vec3};
-use crate::error::{config_err, BindError};
+use crate::convert::{err, float, item, vec3};
+use crate::error::BindError;
+use usvcore_core::CoreError;
+
+const N_COMPONENTS: &str = "waves.n_components";
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyDictMethods};
 use usvcore_core::actuator::{Actuator, ForceLimits, WaterJet};
@@ -20,16 +23,18 @@ fn section<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py,
         Some(v) if v.is_none() => Ok(None),
         Some(v) => {
             Ok(Some(v.cast_into::<PyDict>().map_err(|_| {
-                config_err(format!("{key}: expected a dict or None"))
+                err(CoreError::NotADict { key: key.into() })
             })?))
         }
     }
 }
 
 fn floats(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<Vec<f64>> {
-    item(d, what, key)?
-        .extract()
-        .map_err(|_| config_err(format!("{what}.{key}: expected a sequence of floats")))
+    item(d, what, key)?.extract().map_err(|_| {
+        err(CoreError::NotFloats {
+            name: format!("{what}.{key}"),
+        })
+    })
 }
 
 fn gauss_markov(d: &Bound<'_, PyDict>, what: &str, prefix: &str) -> PyResult<GaussMarkov> {
@@ -59,9 +64,11 @@ fn actuator(d: &Bound<'_, PyDict>) -> PyResult<Actuator> {
             initial_thrust: float(d, what, "initial_thrust")?,
             initial_delta: float(d, what, "initial_delta")?,
         })),
-        other => Err(config_err(format!(
-            "actuator: unknown kind '{other}'; expected 'forces' or 'waterjet'"
-        ))),
+        other => Err(err(CoreError::UnknownKind {
+            what: "actuator",
+            got: other.into(),
+            expected: "'forces' or 'waterjet'",
+        })),
     }
 }
 
@@ -87,8 +94,12 @@ fn current(d: &Bound<'_, PyDict>) -> PyResult<Current> {
 
 fn wind(d: &Bound<'_, PyDict>) -> PyResult<Wind> {
     let what = "wind";
-    let c = section(d, "coefficients")?
-        .ok_or_else(|| config_err("wind: missing key 'coefficients'"))?;
+    let c = section(d, "coefficients")?.ok_or_else(|| {
+        err(CoreError::MissingKey {
+            what: "wind".into(),
+            key: "coefficients".into(),
+        })
+    })?;
     let kind: String = item(&c, "wind.coefficients", "kind")?.extract()?;
     let coefficients = match kind.as_str() {
         "uniform" => WindCoefficients::Uniform {
@@ -103,9 +114,11 @@ fn wind(d: &Bound<'_, PyDict>) -> PyResult<Wind> {
             cn: floats(&c, "wind.coefficients", "cn")?,
         },
         other => {
-            return Err(config_err(format!(
-                "wind.coefficients: unknown kind '{other}'; expected 'uniform' or 'table'"
-            )))
+            return Err(err(CoreError::UnknownKind {
+                what: "wind.coefficients",
+                got: other.into(),
+                expected: "'uniform' or 'table'",
+            }))
         }
     };
     Ok(Wind {
@@ -125,11 +138,13 @@ pub fn waves(d: &Bound<'_, PyDict>) -> PyResult<WaveSpec> {
     let what = "waves";
     let n: i64 = item(d, what, "n_components")?
         .extract()
-        .map_err(|_| config_err("waves.n_components: expected an integer"))?;
+        .map_err(|_| err(CoreError::NotAnInteger { name: N_COMPONENTS }))?;
     if n < 1 {
-        return Err(config_err(format!(
-            "waves.n_components: must be >= 1, got {n}"
-        )));
+        return Err(err(CoreError::IntegerBelow {
+            name: N_COMPONENTS,
+            min: 1,
+            got: n,
+        }));
     }
     let spec = WaveSpec {
         spectrum: Jonswap {
@@ -139,7 +154,7 @@ pub fn waves(d: &Bound<'_, PyDict>) -> PyResult<WaveSpec> {
         },
         direction: float(d, what, "direction")?,
         n_components: usize::try_from(n)
-            .map_err(|_| config_err("waves.n_components: too large"))?,
+            .map_err(|_| err(CoreError::IntegerTooLarge { name: N_COMPONENTS }))?,
         omega_min: float(d, what, "omega_min")?,
         omega_max: float(d, what, "omega_max")?,
         hull: Hull {
@@ -156,9 +171,7 @@ pub fn waves(d: &Bound<'_, PyDict>) -> PyResult<WaveSpec> {
 pub fn extras(d: &Bound<'_, PyDict>) -> PyResult<Extras> {
     let seed: u64 = match d.get_item("seed")? {
         None => 0,
-        Some(v) => v
-            .extract()
-            .map_err(|_| config_err("seed: expected an integer in [0, 2^64)"))?,
+        Some(v) => v.extract().map_err(|_| err(CoreError::BadSeed))?,
     };
     let environment = Environment {
         current: section(d, "current")?.map(|c| current(&c)).transpose()?,

@@ -1,7 +1,7 @@
 //! Python exceptions of usvcore, declared once, and the one mapping from core errors.
 
 use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::PyErr;
 use usvcore_core::CoreError;
 
@@ -39,14 +39,10 @@ impl From<BindError> for PyErr {
             err @ (CoreError::TooLarge { .. }
             | CoreError::ReferenceTooLarge { .. }
             | CoreError::Allocation { .. }) => MemoryLimitError::new_err(err.to_string()),
+            err @ CoreError::WrongType { .. } => PyTypeError::new_err(err.to_string()),
             err => ConfigurationError::new_err(err.to_string()),
         }
     }
-}
-
-/// A bad-input error raised by the binding itself.
-pub fn config_err(msg: impl Into<String>) -> PyErr {
-    ConfigurationError::new_err(msg.into())
 }
 
 /// A panic in the core, caught at the boundary: never a bare `PanicException`.

@@ -7,7 +7,7 @@ mod convert_extras;
 mod error;
 mod run;
 
-use error::{config_err, internal_err, BindError};
+use error::{internal_err, BindError};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -93,10 +93,12 @@ fn stage_times(
         let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
         let stop = stop.unwrap_or(grid.n_stages());
         if start > stop || stop > grid.n_stages() {
-            return Err(config_err(format!(
-                "stage_times: need 0 <= start <= stop <= {}, got start = {start}, stop = {stop}",
-                grid.n_stages()
-            )));
+            return Err(BindError(CoreError::StageRange {
+                start,
+                stop,
+                n_stages: grid.n_stages(),
+            })
+            .into());
         }
         let stages = stop - start;
         let bytes = stages.saturating_mul(simulation::REFERENCE_BYTES_PER_STAGE);
@@ -272,8 +274,7 @@ fn simulate<'py>(
     extras: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded("simulate", || {
-        simulate_inner(
-            py,
+        let cfg = run::config(
             plant,
             controller,
             controller_model,
@@ -281,49 +282,16 @@ fn simulate<'py>(
             disturbance_terms,
             (dt, t_final),
             initial_state,
-            reference,
             (record_every, max_record_bytes, divergence_bound),
             extras,
-        )
+        )?;
+        let reference = convert::reference(reference)?;
+        let out = py
+            .detach(|| catch_unwind(AssertUnwindSafe(|| simulation::simulate(&cfg, &reference))))
+            .map_err(|_| internal_err("simulate"))?
+            .map_err(BindError)?;
+        run::output(py, out, true)
     })
-}
-
-type RecordSettings<'a, 'py> = (&'a Bound<'py, PyAny>, &'a Bound<'py, PyAny>, f64);
-
-#[allow(clippy::too_many_arguments)]
-fn simulate_inner<'py>(
-    py: Python<'py>,
-    plant: &Bound<'py, PyDict>,
-    controller: &Bound<'py, PyDict>,
-    controller_model: Option<&Bound<'py, PyDict>>,
-    disturbance_bias: Vec<f64>,
-    disturbance_terms: PyReadonlyArray2<'py, f64>,
-    (dt, t_final): (f64, f64),
-    initial_state: Vec<f64>,
-    reference: PyReadonlyArray2<'py, f64>,
-    (record_every, max_record_bytes, divergence_bound): RecordSettings<'_, 'py>,
-    extras: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let record_every = convert::count(record_every, "record_every", 1)?;
-    let max_record_bytes = convert::count(max_record_bytes, "max_record_bytes", 1)?;
-    let cfg = run::config(
-        plant,
-        controller,
-        controller_model,
-        disturbance_bias,
-        disturbance_terms,
-        (dt, t_final),
-        initial_state,
-        (record_every, max_record_bytes, divergence_bound),
-        extras,
-    )?;
-    let reference = convert::reference(reference)?;
-
-    let out = py
-        .detach(|| catch_unwind(AssertUnwindSafe(|| simulation::simulate(&cfg, &reference))))
-        .map_err(|_| internal_err("simulate"))?
-        .map_err(BindError)?;
-    run::output(py, out, true)
 }
 
 /// The optional stages' records (None when the run took the paper's path).
@@ -411,9 +379,7 @@ fn wave_elevation<'py>(
     let field = WaveField::new(spec, seed).map_err(BindError)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     if let Some(bad) = times.iter().find(|v| !v.is_finite()) {
-        return Err(config_err(format!(
-            "t: all times must be finite, got {bad}"
-        )));
+        return Err(BindError(CoreError::NonFiniteTimes { value: *bad }).into());
     }
     let out = py.detach(|| {
         times
@@ -451,7 +417,7 @@ fn paper_path<'py>(
     name: &str,
     t: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Triple<'py>> {
-    let path = run::paper_path_named(name)?;
+    let path = usvcore_core::trajectory::PaperPath::named(name).map_err(BindError)?;
     let t = t.as_array();
     let n = t.len();
     let (mut a, mut b, mut c) = (

@@ -6,17 +6,23 @@
 //!   released; the calling thread checks for Ctrl-C and reports progress between ticks.
 
 use crate::convert;
-use crate::error::{config_err, internal_err, BindError};
+use crate::error::{internal_err, BindError};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::borrow::Cow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
 use usvcore_core::error::slice_is_finite;
-use usvcore_core::reference::{RefColumns, RefSample, StageSamples, TimeGrid};
+use usvcore_core::reference::{RefColumns, TimeGrid};
+use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, Chunk, ChunkSource};
 use usvcore_core::simulation::{Run, RunConfig, RunOutput, Status};
-use usvcore_core::trajectory::{PaperPath, PathSamples};
+use usvcore_core::trajectory::PaperPath;
+use usvcore_core::{CoreError, CoreResult};
+
+/// `record_every`, `max_record_bytes` (Python integers, checked here) and `divergence_bound`.
+pub type RecordSettings<'a, 'py> = (&'a Bound<'py, PyAny>, &'a Bound<'py, PyAny>, f64);
 
 /// The run settings from the arguments `usvcore.simulate` builds, validated.
 #[allow(clippy::too_many_arguments)]
@@ -28,9 +34,11 @@ pub fn config(
     disturbance_terms: PyReadonlyArray2<'_, f64>,
     (dt, t_final): (f64, f64),
     initial_state: Vec<f64>,
-    (record_every, max_record_bytes, divergence_bound): (u64, u64, f64),
+    (record_every, max_record_bytes, divergence_bound): RecordSettings<'_, '_>,
     extras: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<RunConfig> {
+    let record_every = convert::count(record_every, "record_every", 1)?;
+    let max_record_bytes = convert::count(max_record_bytes, "max_record_bytes", 1)?;
     let plant = convert::vessel(plant, "vessel")?;
     let model = match controller_model {
         Some(d) => Some(convert::vessel(d, "controller model")?),
@@ -39,10 +47,10 @@ pub fn config(
     let controller = convert::controller(controller, model)?;
     let disturbance = convert::disturbance(disturbance_bias, disturbance_terms)?;
     if initial_state.len() != 6 {
-        return Err(config_err(format!(
-            "initial_state: expected 6 values [x, y, psi, u, v, r], got {}",
-            initial_state.len()
-        )));
+        return Err(BindError(CoreError::InitialStateLength {
+            got: initial_state.len(),
+        })
+        .into());
     }
     let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
     let mut cfg = RunConfig::new(
@@ -161,7 +169,7 @@ pub struct PyRun {
 }
 
 fn closed() -> PyErr {
-    config_err("run: this run is finished (or failed); make a new one")
+    BindError(CoreError::RunClosed).into()
 }
 
 impl PyRun {
@@ -169,18 +177,18 @@ impl PyRun {
         self.run.as_ref().ok_or_else(closed)
     }
 
-    /// Step the run through `samples`, with the interpreter released unless the chunk is short
-    /// (under a millisecond of work: releasing and taking it back would cost more). A core error
-    /// becomes its exception; after a panic the run is closed.
-    fn step_through<S: StageSamples + Sync>(
+    /// Apply `step` to the run (`rows` stage samples of work), with the interpreter released
+    /// unless the chunk is short (under a millisecond of work: releasing and taking it back
+    /// would cost more). A core error becomes its exception; after a panic the run is closed.
+    fn step_through(
         &mut self,
         py: Python<'_>,
-        samples: &S,
+        rows: usize,
         what: &str,
+        step: impl FnOnce(&mut Run) -> CoreResult<()> + Send,
     ) -> PyResult<()> {
-        let rows = samples.len();
         let run = self.run.as_mut().ok_or_else(closed)?;
-        let mut step = || catch_unwind(AssertUnwindSafe(|| run.advance(samples)));
+        let step = || catch_unwind(AssertUnwindSafe(|| step(run)));
         let result = if rows < DETACH_ROWS {
             step()
         } else {
@@ -194,15 +202,6 @@ impl PyRun {
             }
         }
     }
-}
-
-/// The paper's trajectory of this name, or a configuration error listing the two.
-pub fn paper_path_named(name: &str) -> PyResult<PaperPath> {
-    PaperPath::from_name(name).ok_or_else(|| {
-        config_err(format!(
-            "trajectory: the core evaluates 'SET1' and 'SET2', got {name:?}"
-        ))
-    })
 }
 
 #[pymethods]
@@ -226,8 +225,6 @@ impl PyRun {
         extras: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         crate::guarded("Run", || {
-            let record_every = convert::count(record_every, "record_every", 1)?;
-            let max_record_bytes = convert::count(max_record_bytes, "max_record_bytes", 1)?;
             let cfg = config(
                 plant,
                 controller,
@@ -280,33 +277,22 @@ impl PyRun {
         let a = convert::flat(&eta_d, "eta_d", rows)?;
         let b = convert::flat(&eta_d_dot, "eta_d_dot", rows)?;
         let c = convert::flat(&eta_d_ddot, "eta_d_ddot", rows)?;
-        convert::check_finite([&a, &b, &c], first)?;
+        check_columns_finite([&a, &b, &c], first).map_err(BindError)?;
         // The arrays are read in place while the interpreter is released: the Python layer
         // makes them for this call and does not touch them until it returns.
         let samples = RefColumns::new(&a, &b, &c).map_err(BindError)?;
-        self.step_through(py, &samples, "Run.advance")
+        self.step_through(py, rows, "Run.advance", |run| run.advance(&samples))
     }
 
     /// Step through the stages up to `stop` (exclusive) on the paper's trajectory `path`
     /// ("SET1" or "SET2"), evaluated by the core at each stage time: `advance` without the
     /// reference arrays. The chunk rules of `advance` apply to `stop`.
     fn advance_path(&mut self, py: Python<'_>, path: &str, stop: u64) -> PyResult<()> {
-        let path = paper_path_named(path)?;
-        let run = self.run.as_mut().ok_or_else(closed)?;
-        let first = run.stages_received();
-        if stop <= first || stop > self.n_stages {
-            return Err(config_err(format!(
-                "advance_path: stop must be in ({first}, {}], got {stop}",
-                self.n_stages
-            )));
-        }
-        let samples = PathSamples {
-            path,
-            grid: run.config().grid,
-            first,
-            len: (stop - first) as usize,
-        };
-        self.step_through(py, &samples, "Run.advance_path")
+        let path = PaperPath::named(path).map_err(BindError)?;
+        let rows = stop.saturating_sub(self.get()?.stages_received()) as usize;
+        self.step_through(py, rows, "Run.advance_path", |run| {
+            run.advance_path(path, stop)
+        })
     }
 
     /// Close the run and return its output (records only if asked).
@@ -323,7 +309,7 @@ impl PyRun {
 /// One run's share of a batch call.
 struct Item<'a> {
     run: Run,
-    samples: &'a BatchSamples<'a>,
+    samples: &'a Chunk<'a>,
     failure: Option<String>,
 }
 
@@ -340,45 +326,22 @@ pub enum RefArg<'py> {
     Path(u64, u64, String),
 }
 
-/// A batch's reference chunk once checked: the three columns, or a path and its length.
-enum Prepared<'a> {
-    Columns([std::borrow::Cow<'a, [f64]>; 3]),
-    Path(PaperPath, usize),
-}
-
-/// A batch's reference chunk, read in place or evaluated by the core.
-enum BatchSamples<'a> {
-    Columns(RefColumns<'a>),
-    Path(PathSamples),
-}
-
-impl StageSamples for BatchSamples<'_> {
-    #[inline]
-    fn len(&self) -> usize {
-        match self {
-            Self::Columns(c) => c.len(),
-            Self::Path(p) => p.len(),
-        }
-    }
-
-    #[inline]
-    fn get(&self, k: usize) -> RefSample {
-        match self {
-            Self::Columns(c) => c.get(k),
-            Self::Path(p) => p.get(k),
-        }
-    }
+/// A reference chunk converted: its columns flat (borrowed or copied), or its path.
+enum Flat<'a> {
+    Columns(u64, [Cow<'a, [f64]>; 3]),
+    Path(u64, u64, PaperPath),
 }
 
 /// Advance each of `runs` by one chunk, `references[which[i]]` for run `i`, on `threads` threads
 /// with the interpreter released. A reference is `(first_stage, eta_d, eta_d_dot, eta_d_ddot)`,
 /// or `(first_stage, stop, path)` with `path` "SET1" or "SET2" (evaluated by the core on the
-/// grid of the runs that use it, which must share it); runs may share one. `progress(steps)` is called every tick with the steps taken so far in this
-/// call. Ctrl-C stops the batch (runs being stepped finish their chunk) and raises. Returns, per
-/// run, `None` or the message of its failure (a core error or panic; that run is closed).
+/// grid of the runs that use it, which must share it); runs may share one. The core checks the
+/// call as a whole first (`usvcore_core::simulation::chunks::prepare_batch`). `progress(steps)`
+/// is called every tick with the steps taken so far in this call. Ctrl-C stops the batch (runs
+/// being stepped finish their chunk) and raises. Returns, per run, `None` or the message of its
+/// failure (a core error or panic; that run is closed).
 #[pyfunction]
 #[pyo3(signature = (runs, references, which, *, threads, progress = None))]
-#[allow(clippy::type_complexity)]
 pub fn advance_many(
     py: Python<'_>,
     runs: Vec<Bound<'_, PyRun>>,
@@ -387,21 +350,9 @@ pub fn advance_many(
     threads: usize,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<Option<String>>> {
-    if threads == 0 {
-        return Err(config_err("threads: must be >= 1, got 0"));
-    }
-    if which.len() != runs.len() {
-        return Err(config_err(format!(
-            "which: expected one reference index per run ({}), got {}",
-            runs.len(),
-            which.len()
-        )));
-    }
-    // The arrays, flattened (or borrowed) once; paths need the grid of their first run.
-    // Each reference checked once: arrays flattened (or borrowed), paths named.
-    let mut prepared = Vec::with_capacity(references.len());
+    let mut flat = Vec::with_capacity(references.len());
     for r in &references {
-        prepared.push(match r {
+        flat.push(match r {
             RefArg::Arrays(first, a, b, c) => {
                 let rows = a.as_array().nrows();
                 let cols = [
@@ -409,93 +360,44 @@ pub fn advance_many(
                     convert::flat(b, "eta_d_dot", rows)?,
                     convert::flat(c, "eta_d_ddot", rows)?,
                 ];
-                convert::check_finite([&cols[0], &cols[1], &cols[2]], *first)?;
-                (*first, Prepared::Columns(cols))
+                Flat::Columns(*first, cols)
             }
             RefArg::Path(first, stop, name) => {
-                let path = paper_path_named(name)?;
-                if stop <= first {
-                    return Err(config_err(format!(
-                        "references: a path chunk needs first < stop, got {first} and {stop}"
-                    )));
-                }
-                (*first, Prepared::Path(path, (stop - first) as usize))
+                Flat::Path(*first, *stop, PaperPath::named(name).map_err(BindError)?)
             }
         });
     }
-    // The time grid of each reference's runs (a path is evaluated on it; they must share it).
-    let mut grids: Vec<Option<TimeGrid>> = vec![None; references.len()];
-    for (i, (r, &w)) in runs.iter().zip(&which).enumerate() {
-        let Some(slot) = grids.get_mut(w) else {
-            return Err(config_err(format!("which[{i}]: no reference {w}")));
-        };
-        let grid = r
-            .try_borrow()
-            .map_err(|_| {
-                config_err(format!(
-                    "runs[{i}]: the same run appears twice in one batch"
-                ))
-            })?
-            .get()?
-            .config()
-            .grid;
-        match slot {
-            None => *slot = Some(grid),
-            Some(g) if *g != grid => {
-                return Err(config_err(format!(
-                    "runs[{i}]: its time grid differs from that of the other runs on reference {w}"
-                )))
-            }
-            Some(_) => {}
-        }
-    }
-    let firsts: Vec<u64> = prepared.iter().map(|(first, _)| *first).collect();
     // Read in place while the interpreter is released (see `PyRun::advance`).
-    let samples = prepared
+    let sources: Vec<ChunkSource<'_>> = flat
         .iter()
-        .zip(&grids)
-        .enumerate()
-        .map(|(j, ((first, p), grid))| match p {
-            Prepared::Columns([a, b, c]) => RefColumns::new(a, b, c)
-                .map(BatchSamples::Columns)
-                .map_err(|e| BindError(e).into()),
-            Prepared::Path(path, len) => Ok(BatchSamples::Path(PathSamples {
-                path: *path,
-                grid: grid.ok_or_else(|| {
-                    config_err(format!("references[{j}]: no run uses this path chunk"))
-                })?,
+        .map(|f| match f {
+            Flat::Columns(first, [a, b, c]) => ChunkSource::Columns {
                 first: *first,
-                len: *len,
-            })),
+                eta: a,
+                eta_dot: b,
+                eta_ddot: c,
+            },
+            &Flat::Path(first, stop, path) => ChunkSource::Path { first, stop, path },
         })
-        .collect::<PyResult<Vec<_>>>()?;
-    // Check everything before taking any run out of its object.
+        .collect();
     let mut guards = Vec::with_capacity(runs.len());
-    for (i, (r, &w)) in runs.iter().zip(&which).enumerate() {
-        let guard = r.try_borrow_mut().map_err(|_| {
-            config_err(format!(
-                "runs[{i}]: the same run appears twice in one batch"
-            ))
-        })?;
-        let first = *firsts
-            .get(w)
-            .ok_or_else(|| config_err(format!("which[{i}]: no reference {w}")))?;
-        let got = guard.get()?.stages_received();
-        if got != first {
-            return Err(config_err(format!(
-                "runs[{i}]: has {got} stage samples, its reference chunk starts at stage {first}"
-            )));
-        }
-        guards.push(guard);
+    for (i, r) in runs.iter().enumerate() {
+        let guard = r.try_borrow_mut();
+        guards.push(guard.map_err(|_| BindError(CoreError::RunTwice { run: i }))?);
     }
+    // Everything is checked before any run is taken out of its object.
+    let samples = {
+        let refs = guards
+            .iter()
+            .map(|g| g.get())
+            .collect::<PyResult<Vec<_>>>()?;
+        prepare_batch(&sources, &refs, &which, threads).map_err(BindError)?
+    };
     let mut items: Vec<Item<'_>> = guards
         .iter_mut()
         .zip(&which)
         .map(|(g, &w)| Item {
-            run: g
-                .run
-                .take()
-                .unwrap_or_else(|| unreachable!("checked above")),
+            run: g.run.take().unwrap_or_else(|| unreachable!("checked")),
             samples: &samples[w],
             failure: None,
         })
@@ -525,13 +427,7 @@ pub fn advance_many(
                         .map(|_| ()),
                     None => Ok(()),
                 });
-                match outcome {
-                    Ok(()) => true,
-                    Err(e) => {
-                        interrupt = Some(e);
-                        false
-                    }
-                }
+                outcome.map_err(|e| interrupt = Some(e)).is_ok()
             })
         };
         for_each_parallel(&mut items, threads, &cancel, DEFAULT_TICK, work, monitor);
@@ -539,15 +435,8 @@ pub fn advance_many(
 
     let mut failures = Vec::with_capacity(items.len());
     for (g, item) in guards.iter_mut().zip(items) {
-        g.run = if item.failure.is_some() {
-            None
-        } else {
-            Some(item.run)
-        };
+        g.run = item.failure.is_none().then_some(item.run);
         failures.push(item.failure);
     }
-    match interrupt {
-        Some(e) => Err(e),
-        None => Ok(failures),
-    }
+    interrupt.map_or(Ok(failures), Err)
 }

@@ -16,6 +16,7 @@
 //! | [`records`] | [`Records`], [`ExtraRecords`], [`RunOutput`], the recorder stage |
 //! | [`divergence`] | [`Status`] and the checks that stop a diverging run |
 //! | [`run`] | [`Run`]: resumable runs, fed the reference in chunks |
+//! | [`chunks`] | the reference chunks callers hand to runs, and batch calls, checked |
 //!
 //! State vector (12 entries): `[eta (3), nu (3), controller states (6)]`. With continuous-time
 //! control the controller is evaluated at every RK4 stage, so observer and PID states are
@@ -30,6 +31,7 @@
 //! evaluated once per stage time for a whole chunk ([`crate::disturbance::StageDisturbance`], by
 //! angle addition), not once per RK4 stage.
 
+pub mod chunks;
 pub mod closed_loop;
 pub mod config;
 pub mod divergence;

@@ -6,13 +6,14 @@ use crate::actuator::Actuator;
 use crate::controller::{Controller, ControllerSpec};
 use crate::disturbance::StageDisturbance;
 use crate::environment::EnvRuntime;
-use crate::error::CoreResult;
+use crate::error::{CoreError, CoreResult};
 use crate::reference::StageSamples;
 use crate::simulation::closed_loop::{initial_state, ClosedLoop, Finished, LoopSettings};
 use crate::simulation::config::RunConfig;
 use crate::simulation::divergence::Status;
 use crate::simulation::records::{FullRecorder, PaperRecorder, Recorder, RunOutput};
 use crate::simulation::stages::{Continuous, Ideal, Sampled, StillWater};
+use crate::trajectory::{PaperPath, PathSamples};
 
 /// The paper's loop: ideal actuator, continuous-time control, still water, the paper's records.
 /// Every stage but the disturbance is zero-sized.
@@ -149,6 +150,26 @@ impl Run {
     pub fn advance<S: StageSamples + ?Sized>(&mut self, samples: &S) -> CoreResult<()> {
         let Self { cfg, imp } = self;
         with_controller!(&cfg.controller, c => Self::advance_loop(cfg, imp, c, samples))
+    }
+
+    /// [`Run::advance`] through the stages up to `stop` (exclusive) of the paper's `path`,
+    /// evaluated by the core at each stage time.
+    pub fn advance_path(&mut self, path: PaperPath, stop: u64) -> CoreResult<()> {
+        let (first, n_stages) = (self.stages_received(), self.cfg.grid.n_stages());
+        if stop <= first || stop > n_stages {
+            return Err(CoreError::PathStop {
+                first,
+                n_stages,
+                stop,
+            });
+        }
+        let samples = PathSamples {
+            path,
+            grid: self.cfg.grid,
+            first,
+            len: (stop - first) as usize,
+        };
+        self.advance(&samples)
     }
 
     /// [`Run::advance`] with a controller of the caller's own in place of `cfg.controller`.
