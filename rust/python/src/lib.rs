@@ -17,7 +17,6 @@ use usvcore_core::environment::{Jonswap, WaveField};
 use usvcore_core::error::finite;
 use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
-use usvcore_core::simulation::ExtraRecords;
 use usvcore_core::CoreError;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
@@ -92,25 +91,7 @@ fn stage_times(
     guarded("stage_times", || {
         let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
         let stop = stop.unwrap_or(grid.n_stages());
-        if start > stop || stop > grid.n_stages() {
-            return Err(BindError(CoreError::StageRange {
-                start,
-                stop,
-                n_stages: grid.n_stages(),
-            })
-            .into());
-        }
-        let stages = stop - start;
-        let bytes = stages.saturating_mul(simulation::REFERENCE_BYTES_PER_STAGE);
-        if bytes > max_bytes {
-            return Err(BindError(CoreError::ReferenceTooLarge {
-                stages,
-                bytes,
-                limit: max_bytes,
-            })
-            .into());
-        }
-        let times: Vec<f64> = (start..stop).map(|k| grid.stage_time(k)).collect();
+        let times = simulation::stage_times(&grid, start, stop, max_bytes).map_err(BindError)?;
         Ok(times.into_pyarray(py))
     })
 }
@@ -201,7 +182,6 @@ fn controller_output<'py>(
     reference: [f64; 9],
     state: Option<[f64; 6]>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use usvcore_core::controller::{Controller, ControllerSpec, CtrlState, Measurement};
     let model = match model {
         Some(d) => Some(convert::vessel(d, "controller model")?),
         None => None,
@@ -221,28 +201,11 @@ fn controller_output<'py>(
         eta_dot: nalgebra::Vector3::new(r[3], r[4], r[5]),
         eta_ddot: nalgebra::Vector3::new(r[6], r[7], r[8]),
     };
-    let m = Measurement::new(
-        t,
-        nalgebra::Vector3::from(eta),
-        nalgebra::Vector3::from(nu),
-        &sample,
-    );
-    fn eval<C: Controller>(
-        c: &C,
-        m: &Measurement<'_>,
-        s: Option<[f64; 6]>,
-    ) -> (CtrlState, usvcore_core::controller::ControlOutput) {
-        let x0 = c.initial_state(m);
-        let x = s.map_or(x0, CtrlState::from);
-        (x0, c.control(m, &x))
-    }
-    let (x0, out) = catch_unwind(AssertUnwindSafe(|| match &spec {
-        ControllerSpec::DobSmc(c) => eval(c, &m, state),
-        ControllerSpec::Pid(c) => eval(c, &m, state),
-        ControllerSpec::Adsc(c) => eval(c, &m, state),
-        ControllerSpec::OpenLoop(c) => eval(c, &m, state),
-    }))
-    .map_err(|_| internal_err("controller_output panicked"))?;
+    let (eta, nu) = (nalgebra::Vector3::from(eta), nalgebra::Vector3::from(nu));
+    let m = usvcore_core::controller::Measurement::new(t, eta, nu, &sample);
+    let state = state.map(usvcore_core::controller::CtrlState::from);
+    let (x0, out) = catch_unwind(AssertUnwindSafe(|| spec.evaluate(&m, state.as_ref())))
+        .map_err(|_| internal_err("controller_output panicked"))?;
     let d = PyDict::new(py);
     d.set_item("tau", out.tau.as_slice().to_vec())?;
     d.set_item("state_dot", out.state_dot.as_slice().to_vec())?;
@@ -292,46 +255,6 @@ fn simulate<'py>(
             .map_err(BindError)?;
         run::output(py, out, true)
     })
-}
-
-/// The optional stages' records (None when the run took the paper's path).
-fn extra_records(
-    py: Python<'_>,
-    d: &Bound<'_, PyDict>,
-    extras: Option<ExtraRecords>,
-) -> PyResult<()> {
-    let Some(x) = extras else {
-        for key in [
-            "tau_command",
-            "environment_load",
-            "wave_elevation",
-            "waterjet",
-        ] {
-            d.set_item(key, py.None())?;
-        }
-        d.set_item("actuator_updates", 0)?;
-        d.set_item("limited_updates", 0)?;
-        return Ok(());
-    };
-    d.set_item("tau_command", record_array(py, x.tau_command, 3)?)?;
-    if x.environment_load.is_empty() {
-        d.set_item("environment_load", py.None())?;
-    } else {
-        d.set_item("environment_load", record_array(py, x.environment_load, 3)?)?;
-    }
-    if x.wave_elevation.is_empty() {
-        d.set_item("wave_elevation", py.None())?;
-    } else {
-        d.set_item("wave_elevation", record_array(py, x.wave_elevation, 0)?)?;
-    }
-    if x.waterjet.is_empty() {
-        d.set_item("waterjet", py.None())?;
-    } else {
-        d.set_item("waterjet", record_array(py, x.waterjet, 2)?)?;
-    }
-    d.set_item("actuator_updates", x.actuator_updates)?;
-    d.set_item("limited_updates", x.limited_updates)?;
-    Ok(())
 }
 
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.

@@ -14,7 +14,6 @@ use std::borrow::Cow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
-use usvcore_core::error::slice_is_finite;
 use usvcore_core::reference::{RefColumns, TimeGrid};
 use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, Chunk, ChunkSource};
 use usvcore_core::simulation::{Run, RunConfig, RunOutput, Status};
@@ -75,20 +74,7 @@ pub fn config(
 /// The core stops a run at the first non-finite state or derivative, so what it returns is
 /// finite; that is checked here once more (an internal error otherwise).
 pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<Bound<'py, PyDict>> {
-    let rec = &out.records;
-    let all_finite = rec.is_finite()
-        && out.miac.iter().all(|x| x.is_finite())
-        && out.extras.as_ref().is_none_or(|x| {
-            [
-                &x.tau_command,
-                &x.environment_load,
-                &x.wave_elevation,
-                &x.waterjet,
-            ]
-            .iter()
-            .all(|v| slice_is_finite(v))
-        });
-    if !all_finite {
+    if !out.is_finite() {
         let status = if out.status == Status::Ok {
             "ok"
         } else {
@@ -106,24 +92,30 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
         .map_or((0, 0), |x| (x.actuator_updates, x.limited_updates));
     let d = PyDict::new(py);
     if records {
-        let rec = out.records;
-        d.set_item("t", crate::record_array(py, rec.t, 0)?)?;
-        d.set_item("eta", crate::record_array(py, rec.eta, 3)?)?;
-        d.set_item("nu", crate::record_array(py, rec.nu, 3)?)?;
-        d.set_item("eta_d", crate::record_array(py, rec.eta_d, 3)?)?;
-        d.set_item("eta_d_dot", crate::record_array(py, rec.eta_d_dot, 3)?)?;
-        d.set_item("error", crate::record_array(py, rec.error, 3)?)?;
-        d.set_item("tau", crate::record_array(py, rec.tau, 3)?)?;
-        d.set_item("disturbance", crate::record_array(py, rec.disturbance, 3)?)?;
-        if rec.d_hat.is_empty() {
-            d.set_item("disturbance_estimate", py.None())?;
-        } else {
-            d.set_item(
-                "disturbance_estimate",
-                crate::record_array(py, rec.d_hat, 3)?,
-            )?;
+        let (rec, x) = (out.records, out.extras.unwrap_or_default());
+        // (name, buffer, columns; 0: 1-D); an empty optional record is None.
+        let columns = [
+            ("t", rec.t, 0),
+            ("eta", rec.eta, 3),
+            ("nu", rec.nu, 3),
+            ("eta_d", rec.eta_d, 3),
+            ("eta_d_dot", rec.eta_d_dot, 3),
+            ("error", rec.error, 3),
+            ("tau", rec.tau, 3),
+            ("disturbance", rec.disturbance, 3),
+            ("disturbance_estimate", rec.d_hat, 3),
+            ("tau_command", x.tau_command, 3),
+            ("environment_load", x.environment_load, 3),
+            ("wave_elevation", x.wave_elevation, 0),
+            ("waterjet", x.waterjet, 2),
+        ];
+        for (i, (name, v, cols)) in columns.into_iter().enumerate() {
+            if i >= 8 && v.is_empty() {
+                d.set_item(name, py.None())?;
+            } else {
+                d.set_item(name, crate::record_array(py, v, cols)?)?;
+            }
         }
-        crate::extra_records(py, &d, out.extras)?;
     }
     d.set_item("actuator_updates", updates)?;
     d.set_item("limited_updates", limited)?;

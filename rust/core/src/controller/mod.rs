@@ -106,7 +106,34 @@ pub enum ControllerSpec {
     OpenLoop(OpenLoop),
 }
 
+/// Binds `$c` to the concrete controller inside `$spec` and evaluates `$body` (the one place
+/// that lists the controllers the core is compiled for).
+#[macro_export]
+macro_rules! with_controller {
+    ($spec:expr, $c:ident => $body:expr) => {
+        match $spec {
+            $crate::controller::ControllerSpec::DobSmc($c) => $body,
+            $crate::controller::ControllerSpec::Pid($c) => $body,
+            $crate::controller::ControllerSpec::Adsc($c) => $body,
+            $crate::controller::ControllerSpec::OpenLoop($c) => $body,
+        }
+    };
+}
+
 impl ControllerSpec {
+    /// One evaluation of the law at `m`: its initial state at this measurement, and the output
+    /// with internal state `state` (default: that initial state).
+    pub fn evaluate(
+        &self,
+        m: &Measurement<'_>,
+        state: Option<&CtrlState>,
+    ) -> (CtrlState, ControlOutput) {
+        with_controller!(self, c => {
+            let z0 = c.initial_state(m);
+            (z0, c.control(m, state.unwrap_or(&z0)))
+        })
+    }
+
     /// The nominal model the controller was built with, if any.
     pub fn model(&self) -> Option<&Vessel> {
         match self {

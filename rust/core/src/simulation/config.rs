@@ -93,6 +93,29 @@ pub fn check_record_budget(grid: &TimeGrid, record_every: u64, limit: u64) -> Co
     Ok(())
 }
 
+/// The stage times of `grid` with index in `start..stop`, refused before allocating if the
+/// reference at those times would exceed `max_bytes`.
+pub fn stage_times(grid: &TimeGrid, start: u64, stop: u64, max_bytes: u64) -> CoreResult<Vec<f64>> {
+    let n_stages = grid.n_stages();
+    if start > stop || stop > n_stages {
+        return Err(CoreError::StageRange {
+            start,
+            stop,
+            n_stages,
+        });
+    }
+    let stages = stop - start;
+    let bytes = stages.saturating_mul(REFERENCE_BYTES_PER_STAGE);
+    if bytes > max_bytes {
+        return Err(CoreError::ReferenceTooLarge {
+            stages,
+            bytes,
+            limit: max_bytes,
+        });
+    }
+    Ok((start..stop).map(|k| grid.stage_time(k)).collect())
+}
+
 /// Number of recorded samples of a run: steps `0, k, 2k, ...` and the final time.
 pub fn n_records(grid: &TimeGrid, record_every: u64) -> u64 {
     let n = grid.n_steps();

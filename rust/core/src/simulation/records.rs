@@ -131,6 +131,25 @@ pub struct RunOutput {
     pub extras: Option<ExtraRecords>,
 }
 
+impl RunOutput {
+    /// Whether every record, optional record and MIAC value is finite (the loop stops a run at
+    /// its first non-finite state or derivative, so this holds; the binding checks it once more).
+    pub fn is_finite(&self) -> bool {
+        self.records.is_finite()
+            && self.miac.iter().all(|x| x.is_finite())
+            && self.extras.as_ref().is_none_or(|x| {
+                [
+                    &x.tau_command,
+                    &x.environment_load,
+                    &x.wave_elevation,
+                    &x.waterjet,
+                ]
+                .iter()
+                .all(|v| crate::error::slice_is_finite(v))
+            })
+    }
+}
+
 /// Records of the optional stages, row-major like [`Records`]; empty when not applicable.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ExtraRecords {

@@ -3,7 +3,7 @@
 //! combinations the loop is compiled for.
 
 use crate::actuator::Actuator;
-use crate::controller::{Controller, ControllerSpec};
+use crate::controller::Controller;
 use crate::disturbance::StageDisturbance;
 use crate::environment::EnvRuntime;
 use crate::error::{CoreError, CoreResult};
@@ -14,6 +14,7 @@ use crate::simulation::divergence::Status;
 use crate::simulation::records::{FullRecorder, PaperRecorder, Recorder, RunOutput};
 use crate::simulation::stages::{Continuous, Ideal, Sampled, StillWater};
 use crate::trajectory::{PaperPath, PathSamples};
+use crate::with_controller;
 
 /// The paper's loop: ideal actuator, continuous-time control, still water, the paper's records.
 /// Every stage but the disturbance is zero-sized.
@@ -22,19 +23,6 @@ type PaperLoop = ClosedLoop<StageDisturbance, Ideal, Continuous, StillWater, Pap
 type ContinuousLoop = ClosedLoop<StageDisturbance, Actuator, Continuous, EnvRuntime, FullRecorder>;
 /// Sampled-data control with the optional actuator and environment.
 type SampledLoop = ClosedLoop<StageDisturbance, Actuator, Sampled, EnvRuntime, FullRecorder>;
-
-/// Binds `$c` to the concrete controller inside `$spec` and evaluates `$body` (the one place
-/// that lists the controllers the loop is compiled for).
-macro_rules! with_controller {
-    ($spec:expr, $c:ident => $body:expr) => {
-        match $spec {
-            ControllerSpec::DobSmc($c) => $body,
-            ControllerSpec::Pid($c) => $body,
-            ControllerSpec::Adsc($c) => $body,
-            ControllerSpec::OpenLoop($c) => $body,
-        }
-    };
-}
 
 /// Binds `$l` to the loop inside `$imp` and evaluates `$body`.
 macro_rules! with_loop {
