@@ -206,3 +206,41 @@ fn chunks_give_the_one_chunk_result_bit_for_bit() {
         assert!(bad.advance(&reference[..4]).is_err());
     }
 }
+
+#[test]
+fn the_papers_stages_are_zero_sized() {
+    use crate::simulation::stages::{Continuous, Ideal, StillWater};
+    assert_eq!(std::mem::size_of::<Ideal>(), 0);
+    assert_eq!(std::mem::size_of::<Continuous>(), 0);
+    assert_eq!(std::mem::size_of::<StillWater>(), 0);
+}
+
+#[test]
+fn errors_carry_their_values_as_fields() {
+    use crate::error::CoreError;
+    let smp = Sampling {
+        period: 0.0025,
+        delay: 0.0,
+        noise_eta: Vector3::zeros(),
+        noise_nu: Vector3::zeros(),
+    };
+    match smp.schedule(1e-3) {
+        Err(CoreError::NotMultiple {
+            name, value, unit, ..
+        }) => {
+            assert_eq!((name, value, unit), ("sampling.period", 0.0025, 1e-3));
+        }
+        other => panic!("expected NotMultiple, got {other:?}"),
+    }
+    // Rate limits with continuous-time control: refused by the core, before the loop.
+    let mut cfg = config(controllers().remove(1), 0.1);
+    cfg.extras.actuator = Actuator::Forces(ForceLimits {
+        max: Vector3::repeat(10.0),
+        rate: Vector3::repeat(1.0),
+        initial: Vector3::zeros(),
+    });
+    assert_eq!(
+        Run::new(cfg).unwrap_err(),
+        CoreError::RateLimitNeedsSampling
+    );
+}
