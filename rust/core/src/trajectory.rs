@@ -42,6 +42,18 @@ impl PaperPath {
         }
     }
 
+    /// `eta_d`, `eta_d-dot` and `eta_d-ddot` at each of `times`, each row-major `(n, 3)`.
+    pub fn columns(self, times: &[f64]) -> [Vec<f64>; 3] {
+        let mut out = [(); 3].map(|_| Vec::with_capacity(3 * times.len()));
+        for &t in times {
+            let r = self.sample(t);
+            out[0].extend_from_slice(r.eta.as_slice());
+            out[1].extend_from_slice(r.eta_dot.as_slice());
+            out[2].extend_from_slice(r.eta_ddot.as_slice());
+        }
+        out
+    }
+
     /// [`PaperPath::from_name`], or the error naming the two paths.
     pub fn named(name: &str) -> crate::error::CoreResult<Self> {
         Self::from_name(name).ok_or_else(|| crate::error::CoreError::UnknownPath {

@@ -17,7 +17,6 @@ use usvcore_core::environment::{Jonswap, WaveField};
 use usvcore_core::error::finite;
 use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
-use usvcore_core::CoreError;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
 fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
@@ -257,35 +256,18 @@ fn simulate<'py>(
     })
 }
 
+type Columns1<'py> = Bound<'py, PyArray1<f64>>;
+
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.
 #[pyfunction]
-#[allow(clippy::type_complexity)]
 fn wave_components<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
     seed: u64,
-) -> PyResult<(
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-)> {
-    let spec = convert_extras::waves(waves)?;
-    let field = WaveField::new(spec, seed).map_err(BindError)?;
-    let col = |f: &dyn Fn(&usvcore_core::environment::waves::Component) -> f64| {
-        field
-            .components
-            .iter()
-            .map(f)
-            .collect::<Vec<f64>>()
-            .into_pyarray(py)
-    };
-    Ok((
-        col(&|c| c.omega),
-        col(&|c| c.amplitude),
-        col(&|c| c.phase),
-        col(&|c| c.k),
-    ))
+) -> PyResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
+    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+    let [a, b, c, d] = field.component_columns().map(|v| v.into_pyarray(py));
+    Ok((a, b, c, d))
 }
 
 /// Wave elevation at earth-frame point `(x, y)` at times `t`, for the realisation of `seed`.
@@ -298,19 +280,10 @@ fn wave_elevation<'py>(
     x: f64,
     y: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let spec = convert_extras::waves(waves)?;
-    let field = WaveField::new(spec, seed).map_err(BindError)?;
+    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
-    if let Some(bad) = times.iter().find(|v| !v.is_finite()) {
-        return Err(BindError(CoreError::NonFiniteTimes { value: *bad }).into());
-    }
-    let out = py.detach(|| {
-        times
-            .iter()
-            .map(|&ti| field.elevation(ti, x, y))
-            .collect::<Vec<f64>>()
-    });
-    Ok(out.into_pyarray(py))
+    let out = py.detach(|| field.elevations(&times, x, y));
+    Ok(out.map_err(BindError)?.into_pyarray(py))
 }
 
 /// Body-frame wave loads at times `t` on a hull at pose `eta`, for the realisation of `seed`.
@@ -322,14 +295,9 @@ fn wave_loads<'py>(
     t: PyReadonlyArray1<'py, f64>,
     eta: [f64; 3],
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let spec = convert_extras::waves(waves)?;
-    let field = WaveField::new(spec, seed).map_err(BindError)?;
-    let eta = nalgebra::Vector3::from(eta);
-    let mut out = Vec::with_capacity(3 * t.len()?);
-    for &ti in t.as_array().iter() {
-        out.extend_from_slice(field.loads(ti, &eta).as_slice());
-    }
-    rows3(py, out)
+    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+    let times: Vec<f64> = t.as_array().iter().copied().collect();
+    rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
 }
 
 /// The paper's trajectory `name` ("SET1" or "SET2") at times `t`: `(eta_d, eta_d_dot,
@@ -341,19 +309,8 @@ fn paper_path<'py>(
     t: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Triple<'py>> {
     let path = usvcore_core::trajectory::PaperPath::named(name).map_err(BindError)?;
-    let t = t.as_array();
-    let n = t.len();
-    let (mut a, mut b, mut c) = (
-        Vec::with_capacity(3 * n),
-        Vec::with_capacity(3 * n),
-        Vec::with_capacity(3 * n),
-    );
-    for &ti in t.iter() {
-        let r = path.sample(ti);
-        a.extend_from_slice(r.eta.as_slice());
-        b.extend_from_slice(r.eta_dot.as_slice());
-        c.extend_from_slice(r.eta_ddot.as_slice());
-    }
+    let times: Vec<f64> = t.as_array().iter().copied().collect();
+    let [a, b, c] = path.columns(&times);
     Ok((rows3(py, a)?, rows3(py, b)?, rows3(py, c)?))
 }
 

@@ -365,6 +365,36 @@ impl WaveField {
     pub fn loads(&self, t: f64, eta: &Vector3<f64>) -> Vector3<f64> {
         self.step_loads(t, 0.0, eta, &Vector3::zeros()).0[0]
     }
+
+    /// [`WaveField::elevation`] at each of `times` (all finite).
+    pub fn elevations(&self, times: &[f64], x: f64, y: f64) -> CoreResult<Vec<f64>> {
+        if let Some(&value) = times.iter().find(|v| !v.is_finite()) {
+            return Err(CoreError::NonFiniteTimes { value });
+        }
+        Ok(times.iter().map(|&t| self.elevation(t, x, y)).collect())
+    }
+
+    /// [`WaveField::loads`] at each of `times`, row-major `(n, 3)`.
+    pub fn loads_at(&self, times: &[f64], eta: &Vector3<f64>) -> Vec<f64> {
+        times
+            .iter()
+            .flat_map(|&t| {
+                let l = self.loads(t, eta);
+                [l[0], l[1], l[2]]
+            })
+            .collect()
+    }
+
+    /// The components as columns `[omega, amplitude, phase, k]`.
+    pub fn component_columns(&self) -> [Vec<f64>; 4] {
+        let col = |f: fn(&Component) -> f64| self.components.iter().map(f).collect();
+        [
+            col(|c| c.omega),
+            col(|c| c.amplitude),
+            col(|c| c.phase),
+            col(|c| c.k),
+        ]
+    }
 }
 
 /// Largest change of an angle advanced by [`small_sin_cos`] rather than a fresh `sin_cos`.
