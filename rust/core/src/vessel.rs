@@ -3,7 +3,7 @@
 //!
 //! `M nu-dot + C(nu) nu + D(nu) nu = tau + d`, state `nu = [u, v, r]` in the body frame.
 
-use crate::error::{all_finite, CoreError, CoreResult};
+use crate::error::{all_finite, CoreError, CoreResult, MassProblem};
 use nalgebra::{Matrix3, Vector3};
 
 /// Hydrodynamic and rigid-body parameters (SI units) in SNAME notation.
@@ -232,19 +232,24 @@ impl Vessel {
         if let Some(i) = mass.iter().position(|v| !v.is_finite()) {
             return Err(CoreError::BadMassMatrix {
                 name: name.to_string(),
-                reason: format!("entry {i} (column-major) of M overflows to {}", mass[i]),
+                problem: MassProblem::Overflow {
+                    index: i,
+                    value: mass[i],
+                },
             });
         }
         let min_eig = min_sym_eigenvalue(&mass);
         if min_eig.is_nan() || min_eig <= 1e-12 * mass.abs().max() {
             return Err(CoreError::BadMassMatrix {
                 name: name.to_string(),
-                reason: format!("smallest eigenvalue of (M + M^T)/2 is {min_eig:.6e}"),
+                problem: MassProblem::NotPositiveDefinite {
+                    min_eigenvalue: min_eig,
+                },
             });
         }
         let mass_inv = mass.try_inverse().ok_or_else(|| CoreError::BadMassMatrix {
             name: name.to_string(),
-            reason: "M is singular".to_string(),
+            problem: MassProblem::Singular,
         })?;
         let p = &params;
         let linear_damping = [
@@ -369,6 +374,32 @@ pub(crate) fn block_times(a: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
 pub fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> Vector3<f64> {
     let (s, c) = delta.sin_cos();
     Vector3::new(thrust * c, -thrust * s, x_delta * thrust * s)
+}
+
+/// The plant stage of the closed loop ([`crate::simulation::stages`]): the body-frame dynamics
+/// (3) of a 3-DOF surface vessel. A new vessel model implements this.
+pub trait Plant {
+    /// `nu-dot = M^-1 (force - C(nu) nu - D(nu) nu)`.
+    fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64>;
+    /// `(C(nu) + D(nu)) nu`.
+    fn velocity_forces(&self, nu: &Vector3<f64>) -> Vector3<f64>;
+    /// The mass matrix `M` (4).
+    fn mass(&self) -> &Matrix3<f64>;
+}
+
+impl Plant for Vessel {
+    #[inline(always)]
+    fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
+        Vessel::acceleration(self, nu, force)
+    }
+    #[inline(always)]
+    fn velocity_forces(&self, nu: &Vector3<f64>) -> Vector3<f64> {
+        Vessel::velocity_forces(self, nu)
+    }
+    #[inline(always)]
+    fn mass(&self) -> &Matrix3<f64> {
+        &self.mass
+    }
 }
 
 #[cfg(test)]

@@ -7,7 +7,7 @@ mod convert_extras;
 mod error;
 mod run;
 
-use error::{config_err, internal_err, BindError};
+use error::{internal_err, BindError};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -15,10 +15,8 @@ use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use usvcore_core::environment::{Jonswap, WaveField};
 use usvcore_core::error::finite;
-use usvcore_core::extended::ExtraRecords;
 use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
-use usvcore_core::CoreError;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
 fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
@@ -92,23 +90,7 @@ fn stage_times(
     guarded("stage_times", || {
         let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
         let stop = stop.unwrap_or(grid.n_stages());
-        if start > stop || stop > grid.n_stages() {
-            return Err(config_err(format!(
-                "stage_times: need 0 <= start <= stop <= {}, got start = {start}, stop = {stop}",
-                grid.n_stages()
-            )));
-        }
-        let stages = stop - start;
-        let bytes = stages.saturating_mul(simulation::REFERENCE_BYTES_PER_STAGE);
-        if bytes > max_bytes {
-            return Err(BindError(CoreError::ReferenceTooLarge {
-                stages,
-                bytes,
-                limit: max_bytes,
-            })
-            .into());
-        }
-        let times: Vec<f64> = (start..stop).map(|k| grid.stage_time(k)).collect();
+        let times = simulation::stage_times(&grid, start, stop, max_bytes).map_err(BindError)?;
         Ok(times.into_pyarray(py))
     })
 }
@@ -199,7 +181,6 @@ fn controller_output<'py>(
     reference: [f64; 9],
     state: Option<[f64; 6]>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use usvcore_core::controller::{Controller, ControllerSpec, CtrlState, Measurement};
     let model = match model {
         Some(d) => Some(convert::vessel(d, "controller model")?),
         None => None,
@@ -219,28 +200,11 @@ fn controller_output<'py>(
         eta_dot: nalgebra::Vector3::new(r[3], r[4], r[5]),
         eta_ddot: nalgebra::Vector3::new(r[6], r[7], r[8]),
     };
-    let m = Measurement::new(
-        t,
-        nalgebra::Vector3::from(eta),
-        nalgebra::Vector3::from(nu),
-        &sample,
-    );
-    fn eval<C: Controller>(
-        c: &C,
-        m: &Measurement<'_>,
-        s: Option<[f64; 6]>,
-    ) -> (CtrlState, usvcore_core::controller::ControlOutput) {
-        let x0 = c.initial_state(m);
-        let x = s.map_or(x0, CtrlState::from);
-        (x0, c.control(m, &x))
-    }
-    let (x0, out) = catch_unwind(AssertUnwindSafe(|| match &spec {
-        ControllerSpec::DobSmc(c) => eval(c, &m, state),
-        ControllerSpec::Pid(c) => eval(c, &m, state),
-        ControllerSpec::Adsc(c) => eval(c, &m, state),
-        ControllerSpec::OpenLoop(c) => eval(c, &m, state),
-    }))
-    .map_err(|_| internal_err("controller_output panicked"))?;
+    let (eta, nu) = (nalgebra::Vector3::from(eta), nalgebra::Vector3::from(nu));
+    let m = usvcore_core::controller::Measurement::new(t, eta, nu, &sample);
+    let state = state.map(usvcore_core::controller::CtrlState::from);
+    let (x0, out) = catch_unwind(AssertUnwindSafe(|| spec.evaluate(&m, state.as_ref())))
+        .map_err(|_| internal_err("controller_output panicked"))?;
     let d = PyDict::new(py);
     d.set_item("tau", out.tau.as_slice().to_vec())?;
     d.set_item("state_dot", out.state_dot.as_slice().to_vec())?;
@@ -272,8 +236,7 @@ fn simulate<'py>(
     extras: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded("simulate", || {
-        simulate_inner(
-            py,
+        let cfg = run::config(
             plant,
             controller,
             controller_model,
@@ -281,120 +244,30 @@ fn simulate<'py>(
             disturbance_terms,
             (dt, t_final),
             initial_state,
-            reference,
             (record_every, max_record_bytes, divergence_bound),
             extras,
-        )
+        )?;
+        let reference = convert::reference(reference)?;
+        let out = py
+            .detach(|| catch_unwind(AssertUnwindSafe(|| simulation::simulate(&cfg, &reference))))
+            .map_err(|_| internal_err("simulate"))?
+            .map_err(BindError)?;
+        run::output(py, out, true)
     })
 }
 
-type RecordSettings<'a, 'py> = (&'a Bound<'py, PyAny>, &'a Bound<'py, PyAny>, f64);
-
-#[allow(clippy::too_many_arguments)]
-fn simulate_inner<'py>(
-    py: Python<'py>,
-    plant: &Bound<'py, PyDict>,
-    controller: &Bound<'py, PyDict>,
-    controller_model: Option<&Bound<'py, PyDict>>,
-    disturbance_bias: Vec<f64>,
-    disturbance_terms: PyReadonlyArray2<'py, f64>,
-    (dt, t_final): (f64, f64),
-    initial_state: Vec<f64>,
-    reference: PyReadonlyArray2<'py, f64>,
-    (record_every, max_record_bytes, divergence_bound): RecordSettings<'_, 'py>,
-    extras: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let record_every = convert::count(record_every, "record_every", 1)?;
-    let max_record_bytes = convert::count(max_record_bytes, "max_record_bytes", 1)?;
-    let cfg = run::config(
-        plant,
-        controller,
-        controller_model,
-        disturbance_bias,
-        disturbance_terms,
-        (dt, t_final),
-        initial_state,
-        (record_every, max_record_bytes, divergence_bound),
-        extras,
-    )?;
-    let reference = convert::reference(reference)?;
-
-    let out = py
-        .detach(|| catch_unwind(AssertUnwindSafe(|| simulation::simulate(&cfg, &reference))))
-        .map_err(|_| internal_err("simulate"))?
-        .map_err(BindError)?;
-    run::output(py, out, true)
-}
-
-/// The optional stages' records (None when the run took the paper's path).
-fn extra_records(
-    py: Python<'_>,
-    d: &Bound<'_, PyDict>,
-    extras: Option<ExtraRecords>,
-) -> PyResult<()> {
-    let Some(x) = extras else {
-        for key in [
-            "tau_command",
-            "environment_load",
-            "wave_elevation",
-            "waterjet",
-        ] {
-            d.set_item(key, py.None())?;
-        }
-        d.set_item("actuator_updates", 0)?;
-        d.set_item("limited_updates", 0)?;
-        return Ok(());
-    };
-    d.set_item("tau_command", record_array(py, x.tau_command, 3)?)?;
-    if x.environment_load.is_empty() {
-        d.set_item("environment_load", py.None())?;
-    } else {
-        d.set_item("environment_load", record_array(py, x.environment_load, 3)?)?;
-    }
-    if x.wave_elevation.is_empty() {
-        d.set_item("wave_elevation", py.None())?;
-    } else {
-        d.set_item("wave_elevation", record_array(py, x.wave_elevation, 0)?)?;
-    }
-    if x.waterjet.is_empty() {
-        d.set_item("waterjet", py.None())?;
-    } else {
-        d.set_item("waterjet", record_array(py, x.waterjet, 2)?)?;
-    }
-    d.set_item("actuator_updates", x.actuator_updates)?;
-    d.set_item("limited_updates", x.limited_updates)?;
-    Ok(())
-}
+type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.
 #[pyfunction]
-#[allow(clippy::type_complexity)]
 fn wave_components<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
     seed: u64,
-) -> PyResult<(
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-)> {
-    let spec = convert_extras::waves(waves)?;
-    let field = WaveField::new(spec, seed).map_err(BindError)?;
-    let col = |f: &dyn Fn(&usvcore_core::environment::waves::Component) -> f64| {
-        field
-            .components
-            .iter()
-            .map(f)
-            .collect::<Vec<f64>>()
-            .into_pyarray(py)
-    };
-    Ok((
-        col(&|c| c.omega),
-        col(&|c| c.amplitude),
-        col(&|c| c.phase),
-        col(&|c| c.k),
-    ))
+) -> PyResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
+    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+    let [a, b, c, d] = field.component_columns().map(|v| v.into_pyarray(py));
+    Ok((a, b, c, d))
 }
 
 /// Wave elevation at earth-frame point `(x, y)` at times `t`, for the realisation of `seed`.
@@ -407,21 +280,10 @@ fn wave_elevation<'py>(
     x: f64,
     y: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let spec = convert_extras::waves(waves)?;
-    let field = WaveField::new(spec, seed).map_err(BindError)?;
+    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
-    if let Some(bad) = times.iter().find(|v| !v.is_finite()) {
-        return Err(config_err(format!(
-            "t: all times must be finite, got {bad}"
-        )));
-    }
-    let out = py.detach(|| {
-        times
-            .iter()
-            .map(|&ti| field.elevation(ti, x, y))
-            .collect::<Vec<f64>>()
-    });
-    Ok(out.into_pyarray(py))
+    let out = py.detach(|| field.elevations(&times, x, y));
+    Ok(out.map_err(BindError)?.into_pyarray(py))
 }
 
 /// Body-frame wave loads at times `t` on a hull at pose `eta`, for the realisation of `seed`.
@@ -433,14 +295,9 @@ fn wave_loads<'py>(
     t: PyReadonlyArray1<'py, f64>,
     eta: [f64; 3],
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let spec = convert_extras::waves(waves)?;
-    let field = WaveField::new(spec, seed).map_err(BindError)?;
-    let eta = nalgebra::Vector3::from(eta);
-    let mut out = Vec::with_capacity(3 * t.len()?);
-    for &ti in t.as_array().iter() {
-        out.extend_from_slice(field.loads(ti, &eta).as_slice());
-    }
-    rows3(py, out)
+    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+    let times: Vec<f64> = t.as_array().iter().copied().collect();
+    rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
 }
 
 /// The paper's trajectory `name` ("SET1" or "SET2") at times `t`: `(eta_d, eta_d_dot,
@@ -451,20 +308,9 @@ fn paper_path<'py>(
     name: &str,
     t: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Triple<'py>> {
-    let path = run::paper_path_named(name)?;
-    let t = t.as_array();
-    let n = t.len();
-    let (mut a, mut b, mut c) = (
-        Vec::with_capacity(3 * n),
-        Vec::with_capacity(3 * n),
-        Vec::with_capacity(3 * n),
-    );
-    for &ti in t.iter() {
-        let r = path.sample(ti);
-        a.extend_from_slice(r.eta.as_slice());
-        b.extend_from_slice(r.eta_dot.as_slice());
-        c.extend_from_slice(r.eta_ddot.as_slice());
-    }
+    let path = usvcore_core::trajectory::PaperPath::named(name).map_err(BindError)?;
+    let times: Vec<f64> = t.as_array().iter().copied().collect();
+    let [a, b, c] = path.columns(&times);
     Ok((rows3(py, a)?, rows3(py, b)?, rows3(py, c)?))
 }
 

@@ -114,29 +114,30 @@ impl WaveSpec {
     pub fn validate(&self) -> CoreResult<()> {
         finite("waves.hs", self.spectrum.hs)?;
         if self.spectrum.hs < 0.0 {
-            return Err(CoreError::Invalid {
+            return Err(CoreError::Negative {
                 name: "waves.hs".into(),
-                reason: format!("must be >= 0, got {}", self.spectrum.hs),
+                value: self.spectrum.hs,
             });
         }
         positive("waves.tp", self.spectrum.tp)?;
         positive("waves.gamma", self.spectrum.gamma)?;
         finite("waves.direction", self.direction)?;
         if self.n_components == 0 || self.n_components > MAX_COMPONENTS {
-            return Err(CoreError::Invalid {
-                name: "waves.n_components".into(),
-                reason: format!("must be in 1..={MAX_COMPONENTS}, got {}", self.n_components),
+            return Err(CoreError::CountOutOfRange {
+                name: "waves.n_components",
+                value: self.n_components,
+                lo: 1,
+                hi: MAX_COMPONENTS,
             });
         }
         positive("waves.omega_min", self.omega_min)?;
         positive("waves.omega_max", self.omega_max)?;
         if self.omega_max <= self.omega_min {
-            return Err(CoreError::Invalid {
-                name: "waves.omega_max".into(),
-                reason: format!(
-                    "must be > omega_min = {}, got {}",
-                    self.omega_min, self.omega_max
-                ),
+            return Err(CoreError::NotAbove {
+                name: "waves.omega_max",
+                value: self.omega_max,
+                other: "omega_min",
+                bound: self.omega_min,
             });
         }
         positive("waves.hull.length", self.hull.length)?;
@@ -363,6 +364,36 @@ impl WaveField {
     /// Loads at one time (used for records and tests).
     pub fn loads(&self, t: f64, eta: &Vector3<f64>) -> Vector3<f64> {
         self.step_loads(t, 0.0, eta, &Vector3::zeros()).0[0]
+    }
+
+    /// [`WaveField::elevation`] at each of `times` (all finite).
+    pub fn elevations(&self, times: &[f64], x: f64, y: f64) -> CoreResult<Vec<f64>> {
+        if let Some(&value) = times.iter().find(|v| !v.is_finite()) {
+            return Err(CoreError::NonFiniteTimes { value });
+        }
+        Ok(times.iter().map(|&t| self.elevation(t, x, y)).collect())
+    }
+
+    /// [`WaveField::loads`] at each of `times`, row-major `(n, 3)`.
+    pub fn loads_at(&self, times: &[f64], eta: &Vector3<f64>) -> Vec<f64> {
+        times
+            .iter()
+            .flat_map(|&t| {
+                let l = self.loads(t, eta);
+                [l[0], l[1], l[2]]
+            })
+            .collect()
+    }
+
+    /// The components as columns `[omega, amplitude, phase, k]`.
+    pub fn component_columns(&self) -> [Vec<f64>; 4] {
+        let col = |f: fn(&Component) -> f64| self.components.iter().map(f).collect();
+        [
+            col(|c| c.omega),
+            col(|c| c.amplitude),
+            col(|c| c.phase),
+            col(|c| c.k),
+        ]
     }
 }
 
