@@ -97,7 +97,8 @@ def test_file_is_readable_and_presets_stay_names() -> None:
     assert 'trajectory = "SET1"' in text and 'controller = "dobsmc"' in text
     assert 'vessel = "paper"' in text and 'disturbance = "paper"' in text
     custom = _custom().to_toml()
-    assert "[[trajectory.segments]]" in custom and "[controller.model]" not in custom
+    # tomli-w writes the segments as an array of inline tables
+    assert '{ type = "line", length = 10.0 }' in custom and "[controller.model]" not in custom
     assert 'model = "paper"' in custom
     assert "length = 0.30000000000000004" in custom  # repr: the exact double
 

@@ -10,9 +10,12 @@ controller of the paper's [11] (:class:`Adsc`). ``usvcore reproduce`` writes the
 >>> import usvcore
 >>> res = usvcore.simulate("SET1", "dobsmc")
 >>> res.miac()  # doctest: +SKIP
-"""
 
-from __future__ import annotations
+``import usvcore`` loads numpy and the core only: scipy, matplotlib and cvxpy load on first use
+(:mod:`usvcore.plots`, :mod:`usvcore.design`, :func:`observer_gain`, :func:`certify`, and the
+spline of :class:`ArrayTrajectory` are imported when first touched). ``dir(usvcore)`` lists
+those lazily loaded names too.
+"""
 
 from .actuators import ForceLimits, WaterJet
 from .batch import BatchResult, simulate_batch
@@ -33,9 +36,14 @@ from .vessel import Vessel, get_vessel, waterjet_tau
 
 __version__ = "0.1.0"
 
-# Modules that pull in cvxpy load on first use, so `import usvcore` stays fast.
+# Names loaded on first use, so that `import usvcore` does not import scipy, matplotlib or cvxpy
+# (BENCHMARKS.md, "import time"): name -> (module, attribute or None for the module itself).
 _LAZY = {
     "design": ("usvcore.design", None),
+    "frames": ("usvcore.frames", None),
+    "plots": ("usvcore.plots", None),
+    "stability": ("usvcore.stability", None),
+    "tables": ("usvcore.tables", None),
     "certify": ("usvcore.stability", "certify"),
     "Certificate": ("usvcore.stability", "Certificate"),
     "observer_gain": ("usvcore.design", "observer_gain"),
@@ -50,6 +58,10 @@ def __getattr__(name: str) -> object:
         module = importlib.import_module(module_name)
         return module if attr is None else getattr(module, attr)
     raise AttributeError(f"module 'usvcore' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_LAZY})
 
 
 __all__ = [

@@ -18,10 +18,11 @@ import dataclasses
 import math
 import os
 import sys
+import threading
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -29,6 +30,10 @@ from numpy.typing import NDArray
 from . import _core
 from .scenario import Scenario
 from .simulation import SimulationResult, _chunks, _prepare, _Prepared, _result, _sample
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 #: Reference bytes sampled per call into the core (three ``(m, 3)`` float arrays per chunk): runs
 #: of different trajectories are stepped together up to this much.
@@ -133,6 +138,58 @@ class BatchResult:
             limited_fraction=np.concatenate([p.limited_fraction for p in parts]),
         )
 
+    def plot(self, *, bins: int | str = "auto") -> Figure:
+        """Histograms of MIAC and control effort over the ok runs
+        (:func:`usvcore.plots.plot_batch`).
+
+        Parameters
+        ----------
+        bins : int or str
+            As :func:`numpy.histogram_bin_edges` takes them.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        ValueError
+            No run reached ``t_final``.
+        """
+        from .plots import plot_batch
+
+        return plot_batch(self, bins=bins)
+
+    def to_dict(self) -> dict[str, NDArray[Any]]:
+        """One entry per run: the scenario's parameters and the indices, as named columns
+        (:func:`usvcore.frames.batch_columns`).
+
+        Returns
+        -------
+        dict of str to (n,) ndarray
+            ``trajectory``, ``controller``, ``dt``, ..., ``controller.k[0]``, ...,
+            ``status``, ``miac_x``, ..., ``control_effort_X``, ..., ``limited_fraction``.
+        """
+        from .frames import batch_columns
+
+        return batch_columns(self)
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """A :class:`pandas.DataFrame`, one row per run (columns of :meth:`to_dict`).
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (``pip install 'usvcore[pandas]'``).
+        """
+        from .frames import batch_frame
+
+        return batch_frame(self)
+
     def __repr__(self) -> str:
         counts = {s: int(np.count_nonzero(self.status == s)) for s in ("ok", "diverged", "failed")}
         text = ", ".join(f"{k} {v}" for k, v in counts.items() if v)
@@ -206,6 +263,21 @@ def _progress_to(bar: Any, base: int) -> Callable[[int], object]:
     return lambda s: bar.update(base + s - bar.n)
 
 
+def _monitor(bar: Any, base: int, cancel: threading.Event | None) -> Callable[[int], object] | None:
+    """The core's callback, called every tick: the progress bar, and a stop (KeyboardInterrupt)
+    once ``cancel`` is set (a batch on a worker thread cannot see Ctrl-C itself)."""
+    if cancel is None:
+        return None if bar is None else _progress_to(bar, base)
+
+    def monitor(steps: int) -> None:
+        if cancel.is_set():
+            raise KeyboardInterrupt("cancelled")
+        if bar is not None:
+            bar.update(base + steps - bar.n)
+
+    return monitor
+
+
 def _progress_bar(show: bool | None, total: int, n_runs: int) -> Any:
     if show is None:
         show = total >= PROGRESS_MIN_STEPS and sys.stderr.isatty()
@@ -264,9 +336,11 @@ def _batch(
     progress: bool | None,
     *,
     first_index: int,
+    cancel: threading.Event | None = None,
 ) -> BatchResult:
     """:func:`simulate_batch`; error messages number scenarios from ``first_index`` (a chunk of
-    a sweep names its scenarios by their place in the whole sweep)."""
+    a sweep names its scenarios by their place in the whole sweep); setting ``cancel`` stops it
+    with KeyboardInterrupt within a tick of the core."""
     n_threads = _threads(threads)
     n = len(scenarios)
     if not n:
@@ -283,7 +357,7 @@ def _batch(
             runs = [
                 _new_run(p, first_index + i, metrics_only) for p, i in zip(preps, wave, strict=True)
             ]
-            failures = _step(preps, runs, n_threads, bar)
+            failures = _step(preps, runs, n_threads, bar, cancel)
             for k, i in enumerate(wave):
                 out.set(i, preps[k], runs[k], failures[k], metrics_only)
             del preps, runs
@@ -294,7 +368,11 @@ def _batch(
 
 
 def _step(
-    preps: list[_Prepared], runs: list[_core.Run], n_threads: int, bar: Any
+    preps: list[_Prepared],
+    runs: list[_core.Run],
+    n_threads: int,
+    bar: Any,
+    cancel: threading.Event | None = None,
 ) -> list[str | None]:
     """Step every run to its end; the failure message of each run, or None."""
     failures: list[str | None] = [None] * len(runs)
@@ -338,7 +416,7 @@ def _step(
             refs,
             which,
             threads=n_threads,
-            progress=None if bar is None else _progress_to(bar, base),
+            progress=_monitor(bar, base, cancel),
         )
         for i, failure in zip(members, outcome, strict=True):
             if failure is not None:

@@ -6,6 +6,9 @@
 Exit status: 0 ok, 2 bad input, 3 the run diverged.
 ``usvcore robustness --n 1000 --out DIR`` runs the Monte Carlo robustness study
 (:mod:`usvcore.robustness`) and writes its report to DIR.
+``usvcore --version`` prints the version. Every command takes ``-q``/``--quiet`` (nothing on
+stdout and no progress bar; files are still written, errors still go to stderr). Progress bars
+are drawn only when stderr is a terminal, unless ``--progress`` asks for one.
 """
 
 from __future__ import annotations
@@ -14,7 +17,9 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
+from . import __version__
 from .controllers import get_controller
 from .disturbance import get_disturbance
 from .errors import ConfigurationError, UsvcoreError
@@ -54,17 +59,18 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     res = scenario.run()
     elapsed = time.perf_counter() - start
-    print(
+    say = _printer(args)
+    say(
         f"trajectory {res.trajectory.name}, controller {res.controller.kind}, "
         f"vessel {res.vessel.name}, disturbance {res.disturbance_model.name}"
     )
-    print(
+    say(
         f"dt = {res.dt:g} s, t_final = {res.t_final:.6g} s, {res.steps} RK4 steps, "
         f"status {res.status}, {elapsed * 1e3:.1f} ms"
     )
     if args.out is not None:
         res.save(args.out)
-        print(f"result written to {args.out}")
+        say(f"result written to {args.out}")
     if res.status != "ok":
         print(
             f"\nrun {res.status} at t = {res.status_time}: {res.status_reason}; no MIAC over "
@@ -72,12 +78,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 3
-    print()
-    print("| MIAC (44) | value |")
-    print("|---|---|")
+    say()
+    say("| MIAC (44) | value |")
+    say("|---|---|")
     for name, value in res.miac().items():
-        print(f"| {name}_e | {value:.6g} |")
+        say(f"| {name}_e | {value:.6g} |")
     return 0
+
+
+def _printer(args: argparse.Namespace) -> Any:
+    """``print``, or a function that prints nothing under ``--quiet``."""
+    if getattr(args, "quiet", False):
+        return lambda *a, **k: None
+    return print
+
+
+def _show_progress(args: argparse.Namespace) -> bool:
+    """A progress bar when asked (``--progress``), never under ``--quiet`` or
+    ``--no-progress``, else only when stderr is a terminal (a pipe or a log gets none)."""
+    if getattr(args, "quiet", False) or getattr(args, "progress", None) is False:
+        return False
+    if getattr(args, "progress", None) is True:
+        return True
+    return sys.stderr.isatty()
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -87,17 +110,18 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     rep = reproduce(args.out, dt=args.dt)
     elapsed = time.perf_counter() - start
     res = rep.results
-    print(
+    say = _printer(args)
+    say(
         "| SET | controller | MIAC x_e | MIAC y_e | MIAC psi_e "
         "| paper x_e | paper y_e | paper psi_e |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    say("|---|---|---|---|---|---|---|---|")
     for s in SETS:
         for c in CONTROLLERS:
             ours = " | ".join(fmt(res["miac"][s][c][ch]) for ch in ("x", "y", "psi"))
             paper = " | ".join(PAPER_MIAC_PRINTED[s][c])
-            print(f"| {s} | {c} | {ours} | {paper} |")
-    print(
+            say(f"| {s} | {c} | {ours} | {paper} |")
+    say(
         f"\nwrote {rep.report}, {rep.results_json} and {len(rep.figures)} figures "
         f"in {elapsed:.2f} s"
     )
@@ -111,8 +135,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="usvcore", description=__doc__.splitlines()[0] if __doc__ else None
     )
+    p.add_argument("--version", action="version", version=f"usvcore {__version__}")
+    quiet = argparse.ArgumentParser(add_help=False)
+    quiet.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="print nothing on stdout and draw no progress bar (errors still go to stderr)",
+    )
     sub = p.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("simulate", help="run one closed loop and print its MIAC table")
+    s = sub.add_parser(
+        "simulate", parents=[quiet], help="run one closed loop and print its MIAC table"
+    )
     s.add_argument("trajectory", nargs="?", default=None, help="SET1 or SET2 (or use --scenario)")
     s.add_argument(
         "--scenario",
@@ -145,18 +179,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_simulate)
     r = sub.add_parser(
         "reproduce",
+        parents=[quiet],
         help="reproduce the paper's comparison: report.md, results.json and Figs. 3-8 in --out",
     )
     r.add_argument("--out", default="reproduction", help="output directory (default: reproduction)")
     r.add_argument("--dt", type=float, default=1e-3, help="RK4 step in seconds (default 1e-3)")
     r.set_defaults(func=_cmd_reproduce)
-    _add_robustness(sub)
+    _add_robustness(sub, quiet)
     return p
 
 
-def _add_robustness(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def _add_robustness(
+    sub: argparse._SubParsersAction[argparse.ArgumentParser], quiet: argparse.ArgumentParser
+) -> None:
     r = sub.add_parser(
         "robustness",
+        parents=[quiet],
         help="Monte Carlo over model uncertainty, sea state and noise for C1, C2, C3",
     )
     r.add_argument("--n", type=int, default=1000, help="number of cases (default 1000)")
@@ -176,7 +214,22 @@ def _add_robustness(sub: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         metavar=("X", "Y", "N"),
         help="actuator rate limits (N/s, N/s, N m/s); default none",
     )
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    bar = r.add_mutually_exclusive_group()
+    bar.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_const",
+        const=True,
+        default=None,
+        help="draw the progress bar even when stderr is not a terminal",
+    )
+    bar.add_argument(
+        "--no-progress",
+        dest="progress",
+        action="store_const",
+        const=False,
+        help="no progress bar (default: a bar only when stderr is a terminal)",
+    )
     r.set_defaults(func=_cmd_robustness)
 
 
@@ -192,15 +245,16 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         rate_limits=None if args.rate_limits is None else tuple(args.rate_limits),
         threads=args.threads,
     )
-    study = run_study(settings, progress=not args.no_progress)
+    study = run_study(settings, progress=_show_progress(args))
     out = write_report(study, args.out)
     failed = len(study.failures())
-    print(
+    say = _printer(args)
+    say(
         f"{len(study.outcomes)} runs in {study.seconds:.1f} s, {failed} failed; "
         f"report: {out / 'report.md'}"
     )
     if study.missing:
-        print(f"not in this build: {', '.join(study.missing)}")
+        say(f"not in this build: {', '.join(study.missing)}")
     return 0
 
 

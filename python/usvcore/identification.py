@@ -32,13 +32,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import expm, logm
 
 from ._validate import frozen, real
 from .controllers import OpenLoop
 from .errors import ConfigurationError, UsvcoreError
 from .linear import LinearModel, first_order, linearize
 from .simulation import SimulationResult, simulate
+from .tables import Table
 from .trajectory import Line, SegmentTrajectory
 from .vessel import Vessel, get_vessel
 
@@ -106,12 +106,19 @@ class Identification:
     linear: LinearModel
     responses: tuple[StepResponse, ...]
 
-    def table(self) -> list[tuple[str, str, float, float, float | None]]:
-        """Rows ``(quantity, unit, identified, exact linearisation, paper's closed form)``.
+    def table(self) -> Table:
+        """The identified coefficients beside the linearisation's: a :class:`usvcore.tables.Table`
+        of rows ``(quantity, unit, identified, exact, paper)``.
 
         "exact" reads the same quantity off the Jacobian of (3) at (8); "paper" is
         :func:`usvcore.linear.linearize`'s closed form of (9)-(11) (None where the paper has
-        none).
+        none). The table is a sequence of those row tuples; it prints aligned, renders as
+        markdown in a notebook and converts with ``to_dataframe()``.
+
+        Returns
+        -------
+        Table
+            13 rows, columns ``quantity, unit, identified, exact, paper``.
         """
         lin = self.linear
         exact = first_order(lin.A_nu, lin.B_nu, self.u0, self.T0, self.x_delta)
@@ -147,7 +154,13 @@ class Identification:
             ("a_3", "1/s", "C1 yaw"),
             ("b_3", "1/(kg m^2)", "C1 yaw"),
         ]
-        return [(f"{k} [{what}]", unit, ident[k], exact[k], paper.get(k)) for k, unit, what in rows]
+        return Table(
+            columns=("quantity", "unit", "identified", "exact", "paper"),
+            rows=tuple(
+                (f"{k} [{what}]", unit, ident[k], exact[k], paper.get(k)) for k, unit, what in rows
+            ),
+            title=f"Identified vs linearised at u0 = {self.u0:g} m/s ({self.vessel.name} vessel)",
+        )
 
 
 def _straight(u0: float, t_final: float) -> SegmentTrajectory:
@@ -198,6 +211,8 @@ def fit_zoh(
     aug[:nx, :nx] = phi
     aug[:nx, nx:] = gamma
     aug[nx:, nx:] = np.eye(nu)
+    from scipy.linalg import logm  # scipy loads on first use, not with `import usvcore`
+
     log = logm(aug) / h
     log = np.real_if_close(log, tol=1e6)
     if np.iscomplexobj(log):
@@ -211,6 +226,8 @@ def _predict(a: FloatArray, b: FloatArray, u: FloatArray, n: int, h: float) -> F
     aug = np.zeros((nx + 1, nx + 1))
     aug[:nx, :nx] = a
     aug[:nx, nx] = b @ u
+    from scipy.linalg import expm
+
     e = expm(aug * h)
     phi, gam = e[:nx, :nx], e[:nx, nx]
     out = np.zeros((n, nx))

@@ -125,6 +125,59 @@ class LinearModel:
             "K_beta": self.K_beta,
         }
 
+    def to_statespace(self, which: str = "paper") -> Any:
+        """The model as a python-control system, for Bode plots, step responses, margins, LQR.
+
+        Parameters
+        ----------
+        which : {"paper", "exact", "body"}
+            ``"paper"``: (12) with (13)-(14), ``x-dot = A x + B delta``, states
+            ``u, beta, psi, r`` and inputs ``T, delta_r``; ``"exact"``: the Jacobian
+            ``A_exact``, ``B_exact`` in the same coordinates; ``"body"``: the body-frame
+            ``d nu-dot = A_nu d nu + B_nu d tau``, states ``u, v, r`` and inputs ``X, Y, N``.
+            The outputs are the states (``C = I``, ``D = 0``), named as they are.
+
+        Returns
+        -------
+        control.StateSpace
+            Continuous time; deviations from the equilibrium (8).
+
+        Raises
+        ------
+        ValueError
+            An unknown ``which``.
+        ImportError
+            python-control is not installed (``pip install 'usvcore[control]'``).
+        """
+        systems = {
+            "paper": (self.A, self.B, STATES, INPUTS),
+            "exact": (self.A_exact, self.B_exact, STATES, INPUTS),
+            "body": (self.A_nu, self.B_nu, ("u", "v", "r"), ("X", "Y", "N")),
+        }
+        if which not in systems:
+            raise ValueError(
+                f"to_statespace: which must be 'paper', 'exact' or 'body', got {which!r}"
+            )
+        try:
+            import control
+        except ImportError as exc:
+            raise ImportError(
+                "to_statespace needs python-control, an optional dependency of usvcore: "
+                "pip install 'usvcore[control]' (or pip install control)"
+            ) from exc
+        a, b, states, inputs = systems[which]
+        n = a.shape[0]
+        return control.ss(
+            np.array(a),
+            np.array(b),
+            np.eye(n),
+            np.zeros((n, b.shape[1])),
+            states=list(states),
+            inputs=list(inputs),
+            outputs=list(states),
+            name=f"usvcore linear model ({which}, u0 = {self.u0:g} m/s)",
+        )
+
     def eigenvalues(self) -> NDArray[np.inexact[Any]]:
         """Eigenvalues of ``A_exact`` (1/s); one with a positive real part means (8) is unstable.
 

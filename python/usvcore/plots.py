@@ -1,29 +1,45 @@
-"""Figures of the reproduction, like the paper's Figs. 3-8, as PNG files (matplotlib, Agg).
+"""Figures of runs and batches (matplotlib), and the reproduction's Figs. 3-8.
+
+Figures of any result, as :meth:`SimulationResult.plot` and :meth:`BatchResult.plot` draw
+them (each returns the :class:`matplotlib.figure.Figure`; with ``ax=None`` it is a new pyplot
+figure, so it shows in a notebook or with ``plt.show()``):
+
+- :func:`plot_result`: one run: ``kind="path"`` (the vessel's path against the reference in
+  the plane), ``"errors"`` (``e = eta - eta_d``, heading wrapped), ``"tau"`` (the control, and
+  the command where actuators or sampling make them differ), ``"disturbance"`` (``d`` of (43)
+  and the observer's ``d-hat`` of (19), where the controller has an observer), or ``"all"``;
+- :func:`plot_batch`: a batch: histograms of MIAC (44) and of the control effort per channel,
+  with one tick per run.
+
+The reproduction's figures (``usvcore reproduce``), each written to a PNG file whose path is
+returned, drawn on figures that need no display or pyplot (so they can be drawn from any
+thread, whatever the user's backend):
 
 - :func:`desired_trajectory`: Fig. 3 (SET1) / Fig. 6 (SET2), the path and ``eta_d(t)``;
 - :func:`tracking`: Fig. 4 / Fig. 7, the paths of C1, C2, C3 and their tracking errors;
 - :func:`observer`: Fig. 5 / Fig. 8, C3's estimate ``d-hat`` against ``d`` and the error;
 - :func:`identification`: the step responses and the identified models' responses.
 
-Each function writes one file and returns its path. The backend is Agg (no display needed).
+Importing this module imports matplotlib (``import usvcore`` does not).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
-matplotlib.use("Agg")
+from .identification import Identification
+from .simulation import SimulationResult
+from .trajectory import Trajectory
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-
-from .identification import Identification  # noqa: E402
-from .simulation import SimulationResult  # noqa: E402
-from .trajectory import Trajectory  # noqa: E402
+if TYPE_CHECKING:
+    from .batch import BatchResult
 
 #: Line colours of the three controllers (and the reference).
 COLORS = {"C1": "tab:green", "C2": "tab:orange", "C3": "tab:blue", "desired": "black"}
@@ -35,7 +51,6 @@ _MARGINS = {"left": 0.07, "right": 0.99, "bottom": 0.09, "top": 0.9}
 
 def _save(fig: Figure, path: Path) -> Path:
     fig.savefig(path, dpi=_DPI, metadata={"Software": None})
-    plt.close(fig)
     return path
 
 
@@ -43,7 +58,7 @@ def desired_trajectory(traj: Trajectory, fig_no: int, path: Path) -> Path:
     """The desired path ``(x_d, y_d)`` and ``x_d, y_d, psi_d`` against time."""
     t = np.linspace(0.0, traj.t_final, 2001)
     eta_d, _, _ = traj.evaluate(t)
-    fig = plt.figure(figsize=(11, 5))
+    fig = Figure(figsize=(11, 5))
     margins = _MARGINS | {"top": 0.87, "bottom": 0.1}
     grid = fig.add_gridspec(3, 2, width_ratios=(1.0, 1.3), **margins, wspace=0.22, hspace=0.35)
     ax = fig.add_subplot(grid[:, 0])
@@ -88,7 +103,7 @@ def desired_trajectory(traj: Trajectory, fig_no: int, path: Path) -> Path:
 def tracking(runs: Mapping[str, SimulationResult], fig_no: int, path: Path) -> Path:
     """Paths of the controllers against the desired one, and ``|e|`` per channel (log scale)."""
     first = next(iter(runs.values()))
-    fig = plt.figure(figsize=(12, 6.5))
+    fig = Figure(figsize=(12, 6.5))
     grid = fig.add_gridspec(3, 2, width_ratios=(1.0, 1.4), **_MARGINS, wspace=0.2, hspace=0.3)
     ax = fig.add_subplot(grid[:, 0])
     ax.plot(
@@ -138,7 +153,8 @@ def observer(res: SimulationResult, fig_no: int, path: Path) -> Path:
     """C3's disturbance estimate against the true ``d`` and the estimation error."""
     if res.disturbance_estimate is None or res.disturbance_error is None:
         raise ValueError("observer: the run has no disturbance estimate (not C3)")
-    fig, axes = plt.subplots(3, 2, figsize=(12, 6.5), sharex=True)
+    fig = Figure(figsize=(12, 6.5))
+    axes = fig.subplots(3, 2, sharex=True)
     fig.subplots_adjust(**_MARGINS, wspace=0.22, hspace=0.12)
     for j, (name, what, unit) in enumerate(_FORCE):
         ax = axes[j, 0]
@@ -178,7 +194,8 @@ def observer(res: SimulationResult, fig_no: int, path: Path) -> Path:
 
 def identification(ident: Identification, path: Path) -> Path:
     """Step responses of the nonlinear plant and of the identified linear models."""
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    fig = Figure(figsize=(13, 4))
+    axes = fig.subplots(1, 3)
     fig.subplots_adjust(left=0.06, right=0.99, bottom=0.13, top=0.85, wspace=0.33)
     surge, sway, yaw = ident.responses
     ax = axes[0]
@@ -211,4 +228,268 @@ def identification(ident: Identification, path: Path) -> Path:
     return _save(fig, path)
 
 
-__all__ = ["COLORS", "desired_trajectory", "identification", "observer", "tracking"]
+# -- figures of any result -------------------------------------------------------------------
+
+#: The kinds of :func:`plot_result`.
+KINDS = ("all", "path", "errors", "tau", "disturbance")
+
+_ERROR_LABELS = (r"$x_e$ (m)", r"$y_e$ (m)", r"$\psi_e$ (rad)")
+_TAU_LABELS = ("X (N)", "Y (N)", "N (N m)")
+_D_LABELS = (r"$d_X$ (N)", r"$d_Y$ (N)", r"$d_N$ (N m)")
+
+
+def _new_figure(figsize: tuple[float, float]) -> Figure:
+    """A pyplot figure (shown by ``plt.show()`` and in notebooks)."""
+    import matplotlib.pyplot as plt
+
+    return plt.figure(figsize=figsize)
+
+
+def _axes_for(
+    kind: str, ax: Any, panels: int, figsize: tuple[float, float]
+) -> tuple[Figure, list[Axes]]:
+    """The axes to draw ``kind`` into: ``panels`` new stacked axes on a new figure (``ax`` None),
+    the one given (every channel in it), or a sequence of ``panels`` given axes."""
+    if ax is None:
+        fig = _new_figure(figsize)
+        axes = list(np.atleast_1d(fig.subplots(panels, 1, sharex=panels > 1, squeeze=False)[:, 0]))
+        return fig, axes
+    if isinstance(ax, Axes):
+        return _figure_of(ax), [ax] * panels
+    if isinstance(ax, (Sequence, np.ndarray)) and not isinstance(ax, str):
+        given = list(np.ravel(np.asarray(ax, dtype=object)))
+        if len(given) == panels and all(isinstance(a, Axes) for a in given):
+            return _figure_of(given[0]), given
+    raise TypeError(
+        f"plot: ax must be None, a matplotlib Axes or a sequence of {panels} Axes for "
+        f"kind={kind!r}, got {type(ax).__name__}"
+    )
+
+
+def _figure_of(ax: Axes) -> Figure:
+    fig = ax.get_figure()
+    assert isinstance(fig, Figure)
+    return fig
+
+
+def _path(ax: Axes, res: SimulationResult) -> None:
+    ax.plot(
+        res.eta_d[:, 0], res.eta_d[:, 1], "--", color=COLORS["desired"], lw=2.0, label="reference"
+    )
+    ax.plot(res.eta[:, 0], res.eta[:, 1], color="tab:blue", lw=1.2, label="vessel")
+    ax.plot(res.eta[:1, 0], res.eta[:1, 1], "o", color="tab:red", label="start (t = 0)")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("path in the plane (earth frame)")
+
+
+def _channels(
+    axes: list[Axes],
+    t: np.ndarray,
+    series: Sequence[tuple[np.ndarray, str, dict[str, Any]]],
+    labels: Sequence[str],
+    title: str,
+) -> None:
+    """Channel ``j`` of every series on ``axes[j]``; when all three axes are one, the channels
+    share it in colours of their own (the series told apart by line style)."""
+    shared = len(set(map(id, axes))) == 1
+    channel_colors = ("tab:blue", "tab:orange", "tab:green")
+    for j in range(3):
+        ax = axes[j]
+        for values, name, style in series:
+            if shared:
+                style = {**style, "color": channel_colors[j]}
+                label = labels[j] if len(series) == 1 else f"{name}, {labels[j]}"
+            else:
+                label = name
+            ax.plot(t, values[:, j], label=label, **style)
+        if not shared:
+            ax.set_ylabel(labels[j])
+        ax.grid(True, alpha=0.3)
+        if shared or len(series) > 1:
+            ax.legend(loc="best", fontsize=8)
+    axes[0].set_title(title)
+    axes[-1].set_xlabel("t (s)")
+
+
+def _errors(axes: list[Axes], res: SimulationResult) -> None:
+    _channels(
+        axes,
+        res.t,
+        [(res.error, "error", {"color": "tab:blue", "lw": 1.0})],
+        _ERROR_LABELS,
+        r"tracking error $e = \eta - \eta_d$",
+    )
+
+
+def _tau(axes: list[Axes], res: SimulationResult) -> None:
+    series: list[tuple[np.ndarray, str, dict[str, Any]]] = [
+        (res.tau, "delivered" if res.tau_command is not None else "tau", {"lw": 1.0})
+    ]
+    if res.tau_command is not None:
+        series.append((res.tau_command, "command", {"ls": "--", "lw": 0.8}))
+    _channels(axes, res.t, series, _TAU_LABELS, r"control $\tau$ (body frame)")
+
+
+def _disturbance(axes: list[Axes], res: SimulationResult) -> None:
+    series: list[tuple[np.ndarray, str, dict[str, Any]]] = [
+        (res.disturbance, "d", {"color": "tab:red", "lw": 1.6})
+    ]
+    title = "disturbance d (body frame)"
+    if res.disturbance_estimate is not None:
+        series.append(
+            (res.disturbance_estimate, r"$\hat d$", {"color": "tab:blue", "ls": "--", "lw": 1.2})
+        )
+        title = r"disturbance $d$ and observer estimate $\hat d$ (19)"
+    _channels(axes, res.t, series, _D_LABELS, title)
+
+
+_PANELS = {"errors": _errors, "tau": _tau, "disturbance": _disturbance}
+
+
+def plot_result(res: SimulationResult, ax: Any = None, kind: str = "all") -> Figure:
+    """A figure of one run.
+
+    Parameters
+    ----------
+    res : SimulationResult
+    ax : matplotlib Axes, sequence of Axes, optional
+        Where to draw. None: a new pyplot figure, laid out for ``kind``. One Axes: ``"path"``
+        there, or the three channels of ``"errors"``, ``"tau"`` or ``"disturbance"`` in it
+        together. A sequence of three Axes: one channel in each. ``kind="all"`` needs None.
+    kind : {"all", "path", "errors", "tau", "disturbance"}
+        ``"path"``: the vessel's ``(x, y)`` against the reference's ``(x_d, y_d)``;
+        ``"errors"``: ``x_e, y_e, psi_e`` against ``t``; ``"tau"``: ``X, Y, N`` (and the command,
+        dashed, where it differs from what was delivered); ``"disturbance"``: ``d`` and, with an
+        observer, ``d-hat``; ``"all"``: every one of them in one figure (the disturbance only
+        where the controller has an observer).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure drawn on.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``kind``, or ``kind="all"`` with ``ax`` given.
+    TypeError
+        ``ax`` is not an Axes or a sequence of three of them (one for ``"path"``).
+    """
+    if kind not in KINDS:
+        raise ValueError(f"plot: kind must be one of {', '.join(map(repr, KINDS))}, got {kind!r}")
+    if kind == "path":
+        fig, axes = _axes_for(kind, ax, 1, (6.0, 5.5))
+        _path(axes[0], res)
+        return fig
+    if kind != "all":
+        fig, axes = _axes_for(kind, ax, 3, (8.0, 6.5))
+        _PANELS[kind](axes, res)
+        return fig
+    if ax is not None:
+        raise ValueError("plot: kind='all' draws a figure of its own; give ax=None or one kind")
+    columns = ["errors", "tau"] + (["disturbance"] if res.disturbance_estimate is not None else [])
+    fig = _new_figure((5.0 + 4.5 * len(columns), 7.0))
+    grid = fig.add_gridspec(
+        3,
+        1 + len(columns),
+        width_ratios=(1.25, *[1.0] * len(columns)),
+        left=0.05,
+        right=0.99,
+        bottom=0.08,
+        top=0.9,
+        wspace=0.3,
+        hspace=0.15,
+    )
+    _path(fig.add_subplot(grid[:, 0]), res)
+    for c, name in enumerate(columns, start=1):
+        first = fig.add_subplot(grid[0, c])
+        axes = [first] + [fig.add_subplot(grid[j, c], sharex=first) for j in (1, 2)]
+        for a in axes[:2]:
+            a.tick_params(labelbottom=False)
+        _PANELS[name](axes, res)
+    fig.suptitle(
+        f"{res.trajectory.name}, controller {res.controller.kind}, vessel {res.vessel.name}: "
+        f"status {res.status}, t_final = {res.t_final:.4g} s"
+    )
+    return fig
+
+
+_BATCH_METRICS = (
+    ("miac", (r"$x_e$", r"$y_e$", r"$\psi_e$"), ("m", "m", "rad"), "MIAC (44)"),
+    ("control_effort", ("X", "Y", "N"), ("N", "N", "N m"), "control effort"),
+)
+
+
+def plot_batch(batch: BatchResult, *, bins: int | str = "auto") -> Figure:
+    """Histograms of MIAC (44) and control effort over the runs of a batch that reached
+    ``t_final`` (diverged and failed runs are counted in the title, not drawn).
+
+    Parameters
+    ----------
+    batch : BatchResult
+    bins : int or str
+        As :func:`numpy.histogram_bin_edges` takes them (default ``"auto"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A new pyplot figure: row 0 MIAC of ``x_e, y_e, psi_e``, row 1 the effort of
+        ``X, Y, N``; each axes has the histogram and a tick per run at its bottom.
+
+    Raises
+    ------
+    ValueError
+        No run of the batch reached ``t_final``.
+    """
+    ok = np.asarray(batch.ok)
+    if not ok.any():
+        raise ValueError(f"plot: none of the {len(batch)} runs reached t_final; nothing to show")
+    fig = _new_figure((12.0, 6.5))
+    axes = fig.subplots(2, 3, squeeze=False)
+    fig.subplots_adjust(left=0.07, right=0.99, bottom=0.09, top=0.88, wspace=0.28, hspace=0.45)
+    for row, (name, channels, units, what) in enumerate(_BATCH_METRICS):
+        values = np.asarray(getattr(batch, name))[ok]
+        for j in range(3):
+            ax = axes[row, j]
+            v = values[:, j]
+            ax.hist(v, bins=np.histogram_bin_edges(v, bins=bins), color="tab:blue", alpha=0.7)
+            # One tick per run along the bottom (in axes height, whatever the counts).
+            ax.plot(
+                v,
+                np.full_like(v, 0.03),
+                "|",
+                color="black",
+                ms=10,
+                label="runs",
+                transform=ax.get_xaxis_transform(),
+            )
+            ax.xaxis.set_major_locator(MaxNLocator(4))
+            ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4), useOffset=False)
+            ax.set_xlabel(f"{what}, {channels[j]} ({units[j]})")
+            ax.set_ylabel("runs")
+            ax.grid(True, alpha=0.3)
+            ax.set_title(f"median {np.median(v):.4g}, max {v.max():.4g}", fontsize=9)
+    counts = {
+        s: int(np.count_nonzero(np.asarray(batch.status) == s)) for s in ("diverged", "failed")
+    }
+    others = ", ".join(f"{n} {s}" for s, n in counts.items() if n)
+    fig.suptitle(
+        f"{int(ok.sum())} of {len(batch)} runs reached t_final" + (f" ({others})" if others else "")
+    )
+    return fig
+
+
+__all__ = [
+    "COLORS",
+    "KINDS",
+    "desired_trajectory",
+    "identification",
+    "observer",
+    "plot_batch",
+    "plot_result",
+    "tracking",
+]

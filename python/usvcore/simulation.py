@@ -29,6 +29,9 @@ from .trajectory import Trajectory, get_trajectory
 from .vessel import Vessel, get_vessel
 
 if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
     from .scenario import Scenario
 
 _CHANNELS = ("x", "y", "psi")
@@ -233,6 +236,64 @@ class SimulationResult:
             return None
         return self.disturbance - self.disturbance_estimate
 
+    def plot(self, ax: Any = None, kind: str = "all") -> Figure:
+        """A matplotlib figure of the run (:func:`usvcore.plots.plot_result`).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes or sequence of three Axes, optional
+            Where to draw; default a new pyplot figure.
+        kind : {"all", "path", "errors", "tau", "disturbance"}
+            The path against the reference in the plane, the errors, the control, ``d``
+            against ``d-hat``, or all of them (``d-hat`` only with an observer).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        ValueError
+            An unknown ``kind``, or ``kind="all"`` with ``ax`` given.
+        TypeError
+            ``ax`` is neither an Axes nor a sequence of them.
+        """
+        from .plots import plot_result
+
+        return plot_result(self, ax=ax, kind=kind)
+
+    def to_dict(self) -> dict[str, NDArray[Any]]:
+        """The records as named columns, one entry per sample
+        (:func:`usvcore.frames.result_columns`).
+
+        Returns
+        -------
+        dict of str to (n,) ndarray
+            ``t``, ``x, y, psi``, ``u, v, r``, the reference ``x_d, ...`` and ``x_d_dot, ...``,
+            the errors ``x_e, ...``, the control ``X, Y, N``, the disturbance ``d_X, ...``, and
+            the optional records the run has (``d_hat_X, ...`` with an observer, ...).
+        """
+        from .frames import result_columns
+
+        return result_columns(self)
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """The records as a :class:`pandas.DataFrame`, one row per sample (columns of
+        :meth:`to_dict`).
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (``pip install 'usvcore[pandas]'``).
+        """
+        from .frames import result_frame
+
+        return result_frame(self)
+
     def __repr__(self) -> str:
         m = ", ".join(f"{k}={v:.4g}" for k, v in zip(_CHANNELS, self._miac, strict=True))
         return (
@@ -435,7 +496,11 @@ def simulate(
     ----------
     trajectory : "SET1", "SET2" or Trajectory
         The reference (45)-(50) or any :class:`usvcore.Trajectory`.
-    controller : "dobsmc" (C3), "pid" (C2), or a DobSmc / Pid instance
+    controller : "dobsmc" ("c3"), "pid" ("c2"), "adsc" ("c1") or a controller instance
+        By name with the paper's gains, or an instance: :class:`usvcore.DobSmc` (C3, the
+        paper's DOB-SMC (15)-(21)), :class:`usvcore.Pid` (C2, the PID (42)),
+        :class:`usvcore.Adsc` (C1, a reconstruction of the adaptive dynamic-surface controller
+        of the paper's [11]) or :class:`usvcore.OpenLoop` (a constant force, no feedback).
     vessel : "paper", "cybership2" or Vessel
         The simulated plant. The controller's nominal model is ``controller.model`` if set,
         else this vessel.

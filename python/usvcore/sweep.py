@@ -1,18 +1,25 @@
-"""``sweep``: scenarios in chunks on any :class:`concurrent.futures.Executor`.
+"""``sweep``: scenarios in chunks, on threads of this process or on any
+:class:`concurrent.futures.Executor`.
 
-Each chunk is one :func:`usvcore.simulate_batch` call, submitted to the executor; the chunks'
-results are joined in the order of the scenarios. Scenarios and results pickle, so the
-executor can be
+Each chunk is one :func:`usvcore.simulate_batch` call; the chunks' results are joined in the
+order of the scenarios. Where the chunks run:
 
-- a local process pool (the default: one process per core, ``spawn`` start method), or
+- no executor (the default): on a pool of threads in this process, one per core. The core
+  releases the interpreter while it steps, so the threads run in parallel, and a plain script
+  needs no ``if __name__ == "__main__":`` guard; Ctrl-C stops the sweep.
+- a process pool, ``executor=concurrent.futures.ProcessPoolExecutor()``: scenarios and results
+  pickle, so this works too. Process pools start their workers by ``spawn`` or ``forkserver``
+  (the default on macOS and Windows, and on Linux from Python 3.14), which re-imports the
+  script in every worker: a script that makes a process pool must then create it under
+  ``if __name__ == "__main__":``, or each worker makes a pool of its own and the pool breaks
+  (``BrokenProcessPool``). Notebooks and ``python -c`` need no guard.
 - a Dask cluster, unchanged::
 
       from dask.distributed import Client
       with Client("tcp://scheduler:8786") as client:      # or Client(LocalCluster(...))
           res = usvcore.sweep(scenarios, executor=client.get_executor(), chunk_size=200)
 
-  (each worker needs usvcore installed), or any other ``Executor`` (threads work too: the core
-  releases the interpreter).
+  (each worker needs usvcore installed), or any other ``Executor``.
 
 Since each run is computed by the same code whatever the chunk, worker or thread count, the
 result equals :func:`usvcore.simulate_batch` (and :func:`usvcore.simulate` one by one) bit for
@@ -22,9 +29,9 @@ bit.
 from __future__ import annotations
 
 import math
-import multiprocessing
+import threading
 from collections.abc import Iterable
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ThreadPoolExecutor, wait
 from typing import Any
 
 from ._validate import positive_int
@@ -36,11 +43,18 @@ MAX_DEFAULT_CHUNK = 1000
 
 
 def _run_chunk(
-    scenarios: list[Scenario], metrics_only: bool, threads: int, first_index: int
+    scenarios: list[Scenario],
+    metrics_only: bool,
+    threads: int,
+    first_index: int,
+    cancel: threading.Event | None = None,
 ) -> BatchResult:
     """One task: a chunk as a batch (module level, so that it pickles by name); errors name
-    scenarios by their index in the whole sweep."""
-    return _batch(tuple(scenarios), threads, metrics_only, False, first_index=first_index)
+    scenarios by their index in the whole sweep. ``cancel`` (threads of this process only)
+    stops it."""
+    return _batch(
+        tuple(scenarios), threads, metrics_only, False, first_index=first_index, cancel=cancel
+    )
 
 
 def _default_chunk(n: int, workers: int) -> int:
@@ -57,14 +71,16 @@ def sweep(
     threads: int = 1,
     progress: bool | None = None,
 ) -> BatchResult:
-    """Run scenarios in chunks on an executor; the result of :func:`usvcore.simulate_batch`.
+    """Run scenarios in chunks; the result of :func:`usvcore.simulate_batch`.
 
     Parameters
     ----------
     scenarios : iterable of Scenario
     executor : concurrent.futures.Executor, optional
-        Where the chunks run: default a :class:`ProcessPoolExecutor` with one process per core
-        (created and shut down here); or e.g. ``dask.distributed.Client(...).get_executor()``.
+        Where the chunks run: default a pool of threads in this process, one per core (created
+        and shut down here; no ``__main__`` guard needed); or e.g. a
+        :class:`~concurrent.futures.ProcessPoolExecutor` (in a script, create it under
+        ``if __name__ == "__main__":``) or ``dask.distributed.Client(...).get_executor()``.
     chunk_size : int, optional
         Scenarios per task; default about four tasks per worker, at most
         :data:`MAX_DEFAULT_CHUNK`.
@@ -72,9 +88,9 @@ def sweep(
         As in :func:`usvcore.simulate_batch` (full records travel back from the workers only
         when asked).
     threads : int
-        Core threads per task (1 suits a pool of one process per core).
+        Core threads per task (1 suits a pool of one worker per core).
     progress : bool, optional
-        A tqdm bar over scenarios as chunks complete; default on a terminal.
+        A tqdm bar over scenarios as chunks complete; default when stderr is a terminal.
 
     Returns
     -------
@@ -86,7 +102,8 @@ def sweep(
     ConfigurationError, TypeError
         A bad scenario (raised from the task that met it) or bad arguments.
     KeyboardInterrupt
-        Ctrl-C: tasks not started are cancelled (a pool made here is shut down).
+        Ctrl-C: tasks not started are cancelled; on the default threads, the running chunks
+        stop within a tick of the core too (a pool made here is shut down).
     """
     items = list(scenarios)
     for i, s in enumerate(items):
@@ -111,26 +128,33 @@ def sweep(
     chunks = [items[i : i + size] for i in starts]
 
     own = executor is None
+    # Threads of this process can be told to stop; tasks on other executors cannot.
+    cancel = threading.Event() if own else None
     if own:
-        executor = ProcessPoolExecutor(
-            max_workers=min(workers, len(chunks)),
-            mp_context=multiprocessing.get_context("spawn"),
+        executor = ThreadPoolExecutor(
+            max_workers=min(workers, len(chunks)), thread_name_prefix="usvcore-sweep"
         )
     assert executor is not None
     futures: list[Future[BatchResult]] = []
     bar = _bar(progress, len(items))
     try:
         futures = [
-            executor.submit(_run_chunk, c, metrics_only, threads, i)
+            executor.submit(_run_chunk, c, metrics_only, threads, i, *([cancel] if own else []))
             for c, i in zip(chunks, starts, strict=True)
         ]
         sizes = {id(f): len(c) for f, c in zip(futures, chunks, strict=True)}
-        for f in as_completed(futures):
-            f.result()  # raise the first failure as soon as it is known
-            if bar is not None:
-                bar.update(sizes[id(f)])
+        pending = set(futures)
+        while pending:
+            # A short timeout, so that Ctrl-C is seen here even while no chunk completes.
+            done, pending = wait(pending, timeout=0.05, return_when=FIRST_COMPLETED)
+            for f in done:
+                f.result()  # raise the first failure as soon as it is known
+                if bar is not None:
+                    bar.update(sizes[id(f)])
         return BatchResult.concatenate([f.result() for f in futures])
     except BaseException:
+        if cancel is not None:
+            cancel.set()
         for f in futures:
             f.cancel()
         raise
@@ -142,6 +166,7 @@ def sweep(
 
 
 def _bar(progress: bool | None, total: int) -> Any:
+    """A tqdm bar: when asked, or by default when stderr is a terminal."""
     import sys
 
     if progress is None:

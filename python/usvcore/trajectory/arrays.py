@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import BPoly, CubicHermiteSpline, CubicSpline
 
 from ..errors import ConfigurationError
 from ._base import (
@@ -113,7 +112,10 @@ class ArrayTrajectory(Trajectory):
 
         eta_u = eta.copy()
         eta_u[:, 2] = np.unwrap(eta[:, 2])
-        # scipy piecewise polynomials (picklable): one vector-valued spline, or one per component
+        # scipy piecewise polynomials (picklable): one vector-valued spline, or one per component.
+        # Imported here: scipy.interpolate alone took most of `import usvcore`'s time.
+        from scipy.interpolate import BPoly, CubicHermiteSpline, CubicSpline
+
         splines: tuple[Any, ...]
         if deta is None:
             splines = (CubicSpline(t, eta_u, axis=0),)
