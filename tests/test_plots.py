@@ -111,7 +111,9 @@ def test_bad_plot_arguments(c3) -> None:
     _, ax = plt.subplots()
     with pytest.raises(ValueError, match=r"^plot: kind='all' draws a figure of its own"):
         c3.plot(ax=ax)
-    with pytest.raises(TypeError, match=r"^plot: ax must be None, a matplotlib Axes or a sequence of 3"):
+    with pytest.raises(
+        TypeError, match=r"^plot: ax must be None, a matplotlib Axes or a sequence of 3"
+    ):
         c3.plot(ax="left", kind="errors")
     _, two = plt.subplots(1, 2)
     with pytest.raises(TypeError, match=r"sequence of 3 Axes for kind='tau', got ndarray$"):

@@ -1,23 +1,44 @@
 //! Many runs across threads.
 //!
-//! [`for_each_parallel`] hands the items of a slice to `threads` scoped worker threads (each takes
-//! the next item when it is free, so long and short runs balance), while the calling thread only
-//! watches: every `tick` it calls `monitor`, which reports progress and may stop the batch (the
-//! Python binding checks for Ctrl-C there). A stopped batch finishes the items being worked on
-//! and leaves the rest untouched. [`simulate_many`] is the same for whole runs.
+//! [`for_each_parallel`] hands the items of a slice to `threads` worker threads of a rayon pool
+//! (work stealing, one item per task, so long and short runs balance), while the calling thread
+//! only watches: every `tick` it calls `monitor`, which reports progress and may stop the batch
+//! (the Python binding checks for Ctrl-C there). A stopped batch finishes the items being worked
+//! on and leaves the rest untouched. [`simulate_many`] is the same for whole runs.
 //!
 //! Each item is worked on by exactly one thread with the same code as a serial run, so results
 //! do not depend on the number of threads.
+//!
+//! Why rayon (BENCHMARKS.md, "thread pool"): it replaced a hand-written pool of scoped threads
+//! around a locked iterator. Measured against that pool in one criterion run, the throughput at
+//! 1 and 2 threads is the same within noise, and Ctrl-C still stops a Python batch well within
+//! 0.3 s (the cancel flag is checked before each item, and each item is one chunk of one run).
 
 use crate::error::CoreResult;
 use crate::reference::RefSample;
 use crate::simulation::{simulate, RunConfig, RunOutput};
+use rayon::prelude::*;
+use rayon::{ThreadPool, ThreadPoolBuilder};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 /// How often the calling thread wakes to run the monitor.
 pub const DEFAULT_TICK: Duration = Duration::from_millis(20);
+
+/// The pool of `threads` workers, built on first use and kept (a batch steps its runs one chunk
+/// at a time, so it calls [`for_each_parallel`] many times); None if the system refuses threads.
+fn pool(threads: usize) -> Option<Arc<ThreadPool>> {
+    static POOLS: Mutex<Vec<(usize, Arc<ThreadPool>)>> = Mutex::new(Vec::new());
+    // A poisoned lock only means a thread panicked while holding it; the list is still valid.
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Some(Arc::clone(p));
+    }
+    let p = Arc::new(ThreadPoolBuilder::new().num_threads(threads).build().ok()?);
+    pools.push((threads, Arc::clone(&p)));
+    Some(p)
+}
 
 /// Apply `work` to every item on `threads` worker threads (at least one).
 ///
@@ -38,35 +59,45 @@ where
     M: FnMut() -> bool,
 {
     let threads = threads.clamp(1, items.len().max(1));
-    let queue = Mutex::new(items.iter_mut());
     let done = AtomicUsize::new(0);
-    let running = AtomicUsize::new(threads);
+    let finished = AtomicBool::new(false);
     let caller = std::thread::current();
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| {
-                loop {
-                    if cancel.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    // A poisoned lock only means another worker panicked while holding it.
-                    let next = queue.lock().unwrap_or_else(|e| e.into_inner()).next();
-                    let Some(item) = next else { break };
-                    work(item);
-                    done.fetch_add(1, Ordering::Relaxed);
+    let run = |items: &mut [T]| {
+        items.par_iter_mut().with_max_len(1).for_each(|item| {
+            if !cancel.load(Ordering::Relaxed) {
+                work(item);
+                done.fetch_add(1, Ordering::Relaxed);
+            }
+        });
+        finished.store(true, Ordering::Release);
+        caller.unpark();
+    };
+    match pool(threads) {
+        Some(pool) => pool.in_place_scope(|s| {
+            s.spawn(|_| run(items));
+            while !finished.load(Ordering::Acquire) {
+                std::thread::park_timeout(tick);
+                if !finished.load(Ordering::Acquire)
+                    && !cancel.load(Ordering::Relaxed)
+                    && !monitor()
+                {
+                    cancel.store(true, Ordering::Relaxed);
                 }
-                running.fetch_sub(1, Ordering::Release);
-                caller.unpark();
-            });
-        }
-        while running.load(Ordering::Acquire) > 0 {
-            std::thread::park_timeout(tick);
-            if running.load(Ordering::Acquire) > 0 && !cancel.load(Ordering::Relaxed) && !monitor()
-            {
-                cancel.store(true, Ordering::Relaxed);
+            }
+        }),
+        // No threads to be had (the system refused them): the items on this thread, between
+        // calls of the monitor.
+        None => {
+            for item in items.iter_mut() {
+                if cancel.load(Ordering::Relaxed) || !monitor() {
+                    cancel.store(true, Ordering::Relaxed);
+                    break;
+                }
+                work(item);
+                done.fetch_add(1, Ordering::Relaxed);
             }
         }
-    });
+    }
     done.into_inner()
 }
 

@@ -1,28 +1,28 @@
-//! A small seeded pseudo-random generator for measurement noise, gusts, slowly varying current
-//! and wave phases: xoshiro256** seeded through splitmix64, with Gaussian draws by Box-Muller.
+//! The seeded pseudo-random generator of measurement noise, gusts, slowly varying current and
+//! wave phases: xoshiro256** from `rand_xoshiro`, standard normals by `rand_distr`'s ziggurat.
 //!
-//! - splitmix64 (Steele, Lea, Flood, "Fast splittable pseudorandom number generators", OOPSLA
-//!   2014; constants of Vigna's reference `splitmix64.c`) expands one `u64` seed into the 256-bit
-//!   state, as the xoshiro authors recommend.
 //! - xoshiro256** (Blackman, Vigna, "Scrambled linear pseudorandom number generators", ACM TOMS
-//!   47(4), 2021; reference `xoshiro256starstar.c`): period 2^256 - 1, passes BigCrush.
-//! - Uniform doubles in [0, 1) from the top 53 bits; standard normals by the Box-Muller transform
-//!   (Box, Muller 1958), both values of each pair used.
+//!   47(4), 2021): period 2^256 - 1, passes BigCrush. Its 256-bit state is four splitmix64
+//!   outputs of the `u64` seed (Steele, Lea, Flood, OOPSLA 2014), as the xoshiro authors
+//!   recommend and as `SeedableRng::seed_from_u64` does.
+//! - Uniform doubles in [0, 1) from the top 53 bits of a draw.
+//! - Standard normals by the ziggurat method (Marsaglia, Tsang 2000; `rand_distr::StandardNormal`,
+//!   Doornik's variant).
 //!
 //! Each random source of a run (noise, wind gusts, current, wave phases) draws from its own
 //! [`Rng::stream`] of the run's seed, so switching one source on or off leaves the others'
-//! sequences unchanged, and a seed reproduces a run bit for bit. Written here (about 60 lines)
-//! rather than taken from `rand_xoshiro`: the core needs no other part of `rand`.
+//! sequences unchanged, and a seed reproduces a run bit for bit.
+//!
+//! Why the crates (BENCHMARKS.md, "RNG"): this file held a hand-written xoshiro256** with a
+//! Box-Muller normal. Timed in one criterion run against that code, the ziggurat normal takes
+//! a fraction of Box-Muller's time (no logarithm, square root, sine and cosine per pair) and the
+//! uniform draws are the same: the same generator, seeded the same way, so the uniform
+//! sequences (wave phases and frequencies) are unchanged and the normal ones (noise, gusts,
+//! current) changed once.
 
-/// splitmix64: the next output of the generator whose state is `state` (advanced in place).
-#[inline]
-pub fn splitmix64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::rand_core::{RngCore, SeedableRng};
+use rand_xoshiro::{SplitMix64, Xoshiro256StarStar};
 
 /// Which random source a stream feeds (its id separates the streams of one seed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,45 +33,31 @@ pub enum Stream {
     WavePhases = 4,
 }
 
-/// xoshiro256** with a Box-Muller normal cache.
+/// xoshiro256** with uniform and normal draws.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Rng {
-    s: [u64; 4],
-    spare: Option<f64>,
+    inner: Xoshiro256StarStar,
 }
 
 impl Rng {
     /// A generator whose state is four splitmix64 outputs from `seed`.
     pub fn new(seed: u64) -> Self {
-        let mut sm = seed;
-        let s = [
-            splitmix64(&mut sm),
-            splitmix64(&mut sm),
-            splitmix64(&mut sm),
-            splitmix64(&mut sm),
-        ];
-        Self { s, spare: None }
+        Self {
+            inner: Xoshiro256StarStar::seed_from_u64(seed),
+        }
     }
 
-    /// The stream of `seed` for one random source.
+    /// The stream of `seed` for one random source: the generator of the first splitmix64
+    /// output of `seed ^ (id * 0xD1B54A32D192ED03)`.
     pub fn stream(seed: u64, stream: Stream) -> Self {
-        let mut sm = seed ^ (stream as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
-        Self::new(splitmix64(&mut sm))
+        let mixed = seed ^ (stream as u64).wrapping_mul(0xD1B5_4A32_D192_ED03);
+        Self::new(SplitMix64::seed_from_u64(mixed).next_u64())
     }
 
     /// Next 64 random bits (xoshiro256**).
     #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let result = s[1].wrapping_mul(5).rotate_left(7).wrapping_mul(9);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
+        self.inner.next_u64()
     }
 
     /// Uniform in [0, 1), 53 random bits.
@@ -80,19 +66,10 @@ impl Rng {
         (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
-    /// Standard normal (Box-Muller; the second value of a pair is kept for the next call).
+    /// Standard normal (ziggurat).
     #[inline]
     pub fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        // 1 - u is in (0, 1], so the logarithm is finite.
-        let u1 = 1.0 - self.uniform();
-        let u2 = self.uniform();
-        let radius = (-2.0 * u1.ln()).sqrt();
-        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
-        self.spare = Some(radius * s);
-        radius * c
+        StandardNormal.sample(&mut self.inner)
     }
 }
 
@@ -100,22 +77,43 @@ impl Rng {
 mod tests {
     use super::*;
 
+    /// splitmix64 written out from Vigna's `splitmix64.c`.
+    fn splitmix64(state: &mut u64) -> u64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn from_state(s: [u64; 4]) -> Xoshiro256StarStar {
+        let mut bytes = [0u8; 32];
+        for (chunk, word) in bytes.chunks_exact_mut(8).zip(s) {
+            chunk.copy_from_slice(&word.to_le_bytes());
+        }
+        Xoshiro256StarStar::from_seed(bytes)
+    }
+
     #[test]
     fn splitmix64_reference_values() {
-        // First outputs of Vigna's splitmix64.c from state 0 (also the published test vector).
+        // First outputs of Vigna's splitmix64.c from state 0 (the published test vector), from
+        // the transcription and from the crate's generator.
         let mut s = 0u64;
-        assert_eq!(splitmix64(&mut s), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(splitmix64(&mut s), 0x6E78_9E6A_A1B9_65F4);
-        assert_eq!(splitmix64(&mut s), 0x06C4_5D18_8009_454F);
+        let mut lib = SplitMix64::seed_from_u64(0);
+        for expect in [
+            0xE220_A839_7B1D_CDAF,
+            0x6E78_9E6A_A1B9_65F4,
+            0x06C4_5D18_8009_454F,
+        ] {
+            assert_eq!(splitmix64(&mut s), expect);
+            assert_eq!(lib.next_u64(), expect);
+        }
     }
 
     #[test]
     fn xoshiro_matches_the_recurrence_written_out() {
-        // A second, literal transcription of xoshiro256starstar.c on a known state.
-        let mut rng = Rng {
-            s: [1, 2, 3, 4],
-            spare: None,
-        };
+        // A literal transcription of xoshiro256starstar.c on a known state.
+        let mut rng = from_state([1, 2, 3, 4]);
         let mut s = [1u64, 2, 3, 4];
         for _ in 0..100 {
             let expect = (s[1].wrapping_mul(5)).rotate_left(7).wrapping_mul(9);
@@ -129,11 +127,38 @@ mod tests {
             assert_eq!(rng.next_u64(), expect);
         }
         // The first output from state [1, 2, 3, 4] is 11520 (= rotl(10, 7) * 9).
-        let mut rng = Rng {
-            s: [1, 2, 3, 4],
-            spare: None,
-        };
-        assert_eq!(rng.next_u64(), 11520);
+        assert_eq!(from_state([1, 2, 3, 4]).next_u64(), 11520);
+    }
+
+    #[test]
+    fn seeding_is_four_splitmix64_outputs() {
+        // The state the earlier hand-written generator had: so the uniform sequences (wave
+        // phases) are those of earlier versions, bit for bit.
+        for seed in [0u64, 7, 42, u64::MAX] {
+            let mut sm = seed;
+            let state = [0; 4].map(|_: u64| splitmix64(&mut sm));
+            let mut a = from_state(state);
+            let mut b = Rng::new(seed);
+            for _ in 0..16 {
+                assert_eq!(a.next_u64(), b.next_u64());
+            }
+        }
+        // A stream is the generator of one splitmix64 output of the mixed seed.
+        let mut sm = 9 ^ 4u64.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let mut a = Rng::new(splitmix64(&mut sm));
+        let mut b = Rng::stream(9, Stream::WavePhases);
+        assert_eq!(a.next_u64(), b.next_u64());
+    }
+
+    #[test]
+    fn uniform_is_the_top_53_bits() {
+        let mut a = Rng::new(5);
+        let mut b = Rng::new(5);
+        for _ in 0..1000 {
+            let u = a.uniform();
+            assert!((0.0..1.0).contains(&u));
+            assert_eq!(u, (b.next_u64() >> 11) as f64 / 9_007_199_254_740_992.0);
+        }
     }
 
     #[test]
@@ -141,11 +166,13 @@ mod tests {
         let mut rng = Rng::new(42);
         let n = 400_000;
         let (mut m1, mut m2, mut m4) = (0.0, 0.0, 0.0);
+        let mut beyond_3 = 0u32;
         for _ in 0..n {
             let z = rng.normal();
             m1 += z;
             m2 += z * z;
             m4 += z * z * z * z;
+            beyond_3 += u32::from(z.abs() > 3.0);
         }
         let nf = f64::from(n);
         let (mean, var, kurt) = (m1 / nf, m2 / nf, m4 / nf);
@@ -153,29 +180,18 @@ mod tests {
         assert!(mean.abs() < 0.008, "mean {mean}");
         assert!((var - 1.0).abs() < 0.011, "var {var}");
         assert!((kurt - 3.0).abs() < 0.08, "m4 {kurt}");
+        // P(|z| > 3) = 0.0026998: 1080 expected, standard deviation 33 (the ziggurat's tail).
+        assert!((f64::from(beyond_3) - 1079.9).abs() < 165.0, "{beyond_3}");
     }
 
     #[test]
     fn streams_are_reproducible_and_distinct() {
-        let a: Vec<u64> = (0..4)
-            .map({
-                let mut r = Rng::stream(7, Stream::WindGust);
-                move |_| r.next_u64()
-            })
-            .collect();
-        let b: Vec<u64> = (0..4)
-            .map({
-                let mut r = Rng::stream(7, Stream::WindGust);
-                move |_| r.next_u64()
-            })
-            .collect();
-        let c: Vec<u64> = (0..4)
-            .map({
-                let mut r = Rng::stream(7, Stream::MeasurementNoise);
-                move |_| r.next_u64()
-            })
-            .collect();
-        assert_eq!(a, b);
-        assert_ne!(a, c);
+        let draw = |seed, stream| {
+            let mut r = Rng::stream(seed, stream);
+            (0..4).map(|_| r.next_u64()).collect::<Vec<u64>>()
+        };
+        assert_eq!(draw(7, Stream::WindGust), draw(7, Stream::WindGust));
+        assert_ne!(draw(7, Stream::WindGust), draw(7, Stream::MeasurementNoise));
+        assert_ne!(draw(7, Stream::WindGust), draw(8, Stream::WindGust));
     }
 }

@@ -1,0 +1,170 @@
+"""What a new user meets first: the import (what it loads), dir(), the version, the CLI's
+--quiet and progress bars, the sweep example of the README run as a script, the docstrings."""
+
+from __future__ import annotations
+
+import _thread
+import importlib.metadata
+import json
+import re
+import subprocess
+import sys
+import textwrap
+import threading
+from pathlib import Path
+
+import pytest
+import usvcore
+from usvcore.controllers import _NAMES
+
+ROOT = Path(__file__).resolve().parents[1]
+HEAVY = ("scipy", "matplotlib", "cvxpy", "pandas", "control", "tomli_w", "tqdm")
+
+
+def _python(code: str, **kwargs) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, **kwargs
+    )
+
+
+def test_import_loads_none_of_the_heavy_dependencies() -> None:
+    out = _python(
+        f"import json, sys, usvcore; print(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
+    )
+    assert json.loads(out.stdout) == []
+
+
+def test_lazy_names_load_on_first_use() -> None:
+    out = _python(
+        "import json, sys, usvcore\n"
+        "before = 'cvxpy' in sys.modules\n"
+        "usvcore.observer_gain\n"
+        "plots = usvcore.plots.plot_result\n"
+        "traj = usvcore.ArrayTrajectory.from_arrays([0.0, 1.0, 2.0], [[0, 0, 0], [1, 0, 0], [2, 0, 0]])\n"
+        "print(json.dumps([before, 'cvxpy' in sys.modules, 'matplotlib' in sys.modules,\n"
+        "                  'scipy.interpolate' in sys.modules]))"
+    )
+    assert json.loads(out.stdout) == [False, True, True, True]
+
+
+def test_dir_lists_the_lazy_names_and_no_stray_ones() -> None:
+    names = dir(usvcore)
+    for name in ("observer_gain", "certify", "Certificate", "design", "plots", "frames"):
+        assert name in names, name
+    assert "annotations" not in names
+    assert names == sorted(names)
+    for name in usvcore.__all__:
+        assert name in names and getattr(usvcore, name) is not None, name
+    with pytest.raises(AttributeError, match=r"^module 'usvcore' has no attribute 'nope'$"):
+        usvcore.nope  # noqa: B018
+
+
+def test_version_on_the_command_line_and_in_the_metadata() -> None:
+    out = subprocess.run(
+        [sys.executable, "-m", "usvcore", "--version"], capture_output=True, text=True, check=True
+    )
+    assert out.stdout == f"usvcore {usvcore.__version__}\n"
+    assert usvcore.__version__ == importlib.metadata.version("usvcore")
+
+
+def test_simulate_docstring_names_every_controller() -> None:
+    doc = usvcore.simulate.__doc__
+    assert doc is not None
+    for name in _NAMES:
+        assert f'"{name}"' in doc, name
+    for cls in ("DobSmc", "Pid", "Adsc", "OpenLoop"):
+        assert f":class:`usvcore.{cls}`" in doc, cls
+
+
+def test_quiet_prints_nothing(tmp_path, capsys) -> None:
+    from usvcore.cli import main
+
+    assert (
+        main(["simulate", "SET1", "--t-final", "0.5", "-q", "--out", str(tmp_path / "r.npz")]) == 0
+    )
+    assert capsys.readouterr().out == ""
+    assert (tmp_path / "r.npz").exists()
+    assert main(["simulate", "SET1", "--t-final", "0.5"]) == 0
+    assert "| x_e |" in capsys.readouterr().out
+
+
+def _robustness(tmp_path: Path, *flags: str) -> tuple[str, str]:
+    # stderr is a pipe here, as in a CI log; bytes decoded as they are (a redraw is a "\r").
+    out = subprocess.run(
+        [sys.executable, "-m", "usvcore", "robustness", "--n", "2", "--seed", "5"]
+        + ["--out", str(tmp_path / "r"), *flags],
+        capture_output=True,
+        check=True,
+    )
+    return out.stdout.decode(), out.stderr.decode()
+
+
+def test_robustness_draws_no_progress_bar_into_a_pipe_unless_asked(tmp_path) -> None:
+    out, err = _robustness(tmp_path)
+    assert "\r" not in err and "simulate_batch" not in err
+    assert "runs in" in out
+    out, err = _robustness(tmp_path, "--progress")
+    assert "simulate_batch (6 runs)" in err and "\r" in err
+    out, err = _robustness(tmp_path, "--quiet", "--progress")
+    assert out == "" and err == ""
+    assert (tmp_path / "r" / "report.md").exists()
+
+
+def _readme_sweep_block() -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    (block,) = [b for b in blocks if "usvcore.sweep(" in b]
+    return block
+
+
+def test_readme_sweep_example_runs_pasted_into_a_script(tmp_path) -> None:
+    script = tmp_path / "example.py"
+    # A plain script: no `if __name__ == "__main__":` guard; t_final shortened for the test.
+    block = _readme_sweep_block().replace(
+        'Scenario("SET1", "dobsmc")', 'Scenario("SET1", "dobsmc", t_final=2.0)'
+    )
+    assert "t_final=2.0" in block
+    script.write_text(
+        "import numpy as np\n"
+        + textwrap.dedent(block)
+        + "\nassert np.array_equal(b.miac, usvcore.simulate_batch(runs).miac)\nprint(len(b))\n",
+        encoding="utf-8",
+    )
+    out = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "3"
+
+
+def test_default_sweep_runs_on_threads_of_this_process() -> None:
+    sc = [usvcore.Scenario("SET1", usvcore.DobSmc(k=4.0 + i), t_final=0.5) for i in range(6)]
+    seen: set[str] = set()
+    real = usvcore.sweep.__globals__["_run_chunk"]
+
+    def spy(*args, **kwargs):
+        seen.add(threading.current_thread().name)
+        return real(*args, **kwargs)
+
+    usvcore.sweep.__globals__["_run_chunk"] = spy
+    try:
+        res = usvcore.sweep(sc, chunk_size=2)
+    finally:
+        usvcore.sweep.__globals__["_run_chunk"] = real
+    assert seen and all(name.startswith("usvcore-sweep") for name in seen)
+    batch = usvcore.simulate_batch(sc)
+    assert (res.miac == batch.miac).all() and res.scenarios == batch.scenarios
+
+
+def test_ctrl_c_stops_a_threaded_sweep() -> None:
+    # 300 SET1 runs take seconds on threads; Ctrl-C (here: interrupt_main) arrives after 0.2 s.
+    sc = [usvcore.Scenario("SET1", "dobsmc", record_every=1000)] * 300
+    timer = threading.Timer(0.2, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            usvcore.sweep(sc, chunk_size=10)
+    finally:
+        timer.cancel()
+    # The pool made by sweep is shut down: none of its threads is left running.
+    assert not [t for t in threading.enumerate() if t.name.startswith("usvcore-sweep")]
