@@ -28,7 +28,7 @@ def _check_string(text: str, where: str) -> None:
 def _check(value: Any, where: str) -> None:
     """Raise ConfigurationError naming ``where`` if ``value`` holds anything the scenario
     format does not write: str, bool, int (64-bit), float, arrays and tables of those."""
-    if isinstance(value, bool) or isinstance(value, float):
+    if isinstance(value, (bool, float)):
         return
     if isinstance(value, int):
         if not -(2**63) <= value < 2**63:
@@ -45,6 +45,8 @@ def _check(value: Any, where: str) -> None:
             _check(v, f"{where}.{k}" if where != "<top>" else k)
         return
     if isinstance(value, Sequence):
+        if all(type(v) is float for v in value):  # the common case, checked at C speed
+            return
         for i, v in enumerate(value):
             _check(v, f"{where}[{i}]")
         return

@@ -21,7 +21,7 @@ use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// How often the calling thread wakes to run the monitor.
 pub const DEFAULT_TICK: Duration = Duration::from_millis(20);
@@ -42,9 +42,10 @@ fn pool(threads: usize) -> Option<Arc<ThreadPool>> {
 
 /// Apply `work` to every item on `threads` worker threads (at least one).
 ///
-/// `monitor` runs on the calling thread every `tick` while the workers run; returning `false`
-/// stops the batch (items not yet started are skipped). Setting `cancel` from elsewhere does the
-/// same. Returns the number of items worked on.
+/// `monitor` runs on the calling thread every `tick` while the workers run (with one thread the
+/// items run on the calling thread, and `monitor` between them once a tick has passed);
+/// returning `false` stops the batch (items not yet started are skipped). Setting `cancel` from
+/// elsewhere does the same. Returns the number of items worked on.
 pub fn for_each_parallel<T, W, M>(
     items: &mut [T],
     threads: usize,
@@ -72,7 +73,7 @@ where
         finished.store(true, Ordering::Release);
         caller.unpark();
     };
-    match pool(threads) {
+    match (threads > 1).then(|| pool(threads)).flatten() {
         Some(pool) => pool.in_place_scope(|s| {
             s.spawn(|_| run(items));
             while !finished.load(Ordering::Acquire) {
@@ -85,13 +86,22 @@ where
                 }
             }
         }),
-        // No threads to be had (the system refused them): the items on this thread, between
-        // calls of the monitor.
+        // One thread (or none to be had from the system): the items on the calling thread, the
+        // monitor between them once a tick has passed. Callers that each ask for one thread at
+        // the same time (a sweep's chunks on threads) so run in parallel, not queued on one
+        // shared worker.
         None => {
+            let mut last = Instant::now();
             for item in items.iter_mut() {
-                if cancel.load(Ordering::Relaxed) || !monitor() {
-                    cancel.store(true, Ordering::Relaxed);
+                if cancel.load(Ordering::Relaxed) {
                     break;
+                }
+                if last.elapsed() >= tick {
+                    last = Instant::now();
+                    if !monitor() {
+                        cancel.store(true, Ordering::Relaxed);
+                        break;
+                    }
                 }
                 work(item);
                 done.fetch_add(1, Ordering::Relaxed);
@@ -177,6 +187,59 @@ mod tests {
         }
         // The runs differ from each other, so equality above is not vacuous.
         assert_ne!(serial[1].miac, serial[2].miac);
+    }
+
+    #[test]
+    fn one_thread_runs_on_the_caller_and_still_stops() {
+        let caller = std::thread::current().id();
+        let mut items: Vec<u32> = vec![0; 1000];
+        let cancel = AtomicBool::new(false);
+        let worked = for_each_parallel(
+            &mut items,
+            1,
+            &cancel,
+            Duration::from_millis(1),
+            |v| {
+                assert_eq!(std::thread::current().id(), caller);
+                std::thread::sleep(Duration::from_millis(2));
+                *v = 1;
+            },
+            || false,
+        );
+        assert!(cancel.load(Ordering::Relaxed));
+        assert_eq!(
+            worked, 1,
+            "the monitor runs after the first item (a tick has passed)"
+        );
+        assert_eq!(items.iter().filter(|v| **v == 1).count(), 1);
+    }
+
+    #[test]
+    fn setting_cancel_from_another_thread_stops_the_batch() {
+        let mut items: Vec<u32> = vec![0; 1000];
+        let cancel = AtomicBool::new(false);
+        let worked = std::thread::scope(|s| {
+            s.spawn(|| {
+                std::thread::sleep(Duration::from_millis(30));
+                cancel.store(true, Ordering::Relaxed);
+            });
+            for_each_parallel(
+                &mut items,
+                2,
+                &cancel,
+                Duration::from_millis(5),
+                |v| {
+                    std::thread::sleep(Duration::from_millis(2));
+                    *v = 1;
+                },
+                || true,
+            )
+        });
+        assert_eq!(items.iter().filter(|v| **v == 1).count(), worked);
+        assert!(
+            worked < 1000,
+            "cancelled batch still did all {worked} items"
+        );
     }
 
     #[test]
