@@ -1,12 +1,12 @@
 //! The measurements behind two library replacements (BENCHMARKS.md, "Libraries instead of
-//! hand-written code"): `cargo bench -p usvcore-core --bench replacements [-- ROUNDS]`.
+//! hand-written code"): `cargo bench -p usvcore-core --bench replacements [-- ROUNDS [RUNS]]`.
 //!
 //! - rng: 100,000 standard normals and 100,000 uniforms from the core's [`Rng`]
 //!   (`rand_xoshiro` + `rand_distr`'s ziggurat) against the hand-written xoshiro256** with a
 //!   Box-Muller normal that it replaced (kept below as the peer).
-//! - pool: 8 runs of C3 on a line (2 s, 2,000 steps each) through [`for_each_parallel`]
-//!   (rayon) against the hand-written pool of scoped threads it replaced (kept below), at 1
-//!   and 2 threads.
+//! - pool: RUNS (default 8) runs of C3 on a line (2 s, 2,000 steps each) through
+//!   [`for_each_parallel`] (rayon; one thread: on the calling thread) against the hand-written
+//!   pool of scoped threads it replaced (kept below), at 1 and 2 threads.
 //!
 //! The machine is shared and noisy, so the variants are timed in interleaved rounds (each
 //! round times every variant once, in an order that rotates) and the minimum and the median
@@ -135,11 +135,11 @@ fn line(t: f64) -> RefSample {
     }
 }
 
-fn jobs() -> (Vec<RunConfig>, Vec<RefSample>) {
+fn jobs(runs: u32) -> (Vec<RunConfig>, Vec<RefSample>) {
     let plant = Vessel::new(VesselParams::paper(), "vessel").expect("paper vessel");
     let grid = TimeGrid::new(1e-3, 2.0).expect("grid");
     let reference: Vec<RefSample> = grid.stage_times().into_iter().map(line).collect();
-    let cfgs = (0..8)
+    let cfgs = (0..runs)
         .map(|i| {
             let mut c = DobSmc::paper(plant.clone()).expect("paper C3");
             c.k = Vector3::repeat(5.0 + f64::from(i));
@@ -179,11 +179,14 @@ fn pool_once(
 }
 
 fn main() {
-    let rounds: usize = std::env::args()
+    // Arguments after `--`: rounds, then runs per pool call (criterion's `--bench` is skipped).
+    let numbers: Vec<u32> = std::env::args()
         .skip(1)
-        .find_map(|a| a.parse().ok())
-        .unwrap_or(15);
-    let (cfgs, reference) = jobs();
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let rounds = numbers.first().map_or(15, |&r| r as usize);
+    let runs = numbers.get(1).copied().unwrap_or(8);
+    let (cfgs, reference) = jobs(runs);
     let n = 100_000;
     type Variant<'a> = (&'static str, Box<dyn FnMut() + 'a>);
     let mut variants: Vec<Variant<'_>> = Vec::new();
@@ -219,9 +222,9 @@ fn main() {
         let (c, r) = (&cfgs, &reference);
         variants.push((
             if threads == 1 {
-                "pool 8 runs, 1 thread, rayon"
+                "pool, 1 thread, rayon"
             } else {
-                "pool 8 runs, 2 threads, rayon"
+                "pool, 2 threads, rayon"
             },
             Box::new(move || {
                 black_box(pool_once(c, r, threads, true));
@@ -229,9 +232,9 @@ fn main() {
         ));
         variants.push((
             if threads == 1 {
-                "pool 8 runs, 1 thread, hand"
+                "pool, 1 thread, hand"
             } else {
-                "pool 8 runs, 2 threads, hand"
+                "pool, 2 threads, hand"
             },
             Box::new(move || {
                 black_box(pool_once(c, r, threads, false));
@@ -258,7 +261,7 @@ fn main() {
             (t[0], t[t.len() / 2])
         })
         .collect();
-    println!("{rounds} interleaved rounds");
+    println!("{rounds} interleaved rounds, {runs} runs of 2,000 steps per pool call");
     println!("| variant | min (ms) | median (ms) |");
     println!("|---|---|---|");
     for (v, (min, med)) in variants.iter().zip(&stats) {

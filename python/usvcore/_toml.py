@@ -18,39 +18,56 @@ from typing import Any
 from .errors import ConfigurationError
 
 
-def _check_string(text: str, where: str) -> None:
-    if any(0xD800 <= ord(ch) <= 0xDFFF for ch in text):
+def _where(path: tuple[str | int, ...]) -> str:
+    """``a.b[2].c`` from ``("a", "b", 2, "c")`` (only built for an error message)."""
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
+    return out or "<top>"
+
+
+def _check_string(text: str, path: tuple[str | int, ...]) -> None:
+    if text.isascii():
+        return
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
         raise ConfigurationError(
-            f"{where}: a lone surrogate cannot be written to TOML, got {text!r}"
-        )
+            f"{_where(path)}: a lone surrogate cannot be written to TOML, got {text!r}"
+        ) from None
 
 
-def _check(value: Any, where: str) -> None:
-    """Raise ConfigurationError naming ``where`` if ``value`` holds anything the scenario
+def _check(value: Any, path: tuple[str | int, ...] = ()) -> None:
+    """Raise ConfigurationError naming the key of anything in ``value`` that the scenario
     format does not write: str, bool, int (64-bit), float, arrays and tables of those."""
+    kind = type(value)  # exact types first: the abstract-class checks are slower
+    if kind is float or kind is bool:
+        return
+    if kind is int or (isinstance(value, int) and not isinstance(value, bool)):
+        if not -(2**63) <= value < 2**63:
+            raise ConfigurationError(
+                f"{_where(path)}: {value} does not fit in a TOML integer (64 bits)"
+            )
+        return
     if isinstance(value, (bool, float)):
         return
-    if isinstance(value, int):
-        if not -(2**63) <= value < 2**63:
-            raise ConfigurationError(f"{where}: {value} does not fit in a TOML integer (64 bits)")
-        return
     if isinstance(value, str):
-        _check_string(value, where)
+        _check_string(value, path)
         return
-    if isinstance(value, Mapping):
+    if kind is dict or isinstance(value, Mapping):
         for k, v in value.items():
             if not isinstance(k, str):
-                raise ConfigurationError(f"{where}: TOML keys must be str, got {k!r}")
-            _check_string(k, where)
-            _check(v, f"{where}.{k}" if where != "<top>" else k)
+                raise ConfigurationError(f"{_where(path)}: TOML keys must be str, got {k!r}")
+            _check_string(k, path)
+            _check(v, (*path, k))
         return
-    if isinstance(value, Sequence):
+    if kind is list or kind is tuple or isinstance(value, Sequence):
         if all(type(v) is float for v in value):  # the common case, checked at C speed
             return
         for i, v in enumerate(value):
-            _check(v, f"{where}[{i}]")
+            _check(v, (*path, i))
         return
-    raise ConfigurationError(f"{where}: cannot write a {type(value).__name__} to TOML")
+    raise ConfigurationError(f"{_where(path)}: cannot write a {kind.__name__} to TOML")
 
 
 def dumps(doc: Mapping[str, Any], header: str = "") -> str:
@@ -74,7 +91,7 @@ def dumps(doc: Mapping[str, Any], header: str = "") -> str:
     """
     import tomli_w  # on first use: `import usvcore` does not need it
 
-    _check(doc, "<top>")
+    _check(doc)
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     text = tomli_w.dumps(doc)
     return "\n".join(lines) + ("\n" if lines else "") + text
