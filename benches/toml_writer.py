@@ -5,7 +5,7 @@
 every optional stage, a 200-sample ArrayTrajectory with awkward floats, segments with a name
 that needs escaping and a seed beyond 64 bits), it checks that both texts load back to the same
 document bit for bit (floats compared by their bits) and that the scenario reloads equal, and
-prints the size of each text and the time of each writer (best of 7 repeats of 50 calls,
+prints the size of each text and the time of each writer (best of 25 repeats of 20 calls,
 interleaved), with the ratio new / old.
 """
 
@@ -72,9 +72,9 @@ def main() -> None:
         assert _canonical(tomllib.loads(a)) == _canonical(tomllib.loads(b)) == _canonical(doc)
         assert usvcore.Scenario.from_toml(b) == s
         ta, tb = [], []
-        for _ in range(7):
-            ta.append(timeit.timeit(lambda d=doc: old.dumps(d), number=50) / 50)
-            tb.append(timeit.timeit(lambda d=doc: _toml.dumps(d), number=50) / 50)
+        for _ in range(25):
+            ta.append(timeit.timeit(lambda d=doc: old.dumps(d), number=20) / 20)
+            tb.append(timeit.timeit(lambda d=doc: _toml.dumps(d), number=20) / 20)
         print(
             f"| {name} | {len(a)} | {len(b)} | {min(ta) * 1e6:.1f} us | {min(tb) * 1e6:.1f} us "
             f"| {min(tb) / min(ta):.2f} |"

@@ -1,13 +1,14 @@
 """Writing scenario files: TOML by tomli-w (reading is :mod:`tomllib`'s job).
 
-tomli-w replaced a hand-written writer here. Measured on four scenario documents (preset, all
-stages, a 200-sample ArrayTrajectory, segments; BENCHMARKS.md, "TOML writer"): it writes them
-in 0.69x to 0.91x the time, and every file loads back bit for bit equal to what was written
-(floats as shortest round-trip ``repr``, ``inf``/``nan`` as TOML spells them). It writes each
-array one element per line, so files are longer (the ArrayTrajectory one 1.5x), which reads
-no worse. Kept here: the check that names the key of a value TOML cannot hold (a 64-bit
-overflow, a lone surrogate, another type), which tomli-w would report without the key or, for
-a surrogate, not at all (the file would then fail to encode as UTF-8 on writing).
+tomli-w replaced a hand-written writer here. Measured against it on four scenario documents
+(``benches/toml_writer.py``; BENCHMARKS.md, "TOML writer"), the two take the same time within
+the noise of the machine (0.83x to 1.19x, key check included; tomli-w alone 0.7x to 0.8x),
+and every file loads back bit for bit equal to what was written (floats as shortest round-trip
+``repr``, ``inf``/``nan`` as TOML spells them). So the maintained library, which follows the
+TOML spec's escaping, is kept. It writes each array one element per line, so files are longer
+(the 200-sample ArrayTrajectory's 1.5x). Kept here: the check that names the key of a value
+TOML cannot hold (a 64-bit overflow, a lone surrogate, another type), which tomli-w would
+report without the key or, for a surrogate, not at all (writing the file would then fail).
 """
 
 from __future__ import annotations
