@@ -9,10 +9,13 @@
 //! Each item is worked on by exactly one thread with the same code as a serial run, so results
 //! do not depend on the number of threads.
 //!
-//! Why rayon (BENCHMARKS.md, "thread pool"): it replaced a hand-written pool of scoped threads
-//! around a locked iterator. Measured against that pool in one criterion run, the throughput at
-//! 1 and 2 threads is the same within noise, and Ctrl-C still stops a Python batch well within
-//! 0.3 s (the cancel flag is checked before each item, and each item is one chunk of one run).
+//! Why rayon (BENCHMARKS.md, "Thread pool"; `cargo bench -p usvcore-core --bench replacements`):
+//! it replaced a hand-written pool of scoped threads around a locked iterator. Timed against
+//! that pool in the same runs, the time at 1 and 2 threads is equal within the machine's noise
+//! (ratios 0.66 to 1.16 across minima and medians), 2 threads scale as that pool's do, and
+//! Ctrl-C stops a Python batch in 29 ms (median; the target is 0.3 s): the cancel flag is
+//! checked before each item, and each item is one chunk of one run. The pools are kept between
+//! calls (building one per call cost up to 1.8x in that bench), one per thread count.
 
 use crate::error::CoreResult;
 use crate::reference::RefSample;

@@ -13,12 +13,12 @@
 //! [`Rng::stream`] of the run's seed, so switching one source on or off leaves the others'
 //! sequences unchanged, and a seed reproduces a run bit for bit.
 //!
-//! Why the crates (BENCHMARKS.md, "RNG"): this file held a hand-written xoshiro256** with a
-//! Box-Muller normal. Timed in one criterion run against that code, the ziggurat normal takes
-//! a fraction of Box-Muller's time (no logarithm, square root, sine and cosine per pair) and the
-//! uniform draws are the same: the same generator, seeded the same way, so the uniform
-//! sequences (wave phases and frequencies) are unchanged and the normal ones (noise, gusts,
-//! current) changed once.
+//! Why the crates (BENCHMARKS.md, "RNG"; `cargo bench -p usvcore-core --bench replacements`):
+//! this file held a hand-written xoshiro256** with a Box-Muller normal. Timed against that code
+//! in the same run, the ziggurat normal takes 0.18x Box-Muller's time (no logarithm, square
+//! root, sine and cosine per pair) and the uniform draws the same time: the same generator,
+//! seeded the same way, so the uniform sequences (wave phases and frequencies) are unchanged and
+//! the normal ones (noise, gusts, current) changed once.
 
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::rand_core::{RngCore, SeedableRng};
