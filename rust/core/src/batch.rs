@@ -12,7 +12,8 @@
 //! Why rayon (BENCHMARKS.md, "Thread pool"; `cargo bench -p usvcore-core --bench replacements`):
 //! it replaced a hand-written pool of scoped threads around a locked iterator. Timed against
 //! that pool in the same runs, the time at 1 and 2 threads is equal within the machine's noise
-//! (ratios 0.66 to 1.16 across minima and medians), 2 threads scale as that pool's do, and
+//! (ratios 0.66 to 1.16 across minima and medians), 2 threads scale about as that pool's do
+//! (1.72 against 1.86 and 2.13 against 2.29, from the minima of two runs at load 7 and 12), and
 //! Ctrl-C stops a Python batch in 29 ms (median; the target is 0.3 s): the cancel flag is
 //! checked before each item, and each item is one chunk of one run. The pools are kept between
 //! calls (building one per call cost up to 1.8x in that bench), one per thread count.
