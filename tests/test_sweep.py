@@ -1,9 +1,10 @@
-"""sweep: chunks of scenarios on executors (threads, the default process pool, a real Dask
+"""sweep: chunks of scenarios on executors (the default threads, a process pool, a real Dask
 LocalCluster) give the local results bit for bit."""
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -38,13 +39,21 @@ def _assert_same(a: usvcore.BatchResult, b: usvcore.BatchResult) -> None:
 
 @pytest.fixture(scope="module")
 def local() -> usvcore.BatchResult:
-    """The default sweep: a local process pool (spawned workers, results pickled back)."""
+    """The default sweep: chunks on threads of this process."""
     return usvcore.sweep(_scenarios(), chunk_size=3)
 
 
-def test_default_process_pool_equals_the_batch(local) -> None:
+def test_default_threads_equal_the_batch(local) -> None:
     _assert_same(local, usvcore.simulate_batch(_scenarios()))
     assert local.status.tolist().count("diverged") == 1
+
+
+def test_process_pool_equals_the_local_run(local) -> None:
+    # Spawned workers (the start method that needs the __main__ guard in a script), results
+    # pickled back.
+    spawn = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(2, mp_context=spawn) as ex:
+        _assert_same(usvcore.sweep(_scenarios(), executor=ex, chunk_size=3), local)
 
 
 def test_thread_pool_equals_the_local_run(local) -> None:
