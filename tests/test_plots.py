@@ -63,7 +63,7 @@ def test_all_with_an_observer_has_path_errors_tau_and_disturbance(c3) -> None:
     assert [a.get_ylabel() for a in errors] == [r"$x_e$ (m)", r"$y_e$ (m)", r"$\psi_e$ (rad)"]
     assert [a.get_ylabel() for a in tau] == ["X (N)", "Y (N)", "N (N m)"]
     assert errors[2].get_xlabel() == "t (s)"
-    assert "SET1" in fig.get_suptitle() and "dobsmc" in fig.get_suptitle()
+    assert fig.get_suptitle() == "SET1, controller dobsmc, vessel paper: t_final = 4 s"
 
 
 def test_all_without_an_observer_has_no_disturbance_column(pid) -> None:
@@ -139,6 +139,14 @@ def test_batch_plot_histograms_hold_every_ok_run() -> None:
             assert ax.get_ylabel() == "runs"
     assert fig.axes[0].get_xlabel() == r"MIAC (44), $x_e$ (m)"
     assert fig.axes[5].get_xlabel() == "control effort, N (N m)"
+
+
+def test_a_diverged_run_plots_its_valid_part() -> None:
+    res = usvcore.simulate("SET1", usvcore.DobSmc(k=-10.0), t_final=20.0)
+    assert res.status == "diverged" and res.status_time is not None
+    fig = res.plot()
+    assert fig.get_suptitle().endswith(f"diverged at t = {res.status_time:.4g} s of 20 s")
+    np.testing.assert_array_equal(_line(fig.axes[0], "vessel").get_xdata(), res.eta[:, 0])
 
 
 def test_batch_plot_with_no_ok_run_says_so() -> None:

@@ -411,9 +411,14 @@ def plot_result(res: SimulationResult, ax: Any = None, kind: str = "all") -> Fig
         for a in axes[:2]:
             a.tick_params(labelbottom=False)
         _PANELS[name](axes, res)
+    status = (
+        f"t_final = {res.t_final:.4g} s"
+        if res.ok or res.status_time is None
+        else f"{res.status} at t = {res.status_time:.4g} s of {res.t_final:.4g} s"
+    )
     fig.suptitle(
         f"{res.trajectory.name}, controller {res.controller.kind}, vessel {res.vessel.name}: "
-        f"status {res.status}, t_final = {res.t_final:.4g} s"
+        + status
     )
     return fig
 
