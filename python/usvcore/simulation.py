@@ -13,7 +13,7 @@ import math
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,6 +30,10 @@ from .sampling import SampledControl
 from .spec import DIVERGENCE_BOUND, RunSpec
 from .trajectory import ArrayTrajectory, Trajectory
 from .vessel import Vessel
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 _CHANNELS = ("x", "y", "psi")
 
@@ -280,6 +284,64 @@ class SimulationResult:
             return None
         return self.disturbance - self.disturbance_estimate
 
+    def plot(self, ax: Any = None, kind: str = "all") -> Figure:
+        """A matplotlib figure of the run (:func:`usvcore.plots.plot_result`).
+
+        Parameters
+        ----------
+        ax : matplotlib Axes or sequence of three Axes, optional
+            Where to draw; default a new pyplot figure.
+        kind : {"all", "path", "errors", "tau", "disturbance"}
+            The path against the reference in the plane, the errors, the control, ``d``
+            against ``d-hat``, or all of them (``d-hat`` only with an observer).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+
+        Raises
+        ------
+        ValueError
+            An unknown ``kind``, or ``kind="all"`` with ``ax`` given.
+        TypeError
+            ``ax`` is neither an Axes nor a sequence of them.
+        """
+        from .plots import plot_result
+
+        return plot_result(self, ax=ax, kind=kind)
+
+    def to_dict(self) -> dict[str, NDArray[Any]]:
+        """The records as named columns, one entry per sample
+        (:func:`usvcore.frames.result_columns`).
+
+        Returns
+        -------
+        dict of str to (n,) ndarray
+            ``t``, ``x, y, psi``, ``u, v, r``, the reference ``x_d, ...`` and ``x_d_dot, ...``,
+            the errors ``x_e, ...``, the control ``X, Y, N``, the disturbance ``d_X, ...``, and
+            the optional records the run has (``d_hat_X, ...`` with an observer, ...).
+        """
+        from .frames import result_columns
+
+        return result_columns(self)
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """The records as a :class:`pandas.DataFrame`, one row per sample (columns of
+        :meth:`to_dict`).
+
+        Returns
+        -------
+        pandas.DataFrame
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (``pip install 'usvcore[pandas]'``).
+        """
+        from .frames import result_frame
+
+        return result_frame(self)
+
     def __repr__(self) -> str:
         if self.status == "ok":
             m = "MIAC: " + ", ".join(
@@ -480,7 +542,11 @@ def simulate(trajectory: Any, controller: Any, **options: Any) -> SimulationResu
     ----------
     trajectory : "SET1", "SET2" or Trajectory
         The reference (45)-(50) or any :class:`usvcore.Trajectory`.
-    controller : "dobsmc" (C3), "pid" (C2), "adsc" (C1), or a DobSmc / Pid / Adsc / OpenLoop
+    controller : "dobsmc" ("c3"), "pid" ("c2"), "adsc" ("c1") or a controller instance
+        By name with the paper's gains, or an instance: :class:`usvcore.DobSmc` (C3, the
+        paper's DOB-SMC (15)-(21)), :class:`usvcore.Pid` (C2, the PID (42)),
+        :class:`usvcore.Adsc` (C1, a reconstruction of the adaptive dynamic-surface controller
+        of the paper's [11]) or :class:`usvcore.OpenLoop` (a constant force, no feedback).
     vessel : "paper", "cybership2" or Vessel
         The simulated plant. The controller's nominal model is ``controller.model`` if set,
         else this vessel.

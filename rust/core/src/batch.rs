@@ -1,29 +1,55 @@
 //! Many runs across threads.
 //!
-//! [`for_each_parallel`] hands the items of a slice to `threads` scoped worker threads (each takes
-//! the next item when it is free, so long and short runs balance), while the calling thread only
-//! watches: every `tick` it calls `monitor`, which reports progress and may stop the batch (the
-//! Python binding checks for Ctrl-C there). A stopped batch finishes the items being worked on
-//! and leaves the rest untouched. [`simulate_many`] is the same for whole runs.
+//! [`for_each_parallel`] hands the items of a slice to `threads` worker threads of a rayon pool
+//! (work stealing, one item per task, so long and short runs balance), while the calling thread
+//! only watches: every `tick` it calls `monitor`, which reports progress and may stop the batch
+//! (the Python binding checks for Ctrl-C there). A stopped batch finishes the items being worked
+//! on and leaves the rest untouched. [`simulate_many`] is the same for whole runs.
 //!
 //! Each item is worked on by exactly one thread with the same code as a serial run, so results
 //! do not depend on the number of threads.
+//!
+//! Why rayon (BENCHMARKS.md, "Thread pool"; `cargo bench -p usvcore-core --bench replacements`):
+//! it replaced a hand-written pool of scoped threads around a locked iterator. Timed against
+//! that pool in the same runs, the time at 1 and 2 threads is equal within the machine's noise
+//! (ratios 0.66 to 1.16 across minima and medians), 2 threads scale about as that pool's do
+//! (1.72 against 1.86 and 2.13 against 2.29, from the minima of two runs at load 7 and 12), and
+//! Ctrl-C stops a Python batch in 29 ms (median; the target is 0.3 s): the cancel flag is
+//! checked before each item, and each item is one chunk of one run. The pools are kept between
+//! calls (building one per call cost up to 1.8x in that bench), one per thread count.
 
 use crate::error::CoreResult;
 use crate::reference::RefSample;
 use crate::simulation::{simulate, RunConfig, RunOutput};
+use rayon::prelude::*;
+use rayon::{ThreadPool, ThreadPoolBuilder};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
-use std::time::Duration;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 /// How often the calling thread wakes to run the monitor.
 pub const DEFAULT_TICK: Duration = Duration::from_millis(20);
 
+/// The pool of `threads` workers, built on first use and kept (a batch steps its runs one chunk
+/// at a time, so it calls [`for_each_parallel`] many times); None if the system refuses threads.
+fn pool(threads: usize) -> Option<Arc<ThreadPool>> {
+    static POOLS: Mutex<Vec<(usize, Arc<ThreadPool>)>> = Mutex::new(Vec::new());
+    // A poisoned lock only means a thread panicked while holding it; the list is still valid.
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Some(Arc::clone(p));
+    }
+    let p = Arc::new(ThreadPoolBuilder::new().num_threads(threads).build().ok()?);
+    pools.push((threads, Arc::clone(&p)));
+    Some(p)
+}
+
 /// Apply `work` to every item on `threads` worker threads (at least one).
 ///
-/// `monitor` runs on the calling thread every `tick` while the workers run; returning `false`
-/// stops the batch (items not yet started are skipped). Setting `cancel` from elsewhere does the
-/// same. Returns the number of items worked on.
+/// `monitor` runs on the calling thread every `tick` while the workers run (with one thread the
+/// items run on the calling thread, and `monitor` between them once a tick has passed);
+/// returning `false` stops the batch (items not yet started are skipped). Setting `cancel` from
+/// elsewhere does the same. Returns the number of items worked on.
 pub fn for_each_parallel<T, W, M>(
     items: &mut [T],
     threads: usize,
@@ -38,35 +64,54 @@ where
     M: FnMut() -> bool,
 {
     let threads = threads.clamp(1, items.len().max(1));
-    let queue = Mutex::new(items.iter_mut());
     let done = AtomicUsize::new(0);
-    let running = AtomicUsize::new(threads);
+    let finished = AtomicBool::new(false);
     let caller = std::thread::current();
-    std::thread::scope(|s| {
-        for _ in 0..threads {
-            s.spawn(|| {
-                loop {
-                    if cancel.load(Ordering::Relaxed) {
+    let run = |items: &mut [T]| {
+        items.par_iter_mut().with_max_len(1).for_each(|item| {
+            if !cancel.load(Ordering::Relaxed) {
+                work(item);
+                done.fetch_add(1, Ordering::Relaxed);
+            }
+        });
+        finished.store(true, Ordering::Release);
+        caller.unpark();
+    };
+    match (threads > 1).then(|| pool(threads)).flatten() {
+        Some(pool) => pool.in_place_scope(|s| {
+            s.spawn(|_| run(items));
+            while !finished.load(Ordering::Acquire) {
+                std::thread::park_timeout(tick);
+                if !finished.load(Ordering::Acquire)
+                    && !cancel.load(Ordering::Relaxed)
+                    && !monitor()
+                {
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            }
+        }),
+        // One thread (or none to be had from the system): the items on the calling thread, the
+        // monitor between them once a tick has passed. Callers that each ask for one thread at
+        // the same time (a sweep's chunks on threads) so run in parallel, not queued on one
+        // shared worker.
+        None => {
+            let mut last = Instant::now();
+            for item in items.iter_mut() {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
+                if last.elapsed() >= tick {
+                    last = Instant::now();
+                    if !monitor() {
+                        cancel.store(true, Ordering::Relaxed);
                         break;
                     }
-                    // A poisoned lock only means another worker panicked while holding it.
-                    let next = queue.lock().unwrap_or_else(|e| e.into_inner()).next();
-                    let Some(item) = next else { break };
-                    work(item);
-                    done.fetch_add(1, Ordering::Relaxed);
                 }
-                running.fetch_sub(1, Ordering::Release);
-                caller.unpark();
-            });
-        }
-        while running.load(Ordering::Acquire) > 0 {
-            std::thread::park_timeout(tick);
-            if running.load(Ordering::Acquire) > 0 && !cancel.load(Ordering::Relaxed) && !monitor()
-            {
-                cancel.store(true, Ordering::Relaxed);
+                work(item);
+                done.fetch_add(1, Ordering::Relaxed);
             }
         }
-    });
+    }
     done.into_inner()
 }
 
@@ -146,6 +191,59 @@ mod tests {
         }
         // The runs differ from each other, so equality above is not vacuous.
         assert_ne!(serial[1].miac, serial[2].miac);
+    }
+
+    #[test]
+    fn one_thread_runs_on_the_caller_and_still_stops() {
+        let caller = std::thread::current().id();
+        let mut items: Vec<u32> = vec![0; 1000];
+        let cancel = AtomicBool::new(false);
+        let worked = for_each_parallel(
+            &mut items,
+            1,
+            &cancel,
+            Duration::from_millis(1),
+            |v| {
+                assert_eq!(std::thread::current().id(), caller);
+                std::thread::sleep(Duration::from_millis(2));
+                *v = 1;
+            },
+            || false,
+        );
+        assert!(cancel.load(Ordering::Relaxed));
+        assert_eq!(
+            worked, 1,
+            "the monitor runs after the first item (a tick has passed)"
+        );
+        assert_eq!(items.iter().filter(|v| **v == 1).count(), 1);
+    }
+
+    #[test]
+    fn setting_cancel_from_another_thread_stops_the_batch() {
+        let mut items: Vec<u32> = vec![0; 1000];
+        let cancel = AtomicBool::new(false);
+        let worked = std::thread::scope(|s| {
+            s.spawn(|| {
+                std::thread::sleep(Duration::from_millis(30));
+                cancel.store(true, Ordering::Relaxed);
+            });
+            for_each_parallel(
+                &mut items,
+                2,
+                &cancel,
+                Duration::from_millis(5),
+                |v| {
+                    std::thread::sleep(Duration::from_millis(2));
+                    *v = 1;
+                },
+                || true,
+            )
+        });
+        assert_eq!(items.iter().filter(|v| **v == 1).count(), worked);
+        assert!(
+            worked < 1000,
+            "cancelled batch still did all {worked} items"
+        );
     }
 
     #[test]
