@@ -22,6 +22,7 @@ from .environment import Current, Environment, Hull, Waves, Wind, WindCoefficien
 from .errors import ConfigurationError, DesignError, DivergenceError, MemoryLimitError, UsvcoreError
 from .identification import Identification, identify
 from .linear import LinearModel, linearize
+from .plant import ControlStepper, Plant, PlantBatch
 from .resultfile import load_result, save_result
 from .sampling import SampledControl
 from .scenario import Scenario, load_scenario
@@ -59,6 +60,7 @@ __all__ = [
     "Certificate",
     "ArrayTrajectory",
     "ConfigurationError",
+    "ControlStepper",
     "Current",
     "DesignError",
     "Disturbance",
@@ -73,6 +75,8 @@ __all__ = [
     "MemoryLimitError",
     "OpenLoop",
     "Pid",
+    "Plant",
+    "PlantBatch",
     "SampledControl",
     "Scenario",
     "SegmentTrajectory",

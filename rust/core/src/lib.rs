@@ -16,6 +16,8 @@
 //! | [`simulation`] | the one closed loop, generic over its stages; configuration, records, divergence, resumable runs |
 //! | [`metrics`] | MIAC (44), peak error, control effort, observer error |
 //! | [`batch`] | many runs across threads |
+//! | [`control_step`] | a built-in controller run one control instant at a time, its states held as sampled-data control holds them |
+//! | [`plant_step`] | the plant stepped from outside with a held force (MPC, RL), one or many |
 //! | [`actuator`] | force and rate limits, the water-jet (7) with least-squares allocation |
 //! | [`sampling`] | sampled-data control: period, zero-order hold, noise, delay |
 //! | [`environment`] | ocean current (relative velocity), wind, JONSWAP waves |
@@ -25,6 +27,7 @@
 
 pub mod actuator;
 pub mod batch;
+pub mod control_step;
 pub mod controller;
 pub mod disturbance;
 pub mod environment;
@@ -33,6 +36,7 @@ pub mod integrator;
 pub mod kinematics;
 pub mod metrics;
 pub mod observer;
+pub mod plant_step;
 pub mod pool;
 pub mod reference;
 pub mod rng;

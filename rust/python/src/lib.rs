@@ -5,6 +5,7 @@
 mod convert;
 mod convert_extras;
 mod error;
+mod plant;
 mod run;
 
 use error::{config_err, internal_err, BindError};
@@ -491,6 +492,8 @@ fn jonswap_density<'py>(
 mod _core {
     #[pymodule_export]
     use super::error::{ConfigurationError, MemoryLimitError, UsvcoreError};
+    #[pymodule_export]
+    use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     #[pymodule_export]
     use super::run::{advance_many, PyRun};
     #[pymodule_export]

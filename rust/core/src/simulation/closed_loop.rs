@@ -246,6 +246,22 @@ where
         &self.status
     }
 
+    /// The loop state `[eta, nu, controller states]` at the start of the next step.
+    pub fn state(&self) -> &State {
+        &self.x
+    }
+
+    /// The sampling stage.
+    pub fn sampling(&self) -> &M {
+        &self.sampling
+    }
+
+    /// The sampling stage, for a caller that sets what it holds between advances (the step API
+    /// of [`crate::plant_step`]).
+    pub fn sampling_mut(&mut self) -> &mut M {
+        &mut self.sampling
+    }
+
     /// The status of a run that stops at the start `t` of step `step`.
     fn diverged(grid: &TimeGrid, step: u64, t: f64, reason: String) -> Status {
         Status::Diverged {

@@ -1,0 +1,465 @@
+"""Step the plant yourself: :class:`Plant` and :class:`PlantBatch` for MPC and reinforcement
+learning, and :class:`ControlStepper`, a built-in controller run one control instant at a time.
+
+A plant holds a body-frame force ``tau = [X, Y, N]`` over a duration (zero-order hold) and
+integrates the vessel (1)-(6) under it and the disturbance ``d(t)`` of (3) with RK4 sub-steps
+of ``dt``. It is the core's closed loop with the controller replaced by the held force, so a
+sequence of forces gives the states :func:`usvcore.simulate` gives with an ``OpenLoop`` over
+that sequence (the same code, bit for bit). :class:`PlantBatch` steps many plants, each with its
+own parameters and disturbance, in one call across threads with the interpreter released.
+
+States are ``(6,)`` arrays ``[x, y, psi, u, v, r]`` (``(n, 6)`` for a batch: row ``i`` is plant
+``i``); every array returned is a new copy, never a view into the core.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from ._validate import real, real_array
+from .actuators import Actuator, check_actuator
+from .controllers import Controller, DobSmc, get_controller
+from .disturbance import Disturbance, get_disturbance
+from .environment import Environment, Source, _seed, get_environment
+from .errors import ConfigurationError
+from .simulation import DIVERGENCE_BOUND
+from .vessel import Vessel, get_vessel
+
+VesselSpec = str | Vessel
+DisturbanceSpec = str | Disturbance | None
+EnvironmentSpec = Environment | Source | tuple[Source, ...] | None
+
+
+def _fresh_seed() -> int:
+    """A seed from the operating system's entropy (``seed=None``)."""
+    return int(np.random.SeedSequence().generate_state(1, dtype=np.uint64)[0])
+
+
+def _core_plant(
+    vessel: VesselSpec,
+    disturbance: DisturbanceSpec,
+    dt: float,
+    environment: EnvironmentSpec,
+    actuator: Actuator | None,
+    seed: int,
+    divergence_bound: float,
+) -> tuple[_core.PlantCore, Vessel, Disturbance, Environment | None, Actuator | None]:
+    plant = get_vessel(vessel)
+    dist = get_disturbance(disturbance)
+    env = get_environment(environment)
+    act = check_actuator(actuator)
+    extras: dict[str, Any] = {
+        "seed": seed,
+        "actuator": None if act is None else act.to_core(plant.x_delta),
+        **(env.to_core() if env is not None else {}),
+    }
+    core = _core.PlantCore(
+        vessel=plant.to_dict(),
+        disturbance_bias=dist.bias.tolist(),
+        disturbance_terms=np.ascontiguousarray(dist.terms),
+        dt=real("dt", dt, positive=True),
+        divergence_bound=real("divergence_bound", divergence_bound, positive=True),
+        extras=extras,
+    )
+    return core, plant, dist, env, act
+
+
+def _state(eta: ArrayLike | None, nu: ArrayLike | None) -> list[float]:
+    e = np.zeros(3) if eta is None else real_array("eta", eta, shape=(3,))
+    n = np.zeros(3) if nu is None else real_array("nu", nu, shape=(3,))
+    return [*e.tolist(), *n.tolist()]
+
+
+def _force(tau: ArrayLike) -> list[float]:
+    if isinstance(tau, (str, bytes)) or tau is None:
+        raise TypeError(f"tau: expected 3 numbers [X, Y, N], got {tau!r}")
+    try:
+        arr = np.asarray(tau, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"tau: expected 3 numbers [X, Y, N], got {tau!r}") from exc
+    if arr.shape != (3,):
+        raise ConfigurationError(f"tau: expected shape (3,) [X, Y, N], got {arr.shape}")
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise ConfigurationError(f"tau[{bad[0]}] must be finite, got {arr[bad[0]]}")
+    return [float(v) for v in arr]
+
+
+class Plant:
+    """One vessel stepped from outside.
+
+    Parameters
+    ----------
+    vessel : "paper", "cybership2" or Vessel
+    disturbance : "paper" (43), "none", None or Disturbance
+        The true lumped disturbance ``d(t)`` of (3).
+    dt : float
+        RK4 sub-step (s).
+    environment : Environment, Current, Wind, Waves or a tuple of them, optional
+    actuator : ForceLimits or WaterJet, optional
+        Limits between the force asked for and the force delivered (rate limits act over each
+        held duration).
+    seed : int, optional
+        Seed of the environment's random processes (``None``: fresh entropy, kept in
+        :attr:`seed` so the run can be repeated).
+    divergence_bound : float
+        A state entry beyond this magnitude (or a non-finite one) stops the plant:
+        :attr:`status` becomes ``"diverged"`` and stepping again before :meth:`reset` raises.
+
+    Examples
+    --------
+    >>> p = Plant()
+    >>> p.reset(eta=[0, 0, 0], nu=[1, 0, 0]).shape
+    (6,)
+    >>> p.step([20.0, 0.0, 0.0], duration=0.1).shape
+    (6,)
+    """
+
+    def __init__(
+        self,
+        vessel: VesselSpec = "paper",
+        disturbance: DisturbanceSpec = "paper",
+        dt: float = 1e-3,
+        environment: EnvironmentSpec = None,
+        actuator: Actuator | None = None,
+        seed: int | None = None,
+        *,
+        divergence_bound: float = DIVERGENCE_BOUND,
+    ) -> None:
+        seed = _fresh_seed() if seed is None else _seed(seed)
+        self._core, self.vessel, self.disturbance_model, self.environment, self.actuator = (
+            _core_plant(vessel, disturbance, dt, environment, actuator, seed, divergence_bound)
+        )
+
+    def reset(
+        self,
+        eta: ArrayLike | None = None,
+        nu: ArrayLike | None = None,
+        t: float = 0.0,
+        *,
+        seed: int | None = None,
+    ) -> NDArray[np.float64]:
+        """Start again at ``eta``, ``nu`` (default zeros) at time ``t``; returns the state (6,).
+
+        ``d(t)`` continues from ``t``; the actuator returns to its initial output; the
+        environment restarts from ``seed`` (default: the plant's seed).
+        """
+        self._core.reset(
+            _state(eta, nu), real("t", t), None if seed is None else _seed(seed)
+        )
+        return self.state
+
+    def step(self, tau: ArrayLike, duration: float | None = None) -> NDArray[np.float64]:
+        """Hold ``tau = [X, Y, N]`` for ``duration`` (default ``dt``; a positive multiple of
+        ``dt``) with RK4 sub-steps of ``dt``; returns the state (6,).
+
+        Raises
+        ------
+        ConfigurationError
+            ``tau`` of the wrong shape or not finite; ``duration`` zero, negative or not a
+            multiple of ``dt``; the plant diverged and was not reset.
+        """
+        force = _force(tau)
+        n = 1 if duration is None else self._core.substeps(real("duration", duration))
+        self._core.step(force, n)
+        return self.state
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """``[x, y, psi, u, v, r]`` now (a copy)."""
+        return np.array(self._core.state(), dtype=np.float64)
+
+    @property
+    def t(self) -> float:
+        """Time now (s)."""
+        return float(self._core.t)
+
+    @property
+    def dt(self) -> float:
+        """RK4 sub-step (s)."""
+        return float(self._core.dt)
+
+    @property
+    def seed(self) -> int:
+        """Seed of the environment's random processes."""
+        return int(self._core.seed)
+
+    @property
+    def eta(self) -> NDArray[np.float64]:
+        """Pose ``[x, y, psi]`` (a copy)."""
+        return self.state[:3]
+
+    @property
+    def nu(self) -> NDArray[np.float64]:
+        """Body-frame velocity ``[u, v, r]`` (a copy)."""
+        return self.state[3:]
+
+    @property
+    def disturbance(self) -> NDArray[np.float64]:
+        """The true ``d`` of (3) at :attr:`t` (for analysis; a copy)."""
+        return np.array(self._core.disturbance(), dtype=np.float64)
+
+    @property
+    def applied(self) -> NDArray[np.float64]:
+        """The force the actuator delivers now (a copy)."""
+        return np.array(self._core.applied(), dtype=np.float64)
+
+    @property
+    def status(self) -> str:
+        """``"ok"`` or ``"diverged"``."""
+        return str(self._core.status()[0])
+
+    @property
+    def status_reason(self) -> str:
+        """Why the plant diverged (empty while it is ok)."""
+        return str(self._core.status()[1])
+
+    def __repr__(self) -> str:
+        return f"Plant(vessel={self.vessel.name!r}, t={self.t:.6g}, status={self.status!r})"
+
+
+def _per_vessel(name: str, spec: Any, n: int, single: tuple[type, ...]) -> list[Any]:
+    if spec is None or isinstance(spec, (str, *single)):
+        return [spec] * n
+    if isinstance(spec, Sequence):
+        if len(spec) != n:
+            raise ConfigurationError(f"{name}: expected one per vessel ({n}), got {len(spec)}")
+        return list(spec)
+    return [spec] * n
+
+
+class PlantBatch:
+    """``n`` vessels stepped in one call, across threads, with the interpreter released.
+
+    Parameters are those of :class:`Plant`; ``vessel`` and ``disturbance`` may also be
+    sequences of ``n`` (for example ``[random_plant(Vessel.paper(), i) for i in range(n)]``).
+    ``seed`` seeds vessel ``i``'s environment with the ``i``-th value of
+    ``numpy.random.SeedSequence(seed)``. ``threads`` defaults to the CPUs available. Forces are
+    ``(n, 3)``, states ``(n, 6)`` (row ``i``: vessel ``i``); the results do not depend on
+    ``threads``.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        vessel: VesselSpec | Sequence[VesselSpec] = "paper",
+        disturbance: DisturbanceSpec | Sequence[DisturbanceSpec] = "paper",
+        dt: float = 1e-3,
+        environment: EnvironmentSpec = None,
+        actuator: Actuator | None = None,
+        seed: int | None = None,
+        *,
+        threads: int | None = None,
+        divergence_bound: float = DIVERGENCE_BOUND,
+    ) -> None:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+            raise TypeError(f"n: expected an integer, got {n!r}")
+        if n < 1:
+            raise ConfigurationError(f"n: must be >= 1, got {n}")
+        n = int(n)
+        vessels = _per_vessel("vessel", vessel, n, (Vessel,))
+        dists = _per_vessel("disturbance", disturbance, n, (Disturbance,))
+        root = _fresh_seed() if seed is None else _seed(seed)
+        seeds = np.random.SeedSequence(root).generate_state(n, dtype=np.uint64)
+        plants = [
+            _core_plant(v, d, dt, environment, actuator, int(s), divergence_bound)
+            for v, d, s in zip(vessels, dists, seeds, strict=True)
+        ]
+        self.n = n
+        self.seed = root
+        self.vessels = [p[1] for p in plants]
+        self.disturbance_models = [p[2] for p in plants]
+        self.environment = plants[0][3]
+        self.actuator = plants[0][4]
+        self._probe = plants[0][0]
+        self._core = _core.PlantBatchCore([p[0] for p in plants])
+        cpus = os.cpu_count() or 1
+        self.threads = cpus if threads is None else int(threads)
+        if self.threads < 1:
+            raise ConfigurationError(f"threads: must be >= 1, got {threads}")
+
+    def __len__(self) -> int:
+        return self.n
+
+    def reset(
+        self,
+        eta: ArrayLike | None = None,
+        nu: ArrayLike | None = None,
+        t: float | ArrayLike = 0.0,
+        *,
+        indices: ArrayLike | None = None,
+        seeds: ArrayLike | None = None,
+    ) -> NDArray[np.float64]:
+        """Reset the vessels ``indices`` (default all, ``m`` of them) to ``eta``, ``nu``
+        (``(m, 3)``, or ``(3,)`` for all alike; default zeros) at times ``t`` (scalar or
+        ``(m,)``); ``seeds`` (``(m,)``) restart their environments. Returns all states
+        ``(n, 6)``."""
+        idx = (
+            np.arange(self.n)
+            if indices is None
+            else np.asarray(indices, dtype=np.int64).reshape(-1)
+        )
+        m = idx.size
+        e = _rows("eta", eta, m)
+        v = _rows("nu", nu, m)
+        ts = np.broadcast_to(real_array("t", t), (m,)) if np.ndim(t) == 0 else real_array(
+            "t", t, shape=(m,)
+        )
+        sd = None if seeds is None else [_seed(int(s)) for s in np.asarray(seeds).reshape(-1)]
+        if sd is not None and len(sd) != m:
+            raise ConfigurationError(f"seeds: expected {m} values, got {len(sd)}")
+        for j, i in enumerate(idx.tolist()):
+            self._core.reset(
+                i, [*e[j].tolist(), *v[j].tolist()], float(ts[j]), None if sd is None else sd[j]
+            )
+        return self.state
+
+    def step(self, tau: ArrayLike, duration: float | None = None) -> NDArray[np.float64]:
+        """Hold row ``i`` of ``tau`` (``(n, 3)``) on vessel ``i`` for ``duration`` (default
+        ``dt``); returns the states ``(n, 6)``.
+
+        Raises
+        ------
+        ConfigurationError
+            ``tau`` not ``(n, 3)`` or not finite (the message names the entry); a bad
+            ``duration``; a vessel that diverged and was not reset (named). Nothing is stepped
+            then.
+        """
+        arr = np.ascontiguousarray(tau, dtype=np.float64)
+        if arr.shape != (self.n, 3):
+            raise ConfigurationError(f"tau: expected shape ({self.n}, 3), got {arr.shape}")
+        n = 1 if duration is None else self._probe.substeps(real("duration", duration))
+        self._core.step(arr, n, self.threads)
+        return self.state
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """``(n, 6)`` states (a copy)."""
+        return self._core.states()
+
+    @property
+    def eta(self) -> NDArray[np.float64]:
+        return self.state[:, :3].copy()
+
+    @property
+    def nu(self) -> NDArray[np.float64]:
+        return self.state[:, 3:].copy()
+
+    @property
+    def t(self) -> NDArray[np.float64]:
+        """``(n,)`` times."""
+        return self._core.times()
+
+    @property
+    def dt(self) -> float:
+        return float(self._probe.dt)
+
+    @property
+    def disturbance(self) -> NDArray[np.float64]:
+        """``(n, 3)`` true ``d`` of each vessel now."""
+        return self._core.disturbances()
+
+    @property
+    def diverged(self) -> NDArray[np.bool_]:
+        """``(n,)`` whether each vessel diverged."""
+        return self._core.diverged()
+
+    def status_reason(self, i: int) -> str:
+        """Why vessel ``i`` diverged (empty if it did not)."""
+        return str(self._core.status(int(i))[1])
+
+
+def _rows(name: str, value: ArrayLike | None, m: int) -> NDArray[np.float64]:
+    if value is None:
+        return np.zeros((m, 3))
+    arr = real_array(name, value)
+    if arr.shape == (3,):
+        return np.broadcast_to(arr, (m, 3))
+    if arr.shape != (m, 3):
+        raise ConfigurationError(f"{name}: expected shape ({m}, 3) or (3,), got {arr.shape}")
+    return arr
+
+
+class ControlStepper:
+    """A built-in controller run one control instant at a time, its states held between
+    instants exactly as :class:`usvcore.SampledControl` holds them (without noise or delay).
+
+    At each instant: the law gives the command from the measurement and the reference, the
+    actuator delivers it over the period, and the controller's states take the Euler step
+    ``z += period * z-dot``. Holding each returned force for ``period`` with
+    :meth:`Plant.step` reproduces ``simulate(..., sampling=SampledControl(period))``.
+
+    Parameters
+    ----------
+    controller : "dobsmc", "pid", "adsc" or a controller instance
+    period : float
+        Control period (s).
+    vessel : "paper", "cybership2" or Vessel
+        The nominal model of a DobSmc without its own ``model``.
+    actuator : ForceLimits or WaterJet, optional
+    """
+
+    def __init__(
+        self,
+        controller: str | Controller,
+        period: float,
+        *,
+        vessel: VesselSpec = "paper",
+        actuator: Actuator | None = None,
+    ) -> None:
+        self.controller = get_controller(controller)
+        plant = get_vessel(vessel)
+        model = self.controller.model if isinstance(self.controller, DobSmc) else None
+        act = check_actuator(actuator)
+        self._core = _core.ControlStepperCore(
+            controller=self.controller.to_core(),
+            model=(plant if model is None else model).to_dict(),
+            period=real("period", period, positive=True),
+            actuator=None if act is None else act.to_core(plant.x_delta),
+        )
+        self.d_hat = np.zeros(3)
+        self.tau_command = np.zeros(3)
+
+    @property
+    def period(self) -> float:
+        return float(self._core.period)
+
+    @property
+    def states(self) -> NDArray[np.float64]:
+        """The controller's internal states (observer, integrals; a copy)."""
+        return np.array(self._core.states(), dtype=np.float64)
+
+    def reset(self) -> None:
+        """Forget the states: the next :meth:`update` starts the controller afresh."""
+        self._core.reset()
+
+    def update(
+        self, t: float, state: ArrayLike, reference: ArrayLike
+    ) -> NDArray[np.float64]:
+        """The force to hold from the control instant ``t`` for one period.
+
+        Parameters
+        ----------
+        t : float
+        state : (6,)
+            The measured ``[eta, nu]``.
+        reference : (3, 3)
+            Rows ``eta_d``, ``eta_d-dot``, ``eta_d-ddot`` at ``t``.
+        """
+        x = real_array("state", state, shape=(6,))
+        r = real_array("reference", reference, shape=(3, 3))
+        tau, cmd, d_hat = self._core.update(
+            real("t", t), x[:3].tolist(), x[3:].tolist(), r.reshape(-1).tolist()
+        )
+        self.tau_command = np.array(cmd)
+        self.d_hat = np.array(d_hat)
+        return np.array(tau, dtype=np.float64)
+
+
+__all__ = ["ControlStepper", "Plant", "PlantBatch"]

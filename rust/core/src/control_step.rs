@@ -1,0 +1,212 @@
+//! A built-in controller run one control instant at a time by the caller (who steps the plant
+//! with [`crate::plant_step`]): [`ControlStepper`] holds the controller's states and the
+//! actuator's output between instants exactly as the sampled-data stage
+//! ([`crate::simulation::stages::Sampled`]) holds them. At each instant `t_k`:
+//!
+//! 1. the law gives `tau_c` and `z-dot` from the measurement and the reference at `t_k`
+//!    (C3 (15)-(21), C2 (42), C1, open loop);
+//! 2. the actuator delivers `tau = A(tau_c, tau_{k-1})` over the period `T_c`;
+//! 3. the controller states take the Euler step `z += T_c z-dot` (with the delivered force
+//!    seen by an observer).
+//!
+//! The states start at the law's initial state for the first measurement. Holding each `tau`
+//! for `T_c` in a [`crate::plant_step::PlantStepper`] gives the loop of
+//! `simulate(..., sampling = SampledControl(T_c))` without noise or delay.
+
+use crate::actuator::{Actuator, ActuatorOutput};
+use crate::controller::{Controller, ControllerSpec, CtrlState, Measurement};
+use crate::error::{all_finite, finite, positive, CoreError, CoreResult};
+use crate::reference::RefSample;
+use nalgebra::Vector3;
+
+/// What one control instant gives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlUpdate {
+    /// The force the actuator delivers (hold it over the period).
+    pub tau: Vector3<f64>,
+    /// The law's command.
+    pub tau_command: Vector3<f64>,
+    /// The observer's estimate (zero without an observer).
+    pub d_hat: Vector3<f64>,
+}
+
+/// A controller evaluated one control instant at a time (see the module docs).
+#[derive(Debug, Clone)]
+pub struct ControlStepper {
+    spec: ControllerSpec,
+    actuator: Actuator,
+    period: f64,
+    z: CtrlState,
+    act: ActuatorOutput,
+    started: bool,
+}
+
+macro_rules! with_law {
+    ($spec:expr, $c:ident => $body:expr) => {
+        match $spec {
+            ControllerSpec::DobSmc($c) => $body,
+            ControllerSpec::Pid($c) => $body,
+            ControllerSpec::Adsc($c) => $body,
+            ControllerSpec::OpenLoop($c) => $body,
+        }
+    };
+}
+
+impl ControlStepper {
+    /// `spec` updated every `period` seconds through `actuator`.
+    pub fn new(spec: ControllerSpec, actuator: Actuator, period: f64) -> CoreResult<Self> {
+        positive("period", period)?;
+        finite("period", period)?;
+        actuator.validate(true)?;
+        let act = actuator.initial();
+        Ok(Self {
+            spec,
+            actuator,
+            period,
+            z: CtrlState::zeros(),
+            act,
+            started: false,
+        })
+    }
+
+    /// Forget the states: the next update starts the controller afresh.
+    pub fn reset(&mut self) {
+        self.z = CtrlState::zeros();
+        self.act = self.actuator.initial();
+        self.started = false;
+    }
+
+    /// The controller's states now (zero before the first update).
+    pub fn states(&self) -> &CtrlState {
+        &self.z
+    }
+
+    /// The control period.
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+
+    /// The update at the control instant `t` from the measurement `(eta, nu)` and the
+    /// reference `r` at `t`.
+    pub fn update(
+        &mut self,
+        t: f64,
+        eta: &Vector3<f64>,
+        nu: &Vector3<f64>,
+        r: &RefSample,
+    ) -> CoreResult<ControlUpdate> {
+        finite("t", t)?;
+        all_finite("eta", eta.as_slice())?;
+        all_finite("nu", nu.as_slice())?;
+        all_finite("reference.eta", r.eta.as_slice())?;
+        all_finite("reference.eta_dot", r.eta_dot.as_slice())?;
+        all_finite("reference.eta_ddot", r.eta_ddot.as_slice())?;
+        let m = Measurement::new(t, *eta, *nu, r);
+        let (spec, z, act, period) = (&self.spec, &mut self.z, &mut self.act, self.period);
+        if !self.started {
+            *z = with_law!(spec, c => c.initial_state(&Measurement::new(0.0, *eta, *nu, r)));
+            self.started = true;
+        }
+        let out = with_law!(spec, c => c.control(&m, z));
+        let applied = self.actuator.apply(&out.tau, act, Some(period));
+        let z_dot = with_law!(spec, c => c.state_dot_applied(&out, &applied.tau));
+        let next = *z + z_dot * period;
+        if let Some(i) = next.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::Invalid {
+                name: "controller".into(),
+                reason: format!(
+                    "its state z[{i}] became {} at t = {t}; the loop has diverged",
+                    next[i]
+                ),
+            });
+        }
+        (*z, *act) = (next, applied);
+        Ok(ControlUpdate {
+            tau: applied.tau,
+            tau_command: out.tau,
+            d_hat: out.d_hat,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{DobSmc, OpenLoop};
+    use crate::disturbance::Disturbance;
+    use crate::plant_step::{PlantConfig, PlantStepper};
+    use crate::reference::TimeGrid;
+    use crate::sampling::Sampling;
+    use crate::simulation::{simulate, RunConfig};
+    use crate::vessel::{Vessel, VesselParams};
+
+    fn line(t: f64) -> RefSample {
+        RefSample {
+            eta: Vector3::new(1.0 * t, 0.5, 0.0),
+            eta_dot: Vector3::new(1.0, 0.0, 0.0),
+            eta_ddot: Vector3::zeros(),
+        }
+    }
+
+    #[test]
+    fn c3_stepped_through_a_plant_is_simulate_with_sampled_control() {
+        let v = Vessel::new(VesselParams::paper(), "vessel").unwrap();
+        let spec = ControllerSpec::DobSmc(DobSmc::paper(v.clone()).unwrap());
+        let (dt, period, tf) = (1e-3, 2e-3, 2.0);
+        let grid = TimeGrid::new(dt, tf).unwrap();
+        let (eta0, nu0) = (Vector3::new(0.2, 0.0, 0.1), Vector3::zeros());
+        let mut cfg = RunConfig::new(
+            v.clone(),
+            Disturbance::paper(),
+            spec.clone(),
+            grid,
+            eta0,
+            nu0,
+        );
+        cfg.extras.sampling = Some(Sampling {
+            period,
+            delay: 0.0,
+            noise_eta: Vector3::zeros(),
+            noise_nu: Vector3::zeros(),
+        });
+        let reference: Vec<RefSample> = grid.stage_times().into_iter().map(line).collect();
+        let out = simulate(&cfg, &reference).unwrap();
+
+        let mut plant = PlantStepper::new(PlantConfig::new(v, Disturbance::paper(), dt)).unwrap();
+        plant.reset(eta0, nu0, 0.0, None).unwrap();
+        let mut ctrl = ControlStepper::new(spec, Actuator::Ideal, period).unwrap();
+        let n = 1000;
+        for k in 0..n {
+            let t = (2 * k) as f64 * dt;
+            let x = plant.state();
+            let eta = Vector3::new(x[0], x[1], x[2]);
+            let nu = Vector3::new(x[3], x[4], x[5]);
+            let u = ctrl.update(t, &eta, &nu, &line(t)).unwrap();
+            let i = 3 * 2 * k as usize;
+            assert_eq!(u.tau.as_slice(), &out.records.tau[i..i + 3], "k = {k}");
+            plant.step(&u.tau, 2).unwrap();
+        }
+        let last = out.records.t.len() - 1;
+        let x = plant.state();
+        for i in 0..3 {
+            assert!((x[i] - out.records.eta[3 * last + i]).abs() < 1e-12);
+            assert!((x[3 + i] - out.records.nu[3 * last + i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_diverging_state_is_an_error_not_nan() {
+        let spec = ControllerSpec::OpenLoop(OpenLoop::new(Vector3::zeros()).unwrap());
+        let mut c = ControlStepper::new(spec, Actuator::Ideal, 0.01).unwrap();
+        let err = c
+            .update(
+                0.0,
+                &Vector3::new(f64::NAN, 0.0, 0.0),
+                &Vector3::zeros(),
+                &line(0.0),
+            )
+            .unwrap_err();
+        assert_eq!(err.to_string(), "eta[0] must be finite, got NaN");
+        assert!(ControlStepper::new(c.spec.clone(), Actuator::Ideal, 0.0).is_err());
+    }
+}

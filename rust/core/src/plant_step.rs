@@ -1,0 +1,638 @@
+//! Stepping the plant from outside (MPC, reinforcement learning): [`PlantStepper`] holds a
+//! force `tau` over a period (zero-order hold) and integrates the plant (1)-(6) under it and
+//! the disturbance `d(t)` of (3) with RK4 sub-steps of `dt`; [`step_many`] steps many of them
+//! across threads in one call.
+//!
+//! This is the closed loop of [`crate::simulation::closed_loop`] with one stage swapped: the
+//! sampling stage is [`Held`], whose control update takes the held force from the caller instead
+//! of from a controller (the hold of [`crate::simulation::stages::Sampled`] with the force set
+//! from outside). The recorder is [`NoRecords`] and the reference [`NoReference`] (a plant has
+//! no path to track). So holding a sequence of forces gives the states
+//! [`crate::simulation::simulate`] gives with an [`crate::controller::OpenLoop`] over that
+//! sequence, through the same code: the same RK4 with `R(psi)` one stage ahead, the same
+//! tabulated `d(t)`, the same divergence checks, the same actuator and environment stages.
+//!
+//! Time: a stepper reset at `t0` is at `t0 + k dt` after `k` sub-steps (`k dt` computed as
+//! the loop computes its grid). `d(t)` is shifted to start at `t0` exactly (each term's phase
+//! moves by `omega t0`); the environment's random processes (current, gusts) and the wave
+//! field start afresh at every reset, from the stepper's seed.
+
+use crate::actuator::{Actuator, ActuatorOutput};
+use crate::batch::{for_each_parallel, DEFAULT_TICK};
+use crate::controller::{Controller, CtrlState, Measurement, OpenLoop};
+use crate::disturbance::{Disturbance, StageDisturbance};
+use crate::environment::{EnvRuntime, Environment};
+use crate::error::{all_finite, finite, positive, CoreError, CoreResult};
+use crate::metrics::Summary;
+use crate::reference::{RefSample, StageSamples, TimeGrid, MAX_STEPS};
+use crate::simulation::closed_loop::{ClosedLoop, LoopSettings};
+use crate::simulation::config::{RunConfig, State, DEFAULT_DIVERGENCE_BOUND};
+use crate::simulation::records::{ExtraRecords, Recorder, Records, Sample};
+use crate::simulation::stages::StillWater;
+use crate::simulation::stages::{ActuatorCounts, ActuatorStage, SamplingStage, StageForce};
+use crate::simulation::Status;
+use crate::vessel::Vessel;
+use nalgebra::Vector3;
+use std::sync::atomic::AtomicBool;
+
+/// Sub-steps a stepper may take between resets (a quarter of a run's [`MAX_STEPS`]).
+pub const MAX_PLANT_STEPS: u64 = MAX_STEPS / 4;
+
+/// The sampling stage of a stepped plant: the force set by [`Held::hold`] goes through the
+/// actuator at the next step's update and is held until the next [`Held::hold`].
+#[derive(Debug, Clone)]
+pub struct Held {
+    command: Vector3<f64>,
+    period: f64,
+    pending: bool,
+    act: ActuatorOutput,
+}
+
+impl Held {
+    /// Holding the actuator's initial output until the first [`Held::hold`].
+    pub fn new(initial: ActuatorOutput) -> Self {
+        Self {
+            command: initial.tau,
+            period: 0.0,
+            pending: false,
+            act: initial,
+        }
+    }
+
+    /// Hold `command` from the next step on, for `period` seconds (the actuator's rate limits
+    /// act over `period`).
+    pub fn hold(&mut self, command: Vector3<f64>, period: f64) {
+        self.command = command;
+        self.period = period;
+        self.pending = true;
+    }
+
+    /// What the actuator delivers now.
+    pub fn output(&self) -> &ActuatorOutput {
+        &self.act
+    }
+}
+
+impl SamplingStage for Held {
+    #[inline]
+    fn initialise<C: Controller>(
+        &mut self,
+        _: &C,
+        _: &mut State,
+        _: &Vector3<f64>,
+        _: &Vector3<f64>,
+        _: &RefSample,
+    ) {
+    }
+
+    #[inline]
+    fn update<C: Controller, A: ActuatorStage>(
+        &mut self,
+        _: &C,
+        actuator: &A,
+        _: u64,
+        _: f64,
+        _: &State,
+        _: &RefSample,
+        counts: &mut ActuatorCounts,
+        _: f64,
+    ) -> Option<String> {
+        if self.pending {
+            self.act = actuator.apply(&self.command, &self.act, Some(self.period));
+            self.pending = false;
+            counts.updates += 1;
+            counts.limited += u64::from(self.act.limited);
+        }
+        None
+    }
+
+    #[inline(always)]
+    fn stage<C: Controller, A: ActuatorStage>(
+        &self,
+        _: &C,
+        _: &A,
+        _: &ActuatorOutput,
+        _: &Measurement<'_>,
+        _: &CtrlState,
+    ) -> StageForce {
+        StageForce {
+            act: self.act,
+            z_dot: CtrlState::zeros(),
+            tau_command: self.command,
+            d_hat: Vector3::zeros(),
+        }
+    }
+
+    #[inline]
+    fn count_step(&self, _: &StageForce, _: &mut ActuatorCounts) {}
+}
+
+/// The recorder of a stepped plant: nothing is recorded (the caller has every state it is
+/// handed back).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoRecords;
+
+impl Recorder for NoRecords {
+    fn new(_: &RunConfig, _: bool) -> CoreResult<Self> {
+        Ok(Self)
+    }
+    #[inline(always)]
+    fn keep(&mut self, _: &mut Summary, _: &Sample<'_>, _: bool) {}
+    fn finish(self, _: u64, _: u64) -> (Records, Option<ExtraRecords>) {
+        let none = Records::with_capacity(0, false);
+        (
+            none.unwrap_or_else(|_| unreachable!("no records allocate nothing")),
+            None,
+        )
+    }
+}
+
+/// `len` stage samples of no reference (a plant tracks nothing).
+#[derive(Debug, Clone, Copy)]
+pub struct NoReference(pub usize);
+
+impl StageSamples for NoReference {
+    #[inline]
+    fn len(&self) -> usize {
+        self.0
+    }
+    #[inline(always)]
+    fn get(&self, _: usize) -> RefSample {
+        RefSample::default()
+    }
+}
+
+type StillLoop = ClosedLoop<StageDisturbance, Actuator, Held, StillWater, NoRecords>;
+type EnvLoop = ClosedLoop<StageDisturbance, Actuator, Held, EnvRuntime, NoRecords>;
+
+/// The loop of a stepper: still water (no indirection), or with the environment stage.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone)]
+enum Imp {
+    Still(StillLoop),
+    Env(Box<EnvLoop>),
+}
+
+macro_rules! with_loop {
+    ($imp:expr, $l:ident => $body:expr) => {
+        match $imp {
+            Imp::Still($l) => $body,
+            Imp::Env($l) => $body,
+        }
+    };
+}
+
+/// What a stepped plant is made of.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantConfig {
+    pub vessel: Vessel,
+    pub disturbance: Disturbance,
+    /// RK4 sub-step (s).
+    pub dt: f64,
+    pub actuator: Actuator,
+    pub environment: Environment,
+    /// Seed of the environment's random sources.
+    pub seed: u64,
+    /// A state entry beyond this magnitude (or a non-finite state) stops the plant as diverged.
+    pub divergence_bound: f64,
+}
+
+impl PlantConfig {
+    /// The paper's vessel and disturbance at `dt`, ideal actuator, still water.
+    pub fn new(vessel: Vessel, disturbance: Disturbance, dt: f64) -> Self {
+        Self {
+            vessel,
+            disturbance,
+            dt,
+            actuator: Actuator::Ideal,
+            environment: Environment::default(),
+            seed: 0,
+            divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        }
+    }
+
+    /// Check every setting.
+    pub fn validate(&self) -> CoreResult<()> {
+        positive("dt", self.dt)?;
+        self.disturbance.validate()?;
+        self.actuator.validate(true)?;
+        self.environment.validate()?;
+        positive("divergence_bound", self.divergence_bound)?;
+        Ok(())
+    }
+}
+
+/// A plant stepped from outside: see the module docs.
+#[derive(Debug, Clone)]
+pub struct PlantStepper {
+    cfg: PlantConfig,
+    grid: TimeGrid,
+    t0: f64,
+    eta0: Vector3<f64>,
+    nu0: Vector3<f64>,
+    /// `d` shifted to start at `t0`.
+    disturbance: Disturbance,
+    imp: Imp,
+}
+
+/// The force the loop's stage asks a controller for; a stepped plant has none (the held force
+/// replaces it, [`Held::stage`]).
+const NO_CONTROLLER: OpenLoop = OpenLoop {
+    tau: Vector3::new(0.0, 0.0, 0.0),
+};
+
+impl PlantStepper {
+    /// A stepper at rest at the origin, `t = 0`.
+    pub fn new(cfg: PlantConfig) -> CoreResult<Self> {
+        cfg.validate()?;
+        let grid = TimeGrid::new(cfg.dt, cfg.dt * MAX_PLANT_STEPS as f64)?;
+        let disturbance = cfg.disturbance.clone();
+        let imp = Self::build(
+            &cfg,
+            &grid,
+            &disturbance,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+        )?;
+        Ok(Self {
+            cfg,
+            grid,
+            t0: 0.0,
+            eta0: Vector3::zeros(),
+            nu0: Vector3::zeros(),
+            disturbance,
+            imp,
+        })
+    }
+
+    fn build(
+        cfg: &PlantConfig,
+        grid: &TimeGrid,
+        disturbance: &Disturbance,
+        eta0: &Vector3<f64>,
+        nu0: &Vector3<f64>,
+    ) -> CoreResult<Imp> {
+        let stage_d = StageDisturbance::new(disturbance, grid);
+        let held = Held::new(cfg.actuator.initial());
+        let act = cfg.actuator.clone();
+        Ok(if cfg.environment.is_active() {
+            let env = EnvRuntime::new(&cfg.environment, cfg.dt, cfg.seed)?;
+            Imp::Env(Box::new(ClosedLoop::new(
+                eta0, nu0, stage_d, act, held, env, NoRecords,
+            )))
+        } else {
+            Imp::Still(ClosedLoop::new(
+                eta0, nu0, stage_d, act, held, StillWater, NoRecords,
+            ))
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &PlantConfig {
+        &self.cfg
+    }
+
+    /// Start again at `(eta, nu)` at time `t0`, with the actuator at its initial output and the
+    /// environment's random processes restarted from `seed` (or the configured seed).
+    pub fn reset(
+        &mut self,
+        eta: Vector3<f64>,
+        nu: Vector3<f64>,
+        t0: f64,
+        seed: Option<u64>,
+    ) -> CoreResult<()> {
+        all_finite("eta", eta.as_slice())?;
+        all_finite("nu", nu.as_slice())?;
+        finite("t", t0)?;
+        if let Some(s) = seed {
+            self.cfg.seed = s;
+        }
+        let mut d = self.cfg.disturbance.clone();
+        for term in &mut d.terms {
+            term.phase += term.omega * t0;
+        }
+        self.imp = Self::build(&self.cfg, &self.grid, &d, &eta, &nu)?;
+        (self.disturbance, self.t0, self.eta0, self.nu0) = (d, t0, eta, nu);
+        Ok(())
+    }
+
+    /// Sub-steps taken since the last reset.
+    pub fn steps_taken(&self) -> u64 {
+        with_loop!(&self.imp, l => l.steps_taken())
+    }
+
+    /// The time now.
+    pub fn t(&self) -> f64 {
+        match self.status() {
+            Status::Diverged { time, .. } => self.t0 + time,
+            _ => self.t0 + self.grid.step_start(self.steps_taken()),
+        }
+    }
+
+    /// `[eta, nu]` now (after a divergence: at the last step before it).
+    pub fn state(&self) -> [f64; 6] {
+        let x = with_loop!(&self.imp, l => *l.state());
+        [x[0], x[1], x[2], x[3], x[4], x[5]]
+    }
+
+    /// The true disturbance `d` of (3) now.
+    pub fn disturbance(&self) -> Vector3<f64> {
+        self.disturbance.evaluate(self.t() - self.t0)
+    }
+
+    /// The force the actuator delivers now.
+    pub fn applied(&self) -> Vector3<f64> {
+        with_loop!(&self.imp, l => l.sampling().output().tau)
+    }
+
+    /// `Ok` while the plant steps, `Diverged` once it stopped.
+    pub fn status(&self) -> &Status {
+        with_loop!(&self.imp, l => l.status())
+    }
+
+    /// Sub-steps of `dt` in `duration` (a positive multiple of `dt`, to 1e-9 of a sub-step).
+    pub fn substeps(&self, duration: f64) -> CoreResult<u64> {
+        substeps(self.cfg.dt, duration)
+    }
+
+    /// Hold `tau` for `n` sub-steps of `dt` (zero-order hold), through the actuator stage.
+    /// A plant that diverges on the way stops there ([`PlantStepper::status`]); stepping it again
+    /// before a reset is an error.
+    pub fn step(&mut self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
+        all_finite("tau", tau.as_slice())?;
+        if n == 0 {
+            return Err(CoreError::Invalid {
+                name: "duration".into(),
+                reason: "must be at least one sub-step of dt".into(),
+            });
+        }
+        if let Status::Diverged { time, reason, .. } = self.status() {
+            return Err(CoreError::Invalid {
+                name: "step".into(),
+                reason: format!(
+                    "the plant diverged at t = {} ({reason}); reset it before stepping again",
+                    self.t0 + time
+                ),
+            });
+        }
+        let taken = self.steps_taken();
+        if taken.saturating_add(n) > MAX_PLANT_STEPS {
+            return Err(CoreError::Invalid {
+                name: "duration".into(),
+                reason: format!(
+                    "{n} more sub-steps after {taken} exceed the {MAX_PLANT_STEPS} a plant may take \
+                     between resets"
+                ),
+            });
+        }
+        let period = n as f64 * self.cfg.dt;
+        let samples = 2 * n as usize + usize::from(taken == 0);
+        let set = LoopSettings {
+            grid: &self.grid,
+            record_every: u64::MAX,
+            divergence_bound: self.cfg.divergence_bound,
+        };
+        let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
+        with_loop!(&mut self.imp, l => {
+            l.sampling_mut().hold(*tau, period);
+            l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))
+        })
+    }
+}
+
+/// Sub-steps of `dt` in `duration`: a positive multiple of `dt` to within 1e-9 of a sub-step.
+pub fn substeps(dt: f64, duration: f64) -> CoreResult<u64> {
+    finite("duration", duration)?;
+    if duration <= 0.0 {
+        return Err(CoreError::Invalid {
+            name: "duration".into(),
+            reason: format!("must be > 0, got {duration}"),
+        });
+    }
+    let ratio = duration / dt;
+    let n = ratio.round();
+    if (ratio - n).abs() > 1e-9 * ratio.max(1.0) || n < 1.0 {
+        return Err(CoreError::Invalid {
+            name: "duration".into(),
+            reason: format!("must be a multiple of dt = {dt}, got {duration} ({ratio} sub-steps)"),
+        });
+    }
+    if n > MAX_PLANT_STEPS as f64 {
+        return Err(CoreError::Invalid {
+            name: "duration".into(),
+            reason: format!("{n} sub-steps exceed the {MAX_PLANT_STEPS} a plant may take"),
+        });
+    }
+    Ok(n as u64)
+}
+
+/// Step every plant `i` with `taus[i]` for `n` sub-steps, on up to `threads` threads (one
+/// thread for little work). Each plant is stepped by one thread with the same code as
+/// [`PlantStepper::step`], so the states do not depend on `threads`. Every force and every
+/// plant is checked first: a non-finite force (`tau[i, j]`) or a plant that diverged before the
+/// call (`plants[i]`) is an error and no plant is stepped. A plant that diverges during the call
+/// stops there (its status says so). With `active`, only the plants `i` with `active[i]` are
+/// checked and stepped (the others are left as they are: environments being reset).
+pub fn step_many(
+    plants: &mut [PlantStepper],
+    taus: &[Vector3<f64>],
+    n: u64,
+    threads: usize,
+    active: Option<&[bool]>,
+) -> CoreResult<()> {
+    /// RK4 sub-steps below which one thread does the whole call (threads cost tens of
+    /// microseconds to start).
+    const PARALLEL_WORK: u64 = 4000;
+    if taus.len() != plants.len() {
+        return Err(CoreError::Invalid {
+            name: "tau".into(),
+            reason: format!(
+                "expected {} forces, one per plant, got {}",
+                plants.len(),
+                taus.len()
+            ),
+        });
+    }
+    if let Some(a) = active {
+        if a.len() != plants.len() {
+            return Err(CoreError::Invalid {
+                name: "active".into(),
+                reason: format!(
+                    "expected {} flags, one per plant, got {}",
+                    plants.len(),
+                    a.len()
+                ),
+            });
+        }
+    }
+    let on = |i: usize| active.is_none_or(|a| a[i]);
+    for (i, tau) in taus.iter().enumerate().filter(|(i, _)| on(*i)) {
+        if let Some(j) = tau.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                name: format!("tau[{i}, {j}]"),
+                value: tau[j],
+            });
+        }
+    }
+    for (i, p) in plants.iter().enumerate().filter(|(i, _)| on(*i)) {
+        if let Status::Diverged { time, reason, .. } = p.status() {
+            return Err(CoreError::Invalid {
+                name: format!("plants[{i}]"),
+                reason: format!(
+                    "diverged at t = {} ({reason}); reset it before stepping again",
+                    p.t0 + time
+                ),
+            });
+        }
+    }
+    let mut items: Vec<(&mut PlantStepper, Vector3<f64>, CoreResult<()>)> = plants
+        .iter_mut()
+        .zip(taus)
+        .enumerate()
+        .filter(|(i, _)| on(*i))
+        .map(|(_, (p, tau))| (p, *tau, Ok(())))
+        .collect();
+    let work = n.saturating_mul(items.len() as u64);
+    let threads = if work < PARALLEL_WORK { 1 } else { threads };
+    let step = |item: &mut (&mut PlantStepper, Vector3<f64>, CoreResult<()>)| {
+        item.2 = item.0.step(&item.1, n);
+    };
+    if threads <= 1 {
+        items.iter_mut().for_each(step);
+    } else {
+        let cancel = AtomicBool::new(false);
+        for_each_parallel(&mut items, threads, &cancel, DEFAULT_TICK, step, || true);
+    }
+    items.into_iter().map(|(_, _, r)| r).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::ControllerSpec;
+    use crate::simulation::simulate;
+    use crate::vessel::VesselParams;
+
+    fn paper() -> PlantConfig {
+        let v = Vessel::new(VesselParams::paper(), "vessel").unwrap();
+        PlantConfig::new(v, Disturbance::paper(), 1e-3)
+    }
+
+    #[test]
+    fn a_constant_force_steps_as_simulate_with_open_loop_bit_for_bit() {
+        let cfg = paper();
+        let tau = Vector3::new(30.0, -5.0, 2.0);
+        let (eta0, nu0) = (Vector3::new(1.0, -2.0, 0.3), Vector3::new(0.5, 0.1, -0.05));
+        let grid = TimeGrid::new(1e-3, 0.5).unwrap();
+        let run = RunConfig::new(
+            cfg.vessel.clone(),
+            cfg.disturbance.clone(),
+            ControllerSpec::OpenLoop(OpenLoop::new(tau).unwrap()),
+            grid,
+            eta0,
+            nu0,
+        );
+        let reference = vec![RefSample::default(); grid.n_stages() as usize];
+        let out = simulate(&run, &reference).unwrap();
+        let mut p = PlantStepper::new(cfg).unwrap();
+        p.reset(eta0, nu0, 0.0, None).unwrap();
+        // In pieces of 1, 99, 200 and 200 sub-steps.
+        for n in [1, 99, 200, 200] {
+            p.step(&tau, n).unwrap();
+        }
+        let last = out.records.t.len() - 1;
+        let x = p.state();
+        assert_eq!(&x[..3], &out.records.eta[3 * last..3 * last + 3]);
+        assert_eq!(&x[3..], &out.records.nu[3 * last..3 * last + 3]);
+        assert_eq!(p.t(), 0.5);
+        let d = Disturbance::paper().evaluate(0.5);
+        assert_eq!(p.disturbance(), d);
+    }
+
+    #[test]
+    fn a_reset_at_t0_shifts_the_disturbance() {
+        let mut p = PlantStepper::new(paper()).unwrap();
+        p.reset(Vector3::zeros(), Vector3::zeros(), 2.5, None)
+            .unwrap();
+        p.step(&Vector3::zeros(), 10).unwrap();
+        assert!((p.t() - 2.51).abs() < 1e-15);
+        let want = Disturbance::paper().evaluate(2.51);
+        assert!((p.disturbance() - want).norm() < 1e-12);
+    }
+
+    #[test]
+    fn bad_durations_and_forces_are_named() {
+        let p = PlantStepper::new(paper()).unwrap();
+        assert_eq!(
+            p.substeps(0.0).unwrap_err().to_string(),
+            "duration: must be > 0, got 0"
+        );
+        assert_eq!(
+            p.substeps(-0.1).unwrap_err().to_string(),
+            "duration: must be > 0, got -0.1"
+        );
+        assert!(p
+            .substeps(0.0015)
+            .unwrap_err()
+            .to_string()
+            .starts_with("duration: must be a multiple of dt = 0.001, got 0.0015"));
+        assert_eq!(p.substeps(0.1).unwrap(), 100);
+        let mut p = p;
+        let err = p.step(&Vector3::new(0.0, f64::NAN, 0.0), 1).unwrap_err();
+        assert_eq!(err.to_string(), "tau[1] must be finite, got NaN");
+    }
+
+    #[test]
+    fn a_diverged_plant_must_be_reset() {
+        let mut cfg = paper();
+        cfg.divergence_bound = 10.0;
+        let mut p = PlantStepper::new(cfg).unwrap();
+        p.step(&Vector3::new(1e4, 0.0, 0.0), 1000).unwrap();
+        assert!(matches!(p.status(), Status::Diverged { .. }));
+        let t = p.t();
+        assert!(t > 0.0 && t < 1.0, "{t}");
+        let err = p.step(&Vector3::zeros(), 1).unwrap_err().to_string();
+        assert!(err.starts_with("step: the plant diverged at t = "), "{err}");
+        p.reset(Vector3::zeros(), Vector3::zeros(), 0.0, None)
+            .unwrap();
+        p.step(&Vector3::zeros(), 1).unwrap();
+        assert_eq!(p.status(), &Status::Ok);
+    }
+
+    #[test]
+    fn step_many_equals_stepping_one_by_one_for_any_thread_count() {
+        let mk = |i: usize| {
+            let mut p = PlantStepper::new(paper()).unwrap();
+            let eta = Vector3::new(i as f64, 0.0, 0.1 * i as f64);
+            p.reset(eta, Vector3::zeros(), 0.0, None).unwrap();
+            p
+        };
+        let taus: Vec<Vector3<f64>> = (0..7)
+            .map(|i| Vector3::new(5.0 * i as f64, 1.0, -0.5))
+            .collect();
+        let mut serial: Vec<PlantStepper> = (0..7).map(mk).collect();
+        for (p, tau) in serial.iter_mut().zip(&taus) {
+            p.step(tau, 1000).unwrap();
+        }
+        for threads in [1, 2, 5] {
+            let mut batch: Vec<PlantStepper> = (0..7).map(mk).collect();
+            step_many(&mut batch, &taus, 1000, threads, None).unwrap();
+            for (a, b) in batch.iter().zip(&serial) {
+                assert_eq!(a.state(), b.state());
+            }
+        }
+        assert_ne!(serial[1].state(), serial[2].state());
+        let mut bad = taus.clone();
+        bad[3][2] = f64::INFINITY;
+        let err = step_many(&mut serial, &bad, 1, 1, None)
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "tau[3, 2] must be finite, got inf");
+        // Inactive plants are neither checked nor stepped.
+        let before: Vec<[f64; 6]> = serial.iter().map(PlantStepper::state).collect();
+        let active = [true, true, true, false, true, true, true];
+        step_many(&mut serial, &bad, 10, 2, Some(&active)).unwrap();
+        assert_eq!(serial[3].state(), before[3]);
+        assert_ne!(serial[4].state(), before[4]);
+    }
+}

@@ -1,0 +1,344 @@
+//! The step API for the Python layer (`usvcore.Plant`, `usvcore.PlantBatch`,
+//! `usvcore.ControlStepper`): converts arguments, delegates to `usvcore_core::plant_step` and
+//! `usvcore_core::control_step`, converts back. Stepping releases the interpreter; panics are
+//! caught here.
+
+use crate::convert;
+use crate::error::{config_err, internal_err, BindError};
+use nalgebra::Vector3;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use usvcore_core::actuator::Actuator;
+use usvcore_core::control_step::ControlStepper;
+use usvcore_core::plant_step::{step_many, PlantConfig, PlantStepper};
+use usvcore_core::reference::RefSample;
+use usvcore_core::simulation::Status;
+
+fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(internal_err(what)))
+}
+
+fn status_of(p: &PlantStepper) -> (&'static str, String) {
+    match p.status() {
+        Status::Ok => ("ok", String::new()),
+        Status::Diverged { reason, .. } => ("diverged", reason.clone()),
+    }
+}
+
+/// One plant stepped from Python (`usvcore.Plant` wraps it).
+#[pyclass(module = "usvcore._core", name = "PlantCore")]
+#[derive(Clone)]
+pub struct PyPlant {
+    inner: PlantStepper,
+}
+
+#[pymethods]
+impl PyPlant {
+    /// `vessel` as `usvcore.Vessel.to_dict()`, the disturbance as `simulate` passes it, `extras`
+    /// the dict of `{"seed", "actuator", "current", "wind", "waves"}` (sampling is not allowed:
+    /// the caller is the controller).
+    #[new]
+    #[pyo3(signature = (*, vessel, disturbance_bias, disturbance_terms, dt, divergence_bound, extras=None))]
+    fn new(
+        vessel: &Bound<'_, PyDict>,
+        disturbance_bias: Vec<f64>,
+        disturbance_terms: PyReadonlyArray2<'_, f64>,
+        dt: f64,
+        divergence_bound: f64,
+        extras: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let vessel = convert::vessel(vessel, "vessel")?;
+        let disturbance = convert::disturbance(disturbance_bias, disturbance_terms)?;
+        let mut cfg = PlantConfig::new(vessel, disturbance, dt);
+        cfg.divergence_bound = divergence_bound;
+        if let Some(e) = extras {
+            let e = crate::convert_extras::extras(e)?;
+            if e.sampling.is_some() {
+                return Err(config_err(
+                    "sampling: a stepped plant has no controller to sample; hold each force for \
+                     the control period instead (step(tau, duration=period))",
+                ));
+            }
+            (cfg.actuator, cfg.environment, cfg.seed) = (e.actuator, e.environment, e.seed);
+        }
+        let inner = guarded("Plant", || {
+            PlantStepper::new(cfg).map_err(|e| BindError(e).into())
+        })?;
+        Ok(Self { inner })
+    }
+
+    /// Start again at `state = [eta, nu]` at time `t`; `seed` restarts the environment's random
+    /// processes from a new seed.
+    #[pyo3(signature = (state, t, seed=None))]
+    fn reset(&mut self, state: [f64; 6], t: f64, seed: Option<u64>) -> PyResult<()> {
+        let eta = Vector3::new(state[0], state[1], state[2]);
+        let nu = Vector3::new(state[3], state[4], state[5]);
+        guarded("Plant.reset", || {
+            Ok(self.inner.reset(eta, nu, t, seed).map_err(BindError)?)
+        })
+    }
+
+    /// Sub-steps of `dt` in `duration` (an error unless a positive multiple of `dt`).
+    fn substeps(&self, duration: f64) -> PyResult<u64> {
+        Ok(self.inner.substeps(duration).map_err(BindError)?)
+    }
+
+    /// Hold `tau` for `n` sub-steps (interpreter released).
+    fn step(&mut self, py: Python<'_>, tau: [f64; 3], n: u64) -> PyResult<()> {
+        let inner = &mut self.inner;
+        let tau = Vector3::from(tau);
+        py.detach(|| {
+            guarded("Plant.step", || {
+                Ok(inner.step(&tau, n).map_err(BindError)?)
+            })
+        })
+    }
+
+    /// `[eta, nu]` now (a new list).
+    fn state(&self) -> [f64; 6] {
+        self.inner.state()
+    }
+
+    #[getter]
+    fn t(&self) -> f64 {
+        self.inner.t()
+    }
+
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.config().dt
+    }
+
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.inner.config().seed
+    }
+
+    /// The true `d(t)` now.
+    fn disturbance(&self) -> [f64; 3] {
+        self.inner.disturbance().into()
+    }
+
+    /// The force the actuator delivers now.
+    fn applied(&self) -> [f64; 3] {
+        self.inner.applied().into()
+    }
+
+    /// `("ok", "")` or `("diverged", reason)`.
+    fn status(&self) -> (&'static str, String) {
+        status_of(&self.inner)
+    }
+}
+
+/// Many plants stepped in one call across threads (`usvcore.PlantBatch` wraps it).
+#[pyclass(module = "usvcore._core", name = "PlantBatchCore")]
+pub struct PyPlantBatch {
+    plants: Vec<PlantStepper>,
+}
+
+fn index(i: i64, n: usize) -> PyResult<usize> {
+    usize::try_from(i)
+        .ok()
+        .filter(|&k| k < n)
+        .ok_or_else(|| config_err(format!("index: {i} is not a plant of the batch (0..{n})")))
+}
+
+#[pymethods]
+impl PyPlantBatch {
+    /// A batch of copies of `plants` (each in its present state).
+    #[new]
+    fn new(plants: Vec<PyRef<'_, PyPlant>>) -> PyResult<Self> {
+        if plants.is_empty() {
+            return Err(config_err("n: a batch needs at least one plant"));
+        }
+        Ok(Self {
+            plants: plants.iter().map(|p| p.inner.clone()).collect(),
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.plants.len()
+    }
+
+    /// Reset plant `i` to `state` at `t` (and its environment to `seed`).
+    #[pyo3(signature = (i, state, t, seed=None))]
+    fn reset(&mut self, i: i64, state: [f64; 6], t: f64, seed: Option<u64>) -> PyResult<()> {
+        let k = index(i, self.plants.len())?;
+        let eta = Vector3::new(state[0], state[1], state[2]);
+        let nu = Vector3::new(state[3], state[4], state[5]);
+        guarded("PlantBatch.reset", || {
+            self.plants[k]
+                .reset(eta, nu, t, seed)
+                .map_err(|e| config_err(format!("plant {k}: {e}")))
+        })
+    }
+
+    /// Put a copy of `plant` (in its present state) in place of plant `i`.
+    fn replace(&mut self, i: i64, plant: PyRef<'_, PyPlant>) -> PyResult<()> {
+        let k = index(i, self.plants.len())?;
+        if plant.inner.config().dt != self.plants[k].config().dt {
+            return Err(config_err(format!(
+                "plant: its dt = {} differs from the batch's {}",
+                plant.inner.config().dt,
+                self.plants[k].config().dt
+            )));
+        }
+        self.plants[k] = plant.inner.clone();
+        Ok(())
+    }
+
+    /// Hold row `i` of `tau` (`(n, 3)`) on plant `i` for `substeps` sub-steps, on `threads`
+    /// threads with the interpreter released; with `active`, only the plants flagged.
+    #[pyo3(signature = (tau, substeps, threads, active=None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        tau: PyReadonlyArray2<'_, f64>,
+        substeps: u64,
+        threads: usize,
+        active: Option<Vec<bool>>,
+    ) -> PyResult<()> {
+        let arr = tau.as_array();
+        let n = self.plants.len();
+        if arr.shape() != [n, 3] {
+            return Err(config_err(format!(
+                "tau: expected shape ({n}, 3), got {:?}",
+                arr.shape()
+            )));
+        }
+        let taus: Vec<Vector3<f64>> = arr
+            .rows()
+            .into_iter()
+            .map(|r| Vector3::new(r[0], r[1], r[2]))
+            .collect();
+        let plants = &mut self.plants;
+        py.detach(|| {
+            guarded("PlantBatch.step", || {
+                Ok(
+                    step_many(plants, &taus, substeps, threads, active.as_deref())
+                        .map_err(BindError)?,
+                )
+            })
+        })
+    }
+
+    /// `(n, 6)` states `[eta, nu]` (a new array).
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = self.plants.iter().flat_map(|p| p.state()).collect();
+        let a = Array2::from_shape_vec((self.plants.len(), 6), v)
+            .map_err(|e| internal_err(&e.to_string()))?;
+        Ok(a.into_pyarray(py))
+    }
+
+    /// `(n,)` times.
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.plants.iter().map(PlantStepper::t).collect();
+        v.into_pyarray(py)
+    }
+
+    /// `(n, 3)` true disturbances now.
+    fn disturbances<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = self
+            .plants
+            .iter()
+            .flat_map(|p| <[f64; 3]>::from(p.disturbance()))
+            .collect();
+        let a = Array2::from_shape_vec((self.plants.len(), 3), v)
+            .map_err(|e| internal_err(&e.to_string()))?;
+        Ok(a.into_pyarray(py))
+    }
+
+    /// `(n,)` whether each plant diverged.
+    fn diverged<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        let v: Vec<bool> = self
+            .plants
+            .iter()
+            .map(|p| matches!(p.status(), Status::Diverged { .. }))
+            .collect();
+        v.into_pyarray(py)
+    }
+
+    /// `("ok", "")` or `("diverged", reason)` of plant `i`.
+    fn status(&self, i: i64) -> PyResult<(&'static str, String)> {
+        Ok(status_of(&self.plants[index(i, self.plants.len())?]))
+    }
+
+    /// The sub-step of plant `i`.
+    fn dt(&self, i: i64) -> PyResult<f64> {
+        Ok(self.plants[index(i, self.plants.len())?].config().dt)
+    }
+}
+
+/// A built-in controller run one control instant at a time (`usvcore.ControlStepper`).
+#[pyclass(module = "usvcore._core", name = "ControlStepperCore")]
+pub struct PyControlStepper {
+    inner: ControlStepper,
+}
+
+#[pymethods]
+impl PyControlStepper {
+    /// `controller` and `model` as `simulate` passes them; `actuator` as in `extras`.
+    #[new]
+    #[pyo3(signature = (*, controller, model, period, actuator=None))]
+    fn new(
+        controller: &Bound<'_, PyDict>,
+        model: &Bound<'_, PyDict>,
+        period: f64,
+        actuator: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let model = convert::vessel(model, "controller model")?;
+        let spec = convert::controller(controller, Some(model))?;
+        let actuator = match actuator {
+            Some(a) => {
+                let d = PyDict::new(a.py());
+                d.set_item("actuator", a)?;
+                crate::convert_extras::extras(&d)?.actuator
+            }
+            None => Actuator::Ideal,
+        };
+        let inner = ControlStepper::new(spec, actuator, period).map_err(BindError)?;
+        Ok(Self { inner })
+    }
+
+    /// `(tau, tau_command, d_hat)` at the control instant `t` with reference row
+    /// `[eta_d, eta_d-dot, eta_d-ddot]`.
+    fn update(
+        &mut self,
+        t: f64,
+        eta: [f64; 3],
+        nu: [f64; 3],
+        reference: [f64; 9],
+    ) -> PyResult<([f64; 3], [f64; 3], [f64; 3])> {
+        let r = &reference;
+        let sample = RefSample {
+            eta: Vector3::new(r[0], r[1], r[2]),
+            eta_dot: Vector3::new(r[3], r[4], r[5]),
+            eta_ddot: Vector3::new(r[6], r[7], r[8]),
+        };
+        let (eta, nu) = (Vector3::from(eta), Vector3::from(nu));
+        let inner = &mut self.inner;
+        let u = guarded("ControlStepper.update", || {
+            Ok(inner.update(t, &eta, &nu, &sample).map_err(BindError)?)
+        })?;
+        Ok((u.tau.into(), u.tau_command.into(), u.d_hat.into()))
+    }
+
+    /// Forget the states (the next update starts afresh).
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// The controller's internal states now.
+    fn states(&self) -> [f64; 6] {
+        let z = self.inner.states();
+        [z[0], z[1], z[2], z[3], z[4], z[5]]
+    }
+
+    #[getter]
+    fn period(&self) -> f64 {
+        self.inner.period()
+    }
+}
