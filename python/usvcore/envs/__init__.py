@@ -1,0 +1,39 @@
+"""Gymnasium 1.x environments of usvcore (``pip install 'usvcore[gym]'``).
+
+Importing this package registers ``"usvcore/PathTracking-v0"``:
+
+>>> import gymnasium as gym
+>>> import usvcore.envs
+>>> env = gym.make("usvcore/PathTracking-v0", trajectory="SET1")  # doctest: +SKIP
+>>> venv = gym.make_vec("usvcore/PathTracking-v0", num_envs=256,
+...                     vectorization_mode="vector_entry_point")  # doctest: +SKIP
+
+The scalar environment is :class:`PathTrackingEnv`; the vector one,
+:class:`PathTrackingVectorEnv`, steps all its vessels in one core call. The task (observation,
+reward, termination, options) is documented in :mod:`usvcore.envs._tracking` and
+:class:`TaskOptions`.
+"""
+
+from __future__ import annotations
+
+try:
+    import gymnasium
+except ImportError as exc:  # pragma: no cover - depends on the installation
+    raise ImportError(
+        "usvcore.envs needs gymnasium 1.x: pip install 'usvcore[gym]'"
+    ) from exc
+
+from ._tracking import EpisodeError, TaskOptions
+from .path_tracking import PathTrackingEnv
+from .vector import PathTrackingVectorEnv
+
+ENV_ID = "usvcore/PathTracking-v0"
+
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(
+        id=ENV_ID,
+        entry_point="usvcore.envs.path_tracking:PathTrackingEnv",
+        vector_entry_point="usvcore.envs.vector:PathTrackingVectorEnv",
+    )
+
+__all__ = ["ENV_ID", "EpisodeError", "PathTrackingEnv", "PathTrackingVectorEnv", "TaskOptions"]

@@ -1,0 +1,319 @@
+"""The path-tracking task shared by the scalar and the vector environment: episodes (reference,
+initial state, disturbance) drawn from each environment's own random generator, and ``n``
+environments stepped through one :class:`usvcore.PlantBatch` call.
+
+The scalar environment is this with ``n = 1``; the vector environment with ``n = num_envs``.
+Both draw an environment's episode from its own generator in the same order and evaluate
+observations and rewards with the same array code, so environment ``i`` of a vector env seeded
+``s`` follows the same trajectory as a scalar env seeded ``s + i``.
+
+Observation (12 values, float32), at the control instant ``t`` with ``R = R(psi)`` of (2):
+
+====== ===================================================================
+index  value
+====== ===================================================================
+0-1    ``R^T [x - x_d, y - y_d]``: the position error in the body frame (m)
+2      ``wrap(psi - psi_d)`` in ``[-pi, pi)``: the heading error (rad)
+3-5    ``nu = [u, v, r]`` (m/s, m/s, rad/s)
+6-8    ``R^T eta_d-dot``: the reference velocity in the body frame
+9-11   ``R^T eta_d-ddot``: the reference acceleration in the body frame
+====== ===================================================================
+
+Reward after holding ``tau`` for one control period, with weights ``(w_p, w_psi, w_tau)``
+(option ``reward_weights``) and the actuator limits ``tau_max``:
+``-(w_p |e_xy|^2 + w_psi e_psi^2 + w_tau sum((tau / tau_max)^2))``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import _core
+from ..actuators import ForceLimits
+from ..disturbance import Disturbance
+from ..errors import ConfigurationError, UsvcoreError
+from ..plant import Plant, _core_plant
+from ..simulation import DIVERGENCE_BOUND
+from ..trajectory import Arc, Line, SegmentTrajectory, Trajectory, get_trajectory
+from ..vessel import Vessel, get_vessel
+
+OBS_SIZE = 12
+TRAJECTORIES = ("SET1", "SET2", "random")
+DISTURBANCES = ("paper", "none", "random")
+
+
+class EpisodeError(UsvcoreError):
+    """``step`` before ``reset`` or after the episode ended."""
+
+
+@dataclass(frozen=True)
+class TaskOptions:
+    """The options of ``usvcore/PathTracking-v0`` (keyword arguments of ``gymnasium.make``).
+
+    Parameters
+    ----------
+    trajectory : "SET1", "SET2" or "random"
+        The paper's paths (45)-(50), or a path of line and arc segments drawn at each reset
+        (``random_segments`` of them, speed uniform in ``random_speed``).
+    disturbance : "paper", "none" or "random"
+        The paper's (43), none, or drawn at each reset: a bias uniform in ``+-(15, 17, 19)``
+        and two harmonics per channel (amplitude up to 0.5, period 4 to 40 s, any phase).
+    vessel : "paper", "cybership2" or Vessel
+    control_period : float
+        How long each action is held (s).
+    dt : float
+        RK4 sub-step of the plant (s): a larger one is faster and less accurate.
+    force_limits : (3,)
+        ``|tau_i| <= force_limits[i]`` (N, N, N m): the action space and the actuator.
+    reward_weights : (3,)
+        ``(w_p, w_psi, w_tau)`` of the reward.
+    error_bound : float
+        The episode terminates when the position error exceeds this (m).
+    initial_offset : (3,), optional
+        Half-widths of a uniform offset added to the trajectory's initial pose (m, m, rad);
+        default zero on SET1/SET2 (the paper's initial conditions) and ``(1, 1, 0.2)`` on
+        random paths.
+    random_segments, random_speed :
+        Segments and speed range (m/s) of the random paths.
+    """
+
+    trajectory: str = "SET1"
+    disturbance: str = "paper"
+    vessel: str | Vessel = "paper"
+    control_period: float = 0.1
+    dt: float = 1e-3
+    force_limits: tuple[float, float, float] = (200.0, 200.0, 150.0)
+    reward_weights: tuple[float, float, float] = (1.0, 1.0, 0.01)
+    error_bound: float = 10.0
+    initial_offset: tuple[float, float, float] | None = None
+    random_segments: int = 4
+    random_speed: tuple[float, float] = (1.5, 3.0)
+
+    def __post_init__(self) -> None:
+        if self.trajectory not in TRAJECTORIES:
+            raise ConfigurationError(
+                f"trajectory: expected one of {list(TRAJECTORIES)}, got {self.trajectory!r}"
+            )
+        if self.disturbance not in DISTURBANCES:
+            raise ConfigurationError(
+                f"disturbance: expected one of {list(DISTURBANCES)}, got {self.disturbance!r}"
+            )
+        for name in ("control_period", "dt", "error_bound"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigurationError(f"{name}: must be a finite number > 0, got {v!r}")
+        lim = np.asarray(self.force_limits, dtype=np.float64)
+        if lim.shape != (3,) or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
+            raise ConfigurationError(
+                f"force_limits: expected 3 finite values > 0, got {self.force_limits!r}"
+            )
+        w = np.asarray(self.reward_weights, dtype=np.float64)
+        if w.shape != (3,) or not np.all(np.isfinite(w)) or np.any(w < 0):
+            raise ConfigurationError(
+                f"reward_weights: expected 3 finite values >= 0, got {self.reward_weights!r}"
+            )
+        if self.random_segments < 1:
+            raise ConfigurationError(
+                f"random_segments: must be >= 1, got {self.random_segments}"
+            )
+        lo, hi = self.random_speed
+        if not 0 < lo <= hi:
+            raise ConfigurationError(
+                f"random_speed: expected 0 < low <= high, got {self.random_speed!r}"
+            )
+        get_vessel(self.vessel)
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One episode: the reference at every control instant, the initial state, ``d``."""
+
+    trajectory: Trajectory
+    #: ``(K + 1, 9)``: rows ``[eta_d, eta_d-dot, eta_d-ddot]`` at ``t_k = k m dt``.
+    reference: NDArray[np.float64]
+    state0: NDArray[np.float64]
+    disturbance: Disturbance
+
+
+def random_path(rng: np.random.Generator, opts: TaskOptions) -> SegmentTrajectory:
+    """Line and arc segments from ``rng``: lines 10-30 m, arcs of radius 10-25 m turning 30 to
+    180 degrees either way, at a speed uniform in ``opts.random_speed``."""
+    speed = float(rng.uniform(*opts.random_speed))
+    psi0 = float(rng.uniform(-math.pi, math.pi))
+    segments: list[Line | Arc] = []
+    for _ in range(opts.random_segments):
+        if rng.uniform() < 0.5:
+            segments.append(Line(float(rng.uniform(10.0, 30.0))))
+        else:
+            radius = float(rng.uniform(10.0, 25.0))
+            angle = float(rng.uniform(math.pi / 6, math.pi)) * (1 if rng.uniform() < 0.5 else -1)
+            segments.append(Arc(radius, angle))
+    return SegmentTrajectory((0.0, 0.0, psi0), speed, segments, name="random")
+
+
+def random_disturbance(rng: np.random.Generator) -> Disturbance:
+    """A bias uniform in ``+-(15, 17, 19)`` and two sines per channel (see TaskOptions)."""
+    bias = rng.uniform(-1.0, 1.0, size=3) * np.array([15.0, 17.0, 19.0])
+    sin = []
+    for ch in range(3):
+        for _ in range(2):
+            amp = float(rng.uniform(0.0, 0.5))
+            omega = 2 * math.pi / float(rng.uniform(4.0, 40.0))
+            sin.append((ch, amp, omega, float(rng.uniform(-math.pi, math.pi))))
+    return Disturbance.sinusoids(bias, sin=sin, name="random")
+
+
+_FIXED_DISTURBANCE = {"paper": Disturbance.paper, "none": Disturbance.none}
+
+
+def draw_episode(rng: np.random.Generator, opts: TaskOptions, substeps: int) -> Episode:
+    """An episode from ``rng`` (draws in a fixed order: path, disturbance, initial offset)."""
+    if opts.trajectory == "random":
+        traj: Trajectory = random_path(rng, opts)
+        default_offset: tuple[float, float, float] = (1.0, 1.0, 0.2)
+    else:
+        traj = get_trajectory(opts.trajectory)
+        default_offset = (0.0, 0.0, 0.0)
+    if opts.disturbance == "random":
+        dist = random_disturbance(rng)
+    else:
+        dist = _FIXED_DISTURBANCE[opts.disturbance]()
+    half = np.asarray(
+        default_offset if opts.initial_offset is None else opts.initial_offset, dtype=np.float64
+    )
+    offset = rng.uniform(-1.0, 1.0, size=3) * half
+    state0 = np.concatenate([np.asarray(traj.eta0) + offset, np.asarray(traj.nu0)])
+    # The control instants k m dt, computed as the core computes its step times.
+    k_final = int(math.floor(traj.t_final / (substeps * opts.dt) + 1e-9))
+    times = np.arange(k_final + 1, dtype=np.float64) * substeps
+    times = times * opts.dt
+    eta_d, eta_d_dot, eta_d_ddot = traj.evaluate(times)
+    reference = np.concatenate([eta_d, eta_d_dot, eta_d_ddot], axis=1)
+    return Episode(traj, reference, state0, dist)
+
+
+def wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Angles in ``[-pi, pi)``."""
+    return np.asarray((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def observe(
+    state: NDArray[np.float64], ref: NDArray[np.float64]
+) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
+    """Observations ``(m, 12)`` and position errors ``(m, 2)`` (earth frame) of states
+    ``(m, 6)`` against reference rows ``(m, 9)``."""
+    c, s = np.cos(state[:, 2]), np.sin(state[:, 2])
+    e = state[:, :2] - ref[:, :2]
+    obs = np.empty((state.shape[0], OBS_SIZE), dtype=np.float64)
+    obs[:, 0] = c * e[:, 0] + s * e[:, 1]
+    obs[:, 1] = -s * e[:, 0] + c * e[:, 1]
+    obs[:, 2] = wrap(state[:, 2] - ref[:, 2])
+    obs[:, 3:6] = state[:, 3:6]
+    for j, col in ((6, 3), (9, 6)):
+        obs[:, j] = c * ref[:, col] + s * ref[:, col + 1]
+        obs[:, j + 1] = -s * ref[:, col] + c * ref[:, col + 1]
+        obs[:, j + 2] = ref[:, col + 2]
+    return obs.astype(np.float32), e
+
+
+class Tracker:
+    """``n`` path-tracking environments on one :class:`usvcore.PlantBatch` (see the module)."""
+
+    def __init__(self, n: int, opts: TaskOptions, threads: int | None = None) -> None:
+        self.n = n
+        self.opts = opts
+        self.vessel = get_vessel(opts.vessel)
+        self.limits = np.asarray(opts.force_limits, dtype=np.float64)
+        self.weights = np.asarray(opts.reward_weights, dtype=np.float64)
+        self.actuator = ForceLimits(max=self.limits)
+        probe = Plant(self.vessel, "none", opts.dt, actuator=self.actuator, seed=0)
+        self.substeps = probe._core.substeps(float(opts.control_period))
+        self._core = _core.PlantBatchCore([probe._core] * n)
+        self._plain = {name: self._plant(f()) for name, f in _FIXED_DISTURBANCE.items()}
+        self.threads = threads
+        self.episodes: list[Episode | None] = [None] * n
+        self.k = np.zeros(n, dtype=np.int64)
+        self.done = np.ones(n, dtype=bool)
+        self.started = np.zeros(n, dtype=bool)
+
+    def _plant(self, dist: Disturbance) -> _core.PlantCore:
+        return _core_plant(
+            self.vessel, dist, self.opts.dt, None, self.actuator, 0, DIVERGENCE_BOUND
+        )[0]
+
+    def reset(self, i: int, rng: np.random.Generator) -> None:
+        """Draw environment ``i``'s next episode from ``rng`` and put its plant at the start."""
+        ep = draw_episode(rng, self.opts, self.substeps)
+        if self.opts.disturbance == "random":
+            self._core.replace(i, self._plant(ep.disturbance))
+        else:
+            self._core.replace(i, self._plain[self.opts.disturbance])
+        self._core.reset(i, ep.state0.tolist(), 0.0)
+        self.episodes[i] = ep
+        self.k[i] = 0
+        self.done[i] = False
+        self.started[i] = True
+
+    def references(self) -> NDArray[np.float64]:
+        """``(n, 9)``: each environment's reference at its present control instant."""
+        out = np.zeros((self.n, 9))
+        for i, ep in enumerate(self.episodes):
+            if ep is not None:
+                out[i] = ep.reference[min(int(self.k[i]), ep.reference.shape[0] - 1)]
+        return out
+
+    def observe(self) -> NDArray[np.float32]:
+        return observe(self._core.states(), self.references())[0]
+
+    def check_actions(self, actions: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
+        """``actions`` as a float array of ``shape``; a wrong shape or NaN is an error."""
+        try:
+            a = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"action: expected numbers of shape {shape}, got {actions!r}") from exc
+        if a.shape != shape:
+            raise ConfigurationError(f"action: expected shape {shape}, got {a.shape}")
+        bad = np.argwhere(~np.isfinite(a))
+        if bad.size:
+            where = ", ".join(str(int(v)) for v in bad[0])
+            raise ConfigurationError(f"action[{where}] must be finite, got {a[tuple(bad[0])]}")
+        return a
+
+    def step(
+        self, tau: NDArray[np.float64], active: NDArray[np.bool_]
+    ) -> tuple[
+        NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any
+    ]:
+        """Hold ``tau`` (``(n, 3)``) on the ``active`` environments for one control period."""
+        threads = self.threads if self.threads is not None else _cpus()
+        self._core.step(np.ascontiguousarray(tau), self.substeps, threads, active.tolist())
+        self.k[active] += 1
+        state = self._core.states()
+        ref = self.references()
+        obs, e = observe(state, ref)
+        applied = np.clip(tau, -self.limits, self.limits)
+        effort = np.sum((applied / self.limits) ** 2, axis=1)
+        w = self.weights
+        e2 = e[:, 0] ** 2 + e[:, 1] ** 2
+        e_psi = wrap(state[:, 2] - ref[:, 2])
+        reward = -(w[0] * e2 + w[1] * e_psi**2 + w[2] * effort)
+        diverged = self._core.diverged()
+        terminated = active & (diverged | (np.sqrt(e2) > self.opts.error_bound))
+        last = np.array(
+            [ep is not None and self.k[i] >= ep.reference.shape[0] - 1
+             for i, ep in enumerate(self.episodes)]
+        )
+        truncated = active & last & ~terminated
+        self.done |= terminated | truncated
+        return obs, reward, terminated, truncated, state
+
+
+def _cpus() -> int:
+    import os
+
+    return os.cpu_count() or 1

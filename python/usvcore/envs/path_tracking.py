@@ -1,0 +1,123 @@
+"""``usvcore/PathTracking-v0``: one vessel tracking a path, a Gymnasium 1.x environment.
+
+The task (observation, reward, options) is documented in :mod:`usvcore.envs._tracking`. An
+action is the body-frame force ``tau = [X, Y, N]`` (a Box within the actuator's limits, float32;
+values outside are saturated by the actuator), held for the control period.
+``terminated``: the vessel diverged or its position error passed ``error_bound``;
+``truncated``: the trajectory's end. ``info``: ``t`` (s), ``state`` ``[eta, nu]``,
+``reference`` (``[eta_d, eta_d-dot, eta_d-ddot]`` at ``t``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from ._tracking import OBS_SIZE, EpisodeError, TaskOptions, Tracker
+
+
+def spaces_of(opts: TaskOptions) -> tuple[spaces.Box, spaces.Box]:
+    """The action and observation spaces of one environment."""
+    lim = np.asarray(opts.force_limits, dtype=np.float32)
+    action = spaces.Box(-lim, lim, shape=(3,), dtype=np.float32)
+    # Any finite float32 (the states are finite: a plant past its divergence bound stops).
+    big = np.finfo(np.float32).max
+    observation = spaces.Box(-big, big, shape=(OBS_SIZE,), dtype=np.float32)
+    return action, observation
+
+
+EPISODE_OPTIONS = ("trajectory", "disturbance", "initial_offset")
+
+
+def episode_options(opts: TaskOptions, options: dict[str, Any] | None) -> TaskOptions:
+    """``opts`` with the reset ``options`` (``trajectory``, ``disturbance``,
+    ``initial_offset``) for one episode."""
+    if not options:
+        return opts
+    unknown = sorted(set(options) - set(EPISODE_OPTIONS))
+    if unknown:
+        from ..errors import ConfigurationError
+
+        raise ConfigurationError(
+            f"options: unknown {unknown}; reset takes {list(EPISODE_OPTIONS)}"
+        )
+    import dataclasses
+
+    return dataclasses.replace(opts, **options)
+
+
+class PathTrackingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """One vessel tracking SET1, SET2 or a random path (see the module docs).
+
+    Parameters
+    ----------
+    render_mode : None or "rgb_array"
+        ``"rgb_array"`` draws the path, the vessel's track and the vessel.
+    **options
+        The fields of :class:`usvcore.envs.TaskOptions` (``trajectory``, ``disturbance``,
+        ``control_period``, ``dt``, ``force_limits``, ``reward_weights``, ...).
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, **options: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode: expected None or 'rgb_array', got {render_mode!r}"
+            )
+        self.options = TaskOptions(**options)
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.options.control_period}
+        self.action_space, self.observation_space = spaces_of(self.options)
+        self._task = Tracker(1, self.options, threads=1)
+        self._track: list[NDArray[np.float64]] = []
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        self._task.opts = episode_options(self.options, options)
+        self._task.reset(0, self.np_random)
+        self._task.opts = self.options
+        obs = self._task.observe()[0]
+        self._track = [self._task._core.states()[0]]
+        return obs, self._info()
+
+    def _info(self) -> dict[str, Any]:
+        t = float(self._task._core.times()[0])
+        return {
+            "t": t,
+            "state": self._task._core.states()[0],
+            "reference": self._task.references()[0],
+        }
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        if not self._task.started[0]:
+            raise EpisodeError("step: call reset() before the first step()")
+        if self._task.done[0]:
+            raise EpisodeError(
+                "step: the episode has ended (terminated or truncated); call reset() before "
+                "stepping again"
+            )
+        tau = self._task.check_actions(action, (3,))
+        obs, reward, terminated, truncated, state = self._task.step(
+            tau[None, :], np.ones(1, dtype=bool)
+        )
+        self._track.append(state[0])
+        return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info()
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn("render: the environment was made without render_mode='rgb_array'")
+            return None
+        from ._render import draw
+
+        ep = self._task.episodes[0]
+        ref = None if ep is None else ep.reference
+        return draw(ref, np.asarray(self._track), self._task.references()[0])

@@ -1,0 +1,116 @@
+"""The vector environment of ``usvcore/PathTracking-v0``: ``num_envs`` vessels stepped in one
+core call per :meth:`PathTrackingVectorEnv.step` (across threads, the interpreter released).
+
+``gymnasium.make_vec("usvcore/PathTracking-v0", num_envs=N,
+vectorization_mode="vector_entry_point")`` returns it. Autoreset is Gymnasium 1.x's default,
+next-step: the step after an environment terminates or truncates resets it (its action is
+ignored) and returns its first observation with reward 0 and both flags false. Environment
+``i`` is seeded ``seed + i`` (as ``SyncVectorEnv`` seeds its environments), so it follows the
+same trajectory as a scalar ``PathTrackingEnv`` reset with ``seed + i``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from ..errors import ConfigurationError
+from ._tracking import EpisodeError, TaskOptions, Tracker
+from .path_tracking import episode_options, spaces_of
+
+
+class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
+    """``num_envs`` path-tracking vessels (options as :class:`PathTrackingEnv`; ``threads``:
+    worker threads of the core, default the CPUs available)."""
+
+    metadata: dict[str, Any] = {
+        "render_modes": [],
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+    }
+
+    def __init__(self, num_envs: int, threads: int | None = None, **options: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise TypeError(f"num_envs: expected an integer, got {num_envs!r}")
+        if num_envs < 1:
+            raise ConfigurationError(f"num_envs: must be >= 1, got {num_envs}")
+        options.pop("render_mode", None)
+        self.num_envs = int(num_envs)
+        self.options = TaskOptions(**options)
+        self.single_action_space, self.single_observation_space = spaces_of(self.options)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.render_mode = None
+        self._task = Tracker(self.num_envs, self.options, threads=threads)
+        self._rngs: list[np.random.Generator] = [
+            seeding.np_random(None)[0] for _ in range(self.num_envs)
+        ]
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Reset all environments (or those of ``options["reset_mask"]``); ``seed`` an int
+        (environment ``i`` gets ``seed + i``) or one seed per environment."""
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ConfigurationError(f"seed: expected {n} seeds, got {len(seeds)}")
+        opts = dict(options or {})
+        mask = np.asarray(opts.pop("reset_mask", np.ones(n, dtype=bool)), dtype=bool)
+        if mask.shape != (n,):
+            raise ConfigurationError(f"options['reset_mask']: expected shape ({n},)")
+        self._task.opts = episode_options(self.options, opts)
+        try:
+            for i in np.flatnonzero(mask):
+                if seeds[i] is not None or not self._task.started[i]:
+                    self._rngs[i] = seeding.np_random(seeds[i])[0]
+                self._task.reset(int(i), self._rngs[i])
+        finally:
+            self._task.opts = self.options
+        self._autoreset[mask] = False
+        return self._task.observe(), self._infos()
+
+    def _infos(self) -> dict[str, Any]:
+        n = self.num_envs
+        every = np.ones(n, dtype=bool)
+        return {
+            "t": self._task._core.times(),
+            "_t": every,
+            "state": self._task._core.states(),
+            "_state": every,
+        }
+
+    def step(
+        self, actions: NDArray[np.float32]
+    ) -> tuple[
+        NDArray[np.float32],
+        NDArray[np.float64],
+        NDArray[np.bool_],
+        NDArray[np.bool_],
+        dict[str, Any],
+    ]:
+        if not np.all(self._task.started):
+            raise EpisodeError("step: call reset() before the first step()")
+        tau = self._task.check_actions(actions, (self.num_envs, 3))
+        again = self._autoreset.copy()
+        for i in np.flatnonzero(again):
+            self._task.reset(int(i), self._rngs[i])
+        obs, reward, terminated, truncated, _ = self._task.step(tau, ~again)
+        reward[again] = 0.0
+        terminated[again] = False
+        truncated[again] = False
+        self._autoreset = terminated | truncated
+        return obs, reward, terminated, truncated, self._infos()
