@@ -329,7 +329,7 @@ impl PlantStepper {
         }
     }
 
-    /// `[eta, nu]` now (after a divergence: at the last step before it).
+    /// `[eta, nu]` now (after a divergence: the state that broke the bound, at [`Self::t`]).
     pub fn state(&self) -> [f64; 6] {
         let x = with_loop!(&self.imp, l => *l.state());
         [x[0], x[1], x[2], x[3], x[4], x[5]]
