@@ -232,7 +232,12 @@ class Tracker:
         self.weights = np.asarray(opts.reward_weights, dtype=np.float64)
         self.actuator = ForceLimits(max=self.limits)
         probe = Plant(self.vessel, "none", opts.dt, actuator=self.actuator, seed=0)
-        self.substeps = probe._core.substeps(float(opts.control_period))
+        try:
+            self.substeps = probe._core.substeps(float(opts.control_period))
+        except ConfigurationError as exc:
+            raise ConfigurationError(
+                f"control_period: {str(exc).removeprefix('duration: ')}"
+            ) from None
         self._core = _core.PlantBatchCore([probe._core] * n)
         self._plain = {name: self._plant(f()) for name, f in _FIXED_DISTURBANCE.items()}
         self.threads = threads
