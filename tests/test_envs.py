@@ -61,7 +61,9 @@ def test_observation_and_reward_against_their_definitions() -> None:
         )
         np.testing.assert_allclose(obs, want.astype(np.float32), rtol=1e-6, atol=1e-6)
         applied = np.clip(tau, -lim, lim)
-        r = -(w[0] * (e[0] ** 2 + e[1] ** 2) + w[1] * e_psi**2 + w[2] * np.sum((applied / lim) ** 2))
+        r = -(
+            w[0] * (e[0] ** 2 + e[1] ** 2) + w[1] * e_psi**2 + w[2] * np.sum((applied / lim) ** 2)
+        )
         assert reward == pytest.approx(r, rel=1e-12)
         assert not term and not trunc
     assert t == pytest.approx(0.3, abs=1e-12)
@@ -87,11 +89,12 @@ def test_the_episode_truncates_at_the_trajectory_end_and_then_needs_a_reset() ->
 def test_it_terminates_when_the_error_passes_the_bound() -> None:
     env = PathTrackingEnv(trajectory="SET1", error_bound=1.0)
     env.reset(seed=0)
-    for k in range(200):
+    steps = 0
+    term = trunc = False
+    while not (term or trunc) and steps < 200:
         _, _, term, trunc, info = env.step(np.array([-200.0, 200.0, 0.0], dtype=np.float32))
-        if term:
-            break
-    assert term and not trunc and k < 100
+        steps += 1
+    assert term and not trunc and steps < 100
     ref = info["reference"]
     assert np.hypot(*(info["state"][:2] - ref[:2])) > 1.0
 

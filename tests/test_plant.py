@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 import usvcore
 from usvcore import ConfigurationError, Disturbance, OpenLoop, Plant, PlantBatch
 
@@ -179,8 +178,14 @@ def test_sampling_is_refused_by_the_core() -> None:
             disturbance_terms=np.zeros((0, 5)),
             dt=1e-3,
             divergence_bound=1e8,
-            extras={"sampling": {"period": 0.01, "delay": 0.0, "noise_eta": [0, 0, 0],
-                                 "noise_nu": [0, 0, 0]}},
+            extras={
+                "sampling": {
+                    "period": 0.01,
+                    "delay": 0.0,
+                    "noise_eta": [0, 0, 0],
+                    "noise_nu": [0, 0, 0],
+                }
+            },
         )
 
 

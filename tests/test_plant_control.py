@@ -11,7 +11,6 @@ from types import ModuleType
 
 import numpy as np
 import pytest
-
 import usvcore
 from usvcore import ConfigurationError, ControlStepper, Plant
 

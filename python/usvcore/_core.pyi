@@ -143,6 +143,7 @@ __all__ = [
     "waterjet_tau",
 ]
 
+@final
 class PlantCore:
     """One plant stepped from Python (rust/python/src/plant.rs)."""
 
@@ -170,6 +171,7 @@ class PlantCore:
     def applied(self) -> list[float]: ...
     def status(self) -> tuple[str, str]: ...
 
+@final
 class PlantBatchCore:
     """Many plants stepped in one call across threads (rust/python/src/plant.rs)."""
 
@@ -191,6 +193,7 @@ class PlantBatchCore:
     def status(self, i: int) -> tuple[str, str]: ...
     def dt(self, i: int) -> float: ...
 
+@final
 class ControlStepperCore:
     """A built-in controller run one control instant at a time (rust/python/src/plant.rs)."""
 

@@ -150,9 +150,7 @@ class Plant:
         ``d(t)`` continues from ``t``; the actuator returns to its initial output; the
         environment restarts from ``seed`` (default: the plant's seed).
         """
-        self._core.reset(
-            _state(eta, nu), real("t", t), None if seed is None else _seed(seed)
-        )
+        self._core.reset(_state(eta, nu), real("t", t), None if seed is None else _seed(seed))
         return self.state
 
     def step(self, tau: ArrayLike, duration: float | None = None) -> NDArray[np.float64]:
@@ -308,8 +306,10 @@ class PlantBatch:
         m = idx.size
         e = _rows("eta", eta, m)
         v = _rows("nu", nu, m)
-        ts = np.broadcast_to(real_array("t", t), (m,)) if np.ndim(t) == 0 else real_array(
-            "t", t, shape=(m,)
+        ts = (
+            np.broadcast_to(real_array("t", t), (m,))
+            if np.ndim(t) == 0
+            else real_array("t", t, shape=(m,))
         )
         sd = None if seeds is None else [_seed(int(s)) for s in np.asarray(seeds).reshape(-1)]
         if sd is not None and len(sd) != m:
@@ -439,9 +439,7 @@ class ControlStepper:
         """Forget the states: the next :meth:`update` starts the controller afresh."""
         self._core.reset()
 
-    def update(
-        self, t: float, state: ArrayLike, reference: ArrayLike
-    ) -> NDArray[np.float64]:
+    def update(self, t: float, state: ArrayLike, reference: ArrayLike) -> NDArray[np.float64]:
         """The force to hold from the control instant ``t`` for one period.
 
         Parameters

@@ -19,9 +19,7 @@ from __future__ import annotations
 try:
     import gymnasium
 except ImportError as exc:  # pragma: no cover - depends on the installation
-    raise ImportError(
-        "usvcore.envs needs gymnasium 1.x: pip install 'usvcore[gym]'"
-    ) from exc
+    raise ImportError("usvcore.envs needs gymnasium 1.x: pip install 'usvcore[gym]'") from exc
 
 from ._tracking import EpisodeError, TaskOptions
 from .path_tracking import PathTrackingEnv

@@ -26,6 +26,7 @@ Reward after holding ``tau`` for one control period, with weights ``(w_p, w_psi,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -118,9 +119,7 @@ class TaskOptions:
                 f"reward_weights: expected 3 finite values >= 0, got {self.reward_weights!r}"
             )
         if self.random_segments < 1:
-            raise ConfigurationError(
-                f"random_segments: must be >= 1, got {self.random_segments}"
-            )
+            raise ConfigurationError(f"random_segments: must be >= 1, got {self.random_segments}")
         lo, hi = self.random_speed
         if not 0 < lo <= hi:
             raise ConfigurationError(
@@ -153,7 +152,7 @@ def random_path(rng: np.random.Generator, opts: TaskOptions) -> SegmentTrajector
             radius = float(rng.uniform(10.0, 25.0))
             angle = float(rng.uniform(math.pi / 6, math.pi)) * (1 if rng.uniform() < 0.5 else -1)
             segments.append(Arc(radius, angle))
-    return SegmentTrajectory((0.0, 0.0, psi0), speed, segments, name="random")
+    return SegmentTrajectory(np.array([0.0, 0.0, psi0]), speed, segments, name="random")
 
 
 def random_disturbance(rng: np.random.Generator) -> Disturbance:
@@ -171,14 +170,33 @@ def random_disturbance(rng: np.random.Generator) -> Disturbance:
 _FIXED_DISTURBANCE = {"paper": Disturbance.paper, "none": Disturbance.none}
 
 
+@functools.lru_cache(maxsize=32)
+def _control_reference(name: str, substeps: int, dt: float) -> NDArray[np.float64]:
+    """The reference rows of a named trajectory at its control instants (read-only)."""
+    ref = _reference_rows(get_trajectory(name), substeps, dt)
+    ref.setflags(write=False)
+    return ref
+
+
+def _reference_rows(traj: Trajectory, substeps: int, dt: float) -> NDArray[np.float64]:
+    # The control instants k m dt, computed as the core computes its step times.
+    k_final = int(math.floor(traj.t_final / (substeps * dt) + 1e-9))
+    times = np.arange(k_final + 1, dtype=np.float64) * substeps
+    times = times * dt
+    eta_d, eta_d_dot, eta_d_ddot = traj.evaluate(times)
+    return np.concatenate([eta_d, eta_d_dot, eta_d_ddot], axis=1)
+
+
 def draw_episode(rng: np.random.Generator, opts: TaskOptions, substeps: int) -> Episode:
     """An episode from ``rng`` (draws in a fixed order: path, disturbance, initial offset)."""
     if opts.trajectory == "random":
         traj: Trajectory = random_path(rng, opts)
         default_offset: tuple[float, float, float] = (1.0, 1.0, 0.2)
+        reference = _reference_rows(traj, substeps, opts.dt)
     else:
         traj = get_trajectory(opts.trajectory)
         default_offset = (0.0, 0.0, 0.0)
+        reference = _control_reference(opts.trajectory, substeps, opts.dt)
     if opts.disturbance == "random":
         dist = random_disturbance(rng)
     else:
@@ -188,12 +206,6 @@ def draw_episode(rng: np.random.Generator, opts: TaskOptions, substeps: int) -> 
     )
     offset = rng.uniform(-1.0, 1.0, size=3) * half
     state0 = np.concatenate([np.asarray(traj.eta0) + offset, np.asarray(traj.nu0)])
-    # The control instants k m dt, computed as the core computes its step times.
-    k_final = int(math.floor(traj.t_final / (substeps * opts.dt) + 1e-9))
-    times = np.arange(k_final + 1, dtype=np.float64) * substeps
-    times = times * opts.dt
-    eta_d, eta_d_dot, eta_d_ddot = traj.evaluate(times)
-    reference = np.concatenate([eta_d, eta_d_dot, eta_d_ddot], axis=1)
     return Episode(traj, reference, state0, dist)
 
 
@@ -242,6 +254,10 @@ class Tracker:
         self._plain = {name: self._plant(f()) for name, f in _FIXED_DISTURBANCE.items()}
         self.threads = threads
         self.episodes: list[Episode | None] = [None] * n
+        #: Each environment's reference rows, padded with its last row: ``(n, K_max + 1, 9)``.
+        self._refs = np.zeros((n, 1, 9))
+        self._last = np.zeros(n, dtype=np.int64)
+        self._rows = np.arange(n)
         self.k = np.zeros(n, dtype=np.int64)
         self.done = np.ones(n, dtype=bool)
         self.started = np.zeros(n, dtype=bool)
@@ -260,17 +276,22 @@ class Tracker:
             self._core.replace(i, self._plain[self.opts.disturbance])
         self._core.reset(i, ep.state0.tolist(), 0.0)
         self.episodes[i] = ep
+        rows = ep.reference.shape[0]
+        if rows > self._refs.shape[1]:
+            grown = np.empty((self.n, rows, 9))
+            grown[:, : self._refs.shape[1]] = self._refs
+            grown[:, self._refs.shape[1] :] = self._refs[:, -1:]
+            self._refs = grown
+        self._refs[i, :rows] = ep.reference
+        self._refs[i, rows:] = ep.reference[-1]
+        self._last[i] = rows - 1
         self.k[i] = 0
         self.done[i] = False
         self.started[i] = True
 
     def references(self) -> NDArray[np.float64]:
         """``(n, 9)``: each environment's reference at its present control instant."""
-        out = np.zeros((self.n, 9))
-        for i, ep in enumerate(self.episodes):
-            if ep is not None:
-                out[i] = ep.reference[min(int(self.k[i]), ep.reference.shape[0] - 1)]
-        return out
+        return self._refs[self._rows, np.minimum(self.k, self._last)]
 
     def observe(self) -> NDArray[np.float32]:
         return observe(self._core.states(), self.references())[0]
@@ -291,9 +312,7 @@ class Tracker:
 
     def step(
         self, tau: NDArray[np.float64], active: NDArray[np.bool_]
-    ) -> tuple[
-        NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any
-    ]:
+    ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any]:
         """Hold ``tau`` (``(n, 3)``) on the ``active`` environments for one control period."""
         threads = self.threads if self.threads is not None else _cpus()
         self._core.step(np.ascontiguousarray(tau), self.substeps, threads, active.tolist())
@@ -309,11 +328,7 @@ class Tracker:
         reward = -(w[0] * e2 + w[1] * e_psi**2 + w[2] * effort)
         diverged = self._core.diverged()
         terminated = active & (diverged | (np.sqrt(e2) > self.opts.error_bound))
-        last = np.array(
-            [ep is not None and self.k[i] >= ep.reference.shape[0] - 1
-             for i, ep in enumerate(self.episodes)]
-        )
-        truncated = active & last & ~terminated
+        truncated = active & (self.k >= self._last) & ~terminated
         self.done |= terminated | truncated
         return obs, reward, terminated, truncated, state
 

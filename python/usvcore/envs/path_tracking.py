@@ -42,15 +42,13 @@ def episode_options(opts: TaskOptions, options: dict[str, Any] | None) -> TaskOp
     if unknown:
         from ..errors import ConfigurationError
 
-        raise ConfigurationError(
-            f"options: unknown {unknown}; reset takes {list(EPISODE_OPTIONS)}"
-        )
+        raise ConfigurationError(f"options: unknown {unknown}; reset takes {list(EPISODE_OPTIONS)}")
     import dataclasses
 
     return dataclasses.replace(opts, **options)
 
 
-class PathTrackingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     """One vessel tracking SET1, SET2 or a random path (see the module docs).
 
     Parameters
@@ -66,9 +64,7 @@ class PathTrackingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def __init__(self, render_mode: str | None = None, **options: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode: expected None or 'rgb_array', got {render_mode!r}"
-            )
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.options = TaskOptions(**options)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.options.control_period}
@@ -78,7 +74,7 @@ class PathTrackingEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+    ) -> tuple[NDArray[Any], dict[str, Any]]:
         super().reset(seed=seed)
         self._task.opts = episode_options(self.options, options)
         self._task.reset(0, self.np_random)

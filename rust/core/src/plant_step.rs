@@ -503,7 +503,7 @@ pub fn step_many(
         let cancel = AtomicBool::new(false);
         for_each_parallel(&mut items, threads, &cancel, DEFAULT_TICK, step, || true);
     }
-    items.into_iter().map(|(_, _, r)| r).collect()
+    items.into_iter().try_for_each(|(_, _, r)| r)
 }
 
 #[cfg(test)]
