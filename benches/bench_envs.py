@@ -162,11 +162,19 @@ def main() -> None:
     load = os.getloadavg()[0]
     print(f"N = {N}, control period 0.1 s, {args.rounds} interleaved rounds, load {load:.1f}")
     print(f"threads of the core: {os.cpu_count()}\n")
-    print("| route | env-steps/s (median) | range | vector env's speed-up |")
-    print("|---|---|---|---|")
+    print(
+        "| route | env-steps/s (median) | range | vector env's speed-up (medians) "
+        "| speed-up per round (min-max) |"
+    )
+    print("|---|---|---|---|---|")
+    vec_rounds = rates["usvcore vector env (one core call a step)"]
     for name, v in rates.items():
         m = med[name]
-        print(f"| {name} | {m:,.0f} | {min(v):,.0f}-{max(v):,.0f} | {vec_rate / m:,.1f}x |")
+        paired = [a / b for a, b in zip(vec_rounds, v, strict=True)]
+        print(
+            f"| {name} | {m:,.0f} | {min(v):,.0f}-{max(v):,.0f} | {vec_rate / m:,.1f}x "
+            f"| {min(paired):,.1f}-{max(paired):,.1f}x |"
+        )
     print("\nAccuracy against RK4 at dt = 0.1 ms (C3's forces on SET1 replayed open loop):")
     print(
         "| integration | max position error, 10 s | max position error, 32.5 s | "
