@@ -231,3 +231,23 @@ def test_render_draws_the_path_and_the_vessel() -> None:
     assert len(colours) > 20  # not a blank canvas
     blue = np.sum((img[:, :, 2] > 150) & (img[:, :, 0] < 80))
     assert blue > 50  # the track and the hull
+
+
+def test_the_vector_env_renders_each_episode_since_its_start() -> None:
+    venv = gym.make_vec(
+        ID,
+        num_envs=2,
+        vectorization_mode="vector_entry_point",
+        render_mode="rgb_array",
+        trajectory="SET2",
+    )
+    venv.reset(seed=0)
+    for _ in range(5):
+        venv.step(np.array([[20.0, 0.0, 5.0], [0.0, 0.0, 0.0]], dtype=np.float32))
+    frames = venv.render()
+    assert isinstance(frames, tuple) and len(frames) == 2
+    assert all(f.shape == (480, 480, 3) and f.dtype == np.uint8 for f in frames)
+    assert not np.array_equal(frames[0], frames[1])  # different tracks
+    assert len(venv.unwrapped._history) == 6
+    with pytest.raises(ValueError, match="render_mode: expected None or 'rgb_array'"):
+        PathTrackingVectorEnv(2, render_mode="human")

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from dataclasses import dataclass
 from typing import Any
 
@@ -252,7 +253,7 @@ class Tracker:
             ) from None
         self._core = _core.PlantBatchCore([probe._core] * n)
         self._plain = {name: self._plant(f()) for name, f in _FIXED_DISTURBANCE.items()}
-        self.threads = threads
+        self.threads = threads if threads is not None else (os.cpu_count() or 1)
         self.episodes: list[Episode | None] = [None] * n
         #: Each environment's reference rows, padded with its last row: ``(n, K_max + 1, 9)``.
         self._refs = np.zeros((n, 1, 9))
@@ -314,8 +315,7 @@ class Tracker:
         self, tau: NDArray[np.float64], active: NDArray[np.bool_]
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any]:
         """Hold ``tau`` (``(n, 3)``) on the ``active`` environments for one control period."""
-        threads = self.threads if self.threads is not None else _cpus()
-        self._core.step(np.ascontiguousarray(tau), self.substeps, threads, active.tolist())
+        self._core.step(np.ascontiguousarray(tau), self.substeps, self.threads, active.tolist())
         self.k[active] += 1
         state = self._core.states()
         ref = self.references()
@@ -331,9 +331,3 @@ class Tracker:
         truncated = active & (self.k >= self._last) & ~terminated
         self.done |= terminated | truncated
         return obs, reward, terminated, truncated, state
-
-
-def _cpus() -> int:
-    import os
-
-    return os.cpu_count() or 1

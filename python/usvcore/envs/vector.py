@@ -29,23 +29,33 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
     worker threads of the core, default the CPUs available)."""
 
     metadata: dict[str, Any] = {
-        "render_modes": [],
+        "render_modes": ["rgb_array"],
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
 
-    def __init__(self, num_envs: int, threads: int | None = None, **options: Any) -> None:
+    def __init__(
+        self,
+        num_envs: int,
+        threads: int | None = None,
+        render_mode: str | None = None,
+        **options: Any,
+    ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
             raise TypeError(f"num_envs: expected an integer, got {num_envs!r}")
         if num_envs < 1:
             raise ConfigurationError(f"num_envs: must be >= 1, got {num_envs}")
-        options.pop("render_mode", None)
+        if render_mode is not None and render_mode != "rgb_array":
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.num_envs = int(num_envs)
         self.options = TaskOptions(**options)
         self.single_action_space, self.single_observation_space = spaces_of(self.options)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self.render_mode = None
+        self.render_mode = render_mode
         self._task = Tracker(self.num_envs, self.options, threads=threads)
+        # With render_mode: the states after every step, and where each episode starts.
+        self._history: list[NDArray[np.float64]] = []
+        self._start = np.zeros(self.num_envs, dtype=np.int64)
         self._rngs: list[np.random.Generator] = [
             seeding.np_random(None)[0] for _ in range(self.num_envs)
         ]
@@ -81,7 +91,33 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         finally:
             self._task.opts = self.options
         self._autoreset[mask] = False
+        self._record(mask)
         return self._task.observe(), self._infos()
+
+    def _record(self, started: NDArray[np.bool_]) -> None:
+        """Keep the states for :meth:`render` (episodes in ``started`` begin now)."""
+        if self.render_mode is None:
+            return
+        self._history.append(self._task._core.states())
+        self._start[started] = len(self._history) - 1
+        drop = int(self._start.min())
+        if drop:
+            del self._history[:drop]
+            self._start -= drop
+
+    def render(self) -> tuple[NDArray[np.uint8], ...] | None:
+        """One image per environment (``render_mode="rgb_array"``): its path, its track since
+        its episode began and the vessel."""
+        if self.render_mode is None:
+            return None
+        from ._render import draw
+
+        refs = self._task.references()
+        frames = []
+        for i, ep in enumerate(self._task.episodes):
+            track = np.array([h[i] for h in self._history[self._start[i] :]])
+            frames.append(draw(None if ep is None else ep.reference, track, refs[i]))
+        return tuple(frames)
 
     def _infos(self) -> dict[str, Any]:
         n = self.num_envs
@@ -113,4 +149,5 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         terminated[again] = False
         truncated[again] = False
         self._autoreset = terminated | truncated
+        self._record(again)
         return obs, reward, terminated, truncated, self._infos()
