@@ -159,6 +159,25 @@ def test_seeds_reproduce_the_environment_and_none_draws_a_fresh_one() -> None:
     assert Plant(seed=None).seed != Plant(seed=None).seed
 
 
+def test_with_a_current_and_waves_stepping_equals_simulate_with_open_loop() -> None:
+    # The environment stage (relative velocity, wave loads) is the same stage as simulate's.
+    env = (usvcore.Current(0.4, 1.0), usvcore.Waves(0.05, 1.5))
+    tau = np.array([20.0, 3.0, -1.0])
+    x0 = np.array([0.0, 0.0, 0.3, 1.0, 0.0, 0.0])
+    res = usvcore.simulate(
+        "SET1", OpenLoop(tau), t_final=2.0, initial_state=x0, environment=env, seed=3
+    )
+    p = Plant(environment=env, seed=3)
+    p.reset(x0[:3], x0[3:])
+    for k in range(1, 5):
+        state = p.step(tau, 0.5)
+        np.testing.assert_allclose(state[:3], res.eta[500 * k], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(state[3:], res.nu[500 * k], rtol=0, atol=1e-12)
+    # The environment moved the vessel: without it the states differ.
+    calm = usvcore.simulate("SET1", OpenLoop(tau), t_final=2.0, initial_state=x0)
+    assert np.abs(calm.eta[-1] - res.eta[-1]).max() > 1e-3
+
+
 def test_force_limits_saturate_the_held_force() -> None:
     limits = usvcore.ForceLimits(max=[10.0, 10.0, 5.0])
     a = Plant(actuator=limits, disturbance="none")

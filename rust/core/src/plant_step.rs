@@ -198,7 +198,7 @@ pub struct PlantConfig {
 }
 
 impl PlantConfig {
-    /// The paper's vessel and disturbance at `dt`, ideal actuator, still water.
+    /// `vessel` under `disturbance`, sub-steps of `dt`, ideal actuator, still water.
     pub fn new(vessel: Vessel, disturbance: Disturbance, dt: f64) -> Self {
         Self {
             vessel,
