@@ -1,7 +1,7 @@
 """Env-steps per second of ``usvcore/PathTracking-v0`` (issue 14), all routes in one run:
 
 - usvcore's vector env (``make_vec(..., vectorization_mode="vector_entry_point")``), N = 256:
-  all vessels stepped in one core call per step;
+  all vessels stepped in one core call per step, on all cores (and on one thread);
 - gymnasium's ``SyncVectorEnv`` over usvcore's scalar env (``vectorization_mode="sync"``),
   N = 256;
 - a plain numpy env of the same vessel at the same accuracy (RK4, dt = 1 ms, one vessel a
@@ -138,11 +138,13 @@ def main() -> None:
     warnings.filterwarnings("ignore", message=".*symmetric and normalized")
 
     vec = gym.make_vec(ID, num_envs=N, vectorization_mode="vector_entry_point")
+    vec1 = gym.make_vec(ID, num_envs=N, vectorization_mode="vector_entry_point", threads=1)
     sync = gym.make_vec(ID, num_envs=N, vectorization_mode="sync")
     rk4 = NumpyRK4Env()
     euler = NumpyEulerEnv()
     routes: dict[str, Callable[[int], float]] = {
         "usvcore vector env (one core call a step)": lambda r: time_vector(vec, actions(20, N, r)),
+        "usvcore vector env, one thread": lambda r: time_vector(vec1, actions(20, N, r)),
         "SyncVectorEnv over usvcore's scalar env": lambda r: time_vector(sync, actions(4, N, r)),
         "numpy RK4 env, dt = 1 ms (same accuracy)": lambda r: time_scalar(
             rk4, actions(40, 1, r)[:, 0]
