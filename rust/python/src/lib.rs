@@ -5,6 +5,7 @@
 mod convert;
 mod convert_extras;
 mod error;
+mod plant;
 mod run;
 
 use error::{internal_err, BindError};
@@ -337,6 +338,8 @@ fn jonswap_density<'py>(
 mod _core {
     #[pymodule_export]
     use super::error::{ConfigurationError, MemoryLimitError, UsvcoreError};
+    #[pymodule_export]
+    use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     #[pymodule_export]
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
