@@ -6,13 +6,23 @@ and of usvcore.design's own helpers.
 
 from __future__ import annotations
 
+import warnings
+
 import cvxpy as cp
 import numpy as np
 import pytest
 import scipy.linalg as sl
 import usvcore
 from usvcore import DesignError
-from usvcore.design import H_PAPER, decay_rate, evaluate_gain, observer_gain
+from usvcore.design import (
+    CENTER_DECREMENT,
+    FASTEST_BACKOFF,
+    FASTEST_GAP,
+    H_PAPER,
+    decay_rate,
+    evaluate_gain,
+    observer_gain,
+)
 
 M_PAPER = np.array([[25.8, 0.0, 0.0], [0.0, 33.8, 1.1948], [0.0, 1.0948, 1.86]])
 GAMMA_FULL = np.array([[0.1, 0.02, 0.0], [0.02, 0.12, 0.01], [0.0, 0.01, 0.08]])
@@ -91,15 +101,127 @@ def test_designed_h_plugs_into_dobsmc(designs):
     np.testing.assert_array_equal(c2.h, designs["center"].h)
 
 
+def barrier_31(q: np.ndarray, gamma: np.ndarray) -> float:
+    """-log det of the slack of (31), [[Q^T + Q, Q^T], [Q, gamma^-1]] (symmetric M: the only one)."""
+    s = np.block([[q.T + q, q.T], [q, np.linalg.inv(gamma)]])
+    sign, logdet = np.linalg.slogdet((s + s.T) / 2)
+    assert sign > 0
+    return -logdet
+
+
+def center_error_bound(decrement: float, gamma: np.ndarray) -> float:
+    """Bound on max |H - gamma| that a Newton decrement guarantees at the center of (31).
+
+    The barrier is self-concordant, so ||Q - Q*||_hess <= lambda / (1 - lambda); in Frobenius
+    norm that is divided by sqrt(mu), mu the smallest Hessian eigenvalue, here by central
+    differences of barrier_31 at Q* = gamma^-1 (generous: mu is taken at half its value). Then
+    H = Q^-1 moves by at most ||H||^2 ||dQ|| / (1 - ||H|| ||dQ||), plus round-off of inverting.
+    """
+    q0, step = np.linalg.inv(gamma), 1e-3 * np.linalg.norm(np.linalg.inv(gamma), 2)
+    basis = np.eye(9).reshape(9, 3, 3)
+    hess = np.empty((9, 9))
+    for i in range(9):
+        for j in range(9):
+            f = [
+                barrier_31(q0 + step * (a * basis[i] + b * basis[j]), gamma)
+                for a, b in ((1, 1), (1, -1), (-1, 1), (-1, -1))
+            ]
+            hess[i, j] = (f[0] - f[1] - f[2] + f[3]) / (4 * step * step)
+    mu = 0.5 * np.linalg.eigvalsh((hess + hess.T) / 2).min()
+    assert mu > 0
+    dq = decrement / (1 - decrement) / np.sqrt(mu)
+    hn = np.linalg.norm(gamma, 2)
+    return hn * hn * dq / (1 - hn * dq) + 64 * np.finfo(float).eps * hn
+
+
 def test_center_is_gamma_for_a_symmetric_mass_matrix():
-    """(31) is the ball ||I - gamma^1/2 Q gamma^1/2|| <= 1: its analytic center is Q = gamma^-1."""
+    """(31) is the ball ||I - gamma^1/2 Q gamma^1/2|| <= 1: its analytic center is Q = gamma^-1.
+
+    The tolerance is what the method guarantees, not what one solver version happens to give:
+    observer_gain polishes the solver's center by Newton steps until the Newton decrement (its
+    optimality condition, recomputed on the returned H) is <= CENTER_DECREMENT, and the
+    decrement bounds the distance to the exact center (center_error_bound). Clarabel 0.11.1
+    once returned a center 6.4e-6 off; the bound here is about 1e-12.
+    """
     m = usvcore.Vessel.cybership2().mass_matrix()
     assert np.array_equal(m, m.T)
     for gamma in (0.1, GAMMA_FULL):
         d = observer_gain("cybership2", gamma, method="center")
         g = gamma * np.eye(3) if np.isscalar(gamma) else gamma
-        np.testing.assert_allclose(d.h, g, atol=1e-8)
+        assert d.optimality is not None and d.optimality <= CENTER_DECREMENT
+        bound = center_error_bound(d.optimality, g)
+        assert bound < 1e-9
+        np.testing.assert_allclose(d.h, g, rtol=0, atol=bound)
         assert d.solver == "CLARABEL" and d.status == "optimal"
+        assert any("polished by" in n for n in d.notes)
+
+
+def _inaccurate_solve(monkeypatch, solver_name: str, spoil=None):
+    """Make cvxpy's solves by ``solver_name`` loose (tolerances 1e-3) and report them as
+    ``optimal_inaccurate`` with cvxpy's warning, as Clarabel 0.11.1 did; ``spoil(problem)``
+    may then damage the point."""
+    real = cp.Problem.solve
+
+    def solve(self, *args, **kwargs):
+        if kwargs.get("solver") != solver_name:
+            return real(self, *args, **kwargs)
+        kwargs = {k: v for k, v in kwargs.items() if not k.startswith("tol_")}
+        out = real(self, *args, tol_gap_abs=1e-3, tol_gap_rel=1e-3, tol_feas=1e-3, **kwargs)
+        self._status = "optimal_inaccurate"
+        warnings.warn("Solution may be inaccurate.", UserWarning, stacklevel=2)
+        if spoil is not None:
+            spoil(self)
+        return out
+
+    monkeypatch.setattr(cp.Problem, "solve", solve)
+
+
+def test_an_inaccurate_center_is_polished_and_said_so(monkeypatch):
+    exact = observer_gain("paper", GAMMA_FULL, method="center")
+    _inaccurate_solve(monkeypatch, "CLARABEL")
+    d = observer_gain("paper", GAMMA_FULL, method="center")
+    assert (d.solver, d.status) == ("CLARABEL", "optimal_inaccurate")
+    text = "\n".join(d.notes)
+    assert "Solution may be inaccurate" in text
+    assert "only starts the Newton polish" in text
+    assert "polished by" in text and "numpy check" in text
+    assert d.optimality is not None and d.optimality <= CENTER_DECREMENT
+    # the loose solve starts far from the center, the polish ends where the accurate one does
+    first = float(text.split("Newton decrement ")[1].split(" at CLARABEL")[0])
+    assert first > 1e3 * CENTER_DECREMENT
+    np.testing.assert_allclose(d.h, exact.h, rtol=0, atol=1e-10)
+
+
+def test_a_center_outside_the_set_falls_back_to_the_other_solver(monkeypatch):
+    def outside(problem):
+        for v in problem.variables():
+            v.value = np.zeros(v.shape)  # Q = 0: the slack of (31) is singular
+
+    exact = observer_gain("paper", 0.1, method="center")
+    _inaccurate_solve(monkeypatch, "CLARABEL", spoil=outside)
+    d = observer_gain("paper", 0.1, method="center")
+    assert d.solver == "SCS"
+    assert any(
+        n.startswith("fallback: CLARABEL: its analytic center is not strictly inside")
+        for n in d.notes
+    )
+    np.testing.assert_allclose(d.h, exact.h, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("vessel", ["paper", "cybership2"])
+def test_fastest_is_within_the_numpy_dual_bound(vessel):
+    """ "fastest" is checked by weak duality in numpy: its decay rate is within FASTEST_GAP
+    (beyond the documented back-off) of an upper bound valid for every H of the set."""
+    d = observer_gain(vessel, GAMMA_FULL, method="fastest")
+    assert d.optimality is not None and 0.0 <= d.optimality <= FASTEST_GAP
+    note = next(n for n in d.notes if "numpy dual bound" in n)
+    bound = float(note.split("alpha* <= ")[1])
+    assert d.decay_rate <= bound
+    assert d.decay_rate >= bound * (1 - FASTEST_BACKOFF - FASTEST_GAP)
+    if vessel == "cybership2":  # symmetric M: alpha* in closed form, the bound is above it
+        gh = sl.sqrtm(GAMMA_FULL).real
+        alpha_star = 4 / np.linalg.eigvalsh(gh @ d.mass_matrix @ gh).max()
+        assert alpha_star <= bound <= alpha_star * (1 + 1e-6)
 
 
 @pytest.mark.parametrize("gain_bound", [None, 0.2, 10.0])
@@ -205,7 +327,9 @@ def test_scs_fallback_when_clarabel_is_missing(monkeypatch):
     d = observer_gain("paper", 0.1, method="center")
     assert d.solver == "SCS"
     assert margin_29(d.h, 0.1 * np.eye(3)) >= -1e-7
-    np.testing.assert_allclose(d.h, ref.h, atol=1e-6)
+    # both centers are polished to the optimality condition (CENTER_DECREMENT), so they agree
+    # far below the solvers' own tolerances
+    np.testing.assert_allclose(d.h, ref.h, rtol=0, atol=1e-10)
 
 
 def test_scs_and_clarabel_agree_on_fastest():
@@ -304,8 +428,11 @@ def test_failing_solver():
         r"problem \(status 'user_limit'",
     ):
         observer_gain("paper", solver="CLARABEL", solver_options={"max_iter": 1})
-    # an inaccurate answer without small residuals is not accepted
-    with pytest.raises(DesignError, match=r"solver failed: SCS failed .*optimal_inaccurate"):
+    # an inaccurate center (2 iterations) is only a starting point, and this one is not inside
+    # the set, so nothing is returned
+    with pytest.raises(
+        DesignError, match=r"solver failed: SCS: its analytic center is not strictly inside"
+    ):
         observer_gain("paper", method="fastest", solver="SCS", solver_options={"max_iters": 2})
 
 

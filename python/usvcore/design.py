@@ -75,14 +75,33 @@ Methods
 ``"paper"``
     The published ``H = 0.1309 I``, checked against (29), (29') and the optional bounds.
 
-Solvers: Clarabel (default), SCS as fallback, both through cvxpy. The center is solved with
-Clarabel tolerances of 1e-12 (retried at the defaults if that fails). An ``optimal_inaccurate``
-status is accepted only if the solver reports residuals and gap below
-:data:`INACCURATE_ACCEPT` (SCS does); otherwise the next solver is tried. Solver warnings are
-recorded in ``notes``, not raised. After the solve, the answer is checked with numpy
-eigenvalues; a point that misses (29)/(29')/the bounds by round-off is moved along the segment
-towards the (strictly interior) analytic center until it passes (the set is convex in Q); the
-fraction moved is reported as ``restoration``.
+Solvers, and what is checked after them
+---------------------------------------
+Clarabel (default), SCS as fallback, both through cvxpy. Solver warnings are recorded in
+``notes``, not raised, and nothing a solver returns is taken on trust:
+
+* ``"center"``: the analytic-center problem is solved with Clarabel tolerances of 1e-12 (retried
+  at the defaults if that fails). An ``optimal`` or ``optimal_inaccurate`` answer is only a
+  starting point: it is *polished* by damped Newton steps on the smooth barrier
+  ``phi(Q) = -sum log det S_i(Q)`` (the slacks above, affine in Q, built with numpy), from the
+  solver's point if it is strictly inside the set. The optimality condition of the center is
+  ``grad phi = 0``; its scale-free measure is the Newton decrement
+  ``lambda = (grad^T hess^-1 grad)^1/2``, reported as ``optimality``. ``phi`` is
+  self-concordant, so ``||Q - Q*||_hess <= lambda / (1 - lambda)`` for ``lambda < 1``: the
+  distance to the exact center follows from ``lambda`` (:data:`CENTER_DECREMENT` is the
+  target). A solver point that cannot be polished to it (not strictly feasible, or Newton
+  stalls) makes the next solver run.
+* ``"fastest"``: the decay-rate problem's answer is certified with numpy: weak duality with
+  the solver's dual matrices ``Z_i`` (projected on the PSD cone) gives an upper bound on alpha*
+  valid for every feasible Q (the stationarity residual is charged against the bound of item 5
+  on the set), and the certified rate of the returned H must be within
+  :data:`FASTEST_GAP` of it, relative, besides the documented back-off. ``optimality`` is that
+  relative gap. An ``optimal_inaccurate`` answer is accepted only if the solver reports
+  residuals and gap below :data:`INACCURATE_ACCEPT` (SCS does); otherwise the next tolerance
+  set, then the next solver, is tried.
+* Both: margins of (29)/(29') and the bounds with numpy eigenvalues; a point that misses them
+  by round-off is moved along the segment towards the (strictly interior) analytic center until
+  it passes (the set is convex in Q); the fraction moved is reported as ``restoration``.
 
 For the paper's ``gamma = 0.1 I`` see ``docs/observer_design.md`` for the numbers.
 """
@@ -113,6 +132,17 @@ H_PAPER = 0.1309
 #: Relative back-off of the decay rate in the second stage of ``"fastest"``.
 FASTEST_BACKOFF = 1e-4
 
+#: Newton decrement at which the polished analytic center is accepted. With ``lambda <= 1e-9``
+#: the self-concordance bound puts Q within ``1e-9`` of the exact center in the barrier's own
+#: metric (about ``1e-9 / sqrt(smallest Hessian eigenvalue)`` in Frobenius norm); round-off
+#: in the 6x6 slacks stops Newton near 1e-13.
+CENTER_DECREMENT = 1e-9
+
+#: Largest accepted relative gap ``(bound - alpha) / bound`` between the numpy dual bound on the
+#: maximum decay rate and the certified rate of the returned ``"fastest"`` H, beyond the
+#: back-off :data:`FASTEST_BACKOFF` it is allowed by construction.
+FASTEST_GAP = 1e-5
+
 #: Solvers tried when ``solver=None``, in order.
 DEFAULT_SOLVERS: tuple[str, ...] = ("CLARABEL", "SCS")
 
@@ -122,8 +152,9 @@ SOLVER_DEFAULTS: dict[str, dict[str, Any]] = {
     "SCS": {"eps_abs": 1e-9, "eps_rel": 1e-9, "max_iters": 200_000},
 }
 
-#: Tighter tolerances for the analytic-center problem: its objective is flat at the optimum, so
-#: the center is only as accurate as the square root of the duality gap.
+#: Tighter tolerances, for the analytic-center problem first and as a retry of the others: the
+#: center's objective is flat at the optimum, so the solver's center is only as accurate as the
+#: square root of its duality gap (hence the Newton polish, :func:`_polish_center`).
 CENTER_TOLERANCES: dict[str, dict[str, Any]] = {
     "CLARABEL": {
         "tol_gap_abs": 1e-12,
@@ -177,7 +208,14 @@ class ObserverDesign:
         Fraction of the way H was moved towards the analytic center to pass the numpy checks
         (0.0 when the solver's answer passed as it was).
     notes : tuple of str
-        Solver warnings and other remarks.
+        Solver warnings, what was done about them (tolerances, polish, fallback) and the numpy
+        optimality check.
+    optimality : float or None
+        The method's optimality measure, recomputed with numpy on the returned H:
+        ``"center"``, the Newton decrement of the log-det barrier (0 at the exact center,
+        ``<=`` :data:`CENTER_DECREMENT`); ``"fastest"``, the relative gap between the dual upper
+        bound on the decay rate and the certified rate, less the back-off (``<=``
+        :data:`FASTEST_GAP`); None for ``"paper"`` and ``"given"``.
     """
 
     h: FloatArray
@@ -197,6 +235,7 @@ class ObserverDesign:
     min_decay_rate: float | None = None
     restoration: float = 0.0
     notes: tuple[str, ...] = field(default_factory=tuple)
+    optimality: float | None = None
 
     @property
     def time_constant(self) -> float:
@@ -375,6 +414,7 @@ def _design(
     min_decay_rate: float | None,
     restoration: float = 0.0,
     notes: tuple[str, ...] = (),
+    optimality: float | None = None,
 ) -> ObserverDesign:
     ms, m_inv, g = _structure(m)
     q = _inv(h)
@@ -399,6 +439,7 @@ def _design(
         min_decay_rate=min_decay_rate,
         restoration=restoration,
         notes=notes,
+        optimality=optimality,
     )
 
 
@@ -500,9 +541,186 @@ class _Lmis:
         return cp.Problem(cp.Maximize(sum(cp.log_det(s) for s in slacks)), [s >> 0 for s in slacks])
 
     def fastest(self) -> tuple[cp.Problem, cp.Variable]:
+        """Maximise alpha; the constraints are those of :meth:`np_slacks` with ``alpha``."""
         alpha = cp.Variable(name="alpha")
         cons = [s >> 0 for s in self.slacks()] + [self.decay_slack(alpha) >> 0]
         return cp.Problem(cp.Maximize(alpha), cons), alpha
+
+    def least_gain(self, alpha: float) -> cp.Problem:
+        cons = [s >> 0 for s in self.slacks()] + [self.decay_slack(alpha) >> 0]
+        return cp.Problem(cp.Minimize(cp.norm(self.q @ self.m_inv, "fro")), cons)
+
+    def np_slacks(self, q: FloatArray, alpha: float | None = None) -> list[FloatArray]:
+        """The slacks of :meth:`slacks` (and of (D) at ``alpha`` if given) in numpy, same order."""
+
+        def sym(a: FloatArray) -> FloatArray:
+            return (a + a.T) / 2.0
+
+        def schur(a: FloatArray) -> FloatArray:
+            return sym(np.block([[q.T @ a + a.T @ q, q.T], [q, self.gamma_inv]]))
+
+        def decay(x: float) -> FloatArray:
+            return sym(q.T @ self.g + self.g.T @ q) - x * self.ms
+
+        out = [schur(np.eye(3))]
+        if not self.symmetric:
+            out.append(schur(self.g))
+        if self.gain_bound is not None:
+            lq = q @ self.m_inv
+            ell = self.gain_bound * np.eye(3)
+            out.append(sym(np.block([[ell, lq], [lq.T, ell]])))
+        if self.min_decay is not None:
+            out.append(decay(self.min_decay))
+        if alpha is not None:
+            out.append(decay(alpha))
+        return out
+
+    def q_norm_bound(self) -> float:
+        """``||Q||_F <= 2 sqrt(3) / lambda_min(gamma)`` on the whole set of (31) (item 5)."""
+        return 2.0 * math.sqrt(3.0) * float(np.linalg.eigvalsh(self.gamma_inv).max())
+
+    def alpha_bound(self) -> float:
+        """``alpha <= 2 ||L||_2 <= 2 ||Q||_2 ||M^-1||_2`` on the set (items 3, 5)."""
+        return 2.0 * self.q_norm_bound() * float(np.linalg.norm(self.m_inv, 2))
+
+
+class _Affine:
+    """Symmetric matrices affine in ``x``: ``S_i(x) = C_i + sum_k x_k A_ik``, from a function.
+
+    The function is linear in x up to its constant, so the coefficients are its values at 0 and
+    at the unit vectors (exact up to round-off).
+    """
+
+    def __init__(self, fn: Callable[[FloatArray], list[FloatArray]], n: int) -> None:
+        self.c = fn(np.zeros(n))
+        unit = [fn(e) for e in np.eye(n)]
+        self.a = [np.stack([u[i] - c for u in unit]) for i, c in enumerate(self.c)]
+
+    def at(self, x: FloatArray) -> list[FloatArray]:
+        return [c + np.tensordot(x, a, axes=1) for c, a in zip(self.c, self.a, strict=True)]
+
+    def barrier(self, x: FloatArray) -> float | None:
+        """``-sum log det S_i(x)``, or None outside the interior (a Cholesky fails)."""
+        total = 0.0
+        for s in self.at(x):
+            try:
+                chol = np.linalg.cholesky(s)
+            except np.linalg.LinAlgError:
+                return None
+            total -= 2.0 * float(np.log(np.diag(chol)).sum())
+        return total
+
+    def derivatives(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Gradient and Hessian of the barrier at an interior x."""
+        n = x.size
+        grad, hess = np.zeros(n), np.zeros((n, n))
+        for s, a in zip(self.at(x), self.a, strict=True):
+            chol = np.linalg.cholesky(s)
+            # B_k = L^-1 A_k L^-T: grad_k = -tr B_k, hess_kl = <B_k, B_l>.
+            half = np.linalg.solve(chol, a)  # (n, p, p): L^-1 A_k
+            b = np.linalg.solve(chol, np.swapaxes(half, 1, 2))
+            grad -= np.trace(b, axis1=1, axis2=2)
+            flat = b.reshape(n, -1)
+            hess += flat @ flat.T
+        return grad, hess
+
+
+@dataclass(frozen=True)
+class _Polished:
+    q: FloatArray
+    decrement: float  # Newton decrement at q
+    decrement0: float  # ... at the starting point
+    steps: int
+    distance: float  # bound on ||Q - Q*||_F from self-concordance
+
+
+def _newton_decrement(aff: _Affine, x: FloatArray) -> tuple[float, FloatArray, float]:
+    grad, hess = aff.derivatives(x)
+    hess = (hess + hess.T) / 2.0
+    step = np.asarray(-np.linalg.solve(hess, grad), dtype=np.float64)
+    lam = math.sqrt(max(float(-grad @ step), 0.0))
+    return lam, step, float(np.linalg.eigvalsh(hess).min())
+
+
+def _polish_center(lmis: _Lmis, q0: FloatArray | None, max_steps: int = 60) -> _Polished | None:
+    """Damped Newton on the barrier of the center problem from ``q0`` (None if not interior).
+
+    The barrier is self-concordant, so damped Newton from any interior point converges, and
+    quadratically near the center; it stops at :data:`CENTER_DECREMENT` / 1e3 or when round-off
+    stops the decrease.
+    """
+    if q0 is None or not np.all(np.isfinite(q0)):
+        return None
+    aff = _Affine(lambda x: lmis.np_slacks(x.reshape(3, 3)), 9)
+    x = np.asarray(q0, dtype=np.float64).ravel().copy()
+    f = aff.barrier(x)
+    if f is None:
+        return None
+    lam, step, mu = _newton_decrement(aff, x)
+    lam0, steps = lam, 0
+    while steps < max_steps and lam > CENTER_DECREMENT * 1e-3:
+        t = 1.0 if lam < 0.25 else 1.0 / (1.0 + lam)  # damped phase, then full steps
+        while True:
+            f_new = aff.barrier(x + t * step)
+            if f_new is not None and f_new <= f - 0.25 * t * lam * lam + 1e-15 * abs(f):
+                break
+            t /= 2.0
+            if t < 1e-10:
+                break
+        if t < 1e-10:
+            break
+        x, f, steps = x + t * step, float(f_new), steps + 1  # type: ignore[arg-type]
+        lam_new, step, mu = _newton_decrement(aff, x)
+        if lam_new >= lam and lam < CENTER_DECREMENT:
+            lam = lam_new
+            break  # at the round-off floor
+        lam = lam_new
+    distance = lam / (1.0 - lam) / math.sqrt(mu) if lam < 1.0 and mu > 0.0 else math.inf
+    return _Polished(x.reshape(3, 3), lam, lam0, steps, distance)
+
+
+def _center_decrement(lmis: _Lmis, q: FloatArray) -> float:
+    """Newton decrement of the center's barrier at q (inf outside the interior)."""
+    aff = _Affine(lambda x: lmis.np_slacks(x.reshape(3, 3)), 9)
+    if aff.barrier(q.ravel()) is None:
+        return math.inf
+    return _newton_decrement(aff, q.ravel())[0]
+
+
+def _decay_dual_bound(lmis: _Lmis, problem: cp.Problem, alpha_at_least: float) -> float | None:
+    """Upper bound on the maximum decay rate from the solver's duals, by weak duality in numpy.
+
+    For ``max alpha`` s.t. ``S_i(x) >= 0`` (x = (Q, alpha)) and any PSD ``Z_i``, every feasible
+    x with ``alpha >= alpha_at_least`` has
+    ``alpha <= sum <Z_i, C_i> + x^T r``, ``r = e_alpha + sum A_i^*(Z_i)``; with the bounds of
+    ``||Q||_F`` and alpha on the set, ``x^T r`` is bounded. None if the duals are missing.
+    """
+    duals = []
+    for con in problem.constraints:
+        z = con.dual_value
+        if z is None:
+            return None
+        z = np.asarray(z, dtype=np.float64)
+        z = (z + z.T) / 2.0
+        w, v = np.linalg.eigh(z)
+        duals.append((v * np.clip(w, 0.0, None)) @ v.T)  # nearest PSD matrix
+
+    def fn(x: FloatArray) -> list[FloatArray]:
+        return lmis.np_slacks(x[:9].reshape(3, 3), float(x[9]))
+
+    aff = _Affine(fn, 10)
+    if len(aff.c) != len(duals):
+        return None
+    r = np.zeros(10)
+    r[9] = 1.0
+    base = 0.0
+    for c, a, z in zip(aff.c, aff.a, duals, strict=True):
+        base += float(np.sum(c * z))
+        r += np.tensordot(a, z, axes=([1, 2], [0, 1]))
+    a_hi = lmis.alpha_bound()
+    slack_q = float(np.linalg.norm(r[:9])) * lmis.q_norm_bound()
+    slack_alpha = max(r[9] * alpha_at_least, r[9] * a_hi)
+    return base + slack_q + slack_alpha
 
     def least_gain(self, alpha: float) -> cp.Problem:
         cons = [s >> 0 for s in self.slacks()] + [self.decay_slack(alpha) >> 0]
@@ -539,11 +757,18 @@ def _residuals_small(problem: cp.Problem) -> str | None:
 
 
 def _run(
-    problem: cp.Problem, solver: str, attempts: list[dict[str, Any]], what: str
+    problem: cp.Problem,
+    solver: str,
+    attempts: list[dict[str, Any]],
+    what: str,
+    *,
+    polish: bool = False,
 ) -> tuple[str, tuple[str, ...]]:
     """Solve with the first options in ``attempts`` that give an answer; (status, notes).
 
-    Raises _Infeasible if the solver certifies infeasibility, _SolverFailed otherwise.
+    With ``polish`` (the analytic center, which :func:`_polish_center` refines), an
+    ``optimal_inaccurate`` point is an answer too. Raises _Infeasible if the solver certifies
+    infeasibility, _SolverFailed otherwise.
     """
     notes: tuple[str, ...] = ()
     tried = []
@@ -561,6 +786,12 @@ def _run(
             raise _Infeasible(f"{solver} reports {status} for the {what}")
         if status == "optimal":
             return status, notes
+        if status == "optimal_inaccurate" and polish:
+            if all(v.value is not None for v in problem.variables()):
+                return status, notes + (
+                    f"{solver} ({what}): status {status!r}, its point only starts the Newton "
+                    "polish",
+                )
         if status == "optimal_inaccurate":
             residuals = _residuals_small(problem)
             if residuals is not None:
@@ -695,18 +926,46 @@ def observer_gain(
             **dict(solver_options or {}),
         }
         lmis = _Lmis(m, g, ell, a_min)
+        optimality: float
+        bound = math.nan  # the dual bound of "fastest"
         try:
             center = lmis.center()
             status, notes = _run(
-                center, name, [tight, base] if tight != base else [base], "analytic-center problem"
+                center,
+                name,
+                [tight, base] if tight != base else [base],
+                "analytic-center problem",
+                polish=True,
             )
-            q_c = np.asarray(lmis.q.value, dtype=np.float64)
+            raw = lmis.q.value
+            pol = _polish_center(lmis, None if raw is None else np.asarray(raw, dtype=np.float64))
+            if pol is None:
+                raise _SolverFailed(
+                    f"{name}: its analytic center is not strictly inside the LMI set, "
+                    "so it cannot be polished"
+                )
+            if not pol.decrement <= CENTER_DECREMENT:
+                raise _SolverFailed(
+                    f"{name}: Newton polish of its analytic center stalled at decrement "
+                    f"{pol.decrement:.3g} > {CENTER_DECREMENT:g} after {pol.steps} steps"
+                )
+            q_c = pol.q
+            notes += (
+                f"analytic center polished by {pol.steps} Newton steps on the log-det barrier: "
+                f"Newton decrement {pol.decrement0:.3g} at {name}'s point, {pol.decrement:.3g} "
+                f"after; ||Q - Q*||_F <= {pol.distance:.3g}",
+            )
             if method == "center":
                 q_opt = q_c
             else:
                 fastest, alpha = lmis.fastest()
                 try:
-                    status, more = _run(fastest, name, [base], "maximum-decay-rate problem")
+                    status, more = _run(
+                        fastest,
+                        name,
+                        [base, tight] if tight != base else [base],
+                        "maximum-decay-rate problem",
+                    )
                     notes += more
                     q_1 = np.asarray(lmis.q.value, dtype=np.float64)
                     fix = _restore(q_1, q_c, check)
@@ -715,12 +974,22 @@ def observer_gain(
                     # Certified rate of a verified point, backed off so that the second stage is
                     # strictly feasible.
                     alpha_star = _decay_from_q(fix[0], lmis.ms, lmis.g)
+                    dual = _decay_dual_bound(lmis, fastest, alpha_star)
+                    if dual is None:
+                        raise _SolverFailed(f"{name}: no dual solution for the decay-rate bound")
+                    bound = dual
                     notes += (
                         f"maximum decay rate alpha* = {alpha_star:.10g} "
-                        f"(solver: {float(np.asarray(alpha.value)):.10g})",
+                        f"(solver: {float(np.asarray(alpha.value)):.10g}); numpy dual bound "
+                        f"alpha* <= {bound:.10g}",
                     )
                     least = lmis.least_gain(alpha_star * (1.0 - FASTEST_BACKOFF))
-                    status, more = _run(least, name, [base], "least-gain problem")
+                    status, more = _run(
+                        least,
+                        name,
+                        [base, tight] if tight != base else [base],
+                        "least-gain problem",
+                    )
                     notes += more
                 except _Infeasible as exc:
                     # The analytic center exists, so these problems are feasible.
@@ -742,6 +1011,27 @@ def observer_gain(
             failures.append(f"{name}: its answer fails the numpy checks of (29)/(29')/bounds")
             continue
         q_fin, theta = fix
+        # The method's own optimality condition, on the H that is returned.
+        if method == "center":
+            optimality = _center_decrement(lmis, q_fin)
+            ok = optimality <= CENTER_DECREMENT
+            what = f"Newton decrement {optimality:.3g} (accepted <= {CENTER_DECREMENT:g})"
+        else:
+            rate = _decay_from_q(q_fin, lmis.ms, lmis.g)
+            optimality = max(0.0, (bound - rate) / bound - FASTEST_BACKOFF)
+            ok = optimality <= FASTEST_GAP
+            what = (
+                f"decay rate {rate:.10g} is {optimality:.3g} (relative, beyond the back-off "
+                f"{FASTEST_BACKOFF:g}) below the dual bound; accepted <= {FASTEST_GAP:g}"
+            )
+        if not ok:
+            failures.append(f"{name}: its answer fails the optimality check: {what}")
+            continue
+        notes = tuple(f"fallback: {f}" for f in failures) + notes
+        notes += (
+            f"numpy check: (29) margin {_sym_min_eig(_inv(q_fin) + _inv(q_fin).T - g):.6g}; "
+            + what,
+        )
         return finish(
             _inv(q_fin),
             method=method,
@@ -749,5 +1039,6 @@ def observer_gain(
             status=status,
             restoration=theta,
             notes=notes,
+            optimality=optimality,
         )
     raise DesignError("solver failed: " + "; ".join(failures))
