@@ -42,6 +42,10 @@ print(json.dumps({
     "grown_kib": peak - before, "probe_kib": probe_peak - rss, "samples": int(res.t.size),
     "status": res.status, "t_end": float(res.t[-1]), "steps": res.steps,
     "probe": float(probe.sum()),
+    "record_bytes": sum(
+        a.nbytes for a in (res.t, res.eta, res.nu, res.eta_d, res.eta_d_dot, res.error, res.tau,
+                           res.disturbance, res.disturbance_estimate)
+    ),
 }))
 """
 
@@ -56,9 +60,17 @@ def test_an_hour_at_1khz_adds_under_50_mb_to_the_peak() -> None:
     assert m["samples"] == 36001
     grown_mb = m["grown_kib"] * 1024 / 1e6
     assert grown_mb < 50.0, f"peak RSS grew by {grown_mb:.1f} MB"
-    # The records alone are 7.2 MB, so the run must show at least that much.
-    assert grown_mb > 7.0, f"peak RSS grew by only {grown_mb:.1f} MB: is the measure blind?"
+    # The measure is not blind: it sees a fresh 100 MB array as at least 100 MB ...
     assert m["probe_kib"] * 1024 / 1e6 > 100.0
+    # ... and the run's own 7.2 MB of records. Not all of them: pages the interpreter had
+    # already touched and freed before the run (malloc's free lists) are reused without raising
+    # the resident set, which measured 6.9 MB in 2 of 7 runs. Half the records is far above the
+    # noise of that reuse (a few hundred kB) and far above the 0 MB of a blind measure.
+    records_mb = m["record_bytes"] / 1e6
+    assert records_mb == pytest.approx(7.2, rel=0.01)
+    assert grown_mb > 0.5 * records_mb, (
+        f"peak RSS grew by only {grown_mb:.1f} MB for {records_mb:.1f} MB of records"
+    )
 
 
 RECYCLE_SCRIPT = r"""
