@@ -152,7 +152,9 @@ def test_center_is_gamma_for_a_symmetric_mass_matrix():
         bound = center_error_bound(d.optimality, g)
         assert bound < 1e-9
         np.testing.assert_allclose(d.h, g, rtol=0, atol=bound)
-        assert d.solver == "CLARABEL" and d.status == "optimal"
+        # Clarabel 0.9 at tolerance 1e-12 ends optimal_inaccurate here, 0.11 optimal: the polish
+        # makes either exact, and says so
+        assert d.solver == "CLARABEL" and d.status in ("optimal", "optimal_inaccurate")
         assert any("polished by" in n for n in d.notes)
 
 
