@@ -4,12 +4,15 @@ This module re-implements, directly from the equations of "Disturbance-Observer-
 Sliding Mode Control Design for Nonlinear Unmanned Surface Vessel With Uncertainties"
 (IEEE Access), the USV model, the paper's two desired trajectories, the disturbance (43),
 the DOB-SMC controller C3 ((15)-(21)), the PID controller C2 (42), a classic RK4 closed
-loop and the MIAC index (44). It deliberately shares no code with ``usvcore``: the tests
-in ``test_reference.py`` compare the two.
+loop and the MIAC index (44); also the CyberShip II vessel with its nonlinear damping
+(``/work/shared/paper/cybership2.md``, :data:`CYBERSHIP2`) and per-channel force limits, with
+the observer (19) driven by the force the plant actually received. It deliberately shares no
+code with ``usvcore``: the tests in ``test_reference.py`` compare the two.
 
 Equation numbers in comments refer to the paper (``/work/shared/paper/dob_smc_usv.md``).
-The loop is written plainly (one Python ``for`` loop over steps); it is meant for short
-runs (a few thousand steps), not for speed.
+The loop is written plainly (one Python ``for`` loop over steps, the reference evaluated once
+for all stage times, the recorded outputs taken from the first RK4 stage); a full SET1 or SET2
+run takes a few seconds at ``dt = 4e-3``.
 """
 
 from __future__ import annotations
@@ -33,10 +36,11 @@ DisturbanceFn = Callable[[float], FloatArray]
 # --------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class VesselParams:
-    """Rigid-body and hydrodynamic coefficients of the linear model (4)-(6).
+    """Rigid-body and hydrodynamic coefficients of (4)-(6), with the nonlinear damping terms.
 
     The defaults are Table 1 of the paper *as printed* (``Y_rdot = N_rdot = -0.1``,
-    ``N_vdot = 0``), which makes the inertia matrix (4) non-symmetric.
+    ``N_vdot = 0``), which makes the inertia matrix (4) non-symmetric, and no nonlinear
+    damping. :data:`CYBERSHIP2` is the published nonlinear model.
     """
 
     m: float = 23.8
@@ -52,9 +56,47 @@ class VesselParams:
     y_rdot: float = -0.1
     n_vdot: float = 0.0
     n_rdot: float = -0.1
+    # nonlinear damping (cybership2.md), zero in the paper's (6)
+    x_absu_u: float = 0.0
+    x_uuu: float = 0.0
+    y_absv_v: float = 0.0
+    y_absr_v: float = 0.0
+    y_absv_r: float = 0.0
+    y_absr_r: float = 0.0
+    n_absv_v: float = 0.0
+    n_absr_v: float = 0.0
+    n_absv_r: float = 0.0
+    n_absr_r: float = 0.0
 
 
 PAPER_VESSEL = VesselParams()
+
+#: CyberShip II (Skjetne, Smogeli, Fossen 2004, Tables 1, 2, 4), typed in from cybership2.md.
+CYBERSHIP2 = VesselParams(
+    m=23.8,
+    izz=1.76,
+    xg=0.046,
+    x_udot=-2.0,
+    y_vdot=-10.0,
+    y_rdot=0.0,
+    n_vdot=0.0,
+    n_rdot=-1.0,
+    x_u=-0.72253,
+    x_absu_u=-1.32742,
+    x_uuu=-5.86643,
+    y_v=-0.88965,
+    y_absv_v=-36.47287,
+    y_absr_v=-0.805,
+    y_r=-7.250,
+    y_absv_r=-0.845,
+    y_absr_r=-3.450,
+    n_v=0.03130,
+    n_absv_v=3.95645,
+    n_absr_v=0.130,
+    n_r=-1.900,
+    n_absv_r=0.080,
+    n_absr_r=-0.750,
+)
 
 
 def mass_matrix(p: VesselParams = PAPER_VESSEL) -> FloatArray:
@@ -79,7 +121,9 @@ def mass_matrix(p: VesselParams = PAPER_VESSEL) -> FloatArray:
     )
 
 
-def coriolis(nu: ArrayLike, p: VesselParams = PAPER_VESSEL) -> FloatArray:
+def coriolis(
+    nu: ArrayLike, p: VesselParams = PAPER_VESSEL, mass: FloatArray | None = None
+) -> FloatArray:
     """Coriolis-centripetal matrix ``C(V)`` of (5).
 
     Parameters
@@ -88,6 +132,8 @@ def coriolis(nu: ArrayLike, p: VesselParams = PAPER_VESSEL) -> FloatArray:
         Body velocity ``V = [u, v, r]``.
     p : VesselParams
         Vessel coefficients; ``m11``, ``m22``, ``m23`` are entries of ``M`` (4).
+    mass : ndarray, optional
+        ``mass_matrix(p)``, if already computed.
 
     Returns
     -------
@@ -95,27 +141,46 @@ def coriolis(nu: ArrayLike, p: VesselParams = PAPER_VESSEL) -> FloatArray:
         Skew-symmetric ``C(V)``.
     """
     u, v, r = np.asarray(nu, dtype=float)
-    mm = mass_matrix(p)
+    mm = mass_matrix(p) if mass is None else mass
     m11, m22, m23 = mm[0, 0], mm[1, 1], mm[1, 2]
     a = m22 * v + m23 * r
     b = m11 * u
     return np.array([[0.0, 0.0, -a], [0.0, 0.0, b], [a, -b, 0.0]])
 
 
-def damping(p: VesselParams = PAPER_VESSEL) -> FloatArray:
-    """Linear damping matrix ``D`` of (6).
+def damping(p: VesselParams = PAPER_VESSEL, nu: ArrayLike | None = None) -> FloatArray:
+    """Damping matrix ``D(V)``: (6) plus the nonlinear terms of cybership2.md.
 
     Parameters
     ----------
     p : VesselParams
         Vessel coefficients.
+    nu : array_like, shape (3,), optional
+        Body velocity ``V = [u, v, r]``; needed when ``p`` has nonlinear terms.
 
     Returns
     -------
     ndarray, shape (3, 3)
-        ``-[[X_u, 0, 0], [0, Y_v, Y_r], [0, N_v, N_r]]``.
+        ``d11 = -X_u - X_|u|u |u| - X_uuu u^2``,
+        ``d22 = -Y_v - Y_|v|v |v| - Y_|r|v |r|``, ``d23 = -Y_r - Y_|v|r |v| - Y_|r|r |r|``,
+        ``d32 = -N_v - N_|v|v |v| - N_|r|v |r|``, ``d33 = -N_r - N_|v|r |v| - N_|r|r |r|``;
+        for the paper's linear model ``-[[X_u, 0, 0], [0, Y_v, Y_r], [0, N_v, N_r]]`` (6).
     """
-    return -np.array([[p.x_u, 0.0, 0.0], [0.0, p.y_v, p.y_r], [0.0, p.n_v, p.n_r]])
+    if nu is None:
+        u = v = r = 0.0
+        nonlinear = (p.x_absu_u, p.x_uuu, p.y_absv_v, p.y_absr_v, p.y_absv_r, p.y_absr_r)
+        nonlinear += (p.n_absv_v, p.n_absr_v, p.n_absv_r, p.n_absr_r)
+        if any(c != 0.0 for c in nonlinear):
+            raise ValueError("damping: this vessel has nonlinear damping, D depends on nu")
+    else:
+        u, v, r = (float(x) for x in np.asarray(nu, dtype=float))
+    au, av, ar = abs(u), abs(v), abs(r)
+    d11 = -p.x_u - p.x_absu_u * au - p.x_uuu * u * u
+    d22 = -p.y_v - p.y_absv_v * av - p.y_absr_v * ar
+    d23 = -p.y_r - p.y_absv_r * av - p.y_absr_r * ar
+    d32 = -p.n_v - p.n_absv_v * av - p.n_absr_v * ar
+    d33 = -p.n_r - p.n_absv_r * av - p.n_absr_r * ar
+    return np.array([[d11, 0.0, 0.0], [0.0, d22, d23], [0.0, d32, d33]])
 
 
 def rotation(psi: float) -> FloatArray:
@@ -422,7 +487,6 @@ class ReferenceDobSmc:
         self.minv = np.linalg.inv(self.m)
         self.hinv = np.linalg.inv(self.hmat)
         self.lmat = self.hinv @ self.minv  # (20) L = H^-1 M^-1
-        self.d = damping(self.vessel)
 
     def initial_aux(self, eta0: FloatArray, nu0: FloatArray) -> FloatArray:
         """Observer initial state ``Z(0) = d_hat(0) - P(0) = d_hat0 - H^-1 V(0)``, by (19), (21)."""
@@ -458,7 +522,8 @@ class ReferenceDobSmc:
         psi, r = eta[2], nu[2]
         rot = rotation(psi)
         rot_dot = rotation_dot(psi, r)
-        cmat = coriolis(nu, self.vessel)
+        cmat = coriolis(nu, self.vessel, self.m)
+        dmat = damping(self.vessel, nu)
         e = tracking_error(eta, eta_d)  # e = eta - eta_d, psi wrapped
         e_dot = rot @ nu - eta_d_dot  # (1): eta_dot = R V
         s = self.kmat @ e + e_dot  # (15)
@@ -475,11 +540,17 @@ class ReferenceDobSmc:
         tau = (
             self.m @ (rot.T @ inner)
             - self.m @ (rot.T @ (self.kmat @ (rot @ nu)))
-            + (cmat + self.d) @ nu
+            + (cmat + dmat) @ nu
             - d_hat
         )
-        z_dot = observer_z_dot(self.lmat, cmat @ nu, self.d @ nu, tau, d_hat)  # (19)
+        z_dot = observer_z_dot(self.lmat, cmat @ nu, dmat @ nu, tau, d_hat)  # (19)
         return tau, z_dot, d_hat
+
+    def observer_z_dot(self, nu: FloatArray, z: FloatArray, applied: FloatArray) -> FloatArray:
+        """(19) driven by the force the plant actually received (actuator limits)."""
+        cmat = coriolis(nu, self.vessel, self.m)
+        d_hat = self.disturbance_estimate(nu, z)
+        return observer_z_dot(self.lmat, cmat @ nu, damping(self.vessel, nu) @ nu, applied, d_hat)
 
 
 @dataclass
@@ -566,7 +637,7 @@ class OpenLoopObserver:
         tau = np.asarray(self.tau_fn(t, eta, nu), dtype=float)
         cmat = coriolis(nu, self.vessel)
         d_hat = self._smc.disturbance_estimate(nu, z)
-        z_dot = observer_z_dot(self.lmat, cmat @ nu, self._smc.d @ nu, tau, d_hat)
+        z_dot = observer_z_dot(self.lmat, cmat @ nu, damping(self.vessel, nu) @ nu, tau, d_hat)
         return tau, z_dot, d_hat
 
 
@@ -589,6 +660,7 @@ class ReferenceResult:
     tau: FloatArray
     disturbance: FloatArray
     disturbance_estimate: FloatArray | None
+    tau_command: FloatArray | None = None
 
     def miac(self) -> FloatArray:
         """MIAC (44) of ``x_e``, ``y_e``, ``psi_e``, shape (3,)."""
@@ -616,10 +688,11 @@ def simulate(
     nu0: ArrayLike | None = None,
     vessel: VesselParams = PAPER_VESSEL,
     disturbance: DisturbanceFn = paper_disturbance,
+    force_limit: ArrayLike | None = None,
 ) -> ReferenceResult:
     """Integrate the closed loop with classic RK4 and record every step.
 
-    Plant: ``eta_dot = R(psi) V`` (1), ``V_dot = M^-1 (tau + d(t) - C(V) V - D V)`` (3).
+    Plant: ``eta_dot = R(psi) V`` (1), ``V_dot = M^-1 (tau + d(t) - C(V) V - D(V) V)`` (3).
     The augmented state is ``[eta, V, aux]`` with ``aux`` the observer state ``Z`` (C3)
     or the PID integral ``xi`` (C2); the controller is evaluated at every RK4 stage at
     the stage time.
@@ -637,9 +710,13 @@ def simulate(
     eta0, nu0 : array_like, shape (3,), optional
         Initial pose and velocity; default the trajectory's.
     vessel : VesselParams
-        Plant coefficients.
+        Plant coefficients (:data:`PAPER_VESSEL`, :data:`CYBERSHIP2`, ...).
     disturbance : callable
         ``d(t)`` entering as in (3).
+    force_limit : array_like, shape (3,), optional
+        Per-channel limits: the plant receives ``clip(tau, -limit, limit)``, and the observer
+        (19) of C3 is driven by that applied force (:meth:`ReferenceDobSmc.observer_z_dot`).
+        ``tau`` records the applied force, ``tau_command`` the command.
 
     Returns
     -------
@@ -650,44 +727,56 @@ def simulate(
     nu_init = np.asarray(traj.nu0 if nu0 is None else nu0, dtype=float)
     mm = mass_matrix(vessel)
     minv = np.linalg.inv(mm)
-    dmat = damping(vessel)
+    limit = None if force_limit is None else np.asarray(force_limit, dtype=float)
 
-    def reference(t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        p, v, a = traj.evaluate(t)
-        return p[0], v[0], a[0]
-
-    def outputs(t: float, x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray | None]:
-        eta, nu, aux = x[0:3], x[3:6], x[6:]
-        eta_d, eta_d_dot, eta_d_ddot = reference(t)
-        return controller.evaluate(t, eta, nu, aux, eta_d, eta_d_dot, eta_d_ddot)
-
-    def rhs(t: float, x: FloatArray) -> FloatArray:
-        eta, nu = x[0:3], x[3:6]
-        tau, aux_dot, _ = outputs(t, x)
-        eta_dot = rotation(eta[2]) @ nu  # (1)
-        nu_dot = minv @ (tau + disturbance(t) - coriolis(nu, vessel) @ nu - dmat @ nu)  # (3)
-        return np.concatenate([eta_dot, nu_dot, aux_dot])
-
-    x = np.concatenate([eta_init, nu_init, controller.initial_aux(eta_init, nu_init)])
     steps = time_steps(t_final, dt)
     times = [0.0] + [ts + h for ts, h in steps]
     times[-1] = t_final if steps else 0.0
+    # The reference and d at every stage time, evaluated once: rows 3k, 3k + 1, 3k + 2 are the
+    # start, middle and end of step k, and row 3n is t_final (the last recorded sample).
+    stage_t = np.array([[ts, ts + 0.5 * h, ts + h] for ts, h in steps]).reshape(-1)
+    stage_t = np.append(stage_t, times[-1])
+    ref_p, ref_v, ref_a = traj.evaluate(stage_t)
+    dist = [np.asarray(disturbance(float(tk)), dtype=float) for tk in stage_t]
+
+    def outputs(
+        t: float, x: FloatArray, row: int
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray | None]:
+        eta, nu, aux = x[0:3], x[3:6], x[6:]
+        tau, aux_dot, d_hat = controller.evaluate(
+            t, eta, nu, aux, ref_p[row], ref_v[row], ref_a[row]
+        )
+        applied = tau
+        if limit is not None:
+            applied = np.clip(tau, -limit, limit)
+            if isinstance(controller, ReferenceDobSmc):
+                aux_dot = controller.observer_z_dot(nu, aux, applied)  # (19) with the applied force
+        return tau, applied, aux_dot, d_hat
+
+    def rhs(t: float, x: FloatArray, row: int) -> tuple[FloatArray, tuple]:
+        eta, nu = x[0:3], x[3:6]
+        tau, applied, aux_dot, d_hat = outputs(t, x, row)
+        eta_dot = rotation(eta[2]) @ nu  # (1)
+        forces = applied + dist[row] - coriolis(nu, vessel, mm) @ nu - damping(vessel, nu) @ nu
+        nu_dot = minv @ forces  # (3)
+        return np.concatenate([eta_dot, nu_dot, aux_dot]), (tau, applied, d_hat)
+
+    x = np.concatenate([eta_init, nu_init, controller.initial_aux(eta_init, nu_init)])
     states = [x.copy()]
-    for ts, h in steps:  # classic RK4
-        k1 = rhs(ts, x)
-        k2 = rhs(ts + 0.5 * h, x + 0.5 * h * k1)
-        k3 = rhs(ts + 0.5 * h, x + 0.5 * h * k2)
-        k4 = rhs(ts + h, x + h * k3)
+    recorded = []  # (tau, applied, d_hat) at each step's start: the outputs of its first stage
+    for k, (ts, h) in enumerate(steps):  # classic RK4
+        k1, out = rhs(ts, x, 3 * k)
+        k2, _ = rhs(ts + 0.5 * h, x + 0.5 * h * k1, 3 * k + 1)
+        k3, _ = rhs(ts + 0.5 * h, x + 0.5 * h * k2, 3 * k + 1)
+        k4, _ = rhs(ts + h, x + h * k3, 3 * k + 2)
         x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         states.append(x.copy())
+        recorded.append(out)
+    tau_f, applied_f, _, d_hat_f = outputs(times[-1], x, 3 * len(steps))
+    recorded.append((tau_f, applied_f, d_hat_f))
 
     t_arr = np.array(times)
     xs = np.array(states)
-    taus, dhats = [], []
-    for tk, xk in zip(t_arr, xs, strict=True):
-        tau, _, d_hat = outputs(tk, xk)
-        taus.append(tau)
-        dhats.append(d_hat)
     eta_d, eta_d_dot, _ = traj.evaluate(t_arr)
     return ReferenceResult(
         t=t_arr,
@@ -696,9 +785,12 @@ def simulate(
         eta_d=eta_d,
         eta_d_dot=eta_d_dot,
         error=tracking_error(xs[:, 0:3], eta_d),
-        tau=np.array(taus),
+        tau=np.array([r[1] for r in recorded]),
         disturbance=np.array([disturbance(tk) for tk in t_arr]),
-        disturbance_estimate=np.array(dhats) if controller.has_observer else None,
+        disturbance_estimate=(
+            np.array([r[2] for r in recorded]) if controller.has_observer else None
+        ),
+        tau_command=None if limit is None else np.array([r[0] for r in recorded]),
     )
 
 

@@ -1,7 +1,10 @@
 """usvcore against an independent numpy reference of the paper, and the reference itself.
 
 1. Closed loop: ``usvcore.simulate`` matches ``reference_loop.simulate`` for SET1/SET2 with
-   C3 (DOB-SMC, paper defaults) and C2 (PID) over 2 s at dt = 1e-3.
+   C3 (DOB-SMC, paper defaults) and C2 (PID) over 2 s at dt = 1e-3, and over the whole of
+   SET1 and SET2 at dt = 4e-3 (every trajectory joint), also with the initial heading a whole
+   turn away (heading wrap), on the CyberShip II vessel (nonlinear damping) and under force
+   limits (the observer fed the applied force).
 2. The reference is checked where analytic answers exist (rotation, skew symmetry, trajectory
    derivatives and joints, observer error dynamics (25), sliding dynamics (35), MIAC (44)).
 3. The trajectory formulas (45)-(50) match ``usvcore.trajectory`` on a dense grid.
@@ -25,6 +28,7 @@ T_FINAL = 2.0
 DT = 1e-3
 CASES = [("SET1", "dobsmc"), ("SET1", "pid"), ("SET2", "dobsmc"), ("SET2", "pid")]
 RNG_SEED = 20240521
+REF_VESSELS = {"paper": ref.PAPER_VESSEL, "cybership2": ref.CYBERSHIP2}
 
 
 @pytest.fixture(scope="module")
@@ -133,6 +137,106 @@ def test_default_gains_are_the_papers(usv: ModuleType) -> None:
     _close(c2.kp, [100] * 3, 0, "Kp")
     _close(c2.kd, [100] * 3, 0, "Kd")
     _close(c2.ki, [20] * 3, 0, "Ki")
+
+
+# ======================================================================================
+# 1b. The full horizon: whole SET1 and SET2, the CyberShip II vessel, heading wrap, limits
+# ======================================================================================
+#: Step of the full-horizon comparison. The reference is plain numpy (about 0.5 ms a step), so a
+#: whole SET2 at 1e-3 would take 30 s; at 4e-3 both sides still integrate the same RK4 steps and
+#: must agree to round-off (the loop is stable there: the fastest closed-loop mode of C3,
+#: eps / (Delta m33) = 540 1/s on the paper vessel, times 4e-3 is 2.2 < 2.78, RK4's limit).
+FULL_DT = 4e-3
+TURN = 2.0 * math.pi
+#: Per-channel force limits that bite (the command exceeds them for about half of SET1).
+LIMITS = (60.0, 60.0, 25.0)
+#: id -> (trajectory, controller, vessel, heading offset of the initial state, force limits)
+FULL_CASES = {
+    "SET1-dobsmc": ("SET1", "dobsmc", "paper", 0.0, None),
+    "SET1-pid": ("SET1", "pid", "paper", 0.0, None),
+    "SET2-dobsmc": ("SET2", "dobsmc", "paper", 0.0, None),
+    "SET2-pid": ("SET2", "pid", "paper", 0.0, None),
+    # the same physical start, psi(0) a whole turn away from psi_d(0): only a wrapped heading
+    # error (15), (42) gives the same run
+    "SET1-dobsmc-turned": ("SET1", "dobsmc", "paper", TURN, None),
+    "SET1-pid-turned": ("SET1", "pid", "paper", -TURN, None),
+    # CyberShip II: nonlinear damping in the plant and in C3's model
+    "SET1-dobsmc-cybership2": ("SET1", "dobsmc", "cybership2", 0.0, None),
+    # force limits: the observer (19) must be driven by the force the plant received
+    "SET1-dobsmc-limits": ("SET1", "dobsmc", "paper", 0.0, LIMITS),
+}
+_FULL: dict[str, tuple[object, ref.ReferenceResult]] = {}
+
+
+def _full_run(usv: ModuleType, case: str) -> tuple[object, ref.ReferenceResult]:
+    if case not in _FULL:
+        traj, ctrl, vessel, turn, limits = FULL_CASES[case]
+        rt = ref.TRAJECTORIES[traj]
+        eta0 = rt.eta0 + np.array([0.0, 0.0, turn])
+        params = REF_VESSELS[vessel]
+        controller = ref.ReferenceDobSmc(vessel=params) if ctrl == "dobsmc" else ref.ReferencePid()
+        rr = ref.simulate(
+            traj,
+            controller,
+            t_final=rt.t_final,
+            dt=FULL_DT,
+            eta0=eta0,
+            vessel=params,
+            force_limit=limits,
+        )
+        res = usv.simulate(
+            traj,
+            ctrl,
+            vessel=vessel,
+            dt=FULL_DT,
+            initial_state=np.concatenate([eta0, rt.nu0]),
+            actuator=None if limits is None else usv.ForceLimits(max=list(limits)),
+        )
+        _FULL[case] = (res, rr)
+    return _FULL[case]
+
+
+@pytest.mark.parametrize("case", list(FULL_CASES))
+def test_full_horizon_matches_reference(usv: ModuleType, case: str) -> None:
+    """The whole run, through every trajectory joint, at every step.
+
+    Tolerances: the two sides evaluate the same formulas in a different order (the core's
+    structured products, its own sin/cos within 1 ulp), so they differ by round-off that the
+    stable loop carries along: measured at most 3e-12 (m, rad, m/s) in eta and nu and 5e-9 N in
+    tau, the largest under force limits. The tolerances are 300 times that (1e-9, 1e-6), and
+    far below what a wrong law or plant changes.
+    """
+    res, rr = _full_run(usv, case)
+    traj, ctrl, vessel, turn, limits = FULL_CASES[case]
+    assert res.status == "ok"
+    _close(res.t, rr.t, 1e-12, f"{case} t")
+    assert res.t[-1] == ref.TRAJECTORIES[traj].t_final
+    joints = (ref.SET1_T1, ref.SET1_T2, ref.SET1_T3) if traj == "SET1" else (ref.SET2_T1,)
+    assert all(res.t[0] < tj < res.t[-1] for tj in joints)
+    _close(res.eta, rr.eta, 1e-9, f"{case} eta")
+    _close(res.nu, rr.nu, 1e-9, f"{case} nu")
+    _close(res.error, rr.error, 1e-9, f"{case} error")
+    _close(res.tau, rr.tau, 1e-6, f"{case} tau")
+    if ctrl == "dobsmc":
+        _close(res.disturbance_estimate, rr.disturbance_estimate, 1e-6, f"{case} d_hat")
+    if limits is not None:
+        _close(res.tau_command, rr.tau_command, 1e-6, f"{case} tau command")
+        bites = np.any(np.abs(rr.tau_command) > np.array(limits), axis=1)
+        assert 0.05 < bites.mean() < 0.95, f"{case}: the limits bite {bites.mean():.0%} of steps"
+    got = res.miac()
+    _close([got["x"], got["y"], got["psi"]], rr.miac(), 1e-9, f"{case} MIAC")
+
+
+@pytest.mark.parametrize("case", ["SET1-dobsmc-turned", "SET1-pid-turned"])
+def test_a_whole_turn_in_the_initial_heading_changes_nothing(usv: ModuleType, case: str) -> None:
+    """psi(0) + 2 pi is the same vessel pointing the same way: with the heading error wrapped,
+    the run is the untouched one shifted by the turn (a law without the wrap unwinds it)."""
+    turned, _ = _full_run(usv, case)
+    plain, _ = _full_run(usv, case.removesuffix("-turned"))
+    turn = FULL_CASES[case][3]
+    _close(turned.eta - [0.0, 0.0, turn], plain.eta, 1e-8, f"{case} eta - turn")
+    _close(turned.tau, plain.tau, 1e-6, f"{case} tau")
+    _close(turned.error, plain.error, 1e-8, f"{case} error")
 
 
 # ======================================================================================
@@ -284,17 +388,20 @@ def _stage_quantities(rng: np.random.Generator):
     return t, eta, nu, z, eta_d, eta_d_dot, eta_d_ddot
 
 
+@pytest.mark.parametrize("vessel", ["paper", "cybership2"])
 @pytest.mark.parametrize("k", [(10.0, 10.0, 10.0), (3.0, 7.0, 11.0)])
-def test_control_law_gives_sliding_dynamics_35(k) -> None:
+def test_control_law_gives_sliding_dynamics_35(k, vessel) -> None:
     """With (17) in the plant (3): M s_dot = -eps sat(s) - C s + M R M^-1 d_tilde (35)."""
     rng = np.random.default_rng(RNG_SEED)
-    ctrl = ref.ReferenceDobSmc(k=k, epsilon=(50.0, 50.0, 50.0), delta=0.5)
-    m, minv, dmat, kmat = ctrl.m, ctrl.minv, ctrl.d, np.diag(k)
+    params = REF_VESSELS[vessel]
+    ctrl = ref.ReferenceDobSmc(k=k, epsilon=(50.0, 50.0, 50.0), delta=0.5, vessel=params)
+    m, minv, kmat = ctrl.m, ctrl.minv, np.diag(k)
     for _ in range(20):
         t, eta, nu, z, eta_d, eta_d_dot, eta_d_ddot = _stage_quantities(rng)
         tau, _, d_hat = ctrl.evaluate(t, eta, nu, z, eta_d, eta_d_dot, eta_d_ddot)
         d = ref.paper_disturbance(t)
-        cmat = ref.coriolis(nu)
+        cmat = ref.coriolis(nu, params)
+        dmat = ref.damping(params, nu)
         rot, rot_dot = ref.rotation(eta[2]), ref.rotation_dot(eta[2], nu[2])
         nu_dot = minv @ (tau + d - cmat @ nu - dmat @ nu)  # (3)
         e = ref.tracking_error(eta, eta_d)
@@ -309,7 +416,7 @@ def test_control_law_equals_printed_17_for_equal_gains() -> None:
     """For k1 = k2, R^T K R = K and the law is (17) as printed, ending - (M K - C - D) V - d_hat."""
     rng = np.random.default_rng(RNG_SEED + 1)
     ctrl = ref.ReferenceDobSmc(k=(4.0, 4.0, 9.0))
-    m, minv, dmat, kmat = ctrl.m, ctrl.minv, ctrl.d, np.diag([4.0, 4.0, 9.0])
+    m, minv, dmat, kmat = ctrl.m, ctrl.minv, ref.damping(), np.diag([4.0, 4.0, 9.0])
     for _ in range(20):
         t, eta, nu, z, eta_d, eta_d_dot, eta_d_ddot = _stage_quantities(rng)
         tau, _, d_hat = ctrl.evaluate(t, eta, nu, z, eta_d, eta_d_dot, eta_d_ddot)
