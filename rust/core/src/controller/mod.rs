@@ -7,8 +7,10 @@
 //! - [`adsc`]: C1, an adaptive dynamic-surface controller on an identified linear model
 //!   (a reconstruction of the paper's reference [11]).
 //! - [`open_loop`]: a constant force, for open-loop experiments (identification).
+//! - [`callback`]: a law defined outside the core (a C function, a Python callable).
 
 pub mod adsc;
+pub mod callback;
 pub mod dobsmc;
 pub mod open_loop;
 pub mod pid;

@@ -71,7 +71,7 @@ pub fn simulate_with<C: Controller>(
     controller: &C,
     reference: &[RefSample],
 ) -> CoreResult<RunOutput> {
-    let mut run = Run::new(cfg.clone())?;
+    let mut run = Run::new_with(cfg.clone(), controller)?;
     check_reference_len(cfg, reference)?;
     run.advance_with(controller, reference)?;
     run.finish_with(controller)

@@ -68,8 +68,18 @@ pub struct Run {
 impl Run {
     /// Validate `cfg` and set up the loop with its stages.
     pub fn new(cfg: RunConfig) -> CoreResult<Self> {
-        cfg.validate()?;
         let observer = with_controller!(&cfg.controller, c => c.has_observer());
+        Self::build(cfg, observer)
+    }
+
+    /// [`Run::new`] for a run driven by `controller` through [`Run::advance_with`] (its records
+    /// follow `controller`, not `cfg.controller`).
+    pub fn new_with<C: Controller>(cfg: RunConfig, controller: &C) -> CoreResult<Self> {
+        Self::build(cfg, controller.has_observer())
+    }
+
+    fn build(cfg: RunConfig, observer: bool) -> CoreResult<Self> {
+        cfg.validate()?;
         let disturbance = StageDisturbance::new(&cfg.disturbance, &cfg.grid);
         let (eta0, nu0) = (&cfg.eta0, &cfg.nu0);
         let imp = if !cfg.extras.is_active() {

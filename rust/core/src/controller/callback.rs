@@ -1,0 +1,466 @@
+//! Control laws defined outside the core: a [`CallbackLaw`] is a [`Controller`] that asks a
+//! [`LawCallback`] for `tau`, the derivative of the law's own states and, optionally, a
+//! disturbance estimate. Two callbacks exist: [`CFnLaw`], a C function of signature [`LawFn`]
+//! (a numba `cfunc`, a ctypes or C-extension function), called directly, and the binding's
+//! Python-callable law (in `rust/python/src/laws.rs`; the core knows nothing of Python).
+//!
+//! The law's states `z` (at most [`MAX_LAW_STATES`]) are the controller states of the loop:
+//! integrated by RK4 with the plant under continuous-time control, by the sampling stage
+//! otherwise, exactly like the built-in laws' states.
+//!
+//! A callback can fail (a Python exception), and any law can return NaN or infinity. The
+//! [`Controller`] trait cannot fail, so the first failure is kept in the law
+//! ([`CallbackLaw::failure`]) and the law returns NaN from then on: the loop stops at that step
+//! (its divergence check), and the caller reads the failure and reports it instead of a
+//! divergence.
+
+use super::{ControlOutput, Controller, CtrlState, Measurement, CTRL_STATES};
+use crate::error::{CoreError, CoreResult};
+use nalgebra::Vector3;
+use std::cell::{Cell, RefCell};
+
+/// The most states a law may have (the loop state reserves [`CTRL_STATES`]).
+pub const MAX_LAW_STATES: usize = CTRL_STATES;
+
+/// The C signature of a compiled law:
+///
+/// ```text
+/// void law(double t, const double *eta /* 3 */, const double *nu /* 3 */,
+///          const double *ref /* 9: eta_d, eta_d_dot, eta_d_ddot */,
+///          const double *z /* n_states */, const double *params /* n_params */,
+///          double *tau /* 3 */, double *z_dot /* n_states */, double *d_hat /* 3 */);
+/// ```
+///
+/// `tau` and `z_dot` arrive filled with NaN, so an output the law forgets to write is caught;
+/// `d_hat` arrives filled with NaN too, and a law that leaves all three NaN has no estimate.
+pub type LawFn = unsafe extern "C" fn(
+    t: f64,
+    eta: *const f64,
+    nu: *const f64,
+    reference: *const f64,
+    z: *const f64,
+    params: *const f64,
+    tau: *mut f64,
+    z_dot: *mut f64,
+    d_hat: *mut f64,
+);
+
+/// What a law is given at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct LawInput<'a> {
+    pub t: f64,
+    pub eta: [f64; 3],
+    pub nu: [f64; 3],
+    /// `[eta_d (3), eta_d-dot (3), eta_d-ddot (3)]` at `t`.
+    pub reference: [f64; 9],
+    /// The law's states (length `n_states`).
+    pub z: &'a [f64],
+}
+
+/// What a law writes. Every entry starts as NaN (see [`LawFn`]); `z_dot` beyond `n_states` is
+/// not read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawOutput {
+    pub tau: [f64; 3],
+    pub z_dot: [f64; MAX_LAW_STATES],
+    pub d_hat: [f64; 3],
+}
+
+impl LawOutput {
+    fn unset() -> Self {
+        Self {
+            tau: [f64::NAN; 3],
+            z_dot: [f64::NAN; MAX_LAW_STATES],
+            d_hat: [f64::NAN; 3],
+        }
+    }
+}
+
+/// A law evaluated outside the core. `Err` carries a message (the callback may keep more, such
+/// as the Python exception, for its caller).
+pub trait LawCallback {
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String>;
+}
+
+/// A C function of signature [`LawFn`] with its parameter vector.
+#[derive(Debug, Clone)]
+pub struct CFnLaw {
+    f: LawFn,
+    params: Vec<f64>,
+}
+
+impl CFnLaw {
+    /// # Safety
+    /// `f` must have the signature [`LawFn`], read at most the entries documented there (with
+    /// `params.len()` parameters and the law's `n_states`), write only `tau`, `z_dot` and
+    /// `d_hat`, and be safe to call from any thread (a batch calls it on several at once).
+    pub unsafe fn new(f: LawFn, params: Vec<f64>) -> CoreResult<Self> {
+        crate::error::all_finite("params", &params)?;
+        Ok(Self { f, params })
+    }
+}
+
+impl LawCallback for CFnLaw {
+    #[inline]
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+        // SAFETY: the contract of `CFnLaw::new`; every pointer is to an array at least as long
+        // as the signature says (`z` has `n_states` entries, `z_dot` MAX_LAW_STATES).
+        unsafe {
+            (self.f)(
+                input.t,
+                input.eta.as_ptr(),
+                input.nu.as_ptr(),
+                input.reference.as_ptr(),
+                input.z.as_ptr(),
+                self.params.as_ptr(),
+                out.tau.as_mut_ptr(),
+                out.z_dot.as_mut_ptr(),
+                out.d_hat.as_mut_ptr(),
+            );
+        }
+        Ok(())
+    }
+}
+
+/// Why a law stopped its run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LawFailure {
+    /// The stage time of the failing call.
+    pub t: f64,
+    /// `law 'name' ... at t = ...`.
+    pub message: String,
+}
+
+/// A [`Controller`] evaluating a [`LawCallback`] at every call of the loop.
+#[derive(Debug)]
+pub struct CallbackLaw<F> {
+    callback: F,
+    name: String,
+    n_states: usize,
+    z0: CtrlState,
+    failure: RefCell<Option<LawFailure>>,
+    gave_estimate: Cell<bool>,
+}
+
+impl<F: LawCallback> CallbackLaw<F> {
+    /// A law named `name` with `n_states` states starting at `z0`.
+    pub fn new(callback: F, name: &str, n_states: usize, z0: &[f64]) -> CoreResult<Self> {
+        if n_states > MAX_LAW_STATES {
+            return Err(CoreError::Invalid {
+                name: "n_states".into(),
+                reason: format!("at most {MAX_LAW_STATES} law states, got {n_states}"),
+            });
+        }
+        if z0.len() != n_states {
+            return Err(CoreError::Invalid {
+                name: "initial_state".into(),
+                reason: format!(
+                    "law {name:?}: expected {n_states} values (n_states), got {}",
+                    z0.len()
+                ),
+            });
+        }
+        crate::error::all_finite("initial_state", z0)?;
+        let mut z = CtrlState::zeros();
+        z.as_mut_slice()[..n_states].copy_from_slice(z0);
+        Ok(Self {
+            callback,
+            name: name.to_string(),
+            n_states,
+            z0: z,
+            failure: RefCell::new(None),
+            gave_estimate: Cell::new(false),
+        })
+    }
+
+    /// The first failure of the law, if it failed (the run stopped there).
+    pub fn failure(&self) -> Option<LawFailure> {
+        self.failure.borrow().clone()
+    }
+
+    /// Whether the law returned a disturbance estimate (`d_hat`) at some call.
+    pub fn gave_estimate(&self) -> bool {
+        self.gave_estimate.get()
+    }
+
+    /// The callback, for its caller's own failure details.
+    pub fn callback(&self) -> &F {
+        &self.callback
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn fail(&self, t: f64, what: String) -> ControlOutput {
+        let mut slot = self.failure.borrow_mut();
+        if slot.is_none() {
+            *slot = Some(LawFailure {
+                t,
+                message: format!("law {:?} {what} at t = {t}", self.name),
+            });
+        }
+        Self::stopped()
+    }
+
+    fn stopped() -> ControlOutput {
+        ControlOutput {
+            tau: Vector3::repeat(f64::NAN),
+            state_dot: CtrlState::repeat(f64::NAN),
+            d_hat: Vector3::repeat(f64::NAN),
+        }
+    }
+}
+
+fn bad(v: &[f64]) -> bool {
+    v.iter().any(|x| !x.is_finite())
+}
+
+impl<F: LawCallback> Controller for CallbackLaw<F> {
+    /// Always: the `d_hat` column is recorded, and dropped by the caller when the law never
+    /// returned an estimate ([`CallbackLaw::gave_estimate`]).
+    fn has_observer(&self) -> bool {
+        true
+    }
+
+    fn initial_state(&self, _m: &Measurement<'_>) -> CtrlState {
+        self.z0
+    }
+
+    #[inline]
+    fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
+        if self.failure.borrow().is_some() {
+            return Self::stopped();
+        }
+        let r = m.reference;
+        let mut reference = [0.0; 9];
+        reference[..3].copy_from_slice(r.eta.as_slice());
+        reference[3..6].copy_from_slice(r.eta_dot.as_slice());
+        reference[6..].copy_from_slice(r.eta_ddot.as_slice());
+        let input = LawInput {
+            t: m.t,
+            eta: [m.eta[0], m.eta[1], m.eta[2]],
+            nu: [m.nu[0], m.nu[1], m.nu[2]],
+            reference,
+            z: &state.as_slice()[..self.n_states],
+        };
+        let mut out = LawOutput::unset();
+        if let Err(e) = self.callback.call(&input, &mut out) {
+            return self.fail(m.t, e);
+        }
+        if bad(&out.tau) {
+            return self.fail(m.t, format!("returned a non-finite tau {:?}", out.tau));
+        }
+        let z_dot = &out.z_dot[..self.n_states];
+        if bad(z_dot) {
+            return self.fail(m.t, format!("returned a non-finite z_dot {z_dot:?}"));
+        }
+        let d_hat = if out.d_hat.iter().all(|x| x.is_nan()) {
+            Vector3::zeros()
+        } else if bad(&out.d_hat) {
+            return self.fail(m.t, format!("returned a non-finite d_hat {:?}", out.d_hat));
+        } else {
+            self.gave_estimate.set(true);
+            Vector3::from(out.d_hat)
+        };
+        let mut state_dot = CtrlState::zeros();
+        state_dot.as_mut_slice()[..self.n_states].copy_from_slice(z_dot);
+        ControlOutput {
+            tau: Vector3::from(out.tau),
+            state_dot,
+            d_hat,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reference::RefSample;
+
+    unsafe extern "C" fn pd(
+        _t: f64,
+        eta: *const f64,
+        nu: *const f64,
+        reference: *const f64,
+        z: *const f64,
+        params: *const f64,
+        tau: *mut f64,
+        z_dot: *mut f64,
+        _d_hat: *mut f64,
+    ) {
+        for i in 0..3 {
+            let e = *reference.add(i) - *eta.add(i);
+            *tau.add(i) = *params * e - *params.add(1) * *nu.add(i) + *z.add(i);
+            *z_dot.add(i) = e;
+        }
+    }
+
+    unsafe extern "C" fn forgets_tau(
+        _t: f64,
+        _eta: *const f64,
+        _nu: *const f64,
+        _reference: *const f64,
+        _z: *const f64,
+        _params: *const f64,
+        _tau: *mut f64,
+        _z_dot: *mut f64,
+        _d_hat: *mut f64,
+    ) {
+    }
+
+    fn sample() -> RefSample {
+        RefSample {
+            eta: Vector3::new(1.0, 2.0, 0.5),
+            eta_dot: Vector3::zeros(),
+            eta_ddot: Vector3::zeros(),
+        }
+    }
+
+    #[test]
+    fn a_c_function_is_called_with_the_documented_layout() {
+        let f = unsafe { CFnLaw::new(pd, vec![2.0, 0.5]) }.unwrap();
+        let law = CallbackLaw::new(f, "pd", 3, &[0.1, 0.2, 0.3]).unwrap();
+        let r = sample();
+        let m = Measurement::new(
+            0.0,
+            Vector3::new(0.5, 1.0, 0.0),
+            Vector3::new(1.0, 0.0, 0.0),
+            &r,
+        );
+        let z = law.initial_state(&m);
+        let out = law.control(&m, &z);
+        // tau_i = 2 (ref_i - eta_i) - 0.5 nu_i + z_i
+        assert_eq!(
+            out.tau,
+            Vector3::new(2.0 * 0.5 - 0.5 + 0.1, 2.0 + 0.2, 2.0 * 0.5 + 0.3)
+        );
+        assert_eq!(out.state_dot.as_slice()[..3], [0.5, 1.0, 0.5]);
+        assert_eq!(out.state_dot.as_slice()[3..], [0.0; 3]);
+        assert!(!law.gave_estimate());
+        assert!(law.failure().is_none());
+    }
+
+    #[test]
+    fn an_output_left_unwritten_is_a_failure_naming_the_law_and_t() {
+        let f = unsafe { CFnLaw::new(forgets_tau, vec![]) }.unwrap();
+        let law = CallbackLaw::new(f, "lazy", 0, &[]).unwrap();
+        let r = sample();
+        let m = Measurement::new(1.25, Vector3::zeros(), Vector3::zeros(), &r);
+        let out = law.control(&m, &CtrlState::zeros());
+        assert!(out.tau[0].is_nan());
+        let fail = law.failure().unwrap();
+        assert_eq!(fail.t, 1.25);
+        assert!(fail
+            .message
+            .starts_with("law \"lazy\" returned a non-finite tau [NaN"));
+        assert!(fail.message.ends_with("at t = 1.25"), "{}", fail.message);
+    }
+
+    #[test]
+    fn bad_parameters_are_refused() {
+        let e = CallbackLaw::new(
+            unsafe { CFnLaw::new(pd, vec![]) }.unwrap(),
+            "x",
+            7,
+            &[0.0; 7],
+        );
+        assert!(e
+            .unwrap_err()
+            .to_string()
+            .starts_with("n_states: at most 6"));
+        let e = CallbackLaw::new(unsafe { CFnLaw::new(pd, vec![]) }.unwrap(), "x", 2, &[0.0]);
+        assert!(e.unwrap_err().to_string().starts_with("initial_state:"));
+        let e = unsafe { CFnLaw::new(pd, vec![f64::NAN]) }.unwrap_err();
+        assert_eq!(e.to_string(), "params[0] must be finite, got NaN");
+    }
+
+    /// C3 behind the callback interface: the loop must give what it gives the built-in law.
+    struct ViaCallback(crate::controller::DobSmc, f64);
+
+    impl LawCallback for ViaCallback {
+        fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+            let r = &input.reference;
+            let sample = RefSample {
+                eta: Vector3::new(r[0], r[1], r[2]),
+                eta_dot: Vector3::new(r[3], r[4], r[5]),
+                eta_ddot: Vector3::new(r[6], r[7], r[8]),
+            };
+            let m = Measurement::new(input.t, input.eta.into(), input.nu.into(), &sample);
+            let mut z = CtrlState::zeros();
+            z.as_mut_slice()[..3].copy_from_slice(input.z);
+            let o = self.0.control(&m, &z);
+            if input.t > self.1 {
+                return Err("gave up".into());
+            }
+            out.tau.copy_from_slice(o.tau.as_slice());
+            out.z_dot[..3].copy_from_slice(&o.state_dot.as_slice()[..3]);
+            out.d_hat.copy_from_slice(o.d_hat.as_slice());
+            Ok(())
+        }
+    }
+
+    fn paper_run() -> (
+        crate::simulation::RunConfig,
+        Vec<RefSample>,
+        crate::controller::DobSmc,
+    ) {
+        use crate::controller::{ControllerSpec, DobSmc};
+        use crate::disturbance::Disturbance;
+        use crate::reference::TimeGrid;
+        use crate::trajectory::PaperPath;
+        use crate::vessel::{Vessel, VesselParams};
+        let v = Vessel::new(VesselParams::paper(), "vessel").unwrap();
+        let c3 = DobSmc::paper(v.clone()).unwrap();
+        let grid = TimeGrid::new(1e-3, 5.0).unwrap();
+        let path = PaperPath::from_name("SET1").unwrap();
+        let reference: Vec<RefSample> = (0..grid.n_stages())
+            .map(|k| path.sample(grid.stage_time(k)))
+            .collect();
+        let r0 = reference[0];
+        let cfg = crate::simulation::RunConfig::new(
+            v,
+            Disturbance::paper(),
+            ControllerSpec::DobSmc(c3.clone()),
+            grid,
+            r0.eta,
+            Vector3::zeros(),
+        );
+        (cfg, reference, c3)
+    }
+
+    #[test]
+    fn a_law_through_the_callback_runs_bit_for_bit_as_the_built_in_one() {
+        let (cfg, reference, c3) = paper_run();
+        let builtin = crate::simulation::simulate(&cfg, &reference).unwrap();
+        let r0 = reference[0];
+        let m0 = Measurement::new(0.0, cfg.eta0, cfg.nu0, &r0);
+        let z0 = c3.initial_state(&m0);
+        let law =
+            CallbackLaw::new(ViaCallback(c3, f64::INFINITY), "c3", 3, &z0.as_slice()[..3]).unwrap();
+        let out = crate::simulation::simulate_with(&cfg, &law, &reference).unwrap();
+        assert!(law.failure().is_none() && law.gave_estimate());
+        assert_eq!(out.records.eta, builtin.records.eta);
+        assert_eq!(out.records.tau, builtin.records.tau);
+        assert_eq!(out.records.d_hat, builtin.records.d_hat);
+        assert_eq!(out.miac, builtin.miac);
+    }
+
+    #[test]
+    fn a_failing_callback_stops_the_run_at_its_step() {
+        let (cfg, reference, c3) = paper_run();
+        let law = CallbackLaw::new(ViaCallback(c3, 3.0), "quits", 3, &[0.0; 3]).unwrap();
+        let out = crate::simulation::simulate_with(&cfg, &law, &reference).unwrap();
+        let fail = law.failure().unwrap();
+        assert!(fail.t > 3.0 && fail.t < 3.0 + 1e-3 + 1e-12, "{}", fail.t);
+        assert_eq!(
+            fail.message,
+            format!("law \"quits\" gave up at t = {}", fail.t)
+        );
+        let crate::simulation::Status::Diverged { last_valid, .. } = out.status else {
+            panic!("the run went on: {:?}", out.status);
+        };
+        assert!(last_valid.is_some_and(|t| t <= fail.t && t > fail.t - 1e-3));
+        assert!(out.records.is_finite());
+    }
+}
