@@ -21,6 +21,7 @@ from .disturbance import Disturbance, get_disturbance
 from .environment import Current, Environment, Hull, Waves, Wind, WindCoefficients
 from .errors import ConfigurationError, DesignError, DivergenceError, MemoryLimitError, UsvcoreError
 from .identification import Identification, identify
+from .laws import LAW_SIGNATURE, CompiledLaw, LawError, PythonLaw
 from .linear import LinearModel, linearize
 from .resultfile import load_result, save_result
 from .sampling import SampledControl
@@ -53,6 +54,10 @@ def __getattr__(name: str) -> object:
 
 
 __all__ = [
+    "LAW_SIGNATURE",
+    "CompiledLaw",
+    "LawError",
+    "PythonLaw",
     "Adsc",
     "Arc",
     "BatchResult",

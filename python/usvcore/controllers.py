@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import frozen, real, real_array, resolve, vec3
 from .errors import ConfigurationError
+from .laws import CompiledLaw, PythonLaw
 from .vessel import Vessel
 
 #: The paper's observer gain: H = 0.1309 I (Matlab's feasp answer to the LMI (31), gamma = 0.1 I).
@@ -254,7 +255,7 @@ class OpenLoop:
         return {"kind": "open_loop", "tau": list(self.tau)}
 
 
-Controller = DobSmc | Pid | Adsc | OpenLoop
+Controller = DobSmc | Pid | Adsc | OpenLoop | PythonLaw | CompiledLaw
 
 _NAMES: dict[str, type] = {
     "dobsmc": DobSmc,
@@ -274,15 +275,22 @@ def _named(name: str) -> Controller:
 
 def get_controller(spec: str | Controller) -> Controller:
     """A controller from a name (``"dobsmc"``/``"c3"``, ``"pid"``/``"c2"``, ``"adsc"``/``"c1"``)
-    or an instance (:class:`DobSmc`, :class:`Pid`, :class:`Adsc`, :class:`OpenLoop`)."""
+    or an instance (:class:`DobSmc`, :class:`Pid`, :class:`Adsc`, :class:`OpenLoop`), or a
+    user law (:class:`usvcore.PythonLaw`, :class:`usvcore.CompiledLaw`)."""
+    if callable(spec) and not isinstance(spec, type):
+        raise TypeError(
+            f"controller: expected a name or a usvcore controller object, got "
+            f"{type(spec).__name__}; wrap a function fn(t, eta, nu, ref, z) in "
+            "usvcore.PythonLaw(fn) (or usvcore.CompiledLaw for a compiled one)"
+        )
     controller: Controller = resolve(
         spec,
         param="controller",
-        kinds=(DobSmc, Pid, Adsc, OpenLoop),
+        kinds=(DobSmc, Pid, Adsc, OpenLoop, PythonLaw, CompiledLaw),
         lookup=_named,
         names=_NAMES,
         noun="name",
-        instance="a DobSmc/Pid/Adsc/OpenLoop instance",
+        instance="a DobSmc/Pid/Adsc/OpenLoop/PythonLaw/CompiledLaw instance",
         type_hint="a name or a usvcore controller object",
     )
     return controller

@@ -20,6 +20,9 @@ key                        dtype/shape  content
 ``status_time``            f8 (0,)|(1,) when it stopped (empty when ok)
 ``last_valid_time``        f8 (0,)|(1,) end of the valid part (empty if nothing was valid)
 ``steps``                  int64 ()     RK4 steps taken
+``law_name`` ``law_kind``  str ()       runs of a user law only: its name and ``PythonLaw`` or
+                                        ``CompiledLaw`` (the scenario then holds a placeholder
+                                        controller; ``load_result(path, law=...)`` restores it)
 ``tau_command``            f8 (n, 3)    optional stages only (actuators, sampled-data control,
 ``environment_load``       f8 (n, 3)    environment): the command, the environment's load, the
 ``wave_elevation``         f8 (n,)      wave elevation, the water-jet's ``[T, delta]``, and the
@@ -36,6 +39,7 @@ from __future__ import annotations
 
 import os
 import zipfile
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -70,8 +74,13 @@ def save_result(result: Any, path: str | os.PathLike[str]) -> None:
         The run's trajectory cannot be written to a scenario (a user Trajectory subclass).
     """
     from . import __version__
+    from .controllers import OpenLoop
+    from .laws import is_law
 
-    scenario = result.scenario.to_toml()
+    law = result.controller if is_law(result.controller) else None
+    # A law's code is not data: the file names it, the scenario holds a placeholder.
+    sc = result.scenario if law is None else replace(result.scenario, controller=OpenLoop())
+    scenario = sc.to_toml()
     arrays: dict[str, np.ndarray] = {
         "usvcore_result": np.array(FORMAT_VERSION, dtype=np.int64),
         "usvcore_version": np.array(__version__),
@@ -88,6 +97,9 @@ def save_result(result: Any, path: str | os.PathLike[str]) -> None:
     arrays["status_time"] = _optional(result.status_time)
     arrays["last_valid_time"] = _optional(result.last_valid_time)
     arrays["steps"] = np.array(result.steps, dtype=np.int64)
+    if law is not None:
+        arrays["law_name"] = np.array(law.name)
+        arrays["law_kind"] = np.array(type(law).__name__)
     for key in _STAGE_ARRAYS:
         value = getattr(result, key)
         if value is not None:
@@ -99,8 +111,9 @@ def save_result(result: Any, path: str | os.PathLike[str]) -> None:
         np.savez(fh, **arrays)  # type: ignore[arg-type]
 
 
-def load_result(path: str | os.PathLike[str]) -> Any:
-    """Read a result written by :func:`save_result`.
+def load_result(path: str | os.PathLike[str], *, law: Any = None) -> Any:
+    """Read a result written by :func:`save_result`; ``law``: the user law (of the name the
+    file records) of a run driven by one.
 
     Returns
     -------
@@ -142,6 +155,15 @@ def load_result(path: str | os.PathLike[str]) -> Any:
             f"{where}: usvcore_result: this usvcore reads format {FORMAT_VERSION}, got {version}"
         )
     scenario = Scenario.from_toml(str(get("scenario", (), "U")), source=f"{where}: scenario")
+    if "law_name" in data:
+        name, kind = str(get("law_name", (), "U")), str(get("law_kind", (), "U"))
+        if law is None or getattr(law, "name", None) != name:
+            got = "" if law is None else f", got a law named {getattr(law, 'name', law)!r}"
+            raise ConfigurationError(
+                f"law: {where} holds a run of the user law {name!r} ({kind}), whose code a "
+                f"result file cannot hold; pass it: load_result(path, law=...){got}"
+            )
+        scenario = replace(scenario, controller=law)
     t = get("t", (None,))
     n = t.shape[0]
     rows: dict[str, Any] = {key: frozen(get(key, (n, 3))) for key in _ROWS3}

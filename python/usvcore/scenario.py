@@ -81,6 +81,7 @@ from ._scenario_stages import stages_doc, stages_from
 from ._validate import _describe, frozen, positive_int, real, real_array
 from .actuators import Actuator, check_actuator
 from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid, get_controller
+from .laws import is_law
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, _seed, get_environment
 from .errors import ConfigurationError, UsvcoreError
@@ -345,6 +346,12 @@ def _dobsmc_doc(c: DobSmc) -> dict[str, Any]:
 
 def _controller_doc(c: Controller) -> Any:
     """A preset name when ``c`` equals the preset, else a table."""
+    if is_law(c):
+        raise ConfigurationError(
+            f"controller: a {type(c).__name__} ({c.name!r}) cannot be written to a TOML "
+            "scenario: its function is code, not data; keep the Scenario in Python (it "
+            "pickles) or use a built-in controller"
+        )
     if isinstance(c, DobSmc):
         doc = _dobsmc_doc(c)
         return "dobsmc" if _canonical(doc) == _canonical(_dobsmc_doc(DobSmc())) else doc

@@ -21,6 +21,7 @@ from . import _core
 from ._validate import _describe, positive_int, real, real_array
 from .actuators import Actuator, check_actuator
 from .controllers import Controller, DobSmc, get_controller
+from .laws import CompiledLaw, PythonLaw
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, Source, _seed, get_environment
 from .errors import ConfigurationError, DivergenceError, MemoryLimitError, UsvcoreError
@@ -339,6 +340,8 @@ def _prepare(
         "max_record_bytes": max_record_bytes,
         "divergence_bound": divergence_bound,
     }
+    if isinstance(ctrl, PythonLaw | CompiledLaw):  # a user law runs in the controller's place
+        core["law"] = ctrl.core_law(x0)
     act = check_actuator(actuator)
     smp = check_sampling(sampling)
     env = get_environment(environment)

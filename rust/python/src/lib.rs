@@ -5,6 +5,7 @@
 mod convert;
 mod convert_extras;
 mod error;
+mod laws;
 mod run;
 
 use error::{config_err, internal_err, BindError};
@@ -492,6 +493,8 @@ mod _core {
     #[pymodule_export]
     use super::error::{ConfigurationError, MemoryLimitError, UsvcoreError};
     #[pymodule_export]
+    use super::laws::{LawError, PyLaw};
+    #[pymodule_export]
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
     use super::{
@@ -506,6 +509,9 @@ mod _core {
 
     #[pymodule_export]
     const DEFAULT_MAX_RECORD_BYTES: u64 = usvcore_core::simulation::DEFAULT_MAX_RECORD_BYTES;
+
+    #[pymodule_export]
+    const MAX_LAW_STATES: usize = usvcore_core::controller::callback::MAX_LAW_STATES;
 
     #[pymodule_export]
     const CHUNK_STEPS: u64 = usvcore_core::simulation::CHUNK_STEPS;

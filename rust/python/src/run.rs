@@ -158,6 +158,8 @@ pub struct PyRun {
     /// `None` once finished (or after a panic inside the core).
     run: Option<Run>,
     n_stages: u64,
+    /// A user's law driving the run in place of its controller (`usvcore.laws`).
+    law: Option<crate::laws::RunLaw>,
 }
 
 fn closed() -> PyErr {
@@ -180,6 +182,19 @@ impl PyRun {
     ) -> PyResult<()> {
         let rows = samples.len();
         let run = self.run.as_mut().ok_or_else(closed)?;
+        if let Some(law) = &self.law {
+            return match crate::laws::step(py, law, run, samples) {
+                Ok(Ok(())) => Ok(()),
+                Ok(Err(e)) => {
+                    self.run = None;
+                    Err(e)
+                }
+                Err(()) => {
+                    self.run = None;
+                    Err(internal_err(&format!("{what} panicked")))
+                }
+            };
+        }
         let mut step = || catch_unwind(AssertUnwindSafe(|| run.advance(samples)));
         let result = if rows < DETACH_ROWS {
             step()
@@ -209,7 +224,8 @@ pub fn paper_path_named(name: &str) -> PyResult<PaperPath> {
 impl PyRun {
     #[new]
     #[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
-        dt, t_final, initial_state, record_every, max_record_bytes, divergence_bound, extras=None))]
+        dt, t_final, initial_state, record_every, max_record_bytes, divergence_bound, extras=None,
+        law=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plant: &Bound<'_, PyDict>,
@@ -224,6 +240,7 @@ impl PyRun {
         max_record_bytes: &Bound<'_, PyAny>,
         divergence_bound: f64,
         extras: Option<&Bound<'_, PyDict>>,
+        law: Option<PyRef<'_, crate::laws::PyLaw>>,
     ) -> PyResult<Self> {
         crate::guarded("Run", || {
             let record_every = convert::count(record_every, "record_every", 1)?;
@@ -240,10 +257,16 @@ impl PyRun {
                 extras,
             )?;
             let n_stages = cfg.grid.n_stages();
-            let run = Run::new(cfg).map_err(BindError)?;
+            let law = law.map(|l| crate::laws::RunLaw::new(&l)).transpose()?;
+            let run = match &law {
+                Some(l) => l.run(cfg),
+                None => Run::new(cfg),
+            }
+            .map_err(BindError)?;
             Ok(Self {
                 run: Some(run),
                 n_stages,
+                law,
             })
         })
     }
@@ -313,16 +336,26 @@ impl PyRun {
     #[pyo3(signature = (*, records = true))]
     fn finish<'py>(&mut self, py: Python<'py>, records: bool) -> PyResult<Bound<'py, PyDict>> {
         let run = self.run.take().ok_or_else(closed)?;
-        let out = catch_unwind(AssertUnwindSafe(|| run.finish()))
-            .map_err(|_| internal_err("Run.finish panicked"))?
-            .map_err(BindError)?;
-        output(py, out, records)
+        let out = catch_unwind(AssertUnwindSafe(|| match &self.law {
+            Some(l) => l.finish(run),
+            None => run.finish(),
+        }))
+        .map_err(|_| internal_err("Run.finish panicked"))?;
+        if let Some(e) = self.law.as_ref().and_then(|l| l.failure(py)) {
+            return Err(e);
+        }
+        let d = output(py, out.map_err(BindError)?, records)?;
+        if let Some(l) = &self.law {
+            l.fix_output(&d)?;
+        }
+        Ok(d)
     }
 }
 
 /// One run's share of a batch call.
 struct Item<'a> {
     run: Run,
+    law: Option<crate::laws::RunLaw>,
     samples: &'a BatchSamples<'a>,
     failure: Option<String>,
 }
@@ -492,6 +525,7 @@ pub fn advance_many(
         .iter_mut()
         .zip(&which)
         .map(|(g, &w)| Item {
+            law: g.law.take(),
             run: g
                 .run
                 .take()
@@ -507,7 +541,16 @@ pub fn advance_many(
     py.detach(|| {
         let work = |item: &mut Item<'_>| {
             let before = item.run.steps_taken();
-            match catch_unwind(AssertUnwindSafe(|| item.run.advance(item.samples))) {
+            let law = item.law.as_ref();
+            let run = &mut item.run;
+            let samples = item.samples;
+            match catch_unwind(AssertUnwindSafe(|| match law {
+                Some(l) => l.advance(run, samples),
+                None => run.advance(samples),
+            })) {
+                Ok(Ok(())) if law.is_some_and(|l| l.failure_message().is_some()) => {
+                    item.failure = law.and_then(|l| l.failure_message());
+                }
                 Ok(Ok(())) => {}
                 Ok(Err(e)) => item.failure = Some(e.to_string()),
                 Err(_) => {
@@ -544,6 +587,7 @@ pub fn advance_many(
         } else {
             Some(item.run)
         };
+        g.law = item.law;
         failures.push(item.failure);
     }
     match interrupt {

@@ -17,7 +17,8 @@
 use super::{ControlOutput, Controller, CtrlState, Measurement, CTRL_STATES};
 use crate::error::{CoreError, CoreResult};
 use nalgebra::Vector3;
-use std::cell::{Cell, RefCell};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
 /// The most states a law may have (the loop state reserves [`CTRL_STATES`]).
 pub const MAX_LAW_STATES: usize = CTRL_STATES;
@@ -138,8 +139,10 @@ pub struct CallbackLaw<F> {
     name: String,
     n_states: usize,
     z0: CtrlState,
-    failure: RefCell<Option<LawFailure>>,
-    gave_estimate: Cell<bool>,
+    /// Set at the first failure (checked at every call; the details are in `failure`).
+    failed: AtomicBool,
+    failure: Mutex<Option<LawFailure>>,
+    gave_estimate: AtomicBool,
 }
 
 impl<F: LawCallback> CallbackLaw<F> {
@@ -168,19 +171,21 @@ impl<F: LawCallback> CallbackLaw<F> {
             name: name.to_string(),
             n_states,
             z0: z,
-            failure: RefCell::new(None),
-            gave_estimate: Cell::new(false),
+            failed: AtomicBool::new(false),
+            failure: Mutex::new(None),
+            gave_estimate: AtomicBool::new(false),
         })
     }
 
     /// The first failure of the law, if it failed (the run stopped there).
     pub fn failure(&self) -> Option<LawFailure> {
-        self.failure.borrow().clone()
+        let slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());
+        slot.clone()
     }
 
     /// Whether the law returned a disturbance estimate (`d_hat`) at some call.
     pub fn gave_estimate(&self) -> bool {
-        self.gave_estimate.get()
+        self.gave_estimate.load(Ordering::Relaxed)
     }
 
     /// The callback, for its caller's own failure details.
@@ -193,7 +198,8 @@ impl<F: LawCallback> CallbackLaw<F> {
     }
 
     fn fail(&self, t: f64, what: String) -> ControlOutput {
-        let mut slot = self.failure.borrow_mut();
+        let mut slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());
+        self.failed.store(true, Ordering::Relaxed);
         if slot.is_none() {
             *slot = Some(LawFailure {
                 t,
@@ -229,7 +235,7 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
 
     #[inline]
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
-        if self.failure.borrow().is_some() {
+        if self.failed.load(Ordering::Relaxed) {
             return Self::stopped();
         }
         let r = m.reference;
@@ -260,7 +266,7 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
         } else if bad(&out.d_hat) {
             return self.fail(m.t, format!("returned a non-finite d_hat {:?}", out.d_hat));
         } else {
-            self.gave_estimate.set(true);
+            self.gave_estimate.store(true, Ordering::Relaxed);
             Vector3::from(out.d_hat)
         };
         let mut state_dot = CtrlState::zeros();

@@ -1,0 +1,384 @@
+"""Your own control law in the loop: :class:`PythonLaw` (a plain Python function) and
+:class:`CompiledLaw` (a C function: a numba ``cfunc`` or a raw address), run by the same core
+loop, on the same plant, disturbance, trajectory and metrics as the built-in C1-C3.
+
+A law gives ``tau`` from the time, the measured state and the reference, and the derivative of
+its own states ``z`` (an integral, an observer, a filter: at most :data:`MAX_STATES`), which
+the core integrates with RK4 together with the plant. It is called at every RK4 stage, as the
+built-in laws are (and at the control instants under ``sampling=SampledControl(T)``)::
+
+    def pd(t, eta, nu, ref, z):              # eta, nu: (3,); ref: (3, 3) eta_d, -dot, -ddot
+        return 50.0 * (ref[0] - eta) - 20.0 * nu          # tau; or (tau, z_dot[, d_hat])
+
+    usvcore.simulate("SET1", usvcore.PythonLaw(pd))
+
+A compiled law has the C signature (:data:`LAW_SIGNATURE` in numba's notation)::
+
+    void law(double t, const double *eta, const double *nu, const double *ref /* 9 */,
+             const double *z, const double *params, double *tau, double *z_dot, double *d_hat);
+
+and runs with the interpreter released, so batches of it use every thread. ``d_hat`` (3
+values) is optional: a law that leaves it untouched has no disturbance estimate. ``tau``,
+``z_dot`` and ``d_hat`` arrive filled with NaN, so an output the law forgets is reported.
+
+Errors: bad parameters raise :class:`ConfigurationError` (or ``TypeError``) naming the
+parameter; a law that raises, or returns the wrong shape, type or a non-finite value, stops
+its run with :class:`LawError`, naming the law and the time (the user's exception is its
+``__cause__``, with its traceback). In a batch, only that run is marked ``"failed"``.
+
+Neither kind of law can be written to a TOML scenario; a result file records the law's name.
+numba is optional (``pip install 'usvcore[jit]'``).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import _core
+from .errors import ConfigurationError
+
+#: The numba signature of a compiled law (``numba.cfunc(LAW_SIGNATURE)``).
+LAW_SIGNATURE = "void(float64, " + ", ".join(["CPointer(float64)"] * 8) + ")"
+
+#: The most states a law may have (the core's loop state reserves this many).
+MAX_STATES: int = _core.MAX_LAW_STATES
+
+LawError = _core.LawError
+
+#: The extra that brings numba.
+JIT_EXTRA = "pip install 'usvcore[jit]'"
+
+# Placeholder controller of a run driven by a law: the core runs the law in its place.
+_PLACEHOLDER = {"kind": "open_loop", "tau": [0.0, 0.0, 0.0]}
+
+
+def _n_states(value: Any, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise TypeError(f"n_states: law {name!r}: expected an int, got {type(value).__name__}")
+    n = int(value)
+    if not 0 <= n <= MAX_STATES:
+        raise ConfigurationError(
+            f"n_states: law {name!r}: expected 0 to {MAX_STATES} states (the core's cap), got {n}"
+        )
+    return n
+
+
+def _state(value: Any, n: int, name: str, what: str) -> NDArray[np.float64]:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ConfigurationError(
+            f"initial_state: law {name!r}: {what} is not an array of floats: {exc}"
+        ) from None
+    if arr.shape != (n,):
+        raise ConfigurationError(
+            f"initial_state: law {name!r}: {what} has shape {arr.shape}, expected ({n},) "
+            f"(n_states = {n})"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ConfigurationError(f"initial_state: law {name!r}: {what} is not finite: {arr}")
+    arr = arr.copy()
+    arr.setflags(write=False)
+    return arr
+
+
+class _Law:
+    """What both kinds of law share: name, states, initial state, and the core's view."""
+
+    kind = "law"
+    model = None
+    name: str
+    n_states: int
+    initial_state: NDArray[np.float64] | Callable[..., Any] | None
+
+    def _init_states(self, n_states: Any, initial_state: Any) -> None:
+        self.n_states = _n_states(n_states, self.name)
+        if initial_state is None or callable(initial_state):
+            self.initial_state = initial_state
+        else:
+            self.initial_state = _state(initial_state, self.n_states, self.name, "the array")
+
+    def initial_state_at(self, eta0: ArrayLike, nu0: ArrayLike) -> NDArray[np.float64]:
+        """The law's states at ``t = 0`` for the initial pose ``eta0`` and velocity ``nu0``."""
+        init = self.initial_state
+        if init is None:
+            return np.zeros(self.n_states)
+        if callable(init):
+            return _state(
+                init(np.array(eta0, dtype=np.float64), np.array(nu0, dtype=np.float64)),
+                self.n_states,
+                self.name,
+                "the value of initial_state(eta0, nu0)",
+            )
+        return init
+
+    def to_core(self) -> dict[str, Any]:
+        """The controller argument of a core run (a placeholder: the law runs in its place)."""
+        return dict(_PLACEHOLDER)
+
+    def core_law(self, x0: ArrayLike) -> _core.Law:
+        """The law as the core takes it, for a run starting at ``x0 = [eta0, nu0]``."""
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, n_states={self.n_states})"
+
+
+class PythonLaw(_Law):
+    """A control law written as a plain Python function.
+
+    Parameters
+    ----------
+    fn : callable ``fn(t, eta, nu, ref, z)``
+        Returns ``tau`` (3 values), or ``(tau, z_dot)``, or ``(tau, z_dot, d_hat)``. ``eta``
+        and ``nu`` have shape (3,), ``ref`` (3, 3) (rows ``eta_d``, ``eta_d``-dot,
+        ``eta_d``-ddot at ``t``), ``z`` (n_states,). A ``d_hat`` is recorded in
+        ``res.disturbance_estimate``.
+    n_states : int
+        Number of the law's own states, 0 to :data:`MAX_STATES`.
+    initial_state : array (n_states,) or callable ``(eta0, nu0) -> array``, optional
+        The states at ``t = 0``; zeros by default.
+    name : str, optional
+        Default: ``fn.__name__``. Results (and result files) carry it.
+    """
+
+    def __init__(
+        self,
+        fn: Callable[..., Any],
+        n_states: int = 0,
+        initial_state: ArrayLike | Callable[..., Any] | None = None,
+        name: str | None = None,
+    ) -> None:
+        if not callable(fn):
+            raise TypeError(f"fn: expected a callable fn(t, eta, nu, ref, z), got {type(fn).__name__}")
+        self.fn = fn
+        self.name = _law_name(name, getattr(fn, "__name__", "law"))
+        self._init_states(n_states, initial_state)
+
+    def core_law(self, x0: ArrayLike) -> _core.Law:
+        x = np.asarray(x0, dtype=np.float64)
+        return _core.Law(
+            name=self.name,
+            n_states=self.n_states,
+            initial_state=self.initial_state_at(x[:3], x[3:]).tolist(),
+            function=self.fn,
+        )
+
+
+def _law_name(name: Any, default: str) -> str:
+    if name is None:
+        return default
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"name: expected a non-empty str, got {name!r}")
+    return name
+
+
+def _numba() -> Any:
+    try:
+        return importlib.import_module("numba")
+    except ImportError:
+        raise ImportError(
+            f"CompiledLaw: compiling a Python function needs numba; install it with {JIT_EXTRA} "
+            "(or pass a numba cfunc or a C function address)"
+        ) from None
+
+
+def _is_cfunc(fn: Any) -> bool:
+    return type(fn).__name__ == "CFunc" and hasattr(fn, "_sig") and hasattr(fn, "address")
+
+
+def _law_types() -> tuple[tuple[Any, ...], Any]:
+    sigutils = importlib.import_module("numba.core.sigutils")
+    args, ret = sigutils.normalize_signature(LAW_SIGNATURE)
+    return tuple(args), ret
+
+
+class CompiledLaw(_Law):
+    """A control law compiled to native code, called by the core with the interpreter released.
+
+    Parameters
+    ----------
+    fn : numba cfunc, Python function, int or ctypes function pointer
+        A ``numba.cfunc`` compiled with :data:`LAW_SIGNATURE`; a Python function of that
+        signature (compiled here with numba); or the address of a C function of that
+        signature (an ``int``, or a ctypes function object), which must be safe to call from
+        several threads at once.
+    n_states : int
+        Number of the law's own states, 0 to :data:`MAX_STATES`.
+    params : array of floats
+        Passed as ``params`` at every call: one compiled function serves a sweep over gains.
+    initial_state : array (n_states,) or callable ``(eta0, nu0) -> array``, optional
+        The states at ``t = 0``; zeros by default.
+    name : str, optional
+        Default: the function's name.
+
+    A law made from a numba cfunc (or a Python function) pickles as its Python function and
+    signature and is compiled again where it is unpickled (``sweep`` on processes or Dask);
+    one made from a raw address does not pickle.
+    """
+
+    def __init__(
+        self,
+        fn: Any,
+        n_states: int = 0,
+        params: ArrayLike = (),
+        initial_state: ArrayLike | Callable[..., Any] | None = None,
+        name: str | None = None,
+    ) -> None:
+        self.pyfunc: Callable[..., Any] | None = None
+        self._cfunc: Any = None
+        if isinstance(fn, bool):
+            raise TypeError("fn: expected a numba cfunc, a Python function or an address, got bool")
+        if isinstance(fn, int | np.integer):
+            address, default = int(fn), f"law at {int(fn):#x}"
+        elif isinstance(fn, ctypes._CFuncPtr):  # type: ignore[attr-defined]
+            address = ctypes.cast(fn, ctypes.c_void_p).value or 0
+            default = getattr(fn, "__name__", f"law at {address:#x}")
+        elif _is_cfunc(fn):
+            self._check_signature(fn, _law_name(name, fn.__name__))
+            self._cfunc, self.pyfunc = fn, fn._pyfunc
+            address, default = int(fn.address), fn.__name__
+        elif callable(fn):
+            numba = _numba()
+            self.pyfunc = fn
+            self._cfunc = numba.cfunc(LAW_SIGNATURE, nopython=True)(fn)
+            address, default = int(self._cfunc.address), getattr(fn, "__name__", "law")
+        else:
+            raise TypeError(
+                "fn: expected a numba cfunc compiled with usvcore.LAW_SIGNATURE, a Python "
+                f"function, or a C function address (int or ctypes), got {type(fn).__name__}"
+            )
+        self.name = _law_name(name, default)
+        if address <= 0:
+            raise ConfigurationError(
+                f"fn: law {self.name!r}: the function address is {address} (a null pointer)"
+            )
+        self.address = address
+        try:
+            p = np.asarray(params, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ConfigurationError(f"params: law {self.name!r}: not floats: {exc}") from None
+        if p.ndim != 1:
+            raise ConfigurationError(
+                f"params: law {self.name!r}: expected a 1-D array, got shape {p.shape}"
+            )
+        if not np.all(np.isfinite(p)):
+            raise ConfigurationError(f"params: law {self.name!r}: not finite: {p}")
+        p = p.copy()
+        p.setflags(write=False)
+        self.params = p
+        self._init_states(n_states, initial_state)
+
+    @staticmethod
+    def _check_signature(fn: Any, name: str) -> None:
+        args, ret = _law_types()
+        got = fn._sig
+        if tuple(got.args) != args or got.return_type != ret:
+            raise ConfigurationError(
+                f"fn: law {name!r}: the cfunc was compiled with signature {got}, expected "
+                f"{LAW_SIGNATURE} (usvcore.LAW_SIGNATURE)"
+            )
+
+    def with_params(self, params: ArrayLike) -> CompiledLaw:
+        """The same compiled function with other ``params`` (no compilation)."""
+        new = object.__new__(CompiledLaw)
+        new.__dict__.update(self.__dict__)
+        CompiledLaw.__init__(
+            new,
+            self._cfunc if self._cfunc is not None else self.address,
+            self.n_states,
+            params,
+            self.initial_state,
+            self.name,
+        )
+        return new
+
+    def core_law(self, x0: ArrayLike) -> _core.Law:
+        x = np.asarray(x0, dtype=np.float64)
+        return _core.Law(
+            name=self.name,
+            n_states=self.n_states,
+            initial_state=self.initial_state_at(x[:3], x[3:]).tolist(),
+            address=self.address,
+            params=self.params.tolist(),
+        )
+
+    def __reduce__(self) -> Any:
+        if self.pyfunc is None:
+            raise TypeError(
+                f"CompiledLaw {self.name!r} was made from a function address, which does not "
+                "travel to another process; make it from a numba cfunc (or a Python function)"
+            )
+        return (
+            _rebuild,
+            (
+                _by_name(self.pyfunc, self._cfunc),
+                LAW_SIGNATURE,
+                self.n_states,
+                self.params,
+                self.initial_state,
+                self.name,
+            ),
+        )
+
+
+def _by_name(pyfunc: Any, cfunc: Any) -> Any:
+    """What travels for the function: ``(module, qualname)`` when the module holds the cfunc
+    under the function's name (``@numba.cfunc`` shadows the Python function there, so pickle
+    could not find it by name), else the Python function itself."""
+    module, qualname = getattr(pyfunc, "__module__", None), getattr(pyfunc, "__qualname__", "")
+    if module and "<" not in qualname:
+        try:
+            obj: Any = importlib.import_module(module)
+            for part in qualname.split("."):
+                obj = getattr(obj, part)
+        except (ImportError, AttributeError):
+            return pyfunc
+        if obj is cfunc and cfunc is not None:
+            return (module, qualname)
+    return pyfunc
+
+
+def _rebuild(
+    pyfunc: Any, signature: str, n_states: int, params: Any, initial_state: Any, name: str
+) -> CompiledLaw:
+    """Unpickle a :class:`CompiledLaw`: compile its Python function again (or import the
+    module that compiles it)."""
+    if isinstance(pyfunc, tuple):
+        module, qualname = pyfunc
+        obj: Any = importlib.import_module(module)
+        for part in qualname.split("."):
+            obj = getattr(obj, part)
+        pyfunc = obj
+    if signature != LAW_SIGNATURE:
+        raise ConfigurationError(
+            f"fn: law {name!r} was pickled with signature {signature}, this usvcore expects "
+            f"{LAW_SIGNATURE}"
+        )
+    return CompiledLaw(pyfunc, n_states, params, initial_state, name)
+
+
+Law = PythonLaw | CompiledLaw
+
+
+def is_law(obj: Any) -> bool:
+    """Whether ``obj`` is a user law (:class:`PythonLaw` or :class:`CompiledLaw`)."""
+    return isinstance(obj, _Law)
+
+
+__all__ = [
+    "JIT_EXTRA",
+    "LAW_SIGNATURE",
+    "MAX_STATES",
+    "CompiledLaw",
+    "Law",
+    "LawError",
+    "PythonLaw",
+    "is_law",
+]

@@ -1,0 +1,332 @@
+//! User control laws in the loop (`usvcore.PythonLaw`, `usvcore.CompiledLaw`): the binding side
+//! of `usvcore_core::controller::callback`.
+//!
+//! - `Law`: what `usvcore.laws` hands a run: a name, the number of states, their initial value,
+//!   and either a Python callable or the address of a C function (with its parameters).
+//! - A Python law is called with the interpreter attached (`Python::attach`, cheap when the run
+//!   holds it already, as a serial run does); an exception it raises is kept and re-raised by
+//!   the run, chained (`__cause__`) to the user's exception and its traceback.
+//! - A compiled law is a plain C call; runs driven by one release the interpreter for their
+//!   whole chunk, serial or in a batch.
+
+use crate::error::{config_err, BindError, UsvcoreError};
+use numpy::ndarray::ArrayView2;
+use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyUntypedArrayMethods, ToPyArray};
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
+use usvcore_core::controller::callback::{
+    CFnLaw, CallbackLaw, LawCallback, LawFn, LawInput, LawOutput, MAX_LAW_STATES,
+};
+use usvcore_core::error::CoreResult;
+use usvcore_core::reference::StageSamples;
+use usvcore_core::simulation::{Run, RunConfig, RunOutput};
+
+create_exception!(
+    usvcore,
+    LawError,
+    UsvcoreError,
+    "A user control law failed during a run: it raised (the exception is the __cause__), or it \
+     returned the wrong shape, the wrong type or a non-finite value. The message names the law \
+     and the time."
+);
+
+/// A law as `usvcore.laws` describes it to the core, for one run.
+#[pyclass(frozen, module = "usvcore._core", name = "Law")]
+pub struct PyLaw {
+    name: String,
+    n_states: usize,
+    initial_state: Vec<f64>,
+    function: Option<Py<PyAny>>,
+    address: usize,
+    params: Vec<f64>,
+}
+
+#[pymethods]
+impl PyLaw {
+    /// `function(t, eta, nu, ref, z)` (a Python law) or `address` (a C function of the
+    /// signature of `usvcore.LAW_SIGNATURE`, with `params`): exactly one of the two.
+    #[new]
+    #[pyo3(signature = (*, name, n_states, initial_state, function = None, address = 0, params = Vec::new()))]
+    fn new(
+        name: String,
+        n_states: i64,
+        initial_state: Vec<f64>,
+        function: Option<Py<PyAny>>,
+        address: usize,
+        params: Vec<f64>,
+    ) -> PyResult<Self> {
+        if n_states < 0 || n_states > MAX_LAW_STATES as i64 {
+            return Err(config_err(format!(
+                "n_states: law {name:?}: expected 0 to {MAX_LAW_STATES} states, got {n_states}"
+            )));
+        }
+        match (&function, address) {
+            (Some(_), 0) | (None, 1..) => {}
+            (None, 0) => {
+                return Err(config_err(format!(
+                    "fn: law {name:?}: the function address is 0 (a null pointer)"
+                )))
+            }
+            (Some(_), _) => {
+                return Err(config_err(
+                    "Law: give a Python function or a C function address, not both",
+                ))
+            }
+        }
+        let law = Self {
+            name,
+            n_states: n_states as usize,
+            initial_state,
+            function,
+            address,
+            params,
+        };
+        // The checks of the core's law (states, initial state, params), before any run.
+        law.build().map_err(BindError)?;
+        Ok(law)
+    }
+
+    #[getter]
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    #[getter]
+    fn n_states(&self) -> usize {
+        self.n_states
+    }
+
+    #[getter]
+    fn compiled(&self) -> bool {
+        self.function.is_none()
+    }
+}
+
+impl PyLaw {
+    fn build(&self) -> CoreResult<RunLaw> {
+        let (name, n, z0) = (&self.name, self.n_states, &self.initial_state[..]);
+        Ok(match &self.function {
+            Some(f) => RunLaw::Python(CallbackLaw::new(
+                PyCallback {
+                    f: Python::attach(|py| f.clone_ref(py)),
+                    raised: Mutex::new(None),
+                },
+                name,
+                n,
+                z0,
+            )?),
+            None => {
+                // SAFETY: `usvcore.CompiledLaw` checked the function's signature (a numba cfunc
+                // against LAW_SIGNATURE) or its user vouched for it (a raw address, documented
+                // as needing that C signature); the address is not null.
+                let f: LawFn = unsafe { std::mem::transmute::<usize, LawFn>(self.address) };
+                let cf = unsafe { CFnLaw::new(f, self.params.clone()) }?;
+                RunLaw::Compiled(CallbackLaw::new(cf, name, n, z0)?)
+            }
+        })
+    }
+}
+
+/// A Python callable as a law; the first exception it raised, for the run to re-raise.
+pub struct PyCallback {
+    f: Py<PyAny>,
+    raised: Mutex<Option<PyErr>>,
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map_or_else(|_| "?".into(), |n| n.to_string())
+}
+
+/// `obj` as `n` floats, or why not (`what`: "tau", "z_dot", "d_hat").
+fn floats(obj: &Bound<'_, PyAny>, what: &str, n: usize, out: &mut [f64]) -> Result<(), String> {
+    match obj.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {
+        Ok(a) => {
+            let v = a.as_array();
+            if v.len() != n {
+                return Err(format!(
+                    "returned {what} of shape ({},), expected ({n},)",
+                    v.len()
+                ));
+            }
+            for (o, x) in out.iter_mut().zip(v.iter()) {
+                *o = *x;
+            }
+            Ok(())
+        }
+        Err(_) => Err(match obj.cast::<numpy::PyUntypedArray>() {
+            Ok(a) => format!(
+                "returned {what} of shape {:?} and dtype {}, expected ({n},) floats",
+                a.shape(),
+                a.dtype()
+            ),
+            Err(_) => format!(
+                "returned {what} of type {}, expected an array of {n} floats",
+                type_name(obj)
+            ),
+        }),
+    }
+}
+
+impl PyCallback {
+    fn call_py(
+        &self,
+        py: Python<'_>,
+        input: &LawInput<'_>,
+        out: &mut LawOutput,
+    ) -> Result<(), String> {
+        let eta = PyArray1::from_slice(py, &input.eta);
+        let nu = PyArray1::from_slice(py, &input.nu);
+        let reference = ArrayView2::from_shape((3, 3), &input.reference[..])
+            .map_err(|e| e.to_string())?
+            .to_pyarray(py);
+        let z = PyArray1::from_slice(py, input.z);
+        let ret = match self.f.bind(py).call1((input.t, eta, nu, reference, z)) {
+            Ok(r) => r,
+            Err(e) => {
+                let what = format!(
+                    "raised {}",
+                    e.value(py).repr().map_or("?".into(), |r| r.to_string())
+                );
+                *self.raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                return Err(what);
+            }
+        };
+        let n = input.z.len();
+        // `(tau, z_dot)` or `(tau, z_dot, d_hat)`: a tuple whose first item is not a number.
+        let parts: Vec<Bound<'_, PyAny>> = match ret.cast::<PyTuple>() {
+            Ok(t)
+                if (2..=3).contains(&t.len())
+                    && t.get_item(0).is_ok_and(|x| x.extract::<f64>().is_err()) =>
+            {
+                t.iter().collect()
+            }
+            _ => vec![ret],
+        };
+        floats(&parts[0], "tau", 3, &mut out.tau)?;
+        match parts.get(1) {
+            Some(z_dot) => floats(z_dot, "z_dot", n, &mut out.z_dot[..n])?,
+            None if n > 0 => {
+                return Err(format!(
+                    "returned tau alone, expected (tau, z_dot) with z_dot of shape ({n},) \
+                     (n_states = {n})"
+                ))
+            }
+            None => {}
+        }
+        if let Some(d_hat) = parts.get(2) {
+            floats(d_hat, "d_hat", 3, &mut out.d_hat)?;
+        }
+        Ok(())
+    }
+}
+
+impl LawCallback for PyCallback {
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+        Python::attach(|py| self.call_py(py, input, out))
+    }
+}
+
+/// A law as a run holds it.
+pub enum RunLaw {
+    Python(CallbackLaw<PyCallback>),
+    Compiled(CallbackLaw<CFnLaw>),
+}
+
+macro_rules! with_law {
+    ($law:expr, $l:ident => $body:expr) => {
+        match $law {
+            RunLaw::Python($l) => $body,
+            RunLaw::Compiled($l) => $body,
+        }
+    };
+}
+
+impl RunLaw {
+    /// The law of `law` for one run.
+    pub fn new(law: &PyLaw) -> PyResult<Self> {
+        Ok(law.build().map_err(BindError)?)
+    }
+
+    /// A run of `cfg` driven by this law.
+    pub fn run(&self, cfg: RunConfig) -> CoreResult<Run> {
+        with_law!(self, l => Run::new_with(cfg, l))
+    }
+
+    /// Whether the interpreter may be released around [`RunLaw::advance`] (a Python law would
+    /// take it back at every call).
+    pub fn detach(&self) -> bool {
+        matches!(self, Self::Compiled(_))
+    }
+
+    pub fn advance<S: StageSamples + ?Sized>(&self, run: &mut Run, samples: &S) -> CoreResult<()> {
+        with_law!(self, l => run.advance_with(l, samples))
+    }
+
+    pub fn finish(&self, run: Run) -> CoreResult<RunOutput> {
+        with_law!(self, l => run.finish_with(l))
+    }
+
+    /// The failure's message, if the law failed.
+    pub fn failure_message(&self) -> Option<String> {
+        with_law!(self, l => l.failure().map(|f| f.message))
+    }
+
+    /// The failure as the exception to raise: a `LawError` naming the law and the time, chained
+    /// to the user's exception; a `KeyboardInterrupt` (or other non-`Exception`) as it was.
+    pub fn failure(&self, py: Python<'_>) -> Option<PyErr> {
+        let message = self.failure_message()?;
+        let raised = match self {
+            Self::Python(l) => l
+                .callback()
+                .raised
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take(),
+            Self::Compiled(_) => None,
+        };
+        Some(match raised {
+            Some(e) if !e.is_instance_of::<PyException>(py) => e,
+            Some(e) => {
+                let err = LawError::new_err(message);
+                err.set_cause(py, Some(e));
+                err
+            }
+            None => LawError::new_err(message),
+        })
+    }
+
+    /// Drop the estimate column of a law that never gave one.
+    pub fn fix_output(&self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+        if !with_law!(self, l => l.gave_estimate()) {
+            let py = d.py();
+            d.set_item("disturbance_estimate", py.None())?;
+            d.set_item("observer_error", py.None())?;
+        }
+        Ok(())
+    }
+}
+
+/// Step `run` through `samples` with `law` (the interpreter released for a compiled law);
+/// a panic is `Err(())`.
+pub fn step(
+    py: Python<'_>,
+    law: &RunLaw,
+    run: &mut Run,
+    samples: &(impl StageSamples + Sync + ?Sized),
+) -> Result<PyResult<()>, ()> {
+    let mut go = || catch_unwind(AssertUnwindSafe(|| law.advance(run, samples)));
+    let r = if law.detach() { py.detach(go) } else { go() };
+    match r {
+        Ok(r) => Ok(match law.failure(py) {
+            Some(e) => Err(e),
+            None => r.map_err(|e| BindError(e).into()),
+        }),
+        Err(_) => Err(()),
+    }
+}
