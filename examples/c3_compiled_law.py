@@ -22,9 +22,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import carray, cfunc
-
 import usvcore
+from numba import carray, cfunc
 
 # Layout of params: M (9, row-major), M^-1 (9), D (9, linear damping), K (3), eps (3),
 # Delta (1), H^-1 (9).
@@ -110,7 +109,9 @@ def c3_cfunc(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):  # noqa: ARG001
     d_hat[0], d_hat[1], d_hat[2] = dh0, dh1, dh2
 
 
-def c3_params(vessel: str | usvcore.Vessel = "paper", c3: usvcore.DobSmc | None = None) -> np.ndarray:
+def c3_params(
+    vessel: str | usvcore.Vessel = "paper", c3: usvcore.DobSmc | None = None
+) -> np.ndarray:
     """The params of :func:`c3_cfunc` for ``c3`` (default: the paper's gains) on ``vessel``
     (linear damping: its D at nu = 0)."""
     c3 = usvcore.DobSmc() if c3 is None else c3
@@ -130,7 +131,9 @@ def c3_params(vessel: str | usvcore.Vessel = "paper", c3: usvcore.DobSmc | None 
     )
 
 
-def c3_law(vessel: str | usvcore.Vessel = "paper", c3: usvcore.DobSmc | None = None) -> usvcore.CompiledLaw:
+def c3_law(
+    vessel: str | usvcore.Vessel = "paper", c3: usvcore.DobSmc | None = None
+) -> usvcore.CompiledLaw:
     """C3 as a CompiledLaw: Z(0) = d-hat(0) - H^-1 nu(0) (the built-in's default)."""
     c3 = usvcore.DobSmc() if c3 is None else c3
     start = ObserverStart(tuple(c3.d_hat0), tuple(np.linalg.inv(c3.h).ravel()))

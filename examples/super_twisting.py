@@ -22,9 +22,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import carray, cfunc
-
 import usvcore
+from numba import carray, cfunc
 
 # params: M (9), D (9, linear damping), K (3), k1 (3), k2 (3)
 N_PARAMS = 27
@@ -81,14 +80,17 @@ def sta_law(
     a perturbation of bounded rate)."""
     v = usvcore.get_vessel(vessel)
     mass, _, damping = usvcore._core.vessel_matrices(v.to_dict(), [0.0, 0.0, 0.0])
-    params = np.concatenate([mass.ravel(), damping.ravel(), np.full(3, k), np.full(3, k1), np.full(3, k2)])
+    params = np.concatenate(
+        [mass.ravel(), damping.ravel(), np.full(3, k), np.full(3, k1), np.full(3, k2)]
+    )
     return usvcore.CompiledLaw(sta_cfunc, n_states=3, params=params, name="super_twisting")
 
 
 def comparison_table() -> str:
     """MIAC (44) and mean |tau| of C3 and the super-twisting law on SET1 and SET2 under (43)."""
     lines = [
-        "| path | law | MIAC x (m) | MIAC y (m) | MIAC psi (rad) | effort X (N) | effort Y (N) | effort N (N m) |",
+        "| path | law | MIAC x (m) | MIAC y (m) | MIAC psi (rad) "
+        "| effort X (N) | effort Y (N) | effort N (N m) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for path in ("SET1", "SET2"):

@@ -178,7 +178,9 @@ def test_a_bad_tau_names_the_law_and_t(ret, message) -> None:
 
 
 def test_bad_states_and_estimates() -> None:
-    with pytest.raises(usvcore.LawError, match=r'law "f" returned tau alone, expected \(tau, z_dot\)'):
+    with pytest.raises(
+        usvcore.LawError, match=r'law "f" returned tau alone, expected \(tau, z_dot\)'
+    ):
         _run(lambda t, eta, nu, ref, z: np.zeros(3), n_states=2, name="f")
     with pytest.raises(usvcore.LawError, match=r"returned z_dot of shape \(3,\), expected \(2,\)"):
         _run(lambda t, eta, nu, ref, z: (np.zeros(3), np.zeros(3)), n_states=2)
@@ -205,24 +207,37 @@ def _f(t, eta, nu, ref, z):
 
 
 def test_bad_parameters_of_a_law() -> None:
-    with pytest.raises(ConfigurationError, match=r"^n_states: law '_f': expected 0 to 6 states \(the core's cap\), got -1"):
+    with pytest.raises(
+        ConfigurationError,
+        match=r"^n_states: law '_f': expected 0 to 6 states \(the core's cap\), got -1",
+    ):
         usvcore.PythonLaw(_f, n_states=-1)
     with pytest.raises(ConfigurationError, match=r"^n_states: .* got 7$"):
         usvcore.PythonLaw(_f, n_states=7)
     with pytest.raises(TypeError, match=r"^n_states: law '_f': expected an int, got float"):
         usvcore.PythonLaw(_f, n_states=1.0)
-    with pytest.raises(ConfigurationError, match=r"^initial_state: law '_f': the array has shape \(3,\), expected \(2,\)"):
+    with pytest.raises(
+        ConfigurationError,
+        match=r"^initial_state: law '_f': the array has shape \(3,\), expected \(2,\)",
+    ):
         usvcore.PythonLaw(_f, n_states=2, initial_state=[0.0, 0.0, 0.0])
-    with pytest.raises(ConfigurationError, match=r"^initial_state: law '_f': the array is not finite"):
+    with pytest.raises(
+        ConfigurationError, match=r"^initial_state: law '_f': the array is not finite"
+    ):
         usvcore.PythonLaw(_f, n_states=1, initial_state=[math.nan])
     law = usvcore.PythonLaw(_f, n_states=2, initial_state=lambda eta0, nu0: np.zeros(5))
-    with pytest.raises(ConfigurationError, match=r"the value of initial_state\(eta0, nu0\) has shape \(5,\), expected \(2,\)"):
+    with pytest.raises(
+        ConfigurationError,
+        match=r"the value of initial_state\(eta0, nu0\) has shape \(5,\), expected \(2,\)",
+    ):
         usvcore.simulate("SET1", law, t_final=0.1)
     with pytest.raises(TypeError, match=r"^fn: expected a callable"):
         usvcore.PythonLaw(3.0)  # type: ignore[arg-type]
     with pytest.raises(ConfigurationError, match=r"^params: law 'c3_cfunc': not finite"):
         usvcore.CompiledLaw(c3_cfunc, params=[1.0, math.inf])
-    with pytest.raises(ConfigurationError, match=r"^fn: law 'law at 0x0': the function address is 0"):
+    with pytest.raises(
+        ConfigurationError, match=r"^fn: law 'law at 0x0': the function address is 0"
+    ):
         usvcore.CompiledLaw(0)
     with pytest.raises(TypeError, match=r"^fn: expected a numba cfunc"):
         usvcore.CompiledLaw("c3")
@@ -242,7 +257,9 @@ def test_a_cfunc_of_another_signature_is_refused() -> None:
 
 
 def test_a_plain_function_as_controller_says_what_to_wrap_it_in() -> None:
-    with pytest.raises(TypeError, match=r"wrap a function fn\(t, eta, nu, ref, z\) in usvcore.PythonLaw"):
+    with pytest.raises(
+        TypeError, match=r"wrap a function fn\(t, eta, nu, ref, z\) in usvcore.PythonLaw"
+    ):
         usvcore.simulate("SET1", _f)  # type: ignore[arg-type]
 
 
@@ -275,7 +292,11 @@ def test_a_raising_law_fails_only_its_own_run_in_a_batch() -> None:
         return np.zeros(3)
 
     base = usvcore.Scenario("SET1", "dobsmc", t_final=1.0)
-    scenarios = [base, base.replace(controller=usvcore.PythonLaw(bad)), base.replace(controller=c2_law())]
+    scenarios = [
+        base,
+        base.replace(controller=usvcore.PythonLaw(bad)),
+        base.replace(controller=c2_law()),
+    ]
     batch = usvcore.simulate_batch(scenarios, threads=2, metrics_only=False)
     assert list(batch.status) == ["ok", "failed", "ok"]
     assert batch.messages[1].startswith("law \"bad\" raised ValueError('no') at t = 0.50")
@@ -306,14 +327,19 @@ def test_sweep_sends_compiled_laws_to_other_processes() -> None:
 
 def test_scenarios_refuse_toml_and_result_files_record_the_name(tmp_path) -> None:
     s = usvcore.Scenario("SET1", c2_law(), t_final=0.2)
-    with pytest.raises(ConfigurationError, match=r"^controller: a PythonLaw \('c2_python'\) cannot be written to a TOML scenario"):
+    with pytest.raises(
+        ConfigurationError,
+        match=r"^controller: a PythonLaw \('c2_python'\) cannot be written to a TOML scenario",
+    ):
         s.save(tmp_path / "s.toml")
     res = s.run()
     path = tmp_path / "r.npz"
     res.save(path)
     with np.load(path) as npz:
         assert str(npz["law_name"]) == "c2_python" and str(npz["law_kind"]) == "PythonLaw"
-    with pytest.raises(ConfigurationError, match=r"holds a run of the user law 'c2_python' \(PythonLaw\)"):
+    with pytest.raises(
+        ConfigurationError, match=r"holds a run of the user law 'c2_python' \(PythonLaw\)"
+    ):
         usvcore.load_result(path)
     back = usvcore.load_result(path, law=s.controller)
     np.testing.assert_array_equal(back.eta, res.eta)

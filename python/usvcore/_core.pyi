@@ -12,10 +12,12 @@ from numpy.typing import NDArray
 class UsvcoreError(ValueError): ...
 class ConfigurationError(UsvcoreError): ...
 class MemoryLimitError(ConfigurationError): ...
+class LawError(UsvcoreError): ...
 
 VESSEL_PARAMS: list[str]
 DEFAULT_MAX_RECORD_BYTES: int
 CHUNK_STEPS: int
+MAX_LAW_STATES: int
 
 def stage_times(
     dt: float, t_final: float, max_bytes: int = ..., start: int = 0, stop: int | None = None
@@ -71,6 +73,27 @@ def jonswap_density(
 ) -> NDArray[np.float64]: ...
 
 @final
+class Law:
+    """A user law for one run (rust/python/src/laws.rs; built by usvcore.laws)."""
+
+    def __new__(
+        cls,
+        *,
+        name: str,
+        n_states: int,
+        initial_state: list[float],
+        function: Callable[..., Any] | None = None,
+        address: int = 0,
+        params: list[float] = ...,
+    ) -> Law: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def n_states(self) -> int: ...
+    @property
+    def compiled(self) -> bool: ...
+
+@final
 class Run:
     """One closed loop fed its reference in chunks (rust/python/src/run.rs)."""
 
@@ -89,6 +112,7 @@ class Run:
         max_record_bytes: int,
         divergence_bound: float,
         extras: dict[str, Any] | None = None,
+        law: Law | None = None,
     ) -> Run: ...
     @property
     def n_stages(self) -> int: ...
@@ -121,6 +145,9 @@ __all__ = [
     "CHUNK_STEPS",
     "ConfigurationError",
     "DEFAULT_MAX_RECORD_BYTES",
+    "Law",
+    "LawError",
+    "MAX_LAW_STATES",
     "MemoryLimitError",
     "Run",
     "UsvcoreError",

@@ -156,7 +156,9 @@ class PythonLaw(_Law):
         name: str | None = None,
     ) -> None:
         if not callable(fn):
-            raise TypeError(f"fn: expected a callable fn(t, eta, nu, ref, z), got {type(fn).__name__}")
+            raise TypeError(
+                f"fn: expected a callable fn(t, eta, nu, ref, z), got {type(fn).__name__}"
+            )
         self.fn = fn
         self.name = _law_name(name, getattr(fn, "__name__", "law"))
         self._init_states(n_states, initial_state)

@@ -81,10 +81,10 @@ from ._scenario_stages import stages_doc, stages_from
 from ._validate import _describe, frozen, positive_int, real, real_array
 from .actuators import Actuator, check_actuator
 from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid, get_controller
-from .laws import is_law
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, _seed, get_environment
 from .errors import ConfigurationError, UsvcoreError
+from .laws import CompiledLaw, PythonLaw
 from .sampling import SampledControl, check_sampling
 from .trajectory import (
     Arc,
@@ -346,7 +346,7 @@ def _dobsmc_doc(c: DobSmc) -> dict[str, Any]:
 
 def _controller_doc(c: Controller) -> Any:
     """A preset name when ``c`` equals the preset, else a table."""
-    if is_law(c):
+    if isinstance(c, PythonLaw | CompiledLaw):
         raise ConfigurationError(
             f"controller: a {type(c).__name__} ({c.name!r}) cannot be written to a TOML "
             "scenario: its function is code, not data; keep the Scenario in Python (it "

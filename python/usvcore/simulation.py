@@ -21,10 +21,10 @@ from . import _core
 from ._validate import _describe, positive_int, real, real_array
 from .actuators import Actuator, check_actuator
 from .controllers import Controller, DobSmc, get_controller
-from .laws import CompiledLaw, PythonLaw
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, Source, _seed, get_environment
 from .errors import ConfigurationError, DivergenceError, MemoryLimitError, UsvcoreError
+from .laws import CompiledLaw, PythonLaw
 from .sampling import SampledControl, check_sampling
 from .trajectory import Trajectory, get_trajectory
 from .vessel import Vessel, get_vessel
