@@ -30,9 +30,9 @@ from numba import carray, cfunc
 N_PARAMS = 43
 
 
-@cfunc(usvcore.LAW_SIGNATURE, nopython=True, cache=False)
+@cfunc(usvcore.LAW_SIGNATURE, nopython=True, error_model="numpy")
 def c3_cfunc(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):  # noqa: ARG001
-    eta = carray(eta_, 3)
+    eta = carray(eta_, 5)  # x, y, psi, then cos psi and sin psi from the core
     nu = carray(nu_, 3)
     ref = carray(ref_, 9)
     z = carray(z_, 3)
@@ -40,14 +40,7 @@ def c3_cfunc(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):  # noqa: ARG001
     tau = carray(tau_, 3)
     z_dot = carray(z_dot_, 3)
     d_hat = carray(d_hat_, 3)
-    m = p[0:9]
-    mi = p[9:18]
-    dm = p[18:27]
-    k = p[27:30]
-    eps = p[30:33]
-    delta = p[33]
-    hi = p[34:43]
-    c, s_ = math.cos(eta[2]), math.sin(eta[2])
+    c, s_ = eta[3], eta[4]  # R(psi) of (2), as the core computed it for the plant
     u, v, r = nu[0], nu[1], nu[2]
     # eta-dot = R(psi) nu (1)
     rn0 = c * u - s_ * v
@@ -60,52 +53,52 @@ def c3_cfunc(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):  # noqa: ARG001
     if not (e2 > -math.pi and e2 <= math.pi):
         e2 = math.pi - (math.pi - e2) % (2.0 * math.pi)
     # s = K e + e-dot (15); sat (18)
-    s0 = k[0] * e0 + (rn0 - ref[3])
-    s1 = k[1] * e1 + (rn1 - ref[4])
-    s2 = k[2] * e2 + (rn2 - ref[5])
-    q0 = min(max(s0 / delta, -1.0), 1.0)
-    q1 = min(max(s1 / delta, -1.0), 1.0)
-    q2 = min(max(s2 / delta, -1.0), 1.0)
+    s0 = p[27] * e0 + (rn0 - ref[3])
+    s1 = p[28] * e1 + (rn1 - ref[4])
+    s2 = p[29] * e2 + (rn2 - ref[5])
+    q0 = min(max(s0 / p[33], -1.0), 1.0)
+    q1 = min(max(s1 / p[33], -1.0), 1.0)
+    q2 = min(max(s2 / p[33], -1.0), 1.0)
     # C(nu) (5): with a = m22 v + m23 r, b = m11 u, C x = [-a x3, b x3, a x1 - b x2]
-    a = m[4] * v + m[5] * r
-    b = m[0] * u
+    a = p[4] * v + p[5] * r
+    b = p[0] * u
     # (C + D) nu
-    f0 = -a * r + (dm[0] * u + dm[1] * v + dm[2] * r)
-    f1 = b * r + (dm[3] * u + dm[4] * v + dm[5] * r)
-    f2 = (a * u - b * v) + (dm[6] * u + dm[7] * v + dm[8] * r)
+    f0 = -a * r + (p[18] * u + p[19] * v + p[20] * r)
+    f1 = b * r + (p[21] * u + p[22] * v + p[23] * r)
+    f2 = (a * u - b * v) + (p[24] * u + p[25] * v + p[26] * r)
     # M^-1 (eps sat(s) + C s)
-    w0 = eps[0] * q0 + (-a * s2)
-    w1 = eps[1] * q1 + b * s2
-    w2 = eps[2] * q2 + (a * s0 - b * s1)
-    mw0 = mi[0] * w0 + mi[1] * w1 + mi[2] * w2
-    mw1 = mi[3] * w0 + mi[4] * w1 + mi[5] * w2
-    mw2 = mi[6] * w0 + mi[7] * w1 + mi[8] * w2
+    w0 = p[30] * q0 + (-a * s2)
+    w1 = p[31] * q1 + b * s2
+    w2 = p[32] * q2 + (a * s0 - b * s1)
+    mw0 = p[9] * w0 + p[10] * w1 + p[11] * w2
+    mw1 = p[12] * w0 + p[13] * w1 + p[14] * w2
+    mw2 = p[15] * w0 + p[16] * w1 + p[17] * w2
     # d-hat = Z + H^-1 nu (20)
-    dh0 = z[0] + (hi[0] * u + hi[1] * v + hi[2] * r)
-    dh1 = z[1] + (hi[3] * u + hi[4] * v + hi[5] * r)
-    dh2 = z[2] + (hi[6] * u + hi[7] * v + hi[8] * r)
+    dh0 = z[0] + (p[34] * u + p[35] * v + p[36] * r)
+    dh1 = z[1] + (p[37] * u + p[38] * v + p[39] * r)
+    dh2 = z[2] + (p[40] * u + p[41] * v + p[42] * r)
     # inner = K eta_d-dot + eta_d-ddot - R-dot nu - M^-1(...) - K R nu, R-dot nu = r [-rn1, rn0, 0]
-    i0 = k[0] * ref[3] + ref[6] - (-r * rn1) - mw0 - k[0] * rn0
-    i1 = k[1] * ref[4] + ref[7] - (r * rn0) - mw1 - k[1] * rn1
-    i2 = k[2] * ref[5] + ref[8] - 0.0 - mw2 - k[2] * rn2
+    i0 = p[27] * ref[3] + ref[6] - (-r * rn1) - mw0 - p[27] * rn0
+    i1 = p[28] * ref[4] + ref[7] - (r * rn0) - mw1 - p[28] * rn1
+    i2 = p[29] * ref[5] + ref[8] - 0.0 - mw2 - p[29] * rn2
     # R^T inner, then tau = M (.) + (C + D) nu - d-hat (17)
     b0 = c * i0 + s_ * i1
     b1 = -s_ * i0 + c * i1
     b2 = i2
-    t0 = (m[0] * b0 + m[1] * b1 + m[2] * b2) + f0 - dh0
-    t1 = (m[3] * b0 + m[4] * b1 + m[5] * b2) + f1 - dh1
-    t2 = (m[6] * b0 + m[7] * b1 + m[8] * b2) + f2 - dh2
+    t0 = (p[0] * b0 + p[1] * b1 + p[2] * b2) + f0 - dh0
+    t1 = (p[3] * b0 + p[4] * b1 + p[5] * b2) + f1 - dh1
+    t2 = (p[6] * b0 + p[7] * b1 + p[8] * b2) + f2 - dh2
     tau[0], tau[1], tau[2] = t0, t1, t2
     # Z-dot = L ((C + D) nu - tau - d-hat), L = H^-1 M^-1 (21)
     g0 = f0 - t0 - dh0
     g1 = f1 - t1 - dh1
     g2 = f2 - t2 - dh2
-    h0 = mi[0] * g0 + mi[1] * g1 + mi[2] * g2
-    h1 = mi[3] * g0 + mi[4] * g1 + mi[5] * g2
-    h2 = mi[6] * g0 + mi[7] * g1 + mi[8] * g2
-    z_dot[0] = hi[0] * h0 + hi[1] * h1 + hi[2] * h2
-    z_dot[1] = hi[3] * h0 + hi[4] * h1 + hi[5] * h2
-    z_dot[2] = hi[6] * h0 + hi[7] * h1 + hi[8] * h2
+    h0 = p[9] * g0 + p[10] * g1 + p[11] * g2
+    h1 = p[12] * g0 + p[13] * g1 + p[14] * g2
+    h2 = p[15] * g0 + p[16] * g1 + p[17] * g2
+    z_dot[0] = p[34] * h0 + p[35] * h1 + p[36] * h2
+    z_dot[1] = p[37] * h0 + p[38] * h1 + p[39] * h2
+    z_dot[2] = p[40] * h0 + p[41] * h1 + p[42] * h2
     d_hat[0], d_hat[1], d_hat[2] = dh0, dh1, dh2
 
 

@@ -180,7 +180,7 @@ impl PyCallback {
         input: &LawInput<'_>,
         out: &mut LawOutput,
     ) -> Result<(), String> {
-        let eta = PyArray1::from_slice(py, &input.eta);
+        let eta = PyArray1::from_slice(py, &input.eta[..3]);
         let nu = PyArray1::from_slice(py, &input.nu);
         let reference = ArrayView2::from_shape((3, 3), &input.reference[..])
             .map_err(|e| e.to_string())?

@@ -26,11 +26,15 @@ pub const MAX_LAW_STATES: usize = CTRL_STATES;
 /// The C signature of a compiled law:
 ///
 /// ```text
-/// void law(double t, const double *eta /* 3 */, const double *nu /* 3 */,
+/// void law(double t, const double *eta /* 3 (+2) */, const double *nu /* 3 */,
 ///          const double *ref /* 9: eta_d, eta_d_dot, eta_d_ddot */,
 ///          const double *z /* n_states */, const double *params /* n_params */,
 ///          double *tau /* 3 */, double *z_dot /* n_states */, double *d_hat /* 3 */);
 /// ```
+///
+/// `eta` is followed by `cos psi` and `sin psi` (`eta[3]`, `eta[4]`): the rotation `R(psi)` of
+/// (2) the core computes for the plant anyway, so that a law need not call `cos` and `sin`
+/// itself (a law may ignore them and read three values).
 ///
 /// `tau` and `z_dot` arrive filled with NaN, so an output the law forgets to write is caught;
 /// `d_hat` arrives filled with NaN too, and a law that leaves all three NaN has no estimate.
@@ -50,7 +54,8 @@ pub type LawFn = unsafe extern "C" fn(
 #[derive(Debug, Clone, Copy)]
 pub struct LawInput<'a> {
     pub t: f64,
-    pub eta: [f64; 3],
+    /// `[x, y, psi, cos psi, sin psi]`.
+    pub eta: [f64; 5],
     pub nu: [f64; 3],
     /// `[eta_d (3), eta_d-dot (3), eta_d-ddot (3)]` at `t`.
     pub reference: [f64; 9],
@@ -222,6 +227,17 @@ fn bad(v: &[f64]) -> bool {
     v.iter().any(|x| !x.is_finite())
 }
 
+/// `x - x` is 0 for a finite `x` and NaN otherwise: the sum is 0 exactly when all are finite
+/// (no branch per entry on the path of every call).
+#[inline(always)]
+fn all_finite_masked(tau: &[f64; 3], z_dot: &[f64; MAX_LAW_STATES], n: usize) -> bool {
+    let mut acc = (tau[0] - tau[0]) + (tau[1] - tau[1]) + (tau[2] - tau[2]);
+    for (i, x) in z_dot.iter().enumerate() {
+        acc += if i < n { x - x } else { 0.0 };
+    }
+    acc == 0.0
+}
+
 impl<F: LawCallback> Controller for CallbackLaw<F> {
     /// Always: the `d_hat` column is recorded, and dropped by the caller when the law never
     /// returned an estimate ([`CallbackLaw::gave_estimate`]).
@@ -233,7 +249,7 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
         self.z0
     }
 
-    #[inline]
+    #[inline(always)] // one call site per loop: inside the stage evaluation
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
         if self.failed.load(Ordering::Relaxed) {
             return Self::stopped();
@@ -245,7 +261,7 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
         reference[6..].copy_from_slice(r.eta_ddot.as_slice());
         let input = LawInput {
             t: m.t,
-            eta: [m.eta[0], m.eta[1], m.eta[2]],
+            eta: [m.eta[0], m.eta[1], m.eta[2], m.rot.cos, m.rot.sin],
             nu: [m.nu[0], m.nu[1], m.nu[2]],
             reference,
             z: &state.as_slice()[..self.n_states],
@@ -254,14 +270,15 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
         if let Err(e) = self.callback.call(&input, &mut out) {
             return self.fail(m.t, e);
         }
-        if bad(&out.tau) {
-            return self.fail(m.t, format!("returned a non-finite tau {:?}", out.tau));
-        }
-        let z_dot = &out.z_dot[..self.n_states];
-        if bad(z_dot) {
+        let n = self.n_states;
+        if !all_finite_masked(&out.tau, &out.z_dot, n) {
+            if bad(&out.tau) {
+                return self.fail(m.t, format!("returned a non-finite tau {:?}", out.tau));
+            }
+            let z_dot = &out.z_dot[..n];
             return self.fail(m.t, format!("returned a non-finite z_dot {z_dot:?}"));
         }
-        let d_hat = if out.d_hat.iter().all(|x| x.is_nan()) {
+        let d_hat = if out.d_hat[0].is_nan() && out.d_hat[1].is_nan() && out.d_hat[2].is_nan() {
             Vector3::zeros()
         } else if bad(&out.d_hat) {
             return self.fail(m.t, format!("returned a non-finite d_hat {:?}", out.d_hat));
@@ -269,8 +286,8 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
             self.gave_estimate.store(true, Ordering::Relaxed);
             Vector3::from(out.d_hat)
         };
-        let mut state_dot = CtrlState::zeros();
-        state_dot.as_mut_slice()[..self.n_states].copy_from_slice(z_dot);
+        // Fixed-size, so no call to memcpy for a handful of values.
+        let state_dot = CtrlState::from_fn(|i, _| if i < n { out.z_dot[i] } else { 0.0 });
         ControlOutput {
             tau: Vector3::from(out.tau),
             state_dot,
@@ -293,8 +310,11 @@ mod tests {
         params: *const f64,
         tau: *mut f64,
         z_dot: *mut f64,
-        _d_hat: *mut f64,
+        d_hat: *mut f64,
     ) {
+        *d_hat = *eta.add(3);
+        *d_hat.add(1) = *eta.add(4);
+        *d_hat.add(2) = 0.0;
         for i in 0..3 {
             let e = *reference.add(i) - *eta.add(i);
             *tau.add(i) = *params * e - *params.add(1) * *nu.add(i) + *z.add(i);
@@ -330,7 +350,7 @@ mod tests {
         let r = sample();
         let m = Measurement::new(
             0.0,
-            Vector3::new(0.5, 1.0, 0.0),
+            Vector3::new(0.5, 1.0, 0.7),
             Vector3::new(1.0, 0.0, 0.0),
             &r,
         );
@@ -339,11 +359,16 @@ mod tests {
         // tau_i = 2 (ref_i - eta_i) - 0.5 nu_i + z_i
         assert_eq!(
             out.tau,
-            Vector3::new(2.0 * 0.5 - 0.5 + 0.1, 2.0 + 0.2, 2.0 * 0.5 + 0.3)
+            Vector3::new(2.0 * 0.5 - 0.5 + 0.1, 2.0 + 0.2, 2.0 * (0.5 - 0.7) + 0.3)
         );
-        assert_eq!(out.state_dot.as_slice()[..3], [0.5, 1.0, 0.5]);
+        assert_eq!(out.state_dot.as_slice()[..3], [0.5, 1.0, 0.5 - 0.7]);
         assert_eq!(out.state_dot.as_slice()[3..], [0.0; 3]);
-        assert!(!law.gave_estimate());
+        // eta is followed by cos psi, sin psi of the core's R(psi).
+        assert_eq!(out.d_hat, Vector3::new(m.rot.cos, m.rot.sin, 0.0));
+        assert!(
+            (m.rot.cos - 0.7f64.cos()).abs() < 1e-15 && (m.rot.sin - 0.7f64.sin()).abs() < 1e-15
+        );
+        assert!(law.gave_estimate());
         assert!(law.failure().is_none());
     }
 
@@ -392,7 +417,8 @@ mod tests {
                 eta_dot: Vector3::new(r[3], r[4], r[5]),
                 eta_ddot: Vector3::new(r[6], r[7], r[8]),
             };
-            let m = Measurement::new(input.t, input.eta.into(), input.nu.into(), &sample);
+            let eta = Vector3::new(input.eta[0], input.eta[1], input.eta[2]);
+            let m = Measurement::new(input.t, eta, input.nu.into(), &sample);
             let mut z = CtrlState::zeros();
             z.as_mut_slice()[..3].copy_from_slice(input.z);
             let o = self.0.control(&m, &z);

@@ -1,0 +1,110 @@
+"""Speed of user laws (issue 13), three ratios, each against its peer measured in the same run,
+interleaved, by medians (and minima) of repeated timings:
+
+1. a CompiledLaw C3 (examples/c3_compiled_law.py) on SET1 vs the built-in ``dobsmc``;
+2. a PythonLaw run (C2, examples/c2_python_law.py) vs the same number of plain Python calls of
+   its ``fn`` (a loop over prepared inputs: what the law costs without the core);
+3. a batch of CompiledLaw runs on 2 threads vs 1 thread (``simulate_batch``).
+
+    python benches/laws.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import usvcore
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+
+from c2_python_law import c2_law  # noqa: E402
+from c3_compiled_law import c3_law  # noqa: E402
+
+
+def timed(f) -> float:
+    t0 = time.perf_counter()
+    f()
+    return time.perf_counter() - t0
+
+
+def ratio(name: str, a, b, repeats: int, label_a: str, label_b: str) -> None:
+    ta, tb = [], []
+    for _ in range(repeats):
+        ta.append(timed(a))
+        tb.append(timed(b))
+    ma, mb = statistics.median(ta), statistics.median(tb)
+    print(
+        f"{name}: {label_a} median {ma * 1e3:.1f} ms (min {min(ta) * 1e3:.1f}), "
+        f"{label_b} median {mb * 1e3:.1f} ms (min {min(tb) * 1e3:.1f}); "
+        f"ratio {ma / mb:.2f} by medians, {min(ta) / min(tb):.2f} by minima"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=7)
+    args = ap.parse_args()
+    n = args.repeats
+
+    law = c3_law()
+    usvcore.simulate("SET1", law, t_final=1.0)  # warm up (pool, pages)
+    ratio(
+        "1. C3 on SET1",
+        lambda: usvcore.simulate("SET1", law),
+        lambda: usvcore.simulate("SET1", "dobsmc"),
+        n,
+        "CompiledLaw",
+        "built-in dobsmc",
+    )
+
+    c2 = c2_law()
+    calls = []
+    fn = c2.fn
+
+    def counting(t, eta, nu, ref, z):
+        calls.append(t)
+        return fn(t, eta, nu, ref, z)
+
+    t_final = 5.0
+    usvcore.simulate("SET1", usvcore.PythonLaw(counting, 3), t_final=t_final)
+    n_calls = len(calls)
+    rng = np.random.default_rng(0)
+    inputs = [
+        (0.1 * i, rng.normal(size=3), rng.normal(size=3), rng.normal(size=(3, 3)), rng.normal(size=3))
+        for i in range(64)
+    ]
+
+    def plain() -> None:
+        for i in range(n_calls):
+            fn(*inputs[i & 63])
+
+    print(f"2. PythonLaw C2 on SET1, t_final = {t_final}: {n_calls} calls of fn per run")
+    ratio(
+        "2. PythonLaw run vs plain calls",
+        lambda: usvcore.simulate("SET1", c2, t_final=t_final),
+        plain,
+        max(3, n // 2),
+        "PythonLaw run",
+        f"{n_calls} plain calls",
+    )
+
+    base = usvcore.Scenario("SET1", law)
+    scenarios = [base.replace(controller=c3_law(c3=usvcore.DobSmc(k=8.0 + i))) for i in range(8)]
+    ratio(
+        "3. batch of 8 CompiledLaw runs",
+        lambda: usvcore.simulate_batch(scenarios, threads=1, progress=False),
+        lambda: usvcore.simulate_batch(scenarios, threads=2, progress=False),
+        max(3, n // 2),
+        "1 thread",
+        "2 threads",
+    )
+
+
+if __name__ == "__main__":
+    main()
