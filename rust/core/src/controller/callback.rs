@@ -227,13 +227,13 @@ fn bad(v: &[f64]) -> bool {
     v.iter().any(|x| !x.is_finite())
 }
 
-/// `x - x` is 0 for a finite `x` and NaN otherwise: the sum is 0 exactly when all are finite
-/// (no branch per entry on the path of every call).
+/// `0 x` is (signed) zero for a finite `x` and NaN otherwise: the sum is zero exactly when all
+/// are finite (no branch per entry on the path of every call).
 #[inline(always)]
 fn all_finite_masked(tau: &[f64; 3], z_dot: &[f64; MAX_LAW_STATES], n: usize) -> bool {
-    let mut acc = (tau[0] - tau[0]) + (tau[1] - tau[1]) + (tau[2] - tau[2]);
+    let mut acc = 0.0 * tau[0] + 0.0 * tau[1] + 0.0 * tau[2];
     for (i, x) in z_dot.iter().enumerate() {
-        acc += if i < n { x - x } else { 0.0 };
+        acc += if i < n { 0.0 * x } else { 0.0 };
     }
     acc == 0.0
 }
