@@ -72,8 +72,8 @@ def sta_cfunc(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):  # noqa: ARG001
 def sta_law(
     vessel: str | usvcore.Vessel = "paper",
     k: float = 10.0,
-    k1: float = 3.0,
-    k2: float = 4.0,
+    k1: float = 20.0,
+    k2: float = 100.0,
 ) -> usvcore.CompiledLaw:
     """Super-twisting SMC on ``vessel``'s model: surface gain ``k`` (as C3's K), twisting
     gains ``k1``, ``k2`` (the same on every channel; ``k1^2 >= 2 k2`` is the usual rule for

@@ -17,7 +17,10 @@ A compiled law has the C signature (:data:`LAW_SIGNATURE` in numba's notation)::
     void law(double t, const double *eta, const double *nu, const double *ref /* 9 */,
              const double *z, const double *params, double *tau, double *z_dot, double *d_hat);
 
-and runs with the interpreter released, so batches of it use every thread. ``d_hat`` (3
+``eta`` is followed by ``cos psi`` and ``sin psi`` (``eta[3]``, ``eta[4]``): the rotation
+``R(psi)`` of (2) that the core computes for the plant anyway, so a law need not call ``cos``
+and ``sin`` itself (one that ignores them reads three values, as the signature says).
+It runs with the interpreter released, so batches of it use every thread. ``d_hat`` (3
 values) is optional: a law that leaves it untouched has no disturbance estimate. ``tau``,
 ``z_dot`` and ``d_hat`` arrive filled with NaN, so an output the law forgets is reported.
 
