@@ -344,3 +344,23 @@ def test_scenarios_refuse_toml_and_result_files_record_the_name(tmp_path) -> Non
     back = usvcore.load_result(path, law=s.controller)
     np.testing.assert_array_equal(back.eta, res.eta)
     assert back.controller is s.controller
+
+
+def test_a_keyboard_interrupt_inside_a_law_passes_as_it_is() -> None:
+    def stop(t, eta, nu, ref, z):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _run(stop)
+
+
+def test_super_twisting_beside_c3_under_43() -> None:
+    from super_twisting import sta_law
+
+    sta = usvcore.simulate("SET1", sta_law(), t_final=10.0)
+    c3 = usvcore.simulate("SET1", "dobsmc", t_final=10.0)
+    assert sta.status == "ok" and sta.disturbance_estimate is None
+    # No boundary layer: the position error left inside C3's is gone, for the same effort.
+    assert sta.miac()["x"] < 0.01 * c3.miac()["x"] and sta.miac()["y"] < 0.01 * c3.miac()["y"]
+    for k, v in c3.control_effort().items():
+        assert sta.control_effort()[k] == pytest.approx(v, rel=0.05)
