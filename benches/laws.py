@@ -4,7 +4,8 @@ interleaved, by medians (and minima) of repeated timings:
 1. a CompiledLaw C3 (examples/c3_compiled_law.py) on SET1 vs the built-in ``dobsmc``;
 2. a PythonLaw run (C2, examples/c2_python_law.py) vs the same number of plain Python calls of
    its ``fn`` (a loop over prepared inputs: what the law costs without the core);
-3. a batch of CompiledLaw runs on 2 threads vs 1 thread (``simulate_batch``).
+3. a batch of CompiledLaw runs on 2 threads vs 1 thread (``simulate_batch``), beside the same
+   batch of the built-in law (what 2 threads give on the machine at that moment).
 
     python benches/laws.py [--repeats N]
 """
@@ -18,7 +19,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 import usvcore
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
@@ -76,7 +76,13 @@ def main() -> None:
     n_calls = len(calls)
     rng = np.random.default_rng(0)
     inputs = [
-        (0.1 * i, rng.normal(size=3), rng.normal(size=3), rng.normal(size=(3, 3)), rng.normal(size=3))
+        (
+            0.1 * i,
+            rng.normal(size=3),
+            rng.normal(size=3),
+            rng.normal(size=(3, 3)),
+            rng.normal(size=3),
+        )
         for i in range(64)
     ]
 
@@ -100,6 +106,16 @@ def main() -> None:
         "3. batch of 8 CompiledLaw runs",
         lambda: usvcore.simulate_batch(scenarios, threads=1, progress=False),
         lambda: usvcore.simulate_batch(scenarios, threads=2, progress=False),
+        max(3, n // 2),
+        "1 thread",
+        "2 threads",
+    )
+    # The same batch with the built-in law: what 2 threads give on the machine right now.
+    builtin = [s.replace(controller=usvcore.DobSmc(k=8.0 + i)) for i, s in enumerate(scenarios)]
+    ratio(
+        "3'. the same batch, built-in dobsmc (control)",
+        lambda: usvcore.simulate_batch(builtin, threads=1, progress=False),
+        lambda: usvcore.simulate_batch(builtin, threads=2, progress=False),
         max(3, n // 2),
         "1 thread",
         "2 threads",
