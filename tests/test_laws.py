@@ -364,3 +364,17 @@ def test_super_twisting_beside_c3_under_43() -> None:
     assert sta.miac()["x"] < 0.01 * c3.miac()["x"] and sta.miac()["y"] < 0.01 * c3.miac()["y"]
     for k, v in c3.control_effort().items():
         assert sta.control_effort()[k] == pytest.approx(v, rel=0.05)
+
+
+def test_sweep_sends_compiled_laws_to_dask_worker_processes() -> None:
+    distributed = pytest.importorskip("distributed")
+    base = usvcore.Scenario("SET1", "dobsmc", t_final=1.0)
+    scenarios = [base.replace(controller=c3_law(c3=usvcore.DobSmc(k=k))) for k in (8.0, 10.0)]
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        swept = usvcore.sweep(scenarios, executor=client.get_executor(), chunk_size=1)
+    np.testing.assert_array_equal(swept.miac, usvcore.simulate_batch(scenarios, threads=1).miac)
