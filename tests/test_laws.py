@@ -378,3 +378,26 @@ def test_sweep_sends_compiled_laws_to_dask_worker_processes() -> None:
     ):
         swept = usvcore.sweep(scenarios, executor=client.get_executor(), chunk_size=1)
     np.testing.assert_array_equal(swept.miac, usvcore.simulate_batch(scenarios, threads=1).miac)
+
+
+def test_fn_is_called_at_every_rk4_stage() -> None:
+    calls = []
+
+    def f(t, eta, nu, ref, z):
+        calls.append(t)
+        return np.zeros(3)
+
+    usvcore.simulate("SET1", usvcore.PythonLaw(f), t_final=0.003, dt=1e-3)
+    # t = 0 (the first step's k1), then per step [t, t + h] the stages k2, k3 at t + h/2, k4 at
+    # t + h, and the next step's k1 (the recorded sample) at the new state at t + h.
+    expected = [0.0] + [x for k in range(3) for x in (k + 0.5, k + 0.5, k + 1, k + 1)]
+    np.testing.assert_allclose(calls, 1e-3 * np.array(expected), rtol=0, atol=1e-15)
+
+
+def test_with_params_reuses_the_compiled_function() -> None:
+    other = usvcore.DobSmc(k=7.0, epsilon=60.0)
+    law = c3_law().with_params(c3_law(c3=other).params)
+    assert law.address == c3_law().address  # no new compilation
+    a = usvcore.simulate("SET1", law, t_final=2.0)
+    b = usvcore.simulate("SET1", other, t_final=2.0)
+    np.testing.assert_allclose(a.eta, b.eta, rtol=0, atol=1e-10)
