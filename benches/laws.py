@@ -1,5 +1,5 @@
 """Speed of user laws (issue 13), three ratios, each against its peer measured in the same run,
-interleaved, by medians (and minima) of repeated timings:
+interleaved, by medians (and minima) of repeated timings, in wall time and in the process's CPU time:
 
 1. a CompiledLaw C3 (examples/c3_compiled_law.py) on SET1 vs the built-in ``dobsmc``;
 2. a PythonLaw run (C2, examples/c2_python_law.py) vs the same number of plain Python calls of
@@ -27,10 +27,12 @@ from c2_python_law import c2_law  # noqa: E402
 from c3_compiled_law import c3_law  # noqa: E402
 
 
-def timed(f) -> float:
-    t0 = time.perf_counter()
+def timed(f) -> tuple[float, float]:
+    """Wall time and CPU time of the process (the CPU time is less disturbed by other jobs on a
+    shared machine; for one thread it is the work done)."""
+    w0, c0 = time.perf_counter(), time.process_time()
     f()
-    return time.perf_counter() - t0
+    return time.perf_counter() - w0, time.process_time() - c0
 
 
 def ratio(name: str, a, b, repeats: int, label_a: str, label_b: str) -> None:
@@ -38,12 +40,14 @@ def ratio(name: str, a, b, repeats: int, label_a: str, label_b: str) -> None:
     for _ in range(repeats):
         ta.append(timed(a))
         tb.append(timed(b))
-    ma, mb = statistics.median(ta), statistics.median(tb)
-    print(
-        f"{name}: {label_a} median {ma * 1e3:.1f} ms (min {min(ta) * 1e3:.1f}), "
-        f"{label_b} median {mb * 1e3:.1f} ms (min {min(tb) * 1e3:.1f}); "
-        f"ratio {ma / mb:.2f} by medians, {min(ta) / min(tb):.2f} by minima"
-    )
+    for kind, i in (("wall", 0), ("cpu", 1)):
+        xa, xb = [x[i] for x in ta], [x[i] for x in tb]
+        ma, mb = statistics.median(xa), statistics.median(xb)
+        print(
+            f"{name} [{kind}]: {label_a} median {ma * 1e3:.1f} ms (min {min(xa) * 1e3:.1f}), "
+            f"{label_b} median {mb * 1e3:.1f} ms (min {min(xb) * 1e3:.1f}); "
+            f"ratio {ma / mb:.2f} by medians, {min(xa) / min(xb):.2f} by minima"
+        )
 
 
 def main() -> None:

@@ -56,9 +56,10 @@ def c3_cfunc(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):  # noqa: ARG001
     s0 = p[27] * e0 + (rn0 - ref[3])
     s1 = p[28] * e1 + (rn1 - ref[4])
     s2 = p[29] * e2 + (rn2 - ref[5])
-    q0 = min(max(s0 / p[33], -1.0), 1.0)
-    q1 = min(max(s1 / p[33], -1.0), 1.0)
-    q2 = min(max(s2 / p[33], -1.0), 1.0)
+    inv_delta = 1.0 / p[33]  # one division (off the chain: it needs only params), three products
+    q0 = min(max(s0 * inv_delta, -1.0), 1.0)
+    q1 = min(max(s1 * inv_delta, -1.0), 1.0)
+    q2 = min(max(s2 * inv_delta, -1.0), 1.0)
     # C(nu) (5): with a = m22 v + m23 r, b = m11 u, C x = [-a x3, b x3, a x1 - b x2]
     a = p[4] * v + p[5] * r
     b = p[0] * u

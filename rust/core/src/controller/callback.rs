@@ -202,6 +202,23 @@ impl<F: LawCallback> CallbackLaw<F> {
         &self.name
     }
 
+    /// The failure of a call (an error, or an output that is not finite), out of the path of
+    /// every call so that the law's evaluation stays small enough to inline.
+    #[cold]
+    #[inline(never)]
+    fn reject(&self, t: f64, called: Result<(), String>, out: &LawOutput) -> ControlOutput {
+        let what = match called {
+            Err(e) => e,
+            Ok(()) if bad(&out.tau) => format!("returned a non-finite tau {:?}", out.tau),
+            Ok(()) if bad(&out.z_dot[..self.n_states]) => format!(
+                "returned a non-finite z_dot {:?}",
+                &out.z_dot[..self.n_states]
+            ),
+            Ok(()) => format!("returned a non-finite d_hat {:?}", out.d_hat),
+        };
+        self.fail(t, what)
+    }
+
     fn fail(&self, t: f64, what: String) -> ControlOutput {
         let mut slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());
         self.failed.store(true, Ordering::Relaxed);
@@ -267,23 +284,19 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
             z: &state.as_slice()[..self.n_states],
         };
         let mut out = LawOutput::unset();
-        if let Err(e) = self.callback.call(&input, &mut out) {
-            return self.fail(m.t, e);
-        }
+        let called = self.callback.call(&input, &mut out);
         let n = self.n_states;
-        if !all_finite_masked(&out.tau, &out.z_dot, n) {
-            if bad(&out.tau) {
-                return self.fail(m.t, format!("returned a non-finite tau {:?}", out.tau));
-            }
-            let z_dot = &out.z_dot[..n];
-            return self.fail(m.t, format!("returned a non-finite z_dot {z_dot:?}"));
+        let no_estimate = out.d_hat[0].is_nan() && out.d_hat[1].is_nan() && out.d_hat[2].is_nan();
+        let estimate_ok = no_estimate || out.d_hat.iter().all(|x| x.is_finite());
+        if called.is_err() || !all_finite_masked(&out.tau, &out.z_dot, n) || !estimate_ok {
+            return self.reject(m.t, called, &out);
         }
-        let d_hat = if out.d_hat[0].is_nan() && out.d_hat[1].is_nan() && out.d_hat[2].is_nan() {
+        let d_hat = if no_estimate {
             Vector3::zeros()
-        } else if bad(&out.d_hat) {
-            return self.fail(m.t, format!("returned a non-finite d_hat {:?}", out.d_hat));
         } else {
-            self.gave_estimate.store(true, Ordering::Relaxed);
+            if !self.gave_estimate.load(Ordering::Relaxed) {
+                self.gave_estimate.store(true, Ordering::Relaxed);
+            }
             Vector3::from(out.d_hat)
         };
         // Fixed-size, so no call to memcpy for a handful of values.
