@@ -9,14 +9,13 @@
 //! - A compiled law is a plain C call; runs driven by one release the interpreter for their
 //!   whole chunk, serial or in a batch.
 
-use crate::error::{config_err, BindError, UsvcoreError};
+use crate::error::{BindError, ConfigurationError, UsvcoreError};
 use numpy::ndarray::ArrayView2;
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyUntypedArrayMethods, ToPyArray};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 use usvcore_core::controller::callback::{
     CFnLaw, CallbackLaw, LawCallback, LawFn, LawInput, LawOutput, MAX_LAW_STATES,
@@ -33,6 +32,11 @@ create_exception!(
      returned the wrong shape, the wrong type or a non-finite value. The message names the law \
      and the time."
 );
+
+/// A bad parameter of a law (a `ConfigurationError`).
+fn bad_law(msg: impl Into<String>) -> PyErr {
+    ConfigurationError::new_err(msg.into())
+}
 
 /// A law as `usvcore.laws` describes it to the core, for one run.
 #[pyclass(frozen, module = "usvcore._core", name = "Law")]
@@ -60,19 +64,19 @@ impl PyLaw {
         params: Vec<f64>,
     ) -> PyResult<Self> {
         if n_states < 0 || n_states > MAX_LAW_STATES as i64 {
-            return Err(config_err(format!(
+            return Err(bad_law(format!(
                 "n_states: law {name:?}: expected 0 to {MAX_LAW_STATES} states, got {n_states}"
             )));
         }
         match (&function, address) {
             (Some(_), 0) | (None, 1..) => {}
             (None, 0) => {
-                return Err(config_err(format!(
+                return Err(bad_law(format!(
                     "fn: law {name:?}: the function address is 0 (a null pointer)"
                 )))
             }
             (Some(_), _) => {
-                return Err(config_err(
+                return Err(bad_law(
                     "Law: give a Python function or a C function address, not both",
                 ))
             }
@@ -309,24 +313,5 @@ impl RunLaw {
             d.set_item("observer_error", py.None())?;
         }
         Ok(())
-    }
-}
-
-/// Step `run` through `samples` with `law` (the interpreter released for a compiled law);
-/// a panic is `Err(())`.
-pub fn step(
-    py: Python<'_>,
-    law: &RunLaw,
-    run: &mut Run,
-    samples: &(impl StageSamples + Sync + ?Sized),
-) -> Result<PyResult<()>, ()> {
-    let mut go = || catch_unwind(AssertUnwindSafe(|| law.advance(run, samples)));
-    let r = if law.detach() { py.detach(go) } else { go() };
-    match r {
-        Ok(r) => Ok(match law.failure(py) {
-            Some(e) => Err(e),
-            None => r.map_err(|e| BindError(e).into()),
-        }),
-        Err(_) => Err(()),
     }
 }

@@ -154,18 +154,16 @@ impl<F: LawCallback> CallbackLaw<F> {
     /// A law named `name` with `n_states` states starting at `z0`.
     pub fn new(callback: F, name: &str, n_states: usize, z0: &[f64]) -> CoreResult<Self> {
         if n_states > MAX_LAW_STATES {
-            return Err(CoreError::Invalid {
-                name: "n_states".into(),
-                reason: format!("at most {MAX_LAW_STATES} law states, got {n_states}"),
+            return Err(CoreError::LawStates {
+                max: MAX_LAW_STATES,
+                got: n_states,
             });
         }
         if z0.len() != n_states {
-            return Err(CoreError::Invalid {
-                name: "initial_state".into(),
-                reason: format!(
-                    "law {name:?}: expected {n_states} values (n_states), got {}",
-                    z0.len()
-                ),
+            return Err(CoreError::LawInitialState {
+                law: name.to_string(),
+                expected: n_states,
+                got: z0.len(),
             });
         }
         crate::error::all_finite("initial_state", z0)?;

@@ -50,7 +50,7 @@ pub(crate) fn reserve(n: usize) -> CoreResult<Vec<f64>> {
     }
     let mut v = Vec::new();
     v.try_reserve_exact(n).map_err(|_| CoreError::Allocation {
-        what: "the records".into(),
+        what: "the records",
         bytes: (n as u64).saturating_mul(8),
     })?;
     Ok(v)
@@ -129,6 +129,25 @@ pub struct RunOutput {
     pub t_end: f64,
     /// Records of the optional stages; `None` on the paper's path.
     pub extras: Option<ExtraRecords>,
+}
+
+impl RunOutput {
+    /// Whether every record, optional record and MIAC value is finite (the loop stops a run at
+    /// its first non-finite state or derivative, so this holds; the binding checks it once more).
+    pub fn is_finite(&self) -> bool {
+        self.records.is_finite()
+            && self.miac.iter().all(|x| x.is_finite())
+            && self.extras.as_ref().is_none_or(|x| {
+                [
+                    &x.tau_command,
+                    &x.environment_load,
+                    &x.wave_elevation,
+                    &x.waterjet,
+                ]
+                .iter()
+                .all(|v| crate::error::slice_is_finite(v))
+            })
+    }
 }
 
 /// Records of the optional stages, row-major like [`Records`]; empty when not applicable.

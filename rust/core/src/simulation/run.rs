@@ -3,16 +3,18 @@
 //! combinations the loop is compiled for.
 
 use crate::actuator::Actuator;
-use crate::controller::{Controller, ControllerSpec};
+use crate::controller::Controller;
 use crate::disturbance::StageDisturbance;
 use crate::environment::EnvRuntime;
-use crate::error::CoreResult;
+use crate::error::{CoreError, CoreResult};
 use crate::reference::StageSamples;
 use crate::simulation::closed_loop::{initial_state, ClosedLoop, Finished, LoopSettings};
 use crate::simulation::config::RunConfig;
 use crate::simulation::divergence::Status;
 use crate::simulation::records::{FullRecorder, PaperRecorder, Recorder, RunOutput};
 use crate::simulation::stages::{Continuous, Ideal, Sampled, StillWater};
+use crate::trajectory::{PaperPath, PathSamples};
+use crate::with_controller;
 
 /// The paper's loop: ideal actuator, continuous-time control, still water, the paper's records.
 /// Every stage but the disturbance is zero-sized.
@@ -21,19 +23,6 @@ type PaperLoop = ClosedLoop<StageDisturbance, Ideal, Continuous, StillWater, Pap
 type ContinuousLoop = ClosedLoop<StageDisturbance, Actuator, Continuous, EnvRuntime, FullRecorder>;
 /// Sampled-data control with the optional actuator and environment.
 type SampledLoop = ClosedLoop<StageDisturbance, Actuator, Sampled, EnvRuntime, FullRecorder>;
-
-/// Binds `$c` to the concrete controller inside `$spec` and evaluates `$body` (the one place
-/// that lists the controllers the loop is compiled for).
-macro_rules! with_controller {
-    ($spec:expr, $c:ident => $body:expr) => {
-        match $spec {
-            ControllerSpec::DobSmc($c) => $body,
-            ControllerSpec::Pid($c) => $body,
-            ControllerSpec::Adsc($c) => $body,
-            ControllerSpec::OpenLoop($c) => $body,
-        }
-    };
-}
 
 /// Binds `$l` to the loop inside `$imp` and evaluates `$body`.
 macro_rules! with_loop {
@@ -159,6 +148,32 @@ impl Run {
     pub fn advance<S: StageSamples + ?Sized>(&mut self, samples: &S) -> CoreResult<()> {
         let Self { cfg, imp } = self;
         with_controller!(&cfg.controller, c => Self::advance_loop(cfg, imp, c, samples))
+    }
+
+    /// [`Run::advance`] through the stages up to `stop` (exclusive) of the paper's `path`,
+    /// evaluated by the core at each stage time.
+    pub fn advance_path(&mut self, path: PaperPath, stop: u64) -> CoreResult<()> {
+        let samples = self.path_samples(path, stop)?;
+        self.advance(&samples)
+    }
+
+    /// The next stage samples up to `stop` (exclusive) of the paper's `path`, checked against
+    /// the samples received so far (for [`Run::advance_with`] on a paper path).
+    pub fn path_samples(&self, path: PaperPath, stop: u64) -> CoreResult<PathSamples> {
+        let (first, n_stages) = (self.stages_received(), self.cfg.grid.n_stages());
+        if stop <= first || stop > n_stages {
+            return Err(CoreError::PathStop {
+                first,
+                n_stages,
+                stop,
+            });
+        }
+        Ok(PathSamples {
+            path,
+            grid: self.cfg.grid,
+            first,
+            len: (stop - first) as usize,
+        })
     }
 
     /// [`Run::advance`] with a controller of the caller's own in place of `cfg.controller`.
