@@ -25,6 +25,7 @@ from .disturbance import Disturbance, get_disturbance
 from .environment import Current, Environment, Hull, Waves, Wind, WindCoefficients
 from .errors import ConfigurationError, DesignError, DivergenceError, MemoryLimitError, UsvcoreError
 from .identification import Identification, identify
+from .laws import LAW_SIGNATURE, CompiledLaw, LawError, PythonLaw
 from .linear import LinearModel, linearize
 from .plant import ControlStepper, Plant, PlantBatch
 from .resultfile import load_result, save_result
@@ -65,6 +66,10 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "LAW_SIGNATURE",
+    "CompiledLaw",
+    "LawError",
+    "PythonLaw",
     "Adsc",
     "Arc",
     "BatchResult",

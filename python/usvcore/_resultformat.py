@@ -7,13 +7,16 @@ and documents the format; :meth:`usvcore.SimulationResult.save` and
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from typing import Any
 
 import numpy as np
 
 from ._version import __version__
+from .controllers import OpenLoop
 from .errors import ConfigurationError
+from .laws import is_law
 
 #: Version of the result file format.
 FORMAT_VERSION = 1
@@ -45,12 +48,18 @@ def result_arrays(result: Any) -> dict[str, np.ndarray]:
     ConfigurationError
         The run's trajectory cannot be written to a scenario (a user Trajectory subclass).
     """
+    law = result.controller if is_law(result.controller) else None
+    # A law's code is not data: the file names the law, its scenario holds a placeholder.
+    spec = result.spec if law is None else dataclasses.replace(result.spec, controller=OpenLoop())
     arrays: dict[str, np.ndarray] = {
         "usvcore_result": np.array(FORMAT_VERSION, dtype=np.int64),
         "usvcore_version": np.array(__version__),
-        "scenario": np.array(result.spec.to_toml()),
+        "scenario": np.array(spec.to_toml()),
         "t": np.asarray(result.t),
     }
+    if law is not None:
+        arrays["law_name"] = np.array(law.name)
+        arrays["law_kind"] = np.array(type(law).__name__)
     for key in ROWS3:
         arrays[key] = np.asarray(getattr(result, key))
     if result.disturbance_estimate is not None:

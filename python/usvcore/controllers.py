@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._validate import frozen, real, real_array, resolve, vec3
 from .errors import ConfigurationError
+from .laws import CompiledLaw, PythonLaw
 from .vessel import Vessel
 
 #: The paper's observer gain: H = 0.1309 I (Matlab's feasp answer to the LMI (31), gamma = 0.1 I).
@@ -317,7 +318,7 @@ class OpenLoop:
         return {"kind": "open_loop", "tau": list(self.tau)}
 
 
-Controller = DobSmc | Pid | Adsc | OpenLoop
+Controller = DobSmc | Pid | Adsc | OpenLoop | PythonLaw | CompiledLaw
 
 _NAMES: dict[str, type] = {
     "dobsmc": DobSmc,
@@ -342,12 +343,13 @@ def get_controller(spec: str | Controller) -> Controller:
     ----------
     spec : str or controller
         A name, ``"dobsmc"``/``"c3"``, ``"pid"``/``"c2"``, ``"adsc"``/``"c1"``
-        (case-insensitive; the paper's gains), or an instance of :class:`DobSmc`,
-        :class:`Pid`, :class:`Adsc` or :class:`OpenLoop` (returned unchanged).
+        (case-insensitive; the paper's gains), an instance of :class:`DobSmc`,
+        :class:`Pid`, :class:`Adsc` or :class:`OpenLoop`, or a user law
+        (:class:`usvcore.PythonLaw`, :class:`usvcore.CompiledLaw`), returned unchanged.
 
     Returns
     -------
-    DobSmc, Pid, Adsc or OpenLoop
+    DobSmc, Pid, Adsc, OpenLoop, PythonLaw or CompiledLaw
         The controller; named ones are built once and shared (controllers are immutable).
 
     Raises
@@ -355,12 +357,19 @@ def get_controller(spec: str | Controller) -> Controller:
     ConfigurationError
         For an unknown name (the message lists the names).
     TypeError
-        For anything that is neither a str nor a controller.
+        For anything that is neither a str nor a controller (a bare function gets a hint to
+        wrap it in :class:`usvcore.PythonLaw`).
     """
+    if callable(spec) and not isinstance(spec, type):
+        raise TypeError(
+            f"controller: expected a name or a usvcore controller object, got "
+            f"{type(spec).__name__}; wrap a function fn(t, eta, nu, ref, z) in "
+            "usvcore.PythonLaw(fn) (or usvcore.CompiledLaw for a compiled one)"
+        )
     controller: Controller = resolve(
         spec,
         param="controller",
-        kinds=(DobSmc, Pid, Adsc, OpenLoop),
+        kinds=(DobSmc, Pid, Adsc, OpenLoop, PythonLaw, CompiledLaw),
         lookup=_named,
         names=_NAMES,
         noun="name",

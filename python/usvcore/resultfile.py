@@ -24,6 +24,9 @@ key                        dtype/shape  content
 ``status_time``            f8 (0,)|(1,) when it stopped (empty when ok)
 ``last_valid_time``        f8 (0,)|(1,) end of the valid part (empty if nothing was valid)
 ``steps``                  int64 ()     RK4 steps taken
+``law_name`` ``law_kind``  str ()       runs of a user law only: its name and ``PythonLaw`` or
+                                        ``CompiledLaw`` (the scenario then holds a placeholder
+                                        controller; ``load_result(path, law=...)`` restores it)
 ``tau_command``            f8 (n, 3)    optional stages only (actuators, sampled-data control,
 ``environment_load``       f8 (n, 3)    environment): the command, the environment's load, the
 ``wave_elevation``         f8 (n,)      wave elevation, the water-jet's ``[T, delta]``, and the
@@ -41,6 +44,7 @@ starts at 0 and increases; step counts >= 0; and that the embedded scenario matc
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import zipfile
 from typing import Any
@@ -188,7 +192,10 @@ def _check_against(
             "eta", f"the first sample does not match the scenario's initial state {x0.tolist()}"
         )
     observer = scenario.controller.kind == "dobsmc"
-    if has_d_hat != observer and (n or has_d_hat):  # a run without samples records no d-hat
+    is_user_law = scenario.controller.kind == "law"  # a law's d-hat is recorded if it gives one
+    if (
+        not is_user_law and has_d_hat != observer and (n or has_d_hat)
+    ):  # a run without samples records no d-hat
         raise f.error(
             "disturbance_estimate",
             f"{'missing' if observer else 'present'} for a {scenario.controller.kind!r} controller",
@@ -211,12 +218,15 @@ def _check_against(
         raise f.error("t", f"ends at {float(t[-1])!r}, after last_valid_time = {last_valid!r}")
 
 
-def load_result(path: str | os.PathLike[str]) -> SimulationResult:
+def load_result(path: str | os.PathLike[str], *, law: Any = None) -> SimulationResult:
     """Read a result written by :func:`save_result`, checking it first (module docstring).
 
     Parameters
     ----------
     path : str or os.PathLike
+    law : PythonLaw or CompiledLaw, optional
+        The user law of a run driven by one: the file records the law's name, not its code, so
+        the law (of that name) must be passed back.
 
     Returns
     -------
@@ -229,7 +239,7 @@ def load_result(path: str | os.PathLike[str]) -> SimulationResult:
         Not a usvcore result file; a missing key, a wrong dtype or shape, NaN or inf, a time
         vector that does not increase, an unknown status, a negative count, or an embedded
         scenario that does not load or does not match the arrays (the message names the file
-        and the key).
+        and the key); a file of a user law's run without that law (``law``).
     """
     f = _read(path)
     version = int(f.get("usvcore_result", (), "i"))
@@ -238,6 +248,15 @@ def load_result(path: str | os.PathLike[str]) -> SimulationResult:
             "usvcore_result", f"this usvcore reads format {FORMAT_VERSION}, got {version}"
         )
     scenario = Scenario.from_toml(f.text("scenario"), source=f"{f.where}: scenario")
+    if f.has("law_name"):
+        name, kind = f.text("law_name"), f.text("law_kind")
+        if law is None or getattr(law, "name", None) != name:
+            got = "" if law is None else f", got a law named {getattr(law, 'name', law)!r}"
+            raise ConfigurationError(
+                f"law: {f.where} holds a run of the user law {name!r} ({kind}), whose code a "
+                f"result file cannot hold; pass it: load_result(path, law=...){got}"
+            )
+        scenario = dataclasses.replace(scenario, controller=law)
     status = f.text("status")
     if status not in STATUSES:
         raise f.error("status", f"expected one of {list(STATUSES)}, got {status!r}")

@@ -26,6 +26,7 @@ from .controllers import Controller, DobSmc
 from .disturbance import Disturbance
 from .environment import Environment
 from .errors import ConfigurationError, DivergenceError, MemoryLimitError, UsvcoreError
+from .laws import CompiledLaw, PythonLaw
 from .sampling import SampledControl
 from .spec import DIVERGENCE_BOUND, RunSpec
 from .trajectory import ArrayTrajectory, Trajectory
@@ -457,6 +458,8 @@ def prepare(spec: RunSpec) -> _Prepared:
         "max_record_bytes": spec.max_record_bytes,
         "divergence_bound": spec.divergence_bound,
     }
+    if isinstance(ctrl, PythonLaw | CompiledLaw):  # a user law runs in the controller's place
+        core["law"] = ctrl.core_law(x0)
     act, smp, env = spec.actuator, spec.sampling, spec.environment
     if act is not None or smp is not None or (env is not None and not env.is_empty):
         core["extras"] = {

@@ -29,6 +29,7 @@ from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid, get_controller
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, _seed, get_environment
 from .errors import ConfigurationError
+from .laws import CompiledLaw, PythonLaw
 from .sampling import SampledControl, check_sampling
 from .trajectory import (
     ArrayTrajectory,
@@ -288,6 +289,12 @@ def _dobsmc_doc(c: DobSmc) -> dict[str, Any]:
 
 def _controller_doc(c: Controller) -> Any:
     """A preset name when ``c`` equals the preset, else a table."""
+    if isinstance(c, PythonLaw | CompiledLaw):
+        raise ConfigurationError(
+            f"controller: a {type(c).__name__} ({c.name!r}) cannot be written to a TOML "
+            "scenario: its function is code, not data; keep the Scenario in Python (it "
+            "pickles) or use a built-in controller"
+        )
     if isinstance(c, DobSmc):
         doc = _dobsmc_doc(c)
         return "dobsmc" if _canonical(doc) == _canonical(_dobsmc_doc(DobSmc())) else doc

@@ -295,6 +295,16 @@ pub enum CoreError {
     /// The allocator refused memory the budget allowed.
     #[error("could not allocate {bytes} bytes for {what}; lower max_record_bytes or use a larger record_every")]
     Allocation { what: &'static str, bytes: u64 },
+    /// A user law with more states than the loop reserves (`controller::callback`).
+    #[error("n_states: at most {max} law states, got {got}")]
+    LawStates { max: usize, got: usize },
+    /// A user law's initial state of the wrong length.
+    #[error("initial_state: law {law:?}: expected {expected} values (n_states), got {got}")]
+    LawInitialState {
+        law: String,
+        expected: usize,
+        got: usize,
+    },
 }
 
 /// Why a mass matrix was refused ([`CoreError::BadMassMatrix`]).

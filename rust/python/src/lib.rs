@@ -6,6 +6,7 @@ mod convert;
 mod convert_extras;
 mod error;
 mod plant;
+mod laws;
 mod run;
 
 use error::{internal_err, BindError};
@@ -340,6 +341,7 @@ mod _core {
     use super::error::{ConfigurationError, MemoryLimitError, UsvcoreError};
     #[pymodule_export]
     use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
+    use super::laws::{LawError, PyLaw};
     #[pymodule_export]
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
@@ -355,6 +357,9 @@ mod _core {
 
     #[pymodule_export]
     const DEFAULT_MAX_RECORD_BYTES: u64 = usvcore_core::simulation::DEFAULT_MAX_RECORD_BYTES;
+
+    #[pymodule_export]
+    const MAX_LAW_STATES: usize = usvcore_core::controller::callback::MAX_LAW_STATES;
 
     #[pymodule_export]
     const CHUNK_STEPS: u64 = usvcore_core::simulation::CHUNK_STEPS;

@@ -158,6 +158,8 @@ pub struct PyRun {
     /// `None` once finished (or after a panic inside the core).
     run: Option<Run>,
     n_stages: u64,
+    /// A user's law driving the run in place of its controller (`usvcore.laws`).
+    law: Option<crate::laws::RunLaw>,
 }
 
 fn closed() -> PyErr {
@@ -177,15 +179,21 @@ impl PyRun {
         py: Python<'_>,
         rows: usize,
         what: &str,
-        step: impl FnOnce(&mut Run) -> CoreResult<()> + Send,
+        step: impl FnOnce(&mut Run, Option<&crate::laws::RunLaw>) -> CoreResult<()> + Send,
     ) -> PyResult<()> {
         let run = self.run.as_mut().ok_or_else(closed)?;
-        let step = || catch_unwind(AssertUnwindSafe(|| step(run)));
-        let result = if rows < DETACH_ROWS {
+        let law = self.law.as_ref();
+        let step = || catch_unwind(AssertUnwindSafe(|| step(run, law)));
+        // A Python law takes the interpreter back at every call: keep it.
+        let result = if rows < DETACH_ROWS || law.is_some_and(|l| !l.detach()) {
             step()
         } else {
             py.detach(step)
         };
+        if let Some(e) = law.and_then(|l| l.failure(py)) {
+            self.run = None;
+            return Err(e);
+        }
         match result {
             Ok(r) => r.map_err(|e| BindError(e).into()),
             Err(_) => {
@@ -200,7 +208,8 @@ impl PyRun {
 impl PyRun {
     #[new]
     #[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
-        dt, t_final, initial_state, record_every, max_record_bytes, divergence_bound, extras=None))]
+        dt, t_final, initial_state, record_every, max_record_bytes, divergence_bound, extras=None,
+        law=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plant: &Bound<'_, PyDict>,
@@ -215,6 +224,7 @@ impl PyRun {
         max_record_bytes: &Bound<'_, PyAny>,
         divergence_bound: f64,
         extras: Option<&Bound<'_, PyDict>>,
+        law: Option<PyRef<'_, crate::laws::PyLaw>>,
     ) -> PyResult<Self> {
         crate::guarded("Run", || {
             let cfg = config(
@@ -229,10 +239,16 @@ impl PyRun {
                 extras,
             )?;
             let n_stages = cfg.grid.n_stages();
-            let run = Run::new(cfg).map_err(BindError)?;
+            let law = law.map(|l| crate::laws::RunLaw::new(&l)).transpose()?;
+            let run = match &law {
+                Some(l) => l.run(cfg),
+                None => Run::new(cfg),
+            }
+            .map_err(BindError)?;
             Ok(Self {
                 run: Some(run),
                 n_stages,
+                law,
             })
         })
     }
@@ -273,7 +289,10 @@ impl PyRun {
         // The arrays are read in place while the interpreter is released: the Python layer
         // makes them for this call and does not touch them until it returns.
         let samples = RefColumns::new(&a, &b, &c).map_err(BindError)?;
-        self.step_through(py, rows, "Run.advance", |run| run.advance(&samples))
+        self.step_through(py, rows, "Run.advance", |run, law| match law {
+            Some(l) => l.advance(run, &samples),
+            None => run.advance(&samples),
+        })
     }
 
     /// Step through the stages up to `stop` (exclusive) on the paper's trajectory `path`
@@ -282,8 +301,12 @@ impl PyRun {
     fn advance_path(&mut self, py: Python<'_>, path: &str, stop: u64) -> PyResult<()> {
         let path = PaperPath::named(path).map_err(BindError)?;
         let rows = stop.saturating_sub(self.get()?.stages_received()) as usize;
-        self.step_through(py, rows, "Run.advance_path", |run| {
-            run.advance_path(path, stop)
+        self.step_through(py, rows, "Run.advance_path", |run, law| match law {
+            Some(l) => {
+                let samples = run.path_samples(path, stop)?;
+                l.advance(run, &samples)
+            }
+            None => run.advance_path(path, stop),
         })
     }
 
@@ -291,16 +314,26 @@ impl PyRun {
     #[pyo3(signature = (*, records = true))]
     fn finish<'py>(&mut self, py: Python<'py>, records: bool) -> PyResult<Bound<'py, PyDict>> {
         let run = self.run.take().ok_or_else(closed)?;
-        let out = catch_unwind(AssertUnwindSafe(|| run.finish()))
-            .map_err(|_| internal_err("Run.finish panicked"))?
-            .map_err(BindError)?;
-        output(py, out, records)
+        let out = catch_unwind(AssertUnwindSafe(|| match &self.law {
+            Some(l) => l.finish(run),
+            None => run.finish(),
+        }))
+        .map_err(|_| internal_err("Run.finish panicked"))?;
+        if let Some(e) = self.law.as_ref().and_then(|l| l.failure(py)) {
+            return Err(e);
+        }
+        let d = output(py, out.map_err(BindError)?, records)?;
+        if let Some(l) = &self.law {
+            l.fix_output(&d)?;
+        }
+        Ok(d)
     }
 }
 
 /// One run's share of a batch call.
 struct Item<'a> {
     run: Run,
+    law: Option<crate::laws::RunLaw>,
     samples: &'a Chunk<'a>,
     failure: Option<String>,
 }
@@ -389,6 +422,7 @@ pub fn advance_many(
         .iter_mut()
         .zip(&which)
         .map(|(g, &w)| Item {
+            law: g.law.take(),
             run: g.run.take().unwrap_or_else(|| unreachable!("checked")),
             samples: &samples[w],
             failure: None,
@@ -401,7 +435,16 @@ pub fn advance_many(
     py.detach(|| {
         let work = |item: &mut Item<'_>| {
             let before = item.run.steps_taken();
-            match catch_unwind(AssertUnwindSafe(|| item.run.advance(item.samples))) {
+            let law = item.law.as_ref();
+            let run = &mut item.run;
+            let samples = item.samples;
+            match catch_unwind(AssertUnwindSafe(|| match law {
+                Some(l) => l.advance(run, samples),
+                None => run.advance(samples),
+            })) {
+                Ok(Ok(())) if law.is_some_and(|l| l.failure_message().is_some()) => {
+                    item.failure = law.and_then(|l| l.failure_message());
+                }
                 Ok(Ok(())) => {}
                 Ok(Err(e)) => item.failure = Some(e.to_string()),
                 Err(_) => {
@@ -428,6 +471,7 @@ pub fn advance_many(
     let mut failures = Vec::with_capacity(items.len());
     for (g, item) in guards.iter_mut().zip(items) {
         g.run = item.failure.is_none().then_some(item.run);
+        g.law = item.law;
         failures.push(item.failure);
     }
     interrupt.map_or(Ok(failures), Err)

@@ -57,8 +57,18 @@ pub struct Run {
 impl Run {
     /// Validate `cfg` and set up the loop with its stages.
     pub fn new(cfg: RunConfig) -> CoreResult<Self> {
-        cfg.validate()?;
         let observer = with_controller!(&cfg.controller, c => c.has_observer());
+        Self::build(cfg, observer)
+    }
+
+    /// [`Run::new`] for a run driven by `controller` through [`Run::advance_with`] (its records
+    /// follow `controller`, not `cfg.controller`).
+    pub fn new_with<C: Controller>(cfg: RunConfig, controller: &C) -> CoreResult<Self> {
+        Self::build(cfg, controller.has_observer())
+    }
+
+    fn build(cfg: RunConfig, observer: bool) -> CoreResult<Self> {
+        cfg.validate()?;
         let disturbance = StageDisturbance::new(&cfg.disturbance, &cfg.grid);
         let (eta0, nu0) = (&cfg.eta0, &cfg.nu0);
         let imp = if !cfg.extras.is_active() {
@@ -143,6 +153,13 @@ impl Run {
     /// [`Run::advance`] through the stages up to `stop` (exclusive) of the paper's `path`,
     /// evaluated by the core at each stage time.
     pub fn advance_path(&mut self, path: PaperPath, stop: u64) -> CoreResult<()> {
+        let samples = self.path_samples(path, stop)?;
+        self.advance(&samples)
+    }
+
+    /// The next stage samples up to `stop` (exclusive) of the paper's `path`, checked against
+    /// the samples received so far (for [`Run::advance_with`] on a paper path).
+    pub fn path_samples(&self, path: PaperPath, stop: u64) -> CoreResult<PathSamples> {
         let (first, n_stages) = (self.stages_received(), self.cfg.grid.n_stages());
         if stop <= first || stop > n_stages {
             return Err(CoreError::PathStop {
@@ -151,13 +168,12 @@ impl Run {
                 stop,
             });
         }
-        let samples = PathSamples {
+        Ok(PathSamples {
             path,
             grid: self.cfg.grid,
             first,
             len: (stop - first) as usize,
-        };
-        self.advance(&samples)
+        })
     }
 
     /// [`Run::advance`] with a controller of the caller's own in place of `cfg.controller`.
