@@ -112,12 +112,10 @@ impl ControlStepper {
         let z_dot = with_law!(spec, c => c.state_dot_applied(&out, &applied.tau));
         let next = *z + z_dot * period;
         if let Some(i) = next.iter().position(|v| !v.is_finite()) {
-            return Err(CoreError::Invalid {
-                name: "controller".into(),
-                reason: format!(
-                    "its state z[{i}] became {} at t = {t}; the loop has diverged",
-                    next[i]
-                ),
+            return Err(CoreError::ControllerStateDiverged {
+                index: i,
+                value: next[i],
+                time: t,
             });
         }
         (*z, *act) = (next, applied);

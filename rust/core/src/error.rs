@@ -56,6 +56,45 @@ pub enum CoreError {
         unit_name: &'static str,
         ratio: f64,
     },
+    /// A plant stepped for no sub-step (the step API, `plant_step.rs`).
+    #[error("duration: must be at least one sub-step of dt")]
+    NoSubStep,
+    /// A step duration that is not positive.
+    #[error("duration: must be > 0, got {duration}")]
+    DurationNotPositive { duration: f64 },
+    /// A step duration that is not a whole number of RK4 sub-steps.
+    #[error("duration: must be a multiple of dt = {dt}, got {duration} ({ratio} sub-steps)")]
+    DurationNotMultiple { duration: f64, dt: f64, ratio: f64 },
+    /// A step of more sub-steps than a plant may take at once.
+    #[error("duration: {n} sub-steps exceed the {max} a plant may take")]
+    TooManySubSteps { n: f64, max: u64 },
+    /// A step that would take a plant past the sub-steps it may take between resets.
+    #[error("duration: {n} more sub-steps after {taken} exceed the {max} a plant may take between resets")]
+    PlantStepsExhausted { n: u64, taken: u64, max: u64 },
+    /// A plant stepped again after it diverged (`plant`: `None` for a single plant, else its
+    /// index in a batch), without a reset.
+    #[error("{}", match plant {
+        None => format!("step: the plant diverged at t = {time} ({reason}); reset it before stepping again"),
+        Some(i) => format!("plants[{i}]: diverged at t = {time} ({reason}); reset it before stepping again"),
+    })]
+    SteppedAfterDivergence {
+        plant: Option<usize>,
+        time: f64,
+        reason: String,
+    },
+    /// One value per plant expected (`name`: "tau" forces or "active" flags).
+    #[error("{name}: expected {expected} {what}, one per plant, got {got}")]
+    PerPlantCount {
+        name: &'static str,
+        what: &'static str,
+        expected: usize,
+        got: usize,
+    },
+    /// A controller stepped one control instant at a time whose state became non-finite.
+    #[error(
+        "controller: its state z[{index}] became {value} at t = {time}; the loop has diverged"
+    )]
+    ControllerStateDiverged { index: usize, value: f64, time: f64 },
     /// A control period shorter than the RK4 step.
     #[error("sampling.period: must be >= dt = {dt}, got {period}")]
     PeriodBelowStep { period: f64, dt: f64 },

@@ -361,28 +361,21 @@ impl PlantStepper {
     pub fn step(&mut self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
         all_finite("tau", tau.as_slice())?;
         if n == 0 {
-            return Err(CoreError::Invalid {
-                name: "duration".into(),
-                reason: "must be at least one sub-step of dt".into(),
-            });
+            return Err(CoreError::NoSubStep);
         }
         if let Status::Diverged { time, reason, .. } = self.status() {
-            return Err(CoreError::Invalid {
-                name: "step".into(),
-                reason: format!(
-                    "the plant diverged at t = {} ({reason}); reset it before stepping again",
-                    self.t0 + time
-                ),
+            return Err(CoreError::SteppedAfterDivergence {
+                plant: None,
+                time: self.t0 + time,
+                reason: reason.to_string(),
             });
         }
         let taken = self.steps_taken();
         if taken.saturating_add(n) > MAX_PLANT_STEPS {
-            return Err(CoreError::Invalid {
-                name: "duration".into(),
-                reason: format!(
-                    "{n} more sub-steps after {taken} exceed the {MAX_PLANT_STEPS} a plant may take \
-                     between resets"
-                ),
+            return Err(CoreError::PlantStepsExhausted {
+                n,
+                taken,
+                max: MAX_PLANT_STEPS,
             });
         }
         let period = n as f64 * self.cfg.dt;
@@ -404,23 +397,21 @@ impl PlantStepper {
 pub fn substeps(dt: f64, duration: f64) -> CoreResult<u64> {
     finite("duration", duration)?;
     if duration <= 0.0 {
-        return Err(CoreError::Invalid {
-            name: "duration".into(),
-            reason: format!("must be > 0, got {duration}"),
-        });
+        return Err(CoreError::DurationNotPositive { duration });
     }
     let ratio = duration / dt;
     let n = ratio.round();
     if (ratio - n).abs() > 1e-9 * ratio.max(1.0) || n < 1.0 {
-        return Err(CoreError::Invalid {
-            name: "duration".into(),
-            reason: format!("must be a multiple of dt = {dt}, got {duration} ({ratio} sub-steps)"),
+        return Err(CoreError::DurationNotMultiple {
+            duration,
+            dt,
+            ratio,
         });
     }
     if n > MAX_PLANT_STEPS as f64 {
-        return Err(CoreError::Invalid {
-            name: "duration".into(),
-            reason: format!("{n} sub-steps exceed the {MAX_PLANT_STEPS} a plant may take"),
+        return Err(CoreError::TooManySubSteps {
+            n,
+            max: MAX_PLANT_STEPS,
         });
     }
     Ok(n as u64)
@@ -444,24 +435,20 @@ pub fn step_many(
     /// microseconds to start).
     const PARALLEL_WORK: u64 = 4000;
     if taus.len() != plants.len() {
-        return Err(CoreError::Invalid {
-            name: "tau".into(),
-            reason: format!(
-                "expected {} forces, one per plant, got {}",
-                plants.len(),
-                taus.len()
-            ),
+        return Err(CoreError::PerPlantCount {
+            name: "tau",
+            what: "forces",
+            expected: plants.len(),
+            got: taus.len(),
         });
     }
     if let Some(a) = active {
         if a.len() != plants.len() {
-            return Err(CoreError::Invalid {
-                name: "active".into(),
-                reason: format!(
-                    "expected {} flags, one per plant, got {}",
-                    plants.len(),
-                    a.len()
-                ),
+            return Err(CoreError::PerPlantCount {
+                name: "active",
+                what: "flags",
+                expected: plants.len(),
+                got: a.len(),
             });
         }
     }
@@ -476,12 +463,10 @@ pub fn step_many(
     }
     for (i, p) in plants.iter().enumerate().filter(|(i, _)| on(*i)) {
         if let Status::Diverged { time, reason, .. } = p.status() {
-            return Err(CoreError::Invalid {
-                name: format!("plants[{i}]"),
-                reason: format!(
-                    "diverged at t = {} ({reason}); reset it before stepping again",
-                    p.t0 + time
-                ),
+            return Err(CoreError::SteppedAfterDivergence {
+                plant: Some(i),
+                time: p.t0 + time,
+                reason: reason.to_string(),
             });
         }
     }

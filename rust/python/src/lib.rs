@@ -5,8 +5,8 @@
 mod convert;
 mod convert_extras;
 mod error;
-mod plant;
 mod laws;
+mod plant;
 mod run;
 
 use error::{internal_err, BindError};
@@ -340,8 +340,9 @@ mod _core {
     #[pymodule_export]
     use super::error::{ConfigurationError, MemoryLimitError, UsvcoreError};
     #[pymodule_export]
-    use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     use super::laws::{LawError, PyLaw};
+    #[pymodule_export]
+    use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     #[pymodule_export]
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
