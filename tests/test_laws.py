@@ -299,7 +299,9 @@ def test_a_raising_law_fails_only_its_own_run_in_a_batch() -> None:
     ]
     batch = usvcore.simulate_batch(scenarios, threads=2, metrics_only=False)
     assert list(batch.status) == ["ok", "failed", "ok"]
-    assert batch.messages[1].startswith("scenarios[1]: law \"bad\" raised ValueError('no') at t = 0.50")
+    assert batch.messages[1].startswith(
+        "scenarios[1]: law \"bad\" raised ValueError('no') at t = 0.50"
+    )
     np.testing.assert_array_equal(batch.results[0].eta, base.run().eta)
     np.testing.assert_array_equal(batch.results[2].eta, scenarios[2].run().eta)
 
