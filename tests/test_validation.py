@@ -293,7 +293,7 @@ CORE_CASES = [
     (
         {"controller": {**usvcore.DobSmc().to_core(), "h": [1.0] * 9}},
         CE,
-        "controller.h: H must be invertible, got det(H) = 0e0",
+        "controller.h: H must be invertible, got det(H) = 0",
     ),
     (
         {"controller": {**usvcore.DobSmc().to_core(), "k": [1.0, float("nan"), 1.0]}},

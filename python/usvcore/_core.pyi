@@ -18,7 +18,11 @@ DEFAULT_MAX_RECORD_BYTES: int
 CHUNK_STEPS: int
 
 def stage_times(
-    dt: float, t_final: float, max_bytes: int = ..., start: int = 0, stop: int | None = None
+    dt: float,
+    t_final: float,
+    max_bytes: int | None = None,
+    start: int | None = None,
+    stop: int | None = None,
 ) -> NDArray[np.float64]: ...
 def n_stages(dt: float, t_final: float) -> int: ...
 def paper_path(

@@ -8,19 +8,19 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CoreError {
     /// A number that must be finite is NaN or infinite.
-    #[error("{name} must be finite, got {value}")]
+    #[error("{name} must be finite, got {}", short(.value))]
     NonFinite { name: String, value: f64 },
     /// A number that must be strictly positive is not.
-    #[error("{name} must be > 0, got {value}")]
+    #[error("{name} must be > 0, got {}", short(.value))]
     NotPositive { name: String, value: f64 },
     /// A number that must be `>= 0` is negative.
-    #[error("{name}: must be >= 0, got {value}")]
+    #[error("{name}: must be >= 0, got {}", short(.value))]
     Negative { name: String, value: f64 },
     /// A number that must be finite and `>= 0` is not.
-    #[error("{name}: must be finite and >= 0, got {value}")]
+    #[error("{name}: must be finite and >= 0, got {}", short(.value))]
     NotNonNegative { name: String, value: f64 },
     /// An upper bound not above its lower bound `other`.
-    #[error("{name}: must be > {other} = {bound}, got {value}")]
+    #[error("{name}: must be > {other} = {}, got {}", short(.bound), short(.value))]
     NotAbove {
         name: &'static str,
         value: f64,
@@ -28,7 +28,7 @@ pub enum CoreError {
         bound: f64,
     },
     /// A number above its largest admissible value (`limit`, as written).
-    #[error("{name}: must be <= {limit}, got {value}")]
+    #[error("{name}: must be <= {limit}, got {}", short(.value))]
     AboveLimit {
         name: &'static str,
         value: f64,
@@ -43,11 +43,12 @@ pub enum CoreError {
         hi: usize,
     },
     /// A disturbance term acting on a channel other than surge, sway and yaw.
-    #[error("disturbance.terms[{index}].channel: must be 0, 1 or 2, got {channel}")]
+    #[error("disturbance.terms[{index}].channel: must be 0, 1 or 2, got {}", short(.channel))]
     BadChannel { index: usize, channel: f64 },
     /// A duration that must be a whole multiple of `unit` (named `unit_name`).
     #[error(
-        "{name}: must be a whole multiple of {unit_name} = {unit}, got {value} ({ratio:.6} {unit_name})"
+        "{name}: must be a whole multiple of {unit_name} = {}, got {} ({} {unit_name})",
+        short(.unit), short(.value), short(to_micro(*.ratio))
     )]
     NotMultiple {
         name: &'static str,
@@ -57,7 +58,7 @@ pub enum CoreError {
         ratio: f64,
     },
     /// A control period shorter than the RK4 step.
-    #[error("sampling.period: must be >= dt = {dt}, got {period}")]
+    #[error("sampling.period: must be >= dt = {}, got {}", short(.dt), short(.period))]
     PeriodBelowStep { period: f64, dt: f64 },
     /// A measurement delay of more control periods than the delay line holds.
     #[error("sampling.delay: at most {max} control periods, got {periods}")]
@@ -65,8 +66,13 @@ pub enum CoreError {
     /// A run of more RK4 steps than the grid allows.
     #[error("dt: t_final / dt = {steps:.3e} steps is more than the {max} a run may take")]
     TooManySteps { steps: f64, max: u64 },
-    /// A run shorter than one RK4 step.
-    #[error("t_final: must be at least dt = {dt}, got {t_final}")]
+    /// A run too short to take a step: `t_final` within the rounding tolerance `1e-9 dt` of 0
+    /// (a run shorter than `dt` but longer than that takes one shorter step).
+    #[error(
+        "t_final: must be more than 1e-9 dt (dt = {}; a shorter run is rounding of \
+         t_final / dt, not a step), got {}",
+        short(.dt), short(.t_final)
+    )]
     ShorterThanStep { t_final: f64, dt: f64 },
     /// Rate limits with continuous-time control.
     #[error(
@@ -75,7 +81,7 @@ pub enum CoreError {
     )]
     RateLimitNeedsSampling,
     /// The observer's `H` of (20) cannot be inverted.
-    #[error("controller.h: H must be invertible, got det(H) = {det:e}")]
+    #[error("controller.h: H must be invertible, got det(H) = {}", short(.det))]
     SingularObserverGain { det: f64 },
     /// An input gain of C1 that is zero.
     #[error(
@@ -96,7 +102,7 @@ pub enum CoreError {
     #[error("wind.coefficients.gamma: must be strictly increasing")]
     WindAnglesNotIncreasing,
     /// Wind-coefficient angles not covering a full turn.
-    #[error("wind.coefficients.gamma: must cover [-pi, pi], got [{first}, {last}]")]
+    #[error("wind.coefficients.gamma: must cover [-pi, pi], got [{}, {}]", short(.first), short(.last))]
     WindAnglesNotCovering { first: f64, last: f64 },
     /// The three reference arrays of a chunk differ in length.
     #[error(
@@ -108,7 +114,7 @@ pub enum CoreError {
         eta_ddot: usize,
     },
     /// A reference value that is NaN or infinite.
-    #[error("trajectory: the reference is not finite at stage {stage} (column {column}: {value})")]
+    #[error("trajectory: the reference is not finite at stage {stage} (column {column}: {})", short(.value))]
     NonFiniteReference {
         stage: u64,
         column: usize,
@@ -143,6 +149,18 @@ pub enum CoreError {
     /// A run used after it finished or failed.
     #[error("run: this run is finished (or failed); make a new one")]
     RunClosed,
+    /// A run used (by a progress callback) while a batch call is advancing it.
+    #[error(
+        "run: this run is being advanced by advance_many (a progress callback cannot use it); \
+         use it after the call returns"
+    )]
+    RunBusy,
+    /// A reference chunk of a batch call that is neither form of tuple.
+    #[error(
+        "references[{index}]: expected (first_stage, eta_d, eta_d_dot, eta_d_ddot) or \
+         (first_stage, stop, path), a tuple of 4 or 3 items, got {got} items"
+    )]
+    ReferenceTuple { index: usize, got: usize },
     /// A name that is not one of the paper's paths.
     #[error("trajectory: the core evaluates 'SET1' and 'SET2', got {name:?}")]
     UnknownPath { name: String },
@@ -208,7 +226,7 @@ pub enum CoreError {
         got: Vec<usize>,
     },
     /// A disturbance term that is neither a sine nor a cosine.
-    #[error("disturbance.terms[{index}].kind: must be 0 (sin) or 1 (cos), got {value}")]
+    #[error("disturbance.terms[{index}].kind: must be 0 (sin) or 1 (cos), got {}", short(.value))]
     BadTermKind { index: usize, value: f64 },
     /// A settings section that is not a dict.
     #[error("{key}: expected a dict or None")]
@@ -233,7 +251,7 @@ pub enum CoreError {
     #[error("seed: expected an integer in [0, 2^64)")]
     BadSeed,
     /// Times that are not all finite.
-    #[error("t: all times must be finite, got {value}")]
+    #[error("t: all times must be finite, got {}", short(.value))]
     NonFiniteTimes { value: f64 },
     /// A range of stage indices outside the grid.
     #[error(
@@ -300,10 +318,16 @@ pub enum CoreError {
 /// Why a mass matrix was refused ([`CoreError::BadMassMatrix`]).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum MassProblem {
-    #[error("entry {index} (column-major) of M overflows to {value}")]
+    #[error("entry {index} (column-major) of M overflows to {}", short(.value))]
     Overflow { index: usize, value: f64 },
-    #[error("smallest eigenvalue of (M + M^T)/2 is {min_eigenvalue:.6e}")]
-    NotPositiveDefinite { min_eigenvalue: f64 },
+    /// The smallest eigenvalue of the symmetric part is not above `threshold`, a relative
+    /// tolerance of `1e-12 max|M_ij|` (below it M is numerically singular or indefinite).
+    #[error(
+        "smallest eigenvalue of (M + M^T)/2 is {}, not above 1e-12 max|M_ij| = {} \
+         (M is indefinite or numerically singular)",
+        short(.min_eigenvalue), short(.threshold)
+    )]
+    NotPositiveDefinite { min_eigenvalue: f64, threshold: f64 },
     #[error("M is singular")]
     Singular,
 }
@@ -323,6 +347,39 @@ pub enum BudgetNote {
         " (with the {values} extra values per sample the actuators, sampling and environment record)"
     )]
     ExtraValues { values: u64 },
+}
+
+/// A float as every message of the core prints it: the shortest digits that read back as the
+/// same value, positional for `1e-4 <= |v| < 1e16` (`0.001`, `2`, `12.5`) and in exponent form
+/// outside it (`1e300`, `1e-300`, `-2.5e-7`), as Python's `repr` switches; `inf`, `NaN` as is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Short(pub f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let v = self.0;
+        let a = v.abs();
+        if !v.is_finite() || v == 0.0 || (1e-4..1e16).contains(&a) {
+            write!(f, "{v}")
+        } else {
+            write!(f, "{v:e}")
+        }
+    }
+}
+
+/// [`Short`] of `v` (by value or reference, as the error attributes hand fields over).
+pub fn short(v: impl std::borrow::Borrow<f64>) -> Short {
+    Short(*v.borrow())
+}
+
+/// `v` rounded to six decimals (a ratio that is nearly whole prints as such), unless that
+/// would lose its magnitude.
+fn to_micro(v: f64) -> f64 {
+    if v.abs() < 1e9 {
+        (v * 1e6).round() / 1e6
+    } else {
+        v
+    }
 }
 
 /// Result alias of the core.
@@ -373,4 +430,35 @@ pub fn all_finite(name: &str, values: &[f64]) -> CoreResult<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_print_short() {
+        let cases = [
+            (1e300, "1e300"),
+            (1e-300, "1e-300"),
+            (-2.5e-7, "-2.5e-7"),
+            (1e16, "1e16"),
+            (9999999999999998.0, "9999999999999998"),
+            (0.0001, "0.0001"),
+            (0.001, "0.001"),
+            (2.0, "2"),
+            (-12.5, "-12.5"),
+            (0.0, "0"),
+            (f64::INFINITY, "inf"),
+            (f64::NAN, "NaN"),
+        ];
+        for (v, text) in cases {
+            assert_eq!(short(v).to_string(), text);
+        }
+        let e = CoreError::NotPositive {
+            name: "dt".into(),
+            value: -1e300,
+        };
+        assert_eq!(e.to_string(), "dt must be > 0, got -1e300");
+    }
 }

@@ -77,7 +77,10 @@ impl Summary {
         Self::default()
     }
 
-    /// Add the error `e`, the control `tau` and (with an observer) `d - d-hat` at time `t`.
+    /// Add the error `e`, the control `tau` and (with an observer) `d - d-hat` at time `t`, if
+    /// every one of them and every index after adding them is finite; otherwise leave the
+    /// indices as they were and say what would not be ([`Summary::problem`] names it). The
+    /// accumulators only grow, so the first sample that overflows one is the one refused.
     #[inline]
     pub fn add(
         &mut self,
@@ -85,11 +88,83 @@ impl Summary {
         e: &Vector3<f64>,
         tau: &Vector3<f64>,
         observer_error: Option<Vector3<f64>>,
-    ) {
-        self.miac.add(t, e);
-        self.effort.add(t, tau);
-        self.peak = self.peak.zip_map(e, |p, ei| p.max(ei.abs()));
-        self.observer_error = observer_error;
+    ) -> bool {
+        let mut miac = self.miac;
+        let mut effort = self.effort;
+        miac.add(t, e);
+        effort.add(t, tau);
+        let peak = self.peak.zip_map(e, |p, ei| p.max(ei.abs()));
+        let oe = observer_error.unwrap_or_default();
+        let fine = [&miac.integral, &effort.integral, &peak, e, tau, &oe]
+            .iter()
+            .fold(true, |ok, v| {
+                ok & v.iter().fold(true, |a, x| a & x.is_finite())
+            });
+        if fine {
+            self.miac = miac;
+            self.effort = effort;
+            self.peak = peak;
+            self.observer_error = observer_error;
+        }
+        fine
+    }
+
+    /// Why [`Summary::add`] refused a sample (the first non-finite value, in the order the
+    /// error, the control, the observer error, then the indices): cold path, for the message.
+    #[cold]
+    pub fn problem(
+        &self,
+        t: f64,
+        e: &Vector3<f64>,
+        tau: &Vector3<f64>,
+        observer_error: Option<Vector3<f64>>,
+    ) -> String {
+        const POSE: [&str; 3] = ["x", "y", "psi"];
+        const FORCE: [&str; 3] = ["X", "Y", "N"];
+        let first = |v: &Vector3<f64>| v.iter().position(|x| !x.is_finite());
+        if let Some(j) = first(e) {
+            return format!(
+                "the tracking error of {} became non-finite ({})",
+                POSE[j],
+                crate::error::short(e[j])
+            );
+        }
+        if let Some(j) = first(tau) {
+            return format!(
+                "the control tau_{} became non-finite ({})",
+                FORCE[j],
+                crate::error::short(tau[j])
+            );
+        }
+        if let Some(o) = observer_error {
+            if let Some(j) = first(&o) {
+                return format!(
+                    "the observer error d - d_hat of {} became non-finite ({})",
+                    FORCE[j],
+                    crate::error::short(o[j])
+                );
+            }
+        }
+        let (mut miac, mut effort) = (self.miac, self.effort);
+        miac.add(t, e);
+        effort.add(t, tau);
+        if let Some(j) = first(&miac.integral) {
+            return format!(
+                "the MIAC (44) integral of {} overflowed (|e_{}| = {})",
+                POSE[j],
+                POSE[j],
+                crate::error::short(e[j].abs())
+            );
+        }
+        if let Some(j) = first(&effort.integral) {
+            return format!(
+                "the control effort integral of {} overflowed (|tau_{}| = {})",
+                FORCE[j],
+                FORCE[j],
+                crate::error::short(tau[j].abs())
+            );
+        }
+        "an index of the run became non-finite".to_string()
     }
 
     /// The indices so far.
@@ -135,7 +210,7 @@ mod tests {
             let t = f64::from(i) * 0.1;
             let e = Vector3::new(t, -2.0 * t, if i == 3 { 5.0 } else { 0.0 });
             let tau = Vector3::new(1.0, -t, 0.0);
-            s.add(t, &e, &tau, Some(Vector3::new(t, 0.0, -t)));
+            assert!(s.add(t, &e, &tau, Some(Vector3::new(t, 0.0, -t))));
         }
         let m = s.value();
         assert_eq!(m.peak_error, [1.0, 2.0, 5.0]);
@@ -144,5 +219,34 @@ mod tests {
         assert_eq!(m.control_effort[2], 0.0);
         assert_eq!(m.observer_error, Some([1.0, 0.0, -1.0]));
         assert!((m.miac[0] - 0.5).abs() < 1e-15 && (m.miac[1] - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn summary_refuses_a_sample_that_would_overflow_an_index() {
+        let mut s = Summary::new();
+        let zero = Vector3::zeros();
+        let big = Vector3::new(1.7e308, 0.0, 0.0);
+        assert!(s.add(0.0, &zero, &big, None));
+        let before = s.value();
+        // (|tau_0| + |tau_1|) / 2 dt overflows: refused, the indices stay as they were.
+        assert!(!s.add(1.0, &zero, &big, None));
+        assert_eq!(s.value(), before);
+        assert_eq!(
+            s.problem(1.0, &zero, &big, None),
+            "the control effort integral of X overflowed (|tau_X| = 1.7e308)"
+        );
+        let e = Vector3::new(0.0, f64::INFINITY, 0.0);
+        assert!(!s.add(1.0, &e, &zero, None));
+        assert_eq!(
+            s.problem(1.0, &e, &zero, None),
+            "the tracking error of y became non-finite (inf)"
+        );
+        let o = Some(Vector3::new(0.0, 0.0, f64::NAN));
+        assert!(!s.add(1.0, &zero, &zero, o));
+        assert_eq!(
+            s.problem(1.0, &zero, &zero, o),
+            "the observer error d - d_hat of N became non-finite (NaN)"
+        );
+        assert!(s.add(1.0, &zero, &zero, None));
     }
 }

@@ -142,7 +142,7 @@ mod tests {
     fn bad_schedules_are_named() {
         assert_eq!(
             s(0.0025, 0.0).schedule(1e-3).unwrap_err().to_string(),
-            "sampling.period: must be a whole multiple of dt = 0.001, got 0.0025 (2.500000 dt)"
+            "sampling.period: must be a whole multiple of dt = 0.001, got 0.0025 (2.5 dt)"
         );
         assert_eq!(
             s(0.0005, 0.0).schedule(1e-3).unwrap_err().to_string(),
@@ -150,7 +150,7 @@ mod tests {
         );
         assert_eq!(
             s(0.01, 0.015).schedule(1e-3).unwrap_err().to_string(),
-            "sampling.delay: must be a whole multiple of the period = 0.01, got 0.015 (1.500000 the period)"
+            "sampling.delay: must be a whole multiple of the period = 0.01, got 0.015 (1.5 the period)"
         );
     }
 }

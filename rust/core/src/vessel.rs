@@ -239,11 +239,13 @@ impl Vessel {
             });
         }
         let min_eig = min_sym_eigenvalue(&mass);
-        if min_eig.is_nan() || min_eig <= 1e-12 * mass.abs().max() {
+        let threshold = 1e-12 * mass.abs().max();
+        if min_eig.is_nan() || min_eig <= threshold {
             return Err(CoreError::BadMassMatrix {
                 name: name.to_string(),
                 problem: MassProblem::NotPositiveDefinite {
                     min_eigenvalue: min_eig,
+                    threshold,
                 },
             });
         }

@@ -58,6 +58,18 @@ pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {
     }
 }
 
+/// An index or count argument (`>= min`, fits in `usize`), named in its error.
+pub fn index(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<usize> {
+    let v = count(obj, name, min)?;
+    usize::try_from(v).map_err(|_| {
+        err(CoreError::BadInteger {
+            name: name.into(),
+            min,
+            got: describe(obj),
+        })
+    })
+}
+
 /// A vector of exactly `n` finite floats.
 pub fn finite_vec(v: &[f64], name: &str, n: usize) -> PyResult<()> {
     if v.len() != n {

@@ -76,18 +76,25 @@ fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 
 /// Stage times `t_0, t_0 + h/2, t_1, ...` of a run (see `usvcore_core::reference`), those with
 /// index in `start..stop` (default: all); refused before allocating if the reference at those
-/// times would exceed `max_bytes`.
+/// times would exceed `max_bytes` (default `DEFAULT_MAX_RECORD_BYTES`). The integers are
+/// checked here, so a negative one is a usvcore error naming it.
 #[pyfunction]
-#[pyo3(signature = (dt, t_final, max_bytes = simulation::DEFAULT_MAX_RECORD_BYTES, start = 0, stop = None))]
-fn stage_times(
-    py: Python<'_>,
+#[pyo3(signature = (dt, t_final, max_bytes = None, start = None, stop = None))]
+fn stage_times<'py>(
+    py: Python<'py>,
     dt: f64,
     t_final: f64,
-    max_bytes: u64,
-    start: u64,
-    stop: Option<u64>,
-) -> PyResult<Bound<'_, PyArray1<f64>>> {
+    max_bytes: Option<&Bound<'py, PyAny>>,
+    start: Option<&Bound<'py, PyAny>>,
+    stop: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guarded("stage_times", || {
+        let int = |v: Option<&Bound<'py, PyAny>>, name: &str, default: u64| {
+            v.map_or(Ok(default), |v| convert::count(v, name, 0))
+        };
+        let max_bytes = int(max_bytes, "max_bytes", simulation::DEFAULT_MAX_RECORD_BYTES)?;
+        let start = int(start, "start", 0)?;
+        let stop = stop.map(|s| convert::count(s, "stop", 0)).transpose()?;
         let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
         let stop = stop.unwrap_or(grid.n_stages());
         let times = simulation::stage_times(&grid, start, stop, max_bytes).map_err(BindError)?;

@@ -9,7 +9,7 @@ use crate::convert;
 use crate::error::{internal_err, BindError};
 use numpy::PyReadonlyArray2;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use std::borrow::Cow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -71,8 +71,9 @@ pub fn config(
 }
 
 /// A run's output as the dict `usvcore.simulation` reads; without `records`, only the indices.
-/// The core stops a run at the first non-finite state or derivative, so what it returns is
-/// finite; that is checked here once more (an internal error otherwise).
+/// The core ends a run as diverged at the first step whose state, derivative, sample or indices
+/// would not be finite, so what it returns is finite; that is checked here once more, over
+/// every record and index (an internal error otherwise).
 pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<Bound<'py, PyDict>> {
     if !out.is_finite() {
         let status = if out.status == Status::Ok {
@@ -81,9 +82,9 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
             "diverged"
         };
         return Err(crate::error::UsvcoreError::new_err(format!(
-            "internal error: non-finite records or MIAC {:?} in a run reported '{status}'; \
+            "internal error: non-finite records or indices {:?} in a run reported '{status}'; \
              please report this with the inputs that caused it",
-            out.miac
+            out.metrics
         )));
     }
     let (updates, limited) = out
@@ -155,18 +156,27 @@ const DETACH_ROWS: usize = 4096;
 /// `usvcore.simulate_batch`, which compute every argument.
 #[pyclass(module = "usvcore._core", name = "Run")]
 pub struct PyRun {
-    /// `None` once finished (or after a panic inside the core).
+    /// `None` once finished (or after a panic inside the core), and while `advance_many`
+    /// has it out (`busy`).
     run: Option<Run>,
     n_stages: u64,
-}
-
-fn closed() -> PyErr {
-    BindError(CoreError::RunClosed).into()
+    /// Whether `advance_many` has the run out, on its threads.
+    busy: bool,
 }
 
 impl PyRun {
+    /// The error of a run that is not there: out in a batch call, or finished.
+    fn closed(&self) -> PyErr {
+        BindError(if self.busy {
+            CoreError::RunBusy
+        } else {
+            CoreError::RunClosed
+        })
+        .into()
+    }
+
     fn get(&self) -> PyResult<&Run> {
-        self.run.as_ref().ok_or_else(closed)
+        self.run.as_ref().ok_or_else(|| self.closed())
     }
 
     /// Apply `step` to the run (`rows` stage samples of work), with the interpreter released
@@ -179,7 +189,9 @@ impl PyRun {
         what: &str,
         step: impl FnOnce(&mut Run) -> CoreResult<()> + Send,
     ) -> PyResult<()> {
-        let run = self.run.as_mut().ok_or_else(closed)?;
+        let Some(run) = self.run.as_mut() else {
+            return Err(self.closed());
+        };
         let step = || catch_unwind(AssertUnwindSafe(|| step(run)));
         let result = if rows < DETACH_ROWS {
             step()
@@ -233,6 +245,7 @@ impl PyRun {
             Ok(Self {
                 run: Some(run),
                 n_stages,
+                busy: false,
             })
         })
     }
@@ -279,7 +292,13 @@ impl PyRun {
     /// Step through the stages up to `stop` (exclusive) on the paper's trajectory `path`
     /// ("SET1" or "SET2"), evaluated by the core at each stage time: `advance` without the
     /// reference arrays. The chunk rules of `advance` apply to `stop`.
-    fn advance_path(&mut self, py: Python<'_>, path: &str, stop: u64) -> PyResult<()> {
+    fn advance_path(
+        &mut self,
+        py: Python<'_>,
+        path: &str,
+        stop: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
+        let stop = convert::count(stop, "stop", 0)?;
         let path = PaperPath::named(path).map_err(BindError)?;
         let rows = stop.saturating_sub(self.get()?.stages_received()) as usize;
         self.step_through(py, rows, "Run.advance_path", |run| {
@@ -290,7 +309,9 @@ impl PyRun {
     /// Close the run and return its output (records only if asked).
     #[pyo3(signature = (*, records = true))]
     fn finish<'py>(&mut self, py: Python<'py>, records: bool) -> PyResult<Bound<'py, PyDict>> {
-        let run = self.run.take().ok_or_else(closed)?;
+        let Some(run) = self.run.take() else {
+            return Err(self.closed());
+        };
         let out = catch_unwind(AssertUnwindSafe(|| run.finish()))
             .map_err(|_| internal_err("Run.finish panicked"))?
             .map_err(BindError)?;
@@ -306,8 +327,8 @@ struct Item<'a> {
 }
 
 /// A reference chunk of a batch as Python passes it: `(first_stage, eta_d, eta_d_dot,
-/// eta_d_ddot)`, or `(first_stage, stop, path)` for a trajectory the core evaluates itself.
-#[derive(FromPyObject)]
+/// eta_d_ddot)`, or `(first_stage, stop, path)` for a trajectory the core evaluates itself;
+/// `index` names it in errors (`references[index]`).
 pub enum RefArg<'py> {
     Arrays(
         u64,
@@ -316,6 +337,36 @@ pub enum RefArg<'py> {
         PyReadonlyArray2<'py, f64>,
     ),
     Path(u64, u64, String),
+}
+
+impl<'py> RefArg<'py> {
+    fn new(obj: &Bound<'py, PyAny>, index: usize) -> PyResult<Self> {
+        let name = |k: usize| format!("references[{index}][{k}]");
+        let tuple = obj
+            .cast::<PyTuple>()
+            .map_err(|_| convert::type_err(&format!("references[{index}]"), "a tuple", obj))?;
+        let item = |k: usize| tuple.get_item(k);
+        let first = || convert::count(&item(0)?, &name(0), 0);
+        match tuple.len() {
+            4 => {
+                let array = |k: usize| -> PyResult<PyReadonlyArray2<'py, f64>> {
+                    let a = item(k)?;
+                    a.extract()
+                        .map_err(|_| convert::type_err(&name(k), "a float64 array (m, 3)", &a))
+                };
+                Ok(Self::Arrays(first()?, array(1)?, array(2)?, array(3)?))
+            }
+            3 => {
+                let stop = convert::count(&item(1)?, &name(1), 0)?;
+                let path = item(2)?;
+                let path = path
+                    .extract()
+                    .map_err(|_| convert::type_err(&name(2), "a str", &path))?;
+                Ok(Self::Path(first()?, stop, path))
+            }
+            got => Err(BindError(CoreError::ReferenceTuple { index, got }).into()),
+        }
+    }
 }
 
 /// A reference chunk converted: its columns flat (borrowed or copied), or its path.
@@ -332,16 +383,30 @@ enum Flat<'a> {
 /// is called every tick with the steps taken so far in this call. Ctrl-C stops the batch (runs
 /// being stepped finish their chunk) and raises. Returns, per run, `None` or the message of its
 /// failure (a core error or panic; that run is closed).
+///
+/// While the runs are out on the threads their objects are not borrowed: `progress` may read
+/// them, and gets a usvcore error saying they are busy.
 #[pyfunction]
 #[pyo3(signature = (runs, references, which, *, threads, progress = None))]
-pub fn advance_many(
-    py: Python<'_>,
-    runs: Vec<Bound<'_, PyRun>>,
-    references: Vec<RefArg<'_>>,
-    which: Vec<usize>,
-    threads: usize,
+pub fn advance_many<'py>(
+    py: Python<'py>,
+    runs: Vec<Bound<'py, PyRun>>,
+    references: Vec<Bound<'py, PyAny>>,
+    which: Vec<Bound<'py, PyAny>>,
+    threads: &Bound<'py, PyAny>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Vec<Option<String>>> {
+    let threads = convert::index(threads, "threads", 0)?;
+    let which = which
+        .iter()
+        .enumerate()
+        .map(|(i, w)| convert::index(w, &format!("which[{i}]"), 0))
+        .collect::<PyResult<Vec<_>>>()?;
+    let references = references
+        .iter()
+        .enumerate()
+        .map(|(i, r)| RefArg::new(r, i))
+        .collect::<PyResult<Vec<_>>>()?;
     let mut flat = Vec::with_capacity(references.len());
     for r in &references {
         flat.push(match r {
@@ -388,12 +453,17 @@ pub fn advance_many(
     let mut items: Vec<Item<'_>> = guards
         .iter_mut()
         .zip(&which)
-        .map(|(g, &w)| Item {
-            run: g.run.take().unwrap_or_else(|| unreachable!("checked")),
-            samples: &samples[w],
-            failure: None,
+        .map(|(g, &w)| {
+            g.busy = true;
+            Item {
+                run: g.run.take().unwrap_or_else(|| unreachable!("checked")),
+                samples: &samples[w],
+                failure: None,
+            }
         })
         .collect();
+    // The runs are out: their objects need not stay borrowed while the threads work.
+    drop(guards);
 
     let steps = AtomicU64::new(0);
     let cancel = AtomicBool::new(false);
@@ -426,7 +496,12 @@ pub fn advance_many(
     });
 
     let mut failures = Vec::with_capacity(items.len());
-    for (g, item) in guards.iter_mut().zip(items) {
+    for (r, item) in runs.iter().zip(items) {
+        // Not borrowed now: `progress` has returned, and only it could have held a borrow.
+        let mut g = r
+            .try_borrow_mut()
+            .map_err(|_| internal_err("advance_many: a run is borrowed after the batch"))?;
+        g.busy = false;
         g.run = item.failure.is_none().then_some(item.run);
         failures.push(item.failure);
     }

@@ -328,9 +328,8 @@ where
                 self.status = Self::diverged(grid, step, t, reason);
                 break;
             }
-            self.sampling.count_step(&force, &mut self.counts);
             let env_load = self.env.load(plant, &env[0], &eta, &nu);
-            self.recorder.keep(
+            let refused = self.recorder.keep(
                 &mut self.summary,
                 &Sample {
                     t,
@@ -346,6 +345,11 @@ where
                 },
                 step % set.record_every == 0,
             );
+            if let Some(reason) = refused {
+                self.status = Self::diverged(grid, step, t, reason);
+                break;
+            }
+            self.sampling.count_step(&force, &mut self.counts);
             let mid = StageIn {
                 reference: samples.get(k),
                 d: self.disturbance.at(2 * step + 1),
@@ -407,7 +411,7 @@ where
                 self.status = Self::diverged(grid, n, t_end, reason);
             } else {
                 let env_load = self.env.load(plant, &env[0], &eta, &nu);
-                self.recorder.keep(
+                let refused = self.recorder.keep(
                     &mut self.summary,
                     &Sample {
                         t: t_end,
@@ -423,6 +427,9 @@ where
                     },
                     true,
                 );
+                if let Some(reason) = refused {
+                    self.status = Self::diverged(grid, n, t_end, reason);
+                }
             }
         }
         let (records, extras) = self

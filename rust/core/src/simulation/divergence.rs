@@ -1,6 +1,7 @@
 //! How a run ends: [`Status`], and the checks that stop a run whose state left the divergence
 //! bound or became non-finite (the messages name the entry).
 
+use crate::error::short;
 use nalgebra::SVector;
 
 /// How a run ended.
@@ -19,7 +20,8 @@ pub enum Status {
 }
 
 /// Why the entries `values` (named by `name`) are not valid, if they are not: the first
-/// non-finite entry, or the first beyond `bound`. With `derivative`, the values are a
+/// non-finite entry, or the first beyond `bound` (its magnitude to four digits and the bound in
+/// the exponent form of [`crate::error::Short`], as the bit-for-bit test holds them). With `derivative`, the values are a
 /// derivative (only non-finite ones are reported as such).
 pub(crate) fn problem(
     values: &[f64],
@@ -31,9 +33,9 @@ pub(crate) fn problem(
         if !v.is_finite() {
             let what = name(i);
             return Some(if derivative {
-                format!("the derivative of {what} became non-finite ({v})")
+                format!("the derivative of {what} became non-finite ({})", short(v))
             } else {
-                format!("{what} became non-finite ({v})")
+                format!("{what} became non-finite ({})", short(v))
             });
         }
         if v.abs() > bound {

@@ -132,11 +132,21 @@ pub struct RunOutput {
 }
 
 impl RunOutput {
-    /// Whether every record, optional record and MIAC value is finite (the loop stops a run at
-    /// its first non-finite state or derivative, so this holds; the binding checks it once more).
+    /// Whether every record, optional record and index (MIAC, peak error, control effort,
+    /// observer error) is finite. The loop ends a run as diverged at the first step whose
+    /// state, derivative or sample is not finite, or whose sample would make an index overflow
+    /// ([`Recorder::keep`]), so this holds; the binding checks it once more.
     pub fn is_finite(&self) -> bool {
+        let m = &self.metrics;
+        let indices = [
+            self.miac,
+            m.miac,
+            m.peak_error,
+            m.control_effort,
+            m.observer_error.unwrap_or_default(),
+        ];
         self.records.is_finite()
-            && self.miac.iter().all(|x| x.is_finite())
+            && indices.iter().flatten().all(|x| x.is_finite())
             && self.extras.as_ref().is_none_or(|x| {
                 [
                     &x.tau_command,
@@ -193,8 +203,11 @@ pub trait Recorder: Sized {
     /// Buffers for the records of `cfg` (reserved before the loop).
     fn new(cfg: &RunConfig, observer: bool) -> CoreResult<Self>;
     /// Add `s` to the run's indices (MIAC, peak error, effort, observer error) in `summary` and,
-    /// if `record`, to the records.
-    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool);
+    /// if `record`, to the records; or, if a value of the sample or an index after adding it
+    /// would not be finite, keep nothing and say why (the loop then ends the run as diverged
+    /// here). Checked at every step, recorded or not, so where a run stops does not depend on
+    /// `record_every`.
+    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) -> Option<String>;
     /// The records, and those of the optional stages (with the actuator counts).
     fn finish(self, updates: u64, limited: u64) -> (Records, Option<ExtraRecords>);
 }
@@ -216,8 +229,13 @@ impl Recorder for PaperRecorder {
     }
 
     #[inline(always)]
-    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) {
+    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) -> Option<String> {
         let error = pose_error(&s.eta, &s.reference.eta);
+        let observer_error = self.observer.then(|| s.d - s.d_hat);
+        let fine = summary.add(s.t, &error, &s.act.tau, observer_error) & finite3(&s.d);
+        if !fine {
+            return Some(refusal(summary, s, &error, observer_error, &[]));
+        }
         if record {
             self.records.push(&Row {
                 t: s.t,
@@ -230,8 +248,7 @@ impl Recorder for PaperRecorder {
                 d_hat: self.observer.then_some(s.d_hat),
             });
         }
-        let observer_error = self.observer.then(|| s.d - s.d_hat);
-        summary.add(s.t, &error, &s.act.tau, observer_error);
+        None
     }
 
     fn finish(self, _: u64, _: u64) -> (Records, Option<ExtraRecords>) {
@@ -278,8 +295,23 @@ impl Recorder for FullRecorder {
     }
 
     #[inline]
-    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) {
+    fn keep(&mut self, summary: &mut Summary, s: &Sample<'_>, record: bool) -> Option<String> {
         let error = pose_error(&s.eta, &s.reference.eta);
+        // The observer sees the lumped disturbance: (43) plus the environment's load.
+        let observer_error = self.observer.then(|| s.d + s.env_load - s.d_hat);
+        let extras = [
+            ("tau_command", s.tau_command.as_slice()),
+            ("environment_load", s.env_load.as_slice()),
+            ("wave_elevation", std::slice::from_ref(&s.zeta)),
+            ("waterjet", &[s.act.thrust, s.act.delta]),
+        ];
+        let extras_fine = extras.iter().fold(finite3(&s.d), |ok, (_, v)| {
+            ok & v.iter().fold(true, |a, x| a & x.is_finite())
+        });
+        // Nothing is added to the indices unless the whole sample is fine.
+        if !extras_fine || !summary.add(s.t, &error, &s.act.tau, observer_error) {
+            return Some(refusal(summary, s, &error, observer_error, &extras));
+        }
         if record {
             self.records.push(&Row {
                 t: s.t,
@@ -303,9 +335,7 @@ impl Recorder for FullRecorder {
                 x.waterjet.extend_from_slice(&[s.act.thrust, s.act.delta]);
             }
         }
-        // The observer sees the lumped disturbance: (43) plus the environment's load.
-        let observer_error = self.observer.then(|| s.d + s.env_load - s.d_hat);
-        summary.add(s.t, &error, &s.act.tau, observer_error);
+        None
     }
 
     fn finish(self, updates: u64, limited: u64) -> (Records, Option<ExtraRecords>) {
@@ -314,4 +344,36 @@ impl Recorder for FullRecorder {
         extra.limited_updates = limited;
         (self.records, Some(extra))
     }
+}
+
+/// Whether every entry of `v` is finite.
+#[inline(always)]
+fn finite3(v: &Vector3<f64>) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
+/// Why a recorder refused the sample `s`: the first non-finite value among the disturbance,
+/// the optional stages' values `extras` and what [`Summary::problem`] checks.
+#[cold]
+#[inline(never)]
+fn refusal(
+    summary: &Summary,
+    s: &Sample<'_>,
+    error: &Vector3<f64>,
+    observer_error: Option<Vector3<f64>>,
+    extras: &[(&str, &[f64])],
+) -> String {
+    let short = crate::error::short;
+    if let Some(j) = s.d.iter().position(|x| !x.is_finite()) {
+        return format!(
+            "the disturbance d[{j}] became non-finite ({})",
+            short(s.d[j])
+        );
+    }
+    for (name, v) in extras {
+        if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+            return format!("{name}[{j}] became non-finite ({})", short(v[j]));
+        }
+    }
+    summary.problem(s.t, error, &s.act.tau, observer_error)
 }
