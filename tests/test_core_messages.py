@@ -11,6 +11,8 @@ import itertools
 import numpy as np
 import pytest
 import usvcore
+from hypothesis import event, given, settings
+from hypothesis import strategies as st
 from usvcore import ConfigurationError, ForceLimits, OpenLoop, SampledControl, _core
 from usvcore.simulation import _prepare
 
@@ -337,3 +339,67 @@ def test_core_floats_print_short() -> None:
         t_final=1.0,
         sampling=SampledControl(period=0.01, delay=1e-7),
     )
+
+
+# --- a property test near the float limit ----------------------------------------------------
+
+near_limit = st.fixed_dictionaries(
+    {
+        "trajectory": st.sampled_from(["SET1", "SET2"]),
+        "controller": st.sampled_from(["dobsmc", "pid", "adsc", "open_loop"]),
+        # |tau_X| ~ 9 |X_|u|u|| on SET1: in [1e307, 2e307] the control is finite but its
+        # effort's trapezoid overflows.
+        "damping": st.one_of(
+            st.just(0.0),
+            st.floats(300.0, 308.25).map(lambda e: -(10.0**e)),
+            st.floats(1e307, 2e307).map(lambda v: -v),
+        ),
+        # The trajectory's own initial state half the time (the damping's overflow needs the
+        # vessel to move), else one with an entry or two near the limit.
+        "state": st.one_of(
+            st.none(),
+            st.lists(
+                st.sampled_from([0.0, 0.0, 0.0, 1.0, 1e154, 1e307, 1e308, -HUGE]),
+                min_size=6,
+                max_size=6,
+            ),
+        ),
+        "bound": st.sampled_from([1e8, 1e300, HUGE]),
+        "limits": st.one_of(st.none(), st.sampled_from([1.0, 1e300, HUGE])),
+        "sampled": st.booleans(),
+        "waves": st.booleans(),
+        "record_every": st.integers(1, 4),
+    }
+)
+
+
+@settings(max_examples=500, deadline=None, derandomize=True)
+@given(near_limit)
+def test_near_the_float_limit_only_finite_results(case) -> None:
+    """Huge damping, huge initial states under a huge bound, limits that clip infinite
+    commands: every run ends "ok" or "diverged" (never an internal error), every number it
+    returns is finite, and where it stops does not depend on record_every."""
+    kw = {
+        "t_final": 0.05,
+        "vessel": usvcore.Vessel.paper().replace(x_absu_u=case["damping"]),
+        "initial_state": case["state"],
+        "divergence_bound": case["bound"],
+        "actuator": None if case["limits"] is None else ForceLimits(max=np.full(3, case["limits"])),
+        "sampling": SampledControl(period=0.01) if case["sampled"] else None,
+        "environment": usvcore.Environment(waves=usvcore.Waves(hs=2.0, tp=8.0))
+        if case["waves"]
+        else None,
+    }
+    controller = OpenLoop() if case["controller"] == "open_loop" else case["controller"]
+    res = usvcore.simulate(case["trajectory"], controller, record_every=case["record_every"], **kw)
+    event(f"{res.status}: {res.status_reason.split(' became')[0].split(' (')[0][:40]}")
+    assert res.status in ("ok", "diverged")
+    assert _all_finite(res)
+    if case["record_every"] > 1:
+        every = usvcore.simulate(case["trajectory"], controller, **kw)
+        assert (res.status, res.status_time, res.status_reason, res.steps) == (
+            every.status,
+            every.status_time,
+            every.status_reason,
+            every.steps,
+        )

@@ -128,12 +128,31 @@ _CLASSES = {
     "adsc": usvcore.Adsc,
     "open_loop": usvcore.OpenLoop,
 }
-vessel_params = st.sampled_from(["m", "iz", "x_u", "y_v", "n_r", "x_udot", "y_vdot", "xg"])
+vessel_params = st.sampled_from(
+    ["m", "iz", "x_u", "y_v", "n_r", "x_udot", "y_vdot", "xg", "x_absu_u", "y_absv_v", "n_absr_r"]
+)
+# Scale factors up to 1e308 either way (a coefficient near 1e307 made an index overflow under
+# "ok"), and negative ones; a coefficient that is 0 in the paper is set to -factor instead.
+vessel_factors = st.one_of(
+    st.floats(0.1, 10.0),
+    st.floats(-300.0, 308.0).map(lambda e: 10.0**e),
+    st.sampled_from([-1.0, -1e300, 1e300, 1e-300, 1e307, 1e308]),
+)
 vessels = mostly(
     st.one_of(
         st.sampled_from(["paper", "cybership2", "PAPER", "nope"]),
-        st.tuples(vessel_params, mostly(st.floats(0.1, 10.0))).map(lambda pv: ("scale", pv)),
+        st.tuples(vessel_params, mostly(vessel_factors)).map(lambda pv: ("scale", pv)),
+        # Surge damping near the float limit: the control (or its effort's integral) overflows
+        # (drawn often: most such runs end before their indices can overflow).
+        st.floats(306.0, 308.25).map(lambda e: ("scale", ("x_absu_u", 10.0**e))),
+        st.floats(307.0, 307.9).map(lambda e: ("scale", ("x_absu_u", 10.0**e))),
     )
+)
+# Initial states near the float limit (with a bound of the same size, the state stays valid
+# while the error's MIAC integral overflows, or an infinite command is clipped by limits).
+initial_states = st.one_of(
+    st.lists(st.floats(-100.0, 100.0), min_size=6, max_size=6),
+    st.lists(st.sampled_from([0.0, 1.0, 1e154, 1e308, -1.7e308]), min_size=6, max_size=6),
 )
 disturbances = mostly(
     st.one_of(
@@ -168,9 +187,9 @@ options = st.fixed_dictionaries(
         "disturbance": disturbances,
         "dt": mostly(st.sampled_from([1e-3, 2e-3, 5e-3, 0.02, 0.1])),
         "t_final": mostly(st.sampled_from([0.01, 0.1, 0.25, 0.5])),
-        "initial_state": mostly(st.lists(st.floats(-100.0, 100.0), min_size=6, max_size=6)),
+        "initial_state": mostly(initial_states),
         "record_every": mostly(st.integers(1, 40)),
-        "divergence_bound": mostly(st.sampled_from([1e8, 1e3, 10.0, 1e300])),
+        "divergence_bound": mostly(st.sampled_from([1e8, 1e3, 10.0, 1e300, 1.7e308])),
         "actuator": actuators,
         "sampling": samplings,
         "environment": environments,
@@ -186,7 +205,9 @@ def _build(opts: dict) -> dict | None:
     if isinstance(v, tuple) and v[0] == "scale":
         name, factor = v[1]
         paper = usvcore.Vessel.paper()
-        out["vessel"] = _call(paper.replace, **{name: _call(lambda: getattr(paper, name) * factor)})
+        base = getattr(paper, name)
+        value = _call(lambda: base * factor if base != 0.0 else -factor)
+        out["vessel"] = _call(paper.replace, **{name: value})
     d = out.get("disturbance")
     if isinstance(d, tuple) and d[0] == "bias":
         out["disturbance"] = _call(usvcore.Disturbance.constant, d[1])
@@ -218,6 +239,10 @@ def _controller(spec):
 
 def _check_ok_is_finite(res: usvcore.SimulationResult) -> None:
     event(f"result {res.status}")
+    if "overflowed" in res.status_reason or "tau_command" in res.status_reason:
+        # What was "ok" with an infinite index, or an internal error, before the core checked
+        # every sample and index (issue 15).
+        event("diverged on a non-finite sample or index")
     assert res.status in ("ok", "diverged")
     for key in RECORDS + OPTIONAL:
         arr = getattr(res, key)
