@@ -308,3 +308,54 @@ fn negative_gain_diverges_with_time() {
         Status::Ok => panic!("expected divergence"),
     }
 }
+
+/// A run whose state stays within the bound but whose sample or indices would not be finite
+/// ends as diverged at that step, with the indices of the steps before it (issue 15).
+fn open_loop_from(x0: f64, tau: Vector3<f64>) -> RunOutput {
+    let grid = TimeGrid::new(1e-3, 0.01).unwrap();
+    let reference = line_reference(&grid);
+    let mut cfg = RunConfig::new(
+        paper_vessel(),
+        Disturbance::none(),
+        ControllerSpec::OpenLoop(crate::controller::OpenLoop { tau }),
+        grid,
+        Vector3::new(x0, 0.0, 0.0),
+        Vector3::zeros(),
+    );
+    cfg.divergence_bound = 1.7e308;
+    simulate(&cfg, &reference).unwrap()
+}
+
+#[test]
+fn an_overflowing_index_ends_the_run_as_diverged() {
+    // |e_x| = 1.7e308 at t = 0 and t = h: (|e_0| + |e_1|) / 2 h overflows at the second step.
+    let out = open_loop_from(1.7e308, Vector3::zeros());
+    assert_eq!(
+        out.status,
+        Status::Diverged {
+            time: 1e-3,
+            reason: "the MIAC (44) integral of x overflowed (|e_x| = 1.7e308)".into(),
+            last_valid: Some(0.0),
+        }
+    );
+    assert_eq!((out.records.len(), out.steps), (1, 1));
+    assert!(out.is_finite());
+    // A force of 1e308: finite, and so is the plant's state over 10 ms, but the effort's
+    // trapezoid (|tau_0| + |tau_1|) / 2 is not.
+    let out = open_loop_from(0.0, Vector3::new(1e308, 0.0, 0.0));
+    match &out.status {
+        Status::Diverged { time, reason, .. } => {
+            assert_eq!(*time, 1e-3);
+            assert_eq!(
+                reason,
+                "the control effort integral of X overflowed (|tau_X| = 1e308)"
+            );
+        }
+        s => panic!("expected a divergence, got {s:?}"),
+    }
+    assert!(out.is_finite());
+    // Within the limits: the run goes through.
+    let out = open_loop_from(1e307, Vector3::new(1e300, 0.0, 0.0));
+    assert_eq!(out.status, Status::Ok);
+    assert!(out.is_finite());
+}
