@@ -174,6 +174,20 @@ def test_negative_integers_name_the_parameter() -> None:
     )
 
 
+def test_negative_seed_of_the_wave_functions_is_named() -> None:
+    waves = usvcore.Waves(hs=2.0, tp=8.0).to_core()
+    t = np.array([0.0, 1.0])
+    for fn, args in (
+        (_core.wave_components, (waves, -1)),
+        (_core.wave_elevation, (waves, -1, t, 0.0, 0.0)),
+        (_core.wave_loads, (waves, -1, t, [0.0, 0.0, 0.0])),
+    ):
+        _raises(
+            ConfigurationError, "seed: must be an integer >= 0 (and < 2**64), got -1", fn, *args
+        )
+    assert _core.wave_elevation(waves, 3, t, 0.0, 0.0).shape == (2,)
+
+
 def test_advance_many_arguments_are_named() -> None:
     prep = _prepare("SET1", "dobsmc", t_final=1.0)
     runs = [prep.new_run(), prep.new_run()]

@@ -270,8 +270,9 @@ type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 fn wave_components<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
-    seed: u64,
+    seed: &Bound<'py, PyAny>,
 ) -> PyResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
+    let seed = convert::count(seed, "seed", 0)?;
     let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let [a, b, c, d] = field.component_columns().map(|v| v.into_pyarray(py));
     Ok((a, b, c, d))
@@ -282,11 +283,12 @@ fn wave_components<'py>(
 fn wave_elevation<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
-    seed: u64,
+    seed: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
     x: f64,
     y: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let seed = convert::count(seed, "seed", 0)?;
     let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let out = py.detach(|| field.elevations(&times, x, y));
@@ -298,10 +300,11 @@ fn wave_elevation<'py>(
 fn wave_loads<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
-    seed: u64,
+    seed: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
     eta: [f64; 3],
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let seed = convert::count(seed, "seed", 0)?;
     let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
