@@ -20,7 +20,11 @@ CHUNK_STEPS: int
 MAX_LAW_STATES: int
 
 def stage_times(
-    dt: float, t_final: float, max_bytes: int = ..., start: int = 0, stop: int | None = None
+    dt: float,
+    t_final: float,
+    max_bytes: int | None = None,
+    start: int | None = None,
+    stop: int | None = None,
 ) -> NDArray[np.float64]: ...
 def n_stages(dt: float, t_final: float) -> int: ...
 def paper_path(

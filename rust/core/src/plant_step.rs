@@ -137,7 +137,9 @@ impl Recorder for NoRecords {
         Ok(Self)
     }
     #[inline(always)]
-    fn keep(&mut self, _: &mut Summary, _: &Sample<'_>, _: bool) {}
+    fn keep(&mut self, _: &mut Summary, _: &Sample<'_>, _: bool) -> Option<String> {
+        None
+    }
     fn finish(self, _: u64, _: u64) -> (Records, Option<ExtraRecords>) {
         let none = Records::with_capacity(0, false);
         (

@@ -78,18 +78,25 @@ fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 
 /// Stage times `t_0, t_0 + h/2, t_1, ...` of a run (see `usvcore_core::reference`), those with
 /// index in `start..stop` (default: all); refused before allocating if the reference at those
-/// times would exceed `max_bytes`.
+/// times would exceed `max_bytes` (default `DEFAULT_MAX_RECORD_BYTES`). The integers are
+/// checked here, so a negative one is a usvcore error naming it.
 #[pyfunction]
-#[pyo3(signature = (dt, t_final, max_bytes = simulation::DEFAULT_MAX_RECORD_BYTES, start = 0, stop = None))]
-fn stage_times(
-    py: Python<'_>,
+#[pyo3(signature = (dt, t_final, max_bytes = None, start = None, stop = None))]
+fn stage_times<'py>(
+    py: Python<'py>,
     dt: f64,
     t_final: f64,
-    max_bytes: u64,
-    start: u64,
-    stop: Option<u64>,
-) -> PyResult<Bound<'_, PyArray1<f64>>> {
+    max_bytes: Option<&Bound<'py, PyAny>>,
+    start: Option<&Bound<'py, PyAny>>,
+    stop: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     guarded("stage_times", || {
+        let int = |v: Option<&Bound<'py, PyAny>>, name: &str, default: u64| {
+            v.map_or(Ok(default), |v| convert::count(v, name, 0))
+        };
+        let max_bytes = int(max_bytes, "max_bytes", simulation::DEFAULT_MAX_RECORD_BYTES)?;
+        let start = int(start, "start", 0)?;
+        let stop = stop.map(|s| convert::count(s, "stop", 0)).transpose()?;
         let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
         let stop = stop.unwrap_or(grid.n_stages());
         let times = simulation::stage_times(&grid, start, stop, max_bytes).map_err(BindError)?;
@@ -265,8 +272,9 @@ type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 fn wave_components<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
-    seed: u64,
+    seed: &Bound<'py, PyAny>,
 ) -> PyResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
+    let seed = convert::count(seed, "seed", 0)?;
     let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let [a, b, c, d] = field.component_columns().map(|v| v.into_pyarray(py));
     Ok((a, b, c, d))
@@ -277,11 +285,12 @@ fn wave_components<'py>(
 fn wave_elevation<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
-    seed: u64,
+    seed: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
     x: f64,
     y: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let seed = convert::count(seed, "seed", 0)?;
     let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let out = py.detach(|| field.elevations(&times, x, y));
@@ -293,10 +302,11 @@ fn wave_elevation<'py>(
 fn wave_loads<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
-    seed: u64,
+    seed: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
     eta: [f64; 3],
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let seed = convert::count(seed, "seed", 0)?;
     let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
