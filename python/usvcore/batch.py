@@ -62,9 +62,13 @@ _ARRAYS = (
 class BatchResult:
     """The indices of many runs (arrays are read-only; row ``i`` is ``scenarios[i]``).
 
-    Attributes
+    Built by :func:`simulate_batch` (and :meth:`concatenate`), not by hand; the constructor's
+    parameters are its attributes.
+
+    Parameters
     ----------
     scenarios : tuple of Scenario
+        The runs, in order.
     status : (n,) str
         ``"ok"``, ``"diverged"`` (stopped at the divergence bound or a non-finite state; the
         indices cover the valid part) or ``"failed"`` (the run could not be made or fed: a bad
@@ -86,7 +90,7 @@ class BatchResult:
         ``d - d-hat`` at the last valid time; NaN for controllers without an observer.
     limited_fraction : (n,)
         Share of actuator updates with a magnitude or rate limit active (0 without actuator
-        limits; NaN for a failed run).
+        limits; NaN for a failed run). None (the default) gives zeros.
     results : tuple of SimulationResult (None for a failed run), or None
         The full records, when asked for (``metrics_only=False``).
     """
@@ -123,7 +127,23 @@ class BatchResult:
 
     @classmethod
     def concatenate(cls, parts: Sequence[BatchResult]) -> BatchResult:
-        """The batches one after another (all with results, or none)."""
+        """The batches one after another (all with results, or none).
+
+        Parameters
+        ----------
+        parts : sequence of BatchResult
+            The batches, in order; all with ``results`` or all without.
+
+        Returns
+        -------
+        BatchResult
+            Their rows one after another (an empty batch for no parts).
+
+        Raises
+        ------
+        ValueError
+            Some parts have ``results`` and some do not.
+        """
         if not parts:
             return _empty()
         with_results = [p.results is not None for p in parts]
@@ -214,7 +234,14 @@ def _empty() -> BatchResult:
 
 
 def default_threads() -> int:
-    """The cores this process may run on."""
+    """The cores this process may run on.
+
+    Returns
+    -------
+    int
+        The size of the process's CPU affinity set (``os.cpu_count()`` where that is not
+        available), at least 1.
+    """
     try:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):  # pragma: no cover - not Linux

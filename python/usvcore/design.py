@@ -169,7 +169,10 @@ CENTER_TOLERANCES: dict[str, dict[str, Any]] = {
 class ObserverDesign:
     """An observer gain H and what it guarantees. All arrays are read-only.
 
-    Attributes
+    Built by :func:`observer_gain` and :func:`evaluate_gain`; the constructor's parameters are its
+    attributes.
+
+    Parameters
     ----------
     h : ndarray, shape (3, 3)
         H of (20)-(21); pass it as ``usvcore.DobSmc(h=design.h)`` (or ``h=design``).
@@ -322,10 +325,23 @@ def _check_mass(m: FloatArray) -> FloatArray:
 def mass_matrix_of(vessel: Any) -> FloatArray:
     """M of (4) from ``"paper"``, ``"cybership2"``, a Vessel or a 3x3 array, validated.
 
+    Parameters
+    ----------
+    vessel : str, Vessel, object with ``mass_matrix()`` or (3, 3) array_like
+        Source of M: a preset name, anything with a ``mass_matrix()`` method, or M itself.
+
+    Returns
+    -------
+    ndarray, shape (3, 3)
+        M (float64).
+
     Raises
     ------
+    ConfigurationError
+        An unknown preset name.
     DesignError
-        If M is not 3x3, not finite, singular, or its symmetric part is not positive definite.
+        If ``vessel`` is none of the above, or M is not 3x3, not finite, singular, or its
+        symmetric part is not positive definite.
     """
     return _check_mass(_mass_from_vessel(vessel))
 
@@ -380,6 +396,16 @@ def decay_rate(h: ArrayLike, vessel: Any = "paper") -> float:
     -------
     float
         alpha (negative if V_d is not decreasing in some direction).
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown vessel preset name.
+    DesignError
+        H is not a finite scalar, 3 values or 3x3 matrix, or is singular; or M is invalid (as
+        :func:`mass_matrix_of`).
+    ValueError
+        ``h`` holds something that is not a number (numpy's conversion error).
     """
     m = mass_matrix_of(vessel)
     ms, _, g = _structure(m)
@@ -459,6 +485,17 @@ def evaluate_gain(h: ArrayLike, vessel: Any = "paper", gamma: ArrayLike = 0.1) -
     -------
     ObserverDesign
         With ``method="given"``, ``solver=None``, ``status="fixed"``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown vessel preset name.
+    DesignError
+        H is not a finite scalar, 3 values or 3x3 matrix, or is singular; gamma is not a
+        finite, symmetric, positive-definite scalar, 3 values or 3x3 matrix; or M is invalid
+        (as :func:`mass_matrix_of`).
+    ValueError
+        ``h`` holds something that is not a number (numpy's conversion error).
     """
     m = mass_matrix_of(vessel)
     return _design(

@@ -60,9 +60,19 @@ LATERAL_STEPS = (1e-3, 1e-4)
 class StepResponse:
     """One experiment: the measured response and the identified model's response.
 
-    ``t`` (n,) in s; ``measured`` and ``fitted`` (n, k) deviations from (8) of the fitted
-    states (surge: ``u`` in m/s; lateral: ``v`` in m/s and ``r`` in rad/s); ``step`` the force
-    step applied ([X, Y, N]).
+    Built by :func:`identify`; the constructor's parameters are its attributes.
+
+    Parameters
+    ----------
+    name : str
+        ``"surge"``, ``"sway"`` or ``"yaw"``.
+    t : (n,)
+        Sample times (s).
+    measured, fitted : (n, k)
+        Deviations from (8) of the fitted states, from the nonlinear plant and from the
+        identified model (surge: ``u`` in m/s; lateral: ``v`` in m/s and ``r`` in rad/s).
+    step : (3,)
+        The force step applied, ``[X (N), Y (N), N (N m)]``.
     """
 
     name: str
@@ -82,7 +92,7 @@ class StepResponse:
 class Identification:
     """Identified linear models of a vessel at the equilibrium (8).
 
-    Attributes
+    Parameters
     ----------
     vessel : Vessel
     u0, T0, x_delta : float
@@ -232,6 +242,30 @@ def fit_zoh(
     ``x`` is ``(n, nx)``, ``u`` is ``(n, nu)``; rows from several experiments may be stacked
     as long as each experiment's transitions are consecutive (pass ``x`` and ``u`` lists of
     arrays to keep their boundaries).
+
+    Parameters
+    ----------
+    x : (n, nx) ndarray or list of them
+        The sampled states, one array per experiment.
+    u : (n, nu) ndarray or list of them
+        The inputs held over each sample interval, matching ``x`` row for row.
+    h : float
+        The sample step (s).
+
+    Returns
+    -------
+    A : (nx, nx) ndarray
+        Continuous-time state matrix, ``Phi = expm(A h)``.
+    B : (nx, nu) ndarray
+        Continuous-time input matrix (the zero-order-hold ``Gamma``'s source).
+
+    Raises
+    ------
+    UsvcoreError
+        The fitted transition matrix has no real matrix logarithm (e.g. a negative real
+        eigenvalue: the data are not a sampled continuous-time linear system).
+    ValueError
+        ``x`` and ``u`` are lists of different lengths.
     """
     xs = x if isinstance(x, list) else [x]
     us = u if isinstance(u, list) else [u]
@@ -297,6 +331,18 @@ def identify(
     Returns
     -------
     Identification
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown vessel preset; ``u0``, ``dt`` or a window not finite and > 0; ``u0`` at or
+        above the divergence bound; a window shorter than 10 samples; ``u0 * window`` not
+        finite; an open-loop step response that diverged (use a shorter window); or what
+        :func:`usvcore.linear.linearize` refuses (``x_delta`` not finite).
+    TypeError
+        A vessel that is neither a name nor a Vessel, or a value that is not a number.
+    UsvcoreError
+        The fitted transition matrix has no real logarithm (:func:`fit_zoh`).
     """
     v = get_vessel(vessel)
     u0 = real("u0", u0, positive=True)

@@ -81,7 +81,7 @@ class LinearModel:
     Coordinates: ``x = [u, beta, psi, r]`` (deviations from (8); ``beta = atan2(v, u)`` in rad)
     and ``delta = [T (N), delta_r (rad)]``.
 
-    Attributes
+    Parameters
     ----------
     u0, T0, x_delta : float
         Equilibrium speed (m/s), its thrust (N) and the nozzle-to-CG distance (m).
@@ -116,7 +116,13 @@ class LinearModel:
     B_nu: FloatArray
 
     def coefficients(self) -> dict[str, float]:
-        """The six coefficients of (9)-(11) by name."""
+        """The six coefficients of (9)-(11) by name.
+
+        Returns
+        -------
+        dict of str to float
+            ``a_u``, ``b_u`` (9), ``tau_r``, ``b_r`` (10), ``tau_beta``, ``K_beta`` (11).
+        """
         return {
             "a_u": self.a_u,
             "b_u": self.b_u,
@@ -184,6 +190,11 @@ class LinearModel:
 
         Real (float64) when all eigenvalues are real, complex128 otherwise (as
         :func:`numpy.linalg.eigvals`).
+
+        Returns
+        -------
+        ndarray, shape (4,)
+            The eigenvalues of ``A_exact``, float64 or complex128.
         """
         return np.linalg.eigvals(self.A_exact)
 
@@ -207,7 +218,25 @@ def coriolis_slopes(mass: FloatArray, u0: float) -> FloatArray:
 
 def equilibrium_thrust(vessel: Vessel, u0: float) -> float:
     """The thrust that holds ``u = u0, v = r = 0`` with ``delta = 0`` and no disturbance:
-    ``T0 = d11(u0) u0`` (``-X_u u0`` for linear damping)."""
+    ``T0 = d11(u0) u0`` (``-X_u u0`` for linear damping).
+
+    Parameters
+    ----------
+    vessel : Vessel
+        The plant (an object, not a preset name).
+    u0 : float
+        Equilibrium surge speed (m/s).
+
+    Returns
+    -------
+    float
+        ``T0`` (N), the first entry of ``D(nu) nu`` at ``nu = (u0, 0, 0)``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``u0`` is not finite (from :meth:`usvcore.Vessel.damping`).
+    """
     return float((vessel.damping([u0, 0.0, 0.0]) @ np.array([u0, 0.0, 0.0]))[0])
 
 
@@ -337,6 +366,24 @@ def first_order(a_nu: Any, b_nu: Any, u0: float, T0: float, x_delta: float) -> d
     - surge (9): ``a_u = a_nu[0, 0]``, ``b_u = b_nu[0, 0]``;
     - Nomoto (10): ``tau_r = -1 / a_nu[2, 2]``, gain ``b_r = tau_r (b_nu[2] . d tau/d delta)``;
     - sideslip (11): ``tau_beta = -1 / a_nu[1, 1]``, ``K_beta = a_nu[1, 2] / (a_nu[1, 1] u0)``.
+
+    Parameters
+    ----------
+    a_nu, b_nu : array_like, shape (3, 3)
+        The body-frame model's state and input matrices.
+    u0 : float
+        Equilibrium surge speed (m/s).
+    T0 : float
+        Equilibrium thrust (N).
+    x_delta : float
+        Nozzle-to-CG distance of (7) (m).
+
+    Returns
+    -------
+    dict of str to float
+        ``a_u``, ``b_u``, ``tau_r``, ``b_r``, ``tau_beta``, ``K_beta`` and C1's ``a_1``, ``a_2``,
+        ``a_3``, ``b_1``, ``b_2``, ``b_3``. The inputs are not checked: a zero diagonal entry of
+        ``a_nu`` gives infinite or NaN coefficients (with numpy's ``RuntimeWarning``).
     """
     a = np.asarray(a_nu, dtype=float)
     b = np.asarray(b_nu, dtype=float)

@@ -112,6 +112,15 @@ class Plant:
         A state entry beyond this magnitude (or a non-finite one) stops the plant:
         :attr:`status` becomes ``"diverged"`` and stepping again before :meth:`reset` raises.
 
+    Raises
+    ------
+    ConfigurationError
+        An unknown preset name, ``dt`` or ``divergence_bound`` not finite and > 0, a seed
+        outside ``[0, 2^64)``, or a stage that refuses its values; the message names it.
+    TypeError
+        A value of the wrong type (a vessel that is neither a name nor a Vessel, a seed that
+        is not an integer, ...).
+
     Examples
     --------
     >>> p = Plant()
@@ -148,7 +157,32 @@ class Plant:
         """Start again at ``eta``, ``nu`` (default zeros) at time ``t``; returns the state (6,).
 
         ``d(t)`` continues from ``t``; the actuator returns to its initial output; the
-        environment restarts from ``seed`` (default: the plant's seed).
+        environment restarts from ``seed`` (default: the plant's seed). A diverged plant is ok
+        again.
+
+        Parameters
+        ----------
+        eta : (3,), optional
+            Pose ``[x (m), y (m), psi (rad)]``; default zeros.
+        nu : (3,), optional
+            Body-frame velocity ``[u (m/s), v (m/s), r (rad/s)]``; default zeros.
+        t : float
+            Time (s) the plant restarts at.
+        seed : int, optional
+            New seed of the environment's random processes; default the plant's.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The state ``[x, y, psi, u, v, r]`` (a copy).
+
+        Raises
+        ------
+        ConfigurationError
+            ``eta`` or ``nu`` not 3 finite values, ``t`` not finite, or a seed outside
+            ``[0, 2^64)``.
+        TypeError
+            ``eta``, ``nu`` or ``t`` not numbers, or a seed that is not an integer.
         """
         self._core.reset(_state(eta, nu), real("t", t), None if seed is None else _seed(seed))
         return self.state
@@ -157,11 +191,27 @@ class Plant:
         """Hold ``tau = [X, Y, N]`` for ``duration`` (default ``dt``; a positive multiple of
         ``dt``) with RK4 sub-steps of ``dt``; returns the state (6,).
 
+        Parameters
+        ----------
+        tau : (3,)
+            The body-frame force asked for, ``[X (N), Y (N), N (N m)]`` (the actuator, if any,
+            delivers :attr:`applied`).
+        duration : float, optional
+            How long to hold it (s); default ``dt``.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            The state ``[x, y, psi, u, v, r]`` at the end (a copy). If the plant diverged
+            during the step, :attr:`status` is ``"diverged"``.
+
         Raises
         ------
         ConfigurationError
             ``tau`` of the wrong shape or not finite; ``duration`` zero, negative or not a
             multiple of ``dt``; the plant diverged and was not reset.
+        TypeError
+            ``tau`` or ``duration`` not numbers.
         """
         force = _force(tau)
         n = 1 if duration is None else self._core.substeps(real("duration", duration))
@@ -241,6 +291,34 @@ class PlantBatch:
     ``numpy.random.SeedSequence(seed)``. ``threads`` defaults to the CPUs available. Forces are
     ``(n, 3)``, states ``(n, 6)`` (row ``i``: vessel ``i``); the results do not depend on
     ``threads``.
+
+    Parameters
+    ----------
+    n : int
+        Number of vessels, >= 1.
+    vessel : "paper", "cybership2", Vessel or a sequence of ``n`` of them
+    disturbance : "paper" (43), "none", None, Disturbance or a sequence of ``n`` of them
+        The true lumped disturbance ``d(t)`` of (3) of each vessel.
+    dt : float
+        RK4 sub-step (s), shared by all.
+    environment : Environment, Current, Wind, Waves or a tuple of them, optional
+        The same environment model for all (each vessel with its own random draw).
+    actuator : ForceLimits or WaterJet, optional
+        The same actuator model for all.
+    seed : int, optional
+        Root seed (``None``: fresh entropy, kept in ``self.seed``).
+    threads : int, optional
+        Threads of :meth:`step`; default ``os.cpu_count()``.
+    divergence_bound : float
+        A state entry beyond this magnitude (or a non-finite one) stops that vessel.
+
+    Raises
+    ------
+    ConfigurationError
+        ``n`` < 1, a sequence of the wrong length, ``threads`` < 1, or what :class:`Plant`
+        refuses; the message names it.
+    TypeError
+        ``n`` not an integer, or a value of the wrong type (as :class:`Plant`).
     """
 
     def __init__(
@@ -297,7 +375,33 @@ class PlantBatch:
         """Reset the vessels ``indices`` (default all, ``m`` of them) to ``eta``, ``nu``
         (``(m, 3)``, or ``(3,)`` for all alike; default zeros) at times ``t`` (scalar or
         ``(m,)``); ``seeds`` (``(m,)``) restart their environments. Returns all states
-        ``(n, 6)``."""
+        ``(n, 6)``.
+
+        Parameters
+        ----------
+        eta, nu : (m, 3) or (3,), optional
+            Pose ``[x, y, psi]`` and body-frame velocity ``[u, v, r]``; default zeros.
+        t : float or (m,)
+            Restart times (s).
+        indices : (m,) int, optional
+            The vessels to reset; default all.
+        seeds : (m,) int, optional
+            New environment seeds of those vessels; default each vessel's own.
+
+        Returns
+        -------
+        ndarray, shape (n, 6)
+            The states of every vessel (a copy).
+
+        Raises
+        ------
+        ConfigurationError
+            ``eta``, ``nu`` or ``t`` of the wrong shape or not finite, ``seeds`` not ``m``
+            values in ``[0, 2^64)``, or an index that is not a vessel of the batch (the
+            vessels before it in ``indices`` are reset already).
+        TypeError
+            Values that are not numbers, or seeds that are not integers.
+        """
         idx = (
             np.arange(self.n)
             if indices is None
@@ -324,12 +428,26 @@ class PlantBatch:
         """Hold row ``i`` of ``tau`` (``(n, 3)``) on vessel ``i`` for ``duration`` (default
         ``dt``); returns the states ``(n, 6)``.
 
+        Parameters
+        ----------
+        tau : (n, 3)
+            Row ``i``: the force ``[X (N), Y (N), N (N m)]`` asked of vessel ``i``.
+        duration : float, optional
+            How long to hold it (s), a positive multiple of ``dt``; default ``dt``.
+
+        Returns
+        -------
+        ndarray, shape (n, 6)
+            The states at the end (a copy); :attr:`diverged` says which vessels diverged.
+
         Raises
         ------
         ConfigurationError
             ``tau`` not ``(n, 3)`` or not finite (the message names the entry); a bad
             ``duration``; a vessel that diverged and was not reset (named). Nothing is stepped
             then.
+        ValueError
+            ``tau`` holds something that is not a number (numpy's conversion error).
         """
         arr = np.ascontiguousarray(tau, dtype=np.float64)
         if arr.shape != (self.n, 3):
@@ -345,10 +463,12 @@ class PlantBatch:
 
     @property
     def eta(self) -> NDArray[np.float64]:
+        """``(n, 3)`` poses ``[x, y, psi]`` (a copy)."""
         return self.state[:, :3].copy()
 
     @property
     def nu(self) -> NDArray[np.float64]:
+        """``(n, 3)`` body-frame velocities ``[u, v, r]`` (a copy)."""
         return self.state[:, 3:].copy()
 
     @property
@@ -358,6 +478,7 @@ class PlantBatch:
 
     @property
     def dt(self) -> float:
+        """RK4 sub-step (s)."""
         return float(self._probe.dt)
 
     @property
@@ -371,7 +492,22 @@ class PlantBatch:
         return self._core.diverged()
 
     def status_reason(self, i: int) -> str:
-        """Why vessel ``i`` diverged (empty if it did not)."""
+        """Why vessel ``i`` diverged (empty if it did not).
+
+        Parameters
+        ----------
+        i : int
+            The vessel's index.
+
+        Returns
+        -------
+        str
+
+        Raises
+        ------
+        ConfigurationError
+            ``i`` is not a vessel of the batch.
+        """
         return str(self._core.status(int(i))[1])
 
 
@@ -403,6 +539,14 @@ class ControlStepper:
     vessel : "paper", "cybership2" or Vessel
         The nominal model of a DobSmc without its own ``model``.
     actuator : ForceLimits or WaterJet, optional
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown controller or vessel name, ``period`` not finite and > 0, or an actuator
+        that refuses its values.
+    TypeError
+        A value of the wrong type.
     """
 
     def __init__(
@@ -428,6 +572,7 @@ class ControlStepper:
 
     @property
     def period(self) -> float:
+        """Control period (s)."""
         return float(self._core.period)
 
     @property
@@ -445,10 +590,25 @@ class ControlStepper:
         Parameters
         ----------
         t : float
+            The control instant (s).
         state : (6,)
             The measured ``[eta, nu]``.
         reference : (3, 3)
             Rows ``eta_d``, ``eta_d-dot``, ``eta_d-ddot`` at ``t``.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            The force the actuator delivers over the period, ``[X, Y, N]`` (the law's command
+            is kept in ``tau_command``, C3's estimate ``d-hat`` in ``d_hat``).
+
+        Raises
+        ------
+        ConfigurationError
+            ``t``, ``state`` or ``reference`` not finite or of the wrong shape, or the
+            controller's state diverged (not finite after the step).
+        TypeError
+            Values that are not numbers.
         """
         x = real_array("state", state, shape=(6,))
         r = real_array("reference", reference, shape=(3, 3))

@@ -56,7 +56,28 @@ def _save(fig: Figure, path: Path) -> Path:
 
 
 def desired_trajectory(traj: Trajectory, fig_no: int, path: Path) -> Path:
-    """The desired path ``(x_d, y_d)`` and ``x_d, y_d, psi_d`` against time."""
+    """The desired path ``(x_d, y_d)`` and ``x_d, y_d, psi_d`` against time.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The reference ((45)-(50) for the paper's SETs), sampled at 2001 times over
+        ``[0, traj.t_final]``.
+    fig_no : int
+        The figure number in the title.
+    path : Path
+        The image file to write (its suffix picks the format; PNG at 100 dpi for ``.png``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        ``path`` cannot be written.
+    """
     t = np.linspace(0.0, traj.t_final, 2001)
     eta_d, _, _ = traj.evaluate(t)
     fig = Figure(figsize=(11, 5))
@@ -102,7 +123,32 @@ def desired_trajectory(traj: Trajectory, fig_no: int, path: Path) -> Path:
 
 
 def tracking(runs: Mapping[str, SimulationResult], fig_no: int, path: Path) -> Path:
-    """Paths of the controllers against the desired one, and ``|e|`` per channel (log scale)."""
+    """Paths of the controllers against the desired one, and ``|e|`` per channel (log scale).
+
+    Parameters
+    ----------
+    runs : mapping of str to SimulationResult
+        The runs by label, ``"C1"``, ``"C2"`` and/or ``"C3"`` (the labels pick the colours);
+        the first one's reference is drawn as the desired path.
+    fig_no : int
+        The figure number in the title.
+    path : Path
+        The image file to write (its suffix picks the format; PNG at 100 dpi for ``.png``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    KeyError
+        A label other than ``"C1"``, ``"C2"``, ``"C3"``.
+    StopIteration
+        ``runs`` is empty.
+    OSError
+        ``path`` cannot be written.
+    """
     first = next(iter(runs.values()))
     fig = Figure(figsize=(12, 6.5))
     grid = fig.add_gridspec(3, 2, width_ratios=(1.0, 1.4), **_MARGINS, wspace=0.2, hspace=0.3)
@@ -151,7 +197,30 @@ def tracking(runs: Mapping[str, SimulationResult], fig_no: int, path: Path) -> P
 
 
 def observer(res: SimulationResult, fig_no: int, path: Path) -> Path:
-    """C3's disturbance estimate against the true ``d`` and the estimation error."""
+    """C3's disturbance estimate against the true ``d`` and the estimation error.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        A run with an observer (C3): its ``d`` (43) against ``d-hat`` (19), and
+        ``d~ = d - d-hat`` on a log scale.
+    fig_no : int
+        The figure number in the title.
+    path : Path
+        The image file to write (its suffix picks the format; PNG at 100 dpi for ``.png``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    ValueError
+        The run has no disturbance estimate (its controller has no observer).
+    OSError
+        ``path`` cannot be written.
+    """
     if res.disturbance_estimate is None or res.disturbance_error is None:
         raise ValueError("observer: the run has no disturbance estimate (not C3)")
     fig = Figure(figsize=(12, 6.5))
@@ -194,7 +263,26 @@ def observer(res: SimulationResult, fig_no: int, path: Path) -> Path:
 
 
 def identification(ident: Identification, path: Path) -> Path:
-    """Step responses of the nonlinear plant and of the identified linear models."""
+    """Step responses of the nonlinear plant and of the identified linear models.
+
+    Parameters
+    ----------
+    ident : Identification
+        What :func:`usvcore.identification.identify` returned (its surge, sway and yaw
+        responses).
+    path : Path
+        The image file to write (its suffix picks the format; PNG at 100 dpi for ``.png``).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    OSError
+        ``path`` cannot be written.
+    """
     fig = Figure(figsize=(13, 4))
     axes = fig.subplots(1, 3)
     fig.subplots_adjust(left=0.06, right=0.99, bottom=0.13, top=0.85, wspace=0.33)

@@ -85,7 +85,18 @@ _T3 = 10.0 + 4.0 * math.pi
 def fmt(x: float | None) -> str:
     """How the report writes a number (4 significant digits); results.json keeps full
     precision, and ``float(fmt(v))`` is what the report shows for ``v``. A value that does not
-    exist (a run that diverged: ``null`` in results.json) is written "n/a"."""
+    exist (a run that diverged: ``null`` in results.json) is written "n/a".
+
+    Parameters
+    ----------
+    x : float or None
+        The number.
+
+    Returns
+    -------
+    str
+        ``"n/a"`` for None, NaN or an infinity; ``"0"`` for zero; else ``f"{x:.4g}"``.
+    """
     if x is None or not math.isfinite(x):
         return "n/a"
     if x == 0:
@@ -95,7 +106,20 @@ def fmt(x: float | None) -> str:
 
 @dataclass(frozen=True)
 class Reproduction:
-    """What :func:`reproduce` wrote: the results (as in results.json) and the file paths."""
+    """What :func:`reproduce` wrote: the results (as in results.json) and the file paths.
+
+    Parameters
+    ----------
+    results : dict
+        The results as written to results.json (MIAC tables (44), settings, statuses, figure
+        names; a diverged run's numbers are None).
+    report : Path
+        The written ``report.md``.
+    results_json : Path
+        The written ``results.json``.
+    figures : tuple of Path
+        The written figures, in the order they were drawn.
+    """
 
     results: dict[str, Any]
     report: Path
@@ -558,7 +582,24 @@ def _claim(res: dict[str, Any]) -> str:
 
 
 def diverged_runs(res: dict[str, Any]) -> list[str]:
-    """The main runs (``"SET1/C1"``, ...) that did not reach t_final."""
+    """The main runs (``"SET1/C1"``, ...) that did not reach t_final.
+
+    Parameters
+    ----------
+    res : dict
+        The results (:attr:`Reproduction.results`, or results.json read back), with their
+        ``"status"`` table ``{run: "ok" or "diverged"}``.
+
+    Returns
+    -------
+    list of str
+        The names of the runs whose status is not ``"ok"``, in the table's order.
+
+    Raises
+    ------
+    KeyError
+        ``res`` has no ``"status"`` table.
+    """
     return [k for k, status in res["status"].items() if status != "ok"]
 
 

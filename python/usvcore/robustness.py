@@ -52,7 +52,13 @@ LABELS = {"adsc": "C1 (adsc)", "pid": "C2 (pid)", "dobsmc": "C3 (dobsmc)"}
 
 
 def available_controllers() -> tuple[str, ...]:
-    """The paper's controllers the installed core has, in the paper's order C1, C2, C3."""
+    """The paper's controllers the installed core has, in the paper's order C1, C2, C3.
+
+    Returns
+    -------
+    tuple of str
+        Among ``("adsc", "pid", "dobsmc")``, those :func:`usvcore.get_controller` builds.
+    """
     out = []
     for name in ("adsc", "pid", "dobsmc"):
         try:
@@ -65,7 +71,74 @@ def available_controllers() -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class StudySettings:
-    """What the study draws and how it runs (ranges are uniform; angles in rad)."""
+    """What the study draws and how it runs (ranges are uniform; angles in rad).
+
+    Each ``(low, high)`` range is drawn uniformly per case; the directions of the current, the
+    wind and the waves are drawn uniformly in ``[0, 2 pi)``.
+
+    Parameters
+    ----------
+    n : int
+        Number of cases, >= 1.
+    seed : int
+        Seed of the study's ``numpy.random.SeedSequence``, >= 0.
+    trajectory : str
+        The reference, ``"SET1"`` or ``"SET2"`` (45)-(50).
+    t_final : float, optional
+        End time (s); default the trajectory's own.
+    vessel : str
+        The nominal vessel preset (the controllers' model; the plant is a perturbed copy).
+    controllers : tuple of str, optional
+        The controllers compared; default :func:`available_controllers`.
+    paper_disturbance : bool
+        Add the paper's lumped disturbance (43) on top of the environment.
+    dt : float
+        RK4 step (s).
+    control_period : float
+        Sampled-data control period (s), a whole multiple of ``dt``.
+    spread : dict of str to float
+        Relative half-widths of the plant's parameter groups (:func:`usvcore.random_plant`).
+    current_speed : (float, float)
+        Range of the current speed (m/s).
+    wind_speed : (float, float)
+        Range of the mean wind speed (m/s).
+    gust_share : float
+        Gust standard deviation as a share of the mean wind speed.
+    hs : (float, float)
+        Range of the JONSWAP significant wave height (m).
+    tp : (float, float)
+        Range of the JONSWAP peak period (s), low > 0.
+    wave_components : int
+        Number of wave components.
+    noise_position, noise_heading : (float, float)
+        Ranges of the standard deviations of the noise on x, y (m) and psi (rad).
+    noise_velocity, noise_yaw_rate : (float, float)
+        Ranges of the standard deviations of the noise on u, v (m/s) and r (rad/s).
+    force_limits : (float, float, float)
+        Actuator magnitude limits on X (N), Y (N), N (N m).
+    rate_limits : (float, float, float), optional
+        Rate limits (N/s, N/s, N m/s) on top of the force limits; None: none.
+    saturated_fraction : float
+        In (0, 1]: a run with at least this share of actuator updates limited counts as failed
+        (saturated throughout).
+    record_every : int
+        Record every k-th RK4 step.
+    threads : int, optional
+        Threads of :func:`usvcore.simulate_batch`; default all the process's cores.
+
+    Raises
+    ------
+    ConfigurationError
+        ``n`` < 1 or ``seed`` < 0 (or not integers); a range that is not finite with
+        ``0 <= low <= high``; ``tp`` with a period <= 0; ``saturated_fraction`` outside (0, 1];
+        an unknown controller name. (The other fields are checked when the runs are built, by
+        :func:`run_study`.)
+    TypeError
+        A controller that is neither a name nor a controller object, or a range that holds
+        something other than numbers.
+    ValueError
+        A range that is not a pair.
+    """
 
     n: int = 1000
     seed: int = 0
@@ -138,7 +211,26 @@ class StudySettings:
 
 @dataclass(frozen=True)
 class Case:
-    """The conditions of one case (shared by every controller)."""
+    """The conditions of one case (shared by every controller).
+
+    Built by :func:`draw_case`; the constructor's parameters are its attributes.
+
+    Parameters
+    ----------
+    index : int
+        The case's number, ``0 .. n - 1``.
+    core_seed : int
+        Seed of the core's random sources in the case's runs (noise, gusts, wave phases).
+    plant : Vessel
+        The perturbed vessel simulated.
+    environment : Environment
+        Current, gusty wind and JONSWAP waves.
+    sampling : SampledControl
+        Sampled-data control with the case's measurement noise.
+    values : dict of str to float
+        Every drawn quantity by name (speeds, directions, ``hs``, ``tp``, noise levels) and the
+        plant's parameter ratios to the nominal (``m_ratio``, ``iz_ratio``, ...).
+    """
 
     index: int
     core_seed: int
@@ -149,7 +241,30 @@ class Case:
 
 
 def draw_case(settings: StudySettings, index: int, seq: np.random.SeedSequence) -> Case:
-    """The conditions of case ``index`` from its seed sequence."""
+    """The conditions of case ``index`` from its seed sequence.
+
+    Parameters
+    ----------
+    settings : StudySettings
+        The ranges drawn from.
+    index : int
+        The case's number (names the plant ``f"case{index}"``).
+    seq : numpy.random.SeedSequence
+        The case's seed sequence (spawned from ``settings.seed``): the same sequence draws the
+        same case.
+
+    Returns
+    -------
+    Case
+
+    Raises
+    ------
+    ConfigurationError
+        A setting the vessel, environment or sampling stage refuses (an unknown vessel preset,
+        a ``control_period`` <= 0, a bad ``spread``...); the message names it.
+    TypeError
+        A setting of the wrong type.
+    """
     rng = np.random.default_rng(seq)
     u = rng.uniform
     nominal = get_vessel(settings.vessel)
@@ -217,7 +332,30 @@ def _scenario(settings: StudySettings, case: Case, controller: str) -> dict[str,
 
 @dataclass(frozen=True)
 class Outcome:
-    """One controller's run of one case."""
+    """One controller's run of one case.
+
+    Built by :func:`run_study`; the constructor's parameters are its attributes.
+
+    Parameters
+    ----------
+    case : int
+        The case's index in :attr:`StudyResult.cases`.
+    controller : str
+        The controller's name.
+    status : str
+        ``"ok"``, ``"diverged"`` or ``"failed"`` (:class:`usvcore.BatchResult`).
+    miac : (float, float, float)
+        MIAC (44) of x, y, psi (NaN unless ok).
+    effort : (float, float, float)
+        Mean absolute control of X, Y, N.
+    limited_fraction : float
+        Share of actuator updates with a limit active.
+    failed : bool
+        Whether the case failed for this controller (diverged, could not run, saturated
+        throughout, or a non-finite MIAC).
+    reason : str
+        Why it failed, ``""`` if it did not.
+    """
 
     case: int
     controller: str
@@ -258,7 +396,23 @@ def _outcome(settings: StudySettings, case: int, controller: str, batch: Any, i:
 
 @dataclass(frozen=True)
 class StudyResult:
-    """Everything the study produced."""
+    """Everything the study produced.
+
+    Built by :func:`run_study`; the constructor's parameters are its attributes.
+
+    Parameters
+    ----------
+    settings : StudySettings
+        The settings of the study.
+    cases : tuple of Case
+        The cases drawn, in order.
+    outcomes : tuple of Outcome
+        One per case and controller, case-major.
+    seconds : float
+        Wall-clock time of the batch of runs (s).
+    missing : tuple of str
+        The paper's controllers not in the study (not in the core, or not asked for).
+    """
 
     settings: StudySettings
     cases: tuple[Case, ...]
@@ -267,10 +421,42 @@ class StudyResult:
     missing: tuple[str, ...]
 
     def by_controller(self, name: str) -> list[Outcome]:
+        """The outcomes of one controller, in case order.
+
+        Parameters
+        ----------
+        name : str
+            The controller's name.
+
+        Returns
+        -------
+        list of Outcome
+            Empty for a controller not in the study.
+        """
         return [o for o in self.outcomes if o.controller == name]
 
     def percentiles(self, name: str, what: str) -> dict[str, list[float]]:
-        """Percentiles (``PERCENTILES``) of MIAC or effort per channel over the non-failed runs."""
+        """Percentiles (``PERCENTILES``) of MIAC or effort per channel over the non-failed runs.
+
+        Parameters
+        ----------
+        name : str
+            The controller's name.
+        what : {"miac", "effort"}
+            MIAC (44) of x, y, psi, or the control effort of X, Y, N.
+
+        Returns
+        -------
+        dict of str to list of float
+            ``{channel: [5th, 25th, 50th, 75th, 95th percentile]}``; empty lists when every
+            run of ``name`` failed.
+
+        Raises
+        ------
+        AttributeError
+            ``what`` is neither ``"miac"`` nor ``"effort"`` (and the controller has runs that
+            did not fail).
+        """
         rows = [o for o in self.by_controller(name) if not o.failed]
         keys = CHANNELS if what == "miac" else EFFORT_CHANNELS
         out = {}
@@ -280,16 +466,47 @@ class StudyResult:
         return out
 
     def failures(self) -> list[Outcome]:
+        """The outcomes that failed, of every controller.
+
+        Returns
+        -------
+        list of Outcome
+        """
         return [o for o in self.outcomes if o.failed]
 
     def limited_percentiles(self, name: str) -> list[float]:
-        """Percentiles of the share of actuator updates at a limit (all runs)."""
+        """Percentiles of the share of actuator updates at a limit (all runs).
+
+        Parameters
+        ----------
+        name : str
+            The controller's name.
+
+        Returns
+        -------
+        list of float
+            The ``PERCENTILES`` (5, 25, 50, 75, 95) of ``limited_fraction``; empty for a
+            controller not in the study.
+        """
         vals = np.array([o.limited_fraction for o in self.by_controller(name)])
         return [float(np.percentile(vals, p)) for p in PERCENTILES] if vals.size else []
 
     def drivers(self, name: str) -> dict[str, tuple[float, float, float]]:
         """Spearman rank correlation of each drawn quantity with MIAC x + y, MIAC psi and the
-        total effort, over the runs of ``name`` that did not fail."""
+        total effort, over the runs of ``name`` that did not fail.
+
+        Parameters
+        ----------
+        name : str
+            The controller's name.
+
+        Returns
+        -------
+        dict of str to (float, float, float)
+            ``{drawn quantity: (rho with MIAC x + y, rho with MIAC psi, rho with the total
+            effort)}``; directions (circular) and quantities that did not vary are left out, a
+            target that did not vary gives NaN. Empty with fewer than 3 runs that did not fail.
+        """
         from scipy.stats import spearmanr
 
         rows = [o for o in self.by_controller(name) if not o.failed]
@@ -318,7 +535,29 @@ class StudyResult:
 def run_study(settings: StudySettings, *, progress: bool = True) -> StudyResult:
     """Draw the cases, run every controller on each through :func:`usvcore.simulate_batch`
     (metrics only: MIAC, control effort and the share of limited actuator updates are computed
-    by the core over every RK4 step), and collect the outcomes."""
+    by the core over every RK4 step), and collect the outcomes.
+
+    Parameters
+    ----------
+    settings : StudySettings
+        What to draw and how to run.
+    progress : bool
+        Show the batch's progress bar (RK4 steps) on stderr.
+
+    Returns
+    -------
+    StudyResult
+
+    Raises
+    ------
+    ConfigurationError
+        A setting a case or a scenario refuses (as :func:`draw_case`; a ``dt`` <= 0, a
+        ``threads`` < 1...); the message names it. A setting only the core checks (a
+        ``control_period`` that is not a multiple of ``dt``) does not raise: the runs fail, with
+        the core's message as their ``reason``.
+    TypeError
+        A setting of the wrong type.
+    """
     seqs = np.random.SeedSequence(settings.seed).spawn(settings.n)
     cases = tuple(draw_case(settings, i, s) for i, s in enumerate(seqs))
     names = settings.controllers or ()

@@ -23,6 +23,21 @@ def _fmt(v: float) -> str:
 
 
 def report_markdown(study: StudyResult) -> str:
+    """The study's report.md: settings, the conditions drawn, percentile tables of MIAC (44)
+    and control effort per controller, the share of limited actuator updates, the rank
+    correlations of the drawn quantities (when any), and the failed runs.
+
+    Parameters
+    ----------
+    study : StudyResult
+        What :func:`usvcore.robustness.run_study` produced.
+
+    Returns
+    -------
+    str
+        Markdown text; it links ``miac.png`` and ``effort.png``, which :func:`write_report`
+        draws next to it.
+    """
     s = study.settings
     names = s.controllers or ()
     lines = [
@@ -261,7 +276,26 @@ def _json_ready(study: StudyResult) -> dict[str, Any]:
 
 
 def write_report(study: StudyResult, out: str | os.PathLike[str]) -> Path:
-    """Write report.md, cases.csv, results.json, miac.png and effort.png to ``out``."""
+    """Write report.md, cases.csv, results.json, miac.png and effort.png to ``out``.
+
+    Parameters
+    ----------
+    study : StudyResult
+        What :func:`usvcore.robustness.run_study` produced.
+    out : str or os.PathLike
+        The output directory (created with its parents if needed; files of the same names are
+        replaced).
+
+    Returns
+    -------
+    Path
+        ``out``.
+
+    Raises
+    ------
+    OSError
+        ``out`` cannot be created or written (e.g. it is an existing file).
+    """
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)
     (path / "report.md").write_text(report_markdown(study))

@@ -114,6 +114,39 @@ class Scenario(RunSpec):
     ``t_final`` and ``initial_state`` may stay None (the trajectory's own). Two scenarios are
     equal when they write the same file. :meth:`run` simulates; :meth:`to_toml` /
     :meth:`from_toml` and :meth:`save` / :meth:`load` convert.
+
+    Parameters
+    ----------
+    trajectory : "SET1", "SET2" or Trajectory
+        The reference (45)-(50) or any :class:`usvcore.Trajectory`.
+    controller : "dobsmc" (C3), "pid" (C2), "adsc" (C1) or a controller object
+    vessel : "paper", "cybership2" or Vessel
+        The simulated plant.
+    disturbance : "paper" (43), "none", None or Disturbance
+    dt : float
+        RK4 step (s).
+    t_final : float, optional
+        End time (s); None: the trajectory's own.
+    initial_state : (6,), optional
+        ``[x, y, psi, u, v, r]``; None: the trajectory's.
+    record_every : int
+        Record every k-th step (and always ``t_final``).
+    divergence_bound : float
+        A state entry beyond this magnitude stops the run with status ``"diverged"``.
+    max_record_bytes : int
+        Memory budget of the run's records and reference (bytes).
+    actuator : ForceLimits or WaterJet, optional
+    sampling : SampledControl or float (a period in s), optional
+    environment : Environment, Current, Wind, Waves or a tuple of them, optional
+    seed : int
+        Seed of every random source.
+
+    Raises
+    ------
+    ConfigurationError
+        A bad value (checked by :class:`usvcore.spec.RunSpec`); the message names the parameter.
+    TypeError
+        A value of the wrong type; the message names the parameter.
     """
 
     @classmethod
@@ -142,7 +175,14 @@ class Scenario(RunSpec):
     # -- running --------------------------------------------------------------------------
 
     def simulate_kwargs(self) -> dict[str, Any]:
-        """The keyword arguments of :func:`usvcore.simulate` this scenario stands for."""
+        """The keyword arguments of :func:`usvcore.simulate` this scenario stands for.
+
+        Returns
+        -------
+        dict of str to Any
+            ``{field: value}`` for every field of :meth:`usvcore.spec.RunSpec.fields`, resolved
+            objects (not preset names).
+        """
         return {name: getattr(self, name) for name in RunSpec.fields()}
 
     def run(self) -> SimulationResult:
@@ -282,7 +322,25 @@ class Scenario(RunSpec):
 
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario:
-    """Read a scenario file (:meth:`Scenario.load`)."""
+    """Read a scenario file (:meth:`Scenario.load`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file (UTF-8, a byte-order mark allowed).
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ConfigurationError
+        The file cannot be read or is not a valid scenario; the message names the file and the
+        key.
+    TypeError
+        A value of the wrong type (naming the file and the key).
+    """
     return Scenario.load(path)
 
 

@@ -49,34 +49,63 @@ CHUNK_STEPS: int = _core.CHUNK_STEPS
 class SimulationResult:
     """The records of one run (arrays are read-only; see the module docstring for shapes).
 
-    Attributes
+    Built by :func:`simulate`, :meth:`Run.result` and :func:`usvcore.load_result`, not by hand.
+
+    Parameters
     ----------
-    t : (n,) time (s)
-    eta : (n, 3) pose [x (m), y (m), psi (rad)], earth frame
-    nu : (n, 3) velocity [u (m/s), v (m/s), r (rad/s)], body frame
-    eta_d, eta_d_dot : (n, 3) reference and its derivative
-    error : (n, 3) ``eta - eta_d``, heading wrapped to (-pi, pi]
-    tau : (n, 3) control [X (N), Y (N), N (N m)], body frame
-    disturbance : (n, 3) true d(t), body frame
-    disturbance_estimate : (n, 3) observer estimate d-hat, or None without an observer
-    status : "ok" or "diverged"; ``status_time`` and ``status_reason`` say when and why
-    tau_command : (n, 3) the controller's command (``tau`` is what the actuators delivered), or
-        None on the paper's path (ideal actuators, continuous time), where it equals ``tau``
-    environment_load : (n, 3) wind + waves + the current's equivalent load on the hull, or None
-    wave_elevation : (n,) wave elevation at the body origin (m), or None
-    waterjet : (n, 2) water-jet ``[thrust (N), nozzle angle (rad)]``, or None
-    actuator_updates, limited_updates : actuator updates, and those with a limit active
-    last_valid_time : the end of the valid part: ``t_final`` for an ok run; for a diverged run
-        the last step start at which the state was still valid (None if even the initial
-        state was not). Every array ends at or before it and holds only finite numbers.
-    initial_state : (6,) ``[x, y, psi, u, v, r]`` at ``t = 0``
+    t : (n,)
+        Time (s).
+    eta : (n, 3)
+        Pose [x (m), y (m), psi (rad)], earth frame.
+    nu : (n, 3)
+        Velocity [u (m/s), v (m/s), r (rad/s)], body frame.
+    eta_d, eta_d_dot : (n, 3)
+        Reference and its derivative.
+    error : (n, 3)
+        ``eta - eta_d``, heading wrapped to (-pi, pi].
+    tau : (n, 3)
+        Control [X (N), Y (N), N (N m)], body frame.
+    disturbance : (n, 3)
+        True d(t), body frame.
+    disturbance_estimate : (n, 3) or None
+        Observer estimate d-hat, or None without an observer.
     spec : RunSpec
         The run's settings (:class:`usvcore.spec.RunSpec`, the keyword set of
         :func:`simulate`); ``trajectory``, ``controller``, ``vessel``, ``disturbance_model``,
         ``dt``, ``t_final`` (resolved), ``initial_state`` (resolved), ``record_every``,
         ``divergence_bound``, ``actuator``, ``sampling``, ``environment`` and ``seed`` are
         read from it. ``Scenario.of(result.spec)`` runs it again.
+    steps : int
+        RK4 steps taken.
+    status : str
+        ``"ok"`` or ``"diverged"``; ``status_time`` and ``status_reason`` say when and why.
+    status_time : float or None
+        When the run diverged (s), None for an ok run.
+    status_reason : str
+        Why it diverged (which state was not finite or beyond the bound), ``""`` if ok.
+    last_valid_time : float or None
+        The end of the valid part: ``t_final`` for an ok run; for a diverged run the last step
+        start at which the state was still valid (None if even the initial state was not).
+        Every array ends at or before it and holds only finite numbers.
+    _miac, _peak_error, _control_effort : (float, float, float)
+        The core's per-channel MIAC (44), peak error and control effort over every RK4 step,
+        read through :meth:`miac`, :meth:`peak_error` and :meth:`control_effort`.
+    _observer_error : (float, float, float) or None
+        ``d - d-hat`` at the last valid time (:attr:`final_observer_error`).
+    tau_command : (n, 3) or None
+        The controller's command (``tau`` is what the actuators delivered), or None on the
+        paper's path (ideal actuators, continuous time), where it equals ``tau``.
+    environment_load : (n, 3) or None
+        Wind + waves + the current's equivalent load on the hull, or None.
+    wave_elevation : (n,) or None
+        Wave elevation at the body origin (m), or None.
+    waterjet : (n, 2) or None
+        Water-jet ``[thrust (N), nozzle angle (rad)]``, or None.
+    actuator_updates, limited_updates : int
+        Actuator updates, and those with a limit active.
 
+    Notes
+    -----
     A diverged run keeps its valid part: the arrays are truncated there (never padded with NaN),
     and :meth:`miac` raises :class:`DivergenceError` unless asked for the valid part explicitly.
 
@@ -134,6 +163,11 @@ class SimulationResult:
             For a diverged run, return the index of the valid part, ``[0, last_valid_time]``
             (the mean of ``|e|`` before the blow-up, not comparable with a full run's).
 
+        Returns
+        -------
+        dict of str to float
+            ``{"x": ..., "y": ..., "psi": ...}``: MIAC of x (m), y (m) and psi (rad).
+
         Raises
         ------
         DivergenceError
@@ -144,14 +178,46 @@ class SimulationResult:
 
     def peak_error(self, *, allow_diverged: bool = False) -> dict[str, float]:
         """``max |e_j|`` over every RK4 step (heading wrapped), per channel; the valid part of a
-        diverged run only with ``allow_diverged`` (as :meth:`miac`)."""
+        diverged run only with ``allow_diverged`` (as :meth:`miac`).
+
+        Parameters
+        ----------
+        allow_diverged : bool
+            For a diverged run, return the peak over the valid part ``[0, last_valid_time]``.
+
+        Returns
+        -------
+        dict of str to float
+            ``{"x": ..., "y": ..., "psi": ...}``: peak ``|e|`` of x (m), y (m) and psi (rad).
+
+        Raises
+        ------
+        DivergenceError
+            The run diverged and ``allow_diverged`` is false, or nothing of it was valid.
+        """
         self._check_valid("peak_error", allow_diverged)
         return dict(zip(_CHANNELS, self._peak_error, strict=True))
 
     def control_effort(self, *, allow_diverged: bool = False) -> dict[str, float]:
         """Mean absolute control ``1/(t_f - t_0) * integral |tau_j| dt`` (trapezoid over every
         step) of ``X`` (N), ``Y`` (N), ``N`` (N m); the valid part of a diverged run only with
-        ``allow_diverged`` (as :meth:`miac`)."""
+        ``allow_diverged`` (as :meth:`miac`).
+
+        Parameters
+        ----------
+        allow_diverged : bool
+            For a diverged run, return the mean over the valid part ``[0, last_valid_time]``.
+
+        Returns
+        -------
+        dict of str to float
+            ``{"X": ..., "Y": ..., "N": ...}``: mean ``|tau_j|`` in N, N and N m.
+
+        Raises
+        ------
+        DivergenceError
+            The run diverged and ``allow_diverged`` is false, or nothing of it was valid.
+        """
         self._check_valid("control_effort", allow_diverged)
         return dict(zip(("X", "Y", "N"), self._control_effort, strict=True))
 

@@ -93,6 +93,8 @@ class RunSpec:
     TypeError
         A value of the wrong type; the message names the parameter.
 
+    Notes
+    -----
     Two specs are equal when they write the same document (:meth:`to_dict`), floats bit for
     bit.
     """
@@ -140,7 +142,13 @@ class RunSpec:
     @classmethod
     def fields(cls) -> tuple[str, ...]:
         """The names of the run's keyword set, in order (the parameters of
-        :func:`usvcore.simulate`)."""
+        :func:`usvcore.simulate`).
+
+        Returns
+        -------
+        tuple of str
+            ``("trajectory", "controller", ..., "seed")``, the dataclass fields.
+        """
         return _FIELDS
 
     @property

@@ -105,7 +105,9 @@ class Certificate:
     Arrays are read-only, one entry per recorded sample (``A[i]`` at ``t[i]``). Times of
     violations are arrays of sample times (empty when the statement held).
 
-    Attributes
+    Built by :func:`certify`; the constructor's parameters are its attributes.
+
+    Parameters
     ----------
     passed : bool
         ``hypothesis_38_holds and decrease_outside_holds and bound_holds``.
@@ -219,7 +221,13 @@ class Certificate:
     notes: tuple[str, ...] = field(default_factory=tuple)
 
     def summary(self) -> str:
-        """A few lines: what held, the margins, and the paper's claims that failed."""
+        """A few lines: what held, the margins, and the paper's claims that failed.
+
+        Returns
+        -------
+        str
+            Newline-separated lines, the first ``certificate: PASSED`` or ``FAILED``.
+        """
 
         def yn(b: bool) -> str:
             return "holds" if b else "FAILS"

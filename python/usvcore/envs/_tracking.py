@@ -80,8 +80,24 @@ class TaskOptions:
         Half-widths of a uniform offset added to the trajectory's initial pose (m, m, rad);
         default zero on SET1/SET2 (the paper's initial conditions) and ``(1, 1, 0.2)`` on
         random paths.
-    random_segments, random_speed :
-        Segments and speed range (m/s) of the random paths.
+    random_segments : int
+        Number of segments of the random paths, >= 1.
+    random_speed : (float, float)
+        Range ``(low, high)`` of the random paths' speed (m/s), ``0 < low <= high``.
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown ``trajectory`` or ``disturbance``; ``control_period``, ``dt`` or
+        ``error_bound`` not a finite number > 0; ``force_limits`` not 3 finite values > 0;
+        ``reward_weights`` not 3 finite values >= 0; ``random_segments`` < 1;
+        ``random_speed`` not ``0 < low <= high``; an unknown vessel preset. (That
+        ``control_period`` is a multiple of ``dt`` is checked by the environment.)
+    TypeError
+        A vessel that is neither a name nor a Vessel.
+    ValueError
+        ``force_limits`` or ``reward_weights`` holding something that is not a number, or a
+        ``random_speed`` that is not a pair.
     """
 
     trajectory: str = "SET1"
@@ -131,7 +147,22 @@ class TaskOptions:
 
 @dataclass(frozen=True)
 class Episode:
-    """One episode: the reference at every control instant, the initial state, ``d``."""
+    """One episode: the reference at every control instant, the initial state, ``d``.
+
+    Built by :func:`draw_episode`; the constructor's parameters are its attributes.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The path of the episode.
+    reference : (K + 1, 9)
+        Rows ``[eta_d, eta_d-dot, eta_d-ddot]`` at the control instants ``t_k = k m dt``
+        (``m`` RK4 sub-steps per control period).
+    state0 : (6,)
+        The initial state ``[x, y, psi, u, v, r]``: the trajectory's, the pose offset.
+    disturbance : Disturbance
+        The true ``d(t)`` of (3) of the episode.
+    """
 
     trajectory: Trajectory
     #: ``(K + 1, 9)``: rows ``[eta_d, eta_d-dot, eta_d-ddot]`` at ``t_k = k m dt``.
@@ -142,7 +173,20 @@ class Episode:
 
 def random_path(rng: np.random.Generator, opts: TaskOptions) -> SegmentTrajectory:
     """Line and arc segments from ``rng``: lines 10-30 m, arcs of radius 10-25 m turning 30 to
-    180 degrees either way, at a speed uniform in ``opts.random_speed``."""
+    180 degrees either way, at a speed uniform in ``opts.random_speed``.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The source of the draws (speed, initial heading, then each segment).
+    opts : TaskOptions
+        ``random_segments`` and ``random_speed`` are read.
+
+    Returns
+    -------
+    SegmentTrajectory
+        Starting at the origin with a uniform heading in ``[-pi, pi)``, named ``"random"``.
+    """
     speed = float(rng.uniform(*opts.random_speed))
     psi0 = float(rng.uniform(-math.pi, math.pi))
     segments: list[Line | Arc] = []
@@ -157,7 +201,20 @@ def random_path(rng: np.random.Generator, opts: TaskOptions) -> SegmentTrajector
 
 
 def random_disturbance(rng: np.random.Generator) -> Disturbance:
-    """A bias uniform in ``+-(15, 17, 19)`` and two sines per channel (see TaskOptions)."""
+    """A bias uniform in ``+-(15, 17, 19)`` and two sines per channel (see TaskOptions).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The source of the draws.
+
+    Returns
+    -------
+    Disturbance
+        Bias (N, N, N m) plus, per channel, two sines of amplitude uniform in ``[0, 0.5]``,
+        period uniform in ``[4, 40]`` s and phase uniform in ``[-pi, pi)``; named
+        ``"random"``.
+    """
     bias = rng.uniform(-1.0, 1.0, size=3) * np.array([15.0, 17.0, 19.0])
     sin = []
     for ch in range(3):
@@ -189,7 +246,21 @@ def _reference_rows(traj: Trajectory, substeps: int, dt: float) -> NDArray[np.fl
 
 
 def draw_episode(rng: np.random.Generator, opts: TaskOptions, substeps: int) -> Episode:
-    """An episode from ``rng`` (draws in a fixed order: path, disturbance, initial offset)."""
+    """An episode from ``rng`` (draws in a fixed order: path, disturbance, initial offset).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The environment's generator.
+    opts : TaskOptions
+        The task.
+    substeps : int
+        RK4 sub-steps per control period (the reference is sampled every ``substeps * dt``).
+
+    Returns
+    -------
+    Episode
+    """
     if opts.trajectory == "random":
         traj: Trajectory = random_path(rng, opts)
         default_offset: tuple[float, float, float] = (1.0, 1.0, 0.2)
@@ -211,7 +282,18 @@ def draw_episode(rng: np.random.Generator, opts: TaskOptions, substeps: int) -> 
 
 
 def wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Angles in ``[-pi, pi)``."""
+    """Angles in ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    a : ndarray
+        Angles (rad).
+
+    Returns
+    -------
+    ndarray
+        ``a`` shifted by multiples of ``2 pi`` into ``[-pi, pi)``, same shape.
+    """
     return np.asarray((a + np.pi) % (2 * np.pi) - np.pi)
 
 
@@ -219,7 +301,22 @@ def observe(
     state: NDArray[np.float64], ref: NDArray[np.float64]
 ) -> tuple[NDArray[np.float32], NDArray[np.float64]]:
     """Observations ``(m, 12)`` and position errors ``(m, 2)`` (earth frame) of states
-    ``(m, 6)`` against reference rows ``(m, 9)``."""
+    ``(m, 6)`` against reference rows ``(m, 9)``.
+
+    Parameters
+    ----------
+    state : (m, 6)
+        States ``[x, y, psi, u, v, r]``.
+    ref : (m, 9)
+        Reference rows ``[eta_d, eta_d-dot, eta_d-ddot]``.
+
+    Returns
+    -------
+    obs : (m, 12) float32
+        The observations of the module docstring's table (rotations by ``R(psi)^T`` of (2)).
+    error : (m, 2) float64
+        ``[x - x_d, y - y_d]``, earth frame.
+    """
     c, s = np.cos(state[:, 2]), np.sin(state[:, 2])
     e = state[:, :2] - ref[:, :2]
     obs = np.empty((state.shape[0], OBS_SIZE), dtype=np.float64)
@@ -235,7 +332,22 @@ def observe(
 
 
 class Tracker:
-    """``n`` path-tracking environments on one :class:`usvcore.PlantBatch` (see the module)."""
+    """``n`` path-tracking environments on one :class:`usvcore.PlantBatch` (see the module).
+
+    Parameters
+    ----------
+    n : int
+        Number of environments.
+    opts : TaskOptions
+        The task (checked already by :class:`TaskOptions`).
+    threads : int, optional
+        Threads of the core's batch step; default ``os.cpu_count()``.
+
+    Raises
+    ------
+    ConfigurationError
+        ``opts.control_period`` is not a positive whole multiple of ``opts.dt``.
+    """
 
     def __init__(self, n: int, opts: TaskOptions, threads: int | None = None) -> None:
         self.n = n
@@ -269,7 +381,21 @@ class Tracker:
         )[0]
 
     def reset(self, i: int, rng: np.random.Generator) -> None:
-        """Draw environment ``i``'s next episode from ``rng`` and put its plant at the start."""
+        """Draw environment ``i``'s next episode from ``rng`` and put its plant at the start.
+
+        Parameters
+        ----------
+        i : int
+            The environment.
+        rng : numpy.random.Generator
+            Its generator (:func:`draw_episode`).
+
+        Raises
+        ------
+        ConfigurationError
+            ``i`` is not an environment of the tracker, or the episode's trajectory or
+            disturbance is refused (an unknown preset in ``opts``).
+        """
         ep = draw_episode(rng, self.opts, self.substeps)
         if self.opts.disturbance == "random":
             self._core.replace(i, self._plant(ep.disturbance))
@@ -291,14 +417,47 @@ class Tracker:
         self.started[i] = True
 
     def references(self) -> NDArray[np.float64]:
-        """``(n, 9)``: each environment's reference at its present control instant."""
+        """``(n, 9)``: each environment's reference at its present control instant.
+
+        Returns
+        -------
+        ndarray, shape (n, 9)
+            Rows ``[eta_d, eta_d-dot, eta_d-ddot]``; past its episode's end, the last row.
+        """
         return self._refs[self._rows, np.minimum(self.k, self._last)]
 
     def observe(self) -> NDArray[np.float32]:
+        """The observations of every environment now.
+
+        Returns
+        -------
+        ndarray, shape (n, 12), float32
+            As :func:`observe` of the states against :meth:`references`.
+        """
         return observe(self._core.states(), self.references())[0]
 
     def check_actions(self, actions: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
-        """``actions`` as a float array of ``shape``; a wrong shape or NaN is an error."""
+        """``actions`` as a float array of ``shape``; a wrong shape or NaN is an error.
+
+        Parameters
+        ----------
+        actions : array_like
+            The forces ``[X, Y, N]`` asked for.
+        shape : tuple of int
+            ``(3,)`` (one environment) or ``(n, 3)``.
+
+        Returns
+        -------
+        ndarray
+            ``actions`` as float64 of ``shape`` (not clipped: the actuator saturates them).
+
+        Raises
+        ------
+        TypeError
+            ``actions`` is not numbers.
+        ConfigurationError
+            A shape other than ``shape``, or a value that is not finite (the entry is named).
+        """
         try:
             a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -314,7 +473,29 @@ class Tracker:
     def step(
         self, tau: NDArray[np.float64], active: NDArray[np.bool_]
     ) -> tuple[NDArray[np.float32], NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_], Any]:
-        """Hold ``tau`` (``(n, 3)``) on the ``active`` environments for one control period."""
+        """Hold ``tau`` (``(n, 3)``) on the ``active`` environments for one control period.
+
+        Parameters
+        ----------
+        tau : (n, 3)
+            The forces asked for (saturated by the actuator at ``force_limits``).
+        active : (n,) bool
+            The environments to step; the others keep their state and control instant.
+
+        Returns
+        -------
+        obs : (n, 12) float32
+            Observations after the step.
+        reward : (n,)
+            ``-(w_p |e_xy|^2 + w_psi e_psi^2 + w_tau sum((tau / tau_max)^2))`` with the
+            saturated ``tau``.
+        terminated : (n,) bool
+            Active environments that diverged or whose position error passed ``error_bound``.
+        truncated : (n,) bool
+            Active environments at their trajectory's end (and not terminated).
+        state : (n, 6)
+            The states ``[x, y, psi, u, v, r]`` after the step.
+        """
         self._core.step(np.ascontiguousarray(tau), self.substeps, self.threads, active.tolist())
         self.k[active] += 1
         state = self._core.states()

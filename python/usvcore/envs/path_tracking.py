@@ -21,7 +21,20 @@ from ._tracking import OBS_SIZE, EpisodeError, TaskOptions, Tracker
 
 
 def spaces_of(opts: TaskOptions) -> tuple[spaces.Box, spaces.Box]:
-    """The action and observation spaces of one environment."""
+    """The action and observation spaces of one environment.
+
+    Parameters
+    ----------
+    opts : TaskOptions
+        ``force_limits`` bounds the action space.
+
+    Returns
+    -------
+    action : gymnasium.spaces.Box
+        ``(3,)`` float32 within ``+-force_limits``.
+    observation : gymnasium.spaces.Box
+        ``(12,)`` float32, any finite value.
+    """
     lim = np.asarray(opts.force_limits, dtype=np.float32)
     action = spaces.Box(-lim, lim, shape=(3,), dtype=np.float32)
     # Any finite float32 (the states are finite: a plant past its divergence bound stops).
@@ -35,7 +48,28 @@ EPISODE_OPTIONS = ("trajectory", "disturbance", "initial_offset")
 
 def episode_options(opts: TaskOptions, options: dict[str, Any] | None) -> TaskOptions:
     """``opts`` with the reset ``options`` (``trajectory``, ``disturbance``,
-    ``initial_offset``) for one episode."""
+    ``initial_offset``) for one episode.
+
+    Parameters
+    ----------
+    opts : TaskOptions
+        The environment's options.
+    options : dict or None
+        The ``options`` of ``reset``: any of :data:`EPISODE_OPTIONS`.
+
+    Returns
+    -------
+    TaskOptions
+        ``opts`` itself when ``options`` is empty or None, else a checked copy.
+
+    Raises
+    ------
+    ConfigurationError
+        An option other than :data:`EPISODE_OPTIONS`, or a value :class:`TaskOptions`
+        refuses.
+    ValueError
+        A value :class:`TaskOptions` refuses as :class:`ValueError` (see there).
+    """
     if not options:
         return opts
     unknown = sorted(set(options) - set(EPISODE_OPTIONS))
@@ -58,6 +92,16 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     **options
         The fields of :class:`usvcore.envs.TaskOptions` (``trajectory``, ``disturbance``,
         ``control_period``, ``dt``, ``force_limits``, ``reward_weights``, ...).
+
+    Raises
+    ------
+    ValueError
+        A ``render_mode`` other than None or ``"rgb_array"``.
+    ConfigurationError
+        An option :class:`usvcore.envs.TaskOptions` refuses, or a ``control_period`` that is
+        not a multiple of ``dt``.
+    TypeError
+        An unknown option.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -75,6 +119,29 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[Any], dict[str, Any]]:
+        """Start a new episode drawn from the environment's generator.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Reseed the generator (Gymnasium's rule: only when given, or on the first reset).
+        options : dict, optional
+            ``trajectory``, ``disturbance`` and/or ``initial_offset`` for this episode only.
+
+        Returns
+        -------
+        observation : (12,) float32
+            The first observation.
+        info : dict
+            ``t`` (s), ``state`` ``[eta, nu]`` and ``reference`` at ``t``.
+
+        Raises
+        ------
+        ConfigurationError
+            An unknown option, or a value :class:`usvcore.envs.TaskOptions` refuses.
+        ValueError
+            An ``initial_offset`` that is not 3 numbers.
+        """
         super().reset(seed=seed)
         self._task.opts = episode_options(self.options, options)
         self._task.reset(0, self.np_random)
@@ -94,6 +161,34 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """Hold the force ``action`` for one control period.
+
+        Parameters
+        ----------
+        action : (3,)
+            ``[X (N), Y (N), N (N m)]``; values beyond ``force_limits`` are saturated.
+
+        Returns
+        -------
+        observation : (12,) float32
+        reward : float
+            See :mod:`usvcore.envs._tracking`.
+        terminated : bool
+            The vessel diverged or its position error passed ``error_bound``.
+        truncated : bool
+            The trajectory's end.
+        info : dict
+            ``t``, ``state`` and ``reference``.
+
+        Raises
+        ------
+        EpisodeError
+            ``step`` before ``reset``, or after the episode ended.
+        ConfigurationError
+            ``action`` not of shape (3,) or not finite.
+        TypeError
+            ``action`` is not numbers.
+        """
         if not self._task.started[0]:
             raise EpisodeError("step: call reset() before the first step()")
         if self._task.done[0]:
@@ -109,6 +204,13 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info()
 
     def render(self) -> NDArray[np.uint8] | None:
+        """The path, the vessel's track this episode and the vessel, as an image.
+
+        Returns
+        -------
+        ndarray of uint8, shape (height, width, 3), or None
+            The RGB image; None (with a warning) without ``render_mode="rgb_array"``.
+        """
         if self.render_mode is None:
             gym.logger.warn("render: the environment was made without render_mode='rgb_array'")
             return None

@@ -26,7 +26,29 @@ from .path_tracking import episode_options, spaces_of
 
 class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], Any]):
     """``num_envs`` path-tracking vessels (options as :class:`PathTrackingEnv`; ``threads``:
-    worker threads of the core, default the CPUs available)."""
+    worker threads of the core, default the CPUs available).
+
+    Parameters
+    ----------
+    num_envs : int
+        Number of environments, >= 1.
+    threads : int, optional
+        Worker threads of the core's step; default ``os.cpu_count()``.
+    render_mode : None or "rgb_array"
+        ``"rgb_array"``: :meth:`render` draws one image per environment.
+    **options
+        The fields of :class:`usvcore.envs.TaskOptions`, shared by all environments.
+
+    Raises
+    ------
+    TypeError
+        ``num_envs`` not an integer, or an unknown option.
+    ConfigurationError
+        ``num_envs`` < 1, an option :class:`usvcore.envs.TaskOptions` refuses, or a
+        ``control_period`` that is not a multiple of ``dt``.
+    ValueError
+        A ``render_mode`` other than None or ``"rgb_array"``.
+    """
 
     metadata: dict[str, Any] = {
         "render_modes": ["rgb_array"],
@@ -68,7 +90,30 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         options: dict[str, Any] | None = None,
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Reset all environments (or those of ``options["reset_mask"]``); ``seed`` an int
-        (environment ``i`` gets ``seed + i``) or one seed per environment."""
+        (environment ``i`` gets ``seed + i``) or one seed per environment.
+
+        Parameters
+        ----------
+        seed : int, list of (int or None), optional
+            Reseeds; an environment without a seed keeps its generator (a fresh one on its
+            first reset).
+        options : dict, optional
+            ``reset_mask`` (``(num_envs,)`` bool: the environments to reset) and the episode
+            options ``trajectory``, ``disturbance``, ``initial_offset``.
+
+        Returns
+        -------
+        observations : (num_envs, 12) float32
+        infos : dict
+            ``t`` and ``state`` of every environment (with Gymnasium's ``_t``, ``_state``
+            masks).
+
+        Raises
+        ------
+        ConfigurationError
+            A seed list of the wrong length, a ``reset_mask`` of the wrong shape, an unknown
+            option, or a value :class:`usvcore.envs.TaskOptions` refuses.
+        """
         n = self.num_envs
         if seed is None:
             seeds: list[int | None] = [None] * n
@@ -107,7 +152,13 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
 
     def render(self) -> tuple[NDArray[np.uint8], ...] | None:
         """One image per environment (``render_mode="rgb_array"``): its path, its track since
-        its episode began and the vessel."""
+        its episode began and the vessel.
+
+        Returns
+        -------
+        tuple of ndarray of uint8, or None
+            ``num_envs`` RGB images ``(height, width, 3)``; None without ``render_mode``.
+        """
         if self.render_mode is None:
             return None
         from ._render import draw
@@ -138,6 +189,32 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         NDArray[np.bool_],
         dict[str, Any],
     ]:
+        """Hold row ``i`` of ``actions`` on environment ``i`` for one control period, with
+        next-step autoreset (module docstring).
+
+        Parameters
+        ----------
+        actions : (num_envs, 3)
+            Forces ``[X, Y, N]``; values beyond ``force_limits`` are saturated.
+
+        Returns
+        -------
+        observations : (num_envs, 12) float32
+        rewards : (num_envs,)
+            0 for the environments reset by this step.
+        terminations, truncations : (num_envs,) bool
+        infos : dict
+            ``t`` and ``state`` of every environment.
+
+        Raises
+        ------
+        EpisodeError
+            ``step`` before every environment was reset once.
+        ConfigurationError
+            ``actions`` not of shape ``(num_envs, 3)`` or not finite.
+        TypeError
+            ``actions`` is not numbers.
+        """
         if not np.all(self._task.started):
             raise EpisodeError("step: call reset() before the first step()")
         tau = self._task.check_actions(actions, (self.num_envs, 3))
