@@ -35,6 +35,9 @@ nav:
       - Trajectories: api/trajectory.md
       - Linear models, identification, design: api/design.md
       - Robustness and sweeps: api/robustness.md
+      - Plant stepping, Gymnasium: api/plant.md
+      - Tables and DataFrames: api/tables.md
+      - Reproduction: api/reproduce.md
       - Plots: api/plots.md
       - Errors: api/errors.md
 

@@ -1,6 +1,6 @@
 """The robustness study's report: markdown tables, CSV, JSON and the box and violin plots.
 
-Written by :func:`usvcore.robustness.write_report` (``usvcore robustness --out DIR``).
+Written by :func:`write_report` (``usvcore robustness --out DIR``).
 """
 
 from __future__ import annotations
