@@ -6,6 +6,11 @@
   become one entry per name, and unindented prose after an Attributes list (which griffe's
   numpy parser reads as more entries) becomes a text section. Without it the API pages show
   ``a, b`` as one unresolvable name, and an entry whose name comes out empty stops the build.
+- A function that takes ``**kwargs`` may document the keywords it accepts by name
+  (``simulate(trajectory, controller, **options)`` documents the fields of ``RunSpec``, its
+  real signature at run time, ``simulate.__signature__``, which griffe's static reading does not
+  see): griffe's "does not appear in the function signature" warning is off for those only.
+  tests/test_docstrings.py checks every documented parameter against the run-time signature.
 """
 
 from __future__ import annotations
@@ -26,6 +31,10 @@ class NumpydocForMkdocs(griffe.Extension):
         if doc is None or doc.parser is None:
             return
         doc.value = _ROLE.sub(r"`\1`", doc.value)
+        if isinstance(obj, griffe.Function) and any(
+            p.kind is griffe.ParameterKind.var_keyword for p in obj.parameters
+        ):
+            doc.parser_options = {**doc.parser_options, "warn_unknown_params": False}
         sections: list[griffe.DocstringSection] = []
         changed = False
         for section in doc.parsed:

@@ -223,6 +223,8 @@ class CompiledLaw(_Law):
     name : str, optional
         Default: the function's name.
 
+    Notes
+    -----
     A law made from a numba cfunc (or a Python function) pickles as its Python function and
     signature and is compiled again where it is unpickled (``sweep`` on processes or Dask);
     one made from a raw address does not pickle.
