@@ -147,7 +147,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     _out_dir(args.out)
     start = time.perf_counter()
-    rep = reproduce(args.out, dt=args.dt)
+    rep = reproduce(args.out, dt=args.dt, fit=args.fit)
     elapsed = time.perf_counter() - start
     res = rep.results
     say = _printer(args)
@@ -161,6 +161,18 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             ours = " | ".join(fmt(res["miac"][s][c][ch]) for ch in ("x", "y", "psi"))
             paper = " | ".join(PAPER_MIAC_PRINTED[s][c])
             say(f"| {s} | {c} | {ours} | {paper} |")
+    if args.fit:
+        from .fit import worst_factor
+
+        srch = res["fit"]["search"]
+        for c in ("C2", "C3"):
+            f = res["fit"][c]
+            say(
+                f"fit {c}: worst entry off by a factor {fmt(worst_factor(f['log_residual']))} "
+                f"(default reading: {fmt(worst_factor(f['default']['log_residual']))}) with "
+                f"{f['description']}"
+            )
+        say(f"fit: {srch['runs']} runs in {rep.fit_seconds:.1f} s")
     say(
         f"\nwrote {rep.report}, {rep.results_json} and {len(rep.figures)} figures "
         f"in {elapsed:.2f} s"
@@ -231,6 +243,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument("--out", default="reproduction", help="output directory (default: reproduction)")
     r.add_argument("--dt", type=float, default=1e-3, help="RK4 step in seconds (default 1e-3)")
+    r.add_argument(
+        "--fit",
+        action="store_true",
+        help="search which reading of the paper's open settings comes closest to Tables 2 and 3 "
+        "(default: reuse the committed search)",
+    )
     r.set_defaults(func=_cmd_reproduce)
     _add_robustness(sub, quiet)
     return p

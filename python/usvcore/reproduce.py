@@ -119,12 +119,16 @@ class Reproduction:
         The written ``results.json``.
     figures : tuple of Path
         The written figures, in the order they were drawn.
+    fit_seconds : float, optional
+        Wall time of the search of :mod:`usvcore.fit` (s): this run's with ``fit=True``, else
+        the committed search's (not written to the files, which stay deterministic).
     """
 
     results: dict[str, Any]
     report: Path
     results_json: Path
     figures: tuple[Path, ...]
+    fit_seconds: float | None = None
 
 
 def _miac(res: SimulationResult) -> dict[str, float]:
@@ -817,6 +821,16 @@ def _report_c1(res: dict[str, Any]) -> list[str]:
     ]
 
 
+def _report_fit(res: dict[str, Any]) -> list[str]:
+    """The section "Which reading reproduces the paper" (:mod:`usvcore.fit`), if results has
+    the ``fit`` key."""
+    if "fit" not in res:
+        return []
+    from .fit import render_section  # usvcore.fit imports this module
+
+    return render_section(res["fit"])
+
+
 def render_report(res: dict[str, Any], figures: list[str]) -> str:
     """report.md from the results.
 
@@ -839,6 +853,7 @@ def render_report(res: dict[str, Any], figures: list[str]) -> str:
         *_report_c3(res),
         *_report_c2(res),
         *_report_c1(res),
+        *_report_fit(res),
         "## Figures",
         "",
     ]
@@ -909,7 +924,7 @@ def _out_dir(out: str | Path) -> Path:
 
 
 def reproduce(
-    out: str | Path = "reproduction", *, dt: float = 1e-3, workers: int = 2
+    out: str | Path = "reproduction", *, dt: float = 1e-3, workers: int = 2, fit: bool = False
 ) -> Reproduction:
     """Run the comparison and write report.md, results.json and the figures to ``out``.
 
@@ -922,6 +937,11 @@ def reproduce(
         coarse step has no MIAC: the report writes "n/a" for its numbers.
     workers : int
         Threads running simulations at once (the core releases the interpreter).
+    fit : bool
+        Run the search of :mod:`usvcore.fit` (which reading of the open settings comes closest
+        to Tables 2 and 3) with ``workers`` threads; False: reuse the committed result
+        (``usvcore/data/fit.json``). Either way the report gets the section "Which reading
+        reproduces the paper" and results.json the key ``fit``.
 
     Returns
     -------
@@ -945,11 +965,24 @@ def reproduce(
     runs = _run_all(c1, dt, workers, lambda main: figures.extend(_figures(main, ident, out)))
     results = _jsonable(build_results(runs, ident, c1, dt))
     results["figures"] = [p.name for p in figures]
+    from . import fit as fitting  # it imports this module
+
+    found = fitting.run_fit(threads=workers) if fit else fitting.committed_fit()
+    # the search's wall time is printed by the command line, not written (determinism)
+    results["fit"] = _jsonable(
+        {**found, "search": {k: v for k, v in found["search"].items() if k != "seconds"}}
+    )
     report = out / "report.md"
     report.write_text(render_report(results, results["figures"]), encoding="utf-8")
     rj = out / "results.json"
     rj.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-    return Reproduction(results=results, report=report, results_json=rj, figures=tuple(figures))
+    return Reproduction(
+        results=results,
+        report=report,
+        results_json=rj,
+        figures=tuple(figures),
+        fit_seconds=found["search"].get("seconds"),
+    )
 
 
 __all__ = ["PAPER_MIAC", "PAPER_PERCENT_TEXT", "Reproduction", "diverged_runs", "fmt", "reproduce"]

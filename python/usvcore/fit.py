@@ -1,0 +1,581 @@
+"""Which reading of the paper's open settings reproduces Tables 2 and 3 (``reproduce --fit``).
+
+The paper fixes the vessel (Table 1), the disturbance (43), the gains and the trajectories, but
+not everything a simulation needs. This module searches the settings it leaves open *that the
+model exposes*, for C2 (:class:`usvcore.Pid`, (42)) and C3 (:class:`usvcore.DobSmc`,
+(15)-(21)) separately:
+
+- C3's boundary layer ``delta`` of (18);
+- the observer's start: ``d_hat0`` = 0 (usvcore's default, Z(0) = -H^-1 nu(0)), Z(0) = 0
+  (d-hat(0) = H^-1 nu(0)) or d-hat(0) = d(0) of (43) (an exact start);
+- sampled-data control with a zero-order hold at a period ``T_c``
+  (:class:`usvcore.SampledControl`), or continuous-time control;
+- the RK4 step ``dt`` at coarse values;
+- C2 with its gains as printed (Kp = Kd = 100, Ki = 20).
+
+The objective (:func:`log_residual`) is the largest ``|log(ours / paper)|`` over the six MIAC
+entries (44) of a controller (SET1 and SET2, x, y, psi): ``exp`` of it is the factor by which
+the worst entry misses the paper's. Each controller is fitted by a coarse grid, run with
+:func:`usvcore.simulate_batch`, then a local refinement of the continuous settings around the
+best grid point (:func:`scipy.optimize.minimize_scalar` on ``log10`` of ``delta`` or ``T_c``).
+
+What the model has no option for is not searched (:data:`NOT_SEARCHED`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from .batch import simulate_batch
+from .controllers import H_PAPER, DobSmc, Pid
+from .disturbance import Disturbance
+from .errors import ConfigurationError
+from .reproduce import CHANNELS, PAPER_MIAC, RECORD_EVERY, SETS, _jsonable, fmt
+from .sampling import SampledControl, boundary_layer_period_limit
+from .scenario import Scenario
+from .trajectory import get_trajectory
+from .vessel import Vessel
+
+#: The controllers the search fits.
+FIT_CONTROLLERS = ("C2", "C3")
+
+#: The observer's starts searched, by key: what d-hat(0) is.
+D_HAT0_READINGS = ("0", "H^-1 nu(0)", "d(0)")
+
+#: Coarse grid of C3: boundary layer, observer start, (control period, RK4 step).
+C3_DELTAS = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
+C3_TIMING: tuple[tuple[float | None, float], ...] = (
+    (None, 1e-3),
+    (None, 1e-2),
+    (None, 5e-3),
+    (0.002, 1e-3),
+    (0.01, 1e-3),
+    (0.05, 1e-3),
+)
+#: Coarse grid of C2: (control period, RK4 step).
+C2_TIMING: tuple[tuple[float | None, float], ...] = (
+    (None, 1e-3),
+    (None, 5e-3),
+    (None, 1e-2),
+    (0.01, 1e-3),
+    (0.02, 1e-3),
+    (0.05, 1e-3),
+    (0.1, 1e-3),
+    (0.2, 1e-3),
+)
+#: Evaluations of the local refinement (per controller).
+REFINE_EVALUATIONS = 16
+
+#: The settings the issue names that the model has no option for (so they are not searched).
+NOT_SEARCHED = (
+    "fixed-step Euler integration (the core integrates by RK4 only)",
+    "C2: the frame of the integral, earth or body (the core's PID integrates in the earth frame)",
+    "C2: the derivative on the measurement instead of on the error",
+    "C2: the integral's initial value (the core starts it at 0)",
+    "the vessel reading of C(nu) in (5) with the symmetric (m23 + m32)/2",
+)
+
+#: Where the committed result of the search lives, in the package.
+DATA_FILE = "data/fit.json"
+
+
+def log_residual(
+    ours: Mapping[str, Mapping[str, float]], paper: Mapping[str, Sequence[float]]
+) -> float:
+    """The search's objective: the largest ``|log(ours / paper)|`` over SET1, SET2 and x, y, psi.
+
+    Parameters
+    ----------
+    ours : mapping
+        ``{SET: {"x": ..., "y": ..., "psi": ...}}``: the six MIAC entries of a controller.
+    paper : mapping
+        ``{SET: (x, y, psi)}``: the paper's six entries.
+
+    Returns
+    -------
+    float
+        The residual (>= 0; 0 is an exact match); ``inf`` when an entry of ``ours`` is
+        missing (a diverged run), not finite or not positive.
+
+    Raises
+    ------
+    ConfigurationError
+        A paper entry that is not a finite number > 0.
+    """
+    worst = 0.0
+    for s in SETS:
+        for i, ch in enumerate(CHANNELS):
+            p = float(paper[s][i])
+            if not (math.isfinite(p) and p > 0):
+                raise ConfigurationError(f"paper[{s!r}][{i}]: expected a number > 0, got {p}")
+            v = ours[s][ch]
+            if v is None or not math.isfinite(v) or v <= 0:
+                return math.inf
+            worst = max(worst, abs(math.log(v / p)))
+    return worst
+
+
+@dataclass(frozen=True)
+class Reading:
+    """One reading of the open settings.
+
+    Parameters
+    ----------
+    dt : float
+        RK4 step (s).
+    period : float, optional
+        Control period ``T_c`` of a zero-order hold (s); None: continuous-time control.
+    delta : float, optional
+        C3's boundary layer (18) (None for C2).
+    d_hat0 : str, optional
+        C3's observer start, a key of :data:`D_HAT0_READINGS` (None for C2).
+    """
+
+    dt: float
+    period: float | None = None
+    delta: float | None = None
+    d_hat0: str | None = None
+
+    def controller(self) -> DobSmc | Pid:
+        """The controller of this reading: C3 when ``delta`` is set, else C2 as printed."""
+        if self.delta is None:
+            return Pid()
+        return DobSmc(delta=self.delta, d_hat0=_d_hat0(self.d_hat0 or "0"))
+
+    def scenario(self, set_name: str) -> Scenario:
+        """The run of this reading on ``set_name`` (vessel and disturbance of the paper)."""
+        return Scenario(
+            trajectory=get_trajectory(set_name),
+            controller=self.controller(),
+            vessel=Vessel.paper(),
+            disturbance=Disturbance.paper(),
+            dt=self.dt,
+            record_every=RECORD_EVERY,
+            sampling=None if self.period is None else SampledControl(self.period),
+        )
+
+    def describe(self) -> str:
+        """The reading in words, as the report writes it."""
+        parts = []
+        if self.delta is not None:
+            parts.append(f"Δ = {fmt(self.delta)}")
+            parts.append(f"d̂(0) = {self.d_hat0}")
+        parts.append(
+            "continuous-time control"
+            if self.period is None
+            else f"zero-order hold at T_c = {fmt(self.period)} s"
+        )
+        parts.append(f"RK4 dt = {fmt(self.dt)} s")
+        return ", ".join(parts)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The reading as plain data (results.json)."""
+        return {"dt": self.dt, "period": self.period, "delta": self.delta, "d_hat0": self.d_hat0}
+
+
+def _d_hat0(key: str) -> np.ndarray:
+    if key == "0":
+        return np.zeros(3)
+    if key == "H^-1 nu(0)":
+        return np.array([3.0, 0.0, 0.0]) / H_PAPER  # both SETs start with nu(0) = (3, 0, 0)
+    if key == "d(0)":
+        return Disturbance.paper().evaluate(0.0).ravel()
+    raise ConfigurationError(f"d_hat0: expected one of {D_HAT0_READINGS}, got {key!r}")
+
+
+def _paper(controller: str) -> dict[str, tuple[float, ...]]:
+    return {s: PAPER_MIAC[s][controller] for s in SETS}
+
+
+class _Search:
+    """Evaluates readings in batches (each reading: SET1 and SET2), counting the runs."""
+
+    def __init__(self, controller: str, threads: int) -> None:
+        self.paper = _paper(controller)
+        self.threads = threads
+        self.runs = 0
+        self.seen: dict[Reading, float] = {}
+
+    def evaluate(self, readings: Sequence[Reading]) -> list[float]:
+        todo = [r for r in dict.fromkeys(readings) if r not in self.seen]
+        if todo:
+            scenarios = [r.scenario(s) for r in todo for s in SETS]
+            batch = simulate_batch(scenarios, threads=self.threads, progress=False)
+            self.runs += len(scenarios)
+            for i, r in enumerate(todo):
+                ours = {}
+                for j, s in enumerate(SETS):
+                    k = 2 * i + j
+                    ok = batch.status[k] == "ok"
+                    ours[s] = {
+                        ch: (float(batch.miac[k, c]) if ok else math.nan)
+                        for c, ch in enumerate(CHANNELS)
+                    }
+                self.seen[r] = log_residual(ours, self.paper)
+        return [self.seen[r] for r in readings]
+
+    def refine(self, best: Reading, field: str, bounds: tuple[float, float]) -> Reading:
+        """Minimise over ``log10`` of one continuous field (``delta`` or ``period``)."""
+
+        def make(x: float) -> Reading:
+            if field == "delta":
+                value = float(f"{10.0**x:.4g}")  # a value the report writes exactly
+                return Reading(best.dt, best.period, value, best.d_hat0)
+            # T_c: a whole number of RK4 steps of 1 ms
+            return Reading(1e-3, max(1, round(10.0**x * 1e3)) / 1e3, best.delta, best.d_hat0)
+
+        def f(x: float) -> float:
+            v = self.evaluate([make(x)])[0]
+            return v if math.isfinite(v) else 1e3
+
+        opt = minimize_scalar(
+            f,
+            bounds=bounds,
+            method="bounded",
+            options={"maxiter": REFINE_EVALUATIONS, "xatol": 1e-3},
+        )
+        cand = make(float(opt.x))
+        return min((best, cand), key=lambda r: self.seen.get(r, math.inf))
+
+
+def _c3_grid() -> list[Reading]:
+    return [
+        Reading(dt, period, delta, key)
+        for delta in C3_DELTAS
+        for key in D_HAT0_READINGS
+        for period, dt in C3_TIMING
+    ]
+
+
+def _c2_grid() -> list[Reading]:
+    return [Reading(dt, period) for period, dt in C2_TIMING]
+
+
+def default_reading(controller: str) -> Reading:
+    """usvcore's default reading (the one ``usvcore reproduce`` runs) for ``"C2"`` or ``"C3"``."""
+    if controller == "C3":
+        return Reading(1e-3, None, 0.1, "0")
+    if controller == "C2":
+        return Reading(1e-3, None)
+    raise ConfigurationError(f"controller: expected 'C2' or 'C3', got {controller!r}")
+
+
+def fit_controller(controller: str, *, threads: int = 1) -> dict[str, Any]:
+    """Search the readings of one controller: coarse grid, then local refinement.
+
+    Parameters
+    ----------
+    controller : {"C2", "C3"}
+    threads : int
+        Threads of :func:`usvcore.simulate_batch`.
+
+    Returns
+    -------
+    dict
+        ``scenarios`` ({SET: TOML text} of the best reading), ``miac`` (the six entries those
+        scenarios give, run by :meth:`usvcore.Scenario.run`), ``paper``, ``log_residual``,
+        ``reading``, ``description``, ``period_limit`` (C3 sampled: the largest stable
+        period of its boundary layer), ``default`` (the default reading's ``miac``,
+        ``log_residual`` and ``description``), ``grid`` (size of the coarse grid, in
+        readings), ``searched`` (readings evaluated, how many diverged, and the range of
+        :func:`worst_factor` over them) and ``runs`` (simulations run).
+
+    Raises
+    ------
+    ConfigurationError
+        ``controller`` is not "C2" or "C3".
+    """
+    base = default_reading(controller)
+    search = _Search(controller, threads)
+    grid = _c3_grid() if controller == "C3" else _c2_grid()
+    values = search.evaluate(grid)
+    best = grid[int(np.argmin(values))]
+    if controller == "C3":
+        assert best.delta is not None
+        lo = math.log10(best.delta)
+        best = search.refine(best, "delta", (lo - 0.5, lo + 0.5))
+    if best.period is not None:
+        lo = math.log10(best.period)
+        best = search.refine(best, "period", (lo - 0.5, lo + 0.5))
+    paper = _paper(controller)
+    out = _summary(best, paper)
+    out["default"] = {k: v for k, v in _summary(base, paper).items() if k != "scenarios"}
+    out["grid"] = len(grid)
+    finite = [v for v in search.seen.values() if math.isfinite(v)]
+    out["searched"] = {
+        "readings": len(search.seen),
+        "diverged": len(search.seen) - len(finite),
+        "factor_range": [math.exp(min(finite)), math.exp(max(finite))] if finite else None,
+    }
+    out["runs"] = search.runs + 4  # and the four final runs of the summaries
+    return out
+
+
+def _summary(reading: Reading, paper: dict[str, tuple[float, ...]]) -> dict[str, Any]:
+    """A reading's scenarios (TOML), their MIAC as ``Scenario.run`` gives it, and the residual."""
+    tomls = {s: reading.scenario(s).to_toml() for s in SETS}
+    miac: dict[str, dict[str, float | None]] = {}
+    for s in SETS:
+        res = Scenario.from_toml(tomls[s]).run()
+        m = res.miac() if res.ok else dict.fromkeys(CHANNELS, math.nan)
+        miac[s] = {ch: (float(m[ch]) if math.isfinite(m[ch]) else None) for ch in CHANNELS}
+    return {
+        "scenarios": tomls,
+        "miac": miac,
+        "paper": {s: dict(zip(CHANNELS, paper[s], strict=True)) for s in SETS},
+        "log_residual": log_residual(miac, paper),  # type: ignore[arg-type]
+        "reading": reading.as_dict(),
+        "description": reading.describe(),
+        # the largest period at which C3's boundary layer stays stable (None: not sampled C3)
+        "period_limit": (
+            None
+            if reading.delta is None or reading.period is None
+            else boundary_layer_period_limit(DobSmc(delta=reading.delta))
+        ),
+    }
+
+
+def _commit() -> str | None:
+    """The git commit of the source tree this module runs from (``+dirty`` with local changes),
+    or None outside a git checkout."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", "."],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+dirty" if dirty else "")
+
+
+def run_fit(*, threads: int = 1) -> dict[str, Any]:
+    """The whole search: C2 and C3, each fitted separately.
+
+    Parameters
+    ----------
+    threads : int
+        Threads of :func:`usvcore.simulate_batch`.
+
+    Returns
+    -------
+    dict
+        ``{"C2": ..., "C3": ..., "search": {...}}``: the controllers as :func:`fit_controller`
+        returns them; ``search`` holds ``runs`` (simulations in all), ``seconds`` (wall time),
+        ``commit`` (the source's git commit, or None), ``not_searched`` and ``source``
+        (``"computed"``).
+    """
+    start = time.perf_counter()
+    out: dict[str, Any] = {c: fit_controller(c, threads=threads) for c in FIT_CONTROLLERS}
+    out["search"] = {
+        "runs": sum(out[c]["runs"] for c in FIT_CONTROLLERS),
+        "seconds": round(time.perf_counter() - start, 1),
+        "commit": _commit(),
+        "threads": threads,
+        "not_searched": list(NOT_SEARCHED),
+        "source": "computed",
+    }
+    return out
+
+
+def write_fit(path: str | Path | None = None, *, threads: int = 1) -> Path:
+    """Run the search and write it as the committed result (how ``usvcore/data/fit.json`` is
+    made: ``python -c "import usvcore.fit as f; f.write_fit()"`` in a clean checkout, then
+    commit the file).
+
+    Parameters
+    ----------
+    path : path, optional
+        Where to write; default: ``data/fit.json`` beside this module.
+    threads : int
+        Threads of :func:`usvcore.simulate_batch`.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    target = Path(__file__).resolve().parent / DATA_FILE if path is None else Path(path)
+    doc = _jsonable(run_fit(threads=threads))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    return target
+
+
+def committed_fit() -> dict[str, Any]:
+    """The search's result as committed in the package (``usvcore/data/fit.json``).
+
+    Returns
+    -------
+    dict
+        As :func:`run_fit` returns it, with ``search.source`` = ``"committed"``.
+
+    Raises
+    ------
+    ConfigurationError
+        The file is missing from the installation.
+    """
+    try:
+        text = resources.files("usvcore").joinpath(DATA_FILE).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigurationError(
+            f"the committed fit usvcore/{DATA_FILE} is missing ({exc})"
+        ) from None
+    doc = json.loads(text)
+    doc["search"]["source"] = "committed"
+    return doc
+
+
+def render_section(fit: dict[str, Any]) -> list[str]:
+    """The report's section "Which reading reproduces the paper", from the fit.
+
+    Parameters
+    ----------
+    fit : dict
+        What :func:`run_fit` or :func:`committed_fit` returns.
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines.
+    """
+    srch = fit["search"]
+    commit = srch.get("commit") or "an unknown commit"
+    if srch["source"] == "committed":
+        origin = (
+            f"The search below was computed by `usvcore reproduce --fit` at commit {commit} "
+            f"(`python/usvcore/{DATA_FILE}`, {srch['runs']} runs); `usvcore reproduce --fit` "
+            "runs it again."
+        )
+    else:
+        origin = f"The search below was run by this command ({srch['runs']} runs, commit {commit})."
+    lines = [
+        "## Which reading reproduces the paper",
+        "",
+        origin + " It looks for the reading of the paper's open settings that brings a "
+        "controller's six MIAC entries closest to Tables 2 and 3, by the objective "
+        "max |log(ours/paper)| over SET1, SET2 and x, y, ψ (its exp is the factor by which the "
+        "worst entry misses). Searched, within the model as it is: C3's Δ, the observer's start "
+        "d̂(0) (0, H⁻¹ν(0) i.e. Z(0) = 0, or d(0)), continuous-time or zero-order-hold control "
+        "at a period T_c, the RK4 step dt at coarse values, and C2 with the gains as printed; "
+        "a coarse grid, then a bounded scalar search (scipy) on log Δ (C3) or log T_c (C2). "
+        "The scenarios of the best readings are in results.json (`fit`), runnable as is.",
+        "",
+        "<!-- fit -->",
+        "| controller | reading | SET | MIAC x_e | MIAC y_e | MIAC ψ_e | paper x_e | paper y_e "
+        "| paper ψ_e | worst factor |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in FIT_CONTROLLERS:
+        f = fit[c]
+        for label, part in (("best", f), ("default", f["default"])):
+            for i, s in enumerate(SETS):
+                ours = " | ".join(fmt(part["miac"][s][ch]) for ch in CHANNELS)
+                pap = " | ".join(fmt(f["paper"][s][ch]) for ch in CHANNELS)
+                head = f"{c} | {label}: {part['description']}" if i == 0 else " | "
+                factor = fmt(worst_factor(part["log_residual"])) if i == 0 else ""
+                lines.append(f"| {head} | {s} | {ours} | {pap} | {factor} |")
+    lines += ["<!-- /fit -->", ""]
+    for c in FIT_CONTROLLERS:
+        lines.append("- " + _verdict(c, fit[c]))
+    lines += [
+        "",
+        "Not searched (the model has no such option yet): " + "; ".join(srch["not_searched"]) + ".",
+        "",
+    ]
+    return lines
+
+
+def worst_factor(residual: float | None) -> float | None:
+    """The factor by which the worst entry misses the paper's, ``exp(residual)``.
+
+    Parameters
+    ----------
+    residual : float or None
+        A :func:`log_residual` (None or ``inf``: a run diverged).
+
+    Returns
+    -------
+    float or None
+        ``exp(residual)``; None where the residual is None or not finite.
+    """
+    return None if residual is None or not math.isfinite(residual) else math.exp(residual)
+
+
+def _verdict(c: str, f: dict[str, Any]) -> str:
+    """The honest sentence on what a controller's fit suggests."""
+    best, base = worst_factor(f["log_residual"]), worst_factor(f["default"]["log_residual"])
+    ratios = [
+        f["miac"][s][ch] / f["paper"][s][ch]
+        for s in SETS
+        for ch in CHANNELS
+        if f["miac"][s][ch] is not None
+    ]
+    if best is None:
+        return f"{c}: no reading searched gives all six entries (a run diverged)."
+    text = (
+        f"**{c}**: the closest reading, {f['description']}, comes within a factor "
+        f"{fmt(best)} of all six of the paper's entries (the default reading: "
+        f"{fmt(base)}); its entries are {fmt(min(ratios))} to {fmt(max(ratios))} times the "
+        "paper's."
+    )
+    srch = f["searched"]
+    if srch["factor_range"] is not None:
+        lo, hi = srch["factor_range"]
+        text += (
+            f" Over the {srch['readings']} readings evaluated the worst factor ranges from "
+            f"{fmt(lo)} to {fmt(hi)}"
+            + (f" ({srch['diverged']} diverged)." if srch["diverged"] else ".")
+        )
+    limit, period = f.get("period_limit"), f["reading"]["period"]
+    if limit is not None and period is not None and period > limit:
+        text += (
+            f" Its control period is {fmt(period / limit)} times the largest one at which C3's "
+            f"boundary layer stays stable ({fmt(limit)} s, `boundary_layer_period_limit`): in "
+            "this reading the sampled loop chatters inside the layer."
+        )
+    if best < 1.1:
+        return text + " This reading reproduces the tables to within 10 %."
+    if best < 1.5:
+        return text + (
+            " This reading comes near the tables but not to the printed digits: it is a "
+            "plausible account of the paper's set-up, not a proof of it."
+        )
+    return text + (
+        f" No reading within the model comes within a factor {fmt(best)}: the paper's "
+        f"{c} numbers need something the searched settings do not give (one of the settings "
+        "not searched below, or a set-up the paper does not describe)."
+    )
+
+
+__all__ = [
+    "D_HAT0_READINGS",
+    "FIT_CONTROLLERS",
+    "NOT_SEARCHED",
+    "Reading",
+    "committed_fit",
+    "default_reading",
+    "fit_controller",
+    "log_residual",
+    "render_section",
+    "run_fit",
+    "worst_factor",
+    "write_fit",
+]
