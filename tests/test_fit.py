@@ -1,0 +1,124 @@
+"""usvcore.fit: the objective on known numbers, the committed search (its scenarios give its
+MIAC bit for bit, it is what the code computes today), and the report section."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from importlib import resources
+
+import pytest
+import usvcore
+from usvcore import fit
+from usvcore.errors import ConfigurationError
+from usvcore.reproduce import CHANNELS, PAPER_MIAC, SETS, fmt
+
+PAPER_C3 = {s: PAPER_MIAC[s]["C3"] for s in SETS}
+
+
+def _scaled(factors: list[float]) -> dict[str, dict[str, float]]:
+    """The paper's C3 entries times ``factors`` (SET1 x, y, psi, SET2 x, y, psi)."""
+    it = iter(factors)
+    return {s: {ch: PAPER_C3[s][i] * next(it) for i, ch in enumerate(CHANNELS)} for s in SETS}
+
+
+@pytest.fixture(scope="module")
+def committed() -> dict:
+    return fit.committed_fit()
+
+
+def test_objective_is_the_worst_log_ratio() -> None:
+    assert fit.log_residual(_scaled([1.0] * 6), PAPER_C3) == 0.0
+    # 3 above and 1/4 below: the worst is |log(1/4)| = log 4, whichever side it is on
+    r = fit.log_residual(_scaled([3.0, 1.0, 1.0, 1.0, 0.25, 1.0]), PAPER_C3)
+    assert r == pytest.approx(math.log(4.0), rel=1e-12)
+    r = fit.log_residual(_scaled([1.0, 1.0, 5.0, 1.0, 0.25, 1.0]), PAPER_C3)
+    assert r == pytest.approx(math.log(5.0), rel=1e-12)
+    assert fit.worst_factor(r) == pytest.approx(5.0, rel=1e-12)
+    assert fit.worst_factor(math.inf) is None and fit.worst_factor(None) is None
+
+
+@pytest.mark.parametrize("bad", [None, math.nan, 0.0, -1e-3, math.inf])
+def test_objective_of_a_missing_entry_is_infinite(bad) -> None:
+    ours = _scaled([1.0] * 6)
+    ours["SET2"]["y"] = bad
+    assert fit.log_residual(ours, PAPER_C3) == math.inf
+
+
+def test_objective_refuses_a_bad_paper_entry() -> None:
+    paper = {**PAPER_C3, "SET2": (0.1, 0.0, 0.1)}
+    with pytest.raises(ConfigurationError, match=r"paper\['SET2'\]\[1\]: expected a number > 0"):
+        fit.log_residual(_scaled([1.0] * 6), paper)
+
+
+def test_committed_fit_ships_in_the_package() -> None:
+    assert resources.files("usvcore").joinpath("data/fit.json").is_file()
+
+
+@pytest.mark.parametrize("controller", fit.FIT_CONTROLLERS)
+def test_committed_scenarios_give_their_miac_bit_for_bit(committed, controller) -> None:
+    f = committed[controller]
+    for s in SETS:
+        scen = usvcore.Scenario.from_toml(f["scenarios"][s])
+        res = scen.run()
+        assert res.ok
+        m = res.miac()
+        for ch in CHANNELS:
+            assert m[ch] == f["miac"][s][ch], (s, ch)  # exact, not approximately
+        assert f["paper"][s] == dict(zip(CHANNELS, PAPER_MIAC[s][controller], strict=True))
+    assert f["log_residual"] == fit.log_residual(
+        f["miac"], {s: PAPER_MIAC[s][controller] for s in SETS}
+    )
+    # the best reading is at least as close as today's default (which the grid holds)
+    assert f["log_residual"] <= f["default"]["log_residual"]
+
+
+@pytest.mark.parametrize("controller", fit.FIT_CONTROLLERS)
+def test_committed_default_is_what_reproduce_runs(committed, controller) -> None:
+    """The default reading's entries are the plain reproduction's (dt 1e-3, continuous,
+    Delta 0.1, d-hat(0) = 0), run here independently of the fit."""
+    ctrl = usvcore.Pid() if controller == "C2" else usvcore.DobSmc()
+    for s in SETS:
+        m = usvcore.simulate(s, ctrl, vessel="paper", dt=1e-3, record_every=10).miac()
+        assert m == committed[controller]["default"]["miac"][s]
+
+
+def test_committed_c2_search_is_current(committed) -> None:
+    """Searching C2 again (20 short runs) gives the committed result exactly: the committed
+    file is not stale."""
+    again = json.loads(json.dumps(fit._jsonable(fit.fit_controller("C2", threads=1))))
+    assert again == committed["C2"]
+
+
+def test_section_states_the_committed_numbers(committed) -> None:
+    text = "\n".join(fit.render_section(committed))
+    assert text.startswith("## Which reading reproduces the paper")
+    assert committed["search"]["commit"] in text
+    rows = re.search(r"<!-- fit -->\n(.*?)<!-- /fit -->", text, re.S)
+    assert rows
+    cells = [
+        [c.strip() for c in ln.strip("|").split("|")]
+        for ln in rows.group(1).splitlines()[2:]
+        if ln.startswith("|")
+    ]
+    assert len(cells) == 8  # (best, default) x (SET1, SET2) x (C2, C3)
+    for k, c in enumerate(fit.FIT_CONTROLLERS):
+        for j, part in enumerate(("best", "default")):
+            src = committed[c] if part == "best" else committed[c]["default"]
+            for i, s in enumerate(SETS):
+                row = cells[4 * k + 2 * j + i]
+                assert row[2] == s
+                assert row[3:6] == [fmt(src["miac"][s][ch]) for ch in CHANNELS]
+                assert row[6:9] == [fmt(committed[c]["paper"][s][ch]) for ch in CHANNELS]
+            assert cells[4 * k + 2 * j][9] == fmt(math.exp(src["log_residual"]))
+    assert "Not searched (the model has no such option yet): fixed-step Euler" in text
+    for item in fit.NOT_SEARCHED:
+        assert item in text
+
+
+def test_reading_refuses_an_unknown_observer_start() -> None:
+    with pytest.raises(ConfigurationError, match="d_hat0: expected one of"):
+        fit.Reading(1e-3, None, 0.1, "Z(0)").controller()
+    with pytest.raises(ConfigurationError, match="controller: expected 'C2' or 'C3'"):
+        fit.default_reading("C1")
