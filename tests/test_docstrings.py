@@ -51,6 +51,7 @@ COVERED_MODULES = [
     "usvcore.linear",
     "usvcore.identification",
     "usvcore.reproduce",
+    "usvcore.fit",
     "usvcore.robustness",
     "usvcore.robustness_report",
     "usvcore.sweep",

@@ -148,13 +148,40 @@ class Reading:
     d_hat0: str | None = None
 
     def controller(self) -> DobSmc | Pid:
-        """The controller of this reading: C3 when ``delta`` is set, else C2 as printed."""
+        """The controller of this reading: C3 when ``delta`` is set, else C2 as printed.
+
+        Returns
+        -------
+        DobSmc or Pid
+            C3 with this ``delta`` and ``d_hat0``, or C2 with the gains of the paper.
+
+        Raises
+        ------
+        ConfigurationError
+            ``d_hat0`` is not a key of :data:`D_HAT0_READINGS`.
+        """
         if self.delta is None:
             return Pid()
         return DobSmc(delta=self.delta, d_hat0=_d_hat0(self.d_hat0 or "0"))
 
     def scenario(self, set_name: str) -> Scenario:
-        """The run of this reading on ``set_name`` (vessel and disturbance of the paper)."""
+        """The run of this reading on ``set_name`` (vessel and disturbance of the paper).
+
+        Parameters
+        ----------
+        set_name : {"SET1", "SET2"}
+            The trajectory.
+
+        Returns
+        -------
+        Scenario
+            Runnable as is; its TOML is what results.json's ``fit`` holds.
+
+        Raises
+        ------
+        ConfigurationError
+            An unknown trajectory, or a bad setting (checked by :class:`usvcore.Scenario`).
+        """
         return Scenario(
             trajectory=get_trajectory(set_name),
             controller=self.controller(),
@@ -166,7 +193,13 @@ class Reading:
         )
 
     def describe(self) -> str:
-        """The reading in words, as the report writes it."""
+        """The reading in words, as the report writes it.
+
+        Returns
+        -------
+        str
+            E.g. ``"Δ = 0.1, d̂(0) = 0, continuous-time control, RK4 dt = 0.001 s"``.
+        """
         parts = []
         if self.delta is not None:
             parts.append(f"Δ = {fmt(self.delta)}")
@@ -180,7 +213,13 @@ class Reading:
         return ", ".join(parts)
 
     def as_dict(self) -> dict[str, Any]:
-        """The reading as plain data (results.json)."""
+        """The reading as plain data (results.json).
+
+        Returns
+        -------
+        dict
+            ``dt``, ``period``, ``delta`` and ``d_hat0`` (None where not set).
+        """
         return {"dt": self.dt, "period": self.period, "delta": self.delta, "d_hat0": self.d_hat0}
 
 
@@ -263,7 +302,22 @@ def _c2_grid() -> list[Reading]:
 
 
 def default_reading(controller: str) -> Reading:
-    """usvcore's default reading (the one ``usvcore reproduce`` runs) for ``"C2"`` or ``"C3"``."""
+    """usvcore's default reading, the one ``usvcore reproduce`` runs.
+
+    Parameters
+    ----------
+    controller : {"C2", "C3"}
+
+    Returns
+    -------
+    Reading
+        RK4 dt = 1 ms, continuous-time control; for C3 Δ = 0.1 and d-hat(0) = 0.
+
+    Raises
+    ------
+    ConfigurationError
+        ``controller`` is not "C2" or "C3".
+    """
     if controller == "C3":
         return Reading(1e-3, None, 0.1, "0")
     if controller == "C2":
