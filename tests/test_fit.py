@@ -87,7 +87,7 @@ def test_committed_default_is_what_reproduce_runs(committed, controller) -> None
 def test_committed_c2_search_is_current(committed) -> None:
     """Searching C2 again (20 short runs) gives the committed result exactly: the committed
     file is not stale."""
-    again = json.loads(json.dumps(fit._jsonable(fit.fit_controller("C2", threads=1))))
+    again = json.loads(json.dumps(fit.jsonable(fit.fit_controller("C2", threads=1))))
     assert again == committed["C2"]
 
 

@@ -37,15 +37,19 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from ._paper_miac import CHANNELS, PAPER_MIAC, SETS, fmt, jsonable
 from .batch import simulate_batch
 from .controllers import H_PAPER, DobSmc, Pid
 from .disturbance import Disturbance
 from .errors import ConfigurationError
-from .reproduce import CHANNELS, PAPER_MIAC, RECORD_EVERY, SETS, _jsonable, fmt
 from .sampling import SampledControl, boundary_layer_period_limit
 from .scenario import Scenario
 from .trajectory import get_trajectory
 from .vessel import Vessel
+
+#: Recorded samples of the scenarios (every 10th step, as ``usvcore reproduce``; MIAC uses every
+#: step whatever it is).
+RECORD_EVERY = 10
 
 #: The controllers the search fits.
 FIT_CONTROLLERS = ("C2", "C3")
@@ -467,7 +471,7 @@ def write_fit(path: str | Path | None = None, *, threads: int = 1) -> Path:
         The written file.
     """
     target = Path(__file__).resolve().parent / DATA_FILE if path is None else Path(path)
-    doc = _jsonable(run_fit(threads=threads))
+    doc = jsonable(run_fit(threads=threads))
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     return target

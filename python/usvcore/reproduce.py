@@ -28,37 +28,25 @@ from typing import Any
 import numpy as np
 
 from . import plots
+from ._paper_miac import (
+    CHANNELS,
+    CONTROLLERS,
+    PAPER_MIAC,
+    PAPER_MIAC_PRINTED,
+    SETS,
+    fmt,
+)
+from ._paper_miac import jsonable as _jsonable
 from ._validate import positive_int, real
 from ._version import __version__
 from .controllers import H_PAPER, Adsc, DobSmc, Pid
 from .disturbance import Disturbance
 from .errors import ConfigurationError
+from .fit import committed_fit, render_section, run_fit
 from .identification import Identification, identify
 from .simulation import SimulationResult, simulate
 from .trajectory import get_trajectory
 from .vessel import Vessel
-
-CHANNELS = ("x", "y", "psi")
-CONTROLLERS = ("C1", "C2", "C3")
-SETS = ("SET1", "SET2")
-
-#: Tables 2 and 3 of the paper as printed: MIAC of x_e, y_e, psi_e.
-PAPER_MIAC_PRINTED: dict[str, dict[str, tuple[str, str, str]]] = {
-    "SET1": {
-        "C1": ("0.0400", "0.1323", "0.0051"),
-        "C2": ("0.0270", "0.0180", "0.0251"),
-        "C3": ("0.0066", "0.0096", "0.0029"),
-    },
-    "SET2": {
-        "C1": ("0.0667", "0.1301", "0.0753"),
-        "C2": ("0.0101", "0.0111", "0.0273"),
-        "C3": ("0.00033", "0.0093", "0.0012"),
-    },
-}
-PAPER_MIAC: dict[str, dict[str, tuple[float, ...]]] = {
-    s: {c: tuple(float(v) for v in vals) for c, vals in row.items()}
-    for s, row in PAPER_MIAC_PRINTED.items()
-}
 
 #: The percentages the paper's text quotes (C3 as a share of C1 and of C2), per SET and channel.
 PAPER_PERCENT_TEXT: dict[str, dict[str, tuple[float, float]]] = {
@@ -80,28 +68,6 @@ RECORD_EVERY = 10
 _CHANNEL_TEX = {"x": "x_e", "y": "y_e", "psi": "ψ_e"}
 #: End of SET1's arcs, T3 = 10 + 4 pi s (its last straight leg follows).
 _T3 = 10.0 + 4.0 * math.pi
-
-
-def fmt(x: float | None) -> str:
-    """How the report writes a number (4 significant digits); results.json keeps full
-    precision, and ``float(fmt(v))`` is what the report shows for ``v``. A value that does not
-    exist (a run that diverged: ``null`` in results.json) is written "n/a".
-
-    Parameters
-    ----------
-    x : float or None
-        The number.
-
-    Returns
-    -------
-    str
-        ``"n/a"`` for None, NaN or an infinity; ``"0"`` for zero; else ``f"{x:.4g}"``.
-    """
-    if x is None or not math.isfinite(x):
-        return "n/a"
-    if x == 0:
-        return "0"
-    return f"{x:.4g}"
 
 
 @dataclass(frozen=True)
@@ -826,8 +792,6 @@ def _report_fit(res: dict[str, Any]) -> list[str]:
     the ``fit`` key."""
     if "fit" not in res:
         return []
-    from .fit import render_section  # usvcore.fit imports this module
-
     return render_section(res["fit"])
 
 
@@ -894,19 +858,6 @@ def _figures(
     return paths
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    if isinstance(x, (np.integer, np.bool_)):
-        return x.item()
-    return x
-
-
 def _out_dir(out: str | Path) -> Path:
     """The output directory, created; an existing file or an unwritable place is refused."""
     path = Path(out)
@@ -965,9 +916,7 @@ def reproduce(
     runs = _run_all(c1, dt, workers, lambda main: figures.extend(_figures(main, ident, out)))
     results = _jsonable(build_results(runs, ident, c1, dt))
     results["figures"] = [p.name for p in figures]
-    from . import fit as fitting  # it imports this module
-
-    found = fitting.run_fit(threads=workers) if fit else fitting.committed_fit()
+    found = run_fit(threads=workers) if fit else committed_fit()
     # the search's wall time is printed by the command line, not written (determinism)
     results["fit"] = _jsonable(
         {**found, "search": {k: v for k, v in found["search"].items() if k != "seconds"}}
