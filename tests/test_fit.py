@@ -122,3 +122,21 @@ def test_reading_refuses_an_unknown_observer_start() -> None:
         fit.Reading(1e-3, None, 0.1, "Z(0)").controller()
     with pytest.raises(ConfigurationError, match="controller: expected 'C2' or 'C3'"):
         fit.default_reading("C1")
+
+
+def test_reproduce_fit_runs_the_search_again(tmp_path, committed, capsys) -> None:
+    """``usvcore reproduce --fit`` searches again (C2 and C3) and finds exactly the committed
+    result; the report's section says the search was run by the command."""
+    from usvcore.cli import main
+
+    assert main(["reproduce", "--fit", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert f"fit: {committed['search']['runs']} runs in " in out
+    res = json.loads((tmp_path / "results.json").read_text(encoding="utf-8"))
+    for c in fit.FIT_CONTROLLERS:
+        assert res["fit"][c] == committed[c]
+    srch = res["fit"]["search"]
+    assert srch["source"] == "computed" and "seconds" not in srch
+    assert srch["runs"] == committed["search"]["runs"]
+    report = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "The search below was run by this command" in report
