@@ -8,8 +8,10 @@ import ast
 from pathlib import Path
 
 import pytest
+import usvcore
 
-PACKAGE = Path(__file__).resolve().parent.parent / "python" / "usvcore"
+#: The package's sources: the source tree in an editable install, site-packages for a wheel.
+PACKAGE = Path(usvcore.__file__).resolve().parent
 
 #: 0 base, 1 model, 2 control, 3 simulation, 4 files, 5 studies, 6 CLI, 7 the package itself.
 LAYERS: dict[str, int] = {
