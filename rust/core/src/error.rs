@@ -91,6 +91,21 @@ pub enum CoreError {
         expected: usize,
         got: usize,
     },
+    /// A stepped plant given sampled-data control (it has no controller to sample).
+    #[error("sampling: a stepped plant has no controller to sample; hold each force for the control period instead (step(tau, duration=period))")]
+    PlantSampling,
+    /// A batch of stepped plants with none in it.
+    #[error("n: a batch needs at least one plant")]
+    EmptyPlantBatch,
+    /// An index that is not a plant of a batch of `n`.
+    #[error("index: {index} is not a plant of the batch (0..{n})")]
+    PlantIndex { index: i64, n: usize },
+    /// A plant whose RK4 step is not the batch's.
+    #[error("plant: its dt = {dt} differs from the batch's {batch_dt}")]
+    PlantStep { dt: f64, batch_dt: f64 },
+    /// An error of plant `index` of a batch.
+    #[error("plant {index}: {error}")]
+    InPlant { index: usize, error: Box<CoreError> },
     /// A controller stepped one control instant at a time whose state became non-finite.
     #[error(
         "controller: its state z[{index}] became {value} at t = {time}; the loop has diverged"

@@ -51,9 +51,3 @@ pub fn internal_err(what: &str) -> PyErr {
         "internal error in the usvcore core ({what}); please report this with the inputs that caused it"
     ))
 }
-
-/// A configuration error of the step API's binding (`plant.rs`), whose checks of Python-side
-/// indices and shapes have no core variant yet.
-pub fn config_err(message: impl Into<String>) -> PyErr {
-    ConfigurationError::new_err(message.into())
-}

@@ -4,7 +4,7 @@
 //! caught here.
 
 use crate::convert;
-use crate::error::{config_err, internal_err, BindError};
+use crate::error::{internal_err, BindError};
 use nalgebra::Vector3;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
@@ -16,6 +16,7 @@ use usvcore_core::control_step::ControlStepper;
 use usvcore_core::plant_step::{step_many, PlantConfig, PlantStepper};
 use usvcore_core::reference::RefSample;
 use usvcore_core::simulation::Status;
+use usvcore_core::CoreError;
 
 fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(internal_err(what)))
@@ -57,10 +58,7 @@ impl PyPlant {
         if let Some(e) = extras {
             let e = crate::convert_extras::extras(e)?;
             if e.sampling.is_some() {
-                return Err(config_err(
-                    "sampling: a stepped plant has no controller to sample; hold each force for \
-                     the control period instead (step(tau, duration=period))",
-                ));
+                return Err(BindError(CoreError::PlantSampling).into());
             }
             (cfg.actuator, cfg.environment, cfg.seed) = (e.actuator, e.environment, e.seed);
         }
@@ -143,7 +141,7 @@ fn index(i: i64, n: usize) -> PyResult<usize> {
     usize::try_from(i)
         .ok()
         .filter(|&k| k < n)
-        .ok_or_else(|| config_err(format!("index: {i} is not a plant of the batch (0..{n})")))
+        .ok_or_else(|| BindError(CoreError::PlantIndex { index: i, n }).into())
 }
 
 #[pymethods]
@@ -152,7 +150,7 @@ impl PyPlantBatch {
     #[new]
     fn new(plants: Vec<PyRef<'_, PyPlant>>) -> PyResult<Self> {
         if plants.is_empty() {
-            return Err(config_err("n: a batch needs at least one plant"));
+            return Err(BindError(CoreError::EmptyPlantBatch).into());
         }
         Ok(Self {
             plants: plants.iter().map(|p| p.inner.clone()).collect(),
@@ -170,9 +168,13 @@ impl PyPlantBatch {
         let eta = Vector3::new(state[0], state[1], state[2]);
         let nu = Vector3::new(state[3], state[4], state[5]);
         guarded("PlantBatch.reset", || {
-            self.plants[k]
-                .reset(eta, nu, t, seed)
-                .map_err(|e| config_err(format!("plant {k}: {e}")))
+            self.plants[k].reset(eta, nu, t, seed).map_err(|e| {
+                BindError(CoreError::InPlant {
+                    index: k,
+                    error: Box::new(e),
+                })
+                .into()
+            })
         })
     }
 
@@ -180,11 +182,11 @@ impl PyPlantBatch {
     fn replace(&mut self, i: i64, plant: PyRef<'_, PyPlant>) -> PyResult<()> {
         let k = index(i, self.plants.len())?;
         if plant.inner.config().dt != self.plants[k].config().dt {
-            return Err(config_err(format!(
-                "plant: its dt = {} differs from the batch's {}",
-                plant.inner.config().dt,
-                self.plants[k].config().dt
-            )));
+            return Err(BindError(CoreError::PlantStep {
+                dt: plant.inner.config().dt,
+                batch_dt: self.plants[k].config().dt,
+            })
+            .into());
         }
         self.plants[k] = plant.inner.clone();
         Ok(())
@@ -204,10 +206,12 @@ impl PyPlantBatch {
         let arr = tau.as_array();
         let n = self.plants.len();
         if arr.shape() != [n, 3] {
-            return Err(config_err(format!(
-                "tau: expected shape ({n}, 3), got {:?}",
-                arr.shape()
-            )));
+            return Err(BindError(CoreError::WrongShape {
+                name: "tau".into(),
+                expected: format!("({n}, 3)"),
+                got: arr.shape().to_vec(),
+            })
+            .into());
         }
         let taus: Vec<Vector3<f64>> = arr
             .rows()
