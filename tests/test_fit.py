@@ -112,14 +112,52 @@ def test_section_states_the_committed_numbers(committed) -> None:
                 assert row[3:6] == [fmt(src["miac"][s][ch]) for ch in CHANNELS]
                 assert row[6:9] == [fmt(committed[c]["paper"][s][ch]) for ch in CHANNELS]
             assert cells[4 * k + 2 * j][9] == fmt(math.exp(src["log_residual"]))
-    assert "Not searched (the model has no such option yet): fixed-step Euler" in text
+    assert "Not searched: adaptive-step integration" in text
     for item in fit.NOT_SEARCHED:
         assert item in text
+    for c in fit.FIT_CONTROLLERS:
+        assert committed[c]["description"] in text
 
 
 def test_reading_refuses_an_unknown_observer_start() -> None:
     with pytest.raises(ConfigurationError, match="d_hat0: expected one of"):
         fit.Reading(1e-3, None, 0.1, "Z(0)").controller()
+    with pytest.raises(ConfigurationError, match=r"xi0: expected one of \('0', '-d\(0\)/Ki'\)"):
+        fit.Reading(1e-3, xi0="e(0)").controller()
+
+
+@pytest.mark.parametrize("frame", fit.PID_FRAMES)
+@pytest.mark.parametrize("set_name", SETS)
+def test_integral_start_cancels_the_initial_disturbance(frame, set_name) -> None:
+    """C2's ``xi0 = "-d(0)/Ki"``: at t = 0 the integral's force is exactly -d(0) of (43), in
+    either frame of the integral. The force of xi(0) is what the start adds to the force of the
+    same run with xi(0) = 0 (the PID is linear in xi)."""
+    taus = {}
+    for key in fit.XI0_READINGS:
+        r = fit.Reading(1e-3, integral_frame=frame, xi0=key)
+        scen = r.scenario(set_name)
+        res = usvcore.Scenario.from_toml(scen.to_toml()).replace(t_final=0.01).run()
+        taus[key] = (res.tau[0], res.disturbance[0])
+    added = taus["-d(0)/Ki"][0] - taus["0"][0]
+    assert added == pytest.approx(-taus["0"][1], abs=1e-9)
+    assert abs(added).max() > 0.1  # d(0) of (43) is not zero
+
+
+def test_readings_reach_the_scenario_files() -> None:
+    """Each searched option lands in the scenario TOML the fit stores, and back."""
+    r = fit.Reading(
+        5e-3, 0.02, integrator="euler", coriolis="symmetric", integral_frame="body",
+        derivative="measurement", xi0="-d(0)/Ki",
+    )
+    scen = usvcore.Scenario.from_toml(r.scenario("SET2").to_toml())
+    assert scen.integrator == "euler" and scen.dt == 5e-3
+    assert scen.vessel.coriolis == "symmetric"
+    c = scen.controller
+    assert isinstance(c, usvcore.Pid)
+    assert (c.integral_frame, c.derivative) == ("body", "measurement")
+    assert c.xi0.tolist() == r.controller("SET2").xi0.tolist()
+    assert scen.sampling is not None and scen.sampling.period == 0.02
+    assert "Euler dt = 0.005 s" in r.describe() and "symmetric" in r.describe()
     with pytest.raises(ConfigurationError, match="controller: expected 'C2' or 'C3'"):
         fit.default_reading("C1")
 

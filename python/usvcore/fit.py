@@ -5,13 +5,20 @@ not everything a simulation needs. This module searches the settings it leaves o
 model exposes*, for C2 (:class:`usvcore.Pid`, (42)) and C3 (:class:`usvcore.DobSmc`,
 (15)-(21)) separately:
 
-- C3's boundary layer ``delta`` of (18);
-- the observer's start: ``d_hat0`` = 0 (usvcore's default, Z(0) = -H^-1 nu(0)), Z(0) = 0
-  (d-hat(0) = H^-1 nu(0)) or d-hat(0) = d(0) of (43) (an exact start);
+- the vessel's reading of C(nu) in (5): ``m23`` as printed, or the symmetric
+  ``(m23 + m32) / 2`` of Skjetne's CyberShip II model (``Vessel.coriolis``), in the plant and in
+  C3's model alike;
+- the integration scheme and step: RK4 or fixed-step explicit Euler (``integrator``), at
+  ``dt`` = 1 ms and coarser;
 - sampled-data control with a zero-order hold at a period ``T_c``
   (:class:`usvcore.SampledControl`), or continuous-time control;
-- the RK4 step ``dt`` at coarse values;
-- C2 with its gains as printed (Kp = Kd = 100, Ki = 20).
+- C3's boundary layer ``delta`` of (18), and the observer's start: ``d_hat0`` = 0 (usvcore's
+  default, Z(0) = -H^-1 nu(0)), Z(0) = 0 (d-hat(0) = H^-1 nu(0)) or d-hat(0) = d(0) of (43) (an
+  exact start);
+- C2 (42) with its gains as printed (Kp = Kd = 100, Ki = 20): the frame of its integral
+  (earth or body, ``Pid.integral_frame``), its derivative on the error or on the measurement
+  (``Pid.derivative``), and the integral's initial value (``Pid.xi0``): 0, or the value whose
+  ``Ki xi(0)`` cancels d(0) of (43) at the start.
 
 The objective (:func:`log_residual`) is the largest ``|log(ours / paper)|`` over the six MIAC
 entries (44) of a controller (SET1 and SET2, x, y, psi): ``exp`` of it is the factor by which
@@ -29,7 +36,7 @@ import math
 import subprocess
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -57,6 +64,20 @@ FIT_CONTROLLERS = ("C2", "C3")
 #: The observer's starts searched, by key: what d-hat(0) is.
 D_HAT0_READINGS = ("0", "H^-1 nu(0)", "d(0)")
 
+#: C2's integral starts searched, by key: xi(0) = 0, or the xi(0) whose Ki xi(0) cancels d(0).
+XI0_READINGS = ("0", "-d(0)/Ki")
+
+#: The vessel readings of C(nu) in (5) (``Vessel.coriolis``).
+CORIOLIS_READINGS = ("printed", "symmetric")
+
+#: The integration schemes (``simulate(integrator=...)``).
+INTEGRATORS = ("rk4", "euler")
+
+#: C2's frames of the integral and places of the derivative (``Pid.integral_frame``,
+#: ``Pid.derivative``).
+PID_FRAMES = ("earth", "body")
+PID_DERIVATIVES = ("error", "measurement")
+
 #: Coarse grid of C3: boundary layer, observer start, (control period, RK4 step).
 C3_DELTAS = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
 C3_TIMING: tuple[tuple[float | None, float], ...] = (
@@ -81,13 +102,11 @@ C2_TIMING: tuple[tuple[float | None, float], ...] = (
 #: Evaluations of the local refinement (per controller).
 REFINE_EVALUATIONS = 16
 
-#: The settings the issue names that the model has no option for (so they are not searched).
+#: What a reader might also try that the search leaves out.
 NOT_SEARCHED = (
-    "fixed-step Euler integration (the core integrates by RK4 only)",
-    "C2: the frame of the integral, earth or body (the core's PID integrates in the earth frame)",
-    "C2: the derivative on the measurement instead of on the error",
-    "C2: the integral's initial value (the core starts it at 0)",
-    "the vessel reading of C(nu) in (5) with the symmetric (m23 + m32)/2",
+    "adaptive-step integration such as Matlab's ode45 (the core integrates at fixed steps; "
+    "RK4 at 1 ms is already within 1e-9 of the converged trajectory)",
+    "gains other than the printed ones (the issue asks for the paper's settings, not a retune)",
 )
 
 #: Where the committed result of the search lives, in the package.
@@ -137,36 +156,64 @@ class Reading:
     Parameters
     ----------
     dt : float
-        RK4 step (s).
+        Integration step (s).
     period : float, optional
         Control period ``T_c`` of a zero-order hold (s); None: continuous-time control.
     delta : float, optional
         C3's boundary layer (18) (None for C2).
     d_hat0 : str, optional
         C3's observer start, a key of :data:`D_HAT0_READINGS` (None for C2).
+    integrator : str
+        ``"rk4"`` or ``"euler"`` (:data:`INTEGRATORS`).
+    coriolis : str
+        The vessel's reading of C(nu) in (5), ``"printed"`` or ``"symmetric"``.
+    integral_frame, derivative, xi0 : str, optional
+        C2's frame of the integral (:data:`PID_FRAMES`), place of the derivative
+        (:data:`PID_DERIVATIVES`) and integral start (a key of :data:`XI0_READINGS`); None for
+        C3. None for C2 reads as ``"earth"``, ``"error"``, ``"0"`` (usvcore's defaults).
     """
 
     dt: float
     period: float | None = None
     delta: float | None = None
     d_hat0: str | None = None
+    integrator: str = "rk4"
+    coriolis: str = "printed"
+    integral_frame: str | None = None
+    derivative: str | None = None
+    xi0: str | None = None
 
-    def controller(self) -> DobSmc | Pid:
+    def controller(self, set_name: str = "SET1") -> DobSmc | Pid:
         """The controller of this reading: C3 when ``delta`` is set, else C2 as printed.
+
+        Parameters
+        ----------
+        set_name : {"SET1", "SET2"}
+            The trajectory (C2's ``xi0 = "-d(0)/Ki"`` depends on its start heading).
 
         Returns
         -------
         DobSmc or Pid
-            C3 with this ``delta`` and ``d_hat0``, or C2 with the gains of the paper.
+            C3 with this ``delta`` and ``d_hat0``, or C2 with the gains of the paper and this
+            reading's integral and derivative.
 
         Raises
         ------
         ConfigurationError
-            ``d_hat0`` is not a key of :data:`D_HAT0_READINGS`.
+            ``d_hat0`` or ``xi0`` is not one of its keys.
         """
         if self.delta is None:
-            return Pid()
+            frame = self.integral_frame or "earth"
+            return Pid(
+                integral_frame=frame,  # type: ignore[arg-type]
+                derivative=self.derivative or "error",  # type: ignore[arg-type]
+                xi0=_xi0(self.xi0 or "0", frame, set_name),
+            )
         return DobSmc(delta=self.delta, d_hat0=_d_hat0(self.d_hat0 or "0"))
+
+    def vessel(self) -> Vessel:
+        """The paper's vessel (Table 1) with this reading of C(nu) in (5)."""
+        return replace(Vessel.paper(), coriolis=self.coriolis)  # type: ignore[arg-type]
 
     def scenario(self, set_name: str) -> Scenario:
         """The run of this reading on ``set_name`` (vessel and disturbance of the paper).
@@ -188,10 +235,11 @@ class Reading:
         """
         return Scenario(
             trajectory=get_trajectory(set_name),
-            controller=self.controller(),
-            vessel=Vessel.paper(),
+            controller=self.controller(set_name),
+            vessel=self.vessel(),
             disturbance=Disturbance.paper(),
             dt=self.dt,
+            integrator=self.integrator,  # type: ignore[arg-type]
             record_every=RECORD_EVERY,
             sampling=None if self.period is None else SampledControl(self.period),
         )
@@ -202,18 +250,28 @@ class Reading:
         Returns
         -------
         str
-            E.g. ``"Δ = 0.1, d̂(0) = 0, continuous-time control, RK4 dt = 0.001 s"``.
+            E.g. ``"C(ν) as printed, Δ = 0.1, d̂(0) = 0, continuous-time control, RK4 dt =
+            0.001 s"``.
         """
-        parts = []
+        parts = [
+            "C(ν) with m23 as printed"
+            if self.coriolis == "printed"
+            else "C(ν) with the symmetric (m23 + m32)/2"
+        ]
         if self.delta is not None:
             parts.append(f"Δ = {fmt(self.delta)}")
             parts.append(f"d̂(0) = {self.d_hat0}")
+        else:
+            parts.append(f"integral in the {self.integral_frame or 'earth'} frame")
+            parts.append(f"derivative on the {self.derivative or 'error'}")
+            parts.append(f"ξ(0) = {self.xi0 or '0'}")
         parts.append(
             "continuous-time control"
             if self.period is None
             else f"zero-order hold at T_c = {fmt(self.period)} s"
         )
-        parts.append(f"RK4 dt = {fmt(self.dt)} s")
+        scheme = "RK4" if self.integrator == "rk4" else "Euler"
+        parts.append(f"{scheme} dt = {fmt(self.dt)} s")
         return ", ".join(parts)
 
     def as_dict(self) -> dict[str, Any]:
@@ -222,9 +280,9 @@ class Reading:
         Returns
         -------
         dict
-            ``dt``, ``period``, ``delta`` and ``d_hat0`` (None where not set).
+            Every field (None where not set).
         """
-        return {"dt": self.dt, "period": self.period, "delta": self.delta, "d_hat0": self.d_hat0}
+        return asdict(self)
 
 
 def _d_hat0(key: str) -> np.ndarray:
@@ -235,6 +293,25 @@ def _d_hat0(key: str) -> np.ndarray:
     if key == "d(0)":
         return Disturbance.paper().evaluate(0.0).ravel()
     raise ConfigurationError(f"d_hat0: expected one of {D_HAT0_READINGS}, got {key!r}")
+
+
+def _xi0(key: str, frame: str, set_name: str) -> np.ndarray:
+    """C2's integral start: 0, or the xi(0) with ``Ki xi(0) = -d(0)`` in the body frame (the
+    force ``Ki xi`` adds at t = 0 then cancels (43)'s d(0); in the earth frame ``R(psi0)`` turns
+    it there)."""
+    if key == "0":
+        return np.zeros(3)
+    if key == "-d(0)/Ki":
+        cancel = -Disturbance.paper().evaluate(0.0).ravel()  # the force Ki xi(0) should be
+        if frame == "earth":  # Ki xi enters (42) as R(psi)^T Ki xi: turn it by R(psi0)
+            c, s = math.cos(float(get_trajectory(set_name).eta0[2])), math.sin(
+                float(get_trajectory(set_name).eta0[2])
+            )
+            cancel = np.array(
+                [c * cancel[0] - s * cancel[1], s * cancel[0] + c * cancel[1], cancel[2]]
+            )
+        return cancel / Pid().ki
+    raise ConfigurationError(f"xi0: expected one of {XI0_READINGS}, got {key!r}")
 
 
 def _paper(controller: str) -> dict[str, tuple[float, ...]]:
@@ -274,9 +351,9 @@ class _Search:
         def make(x: float) -> Reading:
             if field == "delta":
                 value = float(f"{10.0**x:.4g}")  # a value the report writes exactly
-                return Reading(best.dt, best.period, value, best.d_hat0)
-            # T_c: a whole number of RK4 steps of 1 ms
-            return Reading(1e-3, max(1, round(10.0**x * 1e3)) / 1e3, best.delta, best.d_hat0)
+                return replace(best, delta=value)
+            # T_c: a whole number of steps of 1 ms
+            return replace(best, dt=1e-3, period=max(1, round(10.0**x * 1e3)) / 1e3)
 
         def f(x: float) -> float:
             v = self.evaluate([make(x)])[0]
@@ -294,7 +371,9 @@ class _Search:
 
 def _c3_grid() -> list[Reading]:
     return [
-        Reading(dt, period, delta, key)
+        Reading(dt, period, delta, key, integrator=scheme, coriolis=cor)
+        for cor in CORIOLIS_READINGS
+        for scheme in INTEGRATORS
         for delta in C3_DELTAS
         for key in D_HAT0_READINGS
         for period, dt in C3_TIMING
@@ -302,7 +381,23 @@ def _c3_grid() -> list[Reading]:
 
 
 def _c2_grid() -> list[Reading]:
-    return [Reading(dt, period) for period, dt in C2_TIMING]
+    return [
+        Reading(
+            dt,
+            period,
+            integrator=scheme,
+            coriolis=cor,
+            integral_frame=frame,
+            derivative=deriv,
+            xi0=xi0,
+        )
+        for cor in CORIOLIS_READINGS
+        for scheme in INTEGRATORS
+        for frame in PID_FRAMES
+        for deriv in PID_DERIVATIVES
+        for xi0 in XI0_READINGS
+        for period, dt in C2_TIMING
+    ]
 
 
 def default_reading(controller: str) -> Reading:
@@ -315,7 +410,9 @@ def default_reading(controller: str) -> Reading:
     Returns
     -------
     Reading
-        RK4 dt = 1 ms, continuous-time control; for C3 Δ = 0.1 and d-hat(0) = 0.
+        RK4 dt = 1 ms, continuous-time control, C(nu) as printed; for C3 Δ = 0.1 and
+        d-hat(0) = 0; for C2 the integral in the earth frame, the derivative on the error and
+        xi(0) = 0.
 
     Raises
     ------
@@ -325,7 +422,7 @@ def default_reading(controller: str) -> Reading:
     if controller == "C3":
         return Reading(1e-3, None, 0.1, "0")
     if controller == "C2":
-        return Reading(1e-3, None)
+        return Reading(1e-3, None, integral_frame="earth", derivative="error", xi0="0")
     raise ConfigurationError(f"controller: expected 'C2' or 'C3', got {controller!r}")
 
 
@@ -530,11 +627,15 @@ def render_section(fit: dict[str, Any]) -> list[str]:
         origin + " It looks for the reading of the paper's open settings that brings a "
         "controller's six MIAC entries closest to Tables 2 and 3, by the objective "
         "max |log(ours/paper)| over SET1, SET2 and x, y, ψ (its exp is the factor by which the "
-        "worst entry misses). Searched, within the model as it is: C3's Δ, the observer's start "
-        "d̂(0) (0, H⁻¹ν(0) i.e. Z(0) = 0, or d(0)), continuous-time or zero-order-hold control "
-        "at a period T_c, the RK4 step dt at coarse values, and C2 with the gains as printed; "
-        "a coarse grid, then a bounded scalar search (scipy) on log Δ (C3) or log T_c (C2). "
-        "The scenarios of the best readings are in results.json (`fit`), runnable as is.",
+        "worst entry misses). Searched: the vessel's C(ν) in (5) with m23 as printed or with "
+        "the symmetric (m23 + m32)/2 of Skjetne's model; RK4 or fixed-step Euler at dt = 1, 5 "
+        "and 10 ms; continuous-time or zero-order-hold control at a period T_c; for C3 its Δ "
+        "and the observer's start d̂(0) (0, H⁻¹ν(0) i.e. Z(0) = 0, or d(0)); for C2, with the "
+        "gains as printed, the frame of its integral (earth or body), its derivative on the "
+        "error or on the measurement, and the integral's start ξ(0) (0, or the value whose "
+        "Ki ξ(0) cancels d(0)). A coarse grid, then a bounded scalar search (scipy) on log Δ "
+        "(C3) and log T_c (sampled readings). The scenarios of the best readings are in "
+        "results.json (`fit`), runnable as is.",
         "",
         "<!-- fit -->",
         "| controller | reading | SET | MIAC x_e | MIAC y_e | MIAC ψ_e | paper x_e | paper y_e "
@@ -555,7 +656,7 @@ def render_section(fit: dict[str, Any]) -> list[str]:
         lines.append("- " + _verdict(c, fit[c]))
     lines += [
         "",
-        "Not searched (the model has no such option yet): " + "; ".join(srch["not_searched"]) + ".",
+        "Not searched: " + "; ".join(srch["not_searched"]) + ".",
         "",
     ]
     return lines
