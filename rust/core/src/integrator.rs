@@ -1,5 +1,8 @@
-//! The classic fourth-order Runge-Kutta method for systems with a time-sampled input: the one
-//! integrator of the core (the closed loop of [`crate::simulation`] and every test use it).
+//! The integration schemes of the core's closed loop ([`Integrator`]): the classic fourth-order
+//! Runge-Kutta method for systems with a time-sampled input (the default, and the one of every
+//! result the paper's tables are compared with), and the explicit Euler method as an option.
+//!
+//! # RK4 (global error of order 4)
 //!
 //! | c   | a                 |
 //! |-----|-------------------|
@@ -22,8 +25,61 @@
 //! the chain of dependent operations of its own stage (the loop's speed is that chain's length).
 //! A system without the option is an [`Ode`] (`Ahead = ()`). The tableau is the same either
 //! way, and so is every bit of the result (a test of [`crate::simulation`] checks it).
+//!
+//! # Explicit Euler (global error of order 1)
+//! `x_{n+1} = x_n + h f(t_n, x_n, input(t_n))`: one evaluation per step, at the step's start
+//! (the first RK4 stage, which the loop evaluates and records either way), so an input known at
+//! the step's start is all it reads; midpoint and end samples go unused. Its local error is
+//! `O(h^2)` and its global error `O(h)` (Hairer, Norsett, Wanner, *Solving ODEs I*, section
+//! II.3). Offered to test how much of a result is the integration scheme: halving `h` halves
+//! Euler's error and divides RK4's by 16.
 
+use crate::error::{CoreError, CoreResult};
 use nalgebra::SVector;
+
+/// The scheme the closed loop integrates with (a run setting; RK4 by default).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// The classic RK4 ([`rk4_step_from_k1`]): four evaluations per step, order 4.
+    #[default]
+    Rk4,
+    /// Explicit Euler ([`euler_step_from_k1`]): one evaluation per step, order 1.
+    Euler,
+}
+
+impl Integrator {
+    /// The names the Python layer and scenario files use.
+    pub const NAMES: &'static str = "'rk4' or 'euler'";
+
+    /// The scheme named `name` (`"rk4"` or `"euler"`).
+    pub fn from_name(name: &str) -> CoreResult<Self> {
+        match name {
+            "rk4" => Ok(Self::Rk4),
+            "euler" => Ok(Self::Euler),
+            other => Err(CoreError::BadChoice {
+                name: "integrator",
+                expected: Self::NAMES,
+                got: other.into(),
+            }),
+        }
+    }
+
+    /// The scheme's name, as [`Integrator::from_name`] takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rk4 => "rk4",
+            Self::Euler => "euler",
+        }
+    }
+
+    /// The order of the scheme's global error.
+    pub fn order(self) -> u32 {
+        match self {
+            Self::Rk4 => 4,
+            Self::Euler => 1,
+        }
+    }
+}
 
 /// A system `x-dot = f(t, x, input)`.
 pub trait System<const N: usize> {
@@ -126,6 +182,29 @@ pub fn rk4_step<S: System<N>, const N: usize>(
     rk4_step_from_k1(sys, t, h, x, (&k1, ahead2), inputs[1], inputs[2]).0
 }
 
+/// One explicit Euler step of length `h` from `x`, given `k1 = f(t, x, start)` already evaluated
+/// (as for [`rk4_step_from_k1`]): `x + h k1`.
+#[inline]
+pub fn euler_step_from_k1<const N: usize>(
+    h: f64,
+    x: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+) -> SVector<f64, N> {
+    x + k1 * h
+}
+
+/// One explicit Euler step of length `h` from `(t, x)` with the input at the start.
+#[inline]
+pub fn euler_step<S: System<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    h: f64,
+    x: &SVector<f64, N>,
+    start: &S::Input,
+) -> SVector<f64, N> {
+    euler_step_from_k1(h, x, &sys.derivative(t, x, start, sys.ahead(x)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -155,6 +234,47 @@ mod tests {
             x = rk4_step(&Forced, i as f64 * h, h, &x, [&(), &(), &()]);
         }
         (x - exact(tf)).norm()
+    }
+
+    fn euler_global_error(h: f64, tf: f64) -> f64 {
+        let n = (tf / h).round() as usize;
+        let mut x = Vector2::new(1.0, 0.0);
+        for i in 0..n {
+            x = euler_step(&Forced, i as f64 * h, h, &x, &());
+        }
+        (x - exact(tf)).norm()
+    }
+
+    #[test]
+    fn euler_is_first_order() {
+        let e1 = euler_global_error(1e-3, 5.0);
+        let e2 = euler_global_error(5e-4, 5.0);
+        let e3 = euler_global_error(2.5e-4, 5.0);
+        let (r1, r2) = (e1 / e2, e2 / e3);
+        assert!((1.9..2.1).contains(&r1), "ratio {r1}");
+        assert!((1.95..2.05).contains(&r2), "ratio {r2}");
+    }
+
+    #[test]
+    fn euler_step_is_x_plus_h_f() {
+        let x = Vector2::new(0.3, -0.7);
+        let (t, h) = (0.4, 0.01);
+        let expect = x + Forced.f(t, &x, &()) * h;
+        assert_eq!(euler_step(&Forced, t, h, &x, &()), expect);
+    }
+
+    #[test]
+    fn integrator_names() {
+        for s in [Integrator::Rk4, Integrator::Euler] {
+            assert_eq!(Integrator::from_name(s.name()), Ok(s));
+        }
+        assert_eq!(Integrator::default(), Integrator::Rk4);
+        assert_eq!((Integrator::Rk4.order(), Integrator::Euler.order()), (4, 1));
+        let err = Integrator::from_name("rk45").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "integrator: expected 'rk4' or 'euler', got 'rk45'"
+        );
     }
 
     #[test]

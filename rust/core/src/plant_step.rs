@@ -386,6 +386,7 @@ impl PlantStepper {
             grid: &self.grid,
             record_every: u64::MAX,
             divergence_bound: self.cfg.divergence_bound,
+            integrator: crate::integrator::Integrator::Rk4,
         };
         let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
         with_loop!(&mut self.imp, l => {

@@ -190,6 +190,55 @@ impl VesselParams {
     }
 }
 
+/// Which entry of M stands in C(nu) of (5), a reading the paper leaves open because its Table 1
+/// makes M non-symmetric (`m23 = m xg - Y_rdot != m32 = m xg - N_vdot`).
+///
+/// (5) as printed is `C(nu) = [[0, 0, -a], [0, 0, b], [a, -b, 0]]` with `a = m22 v + m23 r`,
+/// `b = m11 u`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CoriolisForm {
+    /// `a = m22 v + m23 r`, (5) exactly as printed (the default, and the presets').
+    #[default]
+    Printed,
+    /// `a = m22 v + (m23 + m32)/2 r`: the symmetric part of M in (5), as Skjetne's CyberShip II
+    /// model has it (there `m23 = m32`, and the two readings agree).
+    Symmetric,
+}
+
+impl CoriolisForm {
+    /// The names the Python layer and scenario files use.
+    pub const NAMES: &'static str = "'printed' or 'symmetric'";
+
+    /// The form named `name` (`"printed"` or `"symmetric"`).
+    pub fn from_name(name: &str) -> CoreResult<Self> {
+        match name {
+            "printed" => Ok(Self::Printed),
+            "symmetric" => Ok(Self::Symmetric),
+            other => Err(CoreError::BadChoice {
+                name: "vessel.coriolis",
+                expected: Self::NAMES,
+                got: other.into(),
+            }),
+        }
+    }
+
+    /// The form's name, as [`CoriolisForm::from_name`] takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Printed => "printed",
+            Self::Symmetric => "symmetric",
+        }
+    }
+
+    /// The entry of M that multiplies `r` in `a` of (5).
+    fn c23(self, mass: &Matrix3<f64>) -> f64 {
+        match self {
+            Self::Printed => mass[(1, 2)],
+            Self::Symmetric => 0.5 * (mass[(1, 2)] + mass[(2, 1)]),
+        }
+    }
+}
+
 /// A validated vessel: parameters plus the mass matrix and its inverse, computed once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Vessel {
@@ -200,6 +249,10 @@ pub struct Vessel {
     pub mass_inv: Matrix3<f64>,
     /// Whether every nonlinear damping coefficient is zero, so that D is the constant (6).
     pub linear_damping: bool,
+    /// The reading of (5) ([`CoriolisForm::Printed`] unless set by [`Vessel::with_coriolis`]).
+    coriolis_form: CoriolisForm,
+    /// The coefficient of `r` in `a` of (5): `m23`, or `(m23 + m32)/2` (set with the form).
+    c23: f64,
 }
 
 impl Vessel {
@@ -265,7 +318,21 @@ impl Vessel {
             mass,
             mass_inv,
             linear_damping,
+            coriolis_form: CoriolisForm::Printed,
+            c23: mass[(1, 2)],
         })
+    }
+
+    /// This vessel with C(nu) of (5) read as `form`.
+    pub fn with_coriolis(mut self, form: CoriolisForm) -> Self {
+        self.coriolis_form = form;
+        self.c23 = form.c23(&self.mass);
+        self
+    }
+
+    /// The reading of (5) the vessel's C(nu) uses.
+    pub fn coriolis_form(&self) -> CoriolisForm {
+        self.coriolis_form
     }
 
     /// `M v`, using the zeros of (4): surge is decoupled from sway and yaw (as it is in `M^-1`).
@@ -280,12 +347,14 @@ impl Vessel {
         block_times(&self.mass_inv, v)
     }
 
-    /// Coriolis and centripetal matrix (5), built from the entries of M.
+    /// Coriolis and centripetal matrix (5), built from the entries of M: `a = m22 v + c23 r`,
+    /// `b = m11 u`, with `c23 = m23` as (5) prints it or `(m23 + m32)/2`
+    /// ([`Vessel::coriolis_form`]).
     #[inline]
     pub fn coriolis(&self, nu: &Vector3<f64>) -> Matrix3<f64> {
         let m = &self.mass;
         let (u, v, r) = (nu[0], nu[1], nu[2]);
-        let a = m[(1, 1)] * v + m[(1, 2)] * r;
+        let a = m[(1, 1)] * v + self.c23 * r;
         let b = m[(0, 0)] * u;
         Matrix3::new(0.0, 0.0, -a, 0.0, 0.0, b, a, -b, 0.0)
     }
@@ -305,12 +374,12 @@ impl Vessel {
         Matrix3::new(d11, 0.0, 0.0, 0.0, d22, d23, 0.0, d32, d33)
     }
 
-    /// `C(nu) v` without forming (5): with `a = m22 v + m23 r` and `b = m11 u`,
-    /// `C(nu) v = [-a v_3, b v_3, a v_1 - b v_2]`.
+    /// `C(nu) v` without forming (5): with `a = m22 v + c23 r` (`c23` as in
+    /// [`Vessel::coriolis`]) and `b = m11 u`, `C(nu) v = [-a v_3, b v_3, a v_1 - b v_2]`.
     #[inline]
     pub fn coriolis_times(&self, nu: &Vector3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
         let m = &self.mass;
-        let a = m[(1, 1)] * nu[1] + m[(1, 2)] * nu[2];
+        let a = m[(1, 1)] * nu[1] + self.c23 * nu[2];
         let b = m[(0, 0)] * nu[0];
         Vector3::new(-a * v[2], b * v[2], a * v[0] - b * v[1])
     }
@@ -457,6 +526,38 @@ mod tests {
             let full = (v.coriolis(&nu) + v.damping(&nu)) * nu;
             assert!((v.velocity_forces(&nu) - full).norm() < 1e-13);
         }
+    }
+
+    #[test]
+    fn coriolis_forms_of_5() {
+        let printed = Vessel::new(VesselParams::paper(), "vessel").unwrap();
+        assert_eq!(printed.coriolis_form(), CoriolisForm::Printed);
+        let sym = printed.clone().with_coriolis(CoriolisForm::Symmetric);
+        let nu = Vector3::new(1.3, -0.4, 0.25);
+        // Table 1: m22 = 33.8, m23 = 1.1948, m32 = 1.0948, m11 = 25.8.
+        for (v, c23) in [(&printed, 1.1948), (&sym, 0.5 * (1.1948 + 1.0948))] {
+            let a = 33.8 * -0.4 + c23 * 0.25;
+            let b = 25.8 * 1.3;
+            let expect = Matrix3::new(0.0, 0.0, -a, 0.0, 0.0, b, a, -b, 0.0);
+            assert!((v.coriolis(&nu) - expect).abs().max() < 1e-12);
+            let w = Vector3::new(-0.7, 2.0, 0.3);
+            assert!((v.coriolis_times(&nu, &w) - expect * w).norm() < 1e-12);
+        }
+        // The printed form is the default bit for bit; CyberShip II's M is symmetric, so there
+        // the two forms agree.
+        let again = sym.clone().with_coriolis(CoriolisForm::Printed);
+        assert_eq!(again, printed);
+        let cs2 = Vessel::new(VesselParams::cybership2(), "vessel").unwrap();
+        let cs2s = cs2.clone().with_coriolis(CoriolisForm::Symmetric);
+        assert_eq!(cs2.coriolis(&nu), cs2s.coriolis(&nu));
+        for name in ["printed", "symmetric"] {
+            assert_eq!(CoriolisForm::from_name(name).unwrap().name(), name);
+        }
+        let err = CoriolisForm::from_name("skew").unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "vessel.coriolis: expected 'printed' or 'symmetric', got 'skew'"
+        );
     }
 
     #[test]

@@ -450,6 +450,7 @@ fn pid_42_matches_the_equation_with_the_heading_wrapped() {
         kp: Vector3::new(100.0, 80.0, 60.0),
         kd: Vector3::new(90.0, 70.0, 50.0),
         ki: Vector3::new(20.0, 10.0, 5.0),
+        ..Pid::paper()
     };
     pid.validate().unwrap();
     for (i, case) in cases().iter().enumerate() {

@@ -58,6 +58,7 @@ fn unstable_surge(bound: f64, dt: f64, t_final: f64) -> (RunConfig, Vec<RefSampl
         kp: Vector3::zeros(),
         kd: Vector3::zeros(),
         ki: Vector3::zeros(),
+        ..Pid::paper()
     };
     let grid = TimeGrid::new(dt, t_final).unwrap();
     let mut cfg = RunConfig::new(

@@ -4,36 +4,120 @@
 //! tau = R(psi)^-1 ( Kp (eta_d - eta) + Kd (eta_d-dot - eta-dot) + Ki xi ),   xi-dot = eta_d - eta
 //! ```
 //! with `eta-dot = R(psi) nu` (1) and the heading error wrapped to (-pi, pi]. The integral `xi`
-//! starts at zero and is the controller's internal state.
+//! is the controller's internal state; it starts at `xi0` (zero by default).
+//!
+//! The paper leaves two readings of (42) open, offered as options (the defaults are (42) as
+//! printed, above):
+//!
+//! - [`IntegralFrame::Body`]: the integral is kept in the body frame,
+//!   `xi-dot = R(psi)^T (eta_d - eta)` and `tau = R(psi)^T (Kp e + Kd e-dot) + Ki xi`;
+//! - [`Derivative::Measurement`]: the derivative acts on the measurement alone,
+//!   `Kd (-eta-dot)` in place of `Kd (eta_d-dot - eta-dot)` (no derivative kick from the
+//!   reference).
 
 use super::{ControlOutput, Controller, CtrlState, Measurement};
-use crate::error::{all_finite, CoreResult};
+use crate::error::{all_finite, CoreError, CoreResult};
 use crate::kinematics::pose_error;
 use nalgebra::Vector3;
 
-/// PID gains (diagonal).
+/// The frame the integral of (42) is kept in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IntegralFrame {
+    /// `xi-dot = eta_d - eta`, `Ki xi` rotated with the rest: (42) as printed.
+    #[default]
+    Earth,
+    /// `xi-dot = R(psi)^T (eta_d - eta)`, `Ki xi` added in the body frame.
+    Body,
+}
+
+impl IntegralFrame {
+    /// The names the Python layer and scenario files use.
+    pub const NAMES: &'static str = "'earth' or 'body'";
+
+    /// The frame named `name`.
+    pub fn from_name(name: &str) -> CoreResult<Self> {
+        match name {
+            "earth" => Ok(Self::Earth),
+            "body" => Ok(Self::Body),
+            other => Err(CoreError::BadChoice {
+                name: "controller.integral_frame",
+                expected: Self::NAMES,
+                got: other.into(),
+            }),
+        }
+    }
+}
+
+/// What the derivative term of (42) differentiates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Derivative {
+    /// `Kd (eta_d-dot - eta-dot)`: the error, (42) as printed.
+    #[default]
+    Error,
+    /// `-Kd eta-dot`: the measurement alone.
+    Measurement,
+}
+
+impl Derivative {
+    /// The names the Python layer and scenario files use.
+    pub const NAMES: &'static str = "'error' or 'measurement'";
+
+    /// The derivative named `name`.
+    pub fn from_name(name: &str) -> CoreResult<Self> {
+        match name {
+            "error" => Ok(Self::Error),
+            "measurement" => Ok(Self::Measurement),
+            other => Err(CoreError::BadChoice {
+                name: "controller.derivative",
+                expected: Self::NAMES,
+                got: other.into(),
+            }),
+        }
+    }
+}
+
+/// PID gains (diagonal) and the readings of (42).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pid {
     pub kp: Vector3<f64>,
     pub kd: Vector3<f64>,
     pub ki: Vector3<f64>,
+    /// The frame of the integral ([`IntegralFrame::Earth`], as printed, by default).
+    pub integral_frame: IntegralFrame,
+    /// What the derivative term acts on ([`Derivative::Error`], as printed, by default).
+    pub derivative: Derivative,
+    /// The integral's initial value (zero by default).
+    pub xi0: Vector3<f64>,
 }
 
 impl Pid {
-    /// The paper's gains: `Kp = Kd = diag(100)`, `Ki = diag(20)`.
+    /// The paper's gains: `Kp = Kd = diag(100)`, `Ki = diag(20)`, (42) as printed, `xi0 = 0`.
     pub fn paper() -> Self {
+        Self::new(
+            Vector3::repeat(100.0),
+            Vector3::repeat(100.0),
+            Vector3::repeat(20.0),
+        )
+    }
+
+    /// The law (42) as printed with gains `kp`, `kd`, `ki` and `xi0 = 0`.
+    pub fn new(kp: Vector3<f64>, kd: Vector3<f64>, ki: Vector3<f64>) -> Self {
         Self {
-            kp: Vector3::repeat(100.0),
-            kd: Vector3::repeat(100.0),
-            ki: Vector3::repeat(20.0),
+            kp,
+            kd,
+            ki,
+            integral_frame: IntegralFrame::Earth,
+            derivative: Derivative::Error,
+            xi0: Vector3::zeros(),
         }
     }
 
-    /// Check the gains are finite.
+    /// Check the gains and the initial integral are finite.
     pub fn validate(&self) -> CoreResult<()> {
         all_finite("controller.kp", self.kp.as_slice())?;
         all_finite("controller.kd", self.kd.as_slice())?;
-        all_finite("controller.ki", self.ki.as_slice())
+        all_finite("controller.ki", self.ki.as_slice())?;
+        all_finite("controller.xi0", self.xi0.as_slice())
     }
 }
 
@@ -43,7 +127,9 @@ impl Controller for Pid {
     }
 
     fn initial_state(&self, _m: &Measurement<'_>) -> CtrlState {
-        CtrlState::zeros()
+        let mut z = CtrlState::zeros();
+        z.fixed_rows_mut::<3>(0).copy_from(&self.xi0);
+        z
     }
 
     #[inline(always)] // one call site per loop: inside the stage evaluation
@@ -51,14 +137,28 @@ impl Controller for Pid {
         let rot = m.rot;
         // eta_d - eta, heading wrapped.
         let err = -pose_error(&m.eta, &m.reference.eta);
-        let err_dot = m.reference.eta_dot - rot.apply(&m.nu);
+        let err_dot = match self.derivative {
+            Derivative::Error => m.reference.eta_dot - rot.apply(&m.nu),
+            Derivative::Measurement => -rot.apply(&m.nu),
+        };
         let xi = Vector3::new(state[0], state[1], state[2]);
-        let earth = self.kp.component_mul(&err)
-            + self.kd.component_mul(&err_dot)
-            + self.ki.component_mul(&xi);
-        let tau = rot.apply_transpose(&earth);
         let mut state_dot = CtrlState::zeros();
-        state_dot.fixed_rows_mut::<3>(0).copy_from(&err);
+        let tau = match self.integral_frame {
+            IntegralFrame::Earth => {
+                let earth = self.kp.component_mul(&err)
+                    + self.kd.component_mul(&err_dot)
+                    + self.ki.component_mul(&xi);
+                state_dot.fixed_rows_mut::<3>(0).copy_from(&err);
+                rot.apply_transpose(&earth)
+            }
+            IntegralFrame::Body => {
+                let earth = self.kp.component_mul(&err) + self.kd.component_mul(&err_dot);
+                state_dot
+                    .fixed_rows_mut::<3>(0)
+                    .copy_from(&rot.apply_transpose(&err));
+                rot.apply_transpose(&earth) + self.ki.component_mul(&xi)
+            }
+        };
         ControlOutput {
             tau,
             state_dot,

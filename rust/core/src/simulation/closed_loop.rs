@@ -1,5 +1,7 @@
 //! The closed loop: one loop, generic over its stages ([`crate::simulation::stages`]), stepped
-//! by the one RK4 of [`crate::integrator`] with `R(psi)` computed a stage ahead.
+//! by the RK4 of [`crate::integrator`] with `R(psi)` computed a stage ahead, or, when the run
+//! asks for it ([`LoopSettings::integrator`]), by explicit Euler from the first stage alone
+//! (the stage samples are delivered the same way; Euler reads the step starts only).
 //!
 //! Per step `[t, t + h]`:
 //!
@@ -9,7 +11,8 @@
 //!    actuator, disturbance `d(t)`, plant; the state and its derivative are checked
 //!    ([`crate::simulation::divergence`]);
 //! 4. the recorder keeps the sample (records every `record_every`-th step, indices always);
-//! 5. the RK4 step completes and the environment advances.
+//! 5. the RK4 step completes (or the Euler step `x + h k1` is taken) and the environment
+//!    advances.
 //!
 //! The state is `[eta, nu, controller states]` ([`State`]); with continuous-time control the
 //! controller states are integrated with the plant, with sampled-data control they are the
@@ -18,7 +21,7 @@
 use crate::actuator::ActuatorOutput;
 use crate::controller::{Controller, CtrlState, Measurement, CTRL_STATES};
 use crate::error::{CoreError, CoreResult};
-use crate::integrator::{rk4_step_from_k1, System};
+use crate::integrator::{euler_step_from_k1, rk4_step_from_k1, Integrator, System};
 use crate::kinematics::Rotation;
 use crate::metrics::Summary;
 use crate::reference::{RefSample, StageSamples, TimeGrid};
@@ -193,6 +196,8 @@ pub struct LoopSettings<'a> {
     pub grid: &'a TimeGrid,
     pub record_every: u64,
     pub divergence_bound: f64,
+    /// The scheme each step takes ([`Integrator::Rk4`] unless the run asks for Euler).
+    pub integrator: Integrator,
 }
 
 impl<D, A, M, E, R> ClosedLoop<D, A, M, E, R>
@@ -366,19 +371,28 @@ where
                 break;
             }
             self.sampling.count_step(&force, &mut self.counts);
-            let mid = StageIn {
-                reference: samples.get(k),
-                d: self.disturbance.at(2 * step + 1),
-                env: env[1],
-            };
-            let end = StageIn {
-                reference: samples.get(k + 1),
-                d: self.disturbance.at(2 * step + 2),
-                env: env[2],
-            };
-            (x, rot) = rk4_step_from_k1(&sys, t, h, &x, (&k1, rot2), &mid, &end);
-            self.env.advance(h);
-            start = (end.reference, end.d);
+            if set.integrator == Integrator::Euler {
+                // One evaluation per step (the first stage's, above); the midpoint sample is
+                // not read, and R(psi) is that of the new state.
+                x = euler_step_from_k1(h, &x, &k1);
+                rot = Rotation::new(x[2]);
+                self.env.advance(h);
+                start = (samples.get(k + 1), self.disturbance.at(2 * step + 2));
+            } else {
+                let mid = StageIn {
+                    reference: samples.get(k),
+                    d: self.disturbance.at(2 * step + 1),
+                    env: env[1],
+                };
+                let end = StageIn {
+                    reference: samples.get(k + 1),
+                    d: self.disturbance.at(2 * step + 2),
+                    env: env[2],
+                };
+                (x, rot) = rk4_step_from_k1(&sys, t, h, &x, (&k1, rot2), &mid, &end);
+                self.env.advance(h);
+                start = (end.reference, end.d);
+            }
             step += 1;
             k += 2;
         }
@@ -468,4 +482,109 @@ pub fn initial_state(eta0: &Vector3<f64>, nu0: &Vector3<f64>) -> State {
     x.fixed_rows_mut::<3>(0).copy_from(eta0);
     x.fixed_rows_mut::<3>(3).copy_from(nu0);
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::actuator::{Actuator, ForceLimits};
+    use crate::controller::{ControllerSpec, DobSmc, Pid};
+    use crate::disturbance::Disturbance;
+    use crate::environment::Current;
+    use crate::integrator::Integrator;
+    use crate::reference::{RefSample, TimeGrid};
+    use crate::sampling::Sampling;
+    use crate::simulation::{simulate, RunConfig, Status};
+    use crate::vessel::{Vessel, VesselParams};
+    use nalgebra::Vector3;
+
+    /// A circle of radius 2 at 0.5 rad/s, sampled on the stage grid (smooth, turning).
+    fn circle(grid: &TimeGrid) -> Vec<RefSample> {
+        let w = 0.5;
+        (0..grid.n_stages())
+            .map(|k| {
+                let t = grid.stage_time(k);
+                let (s, c) = (w * t).sin_cos();
+                RefSample {
+                    eta: Vector3::new(2.0 * s, 2.0 - 2.0 * c, w * t),
+                    eta_dot: Vector3::new(2.0 * w * c, 2.0 * w * s, w),
+                    eta_ddot: Vector3::new(-2.0 * w * w * s, 2.0 * w * w * c, 0.0),
+                }
+            })
+            .collect()
+    }
+
+    /// The final pose of a 2 s run with `extras` set by `setup`, at step `dt`.
+    fn final_pose(
+        controller: &ControllerSpec,
+        dt: f64,
+        scheme: Integrator,
+        setup: &dyn Fn(&mut RunConfig),
+    ) -> Vector3<f64> {
+        let plant = Vessel::new(VesselParams::paper(), "vessel").unwrap();
+        let grid = TimeGrid::new(dt, 2.0).unwrap();
+        let mut cfg = RunConfig::new(
+            plant,
+            Disturbance::paper(),
+            controller.clone(),
+            grid,
+            Vector3::new(0.3, -0.2, 0.1),
+            Vector3::new(0.5, 0.0, 0.0),
+        );
+        cfg.integrator = scheme;
+        setup(&mut cfg);
+        let out = simulate(&cfg, &circle(&cfg.grid)).unwrap();
+        assert_eq!(out.status, Status::Ok);
+        let n = out.records.len() - 1;
+        let e = &out.records.eta;
+        Vector3::new(e[3 * n], e[3 * n + 1], e[3 * n + 2])
+    }
+
+    /// Euler's global error halves with the step, with every optional stage.
+    #[test]
+    fn euler_is_first_order_with_every_stage() {
+        let model = Vessel::new(VesselParams::paper(), "model").unwrap();
+        let controllers = [
+            ControllerSpec::DobSmc(DobSmc::paper(model).unwrap()),
+            ControllerSpec::Pid(Pid::paper()),
+        ];
+        let none = |_: &mut RunConfig| {};
+        let limits = |c: &mut RunConfig| {
+            c.extras.actuator = Actuator::Forces(ForceLimits {
+                max: Vector3::repeat(60.0),
+                rate: Vector3::repeat(f64::INFINITY),
+                initial: Vector3::zeros(),
+            })
+        };
+        let sampled = |c: &mut RunConfig| {
+            c.extras.sampling = Some(Sampling {
+                period: 0.004,
+                delay: 0.0,
+                noise_eta: Vector3::zeros(),
+                noise_nu: Vector3::zeros(),
+            })
+        };
+        let current = |c: &mut RunConfig| {
+            c.extras.environment.current = Some(Current::constant(0.2, 1.0));
+        };
+        let setups: [&dyn Fn(&mut RunConfig); 4] = [&none, &limits, &sampled, &current];
+        for c in &controllers {
+            for setup in setups {
+                let fine = final_pose(c, 2.5e-4, Integrator::Rk4, setup);
+                let e1 = (final_pose(c, 2e-3, Integrator::Euler, setup) - fine).norm();
+                let e2 = (final_pose(c, 1e-3, Integrator::Euler, setup) - fine).norm();
+                assert!(e2 > 1e-7, "Euler must differ from RK4: {e2}");
+                let ratio = e1 / e2;
+                assert!((1.9..2.1).contains(&ratio), "ratio {ratio} ({e1}, {e2})");
+            }
+        }
+    }
+
+    /// RK4 set explicitly is the default loop, bit for bit.
+    #[test]
+    fn rk4_setting_is_the_default() {
+        let c = ControllerSpec::Pid(Pid::paper());
+        let a = final_pose(&c, 1e-3, Integrator::Rk4, &|_| {});
+        let b = final_pose(&c, 1e-3, Integrator::default(), &|_| {});
+        assert_eq!(a, b);
+    }
 }

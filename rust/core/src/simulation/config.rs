@@ -7,6 +7,7 @@ use crate::controller::{ControllerSpec, CTRL_STATES};
 use crate::disturbance::Disturbance;
 use crate::environment::Environment;
 use crate::error::{all_finite, positive, BudgetNote, CoreError, CoreResult};
+use crate::integrator::Integrator;
 use crate::reference::TimeGrid;
 use crate::sampling::{Sampling, Schedule};
 use crate::vessel::Vessel;
@@ -140,6 +141,9 @@ pub struct RunConfig {
     pub divergence_bound: f64,
     /// Actuators, sampled-data control, environment; off by default (the paper's loop).
     pub extras: Extras,
+    /// The integration scheme ([`Integrator::Rk4`] by default; explicit Euler as an option).
+    /// Every stage (actuators, sampled-data control, environment) works with either.
+    pub integrator: Integrator,
 }
 
 impl RunConfig {
@@ -163,6 +167,7 @@ impl RunConfig {
             max_record_bytes: DEFAULT_MAX_RECORD_BYTES,
             divergence_bound: DEFAULT_DIVERGENCE_BOUND,
             extras: Extras::default(),
+            integrator: Integrator::Rk4,
         }
     }
 

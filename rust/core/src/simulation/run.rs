@@ -126,6 +126,7 @@ impl Run {
             grid: &cfg.grid,
             record_every: cfg.record_every,
             divergence_bound: cfg.divergence_bound,
+            integrator: cfg.integrator,
         }
     }
 

@@ -297,6 +297,7 @@ fn negative_gain_diverges_with_time() {
         kp: Vector3::repeat(-100.0),
         kd: Vector3::repeat(100.0),
         ki: Vector3::zeros(),
+        ..Pid::paper()
     };
     let out = run_with(ControllerSpec::Pid(pid), Disturbance::none(), 1e-3, 200.0);
     match out.status {
