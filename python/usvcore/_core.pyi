@@ -34,13 +34,13 @@ def check_record_budget(
     dt: float, t_final: float, record_every: int, max_record_bytes: int
 ) -> None: ...
 def vessel_matrices(
-    vessel: dict[str, float], nu: list[float] | tuple[float, float, float]
+    vessel: dict[str, Any], nu: list[float] | tuple[float, float, float]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
 def waterjet_tau(thrust: float, delta: float, x_delta: float) -> list[float]: ...
 def controller_output(
     *,
     controller: dict[str, Any],
-    model: dict[str, float] | None,
+    model: dict[str, Any] | None,
     t: float,
     eta: list[float] | tuple[float, float, float],
     nu: list[float] | tuple[float, float, float],
@@ -49,9 +49,9 @@ def controller_output(
 ) -> dict[str, list[float]]: ...
 def simulate(
     *,
-    plant: dict[str, float],
+    plant: dict[str, Any],
     controller: dict[str, Any],
-    controller_model: dict[str, float] | None,
+    controller_model: dict[str, Any] | None,
     disturbance_bias: list[float],
     disturbance_terms: NDArray[np.float64],
     dt: float,
@@ -62,6 +62,7 @@ def simulate(
     max_record_bytes: int,
     divergence_bound: float,
     extras: dict[str, Any] | None = None,
+    integrator: str | None = None,
 ) -> dict[str, Any]: ...
 def wave_components(
     waves: dict[str, Any], seed: int
@@ -104,9 +105,9 @@ class Run:
     def __new__(
         cls,
         *,
-        plant: dict[str, float],
+        plant: dict[str, Any],
         controller: dict[str, Any],
-        controller_model: dict[str, float] | None,
+        controller_model: dict[str, Any] | None,
         disturbance_bias: list[float],
         disturbance_terms: NDArray[np.float64],
         dt: float,
@@ -117,6 +118,7 @@ class Run:
         divergence_bound: float,
         extras: dict[str, Any] | None = None,
         law: Law | None = None,
+        integrator: str | None = None,
     ) -> Run: ...
     @property
     def n_stages(self) -> int: ...
@@ -181,7 +183,7 @@ class PlantCore:
     def __new__(
         cls,
         *,
-        vessel: dict[str, float],
+        vessel: dict[str, Any],
         disturbance_bias: list[float],
         disturbance_terms: NDArray[np.float64],
         dt: float,
@@ -232,7 +234,7 @@ class ControlStepperCore:
         cls,
         *,
         controller: dict[str, Any],
-        model: dict[str, float],
+        model: dict[str, Any],
         period: float,
         actuator: dict[str, Any] | None = None,
     ) -> ControlStepperCore: ...

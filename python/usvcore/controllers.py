@@ -139,32 +139,58 @@ class DobSmc:
 class Pid:
     """C2: the PID law (42), ``tau = R^T (Kp (eta_d - eta) + Kd (eta_d-dot - eta-dot) + Ki xi)``.
 
-    ``xi`` is the integral of the pose error ``eta_d - eta``.
+    ``xi`` is the integral of the pose error ``eta_d - eta`` (``xi-dot = eta_d - eta``), with
+    ``eta-dot = R(psi) nu`` (1) and the heading error wrapped to (-pi, pi]. The defaults are (42)
+    as printed; ``integral_frame`` and ``derivative`` select the readings (42) leaves open:
+
+    - ``integral_frame="body"``: ``xi-dot = R(psi)^T (eta_d - eta)`` and
+      ``tau = R^T (Kp e + Kd e-dot) + Ki xi`` (the integral kept in the body frame);
+    - ``derivative="measurement"``: ``-Kd eta-dot`` in place of ``Kd (eta_d-dot - eta-dot)``
+      (derivative on the measurement: no derivative kick from the reference).
 
     Parameters
     ----------
     kp, kd, ki : scalar or (3,)
         Diagonals of the proportional, derivative and integral gains. Paper: Kp = Kd = 100,
         Ki = 20.
+    integral_frame : {"earth", "body"}
+        The frame of the integral ``xi``; default ``"earth"`` ((42) as printed).
+    derivative : {"error", "measurement"}
+        What the derivative term acts on; default ``"error"`` ((42) as printed).
+    xi0 : scalar or (3,)
+        The integral's initial value ``xi(0)`` (the controller's initial state); default 0.
 
     Raises
     ------
     TypeError
-        If a gain is not numeric.
+        If a gain or ``xi0`` is not numeric.
     ConfigurationError
-        If a gain is not a scalar or 3 finite values.
+        If a gain or ``xi0`` is not a scalar or 3 finite values, or ``integral_frame`` or
+        ``derivative`` is not one of its choices.
     """
 
     kp: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 100.0))
     kd: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 100.0))
     ki: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 20.0))
+    integral_frame: Literal["earth", "body"] = "earth"
+    derivative: Literal["error", "measurement"] = "error"
+    xi0: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
 
     kind = "pid"
     model = None
 
     def __post_init__(self) -> None:
-        for name in ("kp", "kd", "ki"):
+        for name in ("kp", "kd", "ki", "xi0"):
             object.__setattr__(self, name, frozen(vec3(f"controller.{name}", getattr(self, name))))
+        for name, choices in (
+            ("integral_frame", ("earth", "body")),
+            ("derivative", ("error", "measurement")),
+        ):
+            value = getattr(self, name)
+            if not isinstance(value, str) or value not in choices:
+                raise ConfigurationError(
+                    f"controller.{name}: expected {choices[0]!r} or {choices[1]!r}, got {value!r}"
+                )
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -172,13 +198,22 @@ class Pid:
         Returns
         -------
         dict
-            ``kind``, ``kp``, ``kd`` and ``ki``; a fresh copy.
+            ``kind``, ``kp``, ``kd``, ``ki``, ``integral_frame``, ``derivative`` and ``xi0``; a
+            fresh copy.
         """
         return dict(self._core_spec)
 
     @functools.cached_property
     def _core_spec(self) -> dict[str, Any]:
-        return {"kind": "pid", "kp": list(self.kp), "kd": list(self.kd), "ki": list(self.ki)}
+        return {
+            "kind": "pid",
+            "kp": list(self.kp),
+            "kd": list(self.kd),
+            "ki": list(self.ki),
+            "integral_frame": self.integral_frame,
+            "derivative": self.derivative,
+            "xi0": list(self.xi0),
+        }
 
 
 #: C1's default identified model, ``nu_i-dot = -a_i nu_i + b_i tau_i``: what

@@ -10,7 +10,8 @@ File format (``usvcore_scenario = 1``)
 --------------------------------------
 Top-level keys: ``usvcore_scenario`` (format version, 1), ``dt``, ``record_every``,
 ``divergence_bound``, ``max_record_bytes`` and, optionally, ``t_final`` and ``initial_state``
-(6 floats ``[x, y, psi, u, v, r]``); when absent, the trajectory's own. Then one entry each for
+(6 floats ``[x, y, psi, u, v, r]``; when absent, the trajectory's own) and ``integrator``
+(``"rk4"`` when absent, or ``"euler"``). Then one entry each for
 ``trajectory``, ``controller``, ``vessel`` and ``disturbance``: a preset name (a string) or a
 table::
 
@@ -39,10 +40,12 @@ table::
 
 Tables: ``[controller]`` with ``kind = "dobsmc"`` takes ``k``, ``epsilon``, ``d_hat0`` (3 floats),
 ``h`` (3x3), ``delta``, ``form`` and an optional ``model`` (a vessel entry); with
-``kind = "pid"``, ``kp``, ``kd``, ``ki``; with ``kind = "adsc"`` (C1), ``a``, ``b``, ``gamma``
+``kind = "pid"``, ``kp``, ``kd``, ``ki`` and, optionally, ``integral_frame`` (``"earth"`` or
+``"body"``), ``derivative`` (``"error"`` or ``"measurement"``) and ``xi0`` (3 floats); with ``kind = "adsc"`` (C1), ``a``, ``b``, ``gamma``
 (3 floats), ``k_v``, ``k_c1``, ``k_c2``, ``d_w``, ``tau``; with ``kind = "open_loop"``, ``tau``
 (3 floats). ``[vessel]`` takes the names of
-:class:`usvcore.Vessel` (``m``, ``iz``, ... ``x_delta``) and ``name``. ``[disturbance]`` takes
+:class:`usvcore.Vessel` (``m``, ``iz``, ... ``x_delta``), ``name`` and, optionally,
+``coriolis`` (``"printed"`` when absent, or ``"symmetric"``). ``[disturbance]`` takes
 ``bias``, ``terms`` (rows ``[channel, kind, amplitude, omega, phase]``, kind 0 sin, 1 cos) and
 ``name``. ``[trajectory]`` with ``kind = "preset"`` takes ``preset``, ``name``, ``eta0``, ``nu0``;
 ``"segments"`` takes ``start``, ``speed``, ``t0``, ``name``, ``eta0``, ``nu0`` and
@@ -492,6 +495,7 @@ def _scenario_from(top: _Table) -> Scenario:
     record_every = top.integer("record_every", 1)
     divergence_bound = top.number("divergence_bound", DIVERGENCE_BOUND)
     max_record_bytes = top.integer("max_record_bytes", _core.DEFAULT_MAX_RECORD_BYTES)
+    integrator = top.string("integrator", "rk4")
     vessel = _vessel_from(top, "vessel")
     disturbance = _disturbance_from(top)
     controller = _controller_from(top)
@@ -526,6 +530,7 @@ def _scenario_from(top: _Table) -> Scenario:
         record_every=record_every,
         divergence_bound=divergence_bound,
         max_record_bytes=max_record_bytes,
+        integrator=integrator,
         **stages,
     )
 
@@ -551,8 +556,10 @@ def _vessel_from(parent: _Table, name: str) -> Vessel:
     t = parent.table(name)
     fields = {f.name: f for f in dataclasses.fields(Vessel)}
     kwargs: dict[str, Any] = {"name": t.string("name", "custom")}
+    if t.has("coriolis"):
+        kwargs["coriolis"] = t.string("coriolis")
     for field in fields:
-        if field == "name":
+        if field in ("name", "coriolis"):
             continue
         required = fields[field].default is dataclasses.MISSING
         value = t.number(field) if required else t.number(field, None)
@@ -600,7 +607,9 @@ def _controller_from(parent: _Table) -> Controller:
         return _build(t.path, lambda: DobSmc(**kwargs))
     if kind == "pid":
         p = Pid()
-        kwargs = {name: t.array(name, getattr(p, name)) for name in ("kp", "kd", "ki")}
+        kwargs = {name: t.array(name, getattr(p, name)) for name in ("kp", "kd", "ki", "xi0")}
+        kwargs["integral_frame"] = t.string("integral_frame", p.integral_frame)
+        kwargs["derivative"] = t.string("derivative", p.derivative)
         t.done()
         return _build(t.path, lambda: Pid(**kwargs))
     if kind == "adsc":

@@ -523,6 +523,7 @@ def prepare(spec: RunSpec) -> _Prepared:
         "record_every": spec.record_every,
         "max_record_bytes": spec.max_record_bytes,
         "divergence_bound": spec.divergence_bound,
+        "integrator": spec.integrator,
     }
     if isinstance(ctrl, PythonLaw | CompiledLaw):  # a user law runs in the controller's place
         core["law"] = ctrl.core_law(x0)
@@ -604,8 +605,9 @@ def _sample(
 def simulate(trajectory: Any, controller: Any, **options: Any) -> SimulationResult:
     """Simulate the closed loop: plant (1)-(3) under ``controller`` tracking ``trajectory``.
 
-    RK4 with step ``dt`` (a last, shorter step ends the run exactly at ``t_final``); the
-    controller and observer are evaluated at every RK4 stage (continuous-time control).
+    RK4 with step ``dt`` (a last, shorter step ends the run exactly at ``t_final``), or explicit
+    Euler with ``integrator="euler"``; the controller and observer are evaluated at every stage
+    (continuous-time control).
 
     Parameters
     ----------
@@ -647,6 +649,9 @@ def simulate(trajectory: Any, controller: Any, **options: Any) -> SimulationResu
         Current (relative velocity), wind and waves, on top of ``disturbance``.
     seed : int
         Seed of every random source (noise, gusts, current variation, wave phases).
+    integrator : {"rk4", "euler"}
+        ``"rk4"`` (default) or ``"euler"``: explicit Euler, ``x_{n+1} = x_n + dt f(t_n, x_n)``
+        (one evaluation per step, first order; the reference's midpoint samples go unused).
 
     Returns
     -------

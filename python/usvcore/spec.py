@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,6 +44,9 @@ from .vessel import Vessel, get_vessel
 
 #: Version of the scenario file format written by :meth:`RunSpec.to_toml`.
 FORMAT_VERSION = 1
+
+#: The integration schemes of a run (:attr:`RunSpec.integrator`), the default first.
+INTEGRATORS = ("rk4", "euler")
 
 #: Default bound on any state entry beyond which a run is declared diverged.
 DIVERGENCE_BOUND = 1e8
@@ -85,6 +88,11 @@ class RunSpec:
     environment : Environment, Current, Wind, Waves or a tuple of them, optional
     seed : int
         Seed of every random source (noise, gusts, current variation, wave phases).
+    integrator : {"rk4", "euler"}
+        The integration scheme with step ``dt``: ``"rk4"`` (default, the classic fourth-order
+        Runge-Kutta method, four evaluations per step) or ``"euler"`` (explicit Euler,
+        ``x_{n+1} = x_n + dt f(t_n, x_n)``, one evaluation per step, first order). Every stage
+        (actuators, sampled-data control, environment) works with either.
 
     Raises
     ------
@@ -113,6 +121,7 @@ class RunSpec:
     sampling: SampledControl | None = None
     environment: Environment | None = None
     seed: int = 0
+    integrator: Literal["rk4", "euler"] = "rk4"
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -138,6 +147,10 @@ class RunSpec:
         set_(self, "sampling", check_sampling(self.sampling))
         set_(self, "environment", get_environment(self.environment))
         set_(self, "seed", _seed(self.seed))
+        if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
+            raise ConfigurationError(
+                f"integrator: expected 'rk4' or 'euler', got {self.integrator!r}"
+            )
 
     @classmethod
     def fields(cls) -> tuple[str, ...]:
@@ -185,6 +198,8 @@ class RunSpec:
         doc["record_every"] = self.record_every
         doc["divergence_bound"] = self.divergence_bound
         doc["max_record_bytes"] = self.max_record_bytes
+        if self.integrator != "rk4":  # the default is not written (files stay as they were)
+            doc["integrator"] = self.integrator
         doc["vessel"] = _vessel_doc(self.vessel)
         doc["disturbance"] = _disturbance_doc(self.disturbance)
         doc["controller"] = _controller_doc(self.controller)
@@ -326,7 +341,17 @@ def _adsc_doc(c: Adsc) -> dict[str, Any]:
 
 
 def _pid_doc(c: Pid) -> dict[str, Any]:
-    return {"kind": "pid", "kp": _floats(c.kp), "kd": _floats(c.kd), "ki": _floats(c.ki)}
+    doc: dict[str, Any] = {"kind": "pid", "kp": _floats(c.kp), "kd": _floats(c.kd)}
+    doc["ki"] = _floats(c.ki)
+    # The readings of (42) beyond the printed one, written only when set (files stay as they
+    # were for the printed law).
+    if c.integral_frame != "earth":
+        doc["integral_frame"] = c.integral_frame
+    if c.derivative != "error":
+        doc["derivative"] = c.derivative
+    if _canonical(_floats(c.xi0)) != _canonical([0.0, 0.0, 0.0]):
+        doc["xi0"] = _floats(c.xi0)
+    return doc
 
 
 def _trajectory_doc(t: Trajectory) -> Any:

@@ -9,11 +9,13 @@ use pyo3::types::{PyBool, PyInt};
 use pyo3::types::{PyDict, PyDictMethods};
 use std::borrow::Cow;
 use usvcore_core::controller::dobsmc::LawForm;
+use usvcore_core::controller::pid::{Derivative, IntegralFrame};
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use usvcore_core::disturbance::{Disturbance, Harmonic, Term};
 use usvcore_core::error::all_finite;
+use usvcore_core::integrator::Integrator;
 use usvcore_core::reference::RefSample;
-use usvcore_core::vessel::{Vessel, VesselParams, PARAM_NAMES};
+use usvcore_core::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
 use usvcore_core::CoreError;
 
 /// A short `repr` of a Python value for messages.
@@ -134,10 +136,20 @@ pub(crate) fn float(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<f6
         .map_err(|_| type_err(&format!("{what}.{key}"), "a float", &obj))
 }
 
-/// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`]; unknown keys are refused.
+/// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`] and, optionally, `"coriolis"`
+/// (the reading of (5); `"printed"` when absent); unknown keys are refused.
 pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
+    let form = match d.get_item("coriolis")? {
+        None => CoriolisForm::Printed,
+        Some(o) => CoriolisForm::from_name(
+            &o.extract::<String>()
+                .map_err(|_| type_err(&format!("{what}.coriolis"), "a str", &o))?,
+        )
+        .map_err(BindError)?,
+    };
+    let n_params = d.len() - usize::from(d.contains("coriolis")?);
     // Fast path: exactly the 24 names, all floats (what usvcore.Vessel.to_dict gives).
-    if d.len() == PARAM_NAMES.len() {
+    if n_params == PARAM_NAMES.len() {
         let mut a = [0.0; 24];
         let mut all = true;
         for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
@@ -150,7 +162,8 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
             }
         }
         if all {
-            return Ok(Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?);
+            let v = Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?;
+            return Ok(v.with_coriolis(form));
         }
     }
     // Otherwise check key by key, for the message.
@@ -158,7 +171,7 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
         let k: String = key
             .extract()
             .map_err(|_| type_err(&format!("{what} parameter name"), "a str", &key))?;
-        if !PARAM_NAMES.contains(&k.as_str()) {
+        if k != "coriolis" && !PARAM_NAMES.contains(&k.as_str()) {
             return Err(err(CoreError::UnknownParameter {
                 what: what.into(),
                 name: k,
@@ -170,7 +183,15 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
     for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
         *slot = float(d, what, name)?;
     }
-    Ok(Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?)
+    let v = Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?;
+    Ok(v.with_coriolis(form))
+}
+
+/// The integration scheme named `name` (`"rk4"` when `None`).
+pub fn integrator(name: Option<&str>) -> PyResult<Integrator> {
+    name.map_or(Ok(Integrator::Rk4), |n| {
+        Integrator::from_name(n).map_err(|e| BindError(e).into())
+    })
 }
 
 /// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.
@@ -205,11 +226,26 @@ pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> PyResult<Cont
             Ok(ControllerSpec::DobSmc(c))
         }
         "pid" => {
-            let c = Pid {
-                kp: vec3(d, "controller", "kp")?,
-                kd: vec3(d, "controller", "kd")?,
-                ki: vec3(d, "controller", "ki")?,
+            let choice = |key: &str| -> PyResult<Option<String>> {
+                match d.get_item(key)? {
+                    None => Ok(None),
+                    Some(_) => string(d, "controller", key).map(Some),
+                }
             };
+            let mut c = Pid::new(
+                vec3(d, "controller", "kp")?,
+                vec3(d, "controller", "kd")?,
+                vec3(d, "controller", "ki")?,
+            );
+            if let Some(f) = choice("integral_frame")? {
+                c.integral_frame = IntegralFrame::from_name(&f).map_err(BindError)?;
+            }
+            if let Some(f) = choice("derivative")? {
+                c.derivative = Derivative::from_name(&f).map_err(BindError)?;
+            }
+            if d.contains("xi0")? {
+                c.xi0 = vec3(d, "controller", "xi0")?;
+            }
             c.validate().map_err(BindError)?;
             Ok(ControllerSpec::Pid(c))
         }

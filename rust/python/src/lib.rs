@@ -226,7 +226,7 @@ fn controller_output<'py>(
 #[pyfunction]
 #[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
     dt, t_final, initial_state, reference, record_every, max_record_bytes, divergence_bound,
-    extras=None))]
+    extras=None, integrator=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -243,9 +243,10 @@ fn simulate<'py>(
     max_record_bytes: &Bound<'py, PyAny>,
     divergence_bound: f64,
     extras: Option<&Bound<'py, PyDict>>,
+    integrator: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded("simulate", || {
-        let cfg = run::config(
+        let mut cfg = run::config(
             plant,
             controller,
             controller_model,
@@ -256,6 +257,7 @@ fn simulate<'py>(
             (record_every, max_record_bytes, divergence_bound),
             extras,
         )?;
+        cfg.integrator = convert::integrator(integrator)?;
         let reference = convert::reference(reference)?;
         let out = py
             .detach(|| catch_unwind(AssertUnwindSafe(|| simulation::simulate(&cfg, &reference))))

@@ -221,7 +221,7 @@ impl PyRun {
     #[new]
     #[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
         dt, t_final, initial_state, record_every, max_record_bytes, divergence_bound, extras=None,
-        law=None))]
+        law=None, integrator=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plant: &Bound<'_, PyDict>,
@@ -237,9 +237,10 @@ impl PyRun {
         divergence_bound: f64,
         extras: Option<&Bound<'_, PyDict>>,
         law: Option<PyRef<'_, crate::laws::PyLaw>>,
+        integrator: Option<&str>,
     ) -> PyResult<Self> {
         crate::guarded("Run", || {
-            let cfg = config(
+            let mut cfg = config(
                 plant,
                 controller,
                 controller_model,
@@ -250,6 +251,7 @@ impl PyRun {
                 (record_every, max_record_bytes, divergence_bound),
                 extras,
             )?;
+            cfg.integrator = convert::integrator(integrator)?;
             let n_stages = cfg.grid.n_stages();
             let law = law.map(|l| crate::laws::RunLaw::new(&l)).transpose()?;
             let run = match &law {
