@@ -41,7 +41,8 @@ table::
 Tables: ``[controller]`` with ``kind = "dobsmc"`` takes ``k``, ``epsilon``, ``d_hat0`` (3 floats),
 ``h`` (3x3), ``delta``, ``form`` and an optional ``model`` (a vessel entry); with
 ``kind = "pid"``, ``kp``, ``kd``, ``ki`` and, optionally, ``integral_frame`` (``"earth"`` or
-``"body"``), ``derivative`` (``"error"`` or ``"measurement"``) and ``xi0`` (3 floats); with ``kind = "adsc"`` (C1), ``a``, ``b``, ``gamma``
+``"body"``), ``derivative`` (``"error"`` or ``"measurement"``) and ``xi0`` (3 floats); with
+``kind = "adsc"`` (C1), ``a``, ``b``, ``gamma``
 (3 floats), ``k_v``, ``k_c1``, ``k_c2``, ``d_w``, ``tau``; with ``kind = "open_loop"``, ``tau``
 (3 floats). ``[vessel]`` takes the names of
 :class:`usvcore.Vessel` (``m``, ``iz``, ... ``x_delta``), ``name`` and, optionally,
