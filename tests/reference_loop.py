@@ -67,6 +67,9 @@ class VesselParams:
     n_absr_v: float = 0.0
     n_absv_r: float = 0.0
     n_absr_r: float = 0.0
+    #: The reading of C(V) in (5): "printed" (``a = m22 v + m23 r``) or "symmetric"
+    #: (``a = m22 v + (m23 + m32)/2 r``, the symmetric part of M as in Skjetne's model).
+    coriolis: str = "printed"
 
 
 PAPER_VESSEL = VesselParams()
@@ -131,7 +134,8 @@ def coriolis(
     nu : array_like, shape (3,)
         Body velocity ``V = [u, v, r]``.
     p : VesselParams
-        Vessel coefficients; ``m11``, ``m22``, ``m23`` are entries of ``M`` (4).
+        Vessel coefficients; ``m11``, ``m22``, ``m23`` are entries of ``M`` (4). With
+        ``p.coriolis == "symmetric"``, ``(m23 + m32)/2`` stands in the place of ``m23``.
     mass : ndarray, optional
         ``mass_matrix(p)``, if already computed.
 
@@ -143,6 +147,10 @@ def coriolis(
     u, v, r = np.asarray(nu, dtype=float)
     mm = mass_matrix(p) if mass is None else mass
     m11, m22, m23 = mm[0, 0], mm[1, 1], mm[1, 2]
+    if p.coriolis == "symmetric":
+        m23 = 0.5 * (mm[1, 2] + mm[2, 1])
+    elif p.coriolis != "printed":
+        raise ValueError(f"coriolis: {p.coriolis!r}")
     a = m22 * v + m23 * r
     b = m11 * u
     return np.array([[0.0, 0.0, -a], [0.0, 0.0, b], [a, -b, 0.0]])
@@ -558,17 +566,27 @@ class ReferencePid:
     """Controller C2, the PID law (42).
 
     ``tau = R^T (Kp (eta_d - eta) + Kd (eta_d_dot - R V) + Ki xi)``, ``xi_dot = eta_d - eta``
-    (heading difference wrapped to ``(-pi, pi]``), ``xi(0) = 0``.
+    (heading difference wrapped to ``(-pi, pi]``), ``xi(0) = xi0`` (zero by default).
 
     Parameters
     ----------
     kp, kd, ki : array_like, shape (3,)
         Diagonals of ``K_p``, ``K_d``, ``K_i``.
+    integral_frame : str
+        ``"earth"`` (as above) or ``"body"``: ``xi_dot = R^T (eta_d - eta)`` and
+        ``tau = R^T (Kp e + Kd e_dot) + Ki xi``.
+    derivative : str
+        ``"error"`` (``Kd (eta_d_dot - R V)``) or ``"measurement"`` (``-Kd R V``).
+    xi0 : array_like, shape (3,)
+        Initial integral.
     """
 
     kp: ArrayLike = (100.0, 100.0, 100.0)
     kd: ArrayLike = (100.0, 100.0, 100.0)
     ki: ArrayLike = (20.0, 20.0, 20.0)
+    integral_frame: str = "earth"
+    derivative: str = "error"
+    xi0: ArrayLike = (0.0, 0.0, 0.0)
 
     n_aux = 3
     has_observer = False
@@ -579,8 +597,8 @@ class ReferencePid:
         self.kim = np.diag(np.asarray(self.ki, dtype=float))
 
     def initial_aux(self, eta0: FloatArray, nu0: FloatArray) -> FloatArray:
-        """Integral state ``xi(0) = 0``."""
-        return np.zeros(3)
+        """Integral state ``xi(0) = xi0``."""
+        return np.array(self.xi0, dtype=float)
 
     def evaluate(
         self,
@@ -595,8 +613,13 @@ class ReferencePid:
         """Control force (42) and integral-state derivative; no disturbance estimate."""
         rot = rotation(eta[2])
         err = tracking_error(eta_d, eta)  # eta_d - eta, psi wrapped
-        tau = rot.T @ (self.kpm @ err + self.kdm @ (eta_d_dot - rot @ nu) + self.kim @ xi)
-        return tau, err, None
+        eta_dot = rot @ nu  # (1)
+        err_dot = eta_d_dot - eta_dot if self.derivative == "error" else -eta_dot
+        if self.integral_frame == "earth":
+            tau = rot.T @ (self.kpm @ err + self.kdm @ err_dot + self.kim @ xi)
+            return tau, err, None
+        tau = rot.T @ (self.kpm @ err + self.kdm @ err_dot) + self.kim @ xi
+        return tau, rot.T @ err, None
 
 
 @dataclass
@@ -689,8 +712,9 @@ def simulate(
     vessel: VesselParams = PAPER_VESSEL,
     disturbance: DisturbanceFn = paper_disturbance,
     force_limit: ArrayLike | None = None,
+    integrator: str = "rk4",
 ) -> ReferenceResult:
-    """Integrate the closed loop with classic RK4 and record every step.
+    """Integrate the closed loop with classic RK4 (or explicit Euler) and record every step.
 
     Plant: ``eta_dot = R(psi) V`` (1), ``V_dot = M^-1 (tau + d(t) - C(V) V - D(V) V)`` (3).
     The augmented state is ``[eta, V, aux]`` with ``aux`` the observer state ``Z`` (C3)
@@ -717,6 +741,9 @@ def simulate(
         Per-channel limits: the plant receives ``clip(tau, -limit, limit)``, and the observer
         (19) of C3 is driven by that applied force (:meth:`ReferenceDobSmc.observer_z_dot`).
         ``tau`` records the applied force, ``tau_command`` the command.
+    integrator : str
+        ``"rk4"`` (classic RK4) or ``"euler"``: ``x_{k+1} = x_k + h f(t_k, x_k)`` with the
+        reference and ``d`` at the step's start only.
 
     Returns
     -------
@@ -764,8 +791,15 @@ def simulate(
     x = np.concatenate([eta_init, nu_init, controller.initial_aux(eta_init, nu_init)])
     states = [x.copy()]
     recorded = []  # (tau, applied, d_hat) at each step's start: the outputs of its first stage
+    if integrator not in ("rk4", "euler"):
+        raise ValueError(f"integrator: {integrator!r}")
     for k, (ts, h) in enumerate(steps):  # classic RK4
         k1, out = rhs(ts, x, 3 * k)
+        if integrator == "euler":  # one evaluation, at the step's start
+            x = x + h * k1
+            states.append(x.copy())
+            recorded.append(out)
+            continue
         k2, _ = rhs(ts + 0.5 * h, x + 0.5 * h * k1, 3 * k + 1)
         k3, _ = rhs(ts + 0.5 * h, x + 0.5 * h * k2, 3 * k + 1)
         k4, _ = rhs(ts + h, x + h * k3, 3 * k + 2)
