@@ -155,7 +155,7 @@ trajectory = "SET2"
             ConfigurationError,
             "scenario: colour: unknown key in scenario; expected one of ['actuator', "
             "'controller', 'disturbance', 'divergence_bound', 'dt', 'environment', "
-            "'initial_state', 'max_record_bytes', 'record_every', 'sampling', 'seed', "
+            "'initial_state', 'integrator', 'max_record_bytes', 'record_every', 'sampling', 'seed', "
             "'t_final', 'trajectory', 'usvcore_scenario', 'vessel']",
         ),
         (

@@ -144,6 +144,8 @@ class Scenario(RunSpec):
     environment : Environment, Current, Wind, Waves or a tuple of them, optional
     seed : int
         Seed of every random source.
+    integrator : {"rk4", "euler"}
+        The integration scheme (default ``"rk4"``; ``"euler"``: explicit Euler, first order).
 
     Raises
     ------
