@@ -440,7 +440,7 @@ def test_simulate_takes_the_keyword_set_of_runspec() -> None:
         TypeError,
         "simulate: unexpected keyword argument 'dT'; expected one of ['vessel', 'disturbance', "
         "'dt', 't_final', 'initial_state', 'record_every', 'divergence_bound', "
-        "'max_record_bytes', 'actuator', 'sampling', 'environment', 'seed']",
+        "'max_record_bytes', 'actuator', 'sampling', 'environment', 'seed', 'integrator']",
         usvcore.simulate,
         "SET1",
         "pid",
