@@ -15,7 +15,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-
 import usvcore
 from usvcore import _core
 
@@ -73,10 +72,10 @@ def test_global_error_orders_on_the_closed_loop() -> None:
     """Euler: error ratio 2 per halving of dt; RK4: 16 (C2 on SET1, 4 s, paper disturbance)."""
     fine = _final(usvcore.simulate("SET1", "pid", t_final=4.0, dt=2.5e-4))
     e = _errors("euler", [4e-3, 2e-3, 1e-3], fine, t_final=4.0)
-    for a, b in zip(e, e[1:]):
+    for a, b in zip(e[:-1], e[1:], strict=True):
         assert 1.9 < a / b < 2.1, e
     r = _errors("rk4", [0.01, 0.005, 0.0025], fine, t_final=4.0)
-    for a, b in zip(r, r[1:]):
+    for a, b in zip(r[:-1], r[1:], strict=True):
         assert 14.0 < a / b < 21.0, r
 
 

@@ -15,7 +15,6 @@ import math
 
 import numpy as np
 import pytest
-
 import usvcore
 from usvcore import _core
 

@@ -20,7 +20,6 @@ import pickle
 
 import numpy as np
 import pytest
-
 import usvcore
 from usvcore import _core
 from usvcore.linear import coriolis_slopes
