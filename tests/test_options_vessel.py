@@ -1,4 +1,4 @@
-"""The reading of C(nu) in (5) (issue 17): ``Vessel(coriolis="printed")`` or ``"symmetric"``.
+"""The reading of C(nu) in (5) (issue 17): ``Vessel(coriolis_form="printed")`` or ``"symmetric"``.
 
 Table 1 as printed makes M non-symmetric (m23 = 1.1948, m32 = 1.0948). ``"printed"`` puts m23 in
 ``a = m22 v + m23 r`` of (5), ``"symmetric"`` (m23 + m32)/2 (Skjetne's CyberShip II model).
@@ -30,7 +30,7 @@ except ImportError:  # tests/ on sys.path
     import reference_loop as ref
 
 PAPER = usvcore.get_vessel("paper")
-SYMMETRIC = dataclasses.replace(PAPER, coriolis="symmetric")
+SYMMETRIC = dataclasses.replace(PAPER, coriolis_form="symmetric")
 REF_SYMMETRIC = dataclasses.replace(ref.PAPER_VESSEL, coriolis="symmetric")
 
 
@@ -47,7 +47,6 @@ def test_both_readings_of_5() -> None:
     np.testing.assert_allclose(
         SYMMETRIC.coriolis(nu), _c_of_5(0.5 * (1.1948 + 1.0948), nu), rtol=1e-14, atol=1e-14
     )
-    assert np.array_equal(SYMMETRIC.coriolis_matrix(nu), SYMMETRIC.coriolis(nu))
     np.testing.assert_allclose(
         SYMMETRIC.coriolis(nu), ref.coriolis(nu, REF_SYMMETRIC), rtol=1e-14, atol=1e-14
     )
@@ -57,22 +56,22 @@ def test_both_readings_of_5() -> None:
     assert np.array_equal(SYMMETRIC.mass_matrix(), PAPER.mass_matrix())
     cs2 = usvcore.get_vessel("cybership2")
     assert np.array_equal(
-        cs2.coriolis(nu), dataclasses.replace(cs2, coriolis="symmetric").coriolis(nu)
+        cs2.coriolis(nu), dataclasses.replace(cs2, coriolis_form="symmetric").coriolis(nu)
     )
 
 
 def test_setting_is_a_str_and_the_presets_keep_printed() -> None:
     for v in (PAPER, usvcore.get_vessel("cybership2"), usvcore.Vessel.paper()):
-        assert v.coriolis == "printed" and v.coriolis_form == "printed"
-        assert "coriolis" not in v.to_dict()
-    assert SYMMETRIC.coriolis == "symmetric" and isinstance(SYMMETRIC.coriolis, str)
-    assert SYMMETRIC.to_dict()["coriolis"] == "symmetric"
-    assert SYMMETRIC != PAPER and SYMMETRIC.replace(coriolis="printed") == PAPER
+        assert v.coriolis_form == "printed"
+        assert "coriolis_form" not in v.to_dict()
+    assert SYMMETRIC.coriolis_form == "symmetric"
+    assert SYMMETRIC.to_dict()["coriolis_form"] == "symmetric"
+    assert SYMMETRIC != PAPER and SYMMETRIC.replace(coriolis_form="printed") == PAPER
     assert pickle.loads(pickle.dumps(SYMMETRIC)) == SYMMETRIC
     assert pickle.loads(pickle.dumps(SYMMETRIC)).coriolis([0.0, 0.0, 1.0])[2, 0] == pytest.approx(
         1.1448, abs=1e-12
     )
-    assert "coriolis='symmetric'" in repr(SYMMETRIC)
+    assert "coriolis_form='symmetric'" in repr(SYMMETRIC)
     assert hash(SYMMETRIC) != hash(PAPER)
 
 
@@ -103,7 +102,7 @@ def test_pid_plant_with_the_symmetric_reading() -> None:
 
 
 def test_defaults_bit_for_bit() -> None:
-    explicit = PAPER.replace(coriolis="printed")
+    explicit = PAPER.replace(coriolis_form="printed")
     a = usvcore.simulate("SET1", "dobsmc", t_final=1.0)
     b = usvcore.simulate("SET1", usvcore.DobSmc(model=explicit), vessel=explicit, t_final=1.0)
     assert np.array_equal(a.eta, b.eta) and np.array_equal(a.tau, b.tau)
@@ -129,47 +128,53 @@ def test_linearisation_slopes_equal_a_finite_difference_jacobian(vessel) -> None
 def test_scenario_toml_and_result_file_round_trip(tmp_path) -> None:
     s = usvcore.Scenario("SET1", usvcore.DobSmc(model=SYMMETRIC), vessel=SYMMETRIC, t_final=1.0)
     text = s.to_toml()
-    assert text.count('coriolis = "symmetric"') == 2  # the plant and the controller's model
+    assert text.count('coriolis_form = "symmetric"') == 2  # the plant and the controller's model
     back = usvcore.Scenario.from_toml(text)
     assert back == s
-    assert back.vessel.coriolis == "symmetric" and back.controller.model.coriolis == "symmetric"
+    assert (
+        back.vessel.coriolis_form == "symmetric"
+        and back.controller.model.coriolis_form == "symmetric"
+    )
     res = s.run()
     assert np.array_equal(back.run().eta, res.eta)
     res.save(tmp_path / "sym.npz")
     loaded = usvcore.load_result(tmp_path / "sym.npz")
-    assert loaded.spec == s and loaded.spec.vessel.coriolis == "symmetric"
+    assert loaded.spec == s and loaded.spec.vessel.coriolis_form == "symmetric"
     assert np.array_equal(loaded.tau, res.tau)
     # The presets and a custom printed vessel write what they always did.
     assert 'vessel = "paper"' in usvcore.Scenario("SET1", "pid").to_toml()
-    assert "coriolis" not in usvcore.Scenario("SET1", "pid", vessel=PAPER.replace(m=25.0)).to_toml()
+    assert (
+        "coriolis_form"
+        not in usvcore.Scenario("SET1", "pid", vessel=PAPER.replace(m=25.0)).to_toml()
+    )
 
 
 @pytest.mark.parametrize(
     ("value", "shown"), [("skew", "'skew'"), ("Printed", "'Printed'"), (None, "None"), (1, "1")]
 )
 def test_bad_reading_is_refused(value, shown) -> None:
-    msg = f"vessel.coriolis: expected 'printed' or 'symmetric', got {shown}"
+    msg = f"vessel.coriolis_form: expected 'printed' or 'symmetric', got {shown}"
     with pytest.raises(usvcore.ConfigurationError) as info:
-        dataclasses.replace(PAPER, coriolis=value)
+        dataclasses.replace(PAPER, coriolis_form=value)
     assert str(info.value) == msg
     with pytest.raises(usvcore.ConfigurationError) as info:
-        usvcore.Vessel(**{**PAPER.to_dict(), "coriolis": value})
+        usvcore.Vessel(**{**PAPER.to_dict(), "coriolis_form": value})
     assert str(info.value) == msg
 
 
 def test_core_refuses_a_bad_reading_and_the_toml_loader_names_the_key() -> None:
     with pytest.raises(usvcore.ConfigurationError) as info:
-        _core.vessel_matrices({**PAPER.to_dict(), "coriolis": "skew"}, [0.0, 0.0, 0.0])
-    assert str(info.value) == "vessel.coriolis: expected 'printed' or 'symmetric', got 'skew'"
+        _core.vessel_matrices({**PAPER.to_dict(), "coriolis_form": "skew"}, [0.0, 0.0, 0.0])
+    assert str(info.value) == "vessel.coriolis_form: expected 'printed' or 'symmetric', got 'skew'"
     with pytest.raises(TypeError) as info:
-        _core.vessel_matrices({**PAPER.to_dict(), "coriolis": 2.0}, [0.0, 0.0, 0.0])
-    assert str(info.value) == "vessel.coriolis: expected a str, got 2.0"
+        _core.vessel_matrices({**PAPER.to_dict(), "coriolis_form": 2.0}, [0.0, 0.0, 0.0])
+    assert str(info.value) == "vessel.coriolis_form: expected a str, got 2.0"
     text = usvcore.Scenario("SET1", "pid", vessel=SYMMETRIC).to_toml()
     with pytest.raises(usvcore.ConfigurationError) as info:
         usvcore.Scenario.from_toml(text.replace('"symmetric"', '"skew"'))
-    assert "vessel.coriolis: expected 'printed' or 'symmetric', got 'skew'" in str(info.value)
+    assert "vessel.coriolis_form: expected 'printed' or 'symmetric', got 'skew'" in str(info.value)
 
 
 def test_perturb_keeps_the_reading() -> None:
     p = usvcore.perturb(SYMMETRIC, mass=0.1)
-    assert p.coriolis == "symmetric" and p.m == pytest.approx(23.8 * 1.1)
+    assert p.coriolis_form == "symmetric" and p.m == pytest.approx(23.8 * 1.1)

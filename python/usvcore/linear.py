@@ -210,21 +210,24 @@ def damping_slopes(vessel: Vessel, u0: float) -> FloatArray:
     return np.array([[d11, 0.0, 0.0], [0.0, -p.y_v, -p.y_r], [0.0, -p.n_v, -p.n_r]])
 
 
-def coriolis_slopes(mass: FloatArray, u0: float, coriolis: str = "printed") -> FloatArray:
+def coriolis_slopes(mass: FloatArray, u0: float, coriolis_form: str = "printed") -> FloatArray:
     """``d (C(nu) nu) / d nu`` at ``nu = (u0, 0, 0)`` for the C of (5).
 
     With ``a = m22 v + c23 r`` and ``b = m11 u``, ``C(nu) nu = [-a r, b r, a u - b v]``; its
     Jacobian at ``v = r = 0`` has ``m11 u0`` (sway row, ``r``), ``(m22 - m11) u0`` and
-    ``c23 u0`` (yaw row, ``v`` and ``r``). ``c23`` is ``m23`` for ``coriolis="printed"`` ((5) as
-    printed) and ``(m23 + m32)/2`` for ``"symmetric"`` (:attr:`usvcore.Vessel.coriolis`).
+    ``c23 u0`` (yaw row, ``v`` and ``r``). ``c23`` is ``m23`` for ``coriolis_form="printed"``
+    ((5) as printed) and ``(m23 + m32)/2`` for ``"symmetric"``
+    (:attr:`usvcore.Vessel.coriolis_form`).
     """
     m11, m22 = mass[0, 0], mass[1, 1]
-    if coriolis == "printed":
+    if coriolis_form == "printed":
         c23 = mass[1, 2]
-    elif coriolis == "symmetric":
+    elif coriolis_form == "symmetric":
         c23 = 0.5 * (mass[1, 2] + mass[2, 1])
     else:
-        raise ConfigurationError(f"coriolis: expected 'printed' or 'symmetric', got {coriolis!r}")
+        raise ConfigurationError(
+            f"coriolis_form: expected 'printed' or 'symmetric', got {coriolis_form!r}"
+        )
     return np.array([[0.0, 0.0, 0.0], [0.0, 0.0, m11 * u0], [0.0, (m22 - m11) * u0, c23 * u0]])
 
 

@@ -46,7 +46,7 @@ Tables: ``[controller]`` with ``kind = "dobsmc"`` takes ``k``, ``epsilon``, ``d_
 (3 floats), ``k_v``, ``k_c1``, ``k_c2``, ``d_w``, ``tau``; with ``kind = "open_loop"``, ``tau``
 (3 floats). ``[vessel]`` takes the names of
 :class:`usvcore.Vessel` (``m``, ``iz``, ... ``x_delta``), ``name`` and, optionally,
-``coriolis`` (``"printed"`` when absent, or ``"symmetric"``). ``[disturbance]`` takes
+``coriolis_form`` (``"printed"`` when absent, or ``"symmetric"``). ``[disturbance]`` takes
 ``bias``, ``terms`` (rows ``[channel, kind, amplitude, omega, phase]``, kind 0 sin, 1 cos) and
 ``name``. ``[trajectory]`` with ``kind = "preset"`` takes ``preset``, ``name``, ``eta0``, ``nu0``;
 ``"segments"`` takes ``start``, ``speed``, ``t0``, ``name``, ``eta0``, ``nu0`` and
@@ -559,10 +559,10 @@ def _vessel_from(parent: _Table, name: str) -> Vessel:
     t = parent.table(name)
     fields = {f.name: f for f in dataclasses.fields(Vessel)}
     kwargs: dict[str, Any] = {"name": t.string("name", "custom")}
-    if t.has("coriolis"):
-        kwargs["coriolis"] = t.string("coriolis")
+    if t.has("coriolis_form"):
+        kwargs["coriolis_form"] = t.string("coriolis_form")
     for field in fields:
-        if field in ("name", "coriolis"):
+        if field in ("name", "coriolis_form"):
             continue
         required = fields[field].default is dataclasses.MISSING
         value = t.number(field) if required else t.number(field, None)

@@ -100,7 +100,7 @@ def perturb(
     """
     if not isinstance(vessel, Vessel):
         raise TypeError(f"vessel: expected a usvcore.Vessel, got {type(vessel).__name__}")
-    scale = {k: 1.0 for k in vessel.to_dict() if k != "coriolis"}  # numbers only
+    scale = {k: 1.0 for k in vessel.to_dict() if k != "coriolis_form"}  # numbers only
     for group, p in (
         ("mass", mass),
         ("inertia", inertia),

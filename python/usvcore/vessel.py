@@ -5,8 +5,9 @@ centripetal matrix (5), damping (6) with CyberShip II's nonlinear terms.
 
 Table 1 as printed makes M non-symmetric (``m23 = m xg - Y_rdot = 1.1948``,
 ``m32 = m xg - N_vdot = 1.0948``), so (5) has two readings: as printed, with ``m23`` in
-``a = m22 v + m23 r`` (``Vessel(coriolis="printed")``, the default), or with the symmetric part of
-M, ``(m23 + m32)/2``, as in Skjetne's CyberShip II model (``coriolis="symmetric"``).
+``a = m22 v + m23 r`` (``Vessel(coriolis_form="printed")``, the default), or with the
+symmetric part of M, ``(m23 + m32)/2``, as in Skjetne's CyberShip II model
+(``coriolis_form="symmetric"``).
 """
 
 from __future__ import annotations
@@ -23,65 +24,12 @@ from . import _core
 from ._validate import real, resolve, vec3
 from .errors import ConfigurationError
 
-#: The readings of C(nu) in (5) (:attr:`Vessel.coriolis`), the default first.
+#: The readings of C(nu) in (5) (:attr:`Vessel.coriolis_form`), the default first.
 CORIOLIS_FORMS = ("printed", "symmetric")
 
 #: Nozzle-to-CG distance of both presets (m): CyberShip II is 1.255 m long, CG 0.046 m ahead of
 #: midships, nozzle at the transom: 1.255 / 2 + 0.046.
 X_DELTA_CYBERSHIP2 = 0.6735
-
-
-class CoriolisReading(str):
-    """The reading of C(nu) in (5) a :class:`Vessel` uses, its attribute ``coriolis``.
-
-    A str, ``"printed"`` or ``"symmetric"`` (so ``vessel.coriolis == "symmetric"`` tests the
-    setting); called with ``nu``, the vessel's C(nu) (so ``vessel.coriolis(nu)`` is the matrix,
-    as :meth:`Vessel.coriolis_matrix`).
-    """
-
-    _vessel: Vessel | None = None
-
-    def __call__(self, nu: ArrayLike) -> NDArray[np.float64]:
-        """C(nu) of (5) of the vessel this reading belongs to.
-
-        Parameters
-        ----------
-        nu : array_like, shape (3,)
-            Body-frame velocity ``[u, v, r]``.
-
-        Returns
-        -------
-        ndarray, shape (3, 3)
-
-        Raises
-        ------
-        TypeError
-            If the reading belongs to no vessel, or ``nu`` is not numeric.
-        ConfigurationError
-            If ``nu`` does not have 3 finite values.
-        """
-        if self._vessel is None:
-            raise TypeError(f"coriolis {str(self)!r}: not a vessel's attribute, so it has no C(nu)")
-        return self._vessel.coriolis_matrix(nu)
-
-
-class _CoriolisField:
-    """The ``coriolis`` field of :class:`Vessel`: set from a str (checked), read as the
-    :class:`CoriolisReading` of its vessel."""
-
-    def __get__(self, obj: Vessel | None, objtype: type | None = None) -> CoriolisReading:
-        if obj is None:  # the dataclass default
-            return CoriolisReading(CORIOLIS_FORMS[0])
-        reading = CoriolisReading(obj.__dict__["_coriolis"])
-        reading._vessel = obj
-        return reading
-
-    def __set__(self, obj: Vessel, value: str) -> None:
-        if not isinstance(value, str) or value not in CORIOLIS_FORMS:
-            raise ConfigurationError(
-                f"vessel.coriolis: expected 'printed' or 'symmetric', got {_shown(value)}"
-            )
-        obj.__dict__["_coriolis"] = str(value)
 
 
 def _shown(value: Any) -> str:
@@ -99,7 +47,7 @@ class Vessel:
     M of (4) need not be symmetric (Table 1 as printed has ``m23 = m xg - Y_rdot`` different
     from ``m32 = m xg - N_vdot``); then C(nu) of (5),
     ``C = [[0, 0, -a], [0, 0, b], [a, -b, 0]]`` with ``b = m11 u``, has two readings, chosen by
-    ``coriolis``: ``a = m22 v + m23 r`` as (5) prints it, or ``a = m22 v + (m23 + m32)/2 r``,
+    ``coriolis_form``: ``a = m22 v + m23 r`` as (5) prints it, or ``a = m22 v + (m23 + m32)/2 r``,
     the symmetric part of M, as Skjetne's CyberShip II model has it. Either way C is
     skew-symmetric. The reading applies wherever this vessel's C is used: the plant, a
     controller's nominal model (C3's ``DobSmc(model=...)``), :meth:`coriolis` and the
@@ -127,7 +75,7 @@ class Vessel:
         :data:`X_DELTA_CYBERSHIP2` = 0.6735 m.
     name : str
         A label (``"paper"``, ``"cybership2"``, ``"custom"``...).
-    coriolis : {"printed", "symmetric"}
+    coriolis_form : {"printed", "symmetric"}
         The reading of (5): ``"printed"`` (default, and the presets') uses ``m23``,
         ``"symmetric"`` uses ``(m23 + m32)/2``. The two agree when M is symmetric.
 
@@ -137,7 +85,7 @@ class Vessel:
         If ``name`` is not a str or a parameter is not a number.
     ConfigurationError
         If a parameter is not finite, M is singular or its symmetric part is not positive
-        definite, or ``coriolis`` is not ``"printed"`` or ``"symmetric"``.
+        definite, or ``coriolis_form`` is not ``"printed"`` or ``"symmetric"``.
     """
 
     m: float
@@ -165,13 +113,18 @@ class Vessel:
     n_absr_r: float = 0.0
     x_delta: float = X_DELTA_CYBERSHIP2
     name: str = "custom"
-    coriolis: _CoriolisField = _CoriolisField()
+    coriolis_form: str = "printed"
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise TypeError(f"vessel.name: expected a str, got {type(self.name).__name__}")
+        if not isinstance(self.coriolis_form, str) or self.coriolis_form not in CORIOLIS_FORMS:
+            raise ConfigurationError(
+                "vessel.coriolis_form: expected 'printed' or 'symmetric', got "
+                f"{_shown(self.coriolis_form)}"
+            )
         for f in dataclasses.fields(self):
-            if f.name not in ("name", "coriolis"):
+            if f.name not in ("name", "coriolis_form"):
                 object.__setattr__(self, f.name, real(f"vessel.{f.name}", getattr(self, f.name)))
         # Let the core check M (invertible, positive-definite symmetric part).
         _core.vessel_matrices(self.to_dict(), [0.0, 0.0, 0.0])
@@ -278,8 +231,8 @@ class Vessel:
     def _core_params(self) -> dict[str, Any]:
         # Built once per (immutable) vessel: simulate calls to_dict on every run.
         params: dict[str, Any] = {k: float(getattr(self, k)) for k in _core.VESSEL_PARAMS}
-        if self.coriolis != "printed":
-            params["coriolis"] = str(self.coriolis)
+        if self.coriolis_form != "printed":
+            params["coriolis_form"] = self.coriolis_form
         return params
 
     def _matrices(self, nu: ArrayLike) -> tuple[NDArray[np.float64], ...]:
@@ -295,8 +248,8 @@ class Vessel:
         """
         return _core.vessel_matrices(self.to_dict(), [0.0, 0.0, 0.0])[0]
 
-    def coriolis_matrix(self, nu: ArrayLike) -> NDArray[np.float64]:
-        """The Coriolis and centripetal matrix C(nu) of (5), in the reading :attr:`coriolis`.
+    def coriolis(self, nu: ArrayLike) -> NDArray[np.float64]:
+        """The Coriolis and centripetal matrix C(nu) of (5), in the reading :attr:`coriolis_form`.
 
         Parameters
         ----------
@@ -316,11 +269,6 @@ class Vessel:
             If ``nu`` does not have 3 finite values.
         """
         return self._matrices(nu)[1]
-
-    @property
-    def coriolis_form(self) -> str:
-        """The reading of (5), ``"printed"`` or ``"symmetric"``, as a plain str."""
-        return str(self.__dict__["_coriolis"])
 
     def damping(self, nu: ArrayLike = (0.0, 0.0, 0.0)) -> NDArray[np.float64]:
         """The damping matrix D(nu): (6) plus the nonlinear terms.

@@ -215,7 +215,7 @@ impl CoriolisForm {
             "printed" => Ok(Self::Printed),
             "symmetric" => Ok(Self::Symmetric),
             other => Err(CoreError::BadChoice {
-                name: "vessel.coriolis",
+                name: "vessel.coriolis_form",
                 expected: Self::NAMES,
                 got: other.into(),
             }),

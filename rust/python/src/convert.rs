@@ -136,18 +136,18 @@ pub(crate) fn float(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<f6
         .map_err(|_| type_err(&format!("{what}.{key}"), "a float", &obj))
 }
 
-/// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`] and, optionally, `"coriolis"`
+/// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`] and, optionally, `"coriolis_form"`
 /// (the reading of (5); `"printed"` when absent); unknown keys are refused.
 pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
-    let form = match d.get_item("coriolis")? {
+    let form = match d.get_item("coriolis_form")? {
         None => CoriolisForm::Printed,
         Some(o) => CoriolisForm::from_name(
             &o.extract::<String>()
-                .map_err(|_| type_err(&format!("{what}.coriolis"), "a str", &o))?,
+                .map_err(|_| type_err(&format!("{what}.coriolis_form"), "a str", &o))?,
         )
         .map_err(BindError)?,
     };
-    let n_params = d.len() - usize::from(d.contains("coriolis")?);
+    let n_params = d.len() - usize::from(d.contains("coriolis_form")?);
     // Fast path: exactly the 24 names, all floats (what usvcore.Vessel.to_dict gives).
     if n_params == PARAM_NAMES.len() {
         let mut a = [0.0; 24];
@@ -171,7 +171,7 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
         let k: String = key
             .extract()
             .map_err(|_| type_err(&format!("{what} parameter name"), "a str", &key))?;
-        if k != "coriolis" && !PARAM_NAMES.contains(&k.as_str()) {
+        if k != "coriolis_form" && !PARAM_NAMES.contains(&k.as_str()) {
             return Err(err(CoreError::UnknownParameter {
                 what: what.into(),
                 name: k,
