@@ -2,6 +2,12 @@
 
 The matrices are computed by the Rust core (one implementation): mass matrix (4), Coriolis and
 centripetal matrix (5), damping (6) with CyberShip II's nonlinear terms.
+
+Table 1 as printed makes M non-symmetric (``m23 = m xg - Y_rdot = 1.1948``,
+``m32 = m xg - N_vdot = 1.0948``), so (5) has two readings: as printed, with ``m23`` in
+``a = m22 v + m23 r`` (``Vessel(coriolis_form="printed")``, the default), or with the
+symmetric part of M, ``(m23 + m32)/2``, as in Skjetne's CyberShip II model
+(``coriolis_form="symmetric"``).
 """
 
 from __future__ import annotations
@@ -16,10 +22,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from ._validate import real, resolve, vec3
+from .errors import ConfigurationError
+
+#: The readings of C(nu) in (5) (:attr:`Vessel.coriolis_form`), the default first.
+CORIOLIS_FORMS = ("printed", "symmetric")
 
 #: Nozzle-to-CG distance of both presets (m): CyberShip II is 1.255 m long, CG 0.046 m ahead of
 #: midships, nozzle at the transom: 1.255 / 2 + 0.046.
 X_DELTA_CYBERSHIP2 = 0.6735
+
+
+def _shown(value: Any) -> str:
+    return repr(str(value)) if isinstance(value, str) else repr(value)
 
 
 @dataclass(frozen=True)
@@ -29,6 +43,15 @@ class Vessel:
     The parameters enter the mass matrix M (4), the Coriolis and centripetal matrix C(nu) (5)
     and the damping D(nu) (6) of the model (3), all computed by the Rust core. The presets are
     :meth:`paper` (Table 1) and :meth:`cybership2`.
+
+    M of (4) need not be symmetric (Table 1 as printed has ``m23 = m xg - Y_rdot`` different
+    from ``m32 = m xg - N_vdot``); then C(nu) of (5),
+    ``C = [[0, 0, -a], [0, 0, b], [a, -b, 0]]`` with ``b = m11 u``, has two readings, chosen by
+    ``coriolis_form``: ``a = m22 v + m23 r`` as (5) prints it, or ``a = m22 v + (m23 + m32)/2 r``,
+    the symmetric part of M, as Skjetne's CyberShip II model has it. Either way C is
+    skew-symmetric. The reading applies wherever this vessel's C is used: the plant, a
+    controller's nominal model (C3's ``DobSmc(model=...)``), :meth:`coriolis` and the
+    linearisation (:func:`usvcore.linear.coriolis_slopes`).
 
     Parameters
     ----------
@@ -52,14 +75,17 @@ class Vessel:
         :data:`X_DELTA_CYBERSHIP2` = 0.6735 m.
     name : str
         A label (``"paper"``, ``"cybership2"``, ``"custom"``...).
+    coriolis_form : {"printed", "symmetric"}
+        The reading of (5): ``"printed"`` (default, and the presets') uses ``m23``,
+        ``"symmetric"`` uses ``(m23 + m32)/2``. The two agree when M is symmetric.
 
     Raises
     ------
     TypeError
         If ``name`` is not a str or a parameter is not a number.
     ConfigurationError
-        If a parameter is not finite, or M is singular or its symmetric part is not
-        positive definite.
+        If a parameter is not finite, M is singular or its symmetric part is not positive
+        definite, or ``coriolis_form`` is not ``"printed"`` or ``"symmetric"``.
     """
 
     m: float
@@ -87,12 +113,18 @@ class Vessel:
     n_absr_r: float = 0.0
     x_delta: float = X_DELTA_CYBERSHIP2
     name: str = "custom"
+    coriolis_form: str = "printed"
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise TypeError(f"vessel.name: expected a str, got {type(self.name).__name__}")
+        if not isinstance(self.coriolis_form, str) or self.coriolis_form not in CORIOLIS_FORMS:
+            raise ConfigurationError(
+                "vessel.coriolis_form: expected 'printed' or 'symmetric', got "
+                f"{_shown(self.coriolis_form)}"
+            )
         for f in dataclasses.fields(self):
-            if f.name != "name":
+            if f.name not in ("name", "coriolis_form"):
                 object.__setattr__(self, f.name, real(f"vessel.{f.name}", getattr(self, f.name)))
         # Let the core check M (invertible, positive-definite symmetric part).
         _core.vessel_matrices(self.to_dict(), [0.0, 0.0, 0.0])
@@ -183,20 +215,25 @@ class Vessel:
         """
         return dataclasses.replace(self, **changes)
 
-    def to_dict(self) -> dict[str, float]:
-        """The 24 numeric parameters, as the core takes them.
+    def to_dict(self) -> dict[str, Any]:
+        """The 24 numeric parameters and the reading of (5), as the core takes them.
 
         Returns
         -------
-        dict of str to float
-            Parameter name to value (every field but ``name``).
+        dict of str to float (and str)
+            Parameter name to value (every field but ``name`` and ``coriolis``), and
+            ``"coriolis"`` when it is not the default ``"printed"`` (so the document of a
+            vessel with the printed (5) is what it always was).
         """
         return dict(self._core_params)
 
     @functools.cached_property
-    def _core_params(self) -> dict[str, float]:
+    def _core_params(self) -> dict[str, Any]:
         # Built once per (immutable) vessel: simulate calls to_dict on every run.
-        return {k: float(getattr(self, k)) for k in _core.VESSEL_PARAMS}
+        params: dict[str, Any] = {k: float(getattr(self, k)) for k in _core.VESSEL_PARAMS}
+        if self.coriolis_form != "printed":
+            params["coriolis_form"] = self.coriolis_form
+        return params
 
     def _matrices(self, nu: ArrayLike) -> tuple[NDArray[np.float64], ...]:
         return tuple(_core.vessel_matrices(self.to_dict(), list(vec3("nu", nu))))
@@ -212,7 +249,7 @@ class Vessel:
         return _core.vessel_matrices(self.to_dict(), [0.0, 0.0, 0.0])[0]
 
     def coriolis(self, nu: ArrayLike) -> NDArray[np.float64]:
-        """The Coriolis and centripetal matrix C(nu) of (5).
+        """The Coriolis and centripetal matrix C(nu) of (5), in the reading :attr:`coriolis_form`.
 
         Parameters
         ----------
