@@ -3,6 +3,7 @@ MIAC bit for bit, it is what the code computes today), and the report section.""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import re
@@ -146,12 +147,17 @@ def test_integral_start_cancels_the_initial_disturbance(frame, set_name) -> None
 def test_readings_reach_the_scenario_files() -> None:
     """Each searched option lands in the scenario TOML the fit stores, and back."""
     r = fit.Reading(
-        5e-3, 0.02, integrator="euler", coriolis="symmetric", integral_frame="body",
-        derivative="measurement", xi0="-d(0)/Ki",
+        5e-3,
+        0.02,
+        integrator="euler",
+        coriolis="symmetric",
+        integral_frame="body",
+        derivative="measurement",
+        xi0="-d(0)/Ki",
     )
     scen = usvcore.Scenario.from_toml(r.scenario("SET2").to_toml())
     assert scen.integrator == "euler" and scen.dt == 5e-3
-    assert scen.vessel.coriolis == "symmetric"
+    assert scen.vessel.coriolis_form == "symmetric"
     c = scen.controller
     assert isinstance(c, usvcore.Pid)
     assert (c.integral_frame, c.derivative) == ("body", "measurement")
@@ -178,3 +184,45 @@ def test_reproduce_fit_runs_the_search_again(tmp_path, committed, capsys) -> Non
     assert srch["runs"] == committed["search"]["runs"]
     report = (tmp_path / "report.md").read_text(encoding="utf-8")
     assert "The search below was run by this command" in report
+
+
+@pytest.mark.parametrize("controller", fit.FIT_CONTROLLERS)
+def test_attribution_factors_are_what_the_reverted_readings_give(committed, controller) -> None:
+    """Each "factor without it" of the report is the worst factor of the best reading with that
+    one setting back at its default, recomputed here from scenarios run one by one."""
+    f = committed[controller]
+    best = fit.Reading(**f["reading"])
+    assert f["attribution"], "the best reading differs from the default"
+    for row in f["attribution"]:
+        assert getattr(best, row["field"]) == row["best"] != row["default"]
+        back = dataclasses.replace(best, **{row["field"]: row["default"]})
+        ours = {}
+        for s in SETS:
+            res = back.scenario(s).run()
+            m = res.miac() if res.ok else dict.fromkeys(CHANNELS, math.nan)
+            ours[s] = {ch: float(m[ch]) for ch in CHANNELS}
+        paper = {s: PAPER_MIAC[s][controller] for s in SETS}
+        assert fit.worst_factor(fit.log_residual(ours, paper)) == row["factor_without"]
+        # every setting kept in the best reading matters (else it would be back at default)
+        if row["factor_without"] is not None:
+            assert (
+                row["factor_without"]
+                > math.exp(f["log_residual"]) * (1 + fit.SIMPLIFY_TOLERANCE) - 1e-12
+            )
+
+
+@pytest.mark.parametrize("controller", fit.FIT_CONTROLLERS)
+def test_step_checks_measure_the_integration_error(committed, controller) -> None:
+    f = committed[controller]
+    for key, reading in (
+        ("step_check", fit.default_reading(controller)),
+        ("best_step_check", fit.Reading(**f["reading"])),
+    ):
+        chk = f[key]
+        assert chk["dt"] == reading.dt and chk["fine_dt"] == reading.dt / fit.CHECK_REFINEMENT
+        worst = 0.0
+        for s in SETS:
+            a = reading.scenario(s).run().miac()
+            b = dataclasses.replace(reading, dt=chk["fine_dt"]).scenario(s).run().miac()
+            worst = max(worst, *(abs(a[ch] - b[ch]) / abs(b[ch]) for ch in CHANNELS))
+        assert chk["max_relative_change"] == pytest.approx(worst, rel=1e-12)

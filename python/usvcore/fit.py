@@ -105,7 +105,7 @@ REFINE_EVALUATIONS = 16
 #: What a reader might also try that the search leaves out.
 NOT_SEARCHED = (
     "adaptive-step integration such as Matlab's ode45 (the core integrates at fixed steps; "
-    "RK4 at 1 ms is already within 1e-9 of the converged trajectory)",
+    "how far the default reading is from a converged one is checked at a 4x finer step)",
     "gains other than the printed ones (the issue asks for the paper's settings, not a retune)",
 )
 
@@ -213,7 +213,7 @@ class Reading:
 
     def vessel(self) -> Vessel:
         """The paper's vessel (Table 1) with this reading of C(nu) in (5)."""
-        return replace(Vessel.paper(), coriolis=self.coriolis)  # type: ignore[arg-type]
+        return replace(Vessel.paper(), coriolis_form=self.coriolis)
 
     def scenario(self, set_name: str) -> Scenario:
         """The run of this reading on ``set_name`` (vessel and disturbance of the paper).
@@ -304,8 +304,9 @@ def _xi0(key: str, frame: str, set_name: str) -> np.ndarray:
     if key == "-d(0)/Ki":
         cancel = -Disturbance.paper().evaluate(0.0).ravel()  # the force Ki xi(0) should be
         if frame == "earth":  # Ki xi enters (42) as R(psi)^T Ki xi: turn it by R(psi0)
-            c, s = math.cos(float(get_trajectory(set_name).eta0[2])), math.sin(
-                float(get_trajectory(set_name).eta0[2])
+            c, s = (
+                math.cos(float(get_trajectory(set_name).eta0[2])),
+                math.sin(float(get_trajectory(set_name).eta0[2])),
             )
             cancel = np.array(
                 [c * cancel[0] - s * cancel[1], s * cancel[0] + c * cancel[1], cancel[2]]
@@ -463,18 +464,83 @@ def fit_controller(controller: str, *, threads: int = 1) -> dict[str, Any]:
     if best.period is not None:
         lo = math.log10(best.period)
         best = search.refine(best, "period", (lo - 0.5, lo + 0.5))
+    best = _simplify(search, best, base)
     paper = _paper(controller)
     out = _summary(best, paper)
     out["default"] = {k: v for k, v in _summary(base, paper).items() if k != "scenarios"}
     out["grid"] = len(grid)
+    out["attribution"] = _attribution(search, best, base)
+    out["step_check"] = _step_check(base)
+    out["best_step_check"] = _step_check(best)
     finite = [v for v in search.seen.values() if math.isfinite(v)]
     out["searched"] = {
         "readings": len(search.seen),
         "diverged": len(search.seen) - len(finite),
         "factor_range": [math.exp(min(finite)), math.exp(max(finite))] if finite else None,
     }
-    out["runs"] = search.runs + 4  # and the four final runs of the summaries
+    out["runs"] = search.runs + 4 + 8  # and the final runs of the summaries and step checks
     return out
+
+
+#: The step check (:func:`_step_check`) divides a reading's step by this.
+CHECK_REFINEMENT = 4
+
+
+#: A setting of the best reading goes back to its default when that costs less than this
+#: relative increase of the worst factor (:func:`_simplify`).
+SIMPLIFY_TOLERANCE = 1e-3
+
+
+def _simplify(search: _Search, best: Reading, base: Reading) -> Reading:
+    """The best reading with every setting that does not matter put back to its default: one
+    field at a time, kept at the default when the worst factor grows by less than
+    :data:`SIMPLIFY_TOLERANCE` (relative). The reading reported is then the one closest to the
+    paper with the fewest departures from usvcore's defaults."""
+    value = search.evaluate([best])[0]
+    for name in Reading.__dataclass_fields__:
+        if getattr(best, name) == getattr(base, name):
+            continue
+        back = replace(best, **{name: getattr(base, name)})
+        v = search.evaluate([back])[0]
+        if math.isfinite(v) and v - value < math.log1p(SIMPLIFY_TOLERANCE):
+            best, value = back, v
+    return best
+
+
+def _attribution(search: _Search, best: Reading, base: Reading) -> list[dict[str, Any]]:
+    """What each setting of the best reading contributes: the worst factor of the best reading
+    with that one setting put back to its default (every other setting kept), for each field in
+    which the best reading differs from the default one."""
+    rows = []
+    for name in Reading.__dataclass_fields__:
+        if getattr(best, name) == getattr(base, name):
+            continue
+        back = replace(best, **{name: getattr(base, name)})
+        value = search.evaluate([back])[0]
+        rows.append(
+            {
+                "field": name,
+                "best": getattr(best, name),
+                "default": getattr(base, name),
+                "factor_without": worst_factor(value),
+            }
+        )
+    return rows
+
+
+def _step_check(reading: Reading) -> dict[str, Any]:
+    """How much a reading's six MIAC entries move when its step is divided by
+    :data:`CHECK_REFINEMENT` (same scheme): the integration error the reading carries."""
+    fine = replace(reading, dt=reading.dt / CHECK_REFINEMENT)
+    batch = simulate_batch(
+        [r.scenario(s) for r in (reading, fine) for s in SETS], threads=1, progress=False
+    )
+    coarse, finer = batch.miac[:2], batch.miac[2:]
+    return {
+        "dt": reading.dt,
+        "fine_dt": fine.dt,
+        "max_relative_change": float(np.max(np.abs(coarse - finer) / np.abs(finer))),
+    }
 
 
 def _summary(reading: Reading, paper: dict[str, tuple[float, ...]]) -> dict[str, Any]:
@@ -678,6 +744,20 @@ def worst_factor(residual: float | None) -> float | None:
     return None if residual is None or not math.isfinite(residual) else math.exp(residual)
 
 
+#: How the report names each field of a :class:`Reading`.
+_FIELD_WORDS = {
+    "dt": "the step",
+    "period": "the zero-order hold",
+    "delta": "Δ",
+    "d_hat0": "the observer's start",
+    "integrator": "the integrator",
+    "coriolis": "the C(ν) reading",
+    "integral_frame": "the integral's frame",
+    "derivative": "the derivative's place",
+    "xi0": "the integral's start",
+}
+
+
 def _verdict(c: str, f: dict[str, Any]) -> str:
     """The honest sentence on what a controller's fit suggests."""
     best, base = worst_factor(f["log_residual"]), worst_factor(f["default"]["log_residual"])
@@ -702,6 +782,28 @@ def _verdict(c: str, f: dict[str, Any]) -> str:
             f" Over the {srch['readings']} readings evaluated the worst factor ranges from "
             f"{fmt(lo)} to {fmt(hi)}"
             + (f" ({srch['diverged']} diverged)." if srch["diverged"] else ".")
+        )
+    parts = [
+        f"{_FIELD_WORDS[a['field']]} (factor {fmt(a['factor_without'])} without it)"
+        if a["factor_without"] is not None
+        else f"{_FIELD_WORDS[a['field']]} (diverges without it)"
+        for a in f.get("attribution", [])
+    ]
+    if parts:
+        text += " What it changes from the default, each put back alone: " + "; ".join(parts) + "."
+    chk = f.get("step_check")
+    if chk is not None:
+        text += (
+            f" The default reading's entries move by at most "
+            f"{fmt(100 * chk['max_relative_change'])} % from dt = {fmt(chk['dt'])} s to "
+            f"{fmt(chk['fine_dt'])} s, so integration error does not explain the gap."
+        )
+    own = f.get("best_step_check")
+    if own is not None and own["max_relative_change"] > 0.05:
+        text += (
+            f" The closest reading's own entries move by up to "
+            f"{fmt(100 * own['max_relative_change'])} % at a {CHECK_REFINEMENT}x finer step: "
+            "much of its approach to the tables is integration error, not a set-up."
         )
     limit, period = f.get("period_limit"), f["reading"]["period"]
     if limit is not None and period is not None and period > limit:
