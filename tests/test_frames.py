@@ -92,8 +92,9 @@ def test_result_dataframe_one_row_per_sample(c3) -> None:
 def test_batch_rows_hold_parameters_and_metrics() -> None:
     base = usvcore.Scenario("SET1", "dobsmc", t_final=1.0)
     runs = [base.replace(controller=usvcore.DobSmc(k=k)) for k in (4.0, 8.0)]
-    runs.append(base.replace(controller="pid", dt=5e-4, seed=3))
+    runs.append(base.replace(controller="pid", dt=5e-4, seed=3, integrator="euler"))
     runs.append(base.replace(controller=usvcore.DobSmc(k=-10.0), t_final=20.0))  # diverges
+    runs[1] = runs[1].replace(vessel=usvcore.Vessel.paper().replace(coriolis_form="symmetric"))
     batch = usvcore.simulate_batch(runs)
     df = batch.to_dataframe()
     assert len(df) == 4
@@ -104,6 +105,10 @@ def test_batch_rows_hold_parameters_and_metrics() -> None:
     assert df["controller.kp[1]"][2] == usvcore.Pid().kp[1]
     assert df["controller.h[1,1]"][0] == usvcore.DobSmc().h[1, 1]
     assert df["dt"].tolist() == [1e-3, 1e-3, 5e-4, 1e-3]
+    assert df["integrator"].tolist() == ["rk4", "rk4", "euler", "rk4"]
+    assert df["vessel.coriolis_form"].tolist() == ["printed", "symmetric", "printed", "printed"]
+    assert df["controller.integral_frame"][2] == "earth" and df["controller.xi0[1]"][2] == 0.0
+    assert df["controller.derivative"][2] == "error"
     assert df["t_final"].tolist() == [1.0, 1.0, 1.0, 20.0]
     assert df["seed"].tolist() == [0, 0, 3, 0] and df["seed"].dtype == np.int64
     assert df["vessel.m"].tolist() == [usvcore.Vessel.paper().m] * 4

@@ -165,6 +165,8 @@ def _controller_params(scenario: Scenario) -> dict[str, Any]:
         doc = {"tau": c.tau}
     else:
         doc = _pid_doc(c)  # type: ignore[arg-type]
+        # every reading of (42), defaults included, so that a batch's columns are complete
+        doc.update(integral_frame=c.integral_frame, derivative=c.derivative, xi0=list(c.xi0))
     doc.pop("kind", None)
     return doc
 
@@ -180,9 +182,11 @@ def scenario_row(scenario: Scenario) -> dict[str, Any]:
     -------
     dict
         ``trajectory``, ``controller`` (kind), ``vessel``, ``disturbance`` (names); ``dt``,
-        ``t_final`` (the trajectory's when the scenario leaves it open), ``record_every``,
-        ``seed``; the controller's gains as ``controller.k[0]``, ``controller.h[0,1]``, ...;
-        the vessel's 24 parameters as ``vessel.m``, ...; the optional stages as in the scenario
+        ``integrator``, ``t_final`` (the trajectory's when the scenario leaves it open),
+        ``record_every``, ``seed``; the controller's gains as ``controller.k[0]``,
+        ``controller.h[0,1]``, ... (for C2 also ``controller.integral_frame``,
+        ``controller.derivative``, ``controller.xi0[0]``, ...); the vessel's 24 parameters as
+        ``vessel.m``, ... and ``vessel.coriolis_form``; the optional stages as in the scenario
         file (``actuator.max[0]``, ``sampling.period``, ``environment.waves.hs``, ...).
     """
     from .spec import stages_doc
@@ -194,12 +198,14 @@ def scenario_row(scenario: Scenario) -> dict[str, Any]:
         "vessel": s.vessel.name,
         "disturbance": s.disturbance.name,
         "dt": s.dt,
+        "integrator": s.integrator,
         "t_final": s.trajectory.t_final if s.t_final is None else s.t_final,
         "record_every": s.record_every,
         "seed": s.seed,
     }
     _flatten("controller", _controller_params(s), row)
     _flatten("vessel", s.vessel.to_dict(), row)
+    row["vessel.coriolis_form"] = s.vessel.coriolis_form  # the reading of (5), default included
     _flatten("", stages_doc(s.actuator, s.sampling, s.environment, 0), row)
     return row
 
