@@ -212,7 +212,13 @@ class Reading:
         return DobSmc(delta=self.delta, d_hat0=_d_hat0(self.d_hat0 or "0"))
 
     def vessel(self) -> Vessel:
-        """The paper's vessel (Table 1) with this reading of C(nu) in (5)."""
+        """The paper's vessel (Table 1) with this reading of C(nu) in (5).
+
+        Returns
+        -------
+        Vessel
+            :meth:`usvcore.Vessel.paper` with ``coriolis_form`` set to :attr:`coriolis`.
+        """
         return replace(Vessel.paper(), coriolis_form=self.coriolis)
 
     def scenario(self, set_name: str) -> Scenario:
