@@ -447,11 +447,15 @@ def fit_controller(controller: str, *, threads: int = 1) -> dict[str, Any]:
     dict
         ``scenarios`` ({SET: TOML text} of the best reading), ``miac`` (the six entries those
         scenarios give, run by :meth:`usvcore.Scenario.run`), ``paper``, ``log_residual``,
-        ``reading``, ``description``, ``period_limit`` (C3 sampled: the largest stable
-        period of its boundary layer), ``default`` (the default reading's ``miac``,
-        ``log_residual`` and ``description``), ``grid`` (size of the coarse grid, in
-        readings), ``searched`` (readings evaluated, how many diverged, and the range of
-        :func:`worst_factor` over them) and ``runs`` (simulations run).
+        ``worst_factor`` (its exp), ``reading``, ``description``, ``period_limit`` (C3
+        sampled: the largest stable period of its boundary layer), ``default`` (the default
+        reading's ``miac``, ``log_residual``, ``worst_factor`` and ``description``),
+        ``grid`` (size of the coarse grid, in readings), ``attribution`` (for each setting of
+        the best reading that differs from the default, the worst factor with it put back),
+        ``step_check`` and ``best_step_check`` (how far the default and the best reading's
+        entries move at a :data:`CHECK_REFINEMENT` times finer step), ``searched`` (readings
+        evaluated, how many diverged, and the range of :func:`worst_factor` over them) and
+        ``runs`` (simulations run).
 
     Raises
     ------
@@ -562,6 +566,7 @@ def _summary(reading: Reading, paper: dict[str, tuple[float, ...]]) -> dict[str,
         "miac": miac,
         "paper": {s: dict(zip(CHANNELS, paper[s], strict=True)) for s in SETS},
         "log_residual": log_residual(miac, paper),  # type: ignore[arg-type]
+        "worst_factor": worst_factor(log_residual(miac, paper)),  # type: ignore[arg-type]
         "reading": reading.as_dict(),
         "description": reading.describe(),
         # the largest period at which C3's boundary layer stays stable (None: not sampled C3)
