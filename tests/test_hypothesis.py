@@ -16,6 +16,11 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from usvcore import Scenario, UsvcoreError, _core, _toml
 
+try:
+    from .core_run import core_simulate
+except ImportError:  # tests/ on sys.path
+    from core_run import core_simulate
+
 ARRAYS = ("t", "eta", "nu", "eta_d", "eta_d_dot", "error", "tau", "disturbance")
 SETTINGS = settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -151,7 +156,7 @@ def test_core_entry_point_with_arbitrary_numbers(state, gains, h, params, terms,
     base = usvcore.DobSmc().to_core() if kind == "dobsmc" else usvcore.Pid().to_core()
     ctrl = {**base, **({"k": gains, "h": h} if kind == "dobsmc" else {"kp": gains})}
     out = _call(
-        _core.simulate,
+        core_simulate,
         plant=plant,
         controller=ctrl,
         controller_model=None,

@@ -2,7 +2,7 @@
 ``extras`` dict (actuators, sampled-data control, current, wind, waves, seed) give a result or a
 usvcore exception or a TypeError; never a panic, another exception, or a result holding NaN.
 
-The dicts go straight to ``usvcore._core.simulate``, past the Python dataclasses' checks, so the
+The dicts go straight to ``usvcore._core.Run`` (``core_run.core_simulate``), past the Python dataclasses' checks, so the
 core's own validation is what is tested. Runs are short (0.1 s at dt = 0.01).
 """
 
@@ -13,6 +13,11 @@ import usvcore
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from usvcore import UsvcoreError, _core
+
+try:
+    from .core_run import core_simulate
+except ImportError:  # tests/ on sys.path
+    from core_run import core_simulate
 
 SETTINGS = settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
@@ -161,7 +166,7 @@ REFERENCE = np.ascontiguousarray(
 def test_core_takes_arbitrary_stage_settings(extras, kind) -> None:
     ctrl = usvcore.get_controller(kind).to_core()
     try:
-        out = _core.simulate(
+        out = core_simulate(
             plant=PLANT,
             controller=ctrl,
             controller_model=None,
@@ -203,7 +208,7 @@ def test_bad_seed_at_the_core() -> None:
 
     for seed in (-1, 2**64, "7", 1.5):
         with pytest.raises((UsvcoreError, TypeError), match=r"^seed"):
-            _core.simulate(
+            core_simulate(
                 plant=PLANT,
                 controller=usvcore.Pid().to_core(),
                 controller_model=None,

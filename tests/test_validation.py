@@ -15,6 +15,11 @@ import usvcore
 from usvcore import _core
 from usvcore.errors import ConfigurationError, MemoryLimitError, UsvcoreError
 
+try:
+    from .core_run import core_simulate
+except ImportError:  # tests/ on sys.path
+    from core_run import core_simulate
+
 CE, ME = ConfigurationError, MemoryLimitError
 
 
@@ -278,9 +283,15 @@ CORE_CASES = [
     (
         {"reference": np.zeros((4, 9))},
         CE,
-        "reference: expected 5 samples on the RK4 stage grid, got 4",
+        "reference: a chunk of 4 stage samples after 0 of 5 does not end on a step boundary "
+        "(the first chunk has 2 m + 1 samples, later ones 2 m)",
     ),
-    ({"reference": np.zeros((5, 8))}, CE, "reference: expected shape (n_stages, 9), got [5, 8]"),
+    (
+        {"reference": np.zeros((5, 8))},
+        CE,
+        "reference.eta_d_ddot: expected shape (5, 3), got [5, 2]",
+    ),
+    ({"plant": None}, TypeError, "failed to extract field RunSettings.plant"),
     ({"plant": {**PAPER, "mass": 1.0}}, CE, None),
     ({"plant": {k: v for k, v in PAPER.items() if k != "m"}}, CE, "vessel: missing key 'm'"),
     ({"plant": {**PAPER, "m": "heavy"}}, TypeError, "vessel.m: expected a float, got 'heavy'"),
@@ -316,16 +327,21 @@ CORE_CASES = [
 
 
 @pytest.mark.parametrize(("change", "exc", "message"), CORE_CASES)
-def test_core_simulate_entry_point(change, exc, message) -> None:
+def test_core_run_entry_point(change, exc, message) -> None:
     with pytest.raises(exc) as info:
-        _core.simulate(**{**GOOD, **change})
+        core_simulate(**{**GOOD, **change})
     if message is not None:
         assert str(info.value) == message
     assert isinstance(info.value, (UsvcoreError, TypeError))
 
 
+def test_core_run_names_a_missing_setting() -> None:
+    settings = {k: v for k, v in GOOD.items() if k not in ("plant", "reference")}
+    _raises(CE, "Run: missing key 'plant'", _core.Run, **settings)
+
+
 def test_core_entry_point_runs_with_good_arguments() -> None:
-    out = _core.simulate(**GOOD)
+    out = core_simulate(**GOOD)
     assert out["status"] == "ok" and out["t"].tolist() == [0.0, 0.1, 0.2]
 
 

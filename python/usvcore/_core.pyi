@@ -47,22 +47,6 @@ def controller_output(
     reference: list[float],
     state: list[float] | None = None,
 ) -> dict[str, list[float]]: ...
-def simulate(
-    *,
-    plant: dict[str, float],
-    controller: dict[str, Any],
-    controller_model: dict[str, float] | None,
-    disturbance_bias: list[float],
-    disturbance_terms: NDArray[np.float64],
-    dt: float,
-    t_final: float,
-    initial_state: list[float],
-    reference: NDArray[np.float64],
-    record_every: int,
-    max_record_bytes: int,
-    divergence_bound: float,
-    extras: dict[str, Any] | None = None,
-) -> dict[str, Any]: ...
 def wave_components(
     waves: dict[str, Any], seed: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
@@ -99,7 +83,8 @@ class Law:
 
 @final
 class Run:
-    """One closed loop fed its reference in chunks (rust/python/src/run.rs)."""
+    """One closed loop fed its reference in chunks (rust/python/src/run.rs). The keywords
+    besides ``law`` are the fields of ``RunSettings`` (the runtime takes them as ``**settings``)."""
 
     def __new__(
         cls,

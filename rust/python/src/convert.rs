@@ -3,16 +3,16 @@
 
 use crate::error::BindError;
 use nalgebra::{Matrix3, Vector3};
-use numpy::PyReadonlyArray2;
+use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyInt};
 use pyo3::types::{PyDict, PyDictMethods};
 use std::borrow::Cow;
 use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
-use usvcore_core::disturbance::{Disturbance, Harmonic, Term};
+use usvcore_core::disturbance::Disturbance;
 use usvcore_core::error::all_finite;
-use usvcore_core::reference::RefSample;
+use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::{Vessel, VesselParams, PARAM_NAMES};
 use usvcore_core::CoreError;
 
@@ -240,100 +240,33 @@ pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> PyResult<Cont
 }
 
 /// A disturbance from its bias and an `(n, 5)` array of `[channel, kind, amplitude, omega,
-/// phase]` rows, `kind` 0 for sine and 1 for cosine.
-pub fn disturbance(bias: Vec<f64>, terms: PyReadonlyArray2<'_, f64>) -> PyResult<Disturbance> {
-    if bias.len() != 3 {
-        return Err(err(CoreError::WrongLength {
-            name: "disturbance.bias".into(),
-            expected: 3,
-            got: bias.len(),
-        }));
-    }
-    let arr = terms.as_array();
-    if arr.ncols() != 5 {
-        return Err(err(CoreError::WrongShape {
-            name: "disturbance.terms".into(),
-            expected: "(n, 5)".into(),
-            got: arr.shape().to_vec(),
-        }));
-    }
-    let mut out = Vec::with_capacity(arr.nrows());
-    for (i, row) in arr.rows().into_iter().enumerate() {
-        let channel = row[0];
-        if !(channel == 0.0 || channel == 1.0 || channel == 2.0) {
-            return Err(err(CoreError::BadChannel { index: i, channel }));
-        }
-        let kind = if row[1] == 0.0 {
-            Harmonic::Sin
-        } else if row[1] == 1.0 {
-            Harmonic::Cos
-        } else {
-            return Err(err(CoreError::BadTermKind {
-                index: i,
-                value: row[1],
-            }));
-        };
-        out.push(Term {
-            channel: channel as usize,
-            kind,
-            amplitude: row[2],
-            omega: row[3],
-            phase: row[4],
-        });
-    }
-    let d = Disturbance {
-        bias: Vector3::from_column_slice(&bias),
-        terms: out,
-    };
-    d.validate().map_err(BindError)?;
-    Ok(d)
+/// phase]` rows (`usvcore_core::simulation::disturbance_from_table` checks both).
+pub fn disturbance(bias: &[f64], terms: &PyReadonlyArray2<'_, f64>) -> PyResult<Disturbance> {
+    let table = contiguous(terms);
+    Ok(disturbance_from_table(bias, &table, terms.shape()).map_err(BindError)?)
 }
 
-/// Reference samples from an `(n_stages, 9)` array `[eta_d, eta_d-dot, eta_d-ddot]`.
-pub fn reference(arr: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<RefSample>> {
-    let a = arr.as_array();
-    if a.ncols() != 9 {
-        return Err(err(CoreError::WrongShape {
-            name: "reference".into(),
-            expected: "(n_stages, 9)".into(),
-            got: a.shape().to_vec(),
-        }));
+/// An array's values, flat and row-major: its own memory when it is C-contiguous (the usual
+/// case, no copy), a copy otherwise.
+fn contiguous<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
+    match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
     }
-    let mut out = Vec::with_capacity(a.nrows());
-    for (i, row) in a.rows().into_iter().enumerate() {
-        if let Some(j) = row.iter().position(|v| !v.is_finite()) {
-            return Err(err(CoreError::NonFiniteReference {
-                stage: i as u64,
-                column: j,
-                value: row[j],
-            }));
-        }
-        out.push(RefSample {
-            eta: Vector3::new(row[0], row[1], row[2]),
-            eta_dot: Vector3::new(row[3], row[4], row[5]),
-            eta_ddot: Vector3::new(row[6], row[7], row[8]),
-        });
-    }
-    Ok(out)
 }
 
-/// One `(m, 3)` array of a reference chunk, flat and row-major: the array's own memory when it is
-/// C-contiguous (the usual case, no copy), a copy otherwise.
+/// One `(m, 3)` array of a reference chunk, flat and row-major (see [`contiguous`]).
 pub fn flat<'a>(
     a: &'a PyReadonlyArray2<'_, f64>,
     name: &str,
     rows: usize,
 ) -> PyResult<Cow<'a, [f64]>> {
-    let v = a.as_array();
-    if v.ncols() != 3 || v.nrows() != rows {
+    if a.shape() != [rows, 3] {
         return Err(err(CoreError::WrongShape {
             name: format!("reference.{name}"),
             expected: format!("({rows}, 3)"),
-            got: v.shape().to_vec(),
+            got: a.shape().to_vec(),
         }));
     }
-    Ok(match a.as_slice() {
-        Ok(s) => Cow::Borrowed(s),
-        Err(_) => Cow::Owned(v.iter().copied().collect()),
-    })
+    Ok(contiguous(a))
 }

@@ -11,7 +11,7 @@ mod run;
 
 use error::{internal_err, BindError};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -222,49 +222,6 @@ fn controller_output<'py>(
     Ok(d)
 }
 
-/// Run one closed loop. Called by `usvcore.simulate`, which builds every argument.
-#[pyfunction]
-#[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
-    dt, t_final, initial_state, reference, record_every, max_record_bytes, divergence_bound,
-    extras=None))]
-#[allow(clippy::too_many_arguments)]
-fn simulate<'py>(
-    py: Python<'py>,
-    plant: &Bound<'py, PyDict>,
-    controller: &Bound<'py, PyDict>,
-    controller_model: Option<&Bound<'py, PyDict>>,
-    disturbance_bias: Vec<f64>,
-    disturbance_terms: PyReadonlyArray2<'py, f64>,
-    dt: f64,
-    t_final: f64,
-    initial_state: Vec<f64>,
-    reference: PyReadonlyArray2<'py, f64>,
-    record_every: &Bound<'py, PyAny>,
-    max_record_bytes: &Bound<'py, PyAny>,
-    divergence_bound: f64,
-    extras: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    guarded("simulate", || {
-        let cfg = run::config(
-            plant,
-            controller,
-            controller_model,
-            disturbance_bias,
-            disturbance_terms,
-            (dt, t_final),
-            initial_state,
-            (record_every, max_record_bytes, divergence_bound),
-            extras,
-        )?;
-        let reference = convert::reference(reference)?;
-        let out = py
-            .detach(|| catch_unwind(AssertUnwindSafe(|| simulation::simulate(&cfg, &reference))))
-            .map_err(|_| internal_err("simulate"))?
-            .map_err(BindError)?;
-        run::output(py, out, true)
-    })
-}
-
 type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.
@@ -357,8 +314,8 @@ mod _core {
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
     use super::{
-        check_record_budget, controller_output, n_stages, paper_path, simulate, stage_times,
-        vessel_matrices, waterjet_tau,
+        check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,
+        waterjet_tau,
     };
     #[pymodule_export]
     use super::{jonswap_density, wave_components, wave_elevation, wave_loads};

@@ -3,24 +3,19 @@
 //! `usvcore_core::control_step`, converts back. Stepping releases the interpreter; panics are
 //! caught here.
 
-use crate::convert;
 use crate::error::{internal_err, BindError};
+use crate::{convert, guarded};
 use nalgebra::Vector3;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use usvcore_core::actuator::Actuator;
 use usvcore_core::control_step::ControlStepper;
 use usvcore_core::plant_step::{step_many, PlantConfig, PlantStepper};
 use usvcore_core::reference::RefSample;
 use usvcore_core::simulation::Status;
 use usvcore_core::CoreError;
-
-fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
-    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(internal_err(what)))
-}
 
 fn status_of(p: &PlantStepper) -> (&'static str, String) {
     match p.status() {
@@ -52,7 +47,7 @@ impl PyPlant {
         extras: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let vessel = convert::vessel(vessel, "vessel")?;
-        let disturbance = convert::disturbance(disturbance_bias, disturbance_terms)?;
+        let disturbance = convert::disturbance(&disturbance_bias, &disturbance_terms)?;
         let mut cfg = PlantConfig::new(vessel, disturbance, dt);
         cfg.divergence_bound = divergence_bound;
         if let Some(e) = extras {

@@ -8,6 +8,7 @@
 use crate::convert;
 use crate::error::{internal_err, BindError};
 use numpy::PyReadonlyArray2;
+use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::borrow::Cow;
@@ -16,58 +17,75 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
 use usvcore_core::reference::{RefColumns, TimeGrid};
 use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, Chunk, ChunkSource};
-use usvcore_core::simulation::{Run, RunConfig, RunOutput, Status};
+use usvcore_core::simulation::{initial_state, Run, RunConfig, RunOutput, Status};
 use usvcore_core::trajectory::PaperPath;
 use usvcore_core::{CoreError, CoreResult};
 
-/// `record_every`, `max_record_bytes` (Python integers, checked here) and `divergence_bound`.
-pub type RecordSettings<'a, 'py> = (&'a Bound<'py, PyAny>, &'a Bound<'py, PyAny>, f64);
-
-/// The run settings from the arguments `usvcore.simulate` builds, validated.
-#[allow(clippy::too_many_arguments)]
-pub fn config(
-    plant: &Bound<'_, PyDict>,
-    controller: &Bound<'_, PyDict>,
-    controller_model: Option<&Bound<'_, PyDict>>,
+/// The settings of one run: the keyword arguments of `Run` (the dict
+/// `usvcore.simulation.prepare` builds), one field per key. A new run setting is one field here,
+/// read in [`RunSettings::config`], and one key there.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct RunSettings<'py> {
+    plant: Bound<'py, PyDict>,
+    controller: Bound<'py, PyDict>,
+    /// The nominal vessel of a model-based controller; `None`: the plant itself.
+    controller_model: Option<Bound<'py, PyDict>>,
     disturbance_bias: Vec<f64>,
-    disturbance_terms: PyReadonlyArray2<'_, f64>,
-    (dt, t_final): (f64, f64),
+    /// `(n, 5)` rows `[channel, kind, amplitude, omega, phase]`.
+    disturbance_terms: PyReadonlyArray2<'py, f64>,
+    dt: f64,
+    t_final: f64,
+    /// `[x, y, psi, u, v, r]`.
     initial_state: Vec<f64>,
-    (record_every, max_record_bytes, divergence_bound): RecordSettings<'_, '_>,
-    extras: Option<&Bound<'_, PyDict>>,
-) -> PyResult<RunConfig> {
-    let record_every = convert::count(record_every, "record_every", 1)?;
-    let max_record_bytes = convert::count(max_record_bytes, "max_record_bytes", 1)?;
-    let plant = convert::vessel(plant, "vessel")?;
-    let model = match controller_model {
-        Some(d) => Some(convert::vessel(d, "controller model")?),
-        None => Some(plant.clone()),
-    };
-    let controller = convert::controller(controller, model)?;
-    let disturbance = convert::disturbance(disturbance_bias, disturbance_terms)?;
-    if initial_state.len() != 6 {
-        return Err(BindError(CoreError::InitialStateLength {
-            got: initial_state.len(),
-        })
-        .into());
+    /// Python integers, converted by `convert::count` so that a bad one is named.
+    record_every: Bound<'py, PyAny>,
+    max_record_bytes: Bound<'py, PyAny>,
+    divergence_bound: f64,
+    /// The optional stages (`convert_extras::extras`); missing or `None`: none.
+    #[pyo3(default)]
+    extras: Option<Bound<'py, PyDict>>,
+}
+
+impl RunSettings<'_> {
+    /// The core's configuration of the run, validated.
+    fn config(&self) -> PyResult<RunConfig> {
+        let record_every = convert::count(&self.record_every, "record_every", 1)?;
+        let max_record_bytes = convert::count(&self.max_record_bytes, "max_record_bytes", 1)?;
+        let plant = convert::vessel(&self.plant, "vessel")?;
+        let model = match &self.controller_model {
+            Some(d) => convert::vessel(d, "controller model")?,
+            None => plant.clone(),
+        };
+        let controller = convert::controller(&self.controller, Some(model))?;
+        let disturbance = convert::disturbance(&self.disturbance_bias, &self.disturbance_terms)?;
+        let (eta0, nu0) = initial_state(&self.initial_state).map_err(BindError)?;
+        let grid = TimeGrid::new(self.dt, self.t_final).map_err(BindError)?;
+        let mut cfg = RunConfig::new(plant, disturbance, controller, grid, eta0, nu0);
+        cfg.record_every = record_every;
+        cfg.max_record_bytes = max_record_bytes;
+        cfg.divergence_bound = self.divergence_bound;
+        if let Some(e) = &self.extras {
+            cfg.extras = crate::convert_extras::extras(e)?;
+        }
+        cfg.validate().map_err(BindError)?;
+        Ok(cfg)
     }
-    let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
-    let mut cfg = RunConfig::new(
-        plant,
-        disturbance,
-        controller,
-        grid,
-        nalgebra::Vector3::new(initial_state[0], initial_state[1], initial_state[2]),
-        nalgebra::Vector3::new(initial_state[3], initial_state[4], initial_state[5]),
-    );
-    cfg.record_every = record_every;
-    cfg.max_record_bytes = max_record_bytes;
-    cfg.divergence_bound = divergence_bound;
-    if let Some(e) = extras {
-        cfg.extras = crate::convert_extras::extras(e)?;
+}
+
+/// pyo3's `KeyError` for a setting missing from `Run`'s keywords, as the usvcore error naming
+/// it; any other error of the extraction (a `TypeError` naming the field) as it is.
+fn missing_setting(py: Python<'_>, e: PyErr) -> PyErr {
+    let key = e
+        .is_instance_of::<PyKeyError>(py)
+        .then(|| e.value(py).getattr("args"));
+    match key.and_then(|args| args.ok()?.get_item(0).ok()?.extract::<String>().ok()) {
+        Some(key) => convert::err(CoreError::MissingKey {
+            what: "Run".into(),
+            key,
+        }),
+        None => e,
     }
-    cfg.validate().map_err(BindError)?;
-    Ok(cfg)
 }
 
 /// A run's output as the dict `usvcore.simulation` reads; without `records`, only the indices.
@@ -218,38 +236,22 @@ impl PyRun {
 
 #[pymethods]
 impl PyRun {
+    /// A run of `settings` (the fields of [`RunSettings`] as keywords), driven by `law` in
+    /// place of its controller if given.
     #[new]
-    #[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
-        dt, t_final, initial_state, record_every, max_record_bytes, divergence_bound, extras=None,
-        law=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (*, law = None, **settings))]
     fn new(
-        plant: &Bound<'_, PyDict>,
-        controller: &Bound<'_, PyDict>,
-        controller_model: Option<&Bound<'_, PyDict>>,
-        disturbance_bias: Vec<f64>,
-        disturbance_terms: PyReadonlyArray2<'_, f64>,
-        dt: f64,
-        t_final: f64,
-        initial_state: Vec<f64>,
-        record_every: &Bound<'_, PyAny>,
-        max_record_bytes: &Bound<'_, PyAny>,
-        divergence_bound: f64,
-        extras: Option<&Bound<'_, PyDict>>,
+        py: Python<'_>,
         law: Option<PyRef<'_, crate::laws::PyLaw>>,
+        settings: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         crate::guarded("Run", || {
-            let cfg = config(
-                plant,
-                controller,
-                controller_model,
-                disturbance_bias,
-                disturbance_terms,
-                (dt, t_final),
-                initial_state,
-                (record_every, max_record_bytes, divergence_bound),
-                extras,
-            )?;
+            let empty = PyDict::new(py);
+            let settings: RunSettings<'_> = settings
+                .unwrap_or(&empty)
+                .extract()
+                .map_err(|e| missing_setting(py, e))?;
+            let cfg = settings.config()?;
             let n_stages = cfg.grid.n_stages();
             let law = law.map(|l| crate::laws::RunLaw::new(&l)).transpose()?;
             let run = match &law {

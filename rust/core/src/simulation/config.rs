@@ -4,7 +4,7 @@
 
 use crate::actuator::Actuator;
 use crate::controller::{ControllerSpec, CTRL_STATES};
-use crate::disturbance::Disturbance;
+use crate::disturbance::{Disturbance, Harmonic, Term};
 use crate::environment::Environment;
 use crate::error::{all_finite, positive, BudgetNote, CoreError, CoreResult};
 use crate::reference::TimeGrid;
@@ -199,6 +199,66 @@ impl RunConfig {
         check_budget(self)?;
         Ok(schedule)
     }
+}
+
+/// `(eta0, nu0)` from a run's initial state as six plain values `[x, y, psi, u, v, r]`.
+pub fn initial_state(values: &[f64]) -> CoreResult<(Vector3<f64>, Vector3<f64>)> {
+    match *values {
+        [x, y, psi, u, v, r] => Ok((Vector3::new(x, y, psi), Vector3::new(u, v, r))),
+        _ => Err(CoreError::InitialStateLength { got: values.len() }),
+    }
+}
+
+/// A disturbance (41) from plain values, validated: its bias `[b_X, b_Y, b_N]` and its harmonic
+/// terms as the rows of a table of `shape` `(n, 5)`, flat and row-major, each row `[channel,
+/// kind, amplitude, omega, phase]` with `kind` 0 for a sine and 1 for a cosine.
+pub fn disturbance_from_table(
+    bias: &[f64],
+    terms: &[f64],
+    shape: &[usize],
+) -> CoreResult<Disturbance> {
+    let &[bias_x, bias_y, bias_n] = bias else {
+        return Err(CoreError::WrongLength {
+            name: "disturbance.bias".into(),
+            expected: 3,
+            got: bias.len(),
+        });
+    };
+    if shape.len() != 2 || shape[1] != 5 {
+        return Err(CoreError::WrongShape {
+            name: "disturbance.terms".into(),
+            expected: "(n, 5)".into(),
+            got: shape.to_vec(),
+        });
+    }
+    let term = |(index, row): (usize, &[f64])| {
+        let channel = row[0];
+        if !(channel == 0.0 || channel == 1.0 || channel == 2.0) {
+            return Err(CoreError::BadChannel { index, channel });
+        }
+        let kind = match row[1] {
+            k if k == 0.0 => Harmonic::Sin,
+            k if k == 1.0 => Harmonic::Cos,
+            value => return Err(CoreError::BadTermKind { index, value }),
+        };
+        Ok(Term {
+            channel: channel as usize,
+            kind,
+            amplitude: row[2],
+            omega: row[3],
+            phase: row[4],
+        })
+    };
+    let d = Disturbance {
+        bias: Vector3::new(bias_x, bias_y, bias_n),
+        terms: terms
+            .chunks_exact(5)
+            .enumerate()
+            .map(term)
+            .collect::<CoreResult<_>>()?,
+    };
+    d.validate()?;
+    Ok(d)
 }
 
 /// The optional stages of a run. The default is the paper's loop (all off).

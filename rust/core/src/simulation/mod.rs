@@ -46,9 +46,9 @@ mod tests_chunks;
 mod tests_stages;
 
 pub use config::{
-    check_record_budget, n_records, stage_times, stages_at_once, Extras, RunConfig, State,
-    CHUNK_STEPS, DEFAULT_DIVERGENCE_BOUND, DEFAULT_MAX_RECORD_BYTES, N_STATE,
-    REFERENCE_BYTES_PER_STAGE, VALUES_PER_SAMPLE,
+    check_record_budget, disturbance_from_table, initial_state, n_records, stage_times,
+    stages_at_once, Extras, RunConfig, State, CHUNK_STEPS, DEFAULT_DIVERGENCE_BOUND,
+    DEFAULT_MAX_RECORD_BYTES, N_STATE, REFERENCE_BYTES_PER_STAGE, VALUES_PER_SAMPLE,
 };
 pub use divergence::Status;
 pub use records::{ExtraRecords, Records, RunOutput};
