@@ -10,8 +10,8 @@ from usvcore import _core
 
 
 def core_simulate(*, reference: NDArray[Any], **settings: Any) -> dict[str, Any]:
-    """Run ``_core.Run(**settings)`` on ``reference``, an ``(n_stages, 9)`` array of rows
+    """Run ``_core.Run(settings)`` on ``reference``, an ``(n_stages, 9)`` array of rows
     ``[eta_d, eta_d-dot, eta_d-ddot]`` at the stage times, fed in one chunk; its output dict."""
-    run = _core.Run(**settings)
+    run = _core.Run(settings)
     run.advance(reference[:, 0:3], reference[:, 3:6], reference[:, 6:9])
     return run.finish()

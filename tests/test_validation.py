@@ -337,7 +337,7 @@ def test_core_run_entry_point(change, exc, message) -> None:
 
 def test_core_run_names_a_missing_setting() -> None:
     settings = {k: v for k, v in GOOD.items() if k not in ("plant", "reference")}
-    _raises(CE, "Run: missing key 'plant'", _core.Run, **settings)
+    _raises(CE, "Run: missing key 'plant'", _core.Run, settings)
 
 
 def test_core_entry_point_runs_with_good_arguments() -> None:

@@ -83,26 +83,13 @@ class Law:
 
 @final
 class Run:
-    """One closed loop fed its reference in chunks (rust/python/src/run.rs). The keywords
-    besides ``law`` are the fields of ``RunSettings`` (the runtime takes them as ``**settings``)."""
+    """One closed loop fed its reference in chunks (rust/python/src/run.rs), of the settings
+    dict ``usvcore.simulation.prepare`` builds (its keys are the fields of ``RunSettings``:
+    ``plant``, ``controller``, ``controller_model``, ``disturbance_bias``, ``disturbance_terms``,
+    ``dt``, ``t_final``, ``initial_state``, ``record_every``, ``max_record_bytes``,
+    ``divergence_bound``, optional ``extras`` and ``law``)."""
 
-    def __new__(
-        cls,
-        *,
-        plant: dict[str, float],
-        controller: dict[str, Any],
-        controller_model: dict[str, float] | None,
-        disturbance_bias: list[float],
-        disturbance_terms: NDArray[np.float64],
-        dt: float,
-        t_final: float,
-        initial_state: list[float],
-        record_every: int,
-        max_record_bytes: int,
-        divergence_bound: float,
-        extras: dict[str, Any] | None = None,
-        law: Law | None = None,
-    ) -> Run: ...
+    def __new__(cls, settings: dict[str, Any]) -> Run: ...
     @property
     def n_stages(self) -> int: ...
     @property
@@ -150,7 +137,6 @@ __all__ = [
     "jonswap_density",
     "n_stages",
     "paper_path",
-    "simulate",
     "stage_times",
     "vessel_matrices",
     "wave_components",

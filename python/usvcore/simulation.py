@@ -467,8 +467,7 @@ class _Prepared:
 
     def new_run(self, *, records: bool = True) -> _core.Run:
         """A core run; without ``records`` only ``t = 0`` and the end are recorded."""
-        kwargs = self.core if records else {**self.core, "record_every": 1 << 63}
-        return _core.Run(**kwargs)
+        return _core.Run(self.core if records else {**self.core, "record_every": 1 << 63})
 
 
 def _check_span(traj: Trajectory, t_final: float) -> None:
@@ -523,6 +522,8 @@ def prepare(spec: RunSpec) -> _Prepared:
         "record_every": spec.record_every,
         "max_record_bytes": spec.max_record_bytes,
         "divergence_bound": spec.divergence_bound,
+        "extras": None,  # both present even when None: a missing key costs the core a KeyError
+        "law": None,
     }
     if isinstance(ctrl, PythonLaw | CompiledLaw):  # a user law runs in the controller's place
         core["law"] = ctrl.core_law(x0)

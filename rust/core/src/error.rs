@@ -377,6 +377,23 @@ pub enum CoreError {
         expected: usize,
         got: usize,
     },
+    /// A panic inside the core in `what` (an entry point of the binding), caught at the
+    /// boundary: a bug, never the user's input.
+    #[error(
+        "internal error in the usvcore core ({what}); please report this with the inputs that \
+         caused it"
+    )]
+    Internal { what: String },
+    /// A finished run whose records or indices are not all finite, although the loop ends a run
+    /// as diverged at the first non-finite step: a bug, caught once more at the boundary.
+    #[error(
+        "internal error: non-finite records or indices {metrics:?} in a run reported \
+         '{status}'; please report this with the inputs that caused it"
+    )]
+    NonFiniteOutput {
+        metrics: crate::metrics::Metrics,
+        status: &'static str,
+    },
 }
 
 /// Why a mass matrix was refused ([`CoreError::BadMassMatrix`]).

@@ -96,11 +96,14 @@ pub(crate) fn item<'py>(
     what: &str,
     key: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?.ok_or_else(|| {
-        err(CoreError::MissingKey {
-            what: what.into(),
-            key: key.into(),
-        })
+    d.get_item(key)?.ok_or_else(|| missing(what, key))
+}
+
+/// The error of a required key missing from a dict.
+fn missing(what: &str, key: &str) -> PyErr {
+    err(CoreError::MissingKey {
+        what: what.into(),
+        key: key.into(),
     })
 }
 
@@ -136,24 +139,25 @@ pub(crate) fn float(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<f6
 
 /// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`]; unknown keys are refused.
 pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
-    // Fast path: exactly the 24 names, all floats (what usvcore.Vessel.to_dict gives).
-    if d.len() == PARAM_NAMES.len() {
-        let mut a = [0.0; 24];
-        let mut all = true;
-        for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
-            match d.get_item(name)?.map(|o| o.extract::<f64>()) {
-                Some(Ok(v)) => *slot = v,
-                _ => {
-                    all = false;
-                    break;
-                }
-            }
-        }
-        if all {
-            return Ok(Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?);
-        }
+    let mut a = [0.0; 24];
+    for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
+        let Some(v) = d.get_item(name)? else {
+            known_names(d, what)?; // a misspelt name is named before the one it lacks
+            return Err(missing(what, name));
+        };
+        *slot = v
+            .extract()
+            .map_err(|_| type_err(&format!("{what}.{name}"), "a float", &v))?;
     }
-    // Otherwise check key by key, for the message.
+    // All 24 names present: any further key is unknown.
+    if d.len() != PARAM_NAMES.len() {
+        known_names(d, what)?;
+    }
+    Ok(Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?)
+}
+
+/// Refuse a key of a vessel dict that is not one of [`PARAM_NAMES`].
+fn known_names(d: &Bound<'_, PyDict>, what: &str) -> PyResult<()> {
     for key in d.keys() {
         let k: String = key
             .extract()
@@ -166,11 +170,7 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
             }));
         }
     }
-    let mut a = [0.0; 24];
-    for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
-        *slot = float(d, what, name)?;
-    }
-    Ok(Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?)
+    Ok(())
 }
 
 /// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.

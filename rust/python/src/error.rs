@@ -40,14 +40,15 @@ impl From<BindError> for PyErr {
             | CoreError::ReferenceTooLarge { .. }
             | CoreError::Allocation { .. }) => MemoryLimitError::new_err(err.to_string()),
             err @ CoreError::WrongType { .. } => PyTypeError::new_err(err.to_string()),
+            err @ (CoreError::Internal { .. } | CoreError::NonFiniteOutput { .. }) => {
+                UsvcoreError::new_err(err.to_string())
+            }
             err => ConfigurationError::new_err(err.to_string()),
         }
     }
 }
 
-/// A panic in the core, caught at the boundary: never a bare `PanicException`.
+/// A panic in the core in `what`, caught at the boundary: never a bare `PanicException`.
 pub fn internal_err(what: &str) -> PyErr {
-    UsvcoreError::new_err(format!(
-        "internal error in the usvcore core ({what}); please report this with the inputs that caused it"
-    ))
+    BindError(CoreError::Internal { what: what.into() }).into()
 }

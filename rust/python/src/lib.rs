@@ -21,7 +21,11 @@ use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
-fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+fn rows<T: numpy::Element>(
+    py: Python<'_>,
+    v: Vec<T>,
+    cols: usize,
+) -> PyResult<Bound<'_, PyArray2<T>>> {
     let n = v.len() / cols;
     let a = Array2::from_shape_vec((n, cols), v).map_err(|e| internal_err(&e.to_string()))?;
     Ok(a.into_pyarray(py))
@@ -72,7 +76,7 @@ fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, 
 }
 
 /// Run `f`; a panic becomes a usvcore error instead of reaching Python as `PanicException`.
-fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(internal_err(what)))
 }
 
@@ -147,12 +151,8 @@ fn vessel_matrices<'py>(
         let v = convert::vessel(vessel, "vessel")?;
         convert::finite_vec(&nu, "nu", 3)?;
         let nu = nalgebra::Vector3::new(nu[0], nu[1], nu[2]);
-        let to_py = |m: nalgebra::Matrix3<f64>| {
-            let rows: Vec<f64> = (0..3)
-                .flat_map(|i| (0..3).map(move |j| m[(i, j)]))
-                .collect();
-            rows3(py, rows)
-        };
+        // Row-major: the transpose's column-major storage.
+        let to_py = |m: nalgebra::Matrix3<f64>| rows3(py, m.transpose().as_slice().to_vec());
         Ok((
             to_py(v.mass)?,
             to_py(v.coriolis(&nu))?,
@@ -212,8 +212,10 @@ fn controller_output<'py>(
     let (eta, nu) = (nalgebra::Vector3::from(eta), nalgebra::Vector3::from(nu));
     let m = usvcore_core::controller::Measurement::new(t, eta, nu, &sample);
     let state = state.map(usvcore_core::controller::CtrlState::from);
-    let (x0, out) = catch_unwind(AssertUnwindSafe(|| spec.evaluate(&m, state.as_ref())))
-        .map_err(|_| internal_err("controller_output panicked"))?;
+    let (x0, out) = guarded(
+        "controller_output",
+        || Ok(spec.evaluate(&m, state.as_ref())),
+    )?;
     let d = PyDict::new(py);
     d.set_item("tau", out.tau.as_slice().to_vec())?;
     d.set_item("state_dot", out.state_dot.as_slice().to_vec())?;
@@ -224,6 +226,12 @@ fn controller_output<'py>(
 
 type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 
+/// The realisation of the wave settings `waves` for `seed`.
+fn wave_field(waves: &Bound<'_, PyDict>, seed: &Bound<'_, PyAny>) -> PyResult<WaveField> {
+    let seed = convert::count(seed, "seed", 0)?;
+    Ok(WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?)
+}
+
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.
 #[pyfunction]
 fn wave_components<'py>(
@@ -231,8 +239,7 @@ fn wave_components<'py>(
     waves: &Bound<'py, PyDict>,
     seed: &Bound<'py, PyAny>,
 ) -> PyResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
-    let seed = convert::count(seed, "seed", 0)?;
-    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+    let field = wave_field(waves, seed)?;
     let [a, b, c, d] = field.component_columns().map(|v| v.into_pyarray(py));
     Ok((a, b, c, d))
 }
@@ -247,8 +254,7 @@ fn wave_elevation<'py>(
     x: f64,
     y: f64,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let seed = convert::count(seed, "seed", 0)?;
-    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+    let field = wave_field(waves, seed)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let out = py.detach(|| field.elevations(&times, x, y));
     Ok(out.map_err(BindError)?.into_pyarray(py))
@@ -263,8 +269,7 @@ fn wave_loads<'py>(
     t: PyReadonlyArray1<'py, f64>,
     eta: [f64; 3],
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let seed = convert::count(seed, "seed", 0)?;
-    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+    let field = wave_field(waves, seed)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
 }

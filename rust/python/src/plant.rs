@@ -3,10 +3,9 @@
 //! `usvcore_core::control_step`, converts back. Stepping releases the interpreter; panics are
 //! caught here.
 
-use crate::error::{internal_err, BindError};
-use crate::{convert, guarded};
+use crate::error::BindError;
+use crate::{convert, guarded, rows};
 use nalgebra::Vector3;
-use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -227,9 +226,7 @@ impl PyPlantBatch {
     /// `(n, 6)` states `[eta, nu]` (a new array).
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let v: Vec<f64> = self.plants.iter().flat_map(|p| p.state()).collect();
-        let a = Array2::from_shape_vec((self.plants.len(), 6), v)
-            .map_err(|e| internal_err(&e.to_string()))?;
-        Ok(a.into_pyarray(py))
+        rows(py, v, 6)
     }
 
     /// `(n,)` times.
@@ -245,9 +242,7 @@ impl PyPlantBatch {
             .iter()
             .flat_map(|p| <[f64; 3]>::from(p.disturbance()))
             .collect();
-        let a = Array2::from_shape_vec((self.plants.len(), 3), v)
-            .map_err(|e| internal_err(&e.to_string()))?;
-        Ok(a.into_pyarray(py))
+        rows(py, v, 3)
     }
 
     /// `(n,)` whether each plant diverged.

@@ -7,6 +7,7 @@
 
 use crate::convert;
 use crate::error::{internal_err, BindError};
+use crate::laws::{PyLaw, RunLaw};
 use numpy::PyReadonlyArray2;
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
@@ -21,9 +22,8 @@ use usvcore_core::simulation::{initial_state, Run, RunConfig, RunOutput, Status}
 use usvcore_core::trajectory::PaperPath;
 use usvcore_core::{CoreError, CoreResult};
 
-/// The settings of one run: the keyword arguments of `Run` (the dict
-/// `usvcore.simulation.prepare` builds), one field per key. A new run setting is one field here,
-/// read in [`RunSettings::config`], and one key there.
+/// The settings of one run: the dict `usvcore.simulation.prepare` builds, one field per key. A
+/// new run setting is one field here, read in [`RunSettings::config`], and one key there.
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
 pub struct RunSettings<'py> {
@@ -45,6 +45,9 @@ pub struct RunSettings<'py> {
     /// The optional stages (`convert_extras::extras`); missing or `None`: none.
     #[pyo3(default)]
     extras: Option<Bound<'py, PyDict>>,
+    /// A user's law driving the run in place of its controller (`usvcore.laws`).
+    #[pyo3(default)]
+    law: Option<PyRef<'py, PyLaw>>,
 }
 
 impl RunSettings<'_> {
@@ -73,7 +76,7 @@ impl RunSettings<'_> {
     }
 }
 
-/// pyo3's `KeyError` for a setting missing from `Run`'s keywords, as the usvcore error naming
+/// pyo3's `KeyError` for a setting missing from `Run`'s dict, as the usvcore error naming
 /// it; any other error of the extraction (a `TypeError` naming the field) as it is.
 fn missing_setting(py: Python<'_>, e: PyErr) -> PyErr {
     let key = e
@@ -93,17 +96,17 @@ fn missing_setting(py: Python<'_>, e: PyErr) -> PyErr {
 /// would not be finite, so what it returns is finite; that is checked here once more, over
 /// every record and index (an internal error otherwise).
 pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<Bound<'py, PyDict>> {
+    let (status, status_time, reason, last_valid_time) = match &out.status {
+        Status::Ok => ("ok", None, "", Some(out.t_end)),
+        Status::Diverged {
+            time,
+            reason,
+            last_valid,
+        } => ("diverged", Some(*time), reason.as_str(), *last_valid),
+    };
     if !out.is_finite() {
-        let status = if out.status == Status::Ok {
-            "ok"
-        } else {
-            "diverged"
-        };
-        return Err(crate::error::UsvcoreError::new_err(format!(
-            "internal error: non-finite records or indices {:?} in a run reported '{status}'; \
-             please report this with the inputs that caused it",
-            out.metrics
-        )));
+        let metrics = out.metrics;
+        return Err(BindError(CoreError::NonFiniteOutput { metrics, status }).into());
     }
     let (updates, limited) = out
         .extras
@@ -146,24 +149,10 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
     d.set_item("observer_error", m.observer_error.map(triple))?;
     d.set_item("steps", out.steps)?;
     d.set_item("t_end", out.t_end)?;
-    match out.status {
-        Status::Ok => {
-            d.set_item("status", "ok")?;
-            d.set_item("status_time", py.None())?;
-            d.set_item("status_reason", "")?;
-            d.set_item("last_valid_time", out.t_end)?;
-        }
-        Status::Diverged {
-            time,
-            reason,
-            last_valid,
-        } => {
-            d.set_item("status", "diverged")?;
-            d.set_item("status_time", time)?;
-            d.set_item("status_reason", reason)?;
-            d.set_item("last_valid_time", last_valid)?;
-        }
-    }
+    d.set_item("status", status)?;
+    d.set_item("status_time", status_time)?;
+    d.set_item("status_reason", reason)?;
+    d.set_item("last_valid_time", last_valid_time)?;
     Ok(d)
 }
 
@@ -179,7 +168,7 @@ pub struct PyRun {
     run: Option<Run>,
     n_stages: u64,
     /// A user's law driving the run in place of its controller (`usvcore.laws`).
-    law: Option<crate::laws::RunLaw>,
+    law: Option<RunLaw>,
     /// Whether `advance_many` has the run out, on its threads.
     busy: bool,
 }
@@ -207,7 +196,7 @@ impl PyRun {
         py: Python<'_>,
         rows: usize,
         what: &str,
-        step: impl FnOnce(&mut Run, Option<&crate::laws::RunLaw>) -> CoreResult<()> + Send,
+        step: impl FnOnce(&mut Run, Option<&RunLaw>) -> CoreResult<()> + Send,
     ) -> PyResult<()> {
         let Some(run) = self.run.as_mut() else {
             return Err(self.closed());
@@ -228,7 +217,7 @@ impl PyRun {
             Ok(r) => r.map_err(|e| BindError(e).into()),
             Err(_) => {
                 self.run = None;
-                Err(internal_err(&format!("{what} panicked")))
+                Err(internal_err(what))
             }
         }
     }
@@ -236,24 +225,16 @@ impl PyRun {
 
 #[pymethods]
 impl PyRun {
-    /// A run of `settings` (the fields of [`RunSettings`] as keywords), driven by `law` in
-    /// place of its controller if given.
+    /// A run of `settings`, the dict of [`RunSettings`].
     #[new]
-    #[pyo3(signature = (*, law = None, **settings))]
-    fn new(
-        py: Python<'_>,
-        law: Option<PyRef<'_, crate::laws::PyLaw>>,
-        settings: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
+    fn new(settings: &Bound<'_, PyDict>) -> PyResult<Self> {
         crate::guarded("Run", || {
-            let empty = PyDict::new(py);
             let settings: RunSettings<'_> = settings
-                .unwrap_or(&empty)
                 .extract()
-                .map_err(|e| missing_setting(py, e))?;
+                .map_err(|e| missing_setting(settings.py(), e))?;
             let cfg = settings.config()?;
             let n_stages = cfg.grid.n_stages();
-            let law = law.map(|l| crate::laws::RunLaw::new(&l)).transpose()?;
+            let law = settings.law.as_deref().map(RunLaw::new).transpose()?;
             let run = match &law {
                 Some(l) => l.run(cfg),
                 None => Run::new(cfg),
@@ -341,7 +322,7 @@ impl PyRun {
             Some(l) => l.finish(run),
             None => run.finish(),
         }))
-        .map_err(|_| internal_err("Run.finish panicked"))?;
+        .map_err(|_| internal_err("Run.finish"))?;
         if let Some(e) = self.law.as_ref().and_then(|l| l.failure(py)) {
             return Err(e);
         }
@@ -356,7 +337,7 @@ impl PyRun {
 /// One run's share of a batch call.
 struct Item<'a> {
     run: Run,
-    law: Option<crate::laws::RunLaw>,
+    law: Option<RunLaw>,
     samples: &'a Chunk<'a>,
     failure: Option<String>,
 }
@@ -520,7 +501,8 @@ pub fn advance_many<'py>(
                 Ok(Ok(())) => {}
                 Ok(Err(e)) => item.failure = Some(e.to_string()),
                 Err(_) => {
-                    item.failure = Some("internal error: the core panicked on this run".into())
+                    let what = "advance_many".into();
+                    item.failure = Some(CoreError::Internal { what }.to_string());
                 }
             }
             steps.fetch_add(item.run.steps_taken() - before, Ordering::Relaxed);
@@ -545,7 +527,7 @@ pub fn advance_many<'py>(
         // Not borrowed now: `progress` has returned, and only it could have held a borrow.
         let mut g = r
             .try_borrow_mut()
-            .map_err(|_| internal_err("advance_many: a run is borrowed after the batch"))?;
+            .map_err(|_| internal_err("advance_many"))?;
         g.busy = false;
         g.run = item.failure.is_none().then_some(item.run);
         g.law = item.law;
