@@ -265,7 +265,7 @@ pub enum CoreError {
     /// A string setting that is not one of its choices.
     #[error("{name}: expected {expected}, got '{got}'")]
     BadChoice {
-        name: &'static str,
+        name: String,
         expected: &'static str,
         got: String,
     },
@@ -377,6 +377,15 @@ pub enum CoreError {
         expected: usize,
         got: usize,
     },
+    /// A user law's number of states outside `0..=max` (checked again by `LawStates`).
+    #[error("n_states: law {law:?}: expected 0 to {max} states, got {got}")]
+    LawStateCount { law: String, max: usize, got: i64 },
+    /// A compiled user law whose function address is null.
+    #[error("fn: law {law:?}: the function address is 0 (a null pointer)")]
+    LawNullAddress { law: String },
+    /// A user law given both a Python function and a C function address.
+    #[error("Law: give a Python function or a C function address, not both")]
+    LawTwoSources,
     /// A panic inside the core in `what` (an entry point of the binding), caught at the
     /// boundary: a bug, never the user's input.
     #[error(

@@ -1,7 +1,7 @@
 //! Conversions from Python values to core types. Everything from Python is checked here or in the
 //! core; nothing is unwrapped.
 
-use crate::error::BindError;
+use crate::error::{BindError, BindResult};
 use nalgebra::{Matrix3, Vector3};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -12,6 +12,7 @@ use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use usvcore_core::disturbance::Disturbance;
 use usvcore_core::error::all_finite;
+use usvcore_core::reference::RefSample;
 use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::{Vessel, VesselParams, PARAM_NAMES};
 use usvcore_core::CoreError;
@@ -30,7 +31,7 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
 }
 
 /// A `TypeError` naming the argument, what was expected and what was given.
-pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> PyErr {
+pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> BindError {
     err(CoreError::WrongType {
         name: name.into(),
         expected: expected.into(),
@@ -38,40 +39,43 @@ pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> PyErr {
     })
 }
 
-/// The exception of a core error.
-pub fn err(e: CoreError) -> PyErr {
-    BindError(e).into()
+/// The binding error of a core error.
+pub fn err(e: CoreError) -> BindError {
+    e.into()
 }
 
 /// An integer argument `>= min` (bools refused).
-pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {
+pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<u64> {
     if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
         return Err(type_err(name, "an integer", obj));
     }
     match obj.extract::<u64>() {
         Ok(v) if v >= min => Ok(v),
-        _ => Err(err(CoreError::BadInteger {
-            name: name.into(),
-            min,
-            got: describe(obj),
-        })),
+        _ => Err(bad_integer(obj, name, min)),
     }
 }
 
 /// An index or count argument (`>= min`, fits in `usize`), named in its error.
-pub fn index(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<usize> {
-    let v = count(obj, name, min)?;
-    usize::try_from(v).map_err(|_| {
-        err(CoreError::BadInteger {
-            name: name.into(),
-            min,
-            got: describe(obj),
-        })
-    })
+pub fn index(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<usize> {
+    usize::try_from(count(obj, name, min)?).map_err(|_| bad_integer(obj, name, min))
+}
+
+fn bad_integer(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindError {
+    let (name, got) = (name.into(), describe(obj));
+    CoreError::BadInteger { name, min, got }.into()
+}
+
+/// A reference row `[eta_d, eta_d-dot, eta_d-ddot]`.
+pub fn ref_sample(r: &[f64; 9]) -> RefSample {
+    RefSample {
+        eta: Vector3::new(r[0], r[1], r[2]),
+        eta_dot: Vector3::new(r[3], r[4], r[5]),
+        eta_ddot: Vector3::new(r[6], r[7], r[8]),
+    }
 }
 
 /// A vector of exactly `n` finite floats.
-pub fn finite_vec(v: &[f64], name: &str, n: usize) -> PyResult<()> {
+pub fn finite_vec(v: &[f64], name: &str, n: usize) -> BindResult<()> {
     if v.len() != n {
         return Err(err(CoreError::WrongLength {
             name: name.into(),
@@ -79,66 +83,177 @@ pub fn finite_vec(v: &[f64], name: &str, n: usize) -> PyResult<()> {
             got: v.len(),
         }));
     }
-    all_finite(name, v).map_err(BindError)?;
+    all_finite(name, v)?;
     Ok(())
 }
 
-/// A required string entry of a dict.
-fn string(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<String> {
-    let obj = item(d, what, key)?;
-    obj.extract()
-        .map_err(|_| type_err(&format!("{what}.{key}"), "a str", &obj))
+/// A settings dict being read: `what` names it in errors (`what.key`).
+pub struct Dict<'a, 'py> {
+    pub d: &'a Bound<'py, PyDict>,
+    pub what: &'a str,
 }
 
-/// A required key of a dict.
-pub(crate) fn item<'py>(
-    d: &Bound<'py, PyDict>,
-    what: &str,
-    key: &str,
-) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?.ok_or_else(|| missing(what, key))
+impl<'a, 'py> Dict<'a, 'py> {
+    pub fn new(d: &'a Bound<'py, PyDict>, what: &'a str) -> Self {
+        Self { d, what }
+    }
+
+    /// The value at `key` as `T`; a missing key or a wrong value is an error naming `what.key`.
+    pub fn get<T: Item>(&self, key: &str) -> BindResult<T> {
+        let at = Key {
+            what: self.what,
+            key,
+        };
+        T::convert(&self.item(key)?, &at)
+    }
+
+    /// The object at `key`, which must be there.
+    pub fn item(&self, key: &str) -> BindResult<Bound<'py, PyAny>> {
+        let missing = || CoreError::MissingKey {
+            what: self.what.into(),
+            key: key.into(),
+        };
+        Ok(self.d.get_item(key)?.ok_or_else(missing)?)
+    }
+
+    /// The sub-dict at `key`; missing or `None`: `None`.
+    pub fn section(&self, key: &str) -> BindResult<Option<Bound<'py, PyDict>>> {
+        match self.d.get_item(key)? {
+            Some(v) if !v.is_none() => {
+                Ok(Some(v.cast_into::<PyDict>().map_err(|_| {
+                    err(CoreError::NotADict { key: key.into() })
+                })?))
+            }
+            _ => Ok(None),
+        }
+    }
+}
+
+/// A core struct from a settings dict, each field from the key of its name, converted by the
+/// field's [`Item`] type; a field may instead be given its value (`field: expr`):
+/// `read!(d => Sampling { period, delay, noise_eta, noise_nu })`. A new field of such a struct
+/// is its name added here.
+macro_rules! read {
+    ($dict:expr => $($ty:ident)::+ { $($field:ident $(: $value:expr)?),* $(,)? }) => {
+        $($ty)::+ { $($field: read!(@field $dict, $field $(, $value)?)),* }
+    };
+    (@field $dict:expr, $field:ident) => {
+        $dict.get(stringify!($field))?
+    };
+    (@field $dict:expr, $field:ident, $value:expr) => {
+        $value
+    };
+}
+pub(crate) use read;
+
+/// Where a value of a settings dict is, for its errors: `what.key`.
+pub struct Key<'a> {
+    pub what: &'a str,
+    pub key: &'a str,
+}
+
+impl Key<'_> {
+    /// `what.key` (built only for an error).
+    pub fn name(&self) -> String {
+        format!("{}.{}", self.what, self.key)
+    }
+}
+
+/// A value read from a settings dict; `at` names it in errors.
+pub trait Item: Sized {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self>;
+}
+
+impl Item for f64 {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(obj
+            .extract()
+            .map_err(|_| type_err(&at.name(), "a float", obj))?)
+    }
+}
+
+impl Item for String {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(obj
+            .extract()
+            .map_err(|_| type_err(&at.name(), "a str", obj))?)
+    }
+}
+
+/// Any number of floats (a table's column).
+impl Item for Vec<f64> {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(obj
+            .extract()
+            .map_err(|_| CoreError::NotFloats { name: at.name() })?)
+    }
+}
+
+/// Exactly `N` floats.
+impl<const N: usize> Item for [f64; N] {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        let expected = || format!("a sequence of {N} floats");
+        let v: Vec<f64> = obj
+            .extract()
+            .map_err(|_| type_err(&at.name(), &expected(), obj))?;
+        let got = v.len();
+        Ok(v.try_into().map_err(|_| CoreError::WrongLength {
+            name: at.name(),
+            expected: N,
+            got,
+        })?)
+    }
+}
+
+impl Item for Vector3<f64> {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(<[f64; 3]>::convert(obj, at)?.into())
+    }
+}
+
+/// Nine floats, row by row.
+impl Item for Matrix3<f64> {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(Matrix3::from_row_slice(&<[f64; 9]>::convert(obj, at)?))
+    }
+}
+
+/// One of the strings of `choices`, as its value; `expected` lists them for the error.
+pub fn choice<T: Copy>(
+    obj: &Bound<'_, PyAny>,
+    at: &Key<'_>,
+    expected: &'static str,
+    choices: &[(&str, T)],
+) -> BindResult<T> {
+    let got = String::convert(obj, at)?;
+    match choices.iter().find(|(text, _)| *text == got) {
+        Some(&(_, value)) => Ok(value),
+        None => Err(CoreError::BadChoice {
+            name: at.name(),
+            expected,
+            got,
+        }
+        .into()),
+    }
+}
+
+impl Item for LawForm {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        let choices = [("exact", LawForm::Exact), ("printed", LawForm::Printed)];
+        choice(obj, at, "'exact' or 'printed'", &choices)
+    }
 }
 
 /// The error of a required key missing from a dict.
-fn missing(what: &str, key: &str) -> PyErr {
+fn missing(what: &str, key: &str) -> BindError {
     err(CoreError::MissingKey {
         what: what.into(),
         key: key.into(),
     })
 }
 
-/// A float-vector entry of exactly `n` values.
-pub(crate) fn vec_n(d: &Bound<'_, PyDict>, what: &str, key: &str, n: usize) -> PyResult<Vec<f64>> {
-    let obj = item(d, what, key)?;
-    let v: Vec<f64> = obj.extract().map_err(|_| {
-        type_err(
-            &format!("{what}.{key}"),
-            &format!("a sequence of {n} floats"),
-            &obj,
-        )
-    })?;
-    if v.len() != n {
-        return Err(err(CoreError::WrongLength {
-            name: format!("{what}.{key}"),
-            expected: n,
-            got: v.len(),
-        }));
-    }
-    Ok(v)
-}
-
-pub(crate) fn vec3(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<Vector3<f64>> {
-    Ok(Vector3::from_column_slice(&vec_n(d, what, key, 3)?))
-}
-
-pub(crate) fn float(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<f64> {
-    let obj = item(d, what, key)?;
-    obj.extract()
-        .map_err(|_| type_err(&format!("{what}.{key}"), "a float", &obj))
-}
-
 /// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`]; unknown keys are refused.
-pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
+pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> BindResult<Vessel> {
     let mut a = [0.0; 24];
     for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
         let Some(v) = d.get_item(name)? else {
@@ -153,11 +268,11 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
     if d.len() != PARAM_NAMES.len() {
         known_names(d, what)?;
     }
-    Ok(Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?)
+    Ok(Vessel::new(VesselParams::from_array(&a), what)?)
 }
 
 /// Refuse a key of a vessel dict that is not one of [`PARAM_NAMES`].
-fn known_names(d: &Bound<'_, PyDict>, what: &str) -> PyResult<()> {
+fn known_names(d: &Bound<'_, PyDict>, what: &str) -> BindResult<()> {
     for key in d.keys() {
         let k: String = key
             .extract()
@@ -174,76 +289,50 @@ fn known_names(d: &Bound<'_, PyDict>, what: &str) -> PyResult<()> {
 }
 
 /// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.
-pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> PyResult<ControllerSpec> {
-    let kind = string(d, "controller", "kind")?;
-    match kind.as_str() {
-        "dobsmc" => {
-            let model = model.ok_or_else(|| err(CoreError::NoModel))?;
-            let h = vec_n(d, "controller", "h", 9)?;
-            let form = string(d, "controller", "form")?;
-            let form = match form.as_str() {
-                "exact" => LawForm::Exact,
-                "printed" => LawForm::Printed,
-                other => {
-                    return Err(err(CoreError::BadChoice {
-                        name: "controller.form",
-                        expected: "'exact' or 'printed'",
-                        got: other.into(),
-                    }))
-                }
-            };
-            let c = DobSmc::new(
-                model,
-                vec3(d, "controller", "k")?,
-                vec3(d, "controller", "epsilon")?,
-                float(d, "controller", "delta")?,
-                Matrix3::from_row_slice(&h),
-                vec3(d, "controller", "d_hat0")?,
-                form,
-            )
-            .map_err(BindError)?;
-            Ok(ControllerSpec::DobSmc(c))
-        }
+pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> BindResult<ControllerSpec> {
+    let c = Dict::new(d, "controller");
+    let spec = match c.get::<String>("kind")?.as_str() {
+        "dobsmc" => ControllerSpec::DobSmc(DobSmc::new(
+            model.ok_or_else(|| err(CoreError::NoModel))?,
+            c.get("k")?,
+            c.get("epsilon")?,
+            c.get("delta")?,
+            c.get("h")?,
+            c.get("d_hat0")?,
+            c.get("form")?,
+        )?),
         "pid" => {
-            let c = Pid {
-                kp: vec3(d, "controller", "kp")?,
-                kd: vec3(d, "controller", "kd")?,
-                ki: vec3(d, "controller", "ki")?,
-            };
-            c.validate().map_err(BindError)?;
-            Ok(ControllerSpec::Pid(c))
+            let pid = read!(c => Pid { kp, kd, ki });
+            pid.validate()?;
+            ControllerSpec::Pid(pid)
         }
-        "adsc" => {
-            let c = Adsc::new(
-                vec3(d, "controller", "a")?,
-                vec3(d, "controller", "b")?,
-                float(d, "controller", "k_v")?,
-                float(d, "controller", "k_c1")?,
-                float(d, "controller", "k_c2")?,
-                float(d, "controller", "d_w")?,
-                float(d, "controller", "tau")?,
-                vec3(d, "controller", "gamma")?,
-            )
-            .map_err(BindError)?;
-            Ok(ControllerSpec::Adsc(c))
+        "adsc" => ControllerSpec::Adsc(Adsc::new(
+            c.get("a")?,
+            c.get("b")?,
+            c.get("k_v")?,
+            c.get("k_c1")?,
+            c.get("k_c2")?,
+            c.get("d_w")?,
+            c.get("tau")?,
+            c.get("gamma")?,
+        )?),
+        "open_loop" => ControllerSpec::OpenLoop(OpenLoop::new(c.get("tau")?)?),
+        other => {
+            return Err(err(CoreError::UnknownKind {
+                what: "controller",
+                got: other.into(),
+                expected: "'dobsmc', 'pid', 'adsc' or 'open_loop'",
+            }))
         }
-        "open_loop" => {
-            let c = OpenLoop::new(vec3(d, "controller", "tau")?).map_err(BindError)?;
-            Ok(ControllerSpec::OpenLoop(c))
-        }
-        other => Err(err(CoreError::UnknownKind {
-            what: "controller",
-            got: other.into(),
-            expected: "'dobsmc', 'pid', 'adsc' or 'open_loop'",
-        })),
-    }
+    };
+    Ok(spec)
 }
 
 /// A disturbance from its bias and an `(n, 5)` array of `[channel, kind, amplitude, omega,
 /// phase]` rows (`usvcore_core::simulation::disturbance_from_table` checks both).
-pub fn disturbance(bias: &[f64], terms: &PyReadonlyArray2<'_, f64>) -> PyResult<Disturbance> {
+pub fn disturbance(bias: &[f64], terms: &PyReadonlyArray2<'_, f64>) -> BindResult<Disturbance> {
     let table = contiguous(terms);
-    Ok(disturbance_from_table(bias, &table, terms.shape()).map_err(BindError)?)
+    Ok(disturbance_from_table(bias, &table, terms.shape())?)
 }
 
 /// An array's values, flat and row-major: its own memory when it is C-contiguous (the usual
@@ -260,7 +349,7 @@ pub fn flat<'a>(
     a: &'a PyReadonlyArray2<'_, f64>,
     name: &str,
     rows: usize,
-) -> PyResult<Cow<'a, [f64]>> {
+) -> BindResult<Cow<'a, [f64]>> {
     if a.shape() != [rows, 3] {
         return Err(err(CoreError::WrongShape {
             name: format!("reference.{name}"),

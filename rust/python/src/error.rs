@@ -24,18 +24,36 @@ create_exception!(
     "A run whose records would not fit in the memory budget; the message says what would fit."
 );
 
-/// Wrapper so the core's error can become a `PyErr` through `?` (orphan rule).
-pub struct BindError(pub CoreError);
+/// The binding's error: a core error (mapped to its exception in one place, below) or a Python
+/// exception raised on the way. Every function of the binding returns [`BindResult`], so `?`
+/// takes either (the orphan rule forbids `From<CoreError> for PyErr` itself).
+pub enum BindError {
+    Core(CoreError),
+    Py(PyErr),
+}
+
+/// The result of every function of the binding.
+pub type BindResult<T> = Result<T, BindError>;
 
 impl From<CoreError> for BindError {
     fn from(e: CoreError) -> Self {
-        Self(e)
+        Self::Core(e)
+    }
+}
+
+impl From<PyErr> for BindError {
+    fn from(e: PyErr) -> Self {
+        Self::Py(e)
     }
 }
 
 impl From<BindError> for PyErr {
     fn from(e: BindError) -> Self {
-        match e.0 {
+        let e = match e {
+            BindError::Core(e) => e,
+            BindError::Py(e) => return e,
+        };
+        match e {
             err @ (CoreError::TooLarge { .. }
             | CoreError::ReferenceTooLarge { .. }
             | CoreError::Allocation { .. }) => MemoryLimitError::new_err(err.to_string()),
@@ -49,6 +67,6 @@ impl From<BindError> for PyErr {
 }
 
 /// A panic in the core in `what`, caught at the boundary: never a bare `PanicException`.
-pub fn internal_err(what: &str) -> PyErr {
-    BindError(CoreError::Internal { what: what.into() }).into()
+pub fn internal_err(what: &str) -> BindError {
+    CoreError::Internal { what: what.into() }.into()
 }

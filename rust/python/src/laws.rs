@@ -9,7 +9,7 @@
 //! - A compiled law is a plain C call; runs driven by one release the interpreter for their
 //!   whole chunk, serial or in a batch.
 
-use crate::error::{BindError, ConfigurationError, UsvcoreError};
+use crate::error::{BindResult, UsvcoreError};
 use numpy::ndarray::ArrayView2;
 use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyUntypedArrayMethods, ToPyArray};
 use pyo3::create_exception;
@@ -20,7 +20,7 @@ use std::sync::Mutex;
 use usvcore_core::controller::callback::{
     CFnLaw, CallbackLaw, LawCallback, LawFn, LawInput, LawOutput, MAX_LAW_STATES,
 };
-use usvcore_core::error::CoreResult;
+use usvcore_core::error::{CoreError, CoreResult};
 use usvcore_core::reference::StageSamples;
 use usvcore_core::simulation::{Run, RunConfig, RunOutput};
 
@@ -32,11 +32,6 @@ create_exception!(
      returned the wrong shape, the wrong type or a non-finite value. The message names the law \
      and the time."
 );
-
-/// A bad parameter of a law (a `ConfigurationError`).
-fn bad_law(msg: impl Into<String>) -> PyErr {
-    ConfigurationError::new_err(msg.into())
-}
 
 /// A law as `usvcore.laws` describes it to the core, for one run.
 #[pyclass(frozen, module = "usvcore._core", name = "Law")]
@@ -62,24 +57,15 @@ impl PyLaw {
         function: Option<Py<PyAny>>,
         address: usize,
         params: Vec<f64>,
-    ) -> PyResult<Self> {
+    ) -> BindResult<Self> {
         if n_states < 0 || n_states > MAX_LAW_STATES as i64 {
-            return Err(bad_law(format!(
-                "n_states: law {name:?}: expected 0 to {MAX_LAW_STATES} states, got {n_states}"
-            )));
+            let (law, max, got) = (name, MAX_LAW_STATES, n_states);
+            return Err(CoreError::LawStateCount { law, max, got }.into());
         }
         match (&function, address) {
             (Some(_), 0) | (None, 1..) => {}
-            (None, 0) => {
-                return Err(bad_law(format!(
-                    "fn: law {name:?}: the function address is 0 (a null pointer)"
-                )))
-            }
-            (Some(_), _) => {
-                return Err(bad_law(
-                    "Law: give a Python function or a C function address, not both",
-                ))
-            }
+            (None, 0) => return Err(CoreError::LawNullAddress { law: name }.into()),
+            (Some(_), _) => return Err(CoreError::LawTwoSources.into()),
         }
         let law = Self {
             name,
@@ -90,7 +76,7 @@ impl PyLaw {
             params,
         };
         // The checks of the core's law (states, initial state, params), before any run.
-        law.build().map_err(BindError)?;
+        law.build()?;
         Ok(law)
     }
 
@@ -253,8 +239,8 @@ macro_rules! with_law {
 
 impl RunLaw {
     /// The law of `law` for one run.
-    pub fn new(law: &PyLaw) -> PyResult<Self> {
-        Ok(law.build().map_err(BindError)?)
+    pub fn new(law: &PyLaw) -> BindResult<Self> {
+        Ok(law.build()?)
     }
 
     /// A run of `cfg` driven by this law.
@@ -306,7 +292,7 @@ impl RunLaw {
     }
 
     /// Drop the estimate column of a law that never gave one.
-    pub fn fix_output(&self, d: &Bound<'_, PyDict>) -> PyResult<()> {
+    pub fn fix_output(&self, d: &Bound<'_, PyDict>) -> BindResult<()> {
         if !with_law!(self, l => l.gave_estimate()) {
             let py = d.py();
             d.set_item("disturbance_estimate", py.None())?;

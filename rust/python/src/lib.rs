@@ -9,7 +9,7 @@ mod laws;
 mod plant;
 mod run;
 
-use error::{internal_err, BindError};
+use error::{internal_err, BindResult};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -25,13 +25,13 @@ fn rows<T: numpy::Element>(
     py: Python<'_>,
     v: Vec<T>,
     cols: usize,
-) -> PyResult<Bound<'_, PyArray2<T>>> {
+) -> BindResult<Bound<'_, PyArray2<T>>> {
     let n = v.len() / cols;
     let a = Array2::from_shape_vec((n, cols), v).map_err(|e| internal_err(&e.to_string()))?;
     Ok(a.into_pyarray(py))
 }
 
-fn rows3(py: Python<'_>, v: Vec<f64>) -> PyResult<Bound<'_, PyArray2<f64>>> {
+fn rows3(py: Python<'_>, v: Vec<f64>) -> BindResult<Bound<'_, PyArray2<f64>>> {
     rows(py, v, 3)
 }
 
@@ -50,7 +50,7 @@ impl Drop for RecordBuffer {
 
 /// A run's record column as a numpy array over its buffer, `(n, cols)` (`cols = 0`: 1-D),
 /// without a copy; the buffer is recycled once the array is gone.
-fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyAny>> {
+fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> BindResult<Bound<'_, PyAny>> {
     let n_rows = v.len().checked_div(cols); // None: 1-D
     let shape_err = |e: numpy::ndarray::ShapeError| internal_err(&e.to_string());
     if v.capacity() * 8 < usvcore_core::pool::MIN_POOLED_BYTES {
@@ -76,7 +76,7 @@ fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, 
 }
 
 /// Run `f`; a panic becomes a usvcore error instead of reaching Python as `PanicException`.
-pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> BindResult<T>) -> BindResult<T> {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(internal_err(what)))
 }
 
@@ -93,7 +93,7 @@ fn stage_times<'py>(
     max_bytes: Option<&Bound<'py, PyAny>>,
     start: Option<&Bound<'py, PyAny>>,
     stop: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
     guarded("stage_times", || {
         let int = |v: Option<&Bound<'py, PyAny>>, name: &str, default: u64| {
             v.map_or(Ok(default), |v| convert::count(v, name, 0))
@@ -101,19 +101,17 @@ fn stage_times<'py>(
         let max_bytes = int(max_bytes, "max_bytes", simulation::DEFAULT_MAX_RECORD_BYTES)?;
         let start = int(start, "start", 0)?;
         let stop = stop.map(|s| convert::count(s, "stop", 0)).transpose()?;
-        let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
+        let grid = TimeGrid::new(dt, t_final)?;
         let stop = stop.unwrap_or(grid.n_stages());
-        let times = simulation::stage_times(&grid, start, stop, max_bytes).map_err(BindError)?;
+        let times = simulation::stage_times(&grid, start, stop, max_bytes)?;
         Ok(times.into_pyarray(py))
     })
 }
 
 /// Number of RK4 stage samples a run needs, checked before anything is allocated.
 #[pyfunction]
-fn n_stages(dt: f64, t_final: f64) -> PyResult<u64> {
-    guarded("n_stages", || {
-        Ok(TimeGrid::new(dt, t_final).map_err(BindError)?.n_stages())
-    })
+fn n_stages(dt: f64, t_final: f64) -> BindResult<u64> {
+    guarded("n_stages", || Ok(TimeGrid::new(dt, t_final)?.n_stages()))
 }
 
 /// Refuse, before anything is allocated, a run whose records or reference would not fit.
@@ -123,12 +121,12 @@ fn check_record_budget(
     t_final: f64,
     record_every: &Bound<'_, PyAny>,
     max_record_bytes: &Bound<'_, PyAny>,
-) -> PyResult<()> {
+) -> BindResult<()> {
     guarded("check_record_budget", || {
         let record_every = convert::count(record_every, "record_every", 1)?;
         let limit = convert::count(max_record_bytes, "max_record_bytes", 1)?;
-        let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
-        simulation::check_record_budget(&grid, record_every, limit).map_err(BindError)?;
+        let grid = TimeGrid::new(dt, t_final)?;
+        simulation::check_record_budget(&grid, record_every, limit)?;
         Ok(())
     })
 }
@@ -146,7 +144,7 @@ fn vessel_matrices<'py>(
     py: Python<'py>,
     vessel: &Bound<'py, PyDict>,
     nu: Vec<f64>,
-) -> PyResult<Triple<'py>> {
+) -> BindResult<Triple<'py>> {
     guarded("vessel_matrices", || {
         let v = convert::vessel(vessel, "vessel")?;
         convert::finite_vec(&nu, "nu", 3)?;
@@ -163,11 +161,11 @@ fn vessel_matrices<'py>(
 
 /// Water-jet mapping (7).
 #[pyfunction]
-fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> PyResult<[f64; 3]> {
+fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> BindResult<[f64; 3]> {
     guarded("waterjet_tau", || {
-        finite("thrust", thrust).map_err(BindError)?;
-        finite("delta", delta).map_err(BindError)?;
-        finite("x_delta", x_delta).map_err(BindError)?;
+        finite("thrust", thrust)?;
+        finite("delta", delta)?;
+        finite("x_delta", x_delta)?;
         let t = usvcore_core::vessel::waterjet_tau(thrust, delta, x_delta);
         Ok([t[0], t[1], t[2]])
     })
@@ -189,26 +187,21 @@ fn controller_output<'py>(
     nu: [f64; 3],
     reference: [f64; 9],
     state: Option<[f64; 6]>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> BindResult<Bound<'py, PyDict>> {
     let model = match model {
         Some(d) => Some(convert::vessel(d, "controller model")?),
         None => None,
     };
     let spec = convert::controller(controller, model)?;
     use usvcore_core::error::all_finite;
-    all_finite("eta", &eta).map_err(BindError)?;
-    all_finite("nu", &nu).map_err(BindError)?;
-    all_finite("reference", &reference).map_err(BindError)?;
-    all_finite("t", &[t]).map_err(BindError)?;
+    all_finite("eta", &eta)?;
+    all_finite("nu", &nu)?;
+    all_finite("reference", &reference)?;
+    all_finite("t", &[t])?;
     if let Some(x) = &state {
-        all_finite("state", x).map_err(BindError)?;
+        all_finite("state", x)?;
     }
-    let r = &reference;
-    let sample = usvcore_core::reference::RefSample {
-        eta: nalgebra::Vector3::new(r[0], r[1], r[2]),
-        eta_dot: nalgebra::Vector3::new(r[3], r[4], r[5]),
-        eta_ddot: nalgebra::Vector3::new(r[6], r[7], r[8]),
-    };
+    let sample = convert::ref_sample(&reference);
     let (eta, nu) = (nalgebra::Vector3::from(eta), nalgebra::Vector3::from(nu));
     let m = usvcore_core::controller::Measurement::new(t, eta, nu, &sample);
     let state = state.map(usvcore_core::controller::CtrlState::from);
@@ -227,9 +220,9 @@ fn controller_output<'py>(
 type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 
 /// The realisation of the wave settings `waves` for `seed`.
-fn wave_field(waves: &Bound<'_, PyDict>, seed: &Bound<'_, PyAny>) -> PyResult<WaveField> {
+fn wave_field(waves: &Bound<'_, PyDict>, seed: &Bound<'_, PyAny>) -> BindResult<WaveField> {
     let seed = convert::count(seed, "seed", 0)?;
-    Ok(WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?)
+    Ok(WaveField::new(convert_extras::waves(waves)?, seed)?)
 }
 
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.
@@ -238,7 +231,7 @@ fn wave_components<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
     seed: &Bound<'py, PyAny>,
-) -> PyResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
+) -> BindResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
     let field = wave_field(waves, seed)?;
     let [a, b, c, d] = field.component_columns().map(|v| v.into_pyarray(py));
     Ok((a, b, c, d))
@@ -253,11 +246,11 @@ fn wave_elevation<'py>(
     t: PyReadonlyArray1<'py, f64>,
     x: f64,
     y: f64,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
     let field = wave_field(waves, seed)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let out = py.detach(|| field.elevations(&times, x, y));
-    Ok(out.map_err(BindError)?.into_pyarray(py))
+    Ok(out?.into_pyarray(py))
 }
 
 /// Body-frame wave loads at times `t` on a hull at pose `eta`, for the realisation of `seed`.
@@ -268,7 +261,7 @@ fn wave_loads<'py>(
     seed: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
     eta: [f64; 3],
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
+) -> BindResult<Bound<'py, PyArray2<f64>>> {
     let field = wave_field(waves, seed)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
@@ -281,8 +274,8 @@ fn paper_path<'py>(
     py: Python<'py>,
     name: &str,
     t: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Triple<'py>> {
-    let path = usvcore_core::trajectory::PaperPath::named(name).map_err(BindError)?;
+) -> BindResult<Triple<'py>> {
+    let path = usvcore_core::trajectory::PaperPath::named(name)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let [a, b, c] = path.columns(&times);
     Ok((rows3(py, a)?, rows3(py, b)?, rows3(py, c)?))
@@ -296,7 +289,7 @@ fn jonswap_density<'py>(
     tp: f64,
     gamma: f64,
     omega: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
     let s = Jonswap { hs, tp, gamma };
     Ok(omega
         .as_array()

@@ -3,7 +3,7 @@
 //! `usvcore_core::control_step`, converts back. Stepping releases the interpreter; panics are
 //! caught here.
 
-use crate::error::BindError;
+use crate::error::BindResult;
 use crate::{convert, guarded, rows};
 use nalgebra::Vector3;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
@@ -12,8 +12,7 @@ use pyo3::types::PyDict;
 use usvcore_core::actuator::Actuator;
 use usvcore_core::control_step::ControlStepper;
 use usvcore_core::plant_step::{step_many, PlantConfig, PlantStepper};
-use usvcore_core::reference::RefSample;
-use usvcore_core::simulation::Status;
+use usvcore_core::simulation::{initial_state, Status};
 use usvcore_core::CoreError;
 
 fn status_of(p: &PlantStepper) -> (&'static str, String) {
@@ -44,7 +43,7 @@ impl PyPlant {
         dt: f64,
         divergence_bound: f64,
         extras: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
+    ) -> BindResult<Self> {
         let vessel = convert::vessel(vessel, "vessel")?;
         let disturbance = convert::disturbance(&disturbance_bias, &disturbance_terms)?;
         let mut cfg = PlantConfig::new(vessel, disturbance, dt);
@@ -52,41 +51,32 @@ impl PyPlant {
         if let Some(e) = extras {
             let e = crate::convert_extras::extras(e)?;
             if e.sampling.is_some() {
-                return Err(BindError(CoreError::PlantSampling).into());
+                return Err(CoreError::PlantSampling.into());
             }
             (cfg.actuator, cfg.environment, cfg.seed) = (e.actuator, e.environment, e.seed);
         }
-        let inner = guarded("Plant", || {
-            PlantStepper::new(cfg).map_err(|e| BindError(e).into())
-        })?;
+        let inner = guarded("Plant", || Ok(PlantStepper::new(cfg)?))?;
         Ok(Self { inner })
     }
 
     /// Start again at `state = [eta, nu]` at time `t`; `seed` restarts the environment's random
     /// processes from a new seed.
     #[pyo3(signature = (state, t, seed=None))]
-    fn reset(&mut self, state: [f64; 6], t: f64, seed: Option<u64>) -> PyResult<()> {
-        let eta = Vector3::new(state[0], state[1], state[2]);
-        let nu = Vector3::new(state[3], state[4], state[5]);
-        guarded("Plant.reset", || {
-            Ok(self.inner.reset(eta, nu, t, seed).map_err(BindError)?)
-        })
+    fn reset(&mut self, state: [f64; 6], t: f64, seed: Option<u64>) -> BindResult<()> {
+        let (eta, nu) = initial_state(&state)?;
+        guarded("Plant.reset", || Ok(self.inner.reset(eta, nu, t, seed)?))
     }
 
     /// Sub-steps of `dt` in `duration` (an error unless a positive multiple of `dt`).
-    fn substeps(&self, duration: f64) -> PyResult<u64> {
-        Ok(self.inner.substeps(duration).map_err(BindError)?)
+    fn substeps(&self, duration: f64) -> BindResult<u64> {
+        Ok(self.inner.substeps(duration)?)
     }
 
     /// Hold `tau` for `n` sub-steps (interpreter released).
-    fn step(&mut self, py: Python<'_>, tau: [f64; 3], n: u64) -> PyResult<()> {
+    fn step(&mut self, py: Python<'_>, tau: [f64; 3], n: u64) -> BindResult<()> {
         let inner = &mut self.inner;
         let tau = Vector3::from(tau);
-        py.detach(|| {
-            guarded("Plant.step", || {
-                Ok(inner.step(&tau, n).map_err(BindError)?)
-            })
-        })
+        py.detach(|| guarded("Plant.step", || Ok(inner.step(&tau, n)?)))
     }
 
     /// `[eta, nu]` now (a new list).
@@ -131,20 +121,20 @@ pub struct PyPlantBatch {
     plants: Vec<PlantStepper>,
 }
 
-fn index(i: i64, n: usize) -> PyResult<usize> {
+fn index(i: i64, n: usize) -> BindResult<usize> {
     usize::try_from(i)
         .ok()
         .filter(|&k| k < n)
-        .ok_or_else(|| BindError(CoreError::PlantIndex { index: i, n }).into())
+        .ok_or_else(|| CoreError::PlantIndex { index: i, n }.into())
 }
 
 #[pymethods]
 impl PyPlantBatch {
     /// A batch of copies of `plants` (each in its present state).
     #[new]
-    fn new(plants: Vec<PyRef<'_, PyPlant>>) -> PyResult<Self> {
+    fn new(plants: Vec<PyRef<'_, PyPlant>>) -> BindResult<Self> {
         if plants.is_empty() {
-            return Err(BindError(CoreError::EmptyPlantBatch).into());
+            return Err(CoreError::EmptyPlantBatch.into());
         }
         Ok(Self {
             plants: plants.iter().map(|p| p.inner.clone()).collect(),
@@ -157,29 +147,26 @@ impl PyPlantBatch {
 
     /// Reset plant `i` to `state` at `t` (and its environment to `seed`).
     #[pyo3(signature = (i, state, t, seed=None))]
-    fn reset(&mut self, i: i64, state: [f64; 6], t: f64, seed: Option<u64>) -> PyResult<()> {
+    fn reset(&mut self, i: i64, state: [f64; 6], t: f64, seed: Option<u64>) -> BindResult<()> {
         let k = index(i, self.plants.len())?;
-        let eta = Vector3::new(state[0], state[1], state[2]);
-        let nu = Vector3::new(state[3], state[4], state[5]);
+        let (eta, nu) = initial_state(&state)?;
         guarded("PlantBatch.reset", || {
-            self.plants[k].reset(eta, nu, t, seed).map_err(|e| {
-                BindError(CoreError::InPlant {
-                    index: k,
-                    error: Box::new(e),
-                })
-                .into()
-            })
+            let in_plant = |e| CoreError::InPlant {
+                index: k,
+                error: Box::new(e),
+            };
+            Ok(self.plants[k].reset(eta, nu, t, seed).map_err(in_plant)?)
         })
     }
 
     /// Put a copy of `plant` (in its present state) in place of plant `i`.
-    fn replace(&mut self, i: i64, plant: PyRef<'_, PyPlant>) -> PyResult<()> {
+    fn replace(&mut self, i: i64, plant: PyRef<'_, PyPlant>) -> BindResult<()> {
         let k = index(i, self.plants.len())?;
         if plant.inner.config().dt != self.plants[k].config().dt {
-            return Err(BindError(CoreError::PlantStep {
+            return Err(CoreError::PlantStep {
                 dt: plant.inner.config().dt,
                 batch_dt: self.plants[k].config().dt,
-            })
+            }
             .into());
         }
         self.plants[k] = plant.inner.clone();
@@ -196,15 +183,15 @@ impl PyPlantBatch {
         substeps: u64,
         threads: usize,
         active: Option<Vec<bool>>,
-    ) -> PyResult<()> {
+    ) -> BindResult<()> {
         let arr = tau.as_array();
         let n = self.plants.len();
         if arr.shape() != [n, 3] {
-            return Err(BindError(CoreError::WrongShape {
+            return Err(CoreError::WrongShape {
                 name: "tau".into(),
                 expected: format!("({n}, 3)"),
                 got: arr.shape().to_vec(),
-            })
+            }
             .into());
         }
         let taus: Vec<Vector3<f64>> = arr
@@ -215,16 +202,19 @@ impl PyPlantBatch {
         let plants = &mut self.plants;
         py.detach(|| {
             guarded("PlantBatch.step", || {
-                Ok(
-                    step_many(plants, &taus, substeps, threads, active.as_deref())
-                        .map_err(BindError)?,
-                )
+                Ok(step_many(
+                    plants,
+                    &taus,
+                    substeps,
+                    threads,
+                    active.as_deref(),
+                )?)
             })
         })
     }
 
     /// `(n, 6)` states `[eta, nu]` (a new array).
-    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn states<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
         let v: Vec<f64> = self.plants.iter().flat_map(|p| p.state()).collect();
         rows(py, v, 6)
     }
@@ -236,7 +226,7 @@ impl PyPlantBatch {
     }
 
     /// `(n, 3)` true disturbances now.
-    fn disturbances<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn disturbances<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
         let v: Vec<f64> = self
             .plants
             .iter()
@@ -256,12 +246,12 @@ impl PyPlantBatch {
     }
 
     /// `("ok", "")` or `("diverged", reason)` of plant `i`.
-    fn status(&self, i: i64) -> PyResult<(&'static str, String)> {
+    fn status(&self, i: i64) -> BindResult<(&'static str, String)> {
         Ok(status_of(&self.plants[index(i, self.plants.len())?]))
     }
 
     /// The sub-step of plant `i`.
-    fn dt(&self, i: i64) -> PyResult<f64> {
+    fn dt(&self, i: i64) -> BindResult<f64> {
         Ok(self.plants[index(i, self.plants.len())?].config().dt)
     }
 }
@@ -282,7 +272,7 @@ impl PyControlStepper {
         model: &Bound<'_, PyDict>,
         period: f64,
         actuator: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<Self> {
+    ) -> BindResult<Self> {
         let model = convert::vessel(model, "controller model")?;
         let spec = convert::controller(controller, Some(model))?;
         let actuator = match actuator {
@@ -293,7 +283,7 @@ impl PyControlStepper {
             }
             None => Actuator::Ideal,
         };
-        let inner = ControlStepper::new(spec, actuator, period).map_err(BindError)?;
+        let inner = ControlStepper::new(spec, actuator, period)?;
         Ok(Self { inner })
     }
 
@@ -305,17 +295,12 @@ impl PyControlStepper {
         eta: [f64; 3],
         nu: [f64; 3],
         reference: [f64; 9],
-    ) -> PyResult<([f64; 3], [f64; 3], [f64; 3])> {
-        let r = &reference;
-        let sample = RefSample {
-            eta: Vector3::new(r[0], r[1], r[2]),
-            eta_dot: Vector3::new(r[3], r[4], r[5]),
-            eta_ddot: Vector3::new(r[6], r[7], r[8]),
-        };
+    ) -> BindResult<([f64; 3], [f64; 3], [f64; 3])> {
+        let sample = convert::ref_sample(&reference);
         let (eta, nu) = (Vector3::from(eta), Vector3::from(nu));
         let inner = &mut self.inner;
         let u = guarded("ControlStepper.update", || {
-            Ok(inner.update(t, &eta, &nu, &sample).map_err(BindError)?)
+            Ok(inner.update(t, &eta, &nu, &sample)?)
         })?;
         Ok((u.tau.into(), u.tau_command.into(), u.d_hat.into()))
     }

@@ -6,7 +6,7 @@
 //!   released; the calling thread checks for Ctrl-C and reports progress between ticks.
 
 use crate::convert;
-use crate::error::{internal_err, BindError};
+use crate::error::{internal_err, BindError, BindResult};
 use crate::laws::{PyLaw, RunLaw};
 use numpy::PyReadonlyArray2;
 use pyo3::exceptions::PyKeyError;
@@ -52,7 +52,7 @@ pub struct RunSettings<'py> {
 
 impl RunSettings<'_> {
     /// The core's configuration of the run, validated.
-    fn config(&self) -> PyResult<RunConfig> {
+    fn config(&self) -> BindResult<RunConfig> {
         let record_every = convert::count(&self.record_every, "record_every", 1)?;
         let max_record_bytes = convert::count(&self.max_record_bytes, "max_record_bytes", 1)?;
         let plant = convert::vessel(&self.plant, "vessel")?;
@@ -62,8 +62,8 @@ impl RunSettings<'_> {
         };
         let controller = convert::controller(&self.controller, Some(model))?;
         let disturbance = convert::disturbance(&self.disturbance_bias, &self.disturbance_terms)?;
-        let (eta0, nu0) = initial_state(&self.initial_state).map_err(BindError)?;
-        let grid = TimeGrid::new(self.dt, self.t_final).map_err(BindError)?;
+        let (eta0, nu0) = initial_state(&self.initial_state)?;
+        let grid = TimeGrid::new(self.dt, self.t_final)?;
         let mut cfg = RunConfig::new(plant, disturbance, controller, grid, eta0, nu0);
         cfg.record_every = record_every;
         cfg.max_record_bytes = max_record_bytes;
@@ -71,14 +71,14 @@ impl RunSettings<'_> {
         if let Some(e) = &self.extras {
             cfg.extras = crate::convert_extras::extras(e)?;
         }
-        cfg.validate().map_err(BindError)?;
+        cfg.validate()?;
         Ok(cfg)
     }
 }
 
 /// pyo3's `KeyError` for a setting missing from `Run`'s dict, as the usvcore error naming
 /// it; any other error of the extraction (a `TypeError` naming the field) as it is.
-fn missing_setting(py: Python<'_>, e: PyErr) -> PyErr {
+fn missing_setting(py: Python<'_>, e: PyErr) -> BindError {
     let key = e
         .is_instance_of::<PyKeyError>(py)
         .then(|| e.value(py).getattr("args"));
@@ -87,7 +87,7 @@ fn missing_setting(py: Python<'_>, e: PyErr) -> PyErr {
             what: "Run".into(),
             key,
         }),
-        None => e,
+        None => e.into(),
     }
 }
 
@@ -95,7 +95,11 @@ fn missing_setting(py: Python<'_>, e: PyErr) -> PyErr {
 /// The core ends a run as diverged at the first step whose state, derivative, sample or indices
 /// would not be finite, so what it returns is finite; that is checked here once more, over
 /// every record and index (an internal error otherwise).
-pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<Bound<'py, PyDict>> {
+pub fn output<'py>(
+    py: Python<'py>,
+    out: RunOutput,
+    records: bool,
+) -> BindResult<Bound<'py, PyDict>> {
     let (status, status_time, reason, last_valid_time) = match &out.status {
         Status::Ok => ("ok", None, "", Some(out.t_end)),
         Status::Diverged {
@@ -106,7 +110,7 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
     };
     if !out.is_finite() {
         let metrics = out.metrics;
-        return Err(BindError(CoreError::NonFiniteOutput { metrics, status }).into());
+        return Err(CoreError::NonFiniteOutput { metrics, status }.into());
     }
     let (updates, limited) = out
         .extras
@@ -175,16 +179,15 @@ pub struct PyRun {
 
 impl PyRun {
     /// The error of a run that is not there: out in a batch call, or finished.
-    fn closed(&self) -> PyErr {
-        BindError(if self.busy {
-            CoreError::RunBusy
+    fn closed(&self) -> BindError {
+        if self.busy {
+            CoreError::RunBusy.into()
         } else {
-            CoreError::RunClosed
-        })
-        .into()
+            CoreError::RunClosed.into()
+        }
     }
 
-    fn get(&self) -> PyResult<&Run> {
+    fn get(&self) -> BindResult<&Run> {
         self.run.as_ref().ok_or_else(|| self.closed())
     }
 
@@ -197,7 +200,7 @@ impl PyRun {
         rows: usize,
         what: &str,
         step: impl FnOnce(&mut Run, Option<&RunLaw>) -> CoreResult<()> + Send,
-    ) -> PyResult<()> {
+    ) -> BindResult<()> {
         let Some(run) = self.run.as_mut() else {
             return Err(self.closed());
         };
@@ -211,10 +214,10 @@ impl PyRun {
         };
         if let Some(e) = law.and_then(|l| l.failure(py)) {
             self.run = None;
-            return Err(e);
+            return Err(e.into());
         }
         match result {
-            Ok(r) => r.map_err(|e| BindError(e).into()),
+            Ok(r) => Ok(r?),
             Err(_) => {
                 self.run = None;
                 Err(internal_err(what))
@@ -227,7 +230,7 @@ impl PyRun {
 impl PyRun {
     /// A run of `settings`, the dict of [`RunSettings`].
     #[new]
-    fn new(settings: &Bound<'_, PyDict>) -> PyResult<Self> {
+    fn new(settings: &Bound<'_, PyDict>) -> BindResult<Self> {
         crate::guarded("Run", || {
             let settings: RunSettings<'_> = settings
                 .extract()
@@ -238,8 +241,7 @@ impl PyRun {
             let run = match &law {
                 Some(l) => l.run(cfg),
                 None => Run::new(cfg),
-            }
-            .map_err(BindError)?;
+            }?;
             Ok(Self {
                 run: Some(run),
                 n_stages,
@@ -257,13 +259,13 @@ impl PyRun {
 
     /// Stage samples given so far: the index of the next one.
     #[getter]
-    fn stages_received(&self) -> PyResult<u64> {
+    fn stages_received(&self) -> BindResult<u64> {
         Ok(self.get()?.stages_received())
     }
 
     /// RK4 steps taken so far.
     #[getter]
-    fn steps_taken(&self) -> PyResult<u64> {
+    fn steps_taken(&self) -> BindResult<u64> {
         Ok(self.get()?.steps_taken())
     }
 
@@ -275,16 +277,16 @@ impl PyRun {
         eta_d: PyReadonlyArray2<'_, f64>,
         eta_d_dot: PyReadonlyArray2<'_, f64>,
         eta_d_ddot: PyReadonlyArray2<'_, f64>,
-    ) -> PyResult<()> {
+    ) -> BindResult<()> {
         let first = self.get()?.stages_received();
         let rows = eta_d.as_array().nrows();
         let a = convert::flat(&eta_d, "eta_d", rows)?;
         let b = convert::flat(&eta_d_dot, "eta_d_dot", rows)?;
         let c = convert::flat(&eta_d_ddot, "eta_d_ddot", rows)?;
-        check_columns_finite([&a, &b, &c], first).map_err(BindError)?;
+        check_columns_finite([&a, &b, &c], first)?;
         // The arrays are read in place while the interpreter is released: the Python layer
         // makes them for this call and does not touch them until it returns.
-        let samples = RefColumns::new(&a, &b, &c).map_err(BindError)?;
+        let samples = RefColumns::new(&a, &b, &c)?;
         self.step_through(py, rows, "Run.advance", |run, law| match law {
             Some(l) => l.advance(run, &samples),
             None => run.advance(&samples),
@@ -299,9 +301,9 @@ impl PyRun {
         py: Python<'_>,
         path: &str,
         stop: &Bound<'_, PyAny>,
-    ) -> PyResult<()> {
+    ) -> BindResult<()> {
         let stop = convert::count(stop, "stop", 0)?;
-        let path = PaperPath::named(path).map_err(BindError)?;
+        let path = PaperPath::named(path)?;
         let rows = stop.saturating_sub(self.get()?.stages_received()) as usize;
         self.step_through(py, rows, "Run.advance_path", |run, law| match law {
             Some(l) => {
@@ -314,7 +316,7 @@ impl PyRun {
 
     /// Close the run and return its output (records only if asked).
     #[pyo3(signature = (*, records = true))]
-    fn finish<'py>(&mut self, py: Python<'py>, records: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn finish<'py>(&mut self, py: Python<'py>, records: bool) -> BindResult<Bound<'py, PyDict>> {
         let Some(run) = self.run.take() else {
             return Err(self.closed());
         };
@@ -324,9 +326,9 @@ impl PyRun {
         }))
         .map_err(|_| internal_err("Run.finish"))?;
         if let Some(e) = self.law.as_ref().and_then(|l| l.failure(py)) {
-            return Err(e);
+            return Err(e.into());
         }
-        let d = output(py, out.map_err(BindError)?, records)?;
+        let d = output(py, out?, records)?;
         if let Some(l) = &self.law {
             l.fix_output(&d)?;
         }
@@ -356,7 +358,7 @@ pub enum RefArg<'py> {
 }
 
 impl<'py> RefArg<'py> {
-    fn new(obj: &Bound<'py, PyAny>, index: usize) -> PyResult<Self> {
+    fn new(obj: &Bound<'py, PyAny>, index: usize) -> BindResult<Self> {
         let name = |k: usize| format!("references[{index}][{k}]");
         let tuple = obj
             .cast::<PyTuple>()
@@ -365,7 +367,7 @@ impl<'py> RefArg<'py> {
         let first = || convert::count(&item(0)?, &name(0), 0);
         match tuple.len() {
             4 => {
-                let array = |k: usize| -> PyResult<PyReadonlyArray2<'py, f64>> {
+                let array = |k: usize| -> BindResult<PyReadonlyArray2<'py, f64>> {
                     let a = item(k)?;
                     a.extract()
                         .map_err(|_| convert::type_err(&name(k), "a float64 array (m, 3)", &a))
@@ -380,7 +382,7 @@ impl<'py> RefArg<'py> {
                     .map_err(|_| convert::type_err(&name(2), "a str", &path))?;
                 Ok(Self::Path(first()?, stop, path))
             }
-            got => Err(BindError(CoreError::ReferenceTuple { index, got }).into()),
+            got => Err(CoreError::ReferenceTuple { index, got }.into()),
         }
     }
 }
@@ -411,18 +413,18 @@ pub fn advance_many<'py>(
     which: Vec<Bound<'py, PyAny>>,
     threads: &Bound<'py, PyAny>,
     progress: Option<Py<PyAny>>,
-) -> PyResult<Vec<Option<String>>> {
+) -> BindResult<Vec<Option<String>>> {
     let threads = convert::index(threads, "threads", 0)?;
     let which = which
         .iter()
         .enumerate()
         .map(|(i, w)| convert::index(w, &format!("which[{i}]"), 0))
-        .collect::<PyResult<Vec<_>>>()?;
+        .collect::<BindResult<Vec<_>>>()?;
     let references = references
         .iter()
         .enumerate()
         .map(|(i, r)| RefArg::new(r, i))
-        .collect::<PyResult<Vec<_>>>()?;
+        .collect::<BindResult<Vec<_>>>()?;
     let mut flat = Vec::with_capacity(references.len());
     for r in &references {
         flat.push(match r {
@@ -435,9 +437,7 @@ pub fn advance_many<'py>(
                 ];
                 Flat::Columns(*first, cols)
             }
-            RefArg::Path(first, stop, name) => {
-                Flat::Path(*first, *stop, PaperPath::named(name).map_err(BindError)?)
-            }
+            RefArg::Path(first, stop, name) => Flat::Path(*first, *stop, PaperPath::named(name)?),
         });
     }
     // Read in place while the interpreter is released (see `PyRun::advance`).
@@ -456,15 +456,15 @@ pub fn advance_many<'py>(
     let mut guards = Vec::with_capacity(runs.len());
     for (i, r) in runs.iter().enumerate() {
         let guard = r.try_borrow_mut();
-        guards.push(guard.map_err(|_| BindError(CoreError::RunTwice { run: i }))?);
+        guards.push(guard.map_err(|_| CoreError::RunTwice { run: i })?);
     }
     // Everything is checked before any run is taken out of its object.
     let samples = {
         let refs = guards
             .iter()
             .map(|g| g.get())
-            .collect::<PyResult<Vec<_>>>()?;
-        prepare_batch(&sources, &refs, &which, threads).map_err(BindError)?
+            .collect::<BindResult<Vec<_>>>()?;
+        prepare_batch(&sources, &refs, &which, threads)?
     };
     let mut items: Vec<Item<'_>> = guards
         .iter_mut()
@@ -533,5 +533,5 @@ pub fn advance_many<'py>(
         g.law = item.law;
         failures.push(item.failure);
     }
-    interrupt.map_or(Ok(failures), Err)
+    interrupt.map_or(Ok(failures), |e| Err(e.into()))
 }
