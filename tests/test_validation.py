@@ -322,6 +322,11 @@ CORE_CASES = [
         "disturbance.terms[0].channel: must be 0, 1 or 2, got NaN",
     ),
     ({"disturbance_bias": [0.0, 0.0]}, CE, "disturbance.bias: expected 3 values, got 2"),
+    (
+        {"disturbance_terms": np.zeros((2, 4))},
+        CE,
+        "disturbance.terms: expected shape (n, 5), got [2, 4]",
+    ),
     ({"dt": 1e-6, "t_final": 1e4}, ME, None),
 ]
 
@@ -338,6 +343,17 @@ def test_core_run_entry_point(change, exc, message) -> None:
 def test_core_run_names_a_missing_setting() -> None:
     settings = {k: v for k, v in GOOD.items() if k not in ("plant", "reference")}
     _raises(CE, "Run: missing key 'plant'", _core.Run, settings)
+
+
+def test_core_reads_a_strided_disturbance_table_as_a_contiguous_one() -> None:
+    terms = np.array([[0.0, 1.0, 2.0, 3.0, 0.5], [2.0, 0.0, 1.0, 2.0, -0.5]])
+    strided = np.zeros((2, 10))
+    strided[:, ::2] = terms
+    assert not strided[:, ::2].flags.c_contiguous
+    a = core_simulate(**{**GOOD, "disturbance_terms": terms})
+    b = core_simulate(**{**GOOD, "disturbance_terms": strided[:, ::2]})
+    assert a["disturbance"].tolist() == b["disturbance"].tolist()
+    assert a["disturbance"][-1, 0] != 0.0
 
 
 def test_core_entry_point_runs_with_good_arguments() -> None:

@@ -166,17 +166,15 @@ pub trait Item: Sized {
 
 impl Item for f64 {
     fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        Ok(obj
-            .extract()
-            .map_err(|_| type_err(&at.name(), "a float", obj))?)
+        obj.extract()
+            .map_err(|_| type_err(&at.name(), "a float", obj))
     }
 }
 
 impl Item for String {
     fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        Ok(obj
-            .extract()
-            .map_err(|_| type_err(&at.name(), "a str", obj))?)
+        obj.extract()
+            .map_err(|_| type_err(&at.name(), "a str", obj))
     }
 }
 
@@ -244,25 +242,15 @@ impl Item for LawForm {
     }
 }
 
-/// The error of a required key missing from a dict.
-fn missing(what: &str, key: &str) -> BindError {
-    err(CoreError::MissingKey {
-        what: what.into(),
-        key: key.into(),
-    })
-}
-
 /// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`]; unknown keys are refused.
 pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> BindResult<Vessel> {
+    let dict = Dict::new(d, what);
     let mut a = [0.0; 24];
     for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
-        let Some(v) = d.get_item(name)? else {
-            known_names(d, what)?; // a misspelt name is named before the one it lacks
-            return Err(missing(what, name));
-        };
-        *slot = v
-            .extract()
-            .map_err(|_| type_err(&format!("{what}.{name}"), "a float", &v))?;
+        // A key missing or wrong: an unknown (say misspelt) key is named first.
+        *slot = dict
+            .get(name)
+            .or_else(|e| known_names(d, what).and(Err(e)))?;
     }
     // All 24 names present: any further key is unknown.
     if d.len() != PARAM_NAMES.len() {

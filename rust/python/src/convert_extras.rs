@@ -24,7 +24,8 @@ fn gauss_markov(d: &Dict<'_, '_>, prefix: &str) -> BindResult<GaussMarkov> {
     })
 }
 
-fn actuator(d: &Bound<'_, PyDict>) -> BindResult<Actuator> {
+/// The actuator from `{"kind": "forces" | "waterjet", ...}`.
+pub fn actuator(d: &Bound<'_, PyDict>) -> BindResult<Actuator> {
     let d = Dict::new(d, "actuator");
     Ok(match d.get::<String>("kind")?.as_str() {
         "forces" => Actuator::Forces(read!(d => ForceLimits { max, rate, initial })),

@@ -31,10 +31,6 @@ fn rows<T: numpy::Element>(
     Ok(a.into_pyarray(py))
 }
 
-fn rows3(py: Python<'_>, v: Vec<f64>) -> BindResult<Bound<'_, PyArray2<f64>>> {
-    rows(py, v, 3)
-}
-
 /// The owner of a record buffer behind numpy arrays: when the last array is collected the
 /// buffer goes back to `usvcore_core::pool` for the next run instead of to the allocator.
 #[pyclass(frozen, module = "usvcore._core", name = "RecordBuffer")]
@@ -150,7 +146,7 @@ fn vessel_matrices<'py>(
         convert::finite_vec(&nu, "nu", 3)?;
         let nu = nalgebra::Vector3::new(nu[0], nu[1], nu[2]);
         // Row-major: the transpose's column-major storage.
-        let to_py = |m: nalgebra::Matrix3<f64>| rows3(py, m.transpose().as_slice().to_vec());
+        let to_py = |m: nalgebra::Matrix3<f64>| rows(py, m.transpose().as_slice().to_vec(), 3);
         Ok((
             to_py(v.mass)?,
             to_py(v.coriolis(&nu))?,
@@ -264,7 +260,7 @@ fn wave_loads<'py>(
 ) -> BindResult<Bound<'py, PyArray2<f64>>> {
     let field = wave_field(waves, seed)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
-    rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
+    rows(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)), 3)
 }
 
 /// The paper's trajectory `name` ("SET1" or "SET2") at times `t`: `(eta_d, eta_d_dot,
@@ -278,7 +274,7 @@ fn paper_path<'py>(
     let path = usvcore_core::trajectory::PaperPath::named(name)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let [a, b, c] = path.columns(&times);
-    Ok((rows3(py, a)?, rows3(py, b)?, rows3(py, c)?))
+    Ok((rows(py, a, 3)?, rows(py, b, 3)?, rows(py, c, 3)?))
 }
 
 /// The JONSWAP density `S(omega)` of `usvcore_core::environment::waves`.

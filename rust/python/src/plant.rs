@@ -276,11 +276,7 @@ impl PyControlStepper {
         let model = convert::vessel(model, "controller model")?;
         let spec = convert::controller(controller, Some(model))?;
         let actuator = match actuator {
-            Some(a) => {
-                let d = PyDict::new(a.py());
-                d.set_item("actuator", a)?;
-                crate::convert_extras::extras(&d)?.actuator
-            }
+            Some(a) => crate::convert_extras::actuator(a)?,
             None => Actuator::Ideal,
         };
         let inner = ControlStepper::new(spec, actuator, period)?;

@@ -237,8 +237,8 @@ pub fn disturbance_from_table(
             return Err(CoreError::BadChannel { index, channel });
         }
         let kind = match row[1] {
-            k if k == 0.0 => Harmonic::Sin,
-            k if k == 1.0 => Harmonic::Cos,
+            0.0 => Harmonic::Sin,
+            1.0 => Harmonic::Cos,
             value => return Err(CoreError::BadTermKind { index, value }),
         };
         Ok(Term {
