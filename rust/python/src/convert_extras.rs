@@ -57,8 +57,9 @@ fn current(d: &Bound<'_, PyDict>) -> BindResult<Current> {
 fn wind(d: &Bound<'_, PyDict>) -> BindResult<Wind> {
     let d = Dict::new(d, "wind");
     Ok(read!(d => Wind {
-        speed, direction, gust: gauss_markov(&d, "gust")?, air_density, frontal_area,
-        lateral_area, length, coefficients: wind_coefficients(&d)?,
+        speed, direction, air_density, frontal_area, lateral_area, length,
+        gust: gauss_markov(&d, "gust")?,
+        coefficients: wind_coefficients(&d)?,
     }))
 }
 

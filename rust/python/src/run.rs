@@ -164,7 +164,7 @@ pub fn output<'py>(
 const DETACH_ROWS: usize = 4096;
 
 /// One closed loop fed its reference in chunks. Built by `usvcore.simulate` and
-/// `usvcore.simulate_batch`, which compute every argument.
+/// `usvcore.simulate_batch` from the settings dict they compute ([`RunSettings`]).
 #[pyclass(module = "usvcore._core", name = "Run")]
 pub struct PyRun {
     /// `None` once finished (or after a panic inside the core), and while `advance_many`

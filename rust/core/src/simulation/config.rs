@@ -330,3 +330,56 @@ fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disturbance_table_rows_become_terms_and_bad_rows_are_named() {
+        let rows = [2.0, 1.0, 0.5, 3.0, -1.0, 0.0, 0.0, 1.5, 2.0, 0.25];
+        let d = disturbance_from_table(&[1.0, 2.0, 3.0], &rows, &[2, 5]).unwrap();
+        assert_eq!(d.bias, Vector3::new(1.0, 2.0, 3.0));
+        assert_eq!((d.terms[0].channel, d.terms[0].kind), (2, Harmonic::Cos));
+        assert_eq!((d.terms[1].channel, d.terms[1].kind), (0, Harmonic::Sin));
+        assert_eq!(
+            (d.terms[0].amplitude, d.terms[0].omega, d.terms[0].phase),
+            (0.5, 3.0, -1.0)
+        );
+        let bad = |bias: &[f64], rows: &[f64], shape: &[usize]| {
+            disturbance_from_table(bias, rows, shape).unwrap_err()
+        };
+        assert!(matches!(
+            bad(&[0.0; 2], &[], &[0, 5]),
+            CoreError::WrongLength {
+                expected: 3,
+                got: 2,
+                ..
+            }
+        ));
+        assert!(matches!(
+            bad(&[0.0; 3], &[0.0; 8], &[2, 4]),
+            CoreError::WrongShape { ref got, .. } if got == &[2, 4]
+        ));
+        let row = |channel, kind| [channel, kind, 1.0, 1.0, 0.0];
+        assert!(matches!(
+            bad(&[0.0; 3], &row(3.0, 0.0), &[1, 5]),
+            CoreError::BadChannel { index: 0, channel } if channel == 3.0
+        ));
+        assert!(matches!(
+            bad(&[0.0; 3], &row(0.0, 0.5), &[1, 5]),
+            CoreError::BadTermKind { index: 0, value } if value == 0.5
+        ));
+    }
+
+    #[test]
+    fn initial_state_takes_exactly_six_values() {
+        let (eta, nu) = initial_state(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+        assert_eq!(
+            (eta, nu),
+            (Vector3::new(1.0, 2.0, 3.0), Vector3::new(4.0, 5.0, 6.0))
+        );
+        let err = initial_state(&[0.0; 7]).unwrap_err();
+        assert_eq!(err, CoreError::InitialStateLength { got: 7 });
+    }
+}
