@@ -332,18 +332,27 @@ fn contiguous<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
     }
 }
 
-/// One `(m, 3)` array of a reference chunk, flat and row-major (see [`contiguous`]).
-pub fn flat<'a>(
-    a: &'a PyReadonlyArray2<'_, f64>,
-    name: &str,
-    rows: usize,
-) -> BindResult<Cow<'a, [f64]>> {
-    if a.shape() != [rows, 3] {
-        return Err(err(CoreError::WrongShape {
-            name: format!("reference.{name}"),
-            expected: format!("({rows}, 3)"),
-            got: a.shape().to_vec(),
-        }));
-    }
-    Ok(contiguous(a))
+/// The three `(m, 3)` arrays `[eta_d, eta_d-dot, eta_d-ddot]` of a reference chunk, flat and
+/// row-major (see [`contiguous`]); `m` is the first one's.
+pub fn columns<'a>(
+    eta_d: &'a PyReadonlyArray2<'_, f64>,
+    eta_d_dot: &'a PyReadonlyArray2<'_, f64>,
+    eta_d_ddot: &'a PyReadonlyArray2<'_, f64>,
+) -> BindResult<[Cow<'a, [f64]>; 3]> {
+    let rows = eta_d.shape()[0];
+    let column = |a: &'a PyReadonlyArray2<'_, f64>, name: &str| {
+        if a.shape() != [rows, 3] {
+            return Err(BindError::from(CoreError::WrongShape {
+                name: format!("reference.{name}"),
+                expected: format!("({rows}, 3)"),
+                got: a.shape().to_vec(),
+            }));
+        }
+        Ok(contiguous(a))
+    };
+    Ok([
+        column(eta_d, "eta_d")?,
+        column(eta_d_dot, "eta_d_dot")?,
+        column(eta_d_ddot, "eta_d_ddot")?,
+    ])
 }

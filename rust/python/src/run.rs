@@ -280,9 +280,7 @@ impl PyRun {
     ) -> BindResult<()> {
         let first = self.get()?.stages_received();
         let rows = eta_d.as_array().nrows();
-        let a = convert::flat(&eta_d, "eta_d", rows)?;
-        let b = convert::flat(&eta_d_dot, "eta_d_dot", rows)?;
-        let c = convert::flat(&eta_d_ddot, "eta_d_ddot", rows)?;
+        let [a, b, c] = convert::columns(&eta_d, &eta_d_dot, &eta_d_ddot)?;
         check_columns_finite([&a, &b, &c], first)?;
         // The arrays are read in place while the interpreter is released: the Python layer
         // makes them for this call and does not touch them until it returns.
@@ -354,7 +352,7 @@ pub enum RefArg<'py> {
         PyReadonlyArray2<'py, f64>,
         PyReadonlyArray2<'py, f64>,
     ),
-    Path(u64, u64, String),
+    Path(u64, u64, PaperPath),
 }
 
 impl<'py> RefArg<'py> {
@@ -377,10 +375,10 @@ impl<'py> RefArg<'py> {
             3 => {
                 let stop = convert::count(&item(1)?, &name(1), 0)?;
                 let path = item(2)?;
-                let path = path
+                let path: String = path
                     .extract()
                     .map_err(|_| convert::type_err(&name(2), "a str", &path))?;
-                Ok(Self::Path(first()?, stop, path))
+                Ok(Self::Path(first()?, stop, PaperPath::named(&path)?))
             }
             got => Err(CoreError::ReferenceTuple { index, got }.into()),
         }
@@ -428,16 +426,8 @@ pub fn advance_many<'py>(
     let mut flat = Vec::with_capacity(references.len());
     for r in &references {
         flat.push(match r {
-            RefArg::Arrays(first, a, b, c) => {
-                let rows = a.as_array().nrows();
-                let cols = [
-                    convert::flat(a, "eta_d", rows)?,
-                    convert::flat(b, "eta_d_dot", rows)?,
-                    convert::flat(c, "eta_d_ddot", rows)?,
-                ];
-                Flat::Columns(*first, cols)
-            }
-            RefArg::Path(first, stop, name) => Flat::Path(*first, *stop, PaperPath::named(name)?),
+            RefArg::Arrays(first, a, b, c) => Flat::Columns(*first, convert::columns(a, b, c)?),
+            &RefArg::Path(first, stop, path) => Flat::Path(first, stop, path),
         });
     }
     // Read in place while the interpreter is released (see `PyRun::advance`).
