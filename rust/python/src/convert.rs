@@ -94,6 +94,7 @@ pub struct Dict<'a, 'py> {
 }
 
 impl<'a, 'py> Dict<'a, 'py> {
+    /// `d`, named `what` in errors.
     pub fn new(d: &'a Bound<'py, PyDict>, what: &'a str) -> Self {
         Self { d, what }
     }

@@ -44,6 +44,7 @@ pub fn actuator(d: &Bound<'_, PyDict>) -> BindResult<Actuator> {
     })
 }
 
+/// A sea current (speed, direction and their random variations).
 fn current(d: &Bound<'_, PyDict>) -> BindResult<Current> {
     let d = Dict::new(d, "current");
     Ok(read!(d => Current {
@@ -54,6 +55,7 @@ fn current(d: &Bound<'_, PyDict>) -> BindResult<Current> {
     }))
 }
 
+/// A wind (mean, gusts, the hull's areas and its load coefficients).
 fn wind(d: &Bound<'_, PyDict>) -> BindResult<Wind> {
     let d = Dict::new(d, "wind");
     Ok(read!(d => Wind {
@@ -86,6 +88,7 @@ fn wind_coefficients(wind: &Dict<'_, '_>) -> BindResult<WindCoefficients> {
     })
 }
 
+/// Sampled-data control: period, delay and measurement noise.
 fn sampling(d: &Bound<'_, PyDict>) -> BindResult<Sampling> {
     let d = Dict::new(d, "sampling");
     Ok(read!(d => Sampling { period, delay, noise_eta, noise_nu }))
