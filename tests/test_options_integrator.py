@@ -174,5 +174,5 @@ def test_core_refuses_an_unknown_scheme() -> None:
 
     core = prepare(usvcore.Scenario("SET1", "pid", t_final=0.1)).core
     with pytest.raises(usvcore.ConfigurationError) as info:
-        _core.Run(**{**core, "integrator": "midpoint"})
+        _core.Run({**core, "integrator": "midpoint"})
     assert str(info.value) == "integrator: expected 'rk4' or 'euler', got 'midpoint'"

@@ -47,23 +47,6 @@ def controller_output(
     reference: list[float],
     state: list[float] | None = None,
 ) -> dict[str, list[float]]: ...
-def simulate(
-    *,
-    plant: dict[str, Any],
-    controller: dict[str, Any],
-    controller_model: dict[str, Any] | None,
-    disturbance_bias: list[float],
-    disturbance_terms: NDArray[np.float64],
-    dt: float,
-    t_final: float,
-    initial_state: list[float],
-    reference: NDArray[np.float64],
-    record_every: int,
-    max_record_bytes: int,
-    divergence_bound: float,
-    extras: dict[str, Any] | None = None,
-    integrator: str | None = None,
-) -> dict[str, Any]: ...
 def wave_components(
     waves: dict[str, Any], seed: int
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
@@ -100,26 +83,13 @@ class Law:
 
 @final
 class Run:
-    """One closed loop fed its reference in chunks (rust/python/src/run.rs)."""
+    """One closed loop fed its reference in chunks (rust/python/src/run.rs), of the settings
+    dict ``usvcore.simulation.prepare`` builds (its keys are the fields of ``RunSettings``:
+    ``plant``, ``controller``, ``controller_model``, ``disturbance_bias``, ``disturbance_terms``,
+    ``dt``, ``t_final``, ``initial_state``, ``record_every``, ``max_record_bytes``,
+    ``divergence_bound``, optional ``integrator``, ``extras`` and ``law``)."""
 
-    def __new__(
-        cls,
-        *,
-        plant: dict[str, Any],
-        controller: dict[str, Any],
-        controller_model: dict[str, Any] | None,
-        disturbance_bias: list[float],
-        disturbance_terms: NDArray[np.float64],
-        dt: float,
-        t_final: float,
-        initial_state: list[float],
-        record_every: int,
-        max_record_bytes: int,
-        divergence_bound: float,
-        extras: dict[str, Any] | None = None,
-        law: Law | None = None,
-        integrator: str | None = None,
-    ) -> Run: ...
+    def __new__(cls, settings: dict[str, Any]) -> Run: ...
     @property
     def n_stages(self) -> int: ...
     @property
@@ -167,7 +137,6 @@ __all__ = [
     "jonswap_density",
     "n_stages",
     "paper_path",
-    "simulate",
     "stage_times",
     "vessel_matrices",
     "wave_components",

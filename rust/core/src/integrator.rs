@@ -57,7 +57,7 @@ impl Integrator {
             "rk4" => Ok(Self::Rk4),
             "euler" => Ok(Self::Euler),
             other => Err(CoreError::BadChoice {
-                name: "integrator",
+                name: "integrator".into(),
                 expected: Self::NAMES,
                 got: other.into(),
             }),

@@ -215,7 +215,7 @@ impl CoriolisForm {
             "printed" => Ok(Self::Printed),
             "symmetric" => Ok(Self::Symmetric),
             other => Err(CoreError::BadChoice {
-                name: "vessel.coriolis_form",
+                name: "vessel.coriolis_form".into(),
                 expected: Self::NAMES,
                 got: other.into(),
             }),
@@ -556,7 +556,7 @@ mod tests {
         let err = CoriolisForm::from_name("skew").unwrap_err();
         assert_eq!(
             err.to_string(),
-            "vessel.coriolis: expected 'printed' or 'symmetric', got 'skew'"
+            "vessel.coriolis_form: expected 'printed' or 'symmetric', got 'skew'"
         );
     }
 

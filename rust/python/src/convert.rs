@@ -1,9 +1,9 @@
 //! Conversions from Python values to core types. Everything from Python is checked here or in the
 //! core; nothing is unwrapped.
 
-use crate::error::BindError;
+use crate::error::{BindError, BindResult};
 use nalgebra::{Matrix3, Vector3};
-use numpy::PyReadonlyArray2;
+use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyInt};
 use pyo3::types::{PyDict, PyDictMethods};
@@ -11,10 +11,11 @@ use std::borrow::Cow;
 use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::pid::{Derivative, IntegralFrame};
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
-use usvcore_core::disturbance::{Disturbance, Harmonic, Term};
+use usvcore_core::disturbance::Disturbance;
 use usvcore_core::error::all_finite;
 use usvcore_core::integrator::Integrator;
 use usvcore_core::reference::RefSample;
+use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
 use usvcore_core::CoreError;
 
@@ -32,7 +33,7 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
 }
 
 /// A `TypeError` naming the argument, what was expected and what was given.
-pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> PyErr {
+pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> BindError {
     err(CoreError::WrongType {
         name: name.into(),
         expected: expected.into(),
@@ -40,40 +41,43 @@ pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> PyErr {
     })
 }
 
-/// The exception of a core error.
-pub fn err(e: CoreError) -> PyErr {
-    BindError(e).into()
+/// The binding error of a core error.
+pub fn err(e: CoreError) -> BindError {
+    e.into()
 }
 
 /// An integer argument `>= min` (bools refused).
-pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<u64> {
+pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<u64> {
     if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
         return Err(type_err(name, "an integer", obj));
     }
     match obj.extract::<u64>() {
         Ok(v) if v >= min => Ok(v),
-        _ => Err(err(CoreError::BadInteger {
-            name: name.into(),
-            min,
-            got: describe(obj),
-        })),
+        _ => Err(bad_integer(obj, name, min)),
     }
 }
 
 /// An index or count argument (`>= min`, fits in `usize`), named in its error.
-pub fn index(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> PyResult<usize> {
-    let v = count(obj, name, min)?;
-    usize::try_from(v).map_err(|_| {
-        err(CoreError::BadInteger {
-            name: name.into(),
-            min,
-            got: describe(obj),
-        })
-    })
+pub fn index(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<usize> {
+    usize::try_from(count(obj, name, min)?).map_err(|_| bad_integer(obj, name, min))
+}
+
+fn bad_integer(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindError {
+    let (name, got) = (name.into(), describe(obj));
+    CoreError::BadInteger { name, min, got }.into()
+}
+
+/// A reference row `[eta_d, eta_d-dot, eta_d-ddot]`.
+pub fn ref_sample(r: &[f64; 9]) -> RefSample {
+    RefSample {
+        eta: Vector3::new(r[0], r[1], r[2]),
+        eta_dot: Vector3::new(r[3], r[4], r[5]),
+        eta_ddot: Vector3::new(r[6], r[7], r[8]),
+    }
 }
 
 /// A vector of exactly `n` finite floats.
-pub fn finite_vec(v: &[f64], name: &str, n: usize) -> PyResult<()> {
+pub fn finite_vec(v: &[f64], name: &str, n: usize) -> BindResult<()> {
     if v.len() != n {
         return Err(err(CoreError::WrongLength {
             name: name.into(),
@@ -81,92 +85,212 @@ pub fn finite_vec(v: &[f64], name: &str, n: usize) -> PyResult<()> {
             got: v.len(),
         }));
     }
-    all_finite(name, v).map_err(BindError)?;
+    all_finite(name, v)?;
     Ok(())
 }
 
-/// A required string entry of a dict.
-fn string(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<String> {
-    let obj = item(d, what, key)?;
-    obj.extract()
-        .map_err(|_| type_err(&format!("{what}.{key}"), "a str", &obj))
+/// A settings dict being read: `what` names it in errors (`what.key`).
+pub struct Dict<'a, 'py> {
+    pub d: &'a Bound<'py, PyDict>,
+    pub what: &'a str,
 }
 
-/// A required key of a dict.
-pub(crate) fn item<'py>(
-    d: &Bound<'py, PyDict>,
-    what: &str,
-    key: &str,
-) -> PyResult<Bound<'py, PyAny>> {
-    d.get_item(key)?.ok_or_else(|| {
-        err(CoreError::MissingKey {
-            what: what.into(),
-            key: key.into(),
-        })
-    })
-}
-
-/// A float-vector entry of exactly `n` values.
-pub(crate) fn vec_n(d: &Bound<'_, PyDict>, what: &str, key: &str, n: usize) -> PyResult<Vec<f64>> {
-    let obj = item(d, what, key)?;
-    let v: Vec<f64> = obj.extract().map_err(|_| {
-        type_err(
-            &format!("{what}.{key}"),
-            &format!("a sequence of {n} floats"),
-            &obj,
-        )
-    })?;
-    if v.len() != n {
-        return Err(err(CoreError::WrongLength {
-            name: format!("{what}.{key}"),
-            expected: n,
-            got: v.len(),
-        }));
+impl<'a, 'py> Dict<'a, 'py> {
+    /// `d`, named `what` in errors.
+    pub fn new(d: &'a Bound<'py, PyDict>, what: &'a str) -> Self {
+        Self { d, what }
     }
-    Ok(v)
+
+    /// The value at `key` as `T`; a missing key or a wrong value is an error naming `what.key`.
+    pub fn get<T: Item>(&self, key: &str) -> BindResult<T> {
+        let at = Key {
+            what: self.what,
+            key,
+        };
+        T::convert(&self.item(key)?, &at)
+    }
+
+    /// The value at `key` as `T`, or `None` when the key is missing.
+    pub fn get_opt<T: Item>(&self, key: &str) -> BindResult<Option<T>> {
+        let at = Key {
+            what: self.what,
+            key,
+        };
+        match self.d.get_item(key)? {
+            Some(obj) => Ok(Some(T::convert(&obj, &at)?)),
+            None => Ok(None),
+        }
+    }
+
+    /// The object at `key`, which must be there.
+    pub fn item(&self, key: &str) -> BindResult<Bound<'py, PyAny>> {
+        let missing = || CoreError::MissingKey {
+            what: self.what.into(),
+            key: key.into(),
+        };
+        Ok(self.d.get_item(key)?.ok_or_else(missing)?)
+    }
+
+    /// The sub-dict at `key`; missing or `None`: `None`.
+    pub fn section(&self, key: &str) -> BindResult<Option<Bound<'py, PyDict>>> {
+        match self.d.get_item(key)? {
+            Some(v) if !v.is_none() => {
+                Ok(Some(v.cast_into::<PyDict>().map_err(|_| {
+                    err(CoreError::NotADict { key: key.into() })
+                })?))
+            }
+            _ => Ok(None),
+        }
+    }
 }
 
-pub(crate) fn vec3(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<Vector3<f64>> {
-    Ok(Vector3::from_column_slice(&vec_n(d, what, key, 3)?))
-}
-
-pub(crate) fn float(d: &Bound<'_, PyDict>, what: &str, key: &str) -> PyResult<f64> {
-    let obj = item(d, what, key)?;
-    obj.extract()
-        .map_err(|_| type_err(&format!("{what}.{key}"), "a float", &obj))
-}
-
-/// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`] and, optionally, `"coriolis_form"`
-/// (the reading of (5); `"printed"` when absent); unknown keys are refused.
-pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
-    let form = match d.get_item("coriolis_form")? {
-        None => CoriolisForm::Printed,
-        Some(o) => CoriolisForm::from_name(
-            &o.extract::<String>()
-                .map_err(|_| type_err(&format!("{what}.coriolis_form"), "a str", &o))?,
-        )
-        .map_err(BindError)?,
+/// A core struct from a settings dict, each field from the key of its name, converted by the
+/// field's [`Item`] type; a field may instead be given its value (`field: expr`):
+/// `read!(d => Sampling { period, delay, noise_eta, noise_nu })`. A new field of such a struct
+/// is its name added here.
+macro_rules! read {
+    ($dict:expr => $($ty:ident)::+ { $($field:ident $(: $value:expr)?),* $(,)? }) => {
+        $($ty)::+ { $($field: read!(@field $dict, $field $(, $value)?)),* }
     };
-    let n_params = d.len() - usize::from(d.contains("coriolis_form")?);
-    // Fast path: exactly the 24 names, all floats (what usvcore.Vessel.to_dict gives).
-    if n_params == PARAM_NAMES.len() {
-        let mut a = [0.0; 24];
-        let mut all = true;
-        for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
-            match d.get_item(name)?.map(|o| o.extract::<f64>()) {
-                Some(Ok(v)) => *slot = v,
-                _ => {
-                    all = false;
-                    break;
-                }
+    (@field $dict:expr, $field:ident) => {
+        $dict.get(stringify!($field))?
+    };
+    (@field $dict:expr, $field:ident, $value:expr) => {
+        $value
+    };
+}
+pub(crate) use read;
+
+/// Where a value of a settings dict is, for its errors: `what.key`.
+pub struct Key<'a> {
+    pub what: &'a str,
+    pub key: &'a str,
+}
+
+impl Key<'_> {
+    /// `what.key` (built only for an error).
+    pub fn name(&self) -> String {
+        format!("{}.{}", self.what, self.key)
+    }
+}
+
+/// A value read from a settings dict; `at` names it in errors.
+pub trait Item: Sized {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self>;
+}
+
+impl Item for f64 {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        obj.extract()
+            .map_err(|_| type_err(&at.name(), "a float", obj))
+    }
+}
+
+impl Item for String {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        obj.extract()
+            .map_err(|_| type_err(&at.name(), "a str", obj))
+    }
+}
+
+/// Any number of floats (a table's column).
+impl Item for Vec<f64> {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(obj
+            .extract()
+            .map_err(|_| CoreError::NotFloats { name: at.name() })?)
+    }
+}
+
+/// Exactly `N` floats.
+impl<const N: usize> Item for [f64; N] {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        let expected = || format!("a sequence of {N} floats");
+        let v: Vec<f64> = obj
+            .extract()
+            .map_err(|_| type_err(&at.name(), &expected(), obj))?;
+        let got = v.len();
+        Ok(v.try_into().map_err(|_| CoreError::WrongLength {
+            name: at.name(),
+            expected: N,
+            got,
+        })?)
+    }
+}
+
+impl Item for Vector3<f64> {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(<[f64; 3]>::convert(obj, at)?.into())
+    }
+}
+
+/// Nine floats, row by row.
+impl Item for Matrix3<f64> {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        Ok(Matrix3::from_row_slice(&<[f64; 9]>::convert(obj, at)?))
+    }
+}
+
+/// One of the strings of `choices`, as its value; `expected` lists them for the error.
+pub fn choice<T: Copy>(
+    obj: &Bound<'_, PyAny>,
+    at: &Key<'_>,
+    expected: &'static str,
+    choices: &[(&str, T)],
+) -> BindResult<T> {
+    let got = String::convert(obj, at)?;
+    match choices.iter().find(|(text, _)| *text == got) {
+        Some(&(_, value)) => Ok(value),
+        None => Err(CoreError::BadChoice {
+            name: at.name(),
+            expected,
+            got,
+        }
+        .into()),
+    }
+}
+
+/// The readings the core names by a string (its `from_name` checks the name).
+macro_rules! named_item {
+    ($($ty:ty),*) => {$(
+        impl Item for $ty {
+            fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+                Ok(<$ty>::from_name(&String::convert(obj, at)?)?)
             }
         }
-        if all {
-            let v = Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?;
-            return Ok(v.with_coriolis(form));
-        }
+    )*};
+}
+named_item!(IntegralFrame, Derivative, CoriolisForm, Integrator);
+
+impl Item for LawForm {
+    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
+        let choices = [("exact", LawForm::Exact), ("printed", LawForm::Printed)];
+        choice(obj, at, "'exact' or 'printed'", &choices)
     }
-    // Otherwise check key by key, for the message.
+}
+
+/// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`] and, optionally,
+/// `"coriolis_form"` (the reading of (5); `"printed"` when absent); unknown keys are refused.
+pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> BindResult<Vessel> {
+    let dict = Dict::new(d, what);
+    let form: Option<CoriolisForm> = dict.get_opt("coriolis_form")?;
+    let mut a = [0.0; 24];
+    for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
+        // A key missing or wrong: an unknown (say misspelt) key is named first.
+        *slot = dict
+            .get(name)
+            .or_else(|e| known_names(d, what).and(Err(e)))?;
+    }
+    // All 24 names present: any further key is unknown.
+    if d.len() != PARAM_NAMES.len() + usize::from(form.is_some()) {
+        known_names(d, what)?;
+    }
+    let v = Vessel::new(VesselParams::from_array(&a), what)?;
+    Ok(v.with_coriolis(form.unwrap_or_default()))
+}
+
+/// Refuse a key of a vessel dict that is not one of [`PARAM_NAMES`] or `"coriolis_form"`.
+fn known_names(d: &Bound<'_, PyDict>, what: &str) -> BindResult<()> {
     for key in d.keys() {
         let k: String = key
             .extract()
@@ -179,197 +303,90 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> PyResult<Vessel> {
             }));
         }
     }
-    let mut a = [0.0; 24];
-    for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
-        *slot = float(d, what, name)?;
-    }
-    let v = Vessel::new(VesselParams::from_array(&a), what).map_err(BindError)?;
-    Ok(v.with_coriolis(form))
-}
-
-/// The integration scheme named `name` (`"rk4"` when `None`).
-pub fn integrator(name: Option<&str>) -> PyResult<Integrator> {
-    name.map_or(Ok(Integrator::Rk4), |n| {
-        Integrator::from_name(n).map_err(|e| BindError(e).into())
-    })
+    Ok(())
 }
 
 /// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.
-pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> PyResult<ControllerSpec> {
-    let kind = string(d, "controller", "kind")?;
-    match kind.as_str() {
-        "dobsmc" => {
-            let model = model.ok_or_else(|| err(CoreError::NoModel))?;
-            let h = vec_n(d, "controller", "h", 9)?;
-            let form = string(d, "controller", "form")?;
-            let form = match form.as_str() {
-                "exact" => LawForm::Exact,
-                "printed" => LawForm::Printed,
-                other => {
-                    return Err(err(CoreError::BadChoice {
-                        name: "controller.form",
-                        expected: "'exact' or 'printed'",
-                        got: other.into(),
-                    }))
-                }
-            };
-            let c = DobSmc::new(
-                model,
-                vec3(d, "controller", "k")?,
-                vec3(d, "controller", "epsilon")?,
-                float(d, "controller", "delta")?,
-                Matrix3::from_row_slice(&h),
-                vec3(d, "controller", "d_hat0")?,
-                form,
-            )
-            .map_err(BindError)?;
-            Ok(ControllerSpec::DobSmc(c))
-        }
+pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> BindResult<ControllerSpec> {
+    let c = Dict::new(d, "controller");
+    let spec = match c.get::<String>("kind")?.as_str() {
+        "dobsmc" => ControllerSpec::DobSmc(DobSmc::new(
+            model.ok_or_else(|| err(CoreError::NoModel))?,
+            c.get("k")?,
+            c.get("epsilon")?,
+            c.get("delta")?,
+            c.get("h")?,
+            c.get("d_hat0")?,
+            c.get("form")?,
+        )?),
         "pid" => {
-            let choice = |key: &str| -> PyResult<Option<String>> {
-                match d.get_item(key)? {
-                    None => Ok(None),
-                    Some(_) => string(d, "controller", key).map(Some),
-                }
-            };
-            let mut c = Pid::new(
-                vec3(d, "controller", "kp")?,
-                vec3(d, "controller", "kd")?,
-                vec3(d, "controller", "ki")?,
-            );
-            if let Some(f) = choice("integral_frame")? {
-                c.integral_frame = IntegralFrame::from_name(&f).map_err(BindError)?;
-            }
-            if let Some(f) = choice("derivative")? {
-                c.derivative = Derivative::from_name(&f).map_err(BindError)?;
-            }
-            if d.contains("xi0")? {
-                c.xi0 = vec3(d, "controller", "xi0")?;
-            }
-            c.validate().map_err(BindError)?;
-            Ok(ControllerSpec::Pid(c))
+            let mut pid = Pid::new(c.get("kp")?, c.get("kd")?, c.get("ki")?);
+            // the readings of (42) beyond the printed one; absent: as printed
+            pid.integral_frame = c.get_opt("integral_frame")?.unwrap_or_default();
+            pid.derivative = c.get_opt("derivative")?.unwrap_or_default();
+            pid.xi0 = c.get_opt("xi0")?.unwrap_or_default();
+            pid.validate()?;
+            ControllerSpec::Pid(pid)
         }
-        "adsc" => {
-            let c = Adsc::new(
-                vec3(d, "controller", "a")?,
-                vec3(d, "controller", "b")?,
-                float(d, "controller", "k_v")?,
-                float(d, "controller", "k_c1")?,
-                float(d, "controller", "k_c2")?,
-                float(d, "controller", "d_w")?,
-                float(d, "controller", "tau")?,
-                vec3(d, "controller", "gamma")?,
-            )
-            .map_err(BindError)?;
-            Ok(ControllerSpec::Adsc(c))
+        "adsc" => ControllerSpec::Adsc(Adsc::new(
+            c.get("a")?,
+            c.get("b")?,
+            c.get("k_v")?,
+            c.get("k_c1")?,
+            c.get("k_c2")?,
+            c.get("d_w")?,
+            c.get("tau")?,
+            c.get("gamma")?,
+        )?),
+        "open_loop" => ControllerSpec::OpenLoop(OpenLoop::new(c.get("tau")?)?),
+        other => {
+            return Err(err(CoreError::UnknownKind {
+                what: "controller",
+                got: other.into(),
+                expected: "'dobsmc', 'pid', 'adsc' or 'open_loop'",
+            }))
         }
-        "open_loop" => {
-            let c = OpenLoop::new(vec3(d, "controller", "tau")?).map_err(BindError)?;
-            Ok(ControllerSpec::OpenLoop(c))
-        }
-        other => Err(err(CoreError::UnknownKind {
-            what: "controller",
-            got: other.into(),
-            expected: "'dobsmc', 'pid', 'adsc' or 'open_loop'",
-        })),
-    }
+    };
+    Ok(spec)
 }
 
 /// A disturbance from its bias and an `(n, 5)` array of `[channel, kind, amplitude, omega,
-/// phase]` rows, `kind` 0 for sine and 1 for cosine.
-pub fn disturbance(bias: Vec<f64>, terms: PyReadonlyArray2<'_, f64>) -> PyResult<Disturbance> {
-    if bias.len() != 3 {
-        return Err(err(CoreError::WrongLength {
-            name: "disturbance.bias".into(),
-            expected: 3,
-            got: bias.len(),
-        }));
-    }
-    let arr = terms.as_array();
-    if arr.ncols() != 5 {
-        return Err(err(CoreError::WrongShape {
-            name: "disturbance.terms".into(),
-            expected: "(n, 5)".into(),
-            got: arr.shape().to_vec(),
-        }));
-    }
-    let mut out = Vec::with_capacity(arr.nrows());
-    for (i, row) in arr.rows().into_iter().enumerate() {
-        let channel = row[0];
-        if !(channel == 0.0 || channel == 1.0 || channel == 2.0) {
-            return Err(err(CoreError::BadChannel { index: i, channel }));
-        }
-        let kind = if row[1] == 0.0 {
-            Harmonic::Sin
-        } else if row[1] == 1.0 {
-            Harmonic::Cos
-        } else {
-            return Err(err(CoreError::BadTermKind {
-                index: i,
-                value: row[1],
-            }));
-        };
-        out.push(Term {
-            channel: channel as usize,
-            kind,
-            amplitude: row[2],
-            omega: row[3],
-            phase: row[4],
-        });
-    }
-    let d = Disturbance {
-        bias: Vector3::from_column_slice(&bias),
-        terms: out,
-    };
-    d.validate().map_err(BindError)?;
-    Ok(d)
+/// phase]` rows (`usvcore_core::simulation::disturbance_from_table` checks both).
+pub fn disturbance(bias: &[f64], terms: &PyReadonlyArray2<'_, f64>) -> BindResult<Disturbance> {
+    let table = contiguous(terms);
+    Ok(disturbance_from_table(bias, &table, terms.shape())?)
 }
 
-/// Reference samples from an `(n_stages, 9)` array `[eta_d, eta_d-dot, eta_d-ddot]`.
-pub fn reference(arr: PyReadonlyArray2<'_, f64>) -> PyResult<Vec<RefSample>> {
-    let a = arr.as_array();
-    if a.ncols() != 9 {
-        return Err(err(CoreError::WrongShape {
-            name: "reference".into(),
-            expected: "(n_stages, 9)".into(),
-            got: a.shape().to_vec(),
-        }));
-    }
-    let mut out = Vec::with_capacity(a.nrows());
-    for (i, row) in a.rows().into_iter().enumerate() {
-        if let Some(j) = row.iter().position(|v| !v.is_finite()) {
-            return Err(err(CoreError::NonFiniteReference {
-                stage: i as u64,
-                column: j,
-                value: row[j],
-            }));
-        }
-        out.push(RefSample {
-            eta: Vector3::new(row[0], row[1], row[2]),
-            eta_dot: Vector3::new(row[3], row[4], row[5]),
-            eta_ddot: Vector3::new(row[6], row[7], row[8]),
-        });
-    }
-    Ok(out)
-}
-
-/// One `(m, 3)` array of a reference chunk, flat and row-major: the array's own memory when it is
-/// C-contiguous (the usual case, no copy), a copy otherwise.
-pub fn flat<'a>(
-    a: &'a PyReadonlyArray2<'_, f64>,
-    name: &str,
-    rows: usize,
-) -> PyResult<Cow<'a, [f64]>> {
-    let v = a.as_array();
-    if v.ncols() != 3 || v.nrows() != rows {
-        return Err(err(CoreError::WrongShape {
-            name: format!("reference.{name}"),
-            expected: format!("({rows}, 3)"),
-            got: v.shape().to_vec(),
-        }));
-    }
-    Ok(match a.as_slice() {
+/// An array's values, flat and row-major: its own memory when it is C-contiguous (the usual
+/// case, no copy), a copy otherwise.
+fn contiguous<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
+    match a.as_slice() {
         Ok(s) => Cow::Borrowed(s),
-        Err(_) => Cow::Owned(v.iter().copied().collect()),
-    })
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
+    }
+}
+
+/// The three `(m, 3)` arrays `[eta_d, eta_d-dot, eta_d-ddot]` of a reference chunk, flat and
+/// row-major (see [`contiguous`]); `m` is the first one's.
+pub fn columns<'a>(
+    eta_d: &'a PyReadonlyArray2<'_, f64>,
+    eta_d_dot: &'a PyReadonlyArray2<'_, f64>,
+    eta_d_ddot: &'a PyReadonlyArray2<'_, f64>,
+) -> BindResult<[Cow<'a, [f64]>; 3]> {
+    let rows = eta_d.shape()[0];
+    let column = |a: &'a PyReadonlyArray2<'_, f64>, name: &str| {
+        if a.shape() != [rows, 3] {
+            return Err(BindError::from(CoreError::WrongShape {
+                name: format!("reference.{name}"),
+                expected: format!("({rows}, 3)"),
+                got: a.shape().to_vec(),
+            }));
+        }
+        Ok(contiguous(a))
+    };
+    Ok([
+        column(eta_d, "eta_d")?,
+        column(eta_d_dot, "eta_d_dot")?,
+        column(eta_d_ddot, "eta_d_ddot")?,
+    ])
 }

@@ -9,9 +9,9 @@ mod laws;
 mod plant;
 mod run;
 
-use error::{internal_err, BindError};
+use error::{internal_err, BindResult};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -21,14 +21,14 @@ use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
-fn rows(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+fn rows<T: numpy::Element>(
+    py: Python<'_>,
+    v: Vec<T>,
+    cols: usize,
+) -> BindResult<Bound<'_, PyArray2<T>>> {
     let n = v.len() / cols;
     let a = Array2::from_shape_vec((n, cols), v).map_err(|e| internal_err(&e.to_string()))?;
     Ok(a.into_pyarray(py))
-}
-
-fn rows3(py: Python<'_>, v: Vec<f64>) -> PyResult<Bound<'_, PyArray2<f64>>> {
-    rows(py, v, 3)
 }
 
 /// The owner of a record buffer behind numpy arrays: when the last array is collected the
@@ -46,7 +46,7 @@ impl Drop for RecordBuffer {
 
 /// A run's record column as a numpy array over its buffer, `(n, cols)` (`cols = 0`: 1-D),
 /// without a copy; the buffer is recycled once the array is gone.
-fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyAny>> {
+fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> BindResult<Bound<'_, PyAny>> {
     let n_rows = v.len().checked_div(cols); // None: 1-D
     let shape_err = |e: numpy::ndarray::ShapeError| internal_err(&e.to_string());
     if v.capacity() * 8 < usvcore_core::pool::MIN_POOLED_BYTES {
@@ -72,7 +72,7 @@ fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> PyResult<Bound<'_, 
 }
 
 /// Run `f`; a panic becomes a usvcore error instead of reaching Python as `PanicException`.
-fn guarded<T>(what: &str, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> BindResult<T>) -> BindResult<T> {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(internal_err(what)))
 }
 
@@ -89,7 +89,7 @@ fn stage_times<'py>(
     max_bytes: Option<&Bound<'py, PyAny>>,
     start: Option<&Bound<'py, PyAny>>,
     stop: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
     guarded("stage_times", || {
         let int = |v: Option<&Bound<'py, PyAny>>, name: &str, default: u64| {
             v.map_or(Ok(default), |v| convert::count(v, name, 0))
@@ -97,19 +97,17 @@ fn stage_times<'py>(
         let max_bytes = int(max_bytes, "max_bytes", simulation::DEFAULT_MAX_RECORD_BYTES)?;
         let start = int(start, "start", 0)?;
         let stop = stop.map(|s| convert::count(s, "stop", 0)).transpose()?;
-        let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
+        let grid = TimeGrid::new(dt, t_final)?;
         let stop = stop.unwrap_or(grid.n_stages());
-        let times = simulation::stage_times(&grid, start, stop, max_bytes).map_err(BindError)?;
+        let times = simulation::stage_times(&grid, start, stop, max_bytes)?;
         Ok(times.into_pyarray(py))
     })
 }
 
 /// Number of RK4 stage samples a run needs, checked before anything is allocated.
 #[pyfunction]
-fn n_stages(dt: f64, t_final: f64) -> PyResult<u64> {
-    guarded("n_stages", || {
-        Ok(TimeGrid::new(dt, t_final).map_err(BindError)?.n_stages())
-    })
+fn n_stages(dt: f64, t_final: f64) -> BindResult<u64> {
+    guarded("n_stages", || Ok(TimeGrid::new(dt, t_final)?.n_stages()))
 }
 
 /// Refuse, before anything is allocated, a run whose records or reference would not fit.
@@ -119,12 +117,12 @@ fn check_record_budget(
     t_final: f64,
     record_every: &Bound<'_, PyAny>,
     max_record_bytes: &Bound<'_, PyAny>,
-) -> PyResult<()> {
+) -> BindResult<()> {
     guarded("check_record_budget", || {
         let record_every = convert::count(record_every, "record_every", 1)?;
         let limit = convert::count(max_record_bytes, "max_record_bytes", 1)?;
-        let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
-        simulation::check_record_budget(&grid, record_every, limit).map_err(BindError)?;
+        let grid = TimeGrid::new(dt, t_final)?;
+        simulation::check_record_budget(&grid, record_every, limit)?;
         Ok(())
     })
 }
@@ -142,17 +140,13 @@ fn vessel_matrices<'py>(
     py: Python<'py>,
     vessel: &Bound<'py, PyDict>,
     nu: Vec<f64>,
-) -> PyResult<Triple<'py>> {
+) -> BindResult<Triple<'py>> {
     guarded("vessel_matrices", || {
         let v = convert::vessel(vessel, "vessel")?;
         convert::finite_vec(&nu, "nu", 3)?;
         let nu = nalgebra::Vector3::new(nu[0], nu[1], nu[2]);
-        let to_py = |m: nalgebra::Matrix3<f64>| {
-            let rows: Vec<f64> = (0..3)
-                .flat_map(|i| (0..3).map(move |j| m[(i, j)]))
-                .collect();
-            rows3(py, rows)
-        };
+        // Row-major: the transpose's column-major storage.
+        let to_py = |m: nalgebra::Matrix3<f64>| rows(py, m.transpose().as_slice().to_vec(), 3);
         Ok((
             to_py(v.mass)?,
             to_py(v.coriolis(&nu))?,
@@ -163,11 +157,11 @@ fn vessel_matrices<'py>(
 
 /// Water-jet mapping (7).
 #[pyfunction]
-fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> PyResult<[f64; 3]> {
+fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> BindResult<[f64; 3]> {
     guarded("waterjet_tau", || {
-        finite("thrust", thrust).map_err(BindError)?;
-        finite("delta", delta).map_err(BindError)?;
-        finite("x_delta", x_delta).map_err(BindError)?;
+        finite("thrust", thrust)?;
+        finite("delta", delta)?;
+        finite("x_delta", x_delta)?;
         let t = usvcore_core::vessel::waterjet_tau(thrust, delta, x_delta);
         Ok([t[0], t[1], t[2]])
     })
@@ -189,31 +183,28 @@ fn controller_output<'py>(
     nu: [f64; 3],
     reference: [f64; 9],
     state: Option<[f64; 6]>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> BindResult<Bound<'py, PyDict>> {
     let model = match model {
         Some(d) => Some(convert::vessel(d, "controller model")?),
         None => None,
     };
     let spec = convert::controller(controller, model)?;
     use usvcore_core::error::all_finite;
-    all_finite("eta", &eta).map_err(BindError)?;
-    all_finite("nu", &nu).map_err(BindError)?;
-    all_finite("reference", &reference).map_err(BindError)?;
-    all_finite("t", &[t]).map_err(BindError)?;
+    all_finite("eta", &eta)?;
+    all_finite("nu", &nu)?;
+    all_finite("reference", &reference)?;
+    all_finite("t", &[t])?;
     if let Some(x) = &state {
-        all_finite("state", x).map_err(BindError)?;
+        all_finite("state", x)?;
     }
-    let r = &reference;
-    let sample = usvcore_core::reference::RefSample {
-        eta: nalgebra::Vector3::new(r[0], r[1], r[2]),
-        eta_dot: nalgebra::Vector3::new(r[3], r[4], r[5]),
-        eta_ddot: nalgebra::Vector3::new(r[6], r[7], r[8]),
-    };
+    let sample = convert::ref_sample(&reference);
     let (eta, nu) = (nalgebra::Vector3::from(eta), nalgebra::Vector3::from(nu));
     let m = usvcore_core::controller::Measurement::new(t, eta, nu, &sample);
     let state = state.map(usvcore_core::controller::CtrlState::from);
-    let (x0, out) = catch_unwind(AssertUnwindSafe(|| spec.evaluate(&m, state.as_ref())))
-        .map_err(|_| internal_err("controller_output panicked"))?;
+    let (x0, out) = guarded(
+        "controller_output",
+        || Ok(spec.evaluate(&m, state.as_ref())),
+    )?;
     let d = PyDict::new(py);
     d.set_item("tau", out.tau.as_slice().to_vec())?;
     d.set_item("state_dot", out.state_dot.as_slice().to_vec())?;
@@ -222,52 +213,13 @@ fn controller_output<'py>(
     Ok(d)
 }
 
-/// Run one closed loop. Called by `usvcore.simulate`, which builds every argument.
-#[pyfunction]
-#[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
-    dt, t_final, initial_state, reference, record_every, max_record_bytes, divergence_bound,
-    extras=None, integrator=None))]
-#[allow(clippy::too_many_arguments)]
-fn simulate<'py>(
-    py: Python<'py>,
-    plant: &Bound<'py, PyDict>,
-    controller: &Bound<'py, PyDict>,
-    controller_model: Option<&Bound<'py, PyDict>>,
-    disturbance_bias: Vec<f64>,
-    disturbance_terms: PyReadonlyArray2<'py, f64>,
-    dt: f64,
-    t_final: f64,
-    initial_state: Vec<f64>,
-    reference: PyReadonlyArray2<'py, f64>,
-    record_every: &Bound<'py, PyAny>,
-    max_record_bytes: &Bound<'py, PyAny>,
-    divergence_bound: f64,
-    extras: Option<&Bound<'py, PyDict>>,
-    integrator: Option<&str>,
-) -> PyResult<Bound<'py, PyDict>> {
-    guarded("simulate", || {
-        let mut cfg = run::config(
-            plant,
-            controller,
-            controller_model,
-            disturbance_bias,
-            disturbance_terms,
-            (dt, t_final),
-            initial_state,
-            (record_every, max_record_bytes, divergence_bound),
-            extras,
-        )?;
-        cfg.integrator = convert::integrator(integrator)?;
-        let reference = convert::reference(reference)?;
-        let out = py
-            .detach(|| catch_unwind(AssertUnwindSafe(|| simulation::simulate(&cfg, &reference))))
-            .map_err(|_| internal_err("simulate"))?
-            .map_err(BindError)?;
-        run::output(py, out, true)
-    })
-}
-
 type Columns1<'py> = Bound<'py, PyArray1<f64>>;
+
+/// The realisation of the wave settings `waves` for `seed`.
+fn wave_field(waves: &Bound<'_, PyDict>, seed: &Bound<'_, PyAny>) -> BindResult<WaveField> {
+    let seed = convert::count(seed, "seed", 0)?;
+    Ok(WaveField::new(convert_extras::waves(waves)?, seed)?)
+}
 
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.
 #[pyfunction]
@@ -275,9 +227,8 @@ fn wave_components<'py>(
     py: Python<'py>,
     waves: &Bound<'py, PyDict>,
     seed: &Bound<'py, PyAny>,
-) -> PyResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
-    let seed = convert::count(seed, "seed", 0)?;
-    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+) -> BindResult<(Columns1<'py>, Columns1<'py>, Columns1<'py>, Columns1<'py>)> {
+    let field = wave_field(waves, seed)?;
     let [a, b, c, d] = field.component_columns().map(|v| v.into_pyarray(py));
     Ok((a, b, c, d))
 }
@@ -291,12 +242,11 @@ fn wave_elevation<'py>(
     t: PyReadonlyArray1<'py, f64>,
     x: f64,
     y: f64,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let seed = convert::count(seed, "seed", 0)?;
-    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
+    let field = wave_field(waves, seed)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let out = py.detach(|| field.elevations(&times, x, y));
-    Ok(out.map_err(BindError)?.into_pyarray(py))
+    Ok(out?.into_pyarray(py))
 }
 
 /// Body-frame wave loads at times `t` on a hull at pose `eta`, for the realisation of `seed`.
@@ -307,11 +257,10 @@ fn wave_loads<'py>(
     seed: &Bound<'py, PyAny>,
     t: PyReadonlyArray1<'py, f64>,
     eta: [f64; 3],
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let seed = convert::count(seed, "seed", 0)?;
-    let field = WaveField::new(convert_extras::waves(waves)?, seed).map_err(BindError)?;
+) -> BindResult<Bound<'py, PyArray2<f64>>> {
+    let field = wave_field(waves, seed)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
-    rows3(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)))
+    rows(py, field.loads_at(&times, &nalgebra::Vector3::from(eta)), 3)
 }
 
 /// The paper's trajectory `name` ("SET1" or "SET2") at times `t`: `(eta_d, eta_d_dot,
@@ -321,11 +270,11 @@ fn paper_path<'py>(
     py: Python<'py>,
     name: &str,
     t: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Triple<'py>> {
-    let path = usvcore_core::trajectory::PaperPath::named(name).map_err(BindError)?;
+) -> BindResult<Triple<'py>> {
+    let path = usvcore_core::trajectory::PaperPath::named(name)?;
     let times: Vec<f64> = t.as_array().iter().copied().collect();
     let [a, b, c] = path.columns(&times);
-    Ok((rows3(py, a)?, rows3(py, b)?, rows3(py, c)?))
+    Ok((rows(py, a, 3)?, rows(py, b, 3)?, rows(py, c, 3)?))
 }
 
 /// The JONSWAP density `S(omega)` of `usvcore_core::environment::waves`.
@@ -336,7 +285,7 @@ fn jonswap_density<'py>(
     tp: f64,
     gamma: f64,
     omega: PyReadonlyArray1<'py, f64>,
-) -> PyResult<Bound<'py, PyArray1<f64>>> {
+) -> BindResult<Bound<'py, PyArray1<f64>>> {
     let s = Jonswap { hs, tp, gamma };
     Ok(omega
         .as_array()
@@ -359,8 +308,8 @@ mod _core {
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
     use super::{
-        check_record_budget, controller_output, n_stages, paper_path, simulate, stage_times,
-        vessel_matrices, waterjet_tau,
+        check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,
+        waterjet_tau,
     };
     #[pymodule_export]
     use super::{jonswap_density, wave_components, wave_elevation, wave_loads};

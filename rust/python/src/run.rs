@@ -6,86 +6,118 @@
 //!   released; the calling thread checks for Ctrl-C and reports progress between ticks.
 
 use crate::convert;
-use crate::error::{internal_err, BindError};
+use crate::error::{internal_err, BindError, BindResult};
+use crate::laws::{PyLaw, RunLaw};
 use numpy::PyReadonlyArray2;
+use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::borrow::Cow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
+use usvcore_core::integrator::Integrator;
 use usvcore_core::reference::{RefColumns, TimeGrid};
 use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, Chunk, ChunkSource};
-use usvcore_core::simulation::{Run, RunConfig, RunOutput, Status};
+use usvcore_core::simulation::{initial_state, Run, RunConfig, RunOutput, Status};
 use usvcore_core::trajectory::PaperPath;
 use usvcore_core::{CoreError, CoreResult};
 
-/// `record_every`, `max_record_bytes` (Python integers, checked here) and `divergence_bound`.
-pub type RecordSettings<'a, 'py> = (&'a Bound<'py, PyAny>, &'a Bound<'py, PyAny>, f64);
-
-/// The run settings from the arguments `usvcore.simulate` builds, validated.
-#[allow(clippy::too_many_arguments)]
-pub fn config(
-    plant: &Bound<'_, PyDict>,
-    controller: &Bound<'_, PyDict>,
-    controller_model: Option<&Bound<'_, PyDict>>,
+/// The settings of one run: the dict `usvcore.simulation.prepare` builds, one field per key. A
+/// new run setting is one field here, read in [`RunSettings::config`], and one key there.
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub struct RunSettings<'py> {
+    plant: Bound<'py, PyDict>,
+    controller: Bound<'py, PyDict>,
+    /// The nominal vessel of a model-based controller; `None`: the plant itself.
+    controller_model: Option<Bound<'py, PyDict>>,
     disturbance_bias: Vec<f64>,
-    disturbance_terms: PyReadonlyArray2<'_, f64>,
-    (dt, t_final): (f64, f64),
+    /// `(n, 5)` rows `[channel, kind, amplitude, omega, phase]`.
+    disturbance_terms: PyReadonlyArray2<'py, f64>,
+    dt: f64,
+    t_final: f64,
+    /// `[x, y, psi, u, v, r]`.
     initial_state: Vec<f64>,
-    (record_every, max_record_bytes, divergence_bound): RecordSettings<'_, '_>,
-    extras: Option<&Bound<'_, PyDict>>,
-) -> PyResult<RunConfig> {
-    let record_every = convert::count(record_every, "record_every", 1)?;
-    let max_record_bytes = convert::count(max_record_bytes, "max_record_bytes", 1)?;
-    let plant = convert::vessel(plant, "vessel")?;
-    let model = match controller_model {
-        Some(d) => Some(convert::vessel(d, "controller model")?),
-        None => Some(plant.clone()),
-    };
-    let controller = convert::controller(controller, model)?;
-    let disturbance = convert::disturbance(disturbance_bias, disturbance_terms)?;
-    if initial_state.len() != 6 {
-        return Err(BindError(CoreError::InitialStateLength {
-            got: initial_state.len(),
-        })
-        .into());
+    /// Python integers, converted by `convert::count` so that a bad one is named.
+    record_every: Bound<'py, PyAny>,
+    max_record_bytes: Bound<'py, PyAny>,
+    divergence_bound: f64,
+    /// The optional stages (`convert_extras::extras`); missing or `None`: none.
+    #[pyo3(default)]
+    extras: Option<Bound<'py, PyDict>>,
+    /// A user's law driving the run in place of its controller (`usvcore.laws`).
+    #[pyo3(default)]
+    law: Option<PyRef<'py, PyLaw>>,
+    /// The integration scheme, `"rk4"` or `"euler"`; missing or `None`: RK4.
+    #[pyo3(default)]
+    integrator: Option<String>,
+}
+
+impl RunSettings<'_> {
+    /// The core's configuration of the run, validated.
+    fn config(&self) -> BindResult<RunConfig> {
+        let record_every = convert::count(&self.record_every, "record_every", 1)?;
+        let max_record_bytes = convert::count(&self.max_record_bytes, "max_record_bytes", 1)?;
+        let plant = convert::vessel(&self.plant, "vessel")?;
+        let model = match &self.controller_model {
+            Some(d) => convert::vessel(d, "controller model")?,
+            None => plant.clone(),
+        };
+        let controller = convert::controller(&self.controller, Some(model))?;
+        let disturbance = convert::disturbance(&self.disturbance_bias, &self.disturbance_terms)?;
+        let (eta0, nu0) = initial_state(&self.initial_state)?;
+        let grid = TimeGrid::new(self.dt, self.t_final)?;
+        let mut cfg = RunConfig::new(plant, disturbance, controller, grid, eta0, nu0);
+        cfg.record_every = record_every;
+        cfg.max_record_bytes = max_record_bytes;
+        cfg.divergence_bound = self.divergence_bound;
+        if let Some(name) = &self.integrator {
+            cfg.integrator = Integrator::from_name(name)?;
+        }
+        if let Some(e) = &self.extras {
+            cfg.extras = crate::convert_extras::extras(e)?;
+        }
+        cfg.validate()?;
+        Ok(cfg)
     }
-    let grid = TimeGrid::new(dt, t_final).map_err(BindError)?;
-    let mut cfg = RunConfig::new(
-        plant,
-        disturbance,
-        controller,
-        grid,
-        nalgebra::Vector3::new(initial_state[0], initial_state[1], initial_state[2]),
-        nalgebra::Vector3::new(initial_state[3], initial_state[4], initial_state[5]),
-    );
-    cfg.record_every = record_every;
-    cfg.max_record_bytes = max_record_bytes;
-    cfg.divergence_bound = divergence_bound;
-    if let Some(e) = extras {
-        cfg.extras = crate::convert_extras::extras(e)?;
+}
+
+/// pyo3's `KeyError` for a setting missing from `Run`'s dict, as the usvcore error naming
+/// it; any other error of the extraction (a `TypeError` naming the field) as it is.
+fn missing_setting(py: Python<'_>, e: PyErr) -> BindError {
+    let key = e
+        .is_instance_of::<PyKeyError>(py)
+        .then(|| e.value(py).getattr("args"));
+    match key.and_then(|args| args.ok()?.get_item(0).ok()?.extract::<String>().ok()) {
+        Some(key) => convert::err(CoreError::MissingKey {
+            what: "Run".into(),
+            key,
+        }),
+        None => e.into(),
     }
-    cfg.validate().map_err(BindError)?;
-    Ok(cfg)
 }
 
 /// A run's output as the dict `usvcore.simulation` reads; without `records`, only the indices.
 /// The core ends a run as diverged at the first step whose state, derivative, sample or indices
 /// would not be finite, so what it returns is finite; that is checked here once more, over
 /// every record and index (an internal error otherwise).
-pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<Bound<'py, PyDict>> {
+pub fn output<'py>(
+    py: Python<'py>,
+    out: RunOutput,
+    records: bool,
+) -> BindResult<Bound<'py, PyDict>> {
+    let (status, status_time, reason, last_valid_time) = match &out.status {
+        Status::Ok => ("ok", None, "", Some(out.t_end)),
+        Status::Diverged {
+            time,
+            reason,
+            last_valid,
+        } => ("diverged", Some(*time), reason.as_str(), *last_valid),
+    };
     if !out.is_finite() {
-        let status = if out.status == Status::Ok {
-            "ok"
-        } else {
-            "diverged"
-        };
-        return Err(crate::error::UsvcoreError::new_err(format!(
-            "internal error: non-finite records or indices {:?} in a run reported '{status}'; \
-             please report this with the inputs that caused it",
-            out.metrics
-        )));
+        let metrics = out.metrics;
+        return Err(CoreError::NonFiniteOutput { metrics, status }.into());
     }
     let (updates, limited) = out
         .extras
@@ -128,24 +160,10 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
     d.set_item("observer_error", m.observer_error.map(triple))?;
     d.set_item("steps", out.steps)?;
     d.set_item("t_end", out.t_end)?;
-    match out.status {
-        Status::Ok => {
-            d.set_item("status", "ok")?;
-            d.set_item("status_time", py.None())?;
-            d.set_item("status_reason", "")?;
-            d.set_item("last_valid_time", out.t_end)?;
-        }
-        Status::Diverged {
-            time,
-            reason,
-            last_valid,
-        } => {
-            d.set_item("status", "diverged")?;
-            d.set_item("status_time", time)?;
-            d.set_item("status_reason", reason)?;
-            d.set_item("last_valid_time", last_valid)?;
-        }
-    }
+    d.set_item("status", status)?;
+    d.set_item("status_time", status_time)?;
+    d.set_item("status_reason", reason)?;
+    d.set_item("last_valid_time", last_valid_time)?;
     Ok(d)
 }
 
@@ -153,7 +171,7 @@ pub fn output<'py>(py: Python<'py>, out: RunOutput, records: bool) -> PyResult<B
 const DETACH_ROWS: usize = 4096;
 
 /// One closed loop fed its reference in chunks. Built by `usvcore.simulate` and
-/// `usvcore.simulate_batch`, which compute every argument.
+/// `usvcore.simulate_batch` from the settings dict they compute ([`RunSettings`]).
 #[pyclass(module = "usvcore._core", name = "Run")]
 pub struct PyRun {
     /// `None` once finished (or after a panic inside the core), and while `advance_many`
@@ -161,23 +179,22 @@ pub struct PyRun {
     run: Option<Run>,
     n_stages: u64,
     /// A user's law driving the run in place of its controller (`usvcore.laws`).
-    law: Option<crate::laws::RunLaw>,
+    law: Option<RunLaw>,
     /// Whether `advance_many` has the run out, on its threads.
     busy: bool,
 }
 
 impl PyRun {
     /// The error of a run that is not there: out in a batch call, or finished.
-    fn closed(&self) -> PyErr {
-        BindError(if self.busy {
-            CoreError::RunBusy
+    fn closed(&self) -> BindError {
+        if self.busy {
+            CoreError::RunBusy.into()
         } else {
-            CoreError::RunClosed
-        })
-        .into()
+            CoreError::RunClosed.into()
+        }
     }
 
-    fn get(&self) -> PyResult<&Run> {
+    fn get(&self) -> BindResult<&Run> {
         self.run.as_ref().ok_or_else(|| self.closed())
     }
 
@@ -189,8 +206,8 @@ impl PyRun {
         py: Python<'_>,
         rows: usize,
         what: &str,
-        step: impl FnOnce(&mut Run, Option<&crate::laws::RunLaw>) -> CoreResult<()> + Send,
-    ) -> PyResult<()> {
+        step: impl FnOnce(&mut Run, Option<&RunLaw>) -> CoreResult<()> + Send,
+    ) -> BindResult<()> {
         let Some(run) = self.run.as_mut() else {
             return Err(self.closed());
         };
@@ -204,13 +221,13 @@ impl PyRun {
         };
         if let Some(e) = law.and_then(|l| l.failure(py)) {
             self.run = None;
-            return Err(e);
+            return Err(e.into());
         }
         match result {
-            Ok(r) => r.map_err(|e| BindError(e).into()),
+            Ok(r) => Ok(r?),
             Err(_) => {
                 self.run = None;
-                Err(internal_err(&format!("{what} panicked")))
+                Err(internal_err(what))
             }
         }
     }
@@ -218,47 +235,20 @@ impl PyRun {
 
 #[pymethods]
 impl PyRun {
+    /// A run of `settings`, the dict of [`RunSettings`].
     #[new]
-    #[pyo3(signature = (*, plant, controller, controller_model, disturbance_bias, disturbance_terms,
-        dt, t_final, initial_state, record_every, max_record_bytes, divergence_bound, extras=None,
-        law=None, integrator=None))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        plant: &Bound<'_, PyDict>,
-        controller: &Bound<'_, PyDict>,
-        controller_model: Option<&Bound<'_, PyDict>>,
-        disturbance_bias: Vec<f64>,
-        disturbance_terms: PyReadonlyArray2<'_, f64>,
-        dt: f64,
-        t_final: f64,
-        initial_state: Vec<f64>,
-        record_every: &Bound<'_, PyAny>,
-        max_record_bytes: &Bound<'_, PyAny>,
-        divergence_bound: f64,
-        extras: Option<&Bound<'_, PyDict>>,
-        law: Option<PyRef<'_, crate::laws::PyLaw>>,
-        integrator: Option<&str>,
-    ) -> PyResult<Self> {
+    fn new(settings: &Bound<'_, PyDict>) -> BindResult<Self> {
         crate::guarded("Run", || {
-            let mut cfg = config(
-                plant,
-                controller,
-                controller_model,
-                disturbance_bias,
-                disturbance_terms,
-                (dt, t_final),
-                initial_state,
-                (record_every, max_record_bytes, divergence_bound),
-                extras,
-            )?;
-            cfg.integrator = convert::integrator(integrator)?;
+            let settings: RunSettings<'_> = settings
+                .extract()
+                .map_err(|e| missing_setting(settings.py(), e))?;
+            let cfg = settings.config()?;
             let n_stages = cfg.grid.n_stages();
-            let law = law.map(|l| crate::laws::RunLaw::new(&l)).transpose()?;
+            let law = settings.law.as_deref().map(RunLaw::new).transpose()?;
             let run = match &law {
                 Some(l) => l.run(cfg),
                 None => Run::new(cfg),
-            }
-            .map_err(BindError)?;
+            }?;
             Ok(Self {
                 run: Some(run),
                 n_stages,
@@ -276,13 +266,13 @@ impl PyRun {
 
     /// Stage samples given so far: the index of the next one.
     #[getter]
-    fn stages_received(&self) -> PyResult<u64> {
+    fn stages_received(&self) -> BindResult<u64> {
         Ok(self.get()?.stages_received())
     }
 
     /// RK4 steps taken so far.
     #[getter]
-    fn steps_taken(&self) -> PyResult<u64> {
+    fn steps_taken(&self) -> BindResult<u64> {
         Ok(self.get()?.steps_taken())
     }
 
@@ -294,16 +284,14 @@ impl PyRun {
         eta_d: PyReadonlyArray2<'_, f64>,
         eta_d_dot: PyReadonlyArray2<'_, f64>,
         eta_d_ddot: PyReadonlyArray2<'_, f64>,
-    ) -> PyResult<()> {
+    ) -> BindResult<()> {
         let first = self.get()?.stages_received();
         let rows = eta_d.as_array().nrows();
-        let a = convert::flat(&eta_d, "eta_d", rows)?;
-        let b = convert::flat(&eta_d_dot, "eta_d_dot", rows)?;
-        let c = convert::flat(&eta_d_ddot, "eta_d_ddot", rows)?;
-        check_columns_finite([&a, &b, &c], first).map_err(BindError)?;
+        let [a, b, c] = convert::columns(&eta_d, &eta_d_dot, &eta_d_ddot)?;
+        check_columns_finite([&a, &b, &c], first)?;
         // The arrays are read in place while the interpreter is released: the Python layer
         // makes them for this call and does not touch them until it returns.
-        let samples = RefColumns::new(&a, &b, &c).map_err(BindError)?;
+        let samples = RefColumns::new(&a, &b, &c)?;
         self.step_through(py, rows, "Run.advance", |run, law| match law {
             Some(l) => l.advance(run, &samples),
             None => run.advance(&samples),
@@ -318,9 +306,9 @@ impl PyRun {
         py: Python<'_>,
         path: &str,
         stop: &Bound<'_, PyAny>,
-    ) -> PyResult<()> {
+    ) -> BindResult<()> {
         let stop = convert::count(stop, "stop", 0)?;
-        let path = PaperPath::named(path).map_err(BindError)?;
+        let path = PaperPath::named(path)?;
         let rows = stop.saturating_sub(self.get()?.stages_received()) as usize;
         self.step_through(py, rows, "Run.advance_path", |run, law| match law {
             Some(l) => {
@@ -333,7 +321,7 @@ impl PyRun {
 
     /// Close the run and return its output (records only if asked).
     #[pyo3(signature = (*, records = true))]
-    fn finish<'py>(&mut self, py: Python<'py>, records: bool) -> PyResult<Bound<'py, PyDict>> {
+    fn finish<'py>(&mut self, py: Python<'py>, records: bool) -> BindResult<Bound<'py, PyDict>> {
         let Some(run) = self.run.take() else {
             return Err(self.closed());
         };
@@ -341,11 +329,11 @@ impl PyRun {
             Some(l) => l.finish(run),
             None => run.finish(),
         }))
-        .map_err(|_| internal_err("Run.finish panicked"))?;
+        .map_err(|_| internal_err("Run.finish"))?;
         if let Some(e) = self.law.as_ref().and_then(|l| l.failure(py)) {
-            return Err(e);
+            return Err(e.into());
         }
-        let d = output(py, out.map_err(BindError)?, records)?;
+        let d = output(py, out?, records)?;
         if let Some(l) = &self.law {
             l.fix_output(&d)?;
         }
@@ -356,7 +344,7 @@ impl PyRun {
 /// One run's share of a batch call.
 struct Item<'a> {
     run: Run,
-    law: Option<crate::laws::RunLaw>,
+    law: Option<RunLaw>,
     samples: &'a Chunk<'a>,
     failure: Option<String>,
 }
@@ -371,11 +359,11 @@ pub enum RefArg<'py> {
         PyReadonlyArray2<'py, f64>,
         PyReadonlyArray2<'py, f64>,
     ),
-    Path(u64, u64, String),
+    Path(u64, u64, PaperPath),
 }
 
 impl<'py> RefArg<'py> {
-    fn new(obj: &Bound<'py, PyAny>, index: usize) -> PyResult<Self> {
+    fn new(obj: &Bound<'py, PyAny>, index: usize) -> BindResult<Self> {
         let name = |k: usize| format!("references[{index}][{k}]");
         let tuple = obj
             .cast::<PyTuple>()
@@ -384,7 +372,7 @@ impl<'py> RefArg<'py> {
         let first = || convert::count(&item(0)?, &name(0), 0);
         match tuple.len() {
             4 => {
-                let array = |k: usize| -> PyResult<PyReadonlyArray2<'py, f64>> {
+                let array = |k: usize| -> BindResult<PyReadonlyArray2<'py, f64>> {
                     let a = item(k)?;
                     a.extract()
                         .map_err(|_| convert::type_err(&name(k), "a float64 array (m, 3)", &a))
@@ -394,12 +382,12 @@ impl<'py> RefArg<'py> {
             3 => {
                 let stop = convert::count(&item(1)?, &name(1), 0)?;
                 let path = item(2)?;
-                let path = path
+                let path: String = path
                     .extract()
                     .map_err(|_| convert::type_err(&name(2), "a str", &path))?;
-                Ok(Self::Path(first()?, stop, path))
+                Ok(Self::Path(first()?, stop, PaperPath::named(&path)?))
             }
-            got => Err(BindError(CoreError::ReferenceTuple { index, got }).into()),
+            got => Err(CoreError::ReferenceTuple { index, got }.into()),
         }
     }
 }
@@ -430,33 +418,23 @@ pub fn advance_many<'py>(
     which: Vec<Bound<'py, PyAny>>,
     threads: &Bound<'py, PyAny>,
     progress: Option<Py<PyAny>>,
-) -> PyResult<Vec<Option<String>>> {
+) -> BindResult<Vec<Option<String>>> {
     let threads = convert::index(threads, "threads", 0)?;
     let which = which
         .iter()
         .enumerate()
         .map(|(i, w)| convert::index(w, &format!("which[{i}]"), 0))
-        .collect::<PyResult<Vec<_>>>()?;
+        .collect::<BindResult<Vec<_>>>()?;
     let references = references
         .iter()
         .enumerate()
         .map(|(i, r)| RefArg::new(r, i))
-        .collect::<PyResult<Vec<_>>>()?;
+        .collect::<BindResult<Vec<_>>>()?;
     let mut flat = Vec::with_capacity(references.len());
     for r in &references {
         flat.push(match r {
-            RefArg::Arrays(first, a, b, c) => {
-                let rows = a.as_array().nrows();
-                let cols = [
-                    convert::flat(a, "eta_d", rows)?,
-                    convert::flat(b, "eta_d_dot", rows)?,
-                    convert::flat(c, "eta_d_ddot", rows)?,
-                ];
-                Flat::Columns(*first, cols)
-            }
-            RefArg::Path(first, stop, name) => {
-                Flat::Path(*first, *stop, PaperPath::named(name).map_err(BindError)?)
-            }
+            RefArg::Arrays(first, a, b, c) => Flat::Columns(*first, convert::columns(a, b, c)?),
+            &RefArg::Path(first, stop, path) => Flat::Path(first, stop, path),
         });
     }
     // Read in place while the interpreter is released (see `PyRun::advance`).
@@ -475,15 +453,15 @@ pub fn advance_many<'py>(
     let mut guards = Vec::with_capacity(runs.len());
     for (i, r) in runs.iter().enumerate() {
         let guard = r.try_borrow_mut();
-        guards.push(guard.map_err(|_| BindError(CoreError::RunTwice { run: i }))?);
+        guards.push(guard.map_err(|_| CoreError::RunTwice { run: i })?);
     }
     // Everything is checked before any run is taken out of its object.
     let samples = {
         let refs = guards
             .iter()
             .map(|g| g.get())
-            .collect::<PyResult<Vec<_>>>()?;
-        prepare_batch(&sources, &refs, &which, threads).map_err(BindError)?
+            .collect::<BindResult<Vec<_>>>()?;
+        prepare_batch(&sources, &refs, &which, threads)?
     };
     let mut items: Vec<Item<'_>> = guards
         .iter_mut()
@@ -520,7 +498,8 @@ pub fn advance_many<'py>(
                 Ok(Ok(())) => {}
                 Ok(Err(e)) => item.failure = Some(e.to_string()),
                 Err(_) => {
-                    item.failure = Some("internal error: the core panicked on this run".into())
+                    let what = "advance_many".into();
+                    item.failure = Some(CoreError::Internal { what }.to_string());
                 }
             }
             steps.fetch_add(item.run.steps_taken() - before, Ordering::Relaxed);
@@ -545,11 +524,11 @@ pub fn advance_many<'py>(
         // Not borrowed now: `progress` has returned, and only it could have held a borrow.
         let mut g = r
             .try_borrow_mut()
-            .map_err(|_| internal_err("advance_many: a run is borrowed after the batch"))?;
+            .map_err(|_| internal_err("advance_many"))?;
         g.busy = false;
         g.run = item.failure.is_none().then_some(item.run);
         g.law = item.law;
         failures.push(item.failure);
     }
-    interrupt.map_or(Ok(failures), Err)
+    interrupt.map_or(Ok(failures), |e| Err(e.into()))
 }

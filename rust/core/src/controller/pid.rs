@@ -40,7 +40,7 @@ impl IntegralFrame {
             "earth" => Ok(Self::Earth),
             "body" => Ok(Self::Body),
             other => Err(CoreError::BadChoice {
-                name: "controller.integral_frame",
+                name: "controller.integral_frame".into(),
                 expected: Self::NAMES,
                 got: other.into(),
             }),
@@ -68,7 +68,7 @@ impl Derivative {
             "error" => Ok(Self::Error),
             "measurement" => Ok(Self::Measurement),
             other => Err(CoreError::BadChoice {
-                name: "controller.derivative",
+                name: "controller.derivative".into(),
                 expected: Self::NAMES,
                 got: other.into(),
             }),

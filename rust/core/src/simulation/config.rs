@@ -4,7 +4,7 @@
 
 use crate::actuator::Actuator;
 use crate::controller::{ControllerSpec, CTRL_STATES};
-use crate::disturbance::Disturbance;
+use crate::disturbance::{Disturbance, Harmonic, Term};
 use crate::environment::Environment;
 use crate::error::{all_finite, positive, BudgetNote, CoreError, CoreResult};
 use crate::integrator::Integrator;
@@ -206,6 +206,66 @@ impl RunConfig {
     }
 }
 
+/// `(eta0, nu0)` from a run's initial state as six plain values `[x, y, psi, u, v, r]`.
+pub fn initial_state(values: &[f64]) -> CoreResult<(Vector3<f64>, Vector3<f64>)> {
+    match *values {
+        [x, y, psi, u, v, r] => Ok((Vector3::new(x, y, psi), Vector3::new(u, v, r))),
+        _ => Err(CoreError::InitialStateLength { got: values.len() }),
+    }
+}
+
+/// A disturbance (41) from plain values, validated: its bias `[b_X, b_Y, b_N]` and its harmonic
+/// terms as the rows of a table of `shape` `(n, 5)`, flat and row-major, each row `[channel,
+/// kind, amplitude, omega, phase]` with `kind` 0 for a sine and 1 for a cosine.
+pub fn disturbance_from_table(
+    bias: &[f64],
+    terms: &[f64],
+    shape: &[usize],
+) -> CoreResult<Disturbance> {
+    let &[bias_x, bias_y, bias_n] = bias else {
+        return Err(CoreError::WrongLength {
+            name: "disturbance.bias".into(),
+            expected: 3,
+            got: bias.len(),
+        });
+    };
+    if shape.len() != 2 || shape[1] != 5 {
+        return Err(CoreError::WrongShape {
+            name: "disturbance.terms".into(),
+            expected: "(n, 5)".into(),
+            got: shape.to_vec(),
+        });
+    }
+    let term = |(index, row): (usize, &[f64])| {
+        let channel = row[0];
+        if !(channel == 0.0 || channel == 1.0 || channel == 2.0) {
+            return Err(CoreError::BadChannel { index, channel });
+        }
+        let kind = match row[1] {
+            0.0 => Harmonic::Sin,
+            1.0 => Harmonic::Cos,
+            value => return Err(CoreError::BadTermKind { index, value }),
+        };
+        Ok(Term {
+            channel: channel as usize,
+            kind,
+            amplitude: row[2],
+            omega: row[3],
+            phase: row[4],
+        })
+    };
+    let d = Disturbance {
+        bias: Vector3::new(bias_x, bias_y, bias_n),
+        terms: terms
+            .chunks_exact(5)
+            .enumerate()
+            .map(term)
+            .collect::<CoreResult<_>>()?,
+    };
+    d.validate()?;
+    Ok(d)
+}
+
 /// The optional stages of a run. The default is the paper's loop (all off).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Extras {
@@ -274,4 +334,57 @@ fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
         });
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disturbance_table_rows_become_terms_and_bad_rows_are_named() {
+        let rows = [2.0, 1.0, 0.5, 3.0, -1.0, 0.0, 0.0, 1.5, 2.0, 0.25];
+        let d = disturbance_from_table(&[1.0, 2.0, 3.0], &rows, &[2, 5]).unwrap();
+        assert_eq!(d.bias, Vector3::new(1.0, 2.0, 3.0));
+        assert_eq!((d.terms[0].channel, d.terms[0].kind), (2, Harmonic::Cos));
+        assert_eq!((d.terms[1].channel, d.terms[1].kind), (0, Harmonic::Sin));
+        assert_eq!(
+            (d.terms[0].amplitude, d.terms[0].omega, d.terms[0].phase),
+            (0.5, 3.0, -1.0)
+        );
+        let bad = |bias: &[f64], rows: &[f64], shape: &[usize]| {
+            disturbance_from_table(bias, rows, shape).unwrap_err()
+        };
+        assert!(matches!(
+            bad(&[0.0; 2], &[], &[0, 5]),
+            CoreError::WrongLength {
+                expected: 3,
+                got: 2,
+                ..
+            }
+        ));
+        assert!(matches!(
+            bad(&[0.0; 3], &[0.0; 8], &[2, 4]),
+            CoreError::WrongShape { ref got, .. } if got == &[2, 4]
+        ));
+        let row = |channel, kind| [channel, kind, 1.0, 1.0, 0.0];
+        assert!(matches!(
+            bad(&[0.0; 3], &row(3.0, 0.0), &[1, 5]),
+            CoreError::BadChannel { index: 0, channel } if channel == 3.0
+        ));
+        assert!(matches!(
+            bad(&[0.0; 3], &row(0.0, 0.5), &[1, 5]),
+            CoreError::BadTermKind { index: 0, value } if value == 0.5
+        ));
+    }
+
+    #[test]
+    fn initial_state_takes_exactly_six_values() {
+        let (eta, nu) = initial_state(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+        assert_eq!(
+            (eta, nu),
+            (Vector3::new(1.0, 2.0, 3.0), Vector3::new(4.0, 5.0, 6.0))
+        );
+        let err = initial_state(&[0.0; 7]).unwrap_err();
+        assert_eq!(err, CoreError::InitialStateLength { got: 7 });
+    }
 }
