@@ -34,7 +34,6 @@
 //! II.3). Offered to test how much of a result is the integration scheme: halving `h` halves
 //! Euler's error and divides RK4's by 16.
 
-use crate::error::{CoreError, CoreResult};
 use nalgebra::SVector;
 
 /// The scheme the closed loop integrates with (a run setting; RK4 by default).
@@ -47,31 +46,9 @@ pub enum Integrator {
     Euler,
 }
 
+crate::named::named_choices!(Integrator, "integrator", "rk4" => Rk4, "euler" => Euler);
+
 impl Integrator {
-    /// The names the Python layer and scenario files use.
-    pub const NAMES: &'static str = "'rk4' or 'euler'";
-
-    /// The scheme named `name` (`"rk4"` or `"euler"`).
-    pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "rk4" => Ok(Self::Rk4),
-            "euler" => Ok(Self::Euler),
-            other => Err(CoreError::BadChoice {
-                name: "integrator".into(),
-                expected: Self::NAMES,
-                got: other.into(),
-            }),
-        }
-    }
-
-    /// The scheme's name, as [`Integrator::from_name`] takes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Rk4 => "rk4",
-            Self::Euler => "euler",
-        }
-    }
-
     /// The order of the scheme's global error.
     pub fn order(self) -> u32 {
         match self {

@@ -35,6 +35,7 @@ pub mod error;
 pub mod integrator;
 pub mod kinematics;
 pub mod metrics;
+mod named;
 pub mod observer;
 pub mod plant_step;
 pub mod pool;

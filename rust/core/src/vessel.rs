@@ -205,31 +205,9 @@ pub enum CoriolisForm {
     Symmetric,
 }
 
+crate::named::named_choices!(CoriolisForm, "vessel.coriolis_form", "printed" => Printed, "symmetric" => Symmetric);
+
 impl CoriolisForm {
-    /// The names the Python layer and scenario files use.
-    pub const NAMES: &'static str = "'printed' or 'symmetric'";
-
-    /// The form named `name` (`"printed"` or `"symmetric"`).
-    pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "printed" => Ok(Self::Printed),
-            "symmetric" => Ok(Self::Symmetric),
-            other => Err(CoreError::BadChoice {
-                name: "vessel.coriolis_form".into(),
-                expected: Self::NAMES,
-                got: other.into(),
-            }),
-        }
-    }
-
-    /// The form's name, as [`CoriolisForm::from_name`] takes it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Printed => "printed",
-            Self::Symmetric => "symmetric",
-        }
-    }
-
     /// The entry of M that multiplies `r` in `a` of (5).
     fn c23(self, mass: &Matrix3<f64>) -> f64 {
         match self {

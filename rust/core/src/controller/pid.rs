@@ -16,7 +16,7 @@
 //!   reference).
 
 use super::{ControlOutput, Controller, CtrlState, Measurement};
-use crate::error::{all_finite, CoreError, CoreResult};
+use crate::error::{all_finite, CoreResult};
 use crate::kinematics::pose_error;
 use nalgebra::Vector3;
 
@@ -30,23 +30,7 @@ pub enum IntegralFrame {
     Body,
 }
 
-impl IntegralFrame {
-    /// The names the Python layer and scenario files use.
-    pub const NAMES: &'static str = "'earth' or 'body'";
-
-    /// The frame named `name`.
-    pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "earth" => Ok(Self::Earth),
-            "body" => Ok(Self::Body),
-            other => Err(CoreError::BadChoice {
-                name: "controller.integral_frame".into(),
-                expected: Self::NAMES,
-                got: other.into(),
-            }),
-        }
-    }
-}
+crate::named::named_choices!(IntegralFrame, "controller.integral_frame", "earth" => Earth, "body" => Body);
 
 /// What the derivative term of (42) differentiates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -58,23 +42,7 @@ pub enum Derivative {
     Measurement,
 }
 
-impl Derivative {
-    /// The names the Python layer and scenario files use.
-    pub const NAMES: &'static str = "'error' or 'measurement'";
-
-    /// The derivative named `name`.
-    pub fn from_name(name: &str) -> CoreResult<Self> {
-        match name {
-            "error" => Ok(Self::Error),
-            "measurement" => Ok(Self::Measurement),
-            other => Err(CoreError::BadChoice {
-                name: "controller.derivative".into(),
-                expected: Self::NAMES,
-                got: other.into(),
-            }),
-        }
-    }
-}
+crate::named::named_choices!(Derivative, "controller.derivative", "error" => Error, "measurement" => Measurement);
 
 /// PID gains (diagonal) and the readings of (42).
 #[derive(Debug, Clone, PartialEq)]
