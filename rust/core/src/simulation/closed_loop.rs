@@ -67,9 +67,10 @@ where
     /// The derivative of the loop state at `(t, x)` with `rot = R(x[2])`, and what the
     /// controller side gave (the first stage of a step, whose sample is recorded).
     ///
-    /// Out of line, as [`StageSystem::derivative_of`] is: each is one function with the
-    /// controller and the plant inlined into it, called where the stages need it.
-    #[inline(never)]
+    /// Inlined into the loop, as [`StageSystem::derivative_of`] is: the state then stays in
+    /// registers between the stages instead of going through memory at every call (about 5 %
+    /// of a recorded C3 run of SET1 against the tight numba peer, `benches/compare.py`).
+    #[inline(always)]
     pub fn evaluate(
         &self,
         t: f64,
@@ -82,7 +83,7 @@ where
 
     /// The derivative alone (the later RK4 stages): what the controller side gave is not
     /// written out.
-    #[inline(never)]
+    #[inline(always)]
     pub fn derivative_of(
         &self,
         t: f64,
