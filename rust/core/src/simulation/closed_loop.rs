@@ -136,7 +136,7 @@ where
 {
     type Input = StageIn<E::Stage>;
     type Ahead = Rotation;
-    #[inline]
+    #[inline(always)]
     fn derivative(&self, t: f64, x: &State, input: &Self::Input, rot: Rotation) -> State {
         self.derivative_of(t, x, input, rot)
     }

@@ -61,7 +61,7 @@ pub(crate) fn state_name(i: usize) -> String {
 /// Why the state `x` with derivative `dx` cannot go on, if it cannot. The cheap test (every entry
 /// of `x` within the bound, every entry of `dx` finite; NaN fails both) runs at every step; the
 /// message is built only when it fails.
-#[inline]
+#[inline(always)]
 pub(crate) fn divergence<const N: usize>(
     x: &SVector<f64, N>,
     dx: &SVector<f64, N>,

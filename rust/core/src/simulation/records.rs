@@ -90,6 +90,7 @@ impl Records {
     }
 
     /// Append one sample (the one place the loop records through).
+    #[inline(always)]
     pub(crate) fn push(&mut self, row: &Row<'_>) {
         let r = row.reference;
         let d_hat = row.d_hat.unwrap_or_default();
