@@ -88,7 +88,7 @@ fn exponent(x: f64) -> i64 {
 }
 
 /// `(sin x, cos x)`, within 1 ulp of the true values (see the module docs).
-#[inline]
+#[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.is_nan() || x.abs() >= REDUCTION_LIMIT {
         return x.sin_cos();

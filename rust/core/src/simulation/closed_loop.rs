@@ -140,15 +140,15 @@ where
     fn derivative(&self, t: f64, x: &State, input: &Self::Input, rot: Rotation) -> State {
         self.derivative_of(t, x, input, rot)
     }
-    #[inline]
+    #[inline(always)]
     fn ahead(&self, x: &State) -> Rotation {
         Rotation::new(x[2])
     }
-    #[inline]
+    #[inline(always)]
     fn ahead_of_stage(&self, x0: &State, xs: &State, a: f64) -> Rotation {
         Rotation::new(x0[2] + xs[5] * a)
     }
-    #[inline]
+    #[inline(always)]
     fn ahead_of_result(&self, x0: &State, k: [&State; 3], x4: &State, b: f64) -> Rotation {
         Rotation::new(x0[2] + (k[0][2] + (k[1][2] + k[2][2]) * 2.0 + x4[5]) * b)
     }
