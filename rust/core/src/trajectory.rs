@@ -62,7 +62,7 @@ impl PaperPath {
     }
 
     /// `eta_d`, `eta_d-dot` and `eta_d-ddot` at time `t`.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, t: f64) -> RefSample {
         match self {
             Self::Set1 => set1(t),
@@ -72,7 +72,7 @@ impl PaperPath {
 }
 
 /// SET1, eqs. (45)-(47).
-#[inline]
+#[inline(always)]
 fn set1(t: f64) -> RefSample {
     let [t1, t2, t3] = SET1_JOINTS;
     let w = 0.25;
@@ -113,7 +113,7 @@ fn set1(t: f64) -> RefSample {
 }
 
 /// SET2, eqs. (48)-(50).
-#[inline]
+#[inline(always)]
 fn set2(t: f64) -> RefSample {
     let w = 0.2;
     if t <= SET2_JOINT {
@@ -153,7 +153,7 @@ impl StageSamples for PathSamples {
         self.len
     }
 
-    #[inline]
+    #[inline(always)]
     fn get(&self, k: usize) -> RefSample {
         self.path
             .sample(self.grid.stage_time(self.first + k as u64))
