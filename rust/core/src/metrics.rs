@@ -81,7 +81,7 @@ impl Summary {
     /// every one of them and every index after adding them is finite; otherwise leave the
     /// indices as they were and say what would not be ([`Summary::problem`] names it). The
     /// accumulators only grow, so the first sample that overflows one is the one refused.
-    #[inline]
+    #[inline(always)]
     pub fn add(
         &mut self,
         t: f64,
