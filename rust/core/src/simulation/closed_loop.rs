@@ -67,9 +67,11 @@ where
     /// The derivative of the loop state at `(t, x)` with `rot = R(x[2])`, and what the
     /// controller side gave (the first stage of a step, whose sample is recorded).
     ///
-    /// Inlined into the loop, as [`StageSystem::derivative_of`] is: the state then stays in
-    /// registers between the stages instead of going through memory at every call (about 5 %
-    /// of a recorded C3 run of SET1 against the tight numba peer, `benches/compare.py`).
+    /// Inlined into the loop, as [`StageSystem::derivative_of`], the rotations a stage ahead,
+    /// `sin_cos`, the reference's sampling, the divergence check and the recorder are: what
+    /// one stage hands the next then stays in registers. Returned through memory, those values
+    /// were read back with wider loads than they were stored with, which stalls store
+    /// forwarding on the chain of dependent stages (BENCHMARKS.md, "Issue 12, second pass").
     #[inline(always)]
     pub fn evaluate(
         &self,
