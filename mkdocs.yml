@@ -23,6 +23,7 @@ nav:
   - Custom trajectories: custom_trajectories.md
   - Guides:
       - Beyond the paper: beyond_the_paper.md
+      - Your own control law: user_laws.md
       - Observer design and certificates: observer_design.md
       - Reliability: reliability.md
       - Architecture: architecture.md
