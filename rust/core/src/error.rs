@@ -500,6 +500,19 @@ pub fn positive(name: &str, value: f64) -> CoreResult<f64> {
     }
 }
 
+/// An integer setting as a count, at least `min`: [`CoreError::IntegerBelow`] below it,
+/// [`CoreError::IntegerTooLarge`] beyond `usize`.
+pub fn count_at_least(name: &'static str, value: i64, min: i64) -> CoreResult<usize> {
+    if value < min {
+        return Err(CoreError::IntegerBelow {
+            name,
+            min,
+            got: value,
+        });
+    }
+    usize::try_from(value).map_err(|_| CoreError::IntegerTooLarge { name })
+}
+
 /// Whether every entry of `values` is finite. Written without an early exit inside a block so
 /// the compiler vectorises it: the records of a run (800,000 values for SET1) are checked in
 /// about a tenth of the time of `iter().all(is_finite)`.

@@ -32,6 +32,7 @@ pub mod controller;
 pub mod disturbance;
 pub mod environment;
 pub mod error;
+pub mod evaluate;
 pub mod integrator;
 pub mod kinematics;
 pub mod metrics;

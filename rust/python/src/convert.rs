@@ -12,9 +12,7 @@ use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::pid::{Derivative, IntegralFrame};
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use usvcore_core::disturbance::Disturbance;
-use usvcore_core::error::all_finite;
 use usvcore_core::integrator::Integrator;
-use usvcore_core::reference::RefSample;
 use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
 use usvcore_core::CoreError;
@@ -65,28 +63,6 @@ pub fn index(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<usize> 
 fn bad_integer(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindError {
     let (name, got) = (name.into(), describe(obj));
     CoreError::BadInteger { name, min, got }.into()
-}
-
-/// A reference row `[eta_d, eta_d-dot, eta_d-ddot]`.
-pub fn ref_sample(r: &[f64; 9]) -> RefSample {
-    RefSample {
-        eta: Vector3::new(r[0], r[1], r[2]),
-        eta_dot: Vector3::new(r[3], r[4], r[5]),
-        eta_ddot: Vector3::new(r[6], r[7], r[8]),
-    }
-}
-
-/// A vector of exactly `n` finite floats.
-pub fn finite_vec(v: &[f64], name: &str, n: usize) -> BindResult<()> {
-    if v.len() != n {
-        return Err(err(CoreError::WrongLength {
-            name: name.into(),
-            expected: n,
-            got: v.len(),
-        }));
-    }
-    all_finite(name, v)?;
-    Ok(())
 }
 
 /// A settings dict being read: `what` names it in errors (`what.key`).

@@ -10,6 +10,7 @@ use usvcore_core::actuator::{Actuator, ForceLimits, WaterJet};
 use usvcore_core::environment::{
     Current, Environment, GaussMarkov, Hull, Jonswap, WaveSpec, Wind, WindCoefficients,
 };
+use usvcore_core::error::count_at_least;
 use usvcore_core::sampling::Sampling;
 use usvcore_core::simulation::Extras;
 use usvcore_core::CoreError;
@@ -101,15 +102,10 @@ pub fn waves(d: &Bound<'_, PyDict>) -> BindResult<WaveSpec> {
         .item("n_components")?
         .extract()
         .map_err(|_| CoreError::NotAnInteger { name: N_COMPONENTS })?;
-    if n < 1 {
-        let (name, got) = (N_COMPONENTS, n);
-        return Err(CoreError::IntegerBelow { name, min: 1, got }.into());
-    }
     let spec = WaveSpec {
         spectrum: read!(d => Jonswap { hs, tp, gamma }),
         direction: d.get("direction")?,
-        n_components: usize::try_from(n)
-            .map_err(|_| CoreError::IntegerTooLarge { name: N_COMPONENTS })?,
+        n_components: count_at_least(N_COMPONENTS, n, 1)?,
         omega_min: d.get("omega_min")?,
         omega_max: d.get("omega_max")?,
         hull: Hull {

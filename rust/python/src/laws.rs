@@ -10,15 +10,16 @@
 //!   whole chunk, serial or in a batch.
 
 use crate::error::{BindResult, UsvcoreError};
-use numpy::ndarray::ArrayView2;
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyUntypedArrayMethods, ToPyArray};
+use numpy::ndarray::Array2;
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::sync::Mutex;
 use usvcore_core::controller::callback::{
-    CFnLaw, CallbackLaw, LawCallback, LawFn, LawInput, LawOutput, MAX_LAW_STATES,
+    CFnLaw, CallbackLaw, LawCallback, LawFault, LawFn, LawInput, LawOutput, LawValue,
+    MAX_LAW_STATES,
 };
 use usvcore_core::error::{CoreError, CoreResult};
 use usvcore_core::reference::StageSamples;
@@ -127,40 +128,41 @@ pub struct PyCallback {
     raised: Mutex<Option<PyErr>>,
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
-    obj.get_type()
-        .name()
-        .map_or_else(|_| "?".into(), |n| n.to_string())
-}
-
-/// `obj` as `n` floats, or why not (`what`: "tau", "z_dot", "d_hat").
-fn floats(obj: &Bound<'_, PyAny>, what: &str, n: usize, out: &mut [f64]) -> Result<(), String> {
-    match obj.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {
-        Ok(a) => {
-            let v = a.as_array();
-            if v.len() != n {
-                return Err(format!(
-                    "returned {what} of shape ({},), expected ({n},)",
-                    v.len()
-                ));
-            }
-            for (o, x) in out.iter_mut().zip(v.iter()) {
-                *o = *x;
-            }
-            Ok(())
-        }
-        Err(_) => Err(match obj.cast::<numpy::PyUntypedArray>() {
-            Ok(a) => format!(
-                "returned {what} of shape {:?} and dtype {}, expected ({n},) floats",
-                a.shape(),
-                a.dtype()
-            ),
-            Err(_) => format!(
-                "returned {what} of type {}, expected an array of {n} floats",
-                type_name(obj)
-            ),
-        }),
+/// `obj` as `n` floats written to `out`, or what is wrong with it (`value`: which output).
+fn floats(
+    obj: &Bound<'_, PyAny>,
+    value: LawValue,
+    expected: usize,
+    out: &mut [f64],
+) -> Result<(), LawFault> {
+    let Ok(a) = obj.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() else {
+        return Err(match obj.cast::<numpy::PyUntypedArray>() {
+            Ok(a) => LawFault::WrongArray {
+                value,
+                shape: a.shape().to_vec(),
+                dtype: a.dtype().to_string(),
+                expected,
+            },
+            Err(_) => LawFault::NotAnArray {
+                value,
+                type_name: obj.get_type().name().ok().map(|n| n.to_string()),
+                expected,
+            },
+        });
+    };
+    let v = a.as_array();
+    if v.len() != expected {
+        let got = v.len();
+        return Err(LawFault::WrongLength {
+            value,
+            got,
+            expected,
+        });
     }
+    for (o, x) in out.iter_mut().zip(v.iter()) {
+        *o = *x;
+    }
+    Ok(())
 }
 
 impl PyCallback {
@@ -169,22 +171,18 @@ impl PyCallback {
         py: Python<'_>,
         input: &LawInput<'_>,
         out: &mut LawOutput,
-    ) -> Result<(), String> {
+    ) -> Result<(), LawFault> {
         let eta = PyArray1::from_slice(py, &input.eta[..3]);
         let nu = PyArray1::from_slice(py, &input.nu);
-        let reference = ArrayView2::from_shape((3, 3), &input.reference[..])
-            .map_err(|e| e.to_string())?
-            .to_pyarray(py);
+        let r = &input.reference;
+        let reference = Array2::from_shape_fn((3, 3), |(i, j)| r[3 * i + j]).into_pyarray(py);
         let z = PyArray1::from_slice(py, input.z);
         let ret = match self.f.bind(py).call1((input.t, eta, nu, reference, z)) {
             Ok(r) => r,
             Err(e) => {
-                let what = format!(
-                    "raised {}",
-                    e.value(py).repr().map_or("?".into(), |r| r.to_string())
-                );
+                let repr = e.value(py).repr().ok().map(|r| r.to_string());
                 *self.raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-                return Err(what);
+                return Err(LawFault::Raised { repr });
             }
         };
         let n = input.z.len();
@@ -198,26 +196,21 @@ impl PyCallback {
             }
             _ => vec![ret],
         };
-        floats(&parts[0], "tau", 3, &mut out.tau)?;
+        floats(&parts[0], LawValue::Tau, 3, &mut out.tau)?;
         match parts.get(1) {
-            Some(z_dot) => floats(z_dot, "z_dot", n, &mut out.z_dot[..n])?,
-            None if n > 0 => {
-                return Err(format!(
-                    "returned tau alone, expected (tau, z_dot) with z_dot of shape ({n},) \
-                     (n_states = {n})"
-                ))
-            }
+            Some(z_dot) => floats(z_dot, LawValue::ZDot, n, &mut out.z_dot[..n])?,
+            None if n > 0 => return Err(LawFault::TauAlone { n_states: n }),
             None => {}
         }
         if let Some(d_hat) = parts.get(2) {
-            floats(d_hat, "d_hat", 3, &mut out.d_hat)?;
+            floats(d_hat, LawValue::DHat, 3, &mut out.d_hat)?;
         }
         Ok(())
     }
 }
 
 impl LawCallback for PyCallback {
-    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault> {
         Python::attach(|py| self.call_py(py, input, out))
     }
 }
@@ -264,7 +257,7 @@ impl RunLaw {
 
     /// The failure's message, if the law failed.
     pub fn failure_message(&self) -> Option<String> {
-        with_law!(self, l => l.failure().map(|f| f.message))
+        with_law!(self, l => l.failure().map(|f| f.to_string()))
     }
 
     /// The failure as the exception to raise: a `LawError` naming the law and the time, chained

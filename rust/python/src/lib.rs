@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use usvcore_core::environment::{Jonswap, WaveField};
-use usvcore_core::error::finite;
+use usvcore_core::evaluate;
 use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
 
@@ -143,15 +143,10 @@ fn vessel_matrices<'py>(
 ) -> BindResult<Triple<'py>> {
     guarded("vessel_matrices", || {
         let v = convert::vessel(vessel, "vessel")?;
-        convert::finite_vec(&nu, "nu", 3)?;
-        let nu = nalgebra::Vector3::new(nu[0], nu[1], nu[2]);
         // Row-major: the transpose's column-major storage.
         let to_py = |m: nalgebra::Matrix3<f64>| rows(py, m.transpose().as_slice().to_vec(), 3);
-        Ok((
-            to_py(v.mass)?,
-            to_py(v.coriolis(&nu))?,
-            to_py(v.damping(&nu))?,
-        ))
+        let [m, c, d] = evaluate::vessel_matrices(&v, &nu)?;
+        Ok((to_py(m)?, to_py(c)?, to_py(d)?))
     })
 }
 
@@ -159,12 +154,17 @@ fn vessel_matrices<'py>(
 #[pyfunction]
 fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> BindResult<[f64; 3]> {
     guarded("waterjet_tau", || {
-        finite("thrust", thrust)?;
-        finite("delta", delta)?;
-        finite("x_delta", x_delta)?;
-        let t = usvcore_core::vessel::waterjet_tau(thrust, delta, x_delta);
-        Ok([t[0], t[1], t[2]])
+        Ok(evaluate::waterjet_tau(thrust, delta, x_delta)?.into())
     })
+}
+
+/// `controller_output`'s dict.
+#[derive(IntoPyObject)]
+struct LawEvaluation {
+    tau: [f64; 3],
+    state_dot: [f64; 6],
+    d_hat: [f64; 3],
+    initial_state: [f64; 6],
 }
 
 /// One evaluation of a controller's law: `tau`, the derivative of its internal state and its
@@ -174,43 +174,29 @@ fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> BindResult<[f64; 3]> {
 #[pyfunction]
 #[pyo3(signature = (*, controller, model, t, eta, nu, reference, state=None))]
 #[allow(clippy::too_many_arguments)]
-fn controller_output<'py>(
-    py: Python<'py>,
-    controller: &Bound<'py, PyDict>,
-    model: Option<&Bound<'py, PyDict>>,
+fn controller_output(
+    controller: &Bound<'_, PyDict>,
+    model: Option<&Bound<'_, PyDict>>,
     t: f64,
     eta: [f64; 3],
     nu: [f64; 3],
     reference: [f64; 9],
     state: Option<[f64; 6]>,
-) -> BindResult<Bound<'py, PyDict>> {
+) -> BindResult<LawEvaluation> {
     let model = match model {
         Some(d) => Some(convert::vessel(d, "controller model")?),
         None => None,
     };
     let spec = convert::controller(controller, model)?;
-    use usvcore_core::error::all_finite;
-    all_finite("eta", &eta)?;
-    all_finite("nu", &nu)?;
-    all_finite("reference", &reference)?;
-    all_finite("t", &[t])?;
-    if let Some(x) = &state {
-        all_finite("state", x)?;
-    }
-    let sample = convert::ref_sample(&reference);
-    let (eta, nu) = (nalgebra::Vector3::from(eta), nalgebra::Vector3::from(nu));
-    let m = usvcore_core::controller::Measurement::new(t, eta, nu, &sample);
-    let state = state.map(usvcore_core::controller::CtrlState::from);
-    let (x0, out) = guarded(
-        "controller_output",
-        || Ok(spec.evaluate(&m, state.as_ref())),
-    )?;
-    let d = PyDict::new(py);
-    d.set_item("tau", out.tau.as_slice().to_vec())?;
-    d.set_item("state_dot", out.state_dot.as_slice().to_vec())?;
-    d.set_item("d_hat", out.d_hat.as_slice().to_vec())?;
-    d.set_item("initial_state", x0.as_slice().to_vec())?;
-    Ok(d)
+    guarded("controller_output", || {
+        let (x0, out) = evaluate::controller_output(&spec, t, eta, nu, &reference, state.as_ref())?;
+        Ok(LawEvaluation {
+            tau: out.tau.into(),
+            state_dot: out.state_dot.into(),
+            d_hat: out.d_hat.into(),
+            initial_state: x0.into(),
+        })
+    })
 }
 
 type Columns1<'py> = Bound<'py, PyArray1<f64>>;

@@ -292,7 +292,7 @@ impl PyControlStepper {
         nu: [f64; 3],
         reference: [f64; 9],
     ) -> BindResult<([f64; 3], [f64; 3], [f64; 3])> {
-        let sample = convert::ref_sample(&reference);
+        let sample = usvcore_core::evaluate::reference_row(&reference);
         let (eta, nu) = (Vector3::from(eta), Vector3::from(nu));
         let inner = &mut self.inner;
         let u = guarded("ControlStepper.update", || {

@@ -19,6 +19,7 @@ use crate::error::{CoreError, CoreResult};
 use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
+use thiserror::Error;
 
 /// The most states a law may have (the loop state reserves [`CTRL_STATES`]).
 pub const MAX_LAW_STATES: usize = CTRL_STATES;
@@ -82,10 +83,78 @@ impl LawOutput {
     }
 }
 
-/// A law evaluated outside the core. `Err` carries a message (the callback may keep more, such
-/// as the Python exception, for its caller).
+/// A law evaluated outside the core. `Err` says what was wrong with the call (the callback may
+/// keep more, such as the Python exception, for its caller).
 pub trait LawCallback {
-    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String>;
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault>;
+}
+
+/// The output of a law a [`LawFault`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LawValue {
+    Tau,
+    ZDot,
+    DHat,
+}
+
+impl std::fmt::Display for LawValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Tau => "tau",
+            Self::ZDot => "z_dot",
+            Self::DHat => "d_hat",
+        })
+    }
+}
+
+/// What was wrong with one call of a law, as the fields its message is built from (the message
+/// follows the law's name: `law "name" returned ...`).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LawFault {
+    /// The callback raised; `repr` is the exception's `repr` (`None`: it had none).
+    #[error("raised {}", or_unknown(.repr))]
+    Raised { repr: Option<String> },
+    /// An output of the wrong length.
+    #[error("returned {value} of shape ({got},), expected ({expected},)")]
+    WrongLength {
+        value: LawValue,
+        got: usize,
+        expected: usize,
+    },
+    /// An output that is an array, but not a 1-D array of floats.
+    #[error(
+        "returned {value} of shape {shape:?} and dtype {dtype}, expected ({expected},) floats"
+    )]
+    WrongArray {
+        value: LawValue,
+        shape: Vec<usize>,
+        dtype: String,
+        expected: usize,
+    },
+    /// An output that is not an array (nor a sequence of floats); `type_name` is its type's.
+    #[error(
+        "returned {value} of type {}, expected an array of {expected} floats",
+        or_unknown(.type_name)
+    )]
+    NotAnArray {
+        value: LawValue,
+        type_name: Option<String>,
+        expected: usize,
+    },
+    /// `tau` without `z_dot` from a law with states.
+    #[error(
+        "returned tau alone, expected (tau, z_dot) with z_dot of shape ({n_states},) \
+         (n_states = {n_states})"
+    )]
+    TauAlone { n_states: usize },
+    /// An output with a NaN or an infinity (an output left unwritten is NaN).
+    #[error("returned a non-finite {value} {values:?}")]
+    NonFinite { value: LawValue, values: Vec<f64> },
+}
+
+/// `text`, or `?` when there is none.
+fn or_unknown(text: &Option<String>) -> &str {
+    text.as_deref().unwrap_or("?")
 }
 
 /// A C function of signature [`LawFn`] with its parameter vector.
@@ -108,7 +177,7 @@ impl CFnLaw {
 
 impl LawCallback for CFnLaw {
     #[inline]
-    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault> {
         // SAFETY: the contract of `CFnLaw::new`; every pointer is to an array at least as long
         // as the signature says (`z` has `n_states` entries, `z_dot` MAX_LAW_STATES).
         unsafe {
@@ -128,13 +197,15 @@ impl LawCallback for CFnLaw {
     }
 }
 
-/// Why a law stopped its run.
-#[derive(Debug, Clone, PartialEq)]
+/// Why a law stopped its run: `law "name" returned ... at t = ...`.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("law {law:?} {fault} at t = {t}")]
 pub struct LawFailure {
+    /// The law's name.
+    pub law: String,
     /// The stage time of the failing call.
     pub t: f64,
-    /// `law 'name' ... at t = ...`.
-    pub message: String,
+    pub fault: LawFault,
 }
 
 /// A [`Controller`] evaluating a [`LawCallback`] at every call of the loop.
@@ -204,27 +275,31 @@ impl<F: LawCallback> CallbackLaw<F> {
     /// every call so that the law's evaluation stays small enough to inline.
     #[cold]
     #[inline(never)]
-    fn reject(&self, t: f64, called: Result<(), String>, out: &LawOutput) -> ControlOutput {
-        let what = match called {
+    fn reject(&self, t: f64, called: Result<(), LawFault>, out: &LawOutput) -> ControlOutput {
+        let z_dot = &out.z_dot[..self.n_states];
+        let fault = match called {
             Err(e) => e,
-            Ok(()) if bad(&out.tau) => format!("returned a non-finite tau {:?}", out.tau),
-            Ok(()) if bad(&out.z_dot[..self.n_states]) => format!(
-                "returned a non-finite z_dot {:?}",
-                &out.z_dot[..self.n_states]
-            ),
-            Ok(()) => format!("returned a non-finite d_hat {:?}", out.d_hat),
+            Ok(()) => {
+                let (value, values) = if bad(&out.tau) {
+                    (LawValue::Tau, &out.tau[..])
+                } else if bad(z_dot) {
+                    (LawValue::ZDot, z_dot)
+                } else {
+                    (LawValue::DHat, &out.d_hat[..])
+                };
+                let values = values.to_vec();
+                LawFault::NonFinite { value, values }
+            }
         };
-        self.fail(t, what)
+        self.fail(t, fault)
     }
 
-    fn fail(&self, t: f64, what: String) -> ControlOutput {
+    fn fail(&self, t: f64, fault: LawFault) -> ControlOutput {
         let mut slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());
         self.failed.store(true, Ordering::Relaxed);
         if slot.is_none() {
-            *slot = Some(LawFailure {
-                t,
-                message: format!("law {:?} {what} at t = {t}", self.name),
-            });
+            let law = self.name.clone();
+            *slot = Some(LawFailure { law, t, fault });
         }
         Self::stopped()
     }
@@ -393,10 +468,53 @@ mod tests {
         assert!(out.tau[0].is_nan());
         let fail = law.failure().unwrap();
         assert_eq!(fail.t, 1.25);
-        assert!(fail
-            .message
-            .starts_with("law \"lazy\" returned a non-finite tau [NaN"));
-        assert!(fail.message.ends_with("at t = 1.25"), "{}", fail.message);
+        let message = fail.to_string();
+        assert!(message.starts_with("law \"lazy\" returned a non-finite tau [NaN"));
+        assert!(message.ends_with("at t = 1.25"), "{message}");
+        let LawFault::NonFinite { value, values } = &fail.fault else {
+            panic!("{:?}", fail.fault);
+        };
+        assert_eq!(*value, LawValue::Tau);
+        assert!(values.len() == 3 && values.iter().all(|x| x.is_nan()));
+    }
+
+    #[test]
+    fn each_fault_reads_as_documented() {
+        let cases = [
+            (LawFault::Raised { repr: None }, "raised ?"),
+            (
+                LawFault::WrongLength {
+                    value: LawValue::ZDot,
+                    got: 3,
+                    expected: 2,
+                },
+                "returned z_dot of shape (3,), expected (2,)",
+            ),
+            (
+                LawFault::WrongArray {
+                    value: LawValue::Tau,
+                    shape: vec![3, 1],
+                    dtype: "float64".into(),
+                    expected: 3,
+                },
+                "returned tau of shape [3, 1] and dtype float64, expected (3,) floats",
+            ),
+            (
+                LawFault::NotAnArray {
+                    value: LawValue::DHat,
+                    type_name: Some("str".into()),
+                    expected: 3,
+                },
+                "returned d_hat of type str, expected an array of 3 floats",
+            ),
+            (
+                LawFault::TauAlone { n_states: 2 },
+                "returned tau alone, expected (tau, z_dot) with z_dot of shape (2,) (n_states = 2)",
+            ),
+        ];
+        for (fault, text) in cases {
+            assert_eq!(fault.to_string(), text);
+        }
     }
 
     #[test]
@@ -421,7 +539,7 @@ mod tests {
     struct ViaCallback(crate::controller::DobSmc, f64);
 
     impl LawCallback for ViaCallback {
-        fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+        fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault> {
             let r = &input.reference;
             let sample = RefSample {
                 eta: Vector3::new(r[0], r[1], r[2]),
@@ -434,7 +552,8 @@ mod tests {
             z.as_mut_slice()[..3].copy_from_slice(input.z);
             let o = self.0.control(&m, &z);
             if input.t > self.1 {
-                return Err("gave up".into());
+                let repr = Some("GiveUp()".into());
+                return Err(LawFault::Raised { repr });
             }
             out.tau.copy_from_slice(o.tau.as_slice());
             out.z_dot[..3].copy_from_slice(&o.state_dot.as_slice()[..3]);
@@ -497,8 +616,8 @@ mod tests {
         let fail = law.failure().unwrap();
         assert!(fail.t > 3.0 && fail.t < 3.0 + 1e-3 + 1e-12, "{}", fail.t);
         assert_eq!(
-            fail.message,
-            format!("law \"quits\" gave up at t = {}", fail.t)
+            fail.to_string(),
+            format!("law \"quits\" raised GiveUp() at t = {}", fail.t)
         );
         let crate::simulation::Status::Diverged { last_valid, .. } = out.status else {
             panic!("the run went on: {:?}", out.status);
