@@ -4,7 +4,8 @@
 //! (work stealing, one item per task, so long and short runs balance), while the calling thread
 //! only watches: every `tick` it calls `monitor`, which reports progress and may stop the batch
 //! (the Python binding checks for Ctrl-C there). A stopped batch finishes the items being worked
-//! on and leaves the rest untouched. [`simulate_many`] is the same for whole runs.
+//! on and leaves the rest untouched. [`advance_batch`] steps each of many resumable runs through
+//! a chunk with it (the binding's `advance_many`); [`simulate_many`] is the same for whole runs.
 //!
 //! Each item is worked on by exactly one thread with the same code as a serial run, so results
 //! do not depend on the number of threads.
@@ -18,12 +19,16 @@
 //! checked before each item, and each item is one chunk of one run. The pools are kept between
 //! calls (building one per call cost up to 1.8x in that bench), one per thread count.
 
-use crate::error::CoreResult;
+use crate::controller::callback::LawCallback;
+use crate::error::{CoreError, CoreResult};
 use crate::reference::RefSample;
-use crate::simulation::{simulate, RunConfig, RunOutput};
+use crate::simulation::chunks::Chunk;
+use crate::simulation::{simulate, Run, RunConfig, RunOutput};
+use crate::user_law::{self, UserLaw};
 use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -113,6 +118,47 @@ where
         }
     }
     done.into_inner()
+}
+
+/// One run's share of a batch call ([`advance_batch`]).
+pub struct BatchRun<'a, P> {
+    pub run: Run,
+    /// The user's law driving the run in place of its controller, if any.
+    pub law: Option<UserLaw<P>>,
+    /// The run's chunk of reference.
+    pub samples: &'a Chunk<'a>,
+    /// Why the run stopped in this call: its error, its law's failure ([`CoreError::Law`]) or a
+    /// panic ([`CoreError::Internal`]); `None`: it can go on.
+    pub failure: Option<CoreError>,
+}
+
+/// Step every run of `items` through its chunk, on `threads` threads ([`for_each_parallel`]),
+/// each exactly as a serial run; a panic in one run is caught and becomes its failure, an
+/// internal error naming `what` (the caller's entry point). `monitor(steps)` runs on the
+/// calling thread every [`DEFAULT_TICK`] with the steps taken so far in this call, and may stop
+/// the batch by returning `false` (runs not yet started are left as they were). Returns the
+/// steps taken.
+pub fn advance_batch<P: LawCallback + Send>(
+    items: &mut [BatchRun<'_, P>],
+    threads: usize,
+    what: &str,
+    mut monitor: impl FnMut(u64) -> bool,
+) -> u64 {
+    let steps = AtomicU64::new(0);
+    let cancel = AtomicBool::new(false);
+    let work = |item: &mut BatchRun<'_, P>| {
+        let before = item.run.steps_taken();
+        let (run, law, samples) = (&mut item.run, item.law.as_ref(), item.samples);
+        item.failure = match catch_unwind(AssertUnwindSafe(|| user_law::advance(run, law, samples)))
+        {
+            Ok(advanced) => advanced.err(),
+            Err(_) => Some(CoreError::Internal { what: what.into() }),
+        };
+        steps.fetch_add(item.run.steps_taken() - before, Ordering::Relaxed);
+    };
+    let monitor = || monitor(steps.load(Ordering::Relaxed));
+    for_each_parallel(items, threads, &cancel, DEFAULT_TICK, work, monitor);
+    steps.into_inner()
 }
 
 /// Run every `(config, reference)` pair (reference on the full stage grid) on `threads` threads;

@@ -386,6 +386,10 @@ pub enum CoreError {
     /// A user law given both a Python function and a C function address.
     #[error("Law: give a Python function or a C function address, not both")]
     LawTwoSources,
+    /// A user's law failed during a run: it raised, or returned a bad shape, type or value
+    /// (`controller::callback`).
+    #[error(transparent)]
+    Law(Box<crate::controller::callback::LawFailure>),
     /// A panic inside the core in `what` (an entry point of the binding), caught at the
     /// boundary: a bug, never the user's input.
     #[error(

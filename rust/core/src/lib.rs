@@ -45,6 +45,7 @@ pub mod sampling;
 pub mod simulation;
 pub mod trajectory;
 pub mod trig;
+pub mod user_law;
 pub mod vessel;
 
 pub use error::{CoreError, CoreResult};

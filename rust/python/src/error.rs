@@ -58,6 +58,7 @@ impl From<BindError> for PyErr {
             | CoreError::ReferenceTooLarge { .. }
             | CoreError::Allocation { .. }) => MemoryLimitError::new_err(err.to_string()),
             err @ CoreError::WrongType { .. } => PyTypeError::new_err(err.to_string()),
+            err @ CoreError::Law(_) => crate::laws::LawError::new_err(err.to_string()),
             err @ (CoreError::Internal { .. } | CoreError::NonFiniteOutput { .. }) => {
                 UsvcoreError::new_err(err.to_string())
             }

@@ -22,8 +22,7 @@ use usvcore_core::controller::callback::{
     MAX_LAW_STATES,
 };
 use usvcore_core::error::{CoreError, CoreResult};
-use usvcore_core::reference::StageSamples;
-use usvcore_core::simulation::{Run, RunConfig, RunOutput};
+use usvcore_core::user_law::UserLaw;
 
 create_exception!(
     usvcore,
@@ -98,10 +97,11 @@ impl PyLaw {
 }
 
 impl PyLaw {
-    fn build(&self) -> CoreResult<RunLaw> {
+    /// The law for one run.
+    pub fn build(&self) -> CoreResult<RunLaw> {
         let (name, n, z0) = (&self.name, self.n_states, &self.initial_state[..]);
         Ok(match &self.function {
-            Some(f) => RunLaw::Python(CallbackLaw::new(
+            Some(f) => UserLaw::Callback(CallbackLaw::new(
                 PyCallback {
                     f: Python::attach(|py| f.clone_ref(py)),
                     raised: Mutex::new(None),
@@ -116,7 +116,7 @@ impl PyLaw {
                 // as needing that C signature); the address is not null.
                 let f: LawFn = unsafe { std::mem::transmute::<usize, LawFn>(self.address) };
                 let cf = unsafe { CFnLaw::new(f, self.params.clone()) }?;
-                RunLaw::Compiled(CallbackLaw::new(cf, name, n, z0)?)
+                UserLaw::Compiled(CallbackLaw::new(cf, name, n, z0)?)
             }
         })
     }
@@ -216,81 +216,38 @@ impl LawCallback for PyCallback {
 }
 
 /// A law as a run holds it.
-pub enum RunLaw {
-    Python(CallbackLaw<PyCallback>),
-    Compiled(CallbackLaw<CFnLaw>),
-}
+pub type RunLaw = UserLaw<PyCallback>;
 
-macro_rules! with_law {
-    ($law:expr, $l:ident => $body:expr) => {
-        match $law {
-            RunLaw::Python($l) => $body,
-            RunLaw::Compiled($l) => $body,
-        }
+/// The law's failure as the exception to raise: a `LawError` naming the law and the time,
+/// chained to the user's exception; a `KeyboardInterrupt` (or other non-`Exception`) as it was.
+pub fn failure(law: &RunLaw, py: Python<'_>) -> Option<PyErr> {
+    let message = law.failure()?.to_string();
+    let raised = match law {
+        UserLaw::Callback(l) => l
+            .callback()
+            .raised
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take(),
+        UserLaw::Compiled(_) => None,
     };
+    Some(match raised {
+        Some(e) if !e.is_instance_of::<PyException>(py) => e,
+        Some(e) => {
+            let err = LawError::new_err(message);
+            err.set_cause(py, Some(e));
+            err
+        }
+        None => LawError::new_err(message),
+    })
 }
 
-impl RunLaw {
-    /// The law of `law` for one run.
-    pub fn new(law: &PyLaw) -> BindResult<Self> {
-        Ok(law.build()?)
+/// Drop the estimate column of the output of a run driven by a law that never gave one.
+pub fn fix_output(law: &RunLaw, d: &Bound<'_, PyDict>) -> BindResult<()> {
+    if !law.gave_estimate() {
+        let py = d.py();
+        d.set_item("disturbance_estimate", py.None())?;
+        d.set_item("observer_error", py.None())?;
     }
-
-    /// A run of `cfg` driven by this law.
-    pub fn run(&self, cfg: RunConfig) -> CoreResult<Run> {
-        with_law!(self, l => Run::new_with(cfg, l))
-    }
-
-    /// Whether the interpreter may be released around [`RunLaw::advance`] (a Python law would
-    /// take it back at every call).
-    pub fn detach(&self) -> bool {
-        matches!(self, Self::Compiled(_))
-    }
-
-    pub fn advance<S: StageSamples + ?Sized>(&self, run: &mut Run, samples: &S) -> CoreResult<()> {
-        with_law!(self, l => run.advance_with(l, samples))
-    }
-
-    pub fn finish(&self, run: Run) -> CoreResult<RunOutput> {
-        with_law!(self, l => run.finish_with(l))
-    }
-
-    /// The failure's message, if the law failed.
-    pub fn failure_message(&self) -> Option<String> {
-        with_law!(self, l => l.failure().map(|f| f.to_string()))
-    }
-
-    /// The failure as the exception to raise: a `LawError` naming the law and the time, chained
-    /// to the user's exception; a `KeyboardInterrupt` (or other non-`Exception`) as it was.
-    pub fn failure(&self, py: Python<'_>) -> Option<PyErr> {
-        let message = self.failure_message()?;
-        let raised = match self {
-            Self::Python(l) => l
-                .callback()
-                .raised
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .take(),
-            Self::Compiled(_) => None,
-        };
-        Some(match raised {
-            Some(e) if !e.is_instance_of::<PyException>(py) => e,
-            Some(e) => {
-                let err = LawError::new_err(message);
-                err.set_cause(py, Some(e));
-                err
-            }
-            None => LawError::new_err(message),
-        })
-    }
-
-    /// Drop the estimate column of a law that never gave one.
-    pub fn fix_output(&self, d: &Bound<'_, PyDict>) -> BindResult<()> {
-        if !with_law!(self, l => l.gave_estimate()) {
-            let py = d.py();
-            d.set_item("disturbance_estimate", py.None())?;
-            d.set_item("observer_error", py.None())?;
-        }
-        Ok(())
-    }
+    Ok(())
 }

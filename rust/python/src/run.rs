@@ -7,20 +7,20 @@
 
 use crate::convert;
 use crate::error::{internal_err, BindError, BindResult};
-use crate::laws::{PyLaw, RunLaw};
+use crate::laws::{self, PyCallback, PyLaw, RunLaw};
 use numpy::PyReadonlyArray2;
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::borrow::Cow;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use usvcore_core::batch::{for_each_parallel, DEFAULT_TICK};
+use usvcore_core::batch::{advance_batch, BatchRun};
 use usvcore_core::integrator::Integrator;
 use usvcore_core::reference::{RefColumns, TimeGrid};
-use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, Chunk, ChunkSource};
+use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, ChunkSource};
 use usvcore_core::simulation::{initial_state, Run, RunConfig, RunOutput, Status};
 use usvcore_core::trajectory::PaperPath;
+use usvcore_core::user_law;
 use usvcore_core::{CoreError, CoreResult};
 
 /// The settings of one run: the dict `usvcore.simulation.prepare` builds, one field per key. A
@@ -214,12 +214,12 @@ impl PyRun {
         let law = self.law.as_ref();
         let step = || catch_unwind(AssertUnwindSafe(|| step(run, law)));
         // A Python law takes the interpreter back at every call: keep it.
-        let result = if rows < DETACH_ROWS || law.is_some_and(|l| !l.detach()) {
+        let result = if rows < DETACH_ROWS || law.is_some_and(|l| !l.is_compiled()) {
             step()
         } else {
             py.detach(step)
         };
-        if let Some(e) = law.and_then(|l| l.failure(py)) {
+        if let Some(e) = law.and_then(|l| laws::failure(l, py)) {
             self.run = None;
             return Err(e.into());
         }
@@ -244,7 +244,7 @@ impl PyRun {
                 .map_err(|e| missing_setting(settings.py(), e))?;
             let cfg = settings.config()?;
             let n_stages = cfg.grid.n_stages();
-            let law = settings.law.as_deref().map(RunLaw::new).transpose()?;
+            let law = settings.law.as_deref().map(PyLaw::build).transpose()?;
             let run = match &law {
                 Some(l) => l.run(cfg),
                 None => Run::new(cfg),
@@ -292,9 +292,8 @@ impl PyRun {
         // The arrays are read in place while the interpreter is released: the Python layer
         // makes them for this call and does not touch them until it returns.
         let samples = RefColumns::new(&a, &b, &c)?;
-        self.step_through(py, rows, "Run.advance", |run, law| match law {
-            Some(l) => l.advance(run, &samples),
-            None => run.advance(&samples),
+        self.step_through(py, rows, "Run.advance", |run, law| {
+            user_law::advance(run, law, &samples)
         })
     }
 
@@ -310,12 +309,8 @@ impl PyRun {
         let stop = convert::count(stop, "stop", 0)?;
         let path = PaperPath::named(path)?;
         let rows = stop.saturating_sub(self.get()?.stages_received()) as usize;
-        self.step_through(py, rows, "Run.advance_path", |run, law| match law {
-            Some(l) => {
-                let samples = run.path_samples(path, stop)?;
-                l.advance(run, &samples)
-            }
-            None => run.advance_path(path, stop),
+        self.step_through(py, rows, "Run.advance_path", |run, law| {
+            user_law::advance_path(run, law, path, stop)
         })
     }
 
@@ -325,28 +320,18 @@ impl PyRun {
         let Some(run) = self.run.take() else {
             return Err(self.closed());
         };
-        let out = catch_unwind(AssertUnwindSafe(|| match &self.law {
-            Some(l) => l.finish(run),
-            None => run.finish(),
-        }))
-        .map_err(|_| internal_err("Run.finish"))?;
-        if let Some(e) = self.law.as_ref().and_then(|l| l.failure(py)) {
+        let law = self.law.as_ref();
+        let out = catch_unwind(AssertUnwindSafe(|| user_law::finish(run, law)))
+            .map_err(|_| internal_err("Run.finish"))?;
+        if let Some(e) = law.and_then(|l| laws::failure(l, py)) {
             return Err(e.into());
         }
         let d = output(py, out?, records)?;
-        if let Some(l) = &self.law {
-            l.fix_output(&d)?;
+        if let Some(l) = law {
+            laws::fix_output(l, &d)?;
         }
         Ok(d)
     }
-}
-
-/// One run's share of a batch call.
-struct Item<'a> {
-    run: Run,
-    law: Option<RunLaw>,
-    samples: &'a Chunk<'a>,
-    failure: Option<String>,
 }
 
 /// A reference chunk of a batch as Python passes it: `(first_stage, eta_d, eta_d_dot,
@@ -463,12 +448,12 @@ pub fn advance_many<'py>(
             .collect::<BindResult<Vec<_>>>()?;
         prepare_batch(&sources, &refs, &which, threads)?
     };
-    let mut items: Vec<Item<'_>> = guards
+    let mut items: Vec<BatchRun<'_, PyCallback>> = guards
         .iter_mut()
         .zip(&which)
         .map(|(g, &w)| {
             g.busy = true;
-            Item {
+            BatchRun {
                 law: g.law.take(),
                 run: g.run.take().unwrap_or_else(|| unreachable!("checked")),
                 samples: &samples[w],
@@ -479,45 +464,18 @@ pub fn advance_many<'py>(
     // The runs are out: their objects need not stay borrowed while the threads work.
     drop(guards);
 
-    let steps = AtomicU64::new(0);
-    let cancel = AtomicBool::new(false);
     let mut interrupt: Option<PyErr> = None;
-    py.detach(|| {
-        let work = |item: &mut Item<'_>| {
-            let before = item.run.steps_taken();
-            let law = item.law.as_ref();
-            let run = &mut item.run;
-            let samples = item.samples;
-            match catch_unwind(AssertUnwindSafe(|| match law {
-                Some(l) => l.advance(run, samples),
-                None => run.advance(samples),
-            })) {
-                Ok(Ok(())) if law.is_some_and(|l| l.failure_message().is_some()) => {
-                    item.failure = law.and_then(|l| l.failure_message());
-                }
-                Ok(Ok(())) => {}
-                Ok(Err(e)) => item.failure = Some(e.to_string()),
-                Err(_) => {
-                    let what = "advance_many".into();
-                    item.failure = Some(CoreError::Internal { what }.to_string());
-                }
-            }
-            steps.fetch_add(item.run.steps_taken() - before, Ordering::Relaxed);
-        };
-        let monitor = || {
-            Python::attach(|py| {
-                let outcome = py.check_signals().and_then(|()| match &progress {
-                    Some(cb) => cb
-                        .bind(py)
-                        .call1((steps.load(Ordering::Relaxed),))
-                        .map(|_| ()),
-                    None => Ok(()),
-                });
-                outcome.map_err(|e| interrupt = Some(e)).is_ok()
-            })
-        };
-        for_each_parallel(&mut items, threads, &cancel, DEFAULT_TICK, work, monitor);
-    });
+    // Every tick: Ctrl-C, then `progress(steps)`; an exception from either stops the batch.
+    let monitor = |steps: u64| {
+        Python::attach(|py| {
+            let outcome = py.check_signals().and_then(|()| match &progress {
+                Some(cb) => cb.bind(py).call1((steps,)).map(|_| ()),
+                None => Ok(()),
+            });
+            outcome.map_err(|e| interrupt = Some(e)).is_ok()
+        })
+    };
+    py.detach(|| advance_batch(&mut items, threads, "advance_many", monitor));
 
     let mut failures = Vec::with_capacity(items.len());
     for (r, item) in runs.iter().zip(items) {
@@ -528,7 +486,7 @@ pub fn advance_many<'py>(
         g.busy = false;
         g.run = item.failure.is_none().then_some(item.run);
         g.law = item.law;
-        failures.push(item.failure);
+        failures.push(item.failure.map(|e| e.to_string()));
     }
     interrupt.map_or(Ok(failures), |e| Err(e.into()))
 }

@@ -1,0 +1,100 @@
+//! Runs driven by a user's law in place of their built-in controller
+//! (`controller::callback`): a [`UserLaw`] is either kind of [`CallbackLaw`], a callback of the
+//! caller's type `P` (the binding's Python callable) or a compiled C function, and the
+//! functions here advance and finish a [`Run`] with or without one, reporting the law's failure
+//! as [`CoreError::Law`].
+
+use crate::controller::callback::{CFnLaw, CallbackLaw, LawCallback, LawFailure};
+use crate::error::{CoreError, CoreResult};
+use crate::reference::StageSamples;
+use crate::simulation::{Run, RunConfig, RunOutput};
+use crate::trajectory::PaperPath;
+
+/// A user's law as a run holds it.
+pub enum UserLaw<P> {
+    /// A callback of the caller's type (a Python callable in the binding).
+    Callback(CallbackLaw<P>),
+    /// A C function, called directly.
+    Compiled(CallbackLaw<CFnLaw>),
+}
+
+macro_rules! with_law {
+    ($law:expr, $l:ident => $body:expr) => {
+        match $law {
+            UserLaw::Callback($l) => $body,
+            UserLaw::Compiled($l) => $body,
+        }
+    };
+}
+
+impl<P: LawCallback> UserLaw<P> {
+    /// A run of `cfg` driven by this law.
+    pub fn run(&self, cfg: RunConfig) -> CoreResult<Run> {
+        with_law!(self, l => Run::new_with(cfg, l))
+    }
+
+    /// Whether the law is a C function (a run driven by it needs no interpreter).
+    pub fn is_compiled(&self) -> bool {
+        matches!(self, Self::Compiled(_))
+    }
+
+    /// The first failure of the law, if it failed (its run stopped there).
+    pub fn failure(&self) -> Option<LawFailure> {
+        with_law!(self, l => l.failure())
+    }
+
+    /// Whether the law returned a disturbance estimate at some call.
+    pub fn gave_estimate(&self) -> bool {
+        with_law!(self, l => l.gave_estimate())
+    }
+
+    /// The law's failure as an error.
+    fn check(&self) -> CoreResult<()> {
+        self.failure()
+            .map_or(Ok(()), |f| Err(CoreError::Law(Box::new(f))))
+    }
+}
+
+/// Step `run` through `samples`, driven by `law` (`None`: its own controller); the law's failure
+/// is an error ([`CoreError::Law`]).
+pub fn advance<P: LawCallback, S: StageSamples + ?Sized>(
+    run: &mut Run,
+    law: Option<&UserLaw<P>>,
+    samples: &S,
+) -> CoreResult<()> {
+    match law {
+        Some(l) => {
+            with_law!(l, c => run.advance_with(c, samples))?;
+            l.check()
+        }
+        None => run.advance(samples),
+    }
+}
+
+/// Step `run` through the stages up to `stop` (exclusive) of the paper's trajectory `path`,
+/// evaluated at each stage time, driven by `law` as in [`advance`].
+pub fn advance_path<P: LawCallback>(
+    run: &mut Run,
+    law: Option<&UserLaw<P>>,
+    path: PaperPath,
+    stop: u64,
+) -> CoreResult<()> {
+    match law {
+        Some(_) => {
+            let samples = run.path_samples(path, stop)?;
+            advance(run, law, &samples)
+        }
+        None => run.advance_path(path, stop),
+    }
+}
+
+/// Close `run`, driven by `law` as in [`advance`], and return its output.
+pub fn finish<P: LawCallback>(run: Run, law: Option<&UserLaw<P>>) -> CoreResult<RunOutput> {
+    match law {
+        Some(l) => {
+            let out = with_law!(l, c => run.finish_with(c))?;
+            l.check().map(|()| out)
+        }
+        None => run.finish(),
+    }
+}
