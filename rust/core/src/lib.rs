@@ -38,6 +38,7 @@ pub mod kinematics;
 pub mod metrics;
 pub mod observer;
 pub mod plant_step;
+pub mod plants;
 pub mod pool;
 pub mod reference;
 pub mod rng;

@@ -335,7 +335,7 @@ pub fn disturbance(bias: &[f64], terms: &PyReadonlyArray2<'_, f64>) -> BindResul
 
 /// An array's values, flat and row-major: its own memory when it is C-contiguous (the usual
 /// case, no copy), a copy otherwise.
-fn contiguous<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
+pub fn contiguous<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
     match a.as_slice() {
         Ok(s) => Cow::Borrowed(s),
         Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),

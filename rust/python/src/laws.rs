@@ -18,10 +18,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::sync::Mutex;
 use usvcore_core::controller::callback::{
-    CFnLaw, CallbackLaw, LawCallback, LawFault, LawFn, LawInput, LawOutput, LawValue,
-    MAX_LAW_STATES,
+    check_law_source, law_states, CFnLaw, CallbackLaw, LawCallback, LawFault, LawFn, LawInput,
+    LawOutput, LawValue,
 };
-use usvcore_core::error::{CoreError, CoreResult};
+use usvcore_core::error::CoreResult;
 use usvcore_core::user_law::UserLaw;
 
 create_exception!(
@@ -58,18 +58,11 @@ impl PyLaw {
         address: usize,
         params: Vec<f64>,
     ) -> BindResult<Self> {
-        if n_states < 0 || n_states > MAX_LAW_STATES as i64 {
-            let (law, max, got) = (name, MAX_LAW_STATES, n_states);
-            return Err(CoreError::LawStateCount { law, max, got }.into());
-        }
-        match (&function, address) {
-            (Some(_), 0) | (None, 1..) => {}
-            (None, 0) => return Err(CoreError::LawNullAddress { law: name }.into()),
-            (Some(_), _) => return Err(CoreError::LawTwoSources.into()),
-        }
+        let n_states = law_states(&name, n_states)?;
+        check_law_source(&name, function.is_some(), address)?;
         let law = Self {
             name,
-            n_states: n_states as usize,
+            n_states,
             initial_state,
             function,
             address,

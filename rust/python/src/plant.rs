@@ -6,14 +6,14 @@
 use crate::error::BindResult;
 use crate::{convert, guarded, rows};
 use nalgebra::Vector3;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use usvcore_core::actuator::Actuator;
 use usvcore_core::control_step::ControlStepper;
-use usvcore_core::plant_step::{step_many, PlantConfig, PlantStepper};
+use usvcore_core::plant_step::PlantStepper;
+use usvcore_core::plants::{plant_config, PlantBatch};
 use usvcore_core::simulation::{initial_state, Status};
-use usvcore_core::CoreError;
 
 fn status_of(p: &PlantStepper) -> (&'static str, String) {
     match p.status() {
@@ -46,15 +46,8 @@ impl PyPlant {
     ) -> BindResult<Self> {
         let vessel = convert::vessel(vessel, "vessel")?;
         let disturbance = convert::disturbance(&disturbance_bias, &disturbance_terms)?;
-        let mut cfg = PlantConfig::new(vessel, disturbance, dt);
-        cfg.divergence_bound = divergence_bound;
-        if let Some(e) = extras {
-            let e = crate::convert_extras::extras(e)?;
-            if e.sampling.is_some() {
-                return Err(CoreError::PlantSampling.into());
-            }
-            (cfg.actuator, cfg.environment, cfg.seed) = (e.actuator, e.environment, e.seed);
-        }
+        let extras = extras.map(crate::convert_extras::extras).transpose()?;
+        let cfg = plant_config(vessel, disturbance, dt, divergence_bound, extras)?;
         let inner = guarded("Plant", || Ok(PlantStepper::new(cfg)?))?;
         Ok(Self { inner })
     }
@@ -118,14 +111,7 @@ impl PyPlant {
 /// Many plants stepped in one call across threads (`usvcore.PlantBatch` wraps it).
 #[pyclass(module = "usvcore._core", name = "PlantBatchCore")]
 pub struct PyPlantBatch {
-    plants: Vec<PlantStepper>,
-}
-
-fn index(i: i64, n: usize) -> BindResult<usize> {
-    usize::try_from(i)
-        .ok()
-        .filter(|&k| k < n)
-        .ok_or_else(|| CoreError::PlantIndex { index: i, n }.into())
+    inner: PlantBatch,
 }
 
 #[pymethods]
@@ -133,44 +119,29 @@ impl PyPlantBatch {
     /// A batch of copies of `plants` (each in its present state).
     #[new]
     fn new(plants: Vec<PyRef<'_, PyPlant>>) -> BindResult<Self> {
-        if plants.is_empty() {
-            return Err(CoreError::EmptyPlantBatch.into());
-        }
+        let plants = plants.iter().map(|p| p.inner.clone()).collect();
         Ok(Self {
-            plants: plants.iter().map(|p| p.inner.clone()).collect(),
+            inner: PlantBatch::new(plants)?,
         })
     }
 
     fn __len__(&self) -> usize {
-        self.plants.len()
+        self.inner.plants().len()
     }
 
     /// Reset plant `i` to `state` at `t` (and its environment to `seed`).
     #[pyo3(signature = (i, state, t, seed=None))]
     fn reset(&mut self, i: i64, state: [f64; 6], t: f64, seed: Option<u64>) -> BindResult<()> {
-        let k = index(i, self.plants.len())?;
+        self.inner.get(i)?;
         let (eta, nu) = initial_state(&state)?;
         guarded("PlantBatch.reset", || {
-            let in_plant = |e| CoreError::InPlant {
-                index: k,
-                error: Box::new(e),
-            };
-            Ok(self.plants[k].reset(eta, nu, t, seed).map_err(in_plant)?)
+            Ok(self.inner.reset(i, eta, nu, t, seed)?)
         })
     }
 
     /// Put a copy of `plant` (in its present state) in place of plant `i`.
     fn replace(&mut self, i: i64, plant: PyRef<'_, PyPlant>) -> BindResult<()> {
-        let k = index(i, self.plants.len())?;
-        if plant.inner.config().dt != self.plants[k].config().dt {
-            return Err(CoreError::PlantStep {
-                dt: plant.inner.config().dt,
-                batch_dt: self.plants[k].config().dt,
-            }
-            .into());
-        }
-        self.plants[k] = plant.inner.clone();
-        Ok(())
+        Ok(self.inner.replace(i, plant.inner.clone())?)
     }
 
     /// Hold row `i` of `tau` (`(n, 3)`) on plant `i` for `substeps` sub-steps, on `threads`
@@ -184,75 +155,43 @@ impl PyPlantBatch {
         threads: usize,
         active: Option<Vec<bool>>,
     ) -> BindResult<()> {
-        let arr = tau.as_array();
-        let n = self.plants.len();
-        if arr.shape() != [n, 3] {
-            return Err(CoreError::WrongShape {
-                name: "tau".into(),
-                expected: format!("({n}, 3)"),
-                got: arr.shape().to_vec(),
-            }
-            .into());
-        }
-        let taus: Vec<Vector3<f64>> = arr
-            .rows()
-            .into_iter()
-            .map(|r| Vector3::new(r[0], r[1], r[2]))
-            .collect();
-        let plants = &mut self.plants;
+        let (values, shape) = (convert::contiguous(&tau), tau.shape());
+        let inner = &mut self.inner;
         py.detach(|| {
             guarded("PlantBatch.step", || {
-                Ok(step_many(
-                    plants,
-                    &taus,
-                    substeps,
-                    threads,
-                    active.as_deref(),
-                )?)
+                Ok(inner.step(&values, shape, substeps, threads, active.as_deref())?)
             })
         })
     }
 
     /// `(n, 6)` states `[eta, nu]` (a new array).
     fn states<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = self.plants.iter().flat_map(|p| p.state()).collect();
-        rows(py, v, 6)
+        rows(py, self.inner.states(), 6)
     }
 
     /// `(n,)` times.
     fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v: Vec<f64> = self.plants.iter().map(PlantStepper::t).collect();
-        v.into_pyarray(py)
+        self.inner.times().into_pyarray(py)
     }
 
     /// `(n, 3)` true disturbances now.
     fn disturbances<'py>(&self, py: Python<'py>) -> BindResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = self
-            .plants
-            .iter()
-            .flat_map(|p| <[f64; 3]>::from(p.disturbance()))
-            .collect();
-        rows(py, v, 3)
+        rows(py, self.inner.disturbances(), 3)
     }
 
     /// `(n,)` whether each plant diverged.
     fn diverged<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
-        let v: Vec<bool> = self
-            .plants
-            .iter()
-            .map(|p| matches!(p.status(), Status::Diverged { .. }))
-            .collect();
-        v.into_pyarray(py)
+        self.inner.diverged().into_pyarray(py)
     }
 
     /// `("ok", "")` or `("diverged", reason)` of plant `i`.
     fn status(&self, i: i64) -> BindResult<(&'static str, String)> {
-        Ok(status_of(&self.plants[index(i, self.plants.len())?]))
+        Ok(status_of(self.inner.get(i)?))
     }
 
     /// The sub-step of plant `i`.
     fn dt(&self, i: i64) -> BindResult<f64> {
-        Ok(self.plants[index(i, self.plants.len())?].config().dt)
+        Ok(self.inner.get(i)?.config().dt)
     }
 }
 

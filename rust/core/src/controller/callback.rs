@@ -24,6 +24,29 @@ use thiserror::Error;
 /// The most states a law may have (the loop state reserves [`CTRL_STATES`]).
 pub const MAX_LAW_STATES: usize = CTRL_STATES;
 
+/// The number of states of the law `law` as given (any integer), checked: at most
+/// [`MAX_LAW_STATES`], not negative.
+pub fn law_states(law: &str, n_states: i64) -> CoreResult<usize> {
+    usize::try_from(n_states)
+        .ok()
+        .filter(|&n| n <= MAX_LAW_STATES)
+        .ok_or_else(|| CoreError::LawStateCount {
+            law: law.into(),
+            max: MAX_LAW_STATES,
+            got: n_states,
+        })
+}
+
+/// Check that the law `law` is given exactly one way: a callback of the caller's
+/// (`has_callback`) or the address of a C function (`address`, not null).
+pub fn check_law_source(law: &str, has_callback: bool, address: usize) -> CoreResult<()> {
+    match (has_callback, address) {
+        (true, 0) | (false, 1..) => Ok(()),
+        (false, 0) => Err(CoreError::LawNullAddress { law: law.into() }),
+        (true, _) => Err(CoreError::LawTwoSources),
+    }
+}
+
 /// The C signature of a compiled law:
 ///
 /// ```text
@@ -519,6 +542,21 @@ mod tests {
 
     #[test]
     fn bad_parameters_are_refused() {
+        assert_eq!(law_states("x", 6), Ok(6));
+        let e = law_states("x", -1).unwrap_err().to_string();
+        assert_eq!(e, "n_states: law \"x\": expected 0 to 6 states, got -1");
+        assert!(law_states("x", 7).is_err());
+        assert_eq!(check_law_source("x", true, 0), Ok(()));
+        assert_eq!(check_law_source("x", false, 8), Ok(()));
+        assert_eq!(
+            check_law_source("x", true, 8),
+            Err(CoreError::LawTwoSources)
+        );
+        let e = check_law_source("x", false, 0).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "fn: law \"x\": the function address is 0 (a null pointer)"
+        );
         let e = CallbackLaw::new(
             unsafe { CFnLaw::new(pd, vec![]) }.unwrap(),
             "x",
