@@ -2,12 +2,12 @@
 //! (`controller::callback`): a [`UserLaw`] is either kind of [`CallbackLaw`], a callback of the
 //! caller's type `P` (the binding's Python callable) or a compiled C function, and the
 //! functions here advance and finish a [`Run`] with or without one, reporting the law's failure
-//! as [`CoreError::Law`].
+//! as [`CoreError::Law`] (every run the binding makes goes through them).
 
 use crate::controller::callback::{CFnLaw, CallbackLaw, LawCallback, LawFailure};
 use crate::error::{CoreError, CoreResult};
 use crate::reference::StageSamples;
-use crate::simulation::{Run, RunConfig, RunOutput};
+use crate::simulation::{Run, RunConfig, RunOutput, Status};
 use crate::trajectory::PaperPath;
 
 /// A user's law as a run holds it.
@@ -88,13 +88,25 @@ pub fn advance_path<P: LawCallback>(
     }
 }
 
-/// Close `run`, driven by `law` as in [`advance`], and return its output.
+/// Close `run`, driven by `law` as in [`advance`], and return its output. The loop ends a run
+/// as diverged at the first step whose state, derivative, sample or indices would not be finite,
+/// so the output is finite; that is checked once more here, over every record and index
+/// ([`CoreError::NonFiniteOutput`], a bug, otherwise).
 pub fn finish<P: LawCallback>(run: Run, law: Option<&UserLaw<P>>) -> CoreResult<RunOutput> {
-    match law {
+    let out = match law {
         Some(l) => {
             let out = with_law!(l, c => run.finish_with(c))?;
-            l.check().map(|()| out)
+            l.check().map(|()| out)?
         }
-        None => run.finish(),
+        None => run.finish()?,
+    };
+    if !out.is_finite() {
+        let status = match out.status {
+            Status::Ok => "ok",
+            Status::Diverged { .. } => "diverged",
+        };
+        let metrics = out.metrics;
+        return Err(CoreError::NonFiniteOutput { metrics, status });
     }
+    Ok(out)
 }

@@ -98,10 +98,8 @@ fn missing_setting(py: Python<'_>, e: PyErr) -> BindError {
     }
 }
 
-/// A run's output as the dict `usvcore.simulation` reads; without `records`, only the indices.
-/// The core ends a run as diverged at the first step whose state, derivative, sample or indices
-/// would not be finite, so what it returns is finite; that is checked here once more, over
-/// every record and index (an internal error otherwise).
+/// A run's output (checked finite by `user_law::finish`) as the dict `usvcore.simulation`
+/// reads; without `records`, only the indices.
 pub fn output<'py>(
     py: Python<'py>,
     out: RunOutput,
@@ -115,10 +113,6 @@ pub fn output<'py>(
             last_valid,
         } => ("diverged", Some(*time), reason.as_str(), *last_valid),
     };
-    if !out.is_finite() {
-        let metrics = out.metrics;
-        return Err(CoreError::NonFiniteOutput { metrics, status }.into());
-    }
     let (updates, limited) = out
         .extras
         .as_ref()
