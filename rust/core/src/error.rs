@@ -504,6 +504,18 @@ pub fn positive(name: &str, value: f64) -> CoreResult<f64> {
     }
 }
 
+/// An integer argument (already a `u64`) that must be at least `min`.
+pub fn at_least(name: &str, value: u64, min: u64) -> CoreResult<u64> {
+    if value < min {
+        return Err(CoreError::BadInteger {
+            name: name.into(),
+            min,
+            got: value.to_string(),
+        });
+    }
+    Ok(value)
+}
+
 /// An integer setting as a count, at least `min`: [`CoreError::IntegerBelow`] below it,
 /// [`CoreError::IntegerTooLarge`] beyond `usize`.
 pub fn count_at_least(name: &'static str, value: i64, min: i64) -> CoreResult<usize> {
@@ -562,6 +574,15 @@ mod tests {
         for (v, text) in cases {
             assert_eq!(short(v).to_string(), text);
         }
+        let e = at_least("threads", 0, 1).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "threads: must be an integer >= 1 (and < 2**64), got 0"
+        );
+        assert_eq!(
+            count_at_least("n", 0, 1).unwrap_err().to_string(),
+            "n: must be >= 1, got 0"
+        );
         let e = CoreError::NotPositive {
             name: "dt".into(),
             value: -1e300,

@@ -12,6 +12,7 @@ use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::pid::{Derivative, IntegralFrame};
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use usvcore_core::disturbance::Disturbance;
+use usvcore_core::error::at_least;
 use usvcore_core::integrator::Integrator;
 use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
@@ -44,15 +45,13 @@ pub fn err(e: CoreError) -> BindError {
     e.into()
 }
 
-/// An integer argument `>= min` (bools refused).
+/// An integer argument `>= min` (bools refused; the core checks the bound).
 pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<u64> {
     if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
         return Err(type_err(name, "an integer", obj));
     }
-    match obj.extract::<u64>() {
-        Ok(v) if v >= min => Ok(v),
-        _ => Err(bad_integer(obj, name, min)),
-    }
+    let v = obj.extract().map_err(|_| bad_integer(obj, name, min))?;
+    Ok(at_least(name, v, min)?)
 }
 
 /// An index or count argument (`>= min`, fits in `usize`), named in its error.
