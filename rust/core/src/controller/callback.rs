@@ -12,7 +12,8 @@
 //! [`Controller`] trait cannot fail, so the first failure is kept in the law
 //! ([`CallbackLaw::failure`]) and the law returns NaN from then on: the loop stops at that step
 //! (its divergence check), and the caller reads the failure and reports it instead of a
-//! divergence.
+//! divergence. A failure is typed: [`LawFailure`] (the law, the time) over a [`LawFault`] (what
+//! was wrong, as fields), whose message is built here, so a callback only says what it saw.
 
 use super::{ControlOutput, Controller, CtrlState, Measurement, CTRL_STATES};
 use crate::error::{CoreError, CoreResult};
