@@ -389,7 +389,7 @@ pub enum CoreError {
     /// A user's law failed during a run: it raised, or returned a bad shape, type or value
     /// (`controller::callback`).
     #[error(transparent)]
-    Law(Box<crate::controller::callback::LawFailure>),
+    Law(Box<LawFailure>),
     /// A panic inside the core in `what` (an entry point of the binding), caught at the
     /// boundary: a bug, never the user's input.
     #[error(
@@ -407,6 +407,85 @@ pub enum CoreError {
         metrics: crate::metrics::Metrics,
         status: &'static str,
     },
+}
+
+/// Why a user law (`controller::callback`) stopped its run: `law "name" returned ... at t = ...`.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("law {law:?} {fault} at t = {t}")]
+pub struct LawFailure {
+    /// The law's name.
+    pub law: String,
+    /// The stage time of the failing call.
+    pub t: f64,
+    pub fault: LawFault,
+}
+
+/// The output of a law a [`LawFault`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LawValue {
+    Tau,
+    ZDot,
+    DHat,
+}
+
+impl std::fmt::Display for LawValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Tau => "tau",
+            Self::ZDot => "z_dot",
+            Self::DHat => "d_hat",
+        })
+    }
+}
+
+/// What was wrong with one call of a law, as the fields its message is built from (the message
+/// follows the law's name: `law "name" returned ...`).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum LawFault {
+    /// The callback raised; `repr` is the exception's `repr` (`None`: it had none).
+    #[error("raised {}", or_unknown(.repr))]
+    Raised { repr: Option<String> },
+    /// An output of the wrong length.
+    #[error("returned {value} of shape ({got},), expected ({expected},)")]
+    WrongLength {
+        value: LawValue,
+        got: usize,
+        expected: usize,
+    },
+    /// An output that is an array, but not a 1-D array of floats.
+    #[error(
+        "returned {value} of shape {shape:?} and dtype {dtype}, expected ({expected},) floats"
+    )]
+    WrongArray {
+        value: LawValue,
+        shape: Vec<usize>,
+        dtype: String,
+        expected: usize,
+    },
+    /// An output that is not an array (nor a sequence of floats); `type_name` is its type's.
+    #[error(
+        "returned {value} of type {}, expected an array of {expected} floats",
+        or_unknown(.type_name)
+    )]
+    NotAnArray {
+        value: LawValue,
+        type_name: Option<String>,
+        expected: usize,
+    },
+    /// `tau` without `z_dot` from a law with states.
+    #[error(
+        "returned tau alone, expected (tau, z_dot) with z_dot of shape ({n_states},) \
+         (n_states = {n_states})"
+    )]
+    TauAlone { n_states: usize },
+    /// An output with a NaN or an infinity (an output left unwritten is NaN).
+    #[error("returned a non-finite {value} {values:?}")]
+    NonFinite { value: LawValue, values: Vec<f64> },
+}
+
+/// `text`, or `?` when there is none.
+fn or_unknown(text: &Option<String>) -> &str {
+    text.as_deref().unwrap_or("?")
 }
 
 /// Why a mass matrix was refused ([`CoreError::BadMassMatrix`]).

@@ -17,10 +17,10 @@
 
 use super::{ControlOutput, Controller, CtrlState, Measurement, CTRL_STATES};
 use crate::error::{CoreError, CoreResult};
+pub use crate::error::{LawFailure, LawFault, LawValue};
 use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
-use thiserror::Error;
 
 /// The most states a law may have (the loop state reserves [`CTRL_STATES`]).
 pub const MAX_LAW_STATES: usize = CTRL_STATES;
@@ -113,74 +113,6 @@ pub trait LawCallback {
     fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault>;
 }
 
-/// The output of a law a [`LawFault`] is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LawValue {
-    Tau,
-    ZDot,
-    DHat,
-}
-
-impl std::fmt::Display for LawValue {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::Tau => "tau",
-            Self::ZDot => "z_dot",
-            Self::DHat => "d_hat",
-        })
-    }
-}
-
-/// What was wrong with one call of a law, as the fields its message is built from (the message
-/// follows the law's name: `law "name" returned ...`).
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum LawFault {
-    /// The callback raised; `repr` is the exception's `repr` (`None`: it had none).
-    #[error("raised {}", or_unknown(.repr))]
-    Raised { repr: Option<String> },
-    /// An output of the wrong length.
-    #[error("returned {value} of shape ({got},), expected ({expected},)")]
-    WrongLength {
-        value: LawValue,
-        got: usize,
-        expected: usize,
-    },
-    /// An output that is an array, but not a 1-D array of floats.
-    #[error(
-        "returned {value} of shape {shape:?} and dtype {dtype}, expected ({expected},) floats"
-    )]
-    WrongArray {
-        value: LawValue,
-        shape: Vec<usize>,
-        dtype: String,
-        expected: usize,
-    },
-    /// An output that is not an array (nor a sequence of floats); `type_name` is its type's.
-    #[error(
-        "returned {value} of type {}, expected an array of {expected} floats",
-        or_unknown(.type_name)
-    )]
-    NotAnArray {
-        value: LawValue,
-        type_name: Option<String>,
-        expected: usize,
-    },
-    /// `tau` without `z_dot` from a law with states.
-    #[error(
-        "returned tau alone, expected (tau, z_dot) with z_dot of shape ({n_states},) \
-         (n_states = {n_states})"
-    )]
-    TauAlone { n_states: usize },
-    /// An output with a NaN or an infinity (an output left unwritten is NaN).
-    #[error("returned a non-finite {value} {values:?}")]
-    NonFinite { value: LawValue, values: Vec<f64> },
-}
-
-/// `text`, or `?` when there is none.
-fn or_unknown(text: &Option<String>) -> &str {
-    text.as_deref().unwrap_or("?")
-}
-
 /// A C function of signature [`LawFn`] with its parameter vector.
 #[derive(Debug, Clone)]
 pub struct CFnLaw {
@@ -219,17 +151,6 @@ impl LawCallback for CFnLaw {
         }
         Ok(())
     }
-}
-
-/// Why a law stopped its run: `law "name" returned ... at t = ...`.
-#[derive(Debug, Clone, PartialEq, Error)]
-#[error("law {law:?} {fault} at t = {t}")]
-pub struct LawFailure {
-    /// The law's name.
-    pub law: String,
-    /// The stage time of the failing call.
-    pub t: f64,
-    pub fault: LawFault,
 }
 
 /// A [`Controller`] evaluating a [`LawCallback`] at every call of the loop.
