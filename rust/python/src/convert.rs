@@ -12,9 +12,8 @@ use usvcore_core::controller::dobsmc::LawForm;
 use usvcore_core::controller::pid::{Derivative, IntegralFrame};
 use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use usvcore_core::disturbance::Disturbance;
-use usvcore_core::error::all_finite;
+use usvcore_core::error::at_least;
 use usvcore_core::integrator::Integrator;
-use usvcore_core::reference::RefSample;
 use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
 use usvcore_core::CoreError;
@@ -46,15 +45,13 @@ pub fn err(e: CoreError) -> BindError {
     e.into()
 }
 
-/// An integer argument `>= min` (bools refused).
+/// An integer argument `>= min` (bools refused; the core checks the bound).
 pub fn count(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<u64> {
     if obj.is_instance_of::<PyBool>() || !obj.is_instance_of::<PyInt>() {
         return Err(type_err(name, "an integer", obj));
     }
-    match obj.extract::<u64>() {
-        Ok(v) if v >= min => Ok(v),
-        _ => Err(bad_integer(obj, name, min)),
-    }
+    let v = obj.extract().map_err(|_| bad_integer(obj, name, min))?;
+    Ok(at_least(name, v, min)?)
 }
 
 /// An index or count argument (`>= min`, fits in `usize`), named in its error.
@@ -65,28 +62,6 @@ pub fn index(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindResult<usize> 
 fn bad_integer(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindError {
     let (name, got) = (name.into(), describe(obj));
     CoreError::BadInteger { name, min, got }.into()
-}
-
-/// A reference row `[eta_d, eta_d-dot, eta_d-ddot]`.
-pub fn ref_sample(r: &[f64; 9]) -> RefSample {
-    RefSample {
-        eta: Vector3::new(r[0], r[1], r[2]),
-        eta_dot: Vector3::new(r[3], r[4], r[5]),
-        eta_ddot: Vector3::new(r[6], r[7], r[8]),
-    }
-}
-
-/// A vector of exactly `n` finite floats.
-pub fn finite_vec(v: &[f64], name: &str, n: usize) -> BindResult<()> {
-    if v.len() != n {
-        return Err(err(CoreError::WrongLength {
-            name: name.into(),
-            expected: n,
-            got: v.len(),
-        }));
-    }
-    all_finite(name, v)?;
-    Ok(())
 }
 
 /// A settings dict being read: `what` names it in errors (`what.key`).
@@ -359,7 +334,7 @@ pub fn disturbance(bias: &[f64], terms: &PyReadonlyArray2<'_, f64>) -> BindResul
 
 /// An array's values, flat and row-major: its own memory when it is C-contiguous (the usual
 /// case, no copy), a copy otherwise.
-fn contiguous<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
+pub fn contiguous<'a>(a: &'a PyReadonlyArray2<'_, f64>) -> Cow<'a, [f64]> {
     match a.as_slice() {
         Ok(s) => Cow::Borrowed(s),
         Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),

@@ -10,19 +10,19 @@
 //!   whole chunk, serial or in a batch.
 
 use crate::error::{BindResult, UsvcoreError};
-use numpy::ndarray::ArrayView2;
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyUntypedArrayMethods, ToPyArray};
+use numpy::ndarray::Array2;
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use std::sync::Mutex;
 use usvcore_core::controller::callback::{
-    CFnLaw, CallbackLaw, LawCallback, LawFn, LawInput, LawOutput, MAX_LAW_STATES,
+    check_law_source, law_states, CFnLaw, CallbackLaw, LawCallback, LawFault, LawFn, LawInput,
+    LawOutput, LawValue,
 };
-use usvcore_core::error::{CoreError, CoreResult};
-use usvcore_core::reference::StageSamples;
-use usvcore_core::simulation::{Run, RunConfig, RunOutput};
+use usvcore_core::error::CoreResult;
+use usvcore_core::user_law::UserLaw;
 
 create_exception!(
     usvcore,
@@ -58,18 +58,11 @@ impl PyLaw {
         address: usize,
         params: Vec<f64>,
     ) -> BindResult<Self> {
-        if n_states < 0 || n_states > MAX_LAW_STATES as i64 {
-            let (law, max, got) = (name, MAX_LAW_STATES, n_states);
-            return Err(CoreError::LawStateCount { law, max, got }.into());
-        }
-        match (&function, address) {
-            (Some(_), 0) | (None, 1..) => {}
-            (None, 0) => return Err(CoreError::LawNullAddress { law: name }.into()),
-            (Some(_), _) => return Err(CoreError::LawTwoSources.into()),
-        }
+        let n_states = law_states(&name, n_states)?;
+        check_law_source(&name, function.is_some(), address)?;
         let law = Self {
             name,
-            n_states: n_states as usize,
+            n_states,
             initial_state,
             function,
             address,
@@ -97,10 +90,11 @@ impl PyLaw {
 }
 
 impl PyLaw {
-    fn build(&self) -> CoreResult<RunLaw> {
+    /// The law for one run.
+    pub fn build(&self) -> CoreResult<RunLaw> {
         let (name, n, z0) = (&self.name, self.n_states, &self.initial_state[..]);
         Ok(match &self.function {
-            Some(f) => RunLaw::Python(CallbackLaw::new(
+            Some(f) => UserLaw::Callback(CallbackLaw::new(
                 PyCallback {
                     f: Python::attach(|py| f.clone_ref(py)),
                     raised: Mutex::new(None),
@@ -115,7 +109,7 @@ impl PyLaw {
                 // as needing that C signature); the address is not null.
                 let f: LawFn = unsafe { std::mem::transmute::<usize, LawFn>(self.address) };
                 let cf = unsafe { CFnLaw::new(f, self.params.clone()) }?;
-                RunLaw::Compiled(CallbackLaw::new(cf, name, n, z0)?)
+                UserLaw::Compiled(CallbackLaw::new(cf, name, n, z0)?)
             }
         })
     }
@@ -127,40 +121,41 @@ pub struct PyCallback {
     raised: Mutex<Option<PyErr>>,
 }
 
-fn type_name(obj: &Bound<'_, PyAny>) -> String {
-    obj.get_type()
-        .name()
-        .map_or_else(|_| "?".into(), |n| n.to_string())
-}
-
-/// `obj` as `n` floats, or why not (`what`: "tau", "z_dot", "d_hat").
-fn floats(obj: &Bound<'_, PyAny>, what: &str, n: usize, out: &mut [f64]) -> Result<(), String> {
-    match obj.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() {
-        Ok(a) => {
-            let v = a.as_array();
-            if v.len() != n {
-                return Err(format!(
-                    "returned {what} of shape ({},), expected ({n},)",
-                    v.len()
-                ));
-            }
-            for (o, x) in out.iter_mut().zip(v.iter()) {
-                *o = *x;
-            }
-            Ok(())
-        }
-        Err(_) => Err(match obj.cast::<numpy::PyUntypedArray>() {
-            Ok(a) => format!(
-                "returned {what} of shape {:?} and dtype {}, expected ({n},) floats",
-                a.shape(),
-                a.dtype()
-            ),
-            Err(_) => format!(
-                "returned {what} of type {}, expected an array of {n} floats",
-                type_name(obj)
-            ),
-        }),
+/// `obj` as `n` floats written to `out`, or what is wrong with it (`value`: which output).
+fn floats(
+    obj: &Bound<'_, PyAny>,
+    value: LawValue,
+    expected: usize,
+    out: &mut [f64],
+) -> Result<(), LawFault> {
+    let Ok(a) = obj.extract::<PyArrayLike1<'_, f64, AllowTypeChange>>() else {
+        return Err(match obj.cast::<numpy::PyUntypedArray>() {
+            Ok(a) => LawFault::WrongArray {
+                value,
+                shape: a.shape().to_vec(),
+                dtype: a.dtype().to_string(),
+                expected,
+            },
+            Err(_) => LawFault::NotAnArray {
+                value,
+                type_name: obj.get_type().name().ok().map(|n| n.to_string()),
+                expected,
+            },
+        });
+    };
+    let v = a.as_array();
+    if v.len() != expected {
+        let got = v.len();
+        return Err(LawFault::WrongLength {
+            value,
+            got,
+            expected,
+        });
     }
+    for (o, x) in out.iter_mut().zip(v.iter()) {
+        *o = *x;
+    }
+    Ok(())
 }
 
 impl PyCallback {
@@ -169,22 +164,18 @@ impl PyCallback {
         py: Python<'_>,
         input: &LawInput<'_>,
         out: &mut LawOutput,
-    ) -> Result<(), String> {
+    ) -> Result<(), LawFault> {
         let eta = PyArray1::from_slice(py, &input.eta[..3]);
         let nu = PyArray1::from_slice(py, &input.nu);
-        let reference = ArrayView2::from_shape((3, 3), &input.reference[..])
-            .map_err(|e| e.to_string())?
-            .to_pyarray(py);
+        let r = &input.reference;
+        let reference = Array2::from_shape_fn((3, 3), |(i, j)| r[3 * i + j]).into_pyarray(py);
         let z = PyArray1::from_slice(py, input.z);
         let ret = match self.f.bind(py).call1((input.t, eta, nu, reference, z)) {
             Ok(r) => r,
             Err(e) => {
-                let what = format!(
-                    "raised {}",
-                    e.value(py).repr().map_or("?".into(), |r| r.to_string())
-                );
+                let repr = e.value(py).repr().ok().map(|r| r.to_string());
                 *self.raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
-                return Err(what);
+                return Err(LawFault::Raised { repr });
             }
         };
         let n = input.z.len();
@@ -198,106 +189,58 @@ impl PyCallback {
             }
             _ => vec![ret],
         };
-        floats(&parts[0], "tau", 3, &mut out.tau)?;
+        floats(&parts[0], LawValue::Tau, 3, &mut out.tau)?;
         match parts.get(1) {
-            Some(z_dot) => floats(z_dot, "z_dot", n, &mut out.z_dot[..n])?,
-            None if n > 0 => {
-                return Err(format!(
-                    "returned tau alone, expected (tau, z_dot) with z_dot of shape ({n},) \
-                     (n_states = {n})"
-                ))
-            }
+            Some(z_dot) => floats(z_dot, LawValue::ZDot, n, &mut out.z_dot[..n])?,
+            None if n > 0 => return Err(LawFault::TauAlone { n_states: n }),
             None => {}
         }
         if let Some(d_hat) = parts.get(2) {
-            floats(d_hat, "d_hat", 3, &mut out.d_hat)?;
+            floats(d_hat, LawValue::DHat, 3, &mut out.d_hat)?;
         }
         Ok(())
     }
 }
 
 impl LawCallback for PyCallback {
-    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault> {
         Python::attach(|py| self.call_py(py, input, out))
     }
 }
 
 /// A law as a run holds it.
-pub enum RunLaw {
-    Python(CallbackLaw<PyCallback>),
-    Compiled(CallbackLaw<CFnLaw>),
-}
+pub type RunLaw = UserLaw<PyCallback>;
 
-macro_rules! with_law {
-    ($law:expr, $l:ident => $body:expr) => {
-        match $law {
-            RunLaw::Python($l) => $body,
-            RunLaw::Compiled($l) => $body,
-        }
+/// The law's failure as the exception to raise: a `LawError` naming the law and the time,
+/// chained to the user's exception; a `KeyboardInterrupt` (or other non-`Exception`) as it was.
+pub fn failure(law: &RunLaw, py: Python<'_>) -> Option<PyErr> {
+    let message = law.failure()?.to_string();
+    let raised = match law {
+        UserLaw::Callback(l) => l
+            .callback()
+            .raised
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take(),
+        UserLaw::Compiled(_) => None,
     };
+    Some(match raised {
+        Some(e) if !e.is_instance_of::<PyException>(py) => e,
+        Some(e) => {
+            let err = LawError::new_err(message);
+            err.set_cause(py, Some(e));
+            err
+        }
+        None => LawError::new_err(message),
+    })
 }
 
-impl RunLaw {
-    /// The law of `law` for one run.
-    pub fn new(law: &PyLaw) -> BindResult<Self> {
-        Ok(law.build()?)
+/// Drop the estimate column of the output of a run driven by a law that never gave one.
+pub fn fix_output(law: &RunLaw, d: &Bound<'_, PyDict>) -> BindResult<()> {
+    if !law.gave_estimate() {
+        let py = d.py();
+        d.set_item("disturbance_estimate", py.None())?;
+        d.set_item("observer_error", py.None())?;
     }
-
-    /// A run of `cfg` driven by this law.
-    pub fn run(&self, cfg: RunConfig) -> CoreResult<Run> {
-        with_law!(self, l => Run::new_with(cfg, l))
-    }
-
-    /// Whether the interpreter may be released around [`RunLaw::advance`] (a Python law would
-    /// take it back at every call).
-    pub fn detach(&self) -> bool {
-        matches!(self, Self::Compiled(_))
-    }
-
-    pub fn advance<S: StageSamples + ?Sized>(&self, run: &mut Run, samples: &S) -> CoreResult<()> {
-        with_law!(self, l => run.advance_with(l, samples))
-    }
-
-    pub fn finish(&self, run: Run) -> CoreResult<RunOutput> {
-        with_law!(self, l => run.finish_with(l))
-    }
-
-    /// The failure's message, if the law failed.
-    pub fn failure_message(&self) -> Option<String> {
-        with_law!(self, l => l.failure().map(|f| f.message))
-    }
-
-    /// The failure as the exception to raise: a `LawError` naming the law and the time, chained
-    /// to the user's exception; a `KeyboardInterrupt` (or other non-`Exception`) as it was.
-    pub fn failure(&self, py: Python<'_>) -> Option<PyErr> {
-        let message = self.failure_message()?;
-        let raised = match self {
-            Self::Python(l) => l
-                .callback()
-                .raised
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .take(),
-            Self::Compiled(_) => None,
-        };
-        Some(match raised {
-            Some(e) if !e.is_instance_of::<PyException>(py) => e,
-            Some(e) => {
-                let err = LawError::new_err(message);
-                err.set_cause(py, Some(e));
-                err
-            }
-            None => LawError::new_err(message),
-        })
-    }
-
-    /// Drop the estimate column of a law that never gave one.
-    pub fn fix_output(&self, d: &Bound<'_, PyDict>) -> BindResult<()> {
-        if !with_law!(self, l => l.gave_estimate()) {
-            let py = d.py();
-            d.set_item("disturbance_estimate", py.None())?;
-            d.set_item("observer_error", py.None())?;
-        }
-        Ok(())
-    }
+    Ok(())
 }

@@ -12,16 +12,41 @@
 //! [`Controller`] trait cannot fail, so the first failure is kept in the law
 //! ([`CallbackLaw::failure`]) and the law returns NaN from then on: the loop stops at that step
 //! (its divergence check), and the caller reads the failure and reports it instead of a
-//! divergence.
+//! divergence. A failure is typed: [`LawFailure`] (the law, the time) over a [`LawFault`] (what
+//! was wrong, as fields), whose message is built here, so a callback only says what it saw.
 
 use super::{ControlOutput, Controller, CtrlState, Measurement, CTRL_STATES};
 use crate::error::{CoreError, CoreResult};
+pub use crate::error::{LawFailure, LawFault, LawValue};
 use nalgebra::Vector3;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 
 /// The most states a law may have (the loop state reserves [`CTRL_STATES`]).
 pub const MAX_LAW_STATES: usize = CTRL_STATES;
+
+/// The number of states of the law `law` as given (any integer), checked: at most
+/// [`MAX_LAW_STATES`], not negative.
+pub fn law_states(law: &str, n_states: i64) -> CoreResult<usize> {
+    usize::try_from(n_states)
+        .ok()
+        .filter(|&n| n <= MAX_LAW_STATES)
+        .ok_or_else(|| CoreError::LawStateCount {
+            law: law.into(),
+            max: MAX_LAW_STATES,
+            got: n_states,
+        })
+}
+
+/// Check that the law `law` is given exactly one way: a callback of the caller's
+/// (`has_callback`) or the address of a C function (`address`, not null).
+pub fn check_law_source(law: &str, has_callback: bool, address: usize) -> CoreResult<()> {
+    match (has_callback, address) {
+        (true, 0) | (false, 1..) => Ok(()),
+        (false, 0) => Err(CoreError::LawNullAddress { law: law.into() }),
+        (true, _) => Err(CoreError::LawTwoSources),
+    }
+}
 
 /// The C signature of a compiled law:
 ///
@@ -82,10 +107,10 @@ impl LawOutput {
     }
 }
 
-/// A law evaluated outside the core. `Err` carries a message (the callback may keep more, such
-/// as the Python exception, for its caller).
+/// A law evaluated outside the core. `Err` says what was wrong with the call (the callback may
+/// keep more, such as the Python exception, for its caller).
 pub trait LawCallback {
-    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String>;
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault>;
 }
 
 /// A C function of signature [`LawFn`] with its parameter vector.
@@ -108,7 +133,7 @@ impl CFnLaw {
 
 impl LawCallback for CFnLaw {
     #[inline]
-    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+    fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault> {
         // SAFETY: the contract of `CFnLaw::new`; every pointer is to an array at least as long
         // as the signature says (`z` has `n_states` entries, `z_dot` MAX_LAW_STATES).
         unsafe {
@@ -126,15 +151,6 @@ impl LawCallback for CFnLaw {
         }
         Ok(())
     }
-}
-
-/// Why a law stopped its run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LawFailure {
-    /// The stage time of the failing call.
-    pub t: f64,
-    /// `law 'name' ... at t = ...`.
-    pub message: String,
 }
 
 /// A [`Controller`] evaluating a [`LawCallback`] at every call of the loop.
@@ -204,27 +220,31 @@ impl<F: LawCallback> CallbackLaw<F> {
     /// every call so that the law's evaluation stays small enough to inline.
     #[cold]
     #[inline(never)]
-    fn reject(&self, t: f64, called: Result<(), String>, out: &LawOutput) -> ControlOutput {
-        let what = match called {
+    fn reject(&self, t: f64, called: Result<(), LawFault>, out: &LawOutput) -> ControlOutput {
+        let z_dot = &out.z_dot[..self.n_states];
+        let fault = match called {
             Err(e) => e,
-            Ok(()) if bad(&out.tau) => format!("returned a non-finite tau {:?}", out.tau),
-            Ok(()) if bad(&out.z_dot[..self.n_states]) => format!(
-                "returned a non-finite z_dot {:?}",
-                &out.z_dot[..self.n_states]
-            ),
-            Ok(()) => format!("returned a non-finite d_hat {:?}", out.d_hat),
+            Ok(()) => {
+                let (value, values) = if bad(&out.tau) {
+                    (LawValue::Tau, &out.tau[..])
+                } else if bad(z_dot) {
+                    (LawValue::ZDot, z_dot)
+                } else {
+                    (LawValue::DHat, &out.d_hat[..])
+                };
+                let values = values.to_vec();
+                LawFault::NonFinite { value, values }
+            }
         };
-        self.fail(t, what)
+        self.fail(t, fault)
     }
 
-    fn fail(&self, t: f64, what: String) -> ControlOutput {
+    fn fail(&self, t: f64, fault: LawFault) -> ControlOutput {
         let mut slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());
         self.failed.store(true, Ordering::Relaxed);
         if slot.is_none() {
-            *slot = Some(LawFailure {
-                t,
-                message: format!("law {:?} {what} at t = {t}", self.name),
-            });
+            let law = self.name.clone();
+            *slot = Some(LawFailure { law, t, fault });
         }
         Self::stopped()
     }
@@ -393,14 +413,72 @@ mod tests {
         assert!(out.tau[0].is_nan());
         let fail = law.failure().unwrap();
         assert_eq!(fail.t, 1.25);
-        assert!(fail
-            .message
-            .starts_with("law \"lazy\" returned a non-finite tau [NaN"));
-        assert!(fail.message.ends_with("at t = 1.25"), "{}", fail.message);
+        let message = fail.to_string();
+        assert!(message.starts_with("law \"lazy\" returned a non-finite tau [NaN"));
+        assert!(message.ends_with("at t = 1.25"), "{message}");
+        let LawFault::NonFinite { value, values } = &fail.fault else {
+            panic!("{:?}", fail.fault);
+        };
+        assert_eq!(*value, LawValue::Tau);
+        assert!(values.len() == 3 && values.iter().all(|x| x.is_nan()));
+    }
+
+    #[test]
+    fn each_fault_reads_as_documented() {
+        let cases = [
+            (LawFault::Raised { repr: None }, "raised ?"),
+            (
+                LawFault::WrongLength {
+                    value: LawValue::ZDot,
+                    got: 3,
+                    expected: 2,
+                },
+                "returned z_dot of shape (3,), expected (2,)",
+            ),
+            (
+                LawFault::WrongArray {
+                    value: LawValue::Tau,
+                    shape: vec![3, 1],
+                    dtype: "float64".into(),
+                    expected: 3,
+                },
+                "returned tau of shape [3, 1] and dtype float64, expected (3,) floats",
+            ),
+            (
+                LawFault::NotAnArray {
+                    value: LawValue::DHat,
+                    type_name: Some("str".into()),
+                    expected: 3,
+                },
+                "returned d_hat of type str, expected an array of 3 floats",
+            ),
+            (
+                LawFault::TauAlone { n_states: 2 },
+                "returned tau alone, expected (tau, z_dot) with z_dot of shape (2,) (n_states = 2)",
+            ),
+        ];
+        for (fault, text) in cases {
+            assert_eq!(fault.to_string(), text);
+        }
     }
 
     #[test]
     fn bad_parameters_are_refused() {
+        assert_eq!(law_states("x", 6), Ok(6));
+        let e = law_states("x", -1).unwrap_err().to_string();
+        assert_eq!(e, "n_states: law \"x\": expected 0 to 6 states, got -1");
+        assert!(law_states("x", 7).is_err());
+        assert_eq!(check_law_source("x", true, 0), Ok(()));
+        assert_eq!(check_law_source("x", false, 8), Ok(()));
+        assert_eq!(
+            check_law_source("x", true, 8),
+            Err(CoreError::LawTwoSources)
+        );
+        let e = check_law_source("x", false, 0).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "fn: law \"x\": the function address is 0 (a null pointer)"
+        );
         let e = CallbackLaw::new(
             unsafe { CFnLaw::new(pd, vec![]) }.unwrap(),
             "x",
@@ -421,7 +499,7 @@ mod tests {
     struct ViaCallback(crate::controller::DobSmc, f64);
 
     impl LawCallback for ViaCallback {
-        fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), String> {
+        fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault> {
             let r = &input.reference;
             let sample = RefSample {
                 eta: Vector3::new(r[0], r[1], r[2]),
@@ -434,7 +512,8 @@ mod tests {
             z.as_mut_slice()[..3].copy_from_slice(input.z);
             let o = self.0.control(&m, &z);
             if input.t > self.1 {
-                return Err("gave up".into());
+                let repr = Some("GiveUp()".into());
+                return Err(LawFault::Raised { repr });
             }
             out.tau.copy_from_slice(o.tau.as_slice());
             out.z_dot[..3].copy_from_slice(&o.state_dot.as_slice()[..3]);
@@ -497,8 +576,8 @@ mod tests {
         let fail = law.failure().unwrap();
         assert!(fail.t > 3.0 && fail.t < 3.0 + 1e-3 + 1e-12, "{}", fail.t);
         assert_eq!(
-            fail.message,
-            format!("law \"quits\" gave up at t = {}", fail.t)
+            fail.to_string(),
+            format!("law \"quits\" raised GiveUp() at t = {}", fail.t)
         );
         let crate::simulation::Status::Diverged { last_valid, .. } = out.status else {
             panic!("the run went on: {:?}", out.status);
