@@ -2,6 +2,7 @@
 //! maps it to Python exceptions in a single `From<CoreError> for PyErr`. Each variant carries
 //! the offending values as fields (no free text): its message is built from them, here.
 
+pub use crate::numfmt::{short, Short};
 use thiserror::Error;
 
 /// What went wrong, with the name of the offending parameter where there is one.
@@ -520,29 +521,6 @@ pub enum BudgetNote {
         " (with the {values} extra values per sample the actuators, sampling and environment record)"
     )]
     ExtraValues { values: u64 },
-}
-
-/// A float as every message of the core prints it: the shortest digits that read back as the
-/// same value, positional for `1e-4 <= |v| < 1e16` (`0.001`, `2`, `12.5`) and in exponent form
-/// outside it (`1e300`, `1e-300`, `-2.5e-7`), as Python's `repr` switches; `inf`, `NaN` as is.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Short(pub f64);
-
-impl std::fmt::Display for Short {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let v = self.0;
-        let a = v.abs();
-        if !v.is_finite() || v == 0.0 || (1e-4..1e16).contains(&a) {
-            write!(f, "{v}")
-        } else {
-            write!(f, "{v:e}")
-        }
-    }
-}
-
-/// [`Short`] of `v` (by value or reference, as the error attributes hand fields over).
-pub fn short(v: impl std::borrow::Borrow<f64>) -> Short {
-    Short(*v.borrow())
 }
 
 /// `v` rounded to six decimals (a ratio that is nearly whole prints as such), unless that

@@ -37,6 +37,7 @@ pub mod integrator;
 pub mod kinematics;
 pub mod metrics;
 mod named;
+pub mod numfmt;
 pub mod observer;
 pub mod plant_step;
 pub mod plants;

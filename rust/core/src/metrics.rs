@@ -126,14 +126,14 @@ impl Summary {
             return format!(
                 "the tracking error of {} became non-finite ({})",
                 POSE[j],
-                crate::error::short(e[j])
+                crate::numfmt::short(e[j])
             );
         }
         if let Some(j) = first(tau) {
             return format!(
                 "the control tau_{} became non-finite ({})",
                 FORCE[j],
-                crate::error::short(tau[j])
+                crate::numfmt::short(tau[j])
             );
         }
         if let Some(o) = observer_error {
@@ -141,7 +141,7 @@ impl Summary {
                 return format!(
                     "the observer error d - d_hat of {} became non-finite ({})",
                     FORCE[j],
-                    crate::error::short(o[j])
+                    crate::numfmt::short(o[j])
                 );
             }
         }
@@ -153,7 +153,7 @@ impl Summary {
                 "the MIAC (44) integral of {} overflowed (|e_{}| = {})",
                 POSE[j],
                 POSE[j],
-                crate::error::short(e[j].abs())
+                crate::numfmt::short(e[j].abs())
             );
         }
         if let Some(j) = first(&effort.integral) {
@@ -161,7 +161,7 @@ impl Summary {
                 "the control effort integral of {} overflowed (|tau_{}| = {})",
                 FORCE[j],
                 FORCE[j],
-                crate::error::short(tau[j].abs())
+                crate::numfmt::short(tau[j].abs())
             );
         }
         "an index of the run became non-finite".to_string()
