@@ -34,7 +34,7 @@ impl StageSamples for [RefSample] {
     fn len(&self) -> usize {
         <[RefSample]>::len(self)
     }
-    #[inline]
+    #[inline(always)] // in the loop's step: returned through memory, it stalls (closed_loop.rs)
     fn get(&self, k: usize) -> RefSample {
         self[k]
     }
@@ -45,7 +45,7 @@ impl<const N: usize> StageSamples for [RefSample; N] {
     fn len(&self) -> usize {
         N
     }
-    #[inline]
+    #[inline(always)] // in the loop's step: returned through memory, it stalls (closed_loop.rs)
     fn get(&self, k: usize) -> RefSample {
         self[k]
     }
@@ -83,7 +83,7 @@ impl StageSamples for RefColumns<'_> {
     fn len(&self) -> usize {
         self.eta.len() / 3
     }
-    #[inline]
+    #[inline(always)] // in the loop's step: returned through memory, it stalls (closed_loop.rs)
     fn get(&self, k: usize) -> RefSample {
         let row = |a: &[f64]| Vector3::new(a[3 * k], a[3 * k + 1], a[3 * k + 2]);
         RefSample {
