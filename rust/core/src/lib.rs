@@ -23,6 +23,7 @@
 //! | [`environment`] | ocean current (relative velocity), wind, JONSWAP waves |
 //! | [`trig`] | `sin` and `cos` of one angle for `R(psi)` (2), inlined (fdlibm's algorithm) |
 //! | [`pool`] | recycled record buffers (no page faults for the records of repeated runs) |
+//! | [`settings`], [`stage_settings`] | the readers of settings tables (the vessel, the controller, the optional stages) behind the [`settings::Table`] trait a front end implements |
 //! | [`rng`] | seeded xoshiro256** for noise, gusts and wave phases |
 
 pub mod actuator;
@@ -45,7 +46,9 @@ pub mod pool;
 pub mod reference;
 pub mod rng;
 pub mod sampling;
+pub mod settings;
 pub mod simulation;
+pub mod stage_settings;
 pub mod trajectory;
 pub mod trig;
 pub mod user_law;

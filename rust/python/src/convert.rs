@@ -2,20 +2,18 @@
 //! core; nothing is unwrapped.
 
 use crate::error::{BindError, BindResult};
-use nalgebra::{Matrix3, Vector3};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::conversion::FromPyObjectOwned;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyInt};
 use pyo3::types::{PyDict, PyDictMethods};
 use std::borrow::Cow;
-use usvcore_core::controller::dobsmc::LawForm;
-use usvcore_core::controller::pid::{Derivative, IntegralFrame};
-use usvcore_core::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
+use usvcore_core::controller::ControllerSpec;
 use usvcore_core::disturbance::Disturbance;
 use usvcore_core::error::at_least;
-use usvcore_core::integrator::Integrator;
+use usvcore_core::settings::{self, Found, Table};
 use usvcore_core::simulation::disturbance_from_table;
-use usvcore_core::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
+use usvcore_core::vessel::Vessel;
 use usvcore_core::CoreError;
 
 /// A short `repr` of a Python value for messages.
@@ -64,265 +62,73 @@ fn bad_integer(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindError {
     CoreError::BadInteger { name, min, got }.into()
 }
 
-/// A settings dict being read: `what` names it in errors (`what.key`).
-pub struct Dict<'a, 'py> {
-    pub d: &'a Bound<'py, PyDict>,
-    pub what: &'a str,
-}
+/// A Python dict read as a settings table: the readers of `usvcore_core::settings` and
+/// `usvcore_core::stage_settings` check it and name what is wrong; here only Python values become
+/// Rust ones.
+pub struct Dict<'py>(pub Bound<'py, PyDict>);
 
-impl<'a, 'py> Dict<'a, 'py> {
-    /// `d`, named `what` in errors.
-    pub fn new(d: &'a Bound<'py, PyDict>, what: &'a str) -> Self {
-        Self { d, what }
+impl<'py> Dict<'py> {
+    /// `d` as a settings table.
+    pub fn of(d: &Bound<'py, PyDict>) -> Self {
+        Self(d.clone())
     }
 
-    /// The value at `key` as `T`; a missing key or a wrong value is an error naming `what.key`.
-    pub fn get<T: Item>(&self, key: &str) -> BindResult<T> {
-        let at = Key {
-            what: self.what,
-            key,
-        };
-        T::convert(&self.item(key)?, &at)
-    }
-
-    /// The value at `key` as `T`, or `None` when the key is missing.
-    pub fn get_opt<T: Item>(&self, key: &str) -> BindResult<Option<T>> {
-        let at = Key {
-            what: self.what,
-            key,
-        };
-        match self.d.get_item(key)? {
-            Some(obj) => Ok(Some(T::convert(&obj, &at)?)),
-            None => Ok(None),
-        }
-    }
-
-    /// The object at `key`, which must be there.
-    pub fn item(&self, key: &str) -> BindResult<Bound<'py, PyAny>> {
-        let missing = || CoreError::MissingKey {
-            what: self.what.into(),
-            key: key.into(),
-        };
-        Ok(self.d.get_item(key)?.ok_or_else(missing)?)
-    }
-
-    /// The sub-dict at `key`; missing or `None`: `None`.
-    pub fn section(&self, key: &str) -> BindResult<Option<Bound<'py, PyDict>>> {
-        match self.d.get_item(key)? {
-            Some(v) if !v.is_none() => {
-                Ok(Some(v.cast_into::<PyDict>().map_err(|_| {
-                    err(CoreError::NotADict { key: key.into() })
-                })?))
-            }
-            _ => Ok(None),
-        }
+    /// The value at `key` as `T`, or the repr of a value that is not one.
+    fn found<T: FromPyObjectOwned<'py>>(&self, key: &str) -> BindResult<Found<T>> {
+        Ok(self
+            .0
+            .get_item(key)?
+            .map(|v| v.extract().map_err(|_| describe(&v))))
     }
 }
 
-/// A core struct from a settings dict, each field from the key of its name, converted by the
-/// field's [`Item`] type; a field may instead be given its value (`field: expr`):
-/// `read!(d => Sampling { period, delay, noise_eta, noise_nu })`. A new field of such a struct
-/// is its name added here.
-macro_rules! read {
-    ($dict:expr => $($ty:ident)::+ { $($field:ident $(: $value:expr)?),* $(,)? }) => {
-        $($ty)::+ { $($field: read!(@field $dict, $field $(, $value)?)),* }
-    };
-    (@field $dict:expr, $field:ident) => {
-        $dict.get(stringify!($field))?
-    };
-    (@field $dict:expr, $field:ident, $value:expr) => {
-        $value
-    };
-}
-pub(crate) use read;
+impl Table for Dict<'_> {
+    type Error = BindError;
 
-/// Where a value of a settings dict is, for its errors: `what.key`.
-pub struct Key<'a> {
-    pub what: &'a str,
-    pub key: &'a str,
-}
+    fn float(&self, key: &str) -> BindResult<Found<f64>> {
+        self.found(key)
+    }
 
-impl Key<'_> {
-    /// `what.key` (built only for an error).
-    pub fn name(&self) -> String {
-        format!("{}.{}", self.what, self.key)
+    fn text(&self, key: &str) -> BindResult<Found<String>> {
+        self.found(key)
+    }
+
+    fn floats(&self, key: &str) -> BindResult<Found<Vec<f64>>> {
+        self.found(key)
+    }
+
+    fn integer(&self, key: &str) -> BindResult<Found<i128>> {
+        self.found(key)
+    }
+
+    fn section(&self, key: &str) -> BindResult<Found<Self>> {
+        Ok(match self.0.get_item(key)? {
+            Some(v) if !v.is_none() => Some(match v.cast_into::<PyDict>() {
+                Ok(d) => Ok(Self(d)),
+                Err(e) => Err(describe(&e.into_inner())),
+            }),
+            _ => None,
+        })
+    }
+
+    fn keys(&self) -> BindResult<Vec<Result<String, String>>> {
+        let key = |k: Bound<'_, PyAny>| k.extract().map_err(|_| describe(&k));
+        Ok(self.0.keys().into_iter().map(key).collect())
+    }
+
+    fn len(&self) -> usize {
+        self.0.len()
     }
 }
 
-/// A value read from a settings dict; `at` names it in errors.
-pub trait Item: Sized {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self>;
-}
-
-impl Item for f64 {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        obj.extract()
-            .map_err(|_| type_err(&at.name(), "a float", obj))
-    }
-}
-
-impl Item for String {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        obj.extract()
-            .map_err(|_| type_err(&at.name(), "a str", obj))
-    }
-}
-
-/// Any number of floats (a table's column).
-impl Item for Vec<f64> {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        Ok(obj
-            .extract()
-            .map_err(|_| CoreError::NotFloats { name: at.name() })?)
-    }
-}
-
-/// Exactly `N` floats.
-impl<const N: usize> Item for [f64; N] {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        let expected = || format!("a sequence of {N} floats");
-        let v: Vec<f64> = obj
-            .extract()
-            .map_err(|_| type_err(&at.name(), &expected(), obj))?;
-        let got = v.len();
-        Ok(v.try_into().map_err(|_| CoreError::WrongLength {
-            name: at.name(),
-            expected: N,
-            got,
-        })?)
-    }
-}
-
-impl Item for Vector3<f64> {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        Ok(<[f64; 3]>::convert(obj, at)?.into())
-    }
-}
-
-/// Nine floats, row by row.
-impl Item for Matrix3<f64> {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        Ok(Matrix3::from_row_slice(&<[f64; 9]>::convert(obj, at)?))
-    }
-}
-
-/// One of the strings of `choices`, as its value; `expected` lists them for the error.
-pub fn choice<T: Copy>(
-    obj: &Bound<'_, PyAny>,
-    at: &Key<'_>,
-    expected: &'static str,
-    choices: &[(&str, T)],
-) -> BindResult<T> {
-    let got = String::convert(obj, at)?;
-    match choices.iter().find(|(text, _)| *text == got) {
-        Some(&(_, value)) => Ok(value),
-        None => Err(CoreError::BadChoice {
-            name: at.name(),
-            expected,
-            got,
-        }
-        .into()),
-    }
-}
-
-/// The readings the core names by a string (its `from_name` checks the name).
-macro_rules! named_item {
-    ($($ty:ty),*) => {$(
-        impl Item for $ty {
-            fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-                Ok(<$ty>::from_name(&String::convert(obj, at)?)?)
-            }
-        }
-    )*};
-}
-named_item!(IntegralFrame, Derivative, CoriolisForm, Integrator);
-
-impl Item for LawForm {
-    fn convert(obj: &Bound<'_, PyAny>, at: &Key<'_>) -> BindResult<Self> {
-        let choices = [("exact", LawForm::Exact), ("printed", LawForm::Printed)];
-        choice(obj, at, "'exact' or 'printed'", &choices)
-    }
-}
-
-/// A vessel from a dict of the 24 parameters of [`PARAM_NAMES`] and, optionally,
-/// `"coriolis_form"` (the reading of (5); `"printed"` when absent); unknown keys are refused.
+/// A vessel from a dict (`usvcore.Vessel.to_dict()`), named `what` in errors.
 pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> BindResult<Vessel> {
-    let dict = Dict::new(d, what);
-    let form: Option<CoriolisForm> = dict.get_opt("coriolis_form")?;
-    let mut a = [0.0; 24];
-    for (slot, name) in a.iter_mut().zip(PARAM_NAMES) {
-        // A key missing or wrong: an unknown (say misspelt) key is named first.
-        *slot = dict
-            .get(name)
-            .or_else(|e| known_names(d, what).and(Err(e)))?;
-    }
-    // All 24 names present: any further key is unknown.
-    if d.len() != PARAM_NAMES.len() + usize::from(form.is_some()) {
-        known_names(d, what)?;
-    }
-    let v = Vessel::new(VesselParams::from_array(&a), what)?;
-    Ok(v.with_coriolis(form.unwrap_or_default()))
-}
-
-/// Refuse a key of a vessel dict that is not one of [`PARAM_NAMES`] or `"coriolis_form"`.
-fn known_names(d: &Bound<'_, PyDict>, what: &str) -> BindResult<()> {
-    for key in d.keys() {
-        let k: String = key
-            .extract()
-            .map_err(|_| type_err(&format!("{what} parameter name"), "a str", &key))?;
-        if k != "coriolis_form" && !PARAM_NAMES.contains(&k.as_str()) {
-            return Err(err(CoreError::UnknownParameter {
-                what: what.into(),
-                name: k,
-                expected: PARAM_NAMES.join(", "),
-            }));
-        }
-    }
-    Ok(())
+    settings::vessel(&Dict::of(d), what)
 }
 
 /// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.
 pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> BindResult<ControllerSpec> {
-    let c = Dict::new(d, "controller");
-    let spec = match c.get::<String>("kind")?.as_str() {
-        "dobsmc" => ControllerSpec::DobSmc(DobSmc::new(
-            model.ok_or_else(|| err(CoreError::NoModel))?,
-            c.get("k")?,
-            c.get("epsilon")?,
-            c.get("delta")?,
-            c.get("h")?,
-            c.get("d_hat0")?,
-            c.get("form")?,
-        )?),
-        "pid" => {
-            let mut pid = Pid::new(c.get("kp")?, c.get("kd")?, c.get("ki")?);
-            // the readings of (42) beyond the printed one; absent: as printed
-            pid.integral_frame = c.get_opt("integral_frame")?.unwrap_or_default();
-            pid.derivative = c.get_opt("derivative")?.unwrap_or_default();
-            pid.xi0 = c.get_opt("xi0")?.unwrap_or_default();
-            pid.validate()?;
-            ControllerSpec::Pid(pid)
-        }
-        "adsc" => ControllerSpec::Adsc(Adsc::new(
-            c.get("a")?,
-            c.get("b")?,
-            c.get("k_v")?,
-            c.get("k_c1")?,
-            c.get("k_c2")?,
-            c.get("d_w")?,
-            c.get("tau")?,
-            c.get("gamma")?,
-        )?),
-        "open_loop" => ControllerSpec::OpenLoop(OpenLoop::new(c.get("tau")?)?),
-        other => {
-            return Err(err(CoreError::UnknownKind {
-                what: "controller",
-                got: other.into(),
-                expected: "'dobsmc', 'pid', 'adsc' or 'open_loop'",
-            }))
-        }
-    };
-    Ok(spec)
+    settings::controller(&Dict::of(d), model)
 }
 
 /// A disturbance from its bias and an `(n, 5)` array of `[channel, kind, amplitude, omega,

@@ -3,7 +3,6 @@
 //! caught at the boundary.
 
 mod convert;
-mod convert_extras;
 mod error;
 mod laws;
 mod plant;
@@ -19,6 +18,7 @@ use usvcore_core::environment::{Jonswap, WaveField};
 use usvcore_core::evaluate;
 use usvcore_core::reference::TimeGrid;
 use usvcore_core::simulation;
+use usvcore_core::stage_settings;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
 fn rows<T: numpy::Element>(
@@ -204,7 +204,10 @@ type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 /// The realisation of the wave settings `waves` for `seed`.
 fn wave_field(waves: &Bound<'_, PyDict>, seed: &Bound<'_, PyAny>) -> BindResult<WaveField> {
     let seed = convert::count(seed, "seed", 0)?;
-    Ok(WaveField::new(convert_extras::waves(waves)?, seed)?)
+    Ok(WaveField::new(
+        stage_settings::waves(&convert::Dict::of(waves))?,
+        seed,
+    )?)
 }
 
 /// The realised components of a wave field: `(omega, amplitude, phase, k)` arrays.

@@ -14,6 +14,7 @@ use usvcore_core::control_step::ControlStepper;
 use usvcore_core::plant_step::PlantStepper;
 use usvcore_core::plants::{plant_config, PlantBatch};
 use usvcore_core::simulation::{initial_state, Status};
+use usvcore_core::stage_settings;
 
 fn status_of(p: &PlantStepper) -> (&'static str, String) {
     match p.status() {
@@ -46,7 +47,9 @@ impl PyPlant {
     ) -> BindResult<Self> {
         let vessel = convert::vessel(vessel, "vessel")?;
         let disturbance = convert::disturbance(&disturbance_bias, &disturbance_terms)?;
-        let extras = extras.map(crate::convert_extras::extras).transpose()?;
+        let extras = extras
+            .map(|e| stage_settings::extras(&convert::Dict::of(e)))
+            .transpose()?;
         let cfg = plant_config(vessel, disturbance, dt, divergence_bound, extras)?;
         let inner = guarded("Plant", || Ok(PlantStepper::new(cfg)?))?;
         Ok(Self { inner })
@@ -215,7 +218,7 @@ impl PyControlStepper {
         let model = convert::vessel(model, "controller model")?;
         let spec = convert::controller(controller, Some(model))?;
         let actuator = match actuator {
-            Some(a) => crate::convert_extras::actuator(a)?,
+            Some(a) => stage_settings::actuator(&convert::Dict::of(a))?,
             None => Actuator::Ideal,
         };
         let inner = ControlStepper::new(spec, actuator, period)?;

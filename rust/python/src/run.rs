@@ -19,6 +19,7 @@ use usvcore_core::integrator::Integrator;
 use usvcore_core::reference::{RefColumns, TimeGrid};
 use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, ChunkSource};
 use usvcore_core::simulation::{initial_state, Run, RunConfig, RunOutput, Status};
+use usvcore_core::stage_settings;
 use usvcore_core::trajectory::PaperPath;
 use usvcore_core::user_law;
 use usvcore_core::{CoreError, CoreResult};
@@ -43,7 +44,7 @@ pub struct RunSettings<'py> {
     record_every: Bound<'py, PyAny>,
     max_record_bytes: Bound<'py, PyAny>,
     divergence_bound: f64,
-    /// The optional stages (`convert_extras::extras`); missing or `None`: none.
+    /// The optional stages (`usvcore_core::stage_settings::extras`); missing or `None`: none.
     #[pyo3(default)]
     extras: Option<Bound<'py, PyDict>>,
     /// A user's law driving the run in place of its controller (`usvcore.laws`).
@@ -76,7 +77,7 @@ impl RunSettings<'_> {
             cfg.integrator = Integrator::from_name(name)?;
         }
         if let Some(e) = &self.extras {
-            cfg.extras = crate::convert_extras::extras(e)?;
+            cfg.extras = stage_settings::extras(&convert::Dict::of(e))?;
         }
         cfg.validate()?;
         Ok(cfg)
