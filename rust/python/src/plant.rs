@@ -13,14 +13,12 @@ use usvcore_core::actuator::Actuator;
 use usvcore_core::control_step::ControlStepper;
 use usvcore_core::plant_step::PlantStepper;
 use usvcore_core::plants::{plant_config, PlantBatch};
-use usvcore_core::simulation::{initial_state, Status};
+use usvcore_core::simulation::initial_state;
 use usvcore_core::stage_settings;
 
+/// `("ok", "")` or `("diverged", reason)`: the status of `p` as Python reads it.
 fn status_of(p: &PlantStepper) -> (&'static str, String) {
-    match p.status() {
-        Status::Ok => ("ok", String::new()),
-        Status::Diverged { reason, .. } => ("diverged", reason.clone()),
-    }
+    (p.status().name(), p.status().reason().into())
 }
 
 /// One plant stepped from Python (`usvcore.Plant` wraps it).

@@ -106,13 +106,11 @@ pub fn output<'py>(
     out: RunOutput,
     records: bool,
 ) -> BindResult<Bound<'py, PyDict>> {
-    let (status, status_time, reason, last_valid_time) = match &out.status {
-        Status::Ok => ("ok", None, "", Some(out.t_end)),
+    let (status_time, last_valid_time) = match out.status {
+        Status::Ok => (None, Some(out.t_end)),
         Status::Diverged {
-            time,
-            reason,
-            last_valid,
-        } => ("diverged", Some(*time), reason.as_str(), *last_valid),
+            time, last_valid, ..
+        } => (Some(time), last_valid),
     };
     let (updates, limited) = out
         .extras
@@ -155,9 +153,9 @@ pub fn output<'py>(
     d.set_item("observer_error", m.observer_error.map(triple))?;
     d.set_item("steps", out.steps)?;
     d.set_item("t_end", out.t_end)?;
-    d.set_item("status", status)?;
+    d.set_item("status", out.status.name())?;
     d.set_item("status_time", status_time)?;
-    d.set_item("status_reason", reason)?;
+    d.set_item("status_reason", out.status.reason())?;
     d.set_item("last_valid_time", last_valid_time)?;
     Ok(d)
 }

@@ -19,6 +19,24 @@ pub enum Status {
     },
 }
 
+impl Status {
+    /// `"ok"` or `"diverged"`, as the Python layer reports it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::Diverged { .. } => "diverged",
+        }
+    }
+
+    /// Why the run diverged; `""` for a run that did not.
+    pub fn reason(&self) -> &str {
+        match self {
+            Self::Ok => "",
+            Self::Diverged { reason, .. } => reason,
+        }
+    }
+}
+
 /// Why the entries `values` (named by `name`) are not valid, if they are not: the first
 /// non-finite entry, or the first beyond `bound` (its magnitude to four digits and the bound in
 /// the exponent form of [`crate::error::Short`], as the bit-for-bit test holds them). With `derivative`, the values are a
