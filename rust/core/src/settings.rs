@@ -205,25 +205,7 @@ macro_rules! named_item {
         }
     )*};
 }
-named_item!(IntegralFrame, Derivative, CoriolisForm, Integrator);
-
-impl Item for LawForm {
-    fn read<T: Table>(table: &T, at: &Key<'_>) -> Result<Option<Self>, T::Error> {
-        let Some(got) = String::read(table, at)? else {
-            return Ok(None);
-        };
-        match got.as_str() {
-            "exact" => Ok(Some(LawForm::Exact)),
-            "printed" => Ok(Some(LawForm::Printed)),
-            _ => Err(CoreError::BadChoice {
-                name: at.name(),
-                expected: "'exact' or 'printed'",
-                got,
-            }
-            .into()),
-        }
-    }
-}
+named_item!(LawForm, IntegralFrame, Derivative, CoriolisForm, Integrator);
 
 /// A vessel from a table of the 24 parameters of [`PARAM_NAMES`] and, optionally,
 /// `"coriolis_form"` (the reading of (5); `"printed"` when absent); unknown keys are refused.

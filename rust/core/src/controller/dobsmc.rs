@@ -34,6 +34,8 @@ pub enum LawForm {
     Printed,
 }
 
+crate::named::named_choices!(LawForm, "controller.form", "exact" => Exact, "printed" => Printed);
+
 /// C3 with its nominal model, gains and observer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DobSmc {
