@@ -100,8 +100,7 @@ impl SamplingStage for Held {
         if self.pending {
             self.act = actuator.apply(&self.command, &self.act, Some(self.period));
             self.pending = false;
-            counts.updates += 1;
-            counts.limited += u64::from(self.act.limited);
+            counts.count(&self.act);
         }
         None
     }

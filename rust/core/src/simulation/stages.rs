@@ -219,6 +219,15 @@ pub struct ActuatorCounts {
     pub limited: u64,
 }
 
+impl ActuatorCounts {
+    /// Count one actuator update, which gave `act`.
+    #[inline(always)]
+    pub fn count(&mut self, act: &ActuatorOutput) {
+        self.updates += 1;
+        self.limited += u64::from(act.limited);
+    }
+}
+
 /// The sampling stage: when the controller runs, and how its output reaches the plant.
 pub trait SamplingStage {
     /// Set the controller's initial state from the first measurement at `t = 0` (into the loop
@@ -323,8 +332,7 @@ impl SamplingStage for Continuous {
 
     #[inline]
     fn count_step(&self, force: &StageForce, counts: &mut ActuatorCounts) {
-        counts.updates += 1;
-        counts.limited += u64::from(force.act.limited);
+        counts.count(&force.act);
     }
 }
 
@@ -434,8 +442,7 @@ impl SamplingStage for Sampled {
         self.z += controller.state_dot_applied(&out, &self.act.tau) * period;
         self.tau_command = out.tau;
         self.d_hat = out.d_hat;
-        counts.updates += 1;
-        counts.limited += u64::from(self.act.limited);
+        counts.count(&self.act);
         let z_name = |i: usize| format!("controller state z[{i}]");
         problem(self.z.as_slice(), z_name, bound, false)
     }
