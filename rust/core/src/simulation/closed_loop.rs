@@ -30,6 +30,7 @@ use crate::simulation::divergence::{divergence, Status};
 use crate::simulation::records::{ExtraRecords, Recorder, Records, Sample};
 use crate::simulation::stages::{
     ActuatorCounts, ActuatorStage, DisturbanceStage, EnvironmentStage, Plant, SamplingStage,
+    StageForce,
 };
 use nalgebra::Vector3;
 
@@ -79,7 +80,7 @@ where
         x: &State,
         input: &StageIn<E::Stage>,
         rot: Rotation,
-    ) -> (State, crate::simulation::stages::StageForce) {
+    ) -> (State, StageForce) {
         self.stage(t, x, input, rot)
     }
 
@@ -96,6 +97,48 @@ where
         self.stage(t, x, input, rot).0
     }
 
+    /// The first stage of a step at `(t, x)` (or the last sample, at `t_final`): the stage
+    /// evaluated with `rot = R(x[2])`, the state and its derivative checked
+    /// ([`crate::simulation::divergence`]), and the sample handed to `recorder` (recorded if
+    /// `record`, added to the indices in `summary` always; `zeta` is the wave elevation).
+    /// Returns the derivative and what the controller side gave, or why the run stops here.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn first_stage<R: Recorder>(
+        &self,
+        t: f64,
+        x: &State,
+        input: &StageIn<E::Stage>,
+        (rot, zeta): (Rotation, f64),
+        set: &LoopSettings<'_>,
+        record: bool,
+        recorder: &mut R,
+        summary: &mut Summary,
+    ) -> Result<(State, StageForce), String> {
+        let (dx, force) = self.evaluate(t, x, input, rot);
+        if let Some(reason) = divergence(x, &dx, set.divergence_bound) {
+            return Err(reason);
+        }
+        let eta = Vector3::new(x[0], x[1], x[2]);
+        let nu = Vector3::new(x[3], x[4], x[5]);
+        let sample = Sample {
+            t,
+            eta,
+            nu,
+            reference: &input.reference,
+            act: &force.act,
+            tau_command: force.tau_command,
+            d: input.d,
+            d_hat: force.d_hat,
+            env_load: self.env.load(self.plant, &input.env, &eta, &nu),
+            zeta,
+        };
+        match recorder.keep(summary, &sample, record) {
+            Some(reason) => Err(reason),
+            None => Ok((dx, force)),
+        }
+    }
+
     #[inline(always)]
     fn stage(
         &self,
@@ -103,7 +146,7 @@ where
         x: &State,
         input: &StageIn<E::Stage>,
         rot: Rotation,
-    ) -> (State, crate::simulation::stages::StageForce) {
+    ) -> (State, StageForce) {
         let eta = Vector3::new(x[0], x[1], x[2]);
         let nu = Vector3::new(x[3], x[4], x[5]);
         let z = CtrlState::from_fn(|i, _| x[6 + i]);
@@ -347,32 +390,24 @@ where
                 d: start.1,
                 env: env[0],
             };
-            let (k1, force) = sys.evaluate(t, &x, &first, rot);
-            if let Some(reason) = divergence(&x, &k1, set.divergence_bound) {
-                self.status = Self::diverged(grid, step, t, reason);
-                break;
-            }
-            let env_load = self.env.load(plant, &env[0], &eta, &nu);
-            let refused = self.recorder.keep(
+            let record = step % set.record_every == 0;
+            let kept = sys.first_stage(
+                t,
+                &x,
+                &first,
+                (rot, zeta),
+                set,
+                record,
+                &mut self.recorder,
                 &mut self.summary,
-                &Sample {
-                    t,
-                    eta,
-                    nu,
-                    reference: &start.0,
-                    act: &force.act,
-                    tau_command: force.tau_command,
-                    d: start.1,
-                    d_hat: force.d_hat,
-                    env_load,
-                    zeta,
-                },
-                step % set.record_every == 0,
             );
-            if let Some(reason) = refused {
-                self.status = Self::diverged(grid, step, t, reason);
-                break;
-            }
+            let (k1, force) = match kept {
+                Ok(stage) => stage,
+                Err(reason) => {
+                    self.status = Self::diverged(grid, step, t, reason);
+                    break;
+                }
+            };
             self.sampling.count_step(&force, &mut self.counts);
             if set.integrator == Integrator::Euler {
                 // One evaluation per step (the first stage's, above); the midpoint sample is
@@ -439,30 +474,19 @@ where
                 d: self.start.1,
                 env: env[0],
             };
-            let (dx, force) = sys.evaluate(t_end, &x, &last, Rotation::new(x[2]));
-            if let Some(reason) = divergence(&x, &dx, set.divergence_bound) {
+            let rot = Rotation::new(x[2]);
+            let kept = sys.first_stage(
+                t_end,
+                &x,
+                &last,
+                (rot, zeta),
+                set,
+                true,
+                &mut self.recorder,
+                &mut self.summary,
+            );
+            if let Err(reason) = kept {
                 self.status = Self::diverged(grid, n, t_end, reason);
-            } else {
-                let env_load = self.env.load(plant, &env[0], &eta, &nu);
-                let refused = self.recorder.keep(
-                    &mut self.summary,
-                    &Sample {
-                        t: t_end,
-                        eta,
-                        nu,
-                        reference: &self.start.0,
-                        act: &force.act,
-                        tau_command: force.tau_command,
-                        d: self.start.1,
-                        d_hat: force.d_hat,
-                        env_load,
-                        zeta,
-                    },
-                    true,
-                );
-                if let Some(reason) = refused {
-                    self.status = Self::diverged(grid, n, t_end, reason);
-                }
             }
         }
         let (records, extras) = self

@@ -42,6 +42,23 @@ pub(crate) struct Row<'a> {
     pub d_hat: Option<Vector3<f64>>,
 }
 
+impl<'a> Row<'a> {
+    /// The row of the loop's sample `s`, with its pose error (and `d_hat` if `observer`).
+    #[inline(always)]
+    fn of(s: &Sample<'a>, error: Vector3<f64>, observer: bool) -> Self {
+        Self {
+            t: s.t,
+            eta: s.eta,
+            nu: s.nu,
+            reference: s.reference,
+            error,
+            tau: s.act.tau,
+            d: s.d,
+            d_hat: observer.then_some(s.d_hat),
+        }
+    }
+}
+
 /// A vector of `n` reserved slots, or an error instead of the allocator's abort.
 /// A recycled buffer from [`crate::pool`] when one fits.
 pub(crate) fn reserve(n: usize) -> CoreResult<Vec<f64>> {
@@ -238,16 +255,7 @@ impl Recorder for PaperRecorder {
             return Some(refusal(summary, s, &error, observer_error, &[]));
         }
         if record {
-            self.records.push(&Row {
-                t: s.t,
-                eta: s.eta,
-                nu: s.nu,
-                reference: s.reference,
-                error,
-                tau: s.act.tau,
-                d: s.d,
-                d_hat: self.observer.then_some(s.d_hat),
-            });
+            self.records.push(&Row::of(s, error, self.observer));
         }
         None
     }
@@ -314,16 +322,7 @@ impl Recorder for FullRecorder {
             return Some(refusal(summary, s, &error, observer_error, &extras));
         }
         if record {
-            self.records.push(&Row {
-                t: s.t,
-                eta: s.eta,
-                nu: s.nu,
-                reference: s.reference,
-                error,
-                tau: s.act.tau,
-                d: s.d,
-                d_hat: self.observer.then_some(s.d_hat),
-            });
+            self.records.push(&Row::of(s, error, self.observer));
             let x = &mut self.extra;
             x.tau_command.extend_from_slice(s.tau_command.as_slice());
             if self.env {
