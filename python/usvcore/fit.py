@@ -310,10 +310,8 @@ def _xi0(key: str, frame: str, set_name: str) -> np.ndarray:
     if key == "-d(0)/Ki":
         cancel = -Disturbance.paper().evaluate(0.0).ravel()  # the force Ki xi(0) should be
         if frame == "earth":  # Ki xi enters (42) as R(psi)^T Ki xi: turn it by R(psi0)
-            c, s = (
-                math.cos(float(get_trajectory(set_name).eta0[2])),
-                math.sin(float(get_trajectory(set_name).eta0[2])),
-            )
+            psi0 = float(get_trajectory(set_name).eta0[2])
+            c, s = math.cos(psi0), math.sin(psi0)
             cancel = np.array(
                 [c * cancel[0] - s * cancel[1], s * cancel[0] + c * cancel[1], cancel[2]]
             )
