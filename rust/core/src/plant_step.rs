@@ -119,6 +119,7 @@ impl SamplingStage for Held {
             z_dot: CtrlState::zeros(),
             tau_command: self.command,
             d_hat: Vector3::zeros(),
+            model_forces: None,
         }
     }
 

@@ -90,14 +90,16 @@ fn exponent(x: f64) -> i64 {
 /// `(sin x, cos x)`, within 1 ulp of the true values (see the module docs).
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if x.is_nan() || x.abs() >= REDUCTION_LIMIT {
-        return x.sin_cos();
+    // One test sends the rare arguments (NaN, |x| >= REDUCTION_LIMIT, |x| < TINY) out of line.
+    let ax = x.abs();
+    if !(TINY..REDUCTION_LIMIT).contains(&ax) {
+        return sin_cos_rare(x);
     }
-    if x.abs() < TINY {
-        return (x, 1.0); // x - x^3/6 rounds to x, 1 - x^2/2 to 1 (and -0 keeps its sign)
-    }
-    let f = (x * FRAC_2_PI + ROUND) - ROUND; // nearest integer (round-to-nearest mode)
-    let n = f as i64;
+    let shifted = x * FRAC_2_PI + ROUND; // the nearest integer n of x 2/pi, in the low bits
+    let f = shifted - ROUND; // n as a double (round-to-nearest mode)
+                             // n mod 4 from the low bits of `shifted`: its ulp is 1 and 2^51 + n is its mantissa, so
+                             // these bits are those of n (two's complement), with no float-to-integer conversion.
+    let quadrant = shifted.to_bits() & 3;
     // Cody-Waite reduction, fdlibm's "medium" case: a first round good to 85 bits, and a second
     // one (to 118 bits) only when the first cancelled more than 16 bits, near a multiple of pi/2.
     let r = x - f * PIO2_1;
@@ -113,11 +115,23 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
     let y1 = (r - y0) - w;
     let (s, c) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
-    match n & 3 {
+    match quadrant {
         0 => (s, c),
         1 => (c, -s),
         2 => (-s, -c),
         _ => (-c, s),
+    }
+}
+
+/// [`sin_cos`] of NaN and of `|x| >= REDUCTION_LIMIT` (the standard library's), and of
+/// `|x| < TINY`, where `x - x^3/6` rounds to `x` and `1 - x^2/2` to 1 (-0 keeps its sign).
+#[cold]
+#[inline(never)]
+fn sin_cos_rare(x: f64) -> (f64, f64) {
+    if x.abs() < TINY {
+        (x, 1.0)
+    } else {
+        x.sin_cos()
     }
 }
 
@@ -224,5 +238,27 @@ mod tests {
         let x = REDUCTION_LIMIT.next_down();
         let (ws, wc, _) = worst([x, -x].into_iter());
         assert!(ws <= 1 && wc <= 1);
+    }
+
+    /// The quadrant read from the bits of `x 2/pi + ROUND` is `n mod 4` of the rounded `n`,
+    /// for negative `n` too, over the whole reduction range.
+    #[test]
+    fn quadrant_bits_are_n_mod_4() {
+        let mut rng = Rng::new(11);
+        let edges = [
+            REDUCTION_LIMIT.next_down(),
+            -REDUCTION_LIMIT.next_down(),
+            TINY,
+            -TINY,
+        ];
+        let xs = (0..1_000_000)
+            .map(|_| (2.0 * rng.uniform() - 1.0) * REDUCTION_LIMIT)
+            .chain((-4000..=4000).map(|k| k as f64 * FRAC_PI_2 * 0.5))
+            .chain(edges);
+        for x in xs {
+            let shifted = x * FRAC_2_PI + ROUND;
+            let n = (shifted - ROUND) as i64;
+            assert_eq!(shifted.to_bits() & 3, (n & 3) as u64, "x = {x}, n = {n}");
+        }
     }
 }

@@ -392,7 +392,30 @@ impl Vessel {
     /// Dynamics (3) solved for the acceleration: `nu-dot = M^-1 (tau + d - C nu - D nu)`.
     #[inline(always)] // called at every RK4 stage; left out of line it costs a call and spills
     pub fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
-        self.mass_inv_times(&(force - self.velocity_forces(nu)))
+        self.acceleration_given(&self.velocity_forces(nu), force)
+    }
+
+    /// [`Vessel::acceleration`] with `(C(nu) + D(nu)) nu` already evaluated:
+    /// `M^-1 (force - velocity_forces)`.
+    #[inline(always)]
+    pub fn acceleration_given(
+        &self,
+        velocity_forces: &Vector3<f64>,
+        force: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        self.mass_inv_times(&(force - velocity_forces))
+    }
+
+    /// Whether [`Vessel::velocity_forces`] of `other` are those of this vessel for every `nu`,
+    /// bit for bit: the same parameters, M, reading of (5) and damping form, compared as bit
+    /// patterns (so `0.0` and `-0.0` differ). A controller whose nominal model is the plant
+    /// then hands the plant the `(C + D) nu` it computed at the same `nu`.
+    pub fn same_velocity_forces(&self, other: &Vessel) -> bool {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        same(&self.params.to_array(), &other.params.to_array())
+            && same(self.mass.as_slice(), other.mass.as_slice())
+            && self.c23.to_bits() == other.c23.to_bits()
+            && self.linear_damping == other.linear_damping
     }
 }
 
@@ -430,6 +453,19 @@ pub fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> Vector3<f64> {
 pub trait Plant {
     /// `nu-dot = M^-1 (force - C(nu) nu - D(nu) nu)`.
     fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64>;
+    /// [`Plant::acceleration`] with `(C(nu) + D(nu)) nu` given (the same numbers
+    /// [`Plant::velocity_forces`] would give at that `nu`).
+    fn acceleration_given(
+        &self,
+        velocity_forces: &Vector3<f64>,
+        force: &Vector3<f64>,
+    ) -> Vector3<f64>;
+    /// Whether `model`'s `(C(nu) + D(nu)) nu` are this plant's, bit for bit (a controller built
+    /// on `model` then computes the plant's own at the measured `nu`). Default: no.
+    fn same_velocity_forces(&self, model: &Vessel) -> bool {
+        let _ = model;
+        false
+    }
     /// `(C(nu) + D(nu)) nu`.
     fn velocity_forces(&self, nu: &Vector3<f64>) -> Vector3<f64>;
     /// The mass matrix `M` (4).
@@ -440,6 +476,17 @@ impl Plant for Vessel {
     #[inline(always)]
     fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
         Vessel::acceleration(self, nu, force)
+    }
+    #[inline(always)]
+    fn acceleration_given(
+        &self,
+        velocity_forces: &Vector3<f64>,
+        force: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        Vessel::acceleration_given(self, velocity_forces, force)
+    }
+    fn same_velocity_forces(&self, model: &Vessel) -> bool {
+        Vessel::same_velocity_forces(self, model)
     }
     #[inline(always)]
     fn velocity_forces(&self, nu: &Vector3<f64>) -> Vector3<f64> {

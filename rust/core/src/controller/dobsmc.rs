@@ -120,8 +120,22 @@ impl Controller for DobSmc {
         z
     }
 
-    #[inline(always)] // one call site per loop: inside the stage evaluation
+    #[inline(always)]
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput {
+        self.control_with_forces(m, state).0
+    }
+
+    fn nominal_model(&self) -> Option<&Vessel> {
+        Some(&self.model)
+    }
+
+    /// (17) and (19); the model's `(C + D) nu` that both use is handed back.
+    #[inline(always)] // one call site per loop: inside the stage evaluation
+    fn control_with_forces(
+        &self,
+        m: &Measurement<'_>,
+        state: &CtrlState,
+    ) -> (ControlOutput, Option<Vector3<f64>>) {
         let model = &self.model;
         let (nu, r) = (m.nu, m.reference);
         let rot = m.rot;
@@ -155,11 +169,12 @@ impl Controller for DobSmc {
         state_dot
             .fixed_rows_mut::<3>(0)
             .copy_from(&self.observer.z_dot(&cd_nu, &tau, &d_hat));
-        ControlOutput {
+        let out = ControlOutput {
             tau,
             state_dot,
             d_hat,
-        }
+        };
+        (out, Some(cd_nu))
     }
 
     /// The observer (19) is driven by the force the plant actually received: `Z-dot` is linear

@@ -88,6 +88,23 @@ pub trait Controller {
     fn initial_state(&self, m: &Measurement<'_>) -> CtrlState;
     /// Control output and internal-state derivative.
     fn control(&self, m: &Measurement<'_>, state: &CtrlState) -> ControlOutput;
+    /// The nominal model whose `(C(nu) + D(nu)) nu` [`Controller::control_with_forces`] hands
+    /// back, if the law evaluates them. Default: none.
+    fn nominal_model(&self) -> Option<&Vessel> {
+        None
+    }
+    /// [`Controller::control`], and the nominal model's `(C(nu) + D(nu)) nu` at the measured
+    /// `nu` if the law computed them on the way (the loop then spares the plant computing them
+    /// again when that model is the plant, [`crate::vessel::Plant::same_velocity_forces`]).
+    /// Default: `control`, and `None`.
+    #[inline(always)]
+    fn control_with_forces(
+        &self,
+        m: &Measurement<'_>,
+        state: &CtrlState,
+    ) -> (ControlOutput, Option<Vector3<f64>>) {
+        (self.control(m, state), None)
+    }
     /// Internal-state derivative when the plant received `applied` instead of the commanded
     /// `out.tau` (actuator limits, see [`crate::actuator`]). Default: `out.state_dot` unchanged.
     #[inline]

@@ -55,6 +55,10 @@ pub struct StageSystem<'a, P, C, A, M, E> {
     pub idle: ActuatorOutput,
     pub sampling: &'a M,
     pub env: &'a E,
+    /// Whether the controller's nominal model has the plant's `(C + D) nu`
+    /// ([`shares_velocity_forces`]): the plant then takes those the controller computed at the
+    /// stage's `nu` instead of computing them again (the same numbers, bit for bit).
+    pub shared_forces: bool,
 }
 
 impl<P, C, A, M, E> StageSystem<'_, P, C, A, M, E>
@@ -154,12 +158,18 @@ where
         let force = self
             .sampling
             .stage(self.controller, self.actuator, &self.idle, &m, &z);
+        let plant_forces = if self.shared_forces {
+            force.model_forces
+        } else {
+            None
+        };
         let nu_dot = self.env.acceleration(
             self.plant,
             &input.env,
             &eta,
             &nu,
             &(force.act.tau + input.d),
+            plant_forces.as_ref(),
         );
         let mut dx = State::zeros();
         dx.fixed_rows_mut::<3>(0).copy_from(&rot.apply(&nu)); // kinematics (1)
@@ -357,6 +367,7 @@ where
         let (mut x, mut start, mut step) = (self.x, self.start, self.step);
         let mut rot = Rotation::new(x[2]);
         let idle = self.actuator.initial();
+        let shared_forces = shares_velocity_forces(plant, controller);
         while k + 1 < samples.len() {
             let t = grid.step_start(step);
             let h = grid.step_len(step);
@@ -383,6 +394,7 @@ where
                 idle,
                 sampling: &self.sampling,
                 env: &self.env,
+                shared_forces,
             };
             let rot2 = sys.ahead_of_stage(&x, &x, 0.5 * h);
             let first = StageIn {
@@ -468,6 +480,7 @@ where
                 idle: self.actuator.initial(),
                 sampling: &self.sampling,
                 env: &self.env,
+                shared_forces: shares_velocity_forces(plant, controller),
             };
             let last = StageIn {
                 reference: self.start.0,
@@ -501,6 +514,14 @@ where
             t_end,
         })
     }
+}
+
+/// Whether `controller`'s nominal model has `plant`'s velocity forces, bit for bit
+/// ([`StageSystem::shared_forces`]).
+pub fn shares_velocity_forces<P: Plant, C: Controller>(plant: &P, controller: &C) -> bool {
+    controller
+        .nominal_model()
+        .is_some_and(|m| plant.same_velocity_forces(m))
 }
 
 /// The loop state at `[eta0, nu0]` with zero controller states.

@@ -25,7 +25,8 @@ pub struct Records {
     /// Empty for controllers without an observer.
     pub d_hat: Vec<f64>,
     /// Whether every value pushed so far is finite (tracked as they are pushed, so handing the
-    /// records over needs no second pass over them).
+    /// records over needs no second pass over them; [`Records::push`] says which checks it
+    /// relies on).
     finite: bool,
 }
 
@@ -111,13 +112,11 @@ impl Records {
     pub(crate) fn push(&mut self, row: &Row<'_>) {
         let r = row.reference;
         let d_hat = row.d_hat.unwrap_or_default();
-        let vectors = [
-            &row.eta, &row.nu, &r.eta, &r.eta_dot, &row.error, &row.tau, &row.d, &d_hat,
-        ];
-        let finite = vectors.iter().fold(row.t.is_finite(), |ok, v| {
-            ok & v.iter().fold(true, |a, x| a & x.is_finite())
-        });
-        self.finite &= finite;
+        // Only eta_d-dot is checked here: the recorder's `keep` pushes a row only after
+        // everything else in it was found finite. The loop checked `eta` and `nu` (the state,
+        // [`crate::simulation::divergence`]); `keep` checked `error`, `tau` and `d`, and
+        // `d - d_hat` (so `d_hat`), and `error = eta - eta_d` (so `eta_d`); `t` is a grid time.
+        self.finite &= r.eta_dot.iter().fold(true, |a, x| a & x.is_finite());
         self.t.push(row.t);
         self.eta.extend_from_slice(row.eta.as_slice());
         self.nu.extend_from_slice(row.nu.as_slice());

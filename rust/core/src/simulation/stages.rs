@@ -110,7 +110,9 @@ pub trait EnvironmentStage {
         eta: &Vector3<f64>,
         nu: &Vector3<f64>,
     ) -> ([Self::Stage; 3], f64);
-    /// `nu-dot` of `plant` under `force` (control plus lumped disturbance) at one stage.
+    /// `nu-dot` of `plant` under `force` (control plus lumped disturbance) at one stage;
+    /// `plant_forces` is the still-water plant's `(C(nu) + D(nu)) nu` at `nu` when the loop
+    /// already has it ([`StageForce::model_forces`]).
     fn acceleration<P: Plant>(
         &self,
         plant: &P,
@@ -118,6 +120,7 @@ pub trait EnvironmentStage {
         eta: &Vector3<f64>,
         nu: &Vector3<f64>,
         force: &Vector3<f64>,
+        plant_forces: Option<&Vector3<f64>>,
     ) -> Vector3<f64>;
     /// The environment's load on the hull relative to the still-water plant.
     fn load<P: Plant>(
@@ -149,8 +152,12 @@ impl EnvironmentStage for StillWater {
         _: &Vector3<f64>,
         nu: &Vector3<f64>,
         force: &Vector3<f64>,
+        plant_forces: Option<&Vector3<f64>>,
     ) -> Vector3<f64> {
-        plant.acceleration(nu, force)
+        match plant_forces {
+            Some(vf) => plant.acceleration_given(vf, force),
+            None => plant.acceleration(nu, force),
+        }
     }
     #[inline]
     fn load<P: Plant>(&self, _: &P, _: &(), _: &Vector3<f64>, _: &Vector3<f64>) -> Vector3<f64> {
@@ -180,6 +187,7 @@ impl EnvironmentStage for EnvRuntime {
         eta: &Vector3<f64>,
         nu: &Vector3<f64>,
         force: &Vector3<f64>,
+        _: Option<&Vector3<f64>>, // a current makes the plant's velocity the relative one
     ) -> Vector3<f64> {
         EnvRuntime::acceleration(self, plant, stage, eta, nu, force)
     }
@@ -210,6 +218,10 @@ pub struct StageForce {
     pub tau_command: Vector3<f64>,
     /// The observer's estimate (zero without an observer).
     pub d_hat: Vector3<f64>,
+    /// `(C(nu) + D(nu)) nu` of the controller's nominal model at this stage's `nu`, when the
+    /// controller evaluated it here ([`Controller::control_with_forces`]; continuous-time control
+    /// only: a sampled or held output was computed at another state).
+    pub model_forces: Option<Vector3<f64>>,
 }
 
 /// Actuator updates of a run, and those in which a limit was active.
@@ -315,7 +327,7 @@ impl SamplingStage for Continuous {
         m: &Measurement<'_>,
         z: &CtrlState,
     ) -> StageForce {
-        let out = controller.control(m, z);
+        let (out, model_forces) = controller.control_with_forces(m, z);
         let act = actuator.apply(&out.tau, idle, None);
         let z_dot = if actuator.is_active() {
             controller.state_dot_applied(&out, &act.tau)
@@ -327,6 +339,7 @@ impl SamplingStage for Continuous {
             z_dot,
             tau_command: out.tau,
             d_hat: out.d_hat,
+            model_forces,
         }
     }
 
@@ -461,6 +474,7 @@ impl SamplingStage for Sampled {
             z_dot: CtrlState::zeros(),
             tau_command: self.tau_command,
             d_hat: self.d_hat,
+            model_forces: None,
         }
     }
 

@@ -161,6 +161,7 @@ fn the_ahead_option_is_bit_for_bit_for<C: Controller>(c: &C) {
         idle: Ideal.initial(),
         sampling: &Continuous,
         env: &StillWater,
+        shared_forces: super::closed_loop::shares_velocity_forces(&plant, c),
     };
     let mut x = State::zeros();
     // Headings near a quadrant boundary and far from zero, a large yaw rate.
@@ -214,24 +215,30 @@ fn the_one_stage_ahead_rotation_is_the_plain_step_bit_for_bit() {
     the_ahead_option_is_bit_for_bit_for(&Pid::paper());
 }
 
+/// `push` tracks the one value of a row the recorder's `keep` has not checked before it,
+/// `eta_d-dot` (the rest is checked there and by the divergence check).
 #[test]
 fn records_know_whether_every_value_is_finite() {
     let mut rec = Records::with_capacity(2, true).unwrap();
-    let r = RefSample::default();
     let v = Vector3::new(1.0, 2.0, 3.0);
-    let row = |d_hat: Vector3<f64>| Row {
+    let row = |reference| Row {
         t: 0.5,
         eta: v,
         nu: v,
-        reference: &r,
+        reference,
         error: v,
         tau: v,
         d: v,
-        d_hat: Some(d_hat),
+        d_hat: Some(v),
     };
-    rec.push(&row(v));
+    let good = RefSample::default();
+    rec.push(&row(&good));
     assert!(rec.is_finite());
-    rec.push(&row(Vector3::new(0.0, f64::NAN, 0.0)));
+    let bad = RefSample {
+        eta_dot: Vector3::new(0.0, f64::NAN, 0.0),
+        ..RefSample::default()
+    };
+    rec.push(&row(&bad));
     assert!(!rec.is_finite());
     assert_eq!(rec.len(), 2);
     assert_eq!(rec.d_hat.len(), 6);
@@ -359,4 +366,54 @@ fn an_overflowing_index_ends_the_run_as_diverged() {
     let out = open_loop_from(1e307, Vector3::new(1e300, 0.0, 0.0));
     assert_eq!(out.status, Status::Ok);
     assert!(out.is_finite());
+}
+
+/// A controller whose nominal model is the plant hands the plant the `(C + D) nu` it computed:
+/// the stage derivative is the same, bit for bit, as when the plant computes them itself, for
+/// the paper's linear damping and CyberShip II's nonlinear one. Any difference in the model
+/// (another vessel, the other reading of (5)) turns the sharing off.
+#[test]
+fn shared_velocity_forces_are_the_plants_own_bit_for_bit() {
+    use super::closed_loop::shares_velocity_forces as shares;
+    use crate::vessel::CoriolisForm;
+    let cs2 = || Vessel::new(VesselParams::cybership2(), "vessel").unwrap();
+    for plant in [paper_vessel(), cs2()] {
+        let c3 = DobSmc::paper(plant.clone()).unwrap();
+        assert!(shares(&plant, &c3));
+        let sys = |shared_forces| StageSystem {
+            plant: &plant,
+            controller: &c3,
+            actuator: &Ideal,
+            idle: Ideal.initial(),
+            sampling: &Continuous,
+            env: &StillWater,
+            shared_forces,
+        };
+        let mut rng = crate::rng::Rng::new(5);
+        for i in 0..2000 {
+            let mut x = State::zeros();
+            for v in x.iter_mut().take(9) {
+                *v = 4.0 * rng.uniform() - 2.0;
+            }
+            let t = 0.01 * i as f64;
+            let input = StageIn {
+                reference: crate::trajectory::PaperPath::Set1.sample(t),
+                d: Vector3::new(rng.uniform(), -rng.uniform(), 0.5 * rng.uniform()),
+                env: (),
+            };
+            let rot = Rotation::new(x[2]);
+            let (a, fa) = sys(true).evaluate(t, &x, &input, rot);
+            let (b, fb) = sys(false).evaluate(t, &x, &input, rot);
+            let bits = |v: &State| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b), "state {i}");
+            let nu = Vector3::new(x[3], x[4], x[5]);
+            assert_eq!(fa.model_forces, Some(plant.velocity_forces(&nu)));
+            assert_eq!(fb.model_forces, fa.model_forces);
+        }
+    }
+    let paper_c3 = DobSmc::paper(paper_vessel()).unwrap();
+    assert!(!shares(&cs2(), &paper_c3));
+    let symmetric = paper_vessel().with_coriolis(CoriolisForm::Symmetric);
+    assert!(!shares(&symmetric, &paper_c3));
+    assert!(!shares(&paper_vessel(), &Pid::paper()));
 }
