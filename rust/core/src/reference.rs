@@ -146,7 +146,9 @@ impl TimeGrid {
         if i >= self.n_steps() {
             self.t_final
         } else {
-            i as f64 * self.dt
+            // `i < n_steps <= MAX_STEPS = 2^40`, so through i64 it is the same double as
+            // `i as f64`, in one instruction (x86-64 has no unsigned conversion before AVX-512).
+            i as i64 as f64 * self.dt
         }
     }
 
@@ -182,6 +184,25 @@ impl TimeGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The step starts are `i dt` as the unsigned conversion gives them, up to the largest grid.
+    #[test]
+    fn step_starts_are_i_dt_up_to_max_steps() {
+        let grid = TimeGrid::new(1e-3, MAX_STEPS as f64 * 1e-3).unwrap();
+        let last = grid.n_steps() - 1;
+        let mut rng = crate::rng::Rng::new(3);
+        let random = (0..100_000).map(|_| (rng.uniform() * last as f64) as u64);
+        for i in [0, 1, 2, 3, 1 << 20, (1 << 40) - 3, last - 1, last]
+            .into_iter()
+            .chain(random)
+        {
+            assert_eq!(
+                grid.step_start(i).to_bits(),
+                (i as f64 * 1e-3).to_bits(),
+                "i = {i}"
+            );
+        }
+    }
 
     #[test]
     fn grid_ends_exactly_at_t_final() {
