@@ -95,10 +95,11 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if !(TINY..REDUCTION_LIMIT).contains(&ax) {
         return sin_cos_rare(x);
     }
-    let shifted = x * FRAC_2_PI + ROUND; // the nearest integer n of x 2/pi, in the low bits
-    let f = shifted - ROUND; // n as a double (round-to-nearest mode)
-                             // n mod 4 from the low bits of `shifted`: its ulp is 1 and 2^51 + n is its mantissa, so
-                             // these bits are those of n (two's complement), with no float-to-integer conversion.
+    // The nearest integer n of x 2/pi (round-to-nearest mode): `shifted` has ulp 1 and mantissa
+    // 2^51 + n, so its low bits are those of n (two's complement) and give n mod 4 with no
+    // float-to-integer conversion; `f` is n as a double.
+    let shifted = x * FRAC_2_PI + ROUND;
+    let f = shifted - ROUND;
     let quadrant = shifted.to_bits() & 3;
     // Cody-Waite reduction, fdlibm's "medium" case: a first round good to 85 bits, and a second
     // one (to 118 bits) only when the first cancelled more than 16 bits, near a multiple of pi/2.

@@ -451,10 +451,15 @@ pub fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> Vector3<f64> {
 /// The plant stage of the closed loop ([`crate::simulation::stages`]): the body-frame dynamics
 /// (3) of a 3-DOF surface vessel. A new vessel model implements this.
 pub trait Plant {
-    /// `nu-dot = M^-1 (force - C(nu) nu - D(nu) nu)`.
-    fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64>;
-    /// [`Plant::acceleration`] with `(C(nu) + D(nu)) nu` given (the same numbers
-    /// [`Plant::velocity_forces`] would give at that `nu`).
+    /// `nu-dot = M^-1 (force - C(nu) nu - D(nu) nu)`: [`Plant::acceleration_given`] of
+    /// [`Plant::velocity_forces`], so that the loop handing a plant forces computed elsewhere
+    /// gets the same numbers as this by construction.
+    #[inline(always)]
+    fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
+        self.acceleration_given(&self.velocity_forces(nu), force)
+    }
+    /// `M^-1 (force - velocity_forces)`: [`Plant::acceleration`] with `(C(nu) + D(nu)) nu`
+    /// given.
     fn acceleration_given(
         &self,
         velocity_forces: &Vector3<f64>,
@@ -473,10 +478,6 @@ pub trait Plant {
 }
 
 impl Plant for Vessel {
-    #[inline(always)]
-    fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
-        Vessel::acceleration(self, nu, force)
-    }
     #[inline(always)]
     fn acceleration_given(
         &self,
