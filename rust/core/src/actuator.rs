@@ -101,11 +101,11 @@ impl ActuatorOutput {
     }
 }
 
-fn check_positive(name: &str, v: f64) -> CoreResult<()> {
+fn check_positive(name: impl std::fmt::Display, v: f64) -> CoreResult<()> {
     // Infinity is allowed (no limit); NaN and non-positive values are not.
     if v.is_nan() || v <= 0.0 {
         return Err(CoreError::NotPositive {
-            name: name.into(),
+            name: name.to_string(),
             value: v,
         });
     }
@@ -156,9 +156,9 @@ impl Actuator {
             Self::Ideal => {}
             Self::Forces(f) => {
                 for i in 0..3 {
-                    check_positive(&format!("actuator.max[{i}]"), f.max[i])?;
-                    check_positive(&format!("actuator.rate[{i}]"), f.rate[i])?;
-                    finite(&format!("actuator.initial[{i}]"), f.initial[i])?;
+                    check_positive(format_args!("actuator.max[{i}]"), f.max[i])?;
+                    check_positive(format_args!("actuator.rate[{i}]"), f.rate[i])?;
+                    finite(format_args!("actuator.initial[{i}]"), f.initial[i])?;
                 }
             }
             Self::WaterJet(w) => {
@@ -184,8 +184,8 @@ impl Actuator {
                 check_positive("actuator.thrust_rate", w.thrust_rate)?;
                 check_positive("actuator.delta_rate", w.delta_rate)?;
                 for i in 0..3 {
-                    check_positive(&format!("actuator.weights[{i}]"), w.weights[i])?;
-                    finite(&format!("actuator.weights[{i}]"), w.weights[i])?;
+                    check_positive(format_args!("actuator.weights[{i}]"), w.weights[i])?;
+                    finite(format_args!("actuator.weights[{i}]"), w.weights[i])?;
                 }
                 finite("actuator.initial_thrust", w.initial_thrust)?;
                 finite("actuator.initial_delta", w.initial_delta)?;
@@ -382,6 +382,15 @@ mod tests {
         let free = act.apply(&Vector3::new(0.5, 1.0, 0.05), &prev, Some(0.01));
         assert_eq!(free.tau, Vector3::new(0.5, 1.0, 0.05));
         assert!(!free.limited);
+        // The entry at fault is named (the name is formatted only then).
+        let mut bad = act.clone();
+        if let Actuator::Forces(f) = &mut bad {
+            f.max[1] = -1.0;
+        }
+        assert_eq!(
+            bad.validate(true).unwrap_err().to_string(),
+            "actuator.max[1] must be > 0, got -1"
+        );
         // Continuous-time control: magnitude only, and rate limits are refused.
         assert_eq!(
             act.validate(false).unwrap_err().to_string(),

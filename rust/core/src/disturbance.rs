@@ -88,7 +88,7 @@ impl Disturbance {
     /// Validate: finite numbers and channels in 0..3.
     pub fn validate(&self) -> CoreResult<()> {
         for i in 0..3 {
-            finite(&format!("disturbance.bias[{i}]"), self.bias[i])?;
+            finite(format_args!("disturbance.bias[{i}]"), self.bias[i])?;
         }
         for (i, term) in self.terms.iter().enumerate() {
             if term.channel > 2 {
@@ -97,9 +97,12 @@ impl Disturbance {
                     channel: term.channel as f64,
                 });
             }
-            finite(&format!("disturbance.terms[{i}].amplitude"), term.amplitude)?;
-            finite(&format!("disturbance.terms[{i}].omega"), term.omega)?;
-            finite(&format!("disturbance.terms[{i}].phase"), term.phase)?;
+            finite(
+                format_args!("disturbance.terms[{i}].amplitude"),
+                term.amplitude,
+            )?;
+            finite(format_args!("disturbance.terms[{i}].omega"), term.omega)?;
+            finite(format_args!("disturbance.terms[{i}].phase"), term.phase)?;
         }
         Ok(())
     }
@@ -233,6 +236,24 @@ impl StageDisturbance {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The indexed names are formatted only for the error, and name the entry exactly.
+    #[test]
+    fn validation_names_the_bad_entry() {
+        let mut d = Disturbance::paper();
+        d.validate().unwrap();
+        d.bias[1] = f64::NAN;
+        assert_eq!(
+            d.validate().unwrap_err().to_string(),
+            "disturbance.bias[1] must be finite, got NaN"
+        );
+        let mut d = Disturbance::paper();
+        d.terms[4].omega = f64::INFINITY;
+        assert_eq!(
+            d.validate().unwrap_err().to_string(),
+            "disturbance.terms[4].omega must be finite, got inf"
+        );
+    }
 
     #[test]
     fn paper_disturbance_43_at_zero_and_later() {

@@ -536,8 +536,9 @@ fn to_micro(v: f64) -> f64 {
 /// Result alias of the core.
 pub type CoreResult<T> = Result<T, CoreError>;
 
-/// Check that `value` is finite.
-pub fn finite(name: &str, value: f64) -> CoreResult<f64> {
+/// Check that `value` is finite. The name is formatted only for the error: an indexed name can
+/// be passed as `format_args!("bias[{i}]")` at no cost when the value is fine.
+pub fn finite(name: impl std::fmt::Display, value: f64) -> CoreResult<f64> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -548,9 +549,9 @@ pub fn finite(name: &str, value: f64) -> CoreResult<f64> {
     }
 }
 
-/// Check that `value` is finite and strictly positive.
-pub fn positive(name: &str, value: f64) -> CoreResult<f64> {
-    finite(name, value)?;
+/// Check that `value` is finite and strictly positive (the name as for [`finite`]).
+pub fn positive(name: impl std::fmt::Display, value: f64) -> CoreResult<f64> {
+    finite(&name, value)?;
     if value > 0.0 {
         Ok(value)
     } else {

@@ -168,8 +168,9 @@ const DETACH_ROWS: usize = 4096;
 #[pyclass(module = "usvcore._core", name = "Run")]
 pub struct PyRun {
     /// `None` once finished (or after a panic inside the core), and while `advance_many`
-    /// has it out (`busy`).
-    run: Option<Run>,
+    /// has it out (`busy`). Boxed: a run is some 4 KB, and a `Run` moved by value through the
+    /// constructor's result types was copied several times (a tenth of `Run()`).
+    run: Option<Box<Run>>,
     n_stages: u64,
     /// A user's law driving the run in place of its controller (`usvcore.laws`).
     law: Option<RunLaw>,
@@ -188,7 +189,7 @@ impl PyRun {
     }
 
     fn get(&self) -> BindResult<&Run> {
-        self.run.as_ref().ok_or_else(|| self.closed())
+        self.run.as_deref().ok_or_else(|| self.closed())
     }
 
     /// Apply `step` to the run (`rows` stage samples of work), with the interpreter released
@@ -243,7 +244,7 @@ impl PyRun {
                 None => Run::new(cfg),
             }?;
             Ok(Self {
-                run: Some(run),
+                run: Some(Box::new(run)),
                 n_stages,
                 law,
                 busy: false,
@@ -314,7 +315,7 @@ impl PyRun {
             return Err(self.closed());
         };
         let law = self.law.as_ref();
-        let out = catch_unwind(AssertUnwindSafe(|| user_law::finish(run, law)))
+        let out = catch_unwind(AssertUnwindSafe(|| user_law::finish(*run, law)))
             .map_err(|_| internal_err("Run.finish"))?;
         if let Some(e) = law.and_then(|l| laws::failure(l, py)) {
             return Err(e.into());
@@ -448,7 +449,7 @@ pub fn advance_many<'py>(
             g.busy = true;
             BatchRun {
                 law: g.law.take(),
-                run: g.run.take().unwrap_or_else(|| unreachable!("checked")),
+                run: *g.run.take().unwrap_or_else(|| unreachable!("checked")),
                 samples: &samples[w],
                 failure: None,
             }
@@ -477,7 +478,7 @@ pub fn advance_many<'py>(
             .try_borrow_mut()
             .map_err(|_| internal_err("advance_many"))?;
         g.busy = false;
-        g.run = item.failure.is_none().then_some(item.run);
+        g.run = item.failure.is_none().then(|| Box::new(item.run));
         g.law = item.law;
         failures.push(item.failure.map(|e| e.to_string()));
     }

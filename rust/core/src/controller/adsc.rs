@@ -108,7 +108,7 @@ impl Adsc {
         positive("controller.tau", tau_f)?;
         non_negative("controller.d_w", d_w)?;
         for (i, &g) in gamma.iter().enumerate() {
-            non_negative(&format!("controller.gamma[{i}]"), g)?;
+            non_negative(format_args!("controller.gamma[{i}]"), g)?;
         }
         Ok(Self {
             a,
@@ -137,8 +137,8 @@ impl Adsc {
     }
 }
 
-fn non_negative(name: &str, value: f64) -> CoreResult<f64> {
-    finite(name, value)?;
+fn non_negative(name: impl std::fmt::Display, value: f64) -> CoreResult<f64> {
+    finite(&name, value)?;
     if value >= 0.0 {
         Ok(value)
     } else {
