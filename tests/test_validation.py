@@ -54,6 +54,16 @@ SIM_CASES = [
         "initial_state: all values must be finite, got [0, 0, nan, 0, 0, 0]",
     ),
     ({"initial_state": "abc"}, TypeError, "initial_state: expected numbers, got 'abc'"),
+    (  # a boolean is not a number here (it would become 1.0 or 0.0), as for real()
+        {"initial_state": [0.0, 0.0, 0.0, True, 0.0, 0.0]},
+        TypeError,
+        "initial_state: expected numbers, got [0.0, 0.0, 0.0, True, 0.0, 0.0] (a boolean in it)",
+    ),
+    (
+        {"initial_state": np.zeros(6, dtype=bool)},
+        TypeError,
+        "initial_state: expected numbers, got a boolean array",
+    ),
     (
         {"vessel": "titanic"},
         CE,
@@ -131,6 +141,8 @@ def test_memory_guard_suggests_the_smallest_record_every_that_fits() -> None:
 
 def test_controller_and_vessel_constructors() -> None:
     _raises(CE, "controller.delta: must be > 0, got -0.1", usvcore.DobSmc, delta=-0.1)
+    # k=False used to be taken as the gain 0 (found by tests/test_public_api_hypothesis.py).
+    _raises(TypeError, "controller.k: expected numbers, got False", usvcore.DobSmc, k=False)
     _raises(
         CE,
         "controller.k: expected a scalar or 3 values, got shape (2,)",

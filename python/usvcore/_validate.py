@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -64,10 +65,15 @@ def real_array(
 ) -> NDArray[np.float64]:
     """`value` as a finite float array (of `shape` if given); raises naming `name`.
 
-    Complex and masked arrays are refused (TypeError), not converted.
+    Complex and masked arrays are refused (TypeError), not converted; so are booleans (a bare
+    ``True``/``False`` or an array of them would become 1.0/0.0), as :func:`real` refuses them.
     """
-    if isinstance(value, (str, bytes)) or value is None:
+    if isinstance(value, (str, bytes, bool, np.bool_)) or value is None:
         raise TypeError(f"{name}: expected numbers, got {_describe(value)}")
+    if isinstance(value, np.ndarray) and value.dtype == np.bool_:
+        raise TypeError(f"{name}: expected numbers, got a boolean array")
+    if isinstance(value, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in value):
+        raise TypeError(f"{name}: expected numbers, got {_describe(value)} (a boolean in it)")
     refuse_lossy(name, value)
     try:
         arr = np.array(value, dtype=np.float64)
@@ -105,7 +111,7 @@ def real(name: str, value: Any, *, positive: bool = False) -> float:
             f"{name}: must be finite, got an integer of {len(str(abs(value)))} digits (over "
             "1.8e308)"
         ) from None
-    if not np.isfinite(x):
+    if not math.isfinite(x):  # not np.isfinite: a ufunc on one float costs 20x more
         raise ConfigurationError(f"{name}: must be finite, got {x}")
     if positive and not x > 0:
         raise ConfigurationError(f"{name}: must be > 0, got {x}")
