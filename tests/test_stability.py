@@ -187,3 +187,27 @@ def test_certify_of_something_that_is_not_a_result() -> None:
     res = usvcore.simulate("SET1", "dobsmc", t_final=0.05)
     with pytest.raises(TypeError, match=r"^tol: expected a number, got str$"):
         certify(res, tol="1e-9")  # type: ignore[arg-type]
+
+
+def test_certify_with_no_sample_clear_of_the_discontinuities():
+    """A short, sparsely recorded run on a sampled line with a kink: every sample's difference
+    stencil crosses a discontinuity of eta_d-dot, so nothing can be checked. certify says so in
+    its notes and returns a certificate (fd_error 0.0, no checked sample outside the layer)
+    instead of a numpy error (found by tests/test_public_api_hypothesis.py)."""
+    t = np.linspace(0.0, 0.2, 21)
+    line = usvcore.ArrayTrajectory(t, np.column_stack([2.0 * t, 0.5 * t, 0.0 * t]), name="line")
+    res = usvcore.simulate(
+        line,
+        usvcore.DobSmc(k=0.0, delta=1.0),
+        initial_state=[0.0, 0.0, 0.0, 0.0, 14.0, 31.0],
+        record_every=29,
+    )
+    assert res.status == "ok" and res.t.size == 8
+    cert = certify(res)
+    assert cert.fd_error == 0.0
+    assert cert.n_outside == 0 and np.isnan(cert.max_vm_dot_outside)
+    assert cert.notes[0] == (
+        "no sample could be checked: each of the 8 samples has a difference stencil across a "
+        "discontinuity of the reference (record more densely, with a smaller record_every)"
+    )
+    assert len(cert.discontinuities) >= 1

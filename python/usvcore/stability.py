@@ -158,7 +158,8 @@ class Certificate:
         expression. The derived one closes to the integration error; the paper's does not when
         M is non-symmetric or ``d' != 0``.
     fd_error : float
-        The largest finite-difference tolerance ``|D_2h - D_h|`` over the checked samples.
+        The largest finite-difference tolerance ``|D_2h - D_h|`` over the checked samples (0.0
+        when no sample could be checked; ``notes`` then says so).
     d_tilde_bounded_by_initial : bool
         Whether ``||d~(t)|| <= ||d~(0)||`` held (the proof assumes it).
     max_d_dot : float
@@ -633,12 +634,20 @@ def _bound_32(
     return fields, viol_bp
 
 
-def _notes(result: SimulationResult, lp: _Loop, f: dict[str, Any]) -> tuple[str, ...]:
+def _notes(
+    result: SimulationResult, lp: _Loop, f: dict[str, Any], checked: NDArray[np.bool_]
+) -> tuple[str, ...]:
     """Remarks on the run: diverged, vacuous statements, inaccurate records, sigma <= 0."""
     notes: list[str] = []
     if result.status != "ok":
         notes.append(
             f"the run did not reach t_final ({result.status}); only its records are checked"
+        )
+    if not checked.any():
+        notes.append(
+            f"no sample could be checked: each of the {lp.t.size} samples has a difference "
+            "stencil across a discontinuity of the reference (record more densely, with a "
+            "smaller record_every)"
         )
     if f["n_outside"] == 0:
         notes.append(
@@ -762,7 +771,7 @@ def certify(result: Any, *, gamma: ArrayLike | None = None, tol: float = 1e-9) -
     fields.update(
         identity_error_paper=_integrated_drift(lp.t, lp.v_m, lp.vm_dot_paper, cuts),
         identity_error_derived=_integrated_drift(lp.t, lp.v_m, lp.vm_dot_derived, cuts),
-        fd_error=float(lp.fd_err[checked].max()),
+        fd_error=float(lp.fd_err[checked].max()) if checked.any() else 0.0,
         d_tilde_bounded_by_initial=bool(np.all(dt_norm <= dt_norm[0] * (1.0 + 1e-12) + 1e-12)),
         max_d_dot=float(np.linalg.norm(lp.d_dot, axis=1).max()),
     )
@@ -781,5 +790,5 @@ def certify(result: Any, *, gamma: ArrayLike | None = None, tol: float = 1e-9) -
         gamma=_readonly(lp.gam),
         tol=tol,
         paper_discrepancies=_discrepancies(lp, fields, disc, viol_out, viol_bp, tol),
-        notes=_notes(result, lp, fields),
+        notes=_notes(result, lp, fields, checked),
     )
