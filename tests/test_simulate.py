@@ -66,6 +66,45 @@ def test_result_layout_and_paper_initial_states(runs):
     np.testing.assert_allclose(res.error, err, atol=1e-12)
 
 
+@pytest.mark.parametrize(
+    "options",
+    [
+        {},
+        {"actuator": usvcore.ForceLimits(max=[40.0, 40.0, 20.0]), "sampling": 0.01},
+        {"environment": usvcore.Current(speed=0.2, direction=1.0)},
+        {"controller": "pid", "divergence_bound": 31.0, "t_final": 30.0},  # x leaves 31 m
+    ],
+    ids=["paper", "stages", "current", "diverged"],
+)
+def test_result_built_without_init_is_the_dataclass(options):
+    """``_result`` fills the frozen dataclass without ``__init__`` (the calling overhead):
+    every field is set, nothing else, and every array is read-only and cannot be made
+    writeable again; the same fields through ``__init__`` give an equal result."""
+    import dataclasses
+
+    from usvcore.simulation import SimulationResult
+
+    options = {"controller": "dobsmc", "t_final": 0.5, **options}
+    res = usvcore.simulate("SET1", **options)
+    names = {f.name for f in dataclasses.fields(SimulationResult)}
+    assert set(vars(res)) == names
+    arrays = 0
+    for name in names:
+        value = getattr(res, name)
+        if isinstance(value, np.ndarray):
+            arrays += 1
+            assert not value.flags.writeable, name
+            with pytest.raises(ValueError, match="read-only"):
+                value[...] = 0.0
+            with pytest.raises(ValueError, match="WRITEABLE"):
+                value.setflags(write=True)
+    assert arrays >= 8
+    again = SimulationResult(**{n: getattr(res, n) for n in names})
+    assert repr(again) == repr(res)
+    assert again.miac(allow_diverged=True) == res.miac(allow_diverged=True)
+    assert res.status == ("diverged" if "divergence_bound" in options else "ok")
+
+
 def test_miac_equals_trapezoid_of_recorded_errors(runs):
     res = runs[("SET2", "pid")]
     expected = np.trapezoid(np.abs(res.error), res.t, axis=0) / res.t[-1]

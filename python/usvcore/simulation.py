@@ -731,8 +731,15 @@ def _feed(run: _core.Run, prep: _Prepared) -> None:
 
 def _result(raw: dict[str, Any], prep: _Prepared) -> SimulationResult:
     """The result of a finished core run (the core checked that records and indices are
-    finite)."""
-    return SimulationResult(
+    finite, and handed the arrays over read-only).
+
+    Built without ``__init__``: the frozen dataclass's ``__init__`` and ``__post_init__``
+    (one ``setflags`` per array) were a sixth of the calling overhead of a short run, and the
+    core already made every array read-only. ``_RESULT_FIELDS`` is every field;
+    ``tests/test_simulate.py`` checks the two constructions agree.
+    """
+    result = object.__new__(SimulationResult)
+    result.__dict__.update(
         t=raw["t"],
         eta=raw["eta"],
         nu=raw["nu"],
@@ -759,6 +766,7 @@ def _result(raw: dict[str, Any], prep: _Prepared) -> SimulationResult:
         actuator_updates=int(raw.get("actuator_updates", 0)),
         limited_updates=int(raw.get("limited_updates", 0)),
     )
+    return result
 
 
 __all__ = ["DIVERGENCE_BOUND", "RunSpec", "SimulationResult", "run_spec", "simulate"]

@@ -10,7 +10,7 @@ mod run;
 
 use error::{internal_err, BindResult};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -44,17 +44,29 @@ impl Drop for RecordBuffer {
     }
 }
 
-/// A run's record column as a numpy array over its buffer, `(n, cols)` (`cols = 0`: 1-D),
-/// without a copy; the buffer is recycled once the array is gone.
+/// `a` with its WRITEABLE flag cleared (a run's records are results; `SimulationResult` holds
+/// them read-only, and clearing the flag here costs less than `setflags` from Python).
+fn read_only<'py, D: numpy::ndarray::Dimension>(
+    a: Bound<'py, numpy::PyArray<f64, D>>,
+) -> BindResult<Bound<'py, PyAny>> {
+    let borrowed = a
+        .try_readwrite()
+        .map_err(|e| internal_err(&format!("a new record array: {e}")))?;
+    drop(borrowed.make_nonwriteable());
+    Ok(a.into_any())
+}
+
+/// A run's record column as a read-only numpy array over its buffer, `(n, cols)` (`cols = 0`:
+/// 1-D), without a copy; the buffer is recycled once the array is gone.
 fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> BindResult<Bound<'_, PyAny>> {
     let n_rows = v.len().checked_div(cols); // None: 1-D
     let shape_err = |e: numpy::ndarray::ShapeError| internal_err(&e.to_string());
     if v.capacity() * 8 < usvcore_core::pool::MIN_POOLED_BYTES {
         // Not worth pooling: numpy takes the Vec over.
-        return Ok(match n_rows {
-            None => v.into_pyarray(py).into_any(),
-            Some(_) => rows(py, v, cols)?.into_any(),
-        });
+        return match n_rows {
+            None => read_only(v.into_pyarray(py)),
+            Some(_) => read_only(rows(py, v, cols)?),
+        };
     }
     let owner = Bound::new(py, RecordBuffer { data: v })?;
     let data = &owner.get().data[..];
@@ -62,13 +74,13 @@ fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> BindResult<Bound<'_
     // SAFETY: `owner` becomes the array's base object, so the array cannot outlive it, and the
     // buffer is never touched again (the pyclass is frozen and has no methods) until `owner` is
     // dropped, when no array can refer to it any more.
-    Ok(match n_rows {
-        None => unsafe { PyArray1::borrow_from_array(&ArrayView1::from(data), base) }.into_any(),
+    match n_rows {
+        None => read_only(unsafe { PyArray1::borrow_from_array(&ArrayView1::from(data), base) }),
         Some(n) => {
             let view = ArrayView2::from_shape((n, cols), data).map_err(shape_err)?;
-            unsafe { PyArray2::borrow_from_array(&view, base) }.into_any()
+            read_only(unsafe { PyArray2::borrow_from_array(&view, base) })
         }
-    })
+    }
 }
 
 /// Run `f`; a panic becomes a usvcore error instead of reaching Python as `PanicException`.
