@@ -526,6 +526,16 @@ def test_get_trajectory_errors():
             TypeError,
             "speed must be a real number",
         ),
+        (  # found by tests/test_hypothesis.py: speed^2 overflowed into NaN accelerations
+            lambda: SegmentTrajectory((0, 0, 0), 1.3407807929942597e154, [Line(1)]),
+            ConfigurationError,
+            r"speed must be below 1\.34e154 m/s, got 1\.34078e\+154 \(its square",
+        ),
+        (  # the distance travelled overflows far beyond the end (the last piece continues)
+            lambda: SegmentTrajectory((0, 0, 0), 1e150, [Line(1)]).evaluate([0.0, 1e200]),
+            ConfigurationError,
+            r"trajectory: 'segments' is not finite at t = 1e\+200 s \(speed 1e\+150 m/s",
+        ),
         (
             lambda: SegmentTrajectory((0, 0, 0), 1.0, []),
             ConfigurationError,

@@ -166,6 +166,11 @@ class SegmentTrajectory(Trajectory):
     def __post_init__(self) -> None:
         start = _vector3(self.start, "start")
         speed = _real_scalar(self.speed, "speed", positive=True)
+        if not math.isfinite(speed * speed):
+            raise ConfigurationError(
+                f"speed must be below 1.34e154 m/s, got {speed:.6g} (its square, in "
+                "eta_d-ddot = speed^2 kappa, overflows double precision)"
+            )
         t0 = _real_scalar(self.t0, "t0")
         name = _check_name(self.name)
         if isinstance(self.segments, Line | Arc):
@@ -253,9 +258,25 @@ class SegmentTrajectory(Trajectory):
         TypeError
             If ``t`` is not numeric.
         ConfigurationError
-            If ``t`` is not a finite scalar or 1-D array.
+            If ``t`` is not a finite scalar or 1-D array, or the reference is not finite at
+            some ``t`` (a speed, length or radius so large that ``speed t`` or
+            ``speed^2 kappa`` overflows).
         """
         t = self._as_time_array(t)
+        with np.errstate(over="ignore", invalid="ignore"):  # overflow is reported below
+            eta, deta, ddeta = self._evaluate(t)
+        finite = np.isfinite(eta).all(1) & np.isfinite(deta).all(1) & np.isfinite(ddeta).all(1)
+        if not finite.all():
+            i = int(np.argmin(finite))
+            raise ConfigurationError(
+                f"trajectory: {self.name!r} is not finite at t = {t[i]:.9g} s (speed "
+                f"{self.speed:.6g} m/s: the distance travelled or the acceleration speed^2 kappa "
+                "overflows double precision)"
+            )
+        return eta, deta, ddeta
+
+    def _evaluate(self, t: np.ndarray) -> EvaluateResult:
+        """The pose and its derivatives at the times ``t`` (checked by :meth:`evaluate`)."""
         k = _piece_index(t, self._t_start[1:])
         s = self.speed * (t - self._t_start[k])
         kappa = self._kappa[k]
