@@ -734,9 +734,9 @@ def _result(raw: dict[str, Any], prep: _Prepared) -> SimulationResult:
     finite, and handed the arrays over read-only).
 
     Built without ``__init__``: the frozen dataclass's ``__init__`` and ``__post_init__``
-    (one ``setflags`` per array) were a sixth of the calling overhead of a short run, and the
-    core already made every array read-only. ``_RESULT_FIELDS`` is every field;
-    ``tests/test_simulate.py`` checks the two constructions agree.
+    (one ``setflags`` per array) took 8.5 of the 56 us of a 10-step run, and the core already
+    made every array read-only. Every field of :class:`SimulationResult` is set here;
+    ``tests/test_simulate.py`` checks that, and that ``__init__`` gives the same result.
     """
     result = object.__new__(SimulationResult)
     result.__dict__.update(
