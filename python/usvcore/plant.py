@@ -10,6 +10,14 @@ own parameters and disturbance, in one call across threads with the interpreter 
 
 States are ``(6,)`` arrays ``[x, y, psi, u, v, r]`` (``(n, 6)`` for a batch: row ``i`` is plant
 ``i``); every array returned is a new copy, never a view into the core.
+
+Every state a call hands back is checked: a state that is not finite or has an entry beyond
+``divergence_bound`` ends the plant as ``"diverged"`` (with the time and the reason), never
+``"ok"``. One call takes at most :data:`MAX_CALL_STEPS` sub-steps; Ctrl-C stops it within a
+fraction of a second (``KeyboardInterrupt``), the plant left at the last chunk of
+:data:`CHUNK_STEPS` sub-steps it completed, at that chunk's time (:attr:`Plant.t`). A time
+where doubles are more than :data:`TIME_RESOLUTION` ``dt`` apart is refused (the time would no
+longer advance by ``dt``).
 """
 
 from __future__ import annotations
@@ -22,9 +30,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._validate import real, real_array
+from ._validate import _describe, positive_int, real, real_array, refuse_lossy
 from .actuators import Actuator, check_actuator
 from .controllers import Controller, DobSmc, get_controller
+from .laws import CompiledLaw, PythonLaw
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, Source, _seed, get_environment
 from .errors import ConfigurationError
@@ -34,6 +43,19 @@ from .vessel import Vessel, get_vessel
 VesselSpec = str | Vessel
 DisturbanceSpec = str | Disturbance | None
 EnvironmentSpec = Environment | Source | tuple[Source, ...] | None
+
+#: Sub-steps one :meth:`Plant.step` / :meth:`PlantBatch.step` call may take (the core's bound:
+#: 10 to 100 s of work at 0.1 to 1 us a sub-step; hold a force longer over several calls).
+MAX_CALL_STEPS = 100_000_000
+
+#: Sub-steps between two looks for Ctrl-C during a step (the core's chunk).
+CHUNK_STEPS = 4096
+
+#: The coarsest spacing of doubles a plant's time may have, as a fraction of ``dt``.
+TIME_RESOLUTION = 1e-3
+
+#: The most vessels a :class:`PlantBatch` may hold.
+MAX_BATCH = 2**20
 
 
 def _fresh_seed() -> int:
@@ -81,6 +103,8 @@ def _force(tau: ArrayLike) -> list[float]:
         raise TypeError(f"tau: expected 3 numbers [X, Y, N], got {tau!r}")
     try:
         arr = np.asarray(tau, dtype=np.float64)
+    except OverflowError:
+        raise ConfigurationError("tau: a value is too large for a float (over 1.8e308)") from None
     except (TypeError, ValueError) as exc:
         raise TypeError(f"tau: expected 3 numbers [X, Y, N], got {tau!r}") from exc
     if arr.shape != (3,):
@@ -111,12 +135,14 @@ class Plant:
     divergence_bound : float
         A state entry beyond this magnitude (or a non-finite one) stops the plant:
         :attr:`status` becomes ``"diverged"`` and stepping again before :meth:`reset` raises.
+        Every state a step returns is checked, the last included.
 
     Raises
     ------
     ConfigurationError
-        An unknown preset name, ``dt`` or ``divergence_bound`` not finite and > 0, a seed
-        outside ``[0, 2^64)``, or a stage that refuses its values; the message names it.
+        An unknown preset name, ``dt`` or ``divergence_bound`` not finite and > 0, ``dt`` so
+        long that the sub-steps a plant may take between resets overflow, a seed outside
+        ``[0, 2^64)``, or a stage that refuses its values; the message names it.
     TypeError
         A value of the wrong type (a vessel that is neither a name nor a Vessel, a seed that
         is not an integer, ...).
@@ -179,8 +205,10 @@ class Plant:
         Raises
         ------
         ConfigurationError
-            ``eta`` or ``nu`` not 3 finite values, ``t`` not finite, or a seed outside
-            ``[0, 2^64)``.
+            ``eta`` or ``nu`` not 3 finite values or an entry beyond ``divergence_bound``,
+            ``t`` not finite or so large that doubles near it are more than
+            :data:`TIME_RESOLUTION` ``dt`` apart (the time would not advance by ``dt``), or a
+            seed outside ``[0, 2^64)``. The plant is unchanged then.
         TypeError
             ``eta``, ``nu`` or ``t`` not numbers, or a seed that is not an integer.
         """
@@ -203,15 +231,23 @@ class Plant:
         -------
         ndarray, shape (6,)
             The state ``[x, y, psi, u, v, r]`` at the end (a copy). If the plant diverged
-            during the step, :attr:`status` is ``"diverged"``.
+            during the step, or the state at the end is not finite or beyond
+            ``divergence_bound``, :attr:`status` is ``"diverged"`` (:attr:`t` and
+            :attr:`status_reason` say when and why) and this is the state that broke it.
 
         Raises
         ------
         ConfigurationError
-            ``tau`` of the wrong shape or not finite; ``duration`` zero, negative or not a
-            multiple of ``dt``; the plant diverged and was not reset.
+            ``tau`` of the wrong shape or not finite; ``duration`` zero, negative, not a
+            multiple of ``dt`` or of more than :data:`MAX_CALL_STEPS` sub-steps; a step that
+            would take the time where doubles are more than :data:`TIME_RESOLUTION` ``dt``
+            apart; the plant diverged and was not reset.
         TypeError
             ``tau`` or ``duration`` not numbers.
+        KeyboardInterrupt
+            Ctrl-C during the step: the plant stays at the end of the last chunk of
+            :data:`CHUNK_STEPS` sub-steps it completed (state checked, time :attr:`t`); a
+            next step holds its force from there.
         """
         force = _force(tau)
         n = 1 if duration is None else self._core.substeps(real("duration", duration))
@@ -272,14 +308,75 @@ class Plant:
         return f"Plant(vessel={self.vessel.name!r}, t={self.t:.6g}, status={self.status!r})"
 
 
-def _per_vessel(name: str, spec: Any, n: int, single: tuple[type, ...]) -> list[Any]:
-    if spec is None or isinstance(spec, (str, *single)):
+def _per_vessel(
+    name: str, spec: Any, n: int, single: tuple[type, ...], what: str, none: bool
+) -> list[Any]:
+    """``spec`` for each of ``n`` vessels: one of ``single`` (or a name, or ``None`` if
+    ``none``) for all, or a sequence of ``n`` of them; ``what`` words the TypeError."""
+
+    def ok(v: Any) -> bool:
+        return (none and v is None) or isinstance(v, (str, *single))
+
+    if ok(spec):
         return [spec] * n
-    if isinstance(spec, Sequence):
-        if len(spec) != n:
-            raise ConfigurationError(f"{name}: expected one per vessel ({n}), got {len(spec)}")
-        return list(spec)
-    return [spec] * n
+    if not isinstance(spec, Sequence):
+        raise TypeError(
+            f"{name}: expected {what}, or a sequence of {n} of them, got {type(spec).__name__}"
+        )
+    if len(spec) != n:
+        raise ConfigurationError(f"{name}: expected one per vessel ({n}), got {len(spec)}")
+    for i, v in enumerate(spec):
+        if not ok(v):
+            raise TypeError(f"{name}[{i}]: expected {what}, got {type(v).__name__}")
+    return list(spec)
+
+
+def _batch_size(n: Any) -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"n: expected an integer, got {n!r}")
+    if n < 1:
+        raise ConfigurationError(f"n: must be >= 1, got {n}")
+    if n > MAX_BATCH:
+        raise ConfigurationError(
+            f"n: must be <= {MAX_BATCH} (the vessels a batch may hold), got {n}"
+        )
+    return int(n)
+
+
+def _indices(indices: Any, n: int) -> list[int]:
+    """Vessel indices: integers (not booleans) in ``0..n``, each once."""
+    if isinstance(indices, (str, bytes)):
+        raise TypeError(f"indices: expected integers, got {_describe(indices)}")
+    arr = np.asarray(indices, dtype=object)
+    if arr.ndim > 1:
+        raise ConfigurationError(f"indices: expected a 1-D sequence, got shape {arr.shape}")
+    first: dict[int, int] = {}
+    for j, v in enumerate(arr.reshape(-1).tolist()):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"indices[{j}]: expected an integer, got {_describe(v)}")
+        if not 0 <= v < n:
+            raise ConfigurationError(f"indices[{j}]: {v} is not a vessel of the batch (0..{n})")
+        if int(v) in first:
+            raise ConfigurationError(
+                f"indices[{j}]: vessel {v} is already reset by indices[{first[int(v)]}]"
+            )
+        first[int(v)] = j
+    return list(first)
+
+
+def _seeds(seeds: Any, m: int) -> list[int]:
+    """``m`` seeds, integers (not booleans) in ``[0, 2^64)``."""
+    if isinstance(seeds, (str, bytes)):
+        raise TypeError(f"seeds: expected integers, got {_describe(seeds)}")
+    values = np.asarray(seeds, dtype=object).reshape(-1).tolist()
+    if len(values) != m:
+        raise ConfigurationError(f"seeds: expected {m} values, got {len(values)}")
+    for j, v in enumerate(values):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise TypeError(f"seeds[{j}]: expected an integer, got {_describe(v)}")
+        if not 0 <= v < 2**64:
+            raise ConfigurationError(f"seeds[{j}]: must be in [0, 2^64), got {v}")
+    return [int(v) for v in values]
 
 
 class PlantBatch:
@@ -315,10 +412,12 @@ class PlantBatch:
     Raises
     ------
     ConfigurationError
-        ``n`` < 1, a sequence of the wrong length, ``threads`` < 1, or what :class:`Plant`
-        refuses; the message names it.
+        ``n`` < 1 or > :data:`MAX_BATCH`, a sequence of the wrong length, ``threads`` < 1 or
+        > 2**63 - 1, or what :class:`Plant` refuses; the message names it.
     TypeError
-        ``n`` not an integer, or a value of the wrong type (as :class:`Plant`).
+        ``n`` or ``threads`` not an integer, ``vessel`` or ``disturbance`` neither one value
+        nor a sequence of ``n`` (the message names the entry), or a value of the wrong type
+        (as :class:`Plant`).
     """
 
     def __init__(
@@ -334,13 +433,17 @@ class PlantBatch:
         threads: int | None = None,
         divergence_bound: float = DIVERGENCE_BOUND,
     ) -> None:
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-            raise TypeError(f"n: expected an integer, got {n!r}")
-        if n < 1:
-            raise ConfigurationError(f"n: must be >= 1, got {n}")
-        n = int(n)
-        vessels = _per_vessel("vessel", vessel, n, (Vessel,))
-        dists = _per_vessel("disturbance", disturbance, n, (Disturbance,))
+        n = _batch_size(n)
+        threads = (os.cpu_count() or 1) if threads is None else positive_int("threads", threads)
+        vessels = _per_vessel("vessel", vessel, n, (Vessel,), "a Vessel or a preset name", False)
+        dists = _per_vessel(
+            "disturbance",
+            disturbance,
+            n,
+            (Disturbance,),
+            "a Disturbance, a preset name or None",
+            True,
+        )
         root = _fresh_seed() if seed is None else _seed(seed)
         seeds = np.random.SeedSequence(root).generate_state(n, dtype=np.uint64)
         plants = [
@@ -355,10 +458,7 @@ class PlantBatch:
         self.actuator = plants[0][4]
         self._probe = plants[0][0]
         self._core = _core.PlantBatchCore([p[0] for p in plants])
-        cpus = os.cpu_count() or 1
-        self.threads = cpus if threads is None else int(threads)
-        if self.threads < 1:
-            raise ConfigurationError(f"threads: must be >= 1, got {threads}")
+        self.threads = threads
 
     def __len__(self) -> int:
         return self.n
@@ -384,7 +484,7 @@ class PlantBatch:
         t : float or (m,)
             Restart times (s).
         indices : (m,) int, optional
-            The vessels to reset; default all.
+            The vessels to reset, each at most once; default all.
         seeds : (m,) int, optional
             New environment seeds of those vessels; default each vessel's own.
 
@@ -396,18 +496,16 @@ class PlantBatch:
         Raises
         ------
         ConfigurationError
-            ``eta``, ``nu`` or ``t`` of the wrong shape or not finite, ``seeds`` not ``m``
-            values in ``[0, 2^64)``, or an index that is not a vessel of the batch (the
-            vessels before it in ``indices`` are reset already).
+            ``eta``, ``nu`` or ``t`` of the wrong shape or not finite, a state or time
+            :meth:`Plant.reset` refuses (``plant i: ...``), ``seeds`` not ``m`` values in
+            ``[0, 2^64)``, or an index that is not a vessel of the batch or appears twice.
+            Everything is checked first: no vessel is reset then.
         TypeError
-            Values that are not numbers, or seeds that are not integers.
+            Values that are not numbers, or indices or seeds that are not integers (booleans
+            and floats are refused, not converted).
         """
-        idx = (
-            np.arange(self.n)
-            if indices is None
-            else np.asarray(indices, dtype=np.int64).reshape(-1)
-        )
-        m = idx.size
+        idx = list(range(self.n)) if indices is None else _indices(indices, self.n)
+        m = len(idx)
         e = _rows("eta", eta, m)
         v = _rows("nu", nu, m)
         ts = (
@@ -415,13 +513,15 @@ class PlantBatch:
             if np.ndim(t) == 0
             else real_array("t", t, shape=(m,))
         )
-        sd = None if seeds is None else [_seed(int(s)) for s in np.asarray(seeds).reshape(-1)]
-        if sd is not None and len(sd) != m:
-            raise ConfigurationError(f"seeds: expected {m} values, got {len(sd)}")
-        for j, i in enumerate(idx.tolist()):
-            self._core.reset(
-                i, [*e[j].tolist(), *v[j].tolist()], float(ts[j]), None if sd is None else sd[j]
-            )
+        sd = None if seeds is None else _seeds(seeds, m)
+        rows = [[*e[j].tolist(), *v[j].tolist()] for j in range(m)]
+        for j, i in enumerate(idx):
+            try:
+                self._probe.check_reset(rows[j], float(ts[j]))
+            except ConfigurationError as exc:
+                raise ConfigurationError(f"plant {i}: {exc}") from None
+        for j, i in enumerate(idx):
+            self._core.reset(i, rows[j], float(ts[j]), None if sd is None else sd[j])
         return self.state
 
     def step(self, tau: ArrayLike, duration: float | None = None) -> NDArray[np.float64]:
@@ -444,12 +544,33 @@ class PlantBatch:
         ------
         ConfigurationError
             ``tau`` not ``(n, 3)`` or not finite (the message names the entry); a bad
-            ``duration``; a vessel that diverged and was not reset (named). Nothing is stepped
-            then.
-        ValueError
-            ``tau`` holds something that is not a number (numpy's conversion error).
+            ``duration`` (as :meth:`Plant.step`); a vessel that diverged and was not reset
+            (named). Nothing is stepped then.
+        TypeError
+            ``tau`` holds something that is not a real number.
+        KeyboardInterrupt
+            Ctrl-C during the step: each vessel stays at the end of the last chunk of
+            :data:`CHUNK_STEPS` sub-steps it completed (its own :attr:`t`; a vessel not
+            started yet is not stepped).
+
+        Notes
+        -----
+        The state each vessel ends on is checked as in :meth:`Plant.step`: one that is not
+        finite or beyond ``divergence_bound`` marks that vessel diverged (:attr:`diverged`).
         """
-        arr = np.ascontiguousarray(tau, dtype=np.float64)
+        if isinstance(tau, (str, bytes)) or tau is None:
+            raise TypeError(f"tau: expected an ({self.n}, 3) array of numbers, got {tau!r}")
+        refuse_lossy("tau", tau)
+        try:
+            arr = np.ascontiguousarray(tau, dtype=np.float64)
+        except OverflowError:
+            raise ConfigurationError(
+                "tau: a value is too large for a float (over 1.8e308)"
+            ) from None
+        except (TypeError, ValueError) as exc:
+            raise TypeError(
+                f"tau: expected an ({self.n}, 3) array of numbers, got {_describe(tau)}"
+            ) from exc
         if arr.shape != (self.n, 3):
             raise ConfigurationError(f"tau: expected shape ({self.n}, 3), got {arr.shape}")
         n = 1 if duration is None else self._probe.substeps(real("duration", duration))
@@ -523,17 +644,21 @@ def _rows(name: str, value: ArrayLike | None, m: int) -> NDArray[np.float64]:
 
 
 class ControlStepper:
-    """A built-in controller run one control instant at a time, its states held between
-    instants exactly as :class:`usvcore.SampledControl` holds them (without noise or delay).
+    """A controller (built-in or a user's law) run one control instant at a time, its states
+    held between instants exactly as :class:`usvcore.SampledControl` holds them (without noise
+    or delay).
 
     At each instant: the law gives the command from the measurement and the reference, the
     actuator delivers it over the period, and the controller's states take the Euler step
     ``z += period * z-dot``. Holding each returned force for ``period`` with
-    :meth:`Plant.step` reproduces ``simulate(..., sampling=SampledControl(period))``.
+    :meth:`Plant.step` reproduces ``simulate(..., sampling=SampledControl(period))``, bit for
+    bit, for the built-in laws and for a :class:`usvcore.PythonLaw` or
+    :class:`usvcore.CompiledLaw` alike (a law's initial state is taken at the first
+    :meth:`update`, from its measurement, as ``simulate`` takes it from ``eta0, nu0``).
 
     Parameters
     ----------
-    controller : "dobsmc", "pid", "adsc" or a controller instance
+    controller : "dobsmc", "pid", "adsc", a controller instance, PythonLaw or CompiledLaw
     period : float
         Control period (s).
     vessel : "paper", "cybership2" or Vessel
@@ -558,6 +683,8 @@ class ControlStepper:
         actuator: Actuator | None = None,
     ) -> None:
         self.controller = get_controller(controller)
+        self._law = self.controller if isinstance(self.controller, PythonLaw | CompiledLaw) else None
+        self._law_set = False
         plant = get_vessel(vessel)
         model = self.controller.model if isinstance(self.controller, DobSmc) else None
         act = check_actuator(actuator)
@@ -581,8 +708,10 @@ class ControlStepper:
         return np.array(self._core.states(), dtype=np.float64)
 
     def reset(self) -> None:
-        """Forget the states: the next :meth:`update` starts the controller afresh."""
+        """Forget the states: the next :meth:`update` starts the controller afresh (a user's
+        law from its initial state, a law that failed included)."""
         self._core.reset()
+        self._law_set = False
 
     def update(self, t: float, state: ArrayLike, reference: ArrayLike) -> NDArray[np.float64]:
         """The force to hold from the control instant ``t`` for one period.
@@ -605,13 +734,22 @@ class ControlStepper:
         Raises
         ------
         ConfigurationError
-            ``t``, ``state`` or ``reference`` not finite or of the wrong shape, or the
-            controller's state diverged (not finite after the step).
+            ``t``, ``state`` or ``reference`` not finite or of the wrong shape, or the loop
+            diverged: the command, the delivered force, ``d_hat`` or the controller's next
+            state would not be finite (a finite but huge measurement, say). Never a
+            non-finite force; the stepper is left as before the call.
+        LawError
+            A user's law raised, or returned the wrong shape or a non-finite value (as in
+            ``simulate``; the user's exception is the ``__cause__``). The law stays failed
+            until :meth:`reset`.
         TypeError
             Values that are not numbers.
         """
         x = real_array("state", state, shape=(6,))
         r = real_array("reference", reference, shape=(3, 3))
+        if self._law is not None and not self._law_set:
+            self._core.set_law(self._law.core_law(x))
+            self._law_set = True
         tau, cmd, d_hat = self._core.update(
             real("t", t), x[:3].tolist(), x[3:].tolist(), r.reshape(-1).tolist()
         )

@@ -14,7 +14,7 @@
 //! `simulate(..., sampling = SampledControl(T_c))` without noise or delay.
 
 use crate::actuator::{Actuator, ActuatorOutput};
-use crate::controller::{Controller, ControllerSpec, CtrlState, Measurement};
+use crate::controller::{Controller, ControllerSpec, CtrlState, Measurement, OpenLoop};
 use crate::error::{all_finite, finite, positive, CoreError, CoreResult};
 use crate::reference::RefSample;
 use nalgebra::Vector3;
@@ -29,6 +29,11 @@ pub struct ControlUpdate {
     /// The observer's estimate (zero without an observer).
     pub d_hat: Vector3<f64>,
 }
+
+/// What [`ControlStepper::update`] leaves in `spec` while it runs the law taken out of it.
+const PLACEHOLDER: ControllerSpec = ControllerSpec::OpenLoop(OpenLoop {
+    tau: Vector3::new(0.0, 0.0, 0.0),
+});
 
 /// A controller evaluated one control instant at a time (see the module docs).
 #[derive(Debug, Clone)]
@@ -87,9 +92,28 @@ impl ControlStepper {
     }
 
     /// The update at the control instant `t` from the measurement `(eta, nu)` and the
-    /// reference `r` at `t`.
+    /// reference `r` at `t`. A non-finite command, delivered force, estimate or next state
+    /// (from finite input: the loop has diverged) is an error, and the stepper is left as it
+    /// was.
     pub fn update(
         &mut self,
+        t: f64,
+        eta: &Vector3<f64>,
+        nu: &Vector3<f64>,
+        r: &RefSample,
+    ) -> CoreResult<ControlUpdate> {
+        let spec = std::mem::replace(&mut self.spec, PLACEHOLDER);
+        let out = with_law!(&spec, c => self.update_with(c, t, eta, nu, r));
+        self.spec = spec;
+        out
+    }
+
+    /// [`ControlStepper::update`] with `law` in place of the stepper's own controller (a user's
+    /// law, `controller::callback`; the stepper's `spec` is then its placeholder). A law that
+    /// failed returns NaN ([`crate::controller::callback`]): the caller reads its failure.
+    pub fn update_with<C: Controller>(
+        &mut self,
+        law: &C,
         t: f64,
         eta: &Vector3<f64>,
         nu: &Vector3<f64>,
@@ -102,15 +126,29 @@ impl ControlStepper {
         all_finite("reference.eta_dot", r.eta_dot.as_slice())?;
         all_finite("reference.eta_ddot", r.eta_ddot.as_slice())?;
         let m = Measurement::new(t, *eta, *nu, r);
-        let (spec, z, act, period) = (&self.spec, &mut self.z, &mut self.act, self.period);
-        if !self.started {
-            *z = with_law!(spec, c => c.initial_state(&Measurement::new(0.0, *eta, *nu, r)));
-            self.started = true;
+        let z = if self.started {
+            self.z
+        } else {
+            law.initial_state(&Measurement::new(0.0, *eta, *nu, r))
+        };
+        let out = law.control(&m, &z);
+        let applied = self.actuator.apply(&out.tau, &self.act, Some(self.period));
+        let estimate = out.d_hat;
+        for (what, value) in [
+            ("command tau", out.tau),
+            ("delivered force", applied.tau),
+            ("estimate d_hat", estimate),
+        ] {
+            if value.iter().any(|v| !v.is_finite()) {
+                return Err(CoreError::ControllerOutputDiverged {
+                    what,
+                    value: value.into(),
+                    time: t,
+                });
+            }
         }
-        let out = with_law!(spec, c => c.control(&m, z));
-        let applied = self.actuator.apply(&out.tau, act, Some(period));
-        let z_dot = with_law!(spec, c => c.state_dot_applied(&out, &applied.tau));
-        let next = *z + z_dot * period;
+        let z_dot = law.state_dot_applied(&out, &applied.tau);
+        let next = z + z_dot * self.period;
         if let Some(i) = next.iter().position(|v| !v.is_finite()) {
             return Err(CoreError::ControllerStateDiverged {
                 index: i,
@@ -118,11 +156,11 @@ impl ControlStepper {
                 time: t,
             });
         }
-        (*z, *act) = (next, applied);
+        (self.z, self.act, self.started) = (next, applied, true);
         Ok(ControlUpdate {
             tau: applied.tau,
             tau_command: out.tau,
-            d_hat: out.d_hat,
+            d_hat: estimate,
         })
     }
 }

@@ -62,14 +62,58 @@ pub enum CoreError {
     #[error("duration: must be at least one sub-step of dt")]
     NoSubStep,
     /// A step duration that is not positive.
-    #[error("duration: must be > 0, got {duration}")]
+    #[error("duration: must be > 0, got {}", short(.duration))]
     DurationNotPositive { duration: f64 },
     /// A step duration that is not a whole number of RK4 sub-steps.
-    #[error("duration: must be a multiple of dt = {dt}, got {duration} ({ratio} sub-steps)")]
+    #[error(
+        "duration: must be a multiple of dt = {}, got {} ({} sub-steps)",
+        short(.dt), short(.duration), short(.ratio)
+    )]
     DurationNotMultiple { duration: f64, dt: f64, ratio: f64 },
-    /// A step of more sub-steps than a plant may take at once.
-    #[error("duration: {n} sub-steps exceed the {max} a plant may take")]
-    TooManySubSteps { n: f64, max: u64 },
+    /// A step of more sub-steps than one call may take.
+    #[error(
+        "duration: {} s is {} sub-steps of dt = {}; one call takes at most {max} (hold the \
+         force over several calls)",
+        short(.duration), short(.n), short(.dt)
+    )]
+    TooManySubSteps {
+        duration: f64,
+        n: f64,
+        dt: f64,
+        max: u64,
+    },
+    /// A plant sub-step so long that the sub-steps it may take between resets overflow.
+    #[error(
+        "dt: must be at most {} (a plant takes up to {max_steps} sub-steps between resets), got {}",
+        short(.max), short(.dt)
+    )]
+    PlantStepTooLong { dt: f64, max: f64, max_steps: u64 },
+    /// A plant time `t` (a reset's, or one a step would reach) where the spacing of doubles
+    /// is more than [`crate::plant_step::TIME_RESOLUTION`] of `dt`: the time would not advance.
+    #[error(
+        "{name}: at t = {} s doubles are {} s apart, more than {} dt (dt = {}), so the \
+         plant's time would not advance by dt; {hint}",
+        short(.t), short(.spacing), short(.fraction), short(.dt)
+    )]
+    TimeTooCoarse {
+        name: &'static str,
+        t: f64,
+        dt: f64,
+        spacing: f64,
+        fraction: f64,
+        hint: &'static str,
+    },
+    /// A reset state beyond the plant's divergence bound.
+    #[error(
+        "{name}: must be within the divergence_bound {} in magnitude (the plant would start \
+         diverged), got {}",
+        short(.bound), short(.value)
+    )]
+    ResetBeyondBound {
+        name: String,
+        value: f64,
+        bound: f64,
+    },
     /// A step that would take a plant past the sub-steps it may take between resets.
     #[error("duration: {n} more sub-steps after {taken} exceed the {max} a plant may take between resets")]
     PlantStepsExhausted { n: u64, taken: u64, max: u64 },
@@ -112,6 +156,17 @@ pub enum CoreError {
         "controller: its state z[{index}] became {value} at t = {time}; the loop has diverged"
     )]
     ControllerStateDiverged { index: usize, value: f64, time: f64 },
+    /// A controller stepped one control instant at a time whose output (`what`: its command
+    /// `tau`, the delivered force or its estimate `d_hat`) is not finite from a finite input.
+    #[error(
+        "controller: its {what} [{}, {}, {}] at t = {} is not finite; the loop has diverged",
+        short(.value[0]), short(.value[1]), short(.value[2]), short(.time)
+    )]
+    ControllerOutputDiverged {
+        what: &'static str,
+        value: [f64; 3],
+        time: f64,
+    },
     /// A control period shorter than the RK4 step.
     #[error("sampling.period: must be >= dt = {}, got {}", short(.dt), short(.period))]
     PeriodBelowStep { period: f64, dt: f64 },

@@ -15,7 +15,17 @@
 //! Time: a stepper reset at `t0` is at `t0 + k dt` after `k` sub-steps (`k dt` computed as
 //! the loop computes its grid). `d(t)` is shifted to start at `t0` exactly (each term's phase
 //! moves by `omega t0`); the environment's random processes (current, gusts) and the wave
-//! field start afresh at every reset, from the stepper's seed.
+//! field start afresh at every reset, from the stepper's seed. A time `t` (a reset's, or one a
+//! step would reach) where doubles are more than [`TIME_RESOLUTION`] `dt` apart is refused: the
+//! plant's time would stop advancing by `dt` there.
+//!
+//! Checks at the call boundary (none per sub-step beyond the loop's own): a reset state must be
+//! within the divergence bound, and the state every step hands back is checked as the loop checks
+//! the state at the start of each sub-step (finite, within the bound); one that is not ends the
+//! plant as diverged at the step's end ([`PlantStepper::status`]), so no call returns a NaN or
+//! out-of-bound state as "ok". One call takes at most [`MAX_CALL_STEPS`] sub-steps, in chunks of
+//! [`CHUNK_STEPS`] between which a caller's `stop` is asked whether to go on (Ctrl-C in the
+//! binding): a stopped call leaves the plant at the end of its last chunk, at that time.
 
 use crate::actuator::{Actuator, ActuatorOutput};
 use crate::batch::{for_each_parallel, DEFAULT_TICK};
@@ -27,16 +37,51 @@ use crate::metrics::Summary;
 use crate::reference::{RefSample, StageSamples, TimeGrid, MAX_STEPS};
 use crate::simulation::closed_loop::{ClosedLoop, LoopSettings};
 use crate::simulation::config::{RunConfig, State, DEFAULT_DIVERGENCE_BOUND};
+use crate::simulation::divergence::{problem, state_name};
 use crate::simulation::records::{ExtraRecords, Recorder, Records, Sample};
 use crate::simulation::stages::StillWater;
 use crate::simulation::stages::{ActuatorCounts, ActuatorStage, SamplingStage, StageForce};
 use crate::simulation::Status;
 use crate::vessel::Vessel;
 use nalgebra::Vector3;
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
 
 /// Sub-steps a stepper may take between resets (a quarter of a run's [`MAX_STEPS`]).
 pub const MAX_PLANT_STEPS: u64 = MAX_STEPS / 4;
+
+/// Sub-steps one call may take (`1e8`: 10 to 100 s of work at 0.1 to 1 us a sub-step; a
+/// longer hold is several calls).
+pub const MAX_CALL_STEPS: u64 = 100_000_000;
+
+/// Sub-steps between two questions to a step's `stop` ([`PlantStepper::step_until`]): about
+/// a millisecond of work in still water.
+pub const CHUNK_STEPS: u64 = 4096;
+
+/// The coarsest spacing of doubles, as a fraction of `dt`, a plant's time may have.
+pub const TIME_RESOLUTION: f64 = 1e-3;
+
+/// The distance from `|t|` to the next double up.
+fn spacing(t: f64) -> f64 {
+    let a = t.abs();
+    f64::from_bits(a.to_bits() + 1) - a
+}
+
+/// `t` (named `name`) checked against [`TIME_RESOLUTION`] of `dt`.
+fn check_resolution(name: &'static str, t: f64, dt: f64, hint: &'static str) -> CoreResult<()> {
+    let gap = spacing(t);
+    if gap > TIME_RESOLUTION * dt {
+        return Err(CoreError::TimeTooCoarse {
+            name,
+            t,
+            dt,
+            spacing: gap,
+            fraction: TIME_RESOLUTION,
+            hint,
+        });
+    }
+    Ok(())
+}
 
 /// The sampling stage of a stepped plant: the force set by [`Held::hold`] goes through the
 /// actuator at the next step's update and is held until the next [`Held::hold`].
@@ -216,6 +261,14 @@ impl PlantConfig {
     /// Check every setting.
     pub fn validate(&self) -> CoreResult<()> {
         positive("dt", self.dt)?;
+        let max = f64::MAX / MAX_PLANT_STEPS as f64;
+        if self.dt > max {
+            return Err(CoreError::PlantStepTooLong {
+                dt: self.dt,
+                max,
+                max_steps: MAX_PLANT_STEPS,
+            });
+        }
         self.disturbance.validate()?;
         self.actuator.validate(true)?;
         self.environment.validate()?;
@@ -235,6 +288,9 @@ pub struct PlantStepper {
     /// `d` shifted to start at `t0`.
     disturbance: Disturbance,
     imp: Imp,
+    /// Set when the state a step ended on was not valid (the loop checks a state only at the
+    /// start of the next sub-step): the plant stopped there.
+    stopped: Option<Status>,
 }
 
 /// The force the loop's stage asks a controller for; a stepped plant has none (the held force
@@ -264,6 +320,7 @@ impl PlantStepper {
             nu0: Vector3::zeros(),
             disturbance,
             imp,
+            stopped: None,
         })
     }
 
@@ -303,9 +360,7 @@ impl PlantStepper {
         t0: f64,
         seed: Option<u64>,
     ) -> CoreResult<()> {
-        all_finite("eta", eta.as_slice())?;
-        all_finite("nu", nu.as_slice())?;
-        finite("t", t0)?;
+        self.check_reset(&eta, &nu, t0)?;
         if let Some(s) = seed {
             self.cfg.seed = s;
         }
@@ -315,7 +370,27 @@ impl PlantStepper {
         }
         self.imp = Self::build(&self.cfg, &self.grid, &d, &eta, &nu)?;
         (self.disturbance, self.t0, self.eta0, self.nu0) = (d, t0, eta, nu);
+        self.stopped = None;
         Ok(())
+    }
+
+    /// What [`PlantStepper::reset`] checks before it changes anything: `eta`, `nu` finite and
+    /// within the divergence bound, `t0` finite and fine enough for `dt` ([`TIME_RESOLUTION`]).
+    pub fn check_reset(&self, eta: &Vector3<f64>, nu: &Vector3<f64>, t0: f64) -> CoreResult<()> {
+        all_finite("eta", eta.as_slice())?;
+        all_finite("nu", nu.as_slice())?;
+        finite("t", t0)?;
+        let bound = self.cfg.divergence_bound;
+        for (name, v) in [("eta", eta), ("nu", nu)] {
+            if let Some(i) = v.iter().position(|x| x.abs() > bound) {
+                return Err(CoreError::ResetBeyondBound {
+                    name: format!("{name}[{i}]"),
+                    value: v[i],
+                    bound,
+                });
+            }
+        }
+        check_resolution("t", t0, self.cfg.dt, "start at a smaller |t|")
     }
 
     /// Sub-steps taken since the last reset.
@@ -349,7 +424,10 @@ impl PlantStepper {
 
     /// `Ok` while the plant steps, `Diverged` once it stopped.
     pub fn status(&self) -> &Status {
-        with_loop!(&self.imp, l => l.status())
+        match &self.stopped {
+            Some(s) => s,
+            None => with_loop!(&self.imp, l => l.status()),
+        }
     }
 
     /// Sub-steps of `dt` in `duration` (a positive multiple of `dt`, to 1e-9 of a sub-step).
@@ -358,9 +436,23 @@ impl PlantStepper {
     }
 
     /// Hold `tau` for `n` sub-steps of `dt` (zero-order hold), through the actuator stage.
-    /// A plant that diverges on the way stops there ([`PlantStepper::status`]); stepping it again
-    /// before a reset is an error.
+    /// A plant that diverges on the way, or whose final state is not finite or beyond the
+    /// divergence bound, stops there ([`PlantStepper::status`]); stepping it again before a
+    /// reset is an error.
     pub fn step(&mut self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
+        self.step_until(tau, n, &mut || false).map(|_| ())
+    }
+
+    /// [`PlantStepper::step`], asking `stop` after every [`CHUNK_STEPS`] sub-steps (not after
+    /// the last) whether to stop there. Returns whether every sub-step was taken; a stopped step
+    /// leaves the plant at the end of its last chunk (state checked as at the end of a step,
+    /// time [`PlantStepper::t`]), the force held on no further.
+    pub fn step_until(
+        &mut self,
+        tau: &Vector3<f64>,
+        n: u64,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> CoreResult<bool> {
         all_finite("tau", tau.as_slice())?;
         if n == 0 {
             return Err(CoreError::NoSubStep);
@@ -380,8 +472,14 @@ impl PlantStepper {
                 max: MAX_PLANT_STEPS,
             });
         }
+        let t_end = self.t0 + self.grid.step_start(taken + n);
+        check_resolution(
+            "duration",
+            t_end,
+            self.cfg.dt,
+            "reset the plant to an earlier t",
+        )?;
         let period = n as f64 * self.cfg.dt;
-        let samples = 2 * n as usize + usize::from(taken == 0);
         let set = LoopSettings {
             grid: &self.grid,
             record_every: u64::MAX,
@@ -389,10 +487,44 @@ impl PlantStepper {
             integrator: crate::integrator::Integrator::Rk4,
         };
         let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
-        with_loop!(&mut self.imp, l => {
-            l.sampling_mut().hold(*tau, period);
-            l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))
-        })
+        let mut left = n;
+        let mut first = true;
+        let completed = with_loop!(&mut self.imp, l => loop {
+            let m = left.min(CHUNK_STEPS);
+            let samples = 2 * m as usize + usize::from(l.stages_received() == 0);
+            if first {
+                l.sampling_mut().hold(*tau, period);
+                first = false;
+            }
+            l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))?;
+            left -= m;
+            if left == 0 || l.status() != &Status::Ok {
+                break true;
+            }
+            if stop() {
+                break false;
+            }
+        });
+        self.check_end();
+        Ok(completed)
+    }
+
+    /// Stop the plant as diverged if the state a step ended on is not finite or beyond the
+    /// bound: the check the loop makes at the start of the next sub-step, made now.
+    fn check_end(&mut self) {
+        if self.status() != &Status::Ok {
+            return;
+        }
+        let x = self.state();
+        let reason = problem(&x, state_name, self.cfg.divergence_bound, false);
+        if let Some(reason) = reason {
+            let step = self.steps_taken();
+            self.stopped = Some(Status::Diverged {
+                time: self.grid.step_start(step),
+                reason,
+                last_valid: step.checked_sub(1).map(|j| self.grid.step_start(j)),
+            });
+        }
     }
 }
 
@@ -411,10 +543,12 @@ pub fn substeps(dt: f64, duration: f64) -> CoreResult<u64> {
             ratio,
         });
     }
-    if n > MAX_PLANT_STEPS as f64 {
+    if n > MAX_CALL_STEPS as f64 {
         return Err(CoreError::TooManySubSteps {
+            duration,
             n,
-            max: MAX_PLANT_STEPS,
+            dt,
+            max: MAX_CALL_STEPS,
         });
     }
     Ok(n as u64)
@@ -434,6 +568,21 @@ pub fn step_many(
     threads: usize,
     active: Option<&[bool]>,
 ) -> CoreResult<()> {
+    step_many_until(plants, taus, n, threads, active, || true).map(|_| ())
+}
+
+/// [`step_many`], calling `monitor` on the calling thread every [`DEFAULT_TICK`] or so while
+/// the plants step; once it returns `false` every plant stops at the end of its present chunk
+/// of [`CHUNK_STEPS`] sub-steps ([`PlantStepper::step_until`]; plants not started yet are not
+/// stepped). Returns whether the call completed.
+pub fn step_many_until(
+    plants: &mut [PlantStepper],
+    taus: &[Vector3<f64>],
+    n: u64,
+    threads: usize,
+    active: Option<&[bool]>,
+    mut monitor: impl FnMut() -> bool,
+) -> CoreResult<bool> {
     /// RK4 sub-steps below which one thread does the whole call (threads cost tens of
     /// microseconds to start).
     const PARALLEL_WORK: u64 = 4000;
@@ -482,16 +631,34 @@ pub fn step_many(
         .collect();
     let work = n.saturating_mul(items.len() as u64);
     let threads = if work < PARALLEL_WORK { 1 } else { threads };
-    let step = |item: &mut (&mut PlantStepper, Vector3<f64>, CoreResult<()>)| {
-        item.2 = item.0.step(&item.1, n);
-    };
+    let cancel = AtomicBool::new(false);
     if threads <= 1 {
-        items.iter_mut().for_each(step);
+        // The monitor between chunks, once a tick has passed, on this (the calling) thread.
+        let mut last = Instant::now();
+        let mut stop = || {
+            if !cancel.load(Ordering::Relaxed) && last.elapsed() >= DEFAULT_TICK {
+                last = Instant::now();
+                if !monitor() {
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            }
+            cancel.load(Ordering::Relaxed)
+        };
+        for item in &mut items {
+            if stop() {
+                break;
+            }
+            item.2 = item.0.step_until(&item.1, n, &mut stop).map(|_| ());
+        }
     } else {
-        let cancel = AtomicBool::new(false);
-        for_each_parallel(&mut items, threads, &cancel, DEFAULT_TICK, step, || true);
+        let step = |item: &mut (&mut PlantStepper, Vector3<f64>, CoreResult<()>)| {
+            let mut stop = || cancel.load(Ordering::Relaxed);
+            item.2 = item.0.step_until(&item.1, n, &mut stop).map(|_| ());
+        };
+        for_each_parallel(&mut items, threads, &cancel, DEFAULT_TICK, step, monitor);
     }
-    items.into_iter().try_for_each(|(_, _, r)| r)
+    items.into_iter().try_for_each(|(_, _, r)| r)?;
+    Ok(!cancel.load(Ordering::Relaxed))
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 
 use crate::disturbance::Disturbance;
 use crate::error::{CoreError, CoreResult};
-use crate::plant_step::{step_many, PlantConfig, PlantStepper};
+use crate::plant_step::{step_many_until, PlantConfig, PlantStepper};
 use crate::simulation::{Extras, Status};
 use crate::vessel::Vessel;
 use nalgebra::Vector3;
@@ -105,6 +105,21 @@ impl PlantBatch {
         threads: usize,
         active: Option<&[bool]>,
     ) -> CoreResult<()> {
+        self.step_until(tau, shape, substeps, threads, active, || true)
+            .map(|_| ())
+    }
+
+    /// [`PlantBatch::step`] with a `monitor` asked every tick whether to go on
+    /// ([`step_many_until`]); returns whether the call completed.
+    pub fn step_until(
+        &mut self,
+        tau: &[f64],
+        shape: &[usize],
+        substeps: u64,
+        threads: usize,
+        active: Option<&[bool]>,
+        monitor: impl FnMut() -> bool,
+    ) -> CoreResult<bool> {
         let n = self.plants.len();
         if shape != [n, 3] || tau.len() != 3 * n {
             return Err(CoreError::WrongShape {
@@ -114,7 +129,7 @@ impl PlantBatch {
             });
         }
         let taus: Vec<Vector3<f64>> = tau.chunks_exact(3).map(Vector3::from_row_slice).collect();
-        step_many(&mut self.plants, &taus, substeps, threads, active)
+        step_many_until(&mut self.plants, &taus, substeps, threads, active, monitor)
     }
 
     /// The states `[eta, nu]`, row after row (`(n, 6)`).

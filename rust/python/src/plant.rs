@@ -1,20 +1,25 @@
 //! The step API for the Python layer (`usvcore.Plant`, `usvcore.PlantBatch`,
 //! `usvcore.ControlStepper`): converts arguments, delegates to `usvcore_core::plant_step` and
-//! `usvcore_core::control_step`, converts back. Stepping releases the interpreter; panics are
-//! caught here.
+//! `usvcore_core::control_step`, converts back. Stepping releases the interpreter and takes it
+//! back every tick (`DEFAULT_TICK`) to look for Ctrl-C, which stops the step at the end of a
+//! chunk of sub-steps and raises `KeyboardInterrupt`; panics are caught here.
 
 use crate::error::BindResult;
+use crate::laws::{self, PyLaw, RunLaw};
 use crate::{convert, guarded, rows};
 use nalgebra::Vector3;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::time::Instant;
 use usvcore_core::actuator::Actuator;
+use usvcore_core::batch::DEFAULT_TICK;
 use usvcore_core::control_step::ControlStepper;
 use usvcore_core::plant_step::PlantStepper;
 use usvcore_core::plants::{plant_config, PlantBatch};
 use usvcore_core::simulation::initial_state;
 use usvcore_core::stage_settings;
+use usvcore_core::user_law::UserLaw;
 
 /// `("ok", "")` or `("diverged", reason)`: the status of `p` as Python reads it.
 fn status_of(p: &PlantStepper) -> (&'static str, String) {
@@ -61,16 +66,35 @@ impl PyPlant {
         guarded("Plant.reset", || Ok(self.inner.reset(eta, nu, t, seed)?))
     }
 
+    /// What `reset(state, t)` would refuse, without resetting (a batch checks every vessel's
+    /// new state before it resets any).
+    fn check_reset(&self, state: [f64; 6], t: f64) -> BindResult<()> {
+        let (eta, nu) = initial_state(&state)?;
+        Ok(self.inner.check_reset(&eta, &nu, t)?)
+    }
+
     /// Sub-steps of `dt` in `duration` (an error unless a positive multiple of `dt`).
     fn substeps(&self, duration: f64) -> BindResult<u64> {
         Ok(self.inner.substeps(duration)?)
     }
 
-    /// Hold `tau` for `n` sub-steps (interpreter released).
+    /// Hold `tau` for `n` sub-steps (interpreter released; Ctrl-C stops it at the end of a
+    /// chunk, the plant left there, and raises `KeyboardInterrupt`).
     fn step(&mut self, py: Python<'_>, tau: [f64; 3], n: u64) -> BindResult<()> {
         let inner = &mut self.inner;
         let tau = Vector3::from(tau);
-        py.detach(|| guarded("Plant.step", || Ok(inner.step(&tau, n)?)))
+        let mut interrupt: Option<PyErr> = None;
+        let mut last = Instant::now();
+        let mut stop = || {
+            if last.elapsed() < DEFAULT_TICK {
+                return false;
+            }
+            last = Instant::now();
+            let signals = Python::attach(|py| py.check_signals());
+            signals.map_err(|e| interrupt = Some(e)).is_err()
+        };
+        py.detach(|| guarded("Plant.step", || Ok(inner.step_until(&tau, n, &mut stop)?)))?;
+        interrupt.map_or(Ok(()), |e| Err(e.into()))
     }
 
     /// `[eta, nu]` now (a new list).
@@ -146,7 +170,8 @@ impl PyPlantBatch {
     }
 
     /// Hold row `i` of `tau` (`(n, 3)`) on plant `i` for `substeps` sub-steps, on `threads`
-    /// threads with the interpreter released; with `active`, only the plants flagged.
+    /// threads with the interpreter released; with `active`, only the plants flagged. Ctrl-C
+    /// stops every plant at the end of its present chunk and raises `KeyboardInterrupt`.
     #[pyo3(signature = (tau, substeps, threads, active=None))]
     fn step(
         &mut self,
@@ -158,11 +183,18 @@ impl PyPlantBatch {
     ) -> BindResult<()> {
         let (values, shape) = (convert::contiguous(&tau), tau.shape());
         let inner = &mut self.inner;
+        let mut interrupt: Option<PyErr> = None;
+        let monitor = || {
+            let signals = Python::attach(|py| py.check_signals());
+            signals.map_err(|e| interrupt = Some(e)).is_ok()
+        };
         py.detach(|| {
             guarded("PlantBatch.step", || {
-                Ok(inner.step(&values, shape, substeps, threads, active.as_deref())?)
+                let active = active.as_deref();
+                Ok(inner.step_until(&values, shape, substeps, threads, active, monitor)?)
             })
-        })
+        })?;
+        interrupt.map_or(Ok(()), |e| Err(e.into()))
     }
 
     /// `(n, 6)` states `[eta, nu]` (a new array).
@@ -196,10 +228,12 @@ impl PyPlantBatch {
     }
 }
 
-/// A built-in controller run one control instant at a time (`usvcore.ControlStepper`).
+/// A controller run one control instant at a time (`usvcore.ControlStepper`): a built-in one,
+/// or a user's law set with `set_law` (the built-in controller is then a placeholder).
 #[pyclass(module = "usvcore._core", name = "ControlStepperCore")]
 pub struct PyControlStepper {
     inner: ControlStepper,
+    law: Option<RunLaw>,
 }
 
 #[pymethods]
@@ -220,13 +254,22 @@ impl PyControlStepper {
             None => Actuator::Ideal,
         };
         let inner = ControlStepper::new(spec, actuator, period)?;
-        Ok(Self { inner })
+        Ok(Self { inner, law: None })
+    }
+
+    /// Run `law` (a `usvcore._core.Law`, its initial state that of the run to come) from the
+    /// next update on, the stepper's states afresh.
+    fn set_law(&mut self, law: PyRef<'_, PyLaw>) -> BindResult<()> {
+        self.law = Some(law.build()?);
+        self.inner.reset();
+        Ok(())
     }
 
     /// `(tau, tau_command, d_hat)` at the control instant `t` with reference row
     /// `[eta_d, eta_d-dot, eta_d-ddot]`.
     fn update(
         &mut self,
+        py: Python<'_>,
         t: f64,
         eta: [f64; 3],
         nu: [f64; 3],
@@ -234,16 +277,28 @@ impl PyControlStepper {
     ) -> BindResult<([f64; 3], [f64; 3], [f64; 3])> {
         let sample = usvcore_core::evaluate::reference_row(&reference);
         let (eta, nu) = (Vector3::from(eta), Vector3::from(nu));
-        let inner = &mut self.inner;
+        let (inner, law) = (&mut self.inner, self.law.as_ref());
         let u = guarded("ControlStepper.update", || {
-            Ok(inner.update(t, &eta, &nu, &sample)?)
+            Ok(match law {
+                None => inner.update(t, &eta, &nu, &sample),
+                Some(UserLaw::Callback(c)) => inner.update_with(c, t, &eta, &nu, &sample),
+                Some(UserLaw::Compiled(c)) => inner.update_with(c, t, &eta, &nu, &sample),
+            })
         })?;
+        // A law that failed (raised, or gave a bad value) is reported as such, not as the NaN
+        // it leaves behind.
+        if let Some(e) = law.and_then(|l| laws::failure(l, py)) {
+            return Err(e.into());
+        }
+        let u = u?;
         Ok((u.tau.into(), u.tau_command.into(), u.d_hat.into()))
     }
 
-    /// Forget the states (the next update starts afresh).
+    /// Forget the states (the next update starts afresh); a user's law is dropped (set it
+    /// again before the next update).
     fn reset(&mut self) {
         self.inner.reset();
+        self.law = None;
     }
 
     /// The controller's internal states now.
