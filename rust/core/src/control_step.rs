@@ -231,6 +231,26 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_command_is_an_error_and_changes_nothing() {
+        let v = Vessel::new(VesselParams::paper(), "vessel").unwrap();
+        let spec = ControllerSpec::DobSmc(DobSmc::paper(v).unwrap());
+        let mut c = ControlStepper::new(spec, Actuator::Ideal, 0.01).unwrap();
+        let huge = Vector3::new(1e308, 0.0, 0.0);
+        let err = c.update(0.0, &huge, &Vector3::zeros(), &line(0.0));
+        assert!(matches!(
+            err,
+            Err(CoreError::ControllerOutputDiverged {
+                what: "command tau",
+                ..
+            })
+        ));
+        assert_eq!(c.states(), &CtrlState::zeros());
+        // Not started: the next update starts from the law's initial state.
+        let ok = c.update(0.0, &Vector3::zeros(), &Vector3::zeros(), &line(0.0));
+        assert!(ok.unwrap().tau.iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
     fn a_diverging_state_is_an_error_not_nan() {
         let spec = ControllerSpec::OpenLoop(OpenLoop::new(Vector3::zeros()).unwrap());
         let mut c = ControlStepper::new(spec, Actuator::Ideal, 0.01).unwrap();

@@ -755,6 +755,69 @@ mod tests {
     }
 
     #[test]
+    fn the_state_a_step_ends_on_is_checked() {
+        let mut p = PlantStepper::new(paper()).unwrap();
+        p.step(&Vector3::new(1e308, 0.0, 0.0), 1).unwrap();
+        assert_eq!(p.status().reason(), "x became non-finite (NaN)");
+        assert_eq!(p.t(), 1e-3);
+        let err = p.step(&Vector3::zeros(), 1).unwrap_err().to_string();
+        assert!(err.starts_with("step: the plant diverged at t = 0.001"), "{err}");
+        p.reset(Vector3::zeros(), Vector3::zeros(), 0.0, None)
+            .unwrap();
+        assert_eq!(p.status(), &Status::Ok);
+        let big = Vector3::new(2e8, 0.0, 0.0);
+        let err = p.reset(Vector3::zeros(), big, 0.0, None).unwrap_err();
+        assert!(err.to_string().starts_with("nu[0]: must be within"), "{err}");
+    }
+
+    #[test]
+    fn a_stopped_step_ends_on_a_chunk_boundary_and_chunks_change_no_bit() {
+        let tau = Vector3::new(30.0, -5.0, 2.0);
+        let mut whole = PlantStepper::new(paper()).unwrap();
+        whole.step(&tau, 3 * CHUNK_STEPS + 7).unwrap();
+        let mut asked = 0;
+        let mut p = PlantStepper::new(paper()).unwrap();
+        let done = p
+            .step_until(&tau, 3 * CHUNK_STEPS + 7, &mut || {
+                asked += 1;
+                asked == 2
+            })
+            .unwrap();
+        assert!(!done);
+        assert_eq!(p.steps_taken(), 2 * CHUNK_STEPS);
+        let mut q = PlantStepper::new(paper()).unwrap();
+        assert!(q
+            .step_until(&tau, 3 * CHUNK_STEPS + 7, &mut || false)
+            .unwrap());
+        assert_eq!(q.state(), whole.state());
+    }
+
+    #[test]
+    fn a_call_bound_a_coarse_time_and_a_huge_dt_are_refused() {
+        let p = PlantStepper::new(paper()).unwrap();
+        let e = p.substeps(1e300).unwrap_err().to_string();
+        assert!(e.starts_with("duration: 1e300 s is 1e303 sub-steps"), "{e}");
+        assert_eq!(p.substeps(1e5).unwrap(), MAX_CALL_STEPS);
+        let mut p = p;
+        let e = p.reset(Vector3::zeros(), Vector3::zeros(), 1e17, None);
+        assert!(matches!(e, Err(CoreError::TimeTooCoarse { name: "t", .. })));
+        p.reset(Vector3::zeros(), Vector3::zeros(), 2f64.powi(33) - 0.5, None)
+            .unwrap();
+        let e = p.step(&Vector3::zeros(), 1000);
+        assert!(matches!(
+            e,
+            Err(CoreError::TimeTooCoarse {
+                name: "duration",
+                ..
+            })
+        ));
+        let mut cfg = paper();
+        cfg.dt = 1e300;
+        let e = PlantStepper::new(cfg).unwrap_err();
+        assert!(matches!(e, CoreError::PlantStepTooLong { .. }), "{e}");
+    }
+
+    #[test]
     fn step_many_equals_stepping_one_by_one_for_any_thread_count() {
         let mk = |i: usize| {
             let mut p = PlantStepper::new(paper()).unwrap();
