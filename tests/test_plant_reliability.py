@@ -174,7 +174,12 @@ def test_one_call_takes_at_most_max_call_steps(dt: float, duration: float, messa
         ([1e308, 0.0, 0.0], [0.0, 0.0, 0.0], None, "x became non-finite (NaN)"),
         ([0.0, 1e308, 0.0], [0.0, 0.0, 0.0], None, "x became non-finite (NaN)"),
         ([0.0, 0.0, 1e308], [0.0, 0.0, 0.0], None, "x became non-finite (NaN)"),
-        ([1e4, 0.0, 0.0], [9.99, 0.0, 0.0], 10.0, "|u| = 1.038e1 exceeded the divergence bound 1e1"),
+        (
+            [1e4, 0.0, 0.0],
+            [9.99, 0.0, 0.0],
+            10.0,
+            "|u| = 1.038e1 exceeded the divergence bound 1e1",
+        ),
     ],
 )
 def test_the_last_sub_step_of_a_step_is_checked(
@@ -295,7 +300,7 @@ def test_a_failing_user_law_raises_law_error_until_reset() -> None:
     ctrl.reset()
     assert ctrl.update(0.0, x, ref).tolist() == [-1.0, -0.0, -0.0]
     nan_law = PythonLaw(lambda t, eta, nu, ref, z: [np.nan, 0.0, 0.0], name="nan_law")
-    with _raises(LawError, "law \"nan_law\" returned a non-finite tau [NaN, 0.0, 0.0] at t = 0"):
+    with _raises(LawError, 'law "nan_law" returned a non-finite tau [NaN, 0.0, 0.0] at t = 0'):
         ControlStepper(nan_law, 0.01).update(0.0, x, ref)
 
 
@@ -424,12 +429,21 @@ def test_batch_reset_with_numpy_integers_and_a_scalar_seed() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "exc", "message"),
     [
-        ({"n": 10**12}, ConfigurationError, f"n: must be <= {MAX_BATCH} (the vessels a batch "
-         "may hold), got 1000000000000"),
-        ({"n": 2**70}, ConfigurationError, f"n: must be <= {MAX_BATCH} (the vessels a batch "
-         "may hold), got 1180591620717411303424"),
-        ({"n": np.int64(10**12)}, ConfigurationError, f"n: must be <= {MAX_BATCH} (the vessels "
-         "a batch may hold), got 1000000000000"),
+        (
+            {"n": 10**12},
+            ConfigurationError,
+            f"n: must be <= {MAX_BATCH} (the vessels a batch may hold), got 1000000000000",
+        ),
+        (
+            {"n": 2**70},
+            ConfigurationError,
+            f"n: must be <= {MAX_BATCH} (the vessels a batch may hold), got 1180591620717411303424",
+        ),
+        (
+            {"n": np.int64(10**12)},
+            ConfigurationError,
+            f"n: must be <= {MAX_BATCH} (the vessels a batch may hold), got 1000000000000",
+        ),
         ({"n": 0}, ConfigurationError, "n: must be >= 1, got 0"),
         ({"n": -5}, ConfigurationError, "n: must be >= 1, got -5"),
         ({"n": 1.5}, TypeError, "n: expected an integer, got 1.5"),
@@ -462,14 +476,23 @@ def test_batch_sizes_threads_and_seeds_are_refused_with_usvcore_errors(
 @pytest.mark.parametrize(
     ("tau", "exc", "message"),
     [
-        ([["a", 0, 0], [0, 0, 0]], TypeError, "tau: expected an (2, 3) array of numbers, got "
-         "[['a', 0, 0], [0, 0, 0]]"),
+        (
+            [["a", 0, 0], [0, 0, 0]],
+            TypeError,
+            "tau: expected an (2, 3) array of numbers, got [['a', 0, 0], [0, 0, 0]]",
+        ),
         ("abc", TypeError, "tau: expected an (2, 3) array of numbers, got 'abc'"),
         (None, TypeError, "tau: expected an (2, 3) array of numbers, got None"),
-        ([[1j, 0, 0], [0, 0, 0]], TypeError, "tau: expected real numbers, got complex values "
-         "(the imaginary part would be dropped)"),
-        ([[10**400, 0, 0], [0, 0, 0]], ConfigurationError, "tau: a value is too large for a "
-         "float (over 1.8e308)"),
+        (
+            [[1j, 0, 0], [0, 0, 0]],
+            TypeError,
+            "tau: expected an (2, 3) array of numbers, got [[1j, 0, 0], [0, 0, 0]]",
+        ),
+        (
+            [[10**400, 0, 0], [0, 0, 0]],
+            ConfigurationError,
+            "tau: a value is too large for a float (over 1.8e308)",
+        ),
     ],
 )
 def test_batch_step_refuses_a_tau_that_is_not_numbers(
@@ -655,3 +678,73 @@ def test_rate_limits_act_over_the_held_duration_as_sampled_control(
     for i in range(3):
         assert np.array(batch)[:, i].tolist() == theirs.tolist()
     assert p.applied.tolist() == res.tau[-1].tolist()
+
+
+# ------------------------------------------------------------------------------------------
+# Siblings: booleans, complex values and floats refused elsewhere in the step API
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("tau", "message"),
+    [
+        ([True, False, True], "tau: expected numbers, got [True, False, True] (a boolean in it)"),
+        (
+            np.array([True, False, True]),
+            "tau: expected numbers, got array([ True, False,  True]) (a boolean in it)",
+        ),
+        ([1, np.bool_(True), 0], "tau: expected numbers, got [1, np.True_, 0] (a boolean in it)"),
+        (
+            np.array([1j, 0, 0]),
+            "tau: expected real numbers, got complex values (the imaginary part would be dropped)",
+        ),
+        ([1j, 0, 0], "tau: expected 3 numbers [X, Y, N], got [1j, 0, 0]"),
+    ],
+)
+def test_plant_step_refuses_booleans_and_complex_forces(tau: object, message: str) -> None:
+    p = Plant()
+    with _raises(TypeError, message):
+        p.step(tau)
+    assert p.t == 0.0
+
+
+@pytest.mark.parametrize(
+    ("tau", "message"),
+    [
+        (
+            [[1, 0, 0], [0, True, 0]],
+            "tau: expected numbers, got [[1, 0, 0], [0, True, 0]] (a boolean in it)",
+        ),
+        (
+            np.zeros((2, 3), dtype=complex),
+            "tau: expected real numbers, got complex values (the imaginary part would be dropped)",
+        ),
+        ([[1, 0], [0, 0, 0]], "tau: expected an (2, 3) array of numbers, got [[1, 0], [0, 0, 0]]"),
+    ],
+)
+def test_batch_step_refuses_booleans_complex_and_ragged_forces(tau: object, message: str) -> None:
+    b = PlantBatch(2)
+    with _raises(TypeError, message):
+        b.step(tau)
+    assert b.t.tolist() == [0.0, 0.0]
+
+
+@pytest.mark.parametrize(
+    ("i", "exc", "message"),
+    [
+        (1.7, TypeError, "i: expected an integer, got 1.7"),
+        (True, TypeError, "i: expected an integer, got True"),
+        (-1, ConfigurationError, "i: -1 is not a vessel of the batch (0..2)"),
+        (
+            2**70,
+            ConfigurationError,
+            "i: 1180591620717411303424 is not a vessel of the batch (0..2)",
+        ),
+    ],
+)
+def test_batch_status_reason_refuses_what_is_not_a_vessel(
+    i: object, exc: type[BaseException], message: str
+) -> None:
+    with _raises(exc, message):
+        PlantBatch(2).status_reason(i)  # type: ignore[arg-type]
+    assert PlantBatch(2).status_reason(np.int64(1)) == ""

@@ -33,10 +33,10 @@ from . import _core
 from ._validate import _describe, positive_int, real, real_array, refuse_lossy
 from .actuators import Actuator, check_actuator
 from .controllers import Controller, DobSmc, get_controller
-from .laws import CompiledLaw, PythonLaw
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, Source, _seed, get_environment
 from .errors import ConfigurationError
+from .laws import CompiledLaw, PythonLaw
 from .simulation import DIVERGENCE_BOUND
 from .vessel import Vessel, get_vessel
 
@@ -98,9 +98,32 @@ def _state(eta: ArrayLike | None, nu: ArrayLike | None) -> list[float]:
     return [*e.tolist(), *n.tolist()]
 
 
+def _no_booleans(tau: Any) -> None:
+    """Booleans (read as 1.0 and 0.0) and complex arrays (their imaginary part dropped) are
+    refused, as :func:`real_array` refuses them."""
+    if isinstance(tau, np.ndarray):
+        refuse_lossy("tau", tau)
+        bad = tau.dtype.kind == "b"
+    elif isinstance(tau, (bool, np.bool_)):
+        bad = True
+    elif isinstance(tau, (list, tuple)) and not any(
+        isinstance(v, (list, tuple, np.ndarray)) for v in tau
+    ):  # the common flat list, without numpy
+        bad = any(isinstance(v, (bool, np.bool_)) for v in tau)
+    else:
+        try:
+            flat = np.asarray(tau, dtype=object).reshape(-1).tolist()
+        except (TypeError, ValueError):
+            return  # ragged: the conversion below says what is wrong
+        bad = any(isinstance(v, (bool, np.bool_)) for v in flat)
+    if bad:
+        raise TypeError(f"tau: expected numbers, got {_describe(tau)} (a boolean in it)")
+
+
 def _force(tau: ArrayLike) -> list[float]:
     if isinstance(tau, (str, bytes)) or tau is None:
         raise TypeError(f"tau: expected 3 numbers [X, Y, N], got {tau!r}")
+    _no_booleans(tau)
     try:
         arr = np.asarray(tau, dtype=np.float64)
     except OverflowError:
@@ -560,7 +583,7 @@ class PlantBatch:
         """
         if isinstance(tau, (str, bytes)) or tau is None:
             raise TypeError(f"tau: expected an ({self.n}, 3) array of numbers, got {tau!r}")
-        refuse_lossy("tau", tau)
+        _no_booleans(tau)
         try:
             arr = np.ascontiguousarray(tau, dtype=np.float64)
         except OverflowError:
@@ -628,7 +651,13 @@ class PlantBatch:
         ------
         ConfigurationError
             ``i`` is not a vessel of the batch.
+        TypeError
+            ``i`` is not an integer (a boolean or a float is refused, not converted).
         """
+        if isinstance(i, (bool, np.bool_)) or not isinstance(i, (int, np.integer)):
+            raise TypeError(f"i: expected an integer, got {_describe(i)}")
+        if not 0 <= i < self.n:
+            raise ConfigurationError(f"i: {i} is not a vessel of the batch (0..{self.n})")
         return str(self._core.status(int(i))[1])
 
 
@@ -683,7 +712,8 @@ class ControlStepper:
         actuator: Actuator | None = None,
     ) -> None:
         self.controller = get_controller(controller)
-        self._law = self.controller if isinstance(self.controller, PythonLaw | CompiledLaw) else None
+        ctrl = self.controller
+        self._law = ctrl if isinstance(ctrl, PythonLaw | CompiledLaw) else None
         self._law_set = False
         plant = get_vessel(vessel)
         model = self.controller.model if isinstance(self.controller, DobSmc) else None

@@ -761,13 +761,19 @@ mod tests {
         assert_eq!(p.status().reason(), "x became non-finite (NaN)");
         assert_eq!(p.t(), 1e-3);
         let err = p.step(&Vector3::zeros(), 1).unwrap_err().to_string();
-        assert!(err.starts_with("step: the plant diverged at t = 0.001"), "{err}");
+        assert!(
+            err.starts_with("step: the plant diverged at t = 0.001"),
+            "{err}"
+        );
         p.reset(Vector3::zeros(), Vector3::zeros(), 0.0, None)
             .unwrap();
         assert_eq!(p.status(), &Status::Ok);
         let big = Vector3::new(2e8, 0.0, 0.0);
         let err = p.reset(Vector3::zeros(), big, 0.0, None).unwrap_err();
-        assert!(err.to_string().starts_with("nu[0]: must be within"), "{err}");
+        assert!(
+            err.to_string().starts_with("nu[0]: must be within"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -801,8 +807,13 @@ mod tests {
         let mut p = p;
         let e = p.reset(Vector3::zeros(), Vector3::zeros(), 1e17, None);
         assert!(matches!(e, Err(CoreError::TimeTooCoarse { name: "t", .. })));
-        p.reset(Vector3::zeros(), Vector3::zeros(), 2f64.powi(33) - 0.5, None)
-            .unwrap();
+        p.reset(
+            Vector3::zeros(),
+            Vector3::zeros(),
+            2f64.powi(33) - 0.5,
+            None,
+        )
+        .unwrap();
         let e = p.step(&Vector3::zeros(), 1000);
         assert!(matches!(
             e,
