@@ -37,6 +37,7 @@ from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, Source, _seed, get_environment
 from .errors import ConfigurationError
 from .laws import CompiledLaw, PythonLaw
+from .laws import LawError as LawError  # named under ControlStepper.update's Raises
 from .simulation import DIVERGENCE_BOUND
 from .vessel import Vessel, get_vessel
 

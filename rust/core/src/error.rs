@@ -120,8 +120,8 @@ pub enum CoreError {
     /// A plant stepped again after it diverged (`plant`: `None` for a single plant, else its
     /// index in a batch), without a reset.
     #[error("{}", match plant {
-        None => format!("step: the plant diverged at t = {time} ({reason}); reset it before stepping again"),
-        Some(i) => format!("plants[{i}]: diverged at t = {time} ({reason}); reset it before stepping again"),
+        None => format!("step: the plant diverged at t = {} ({reason}); reset it before stepping again", short(time)),
+        Some(i) => format!("plants[{i}]: diverged at t = {} ({reason}); reset it before stepping again", short(time)),
     })]
     SteppedAfterDivergence {
         plant: Option<usize>,
@@ -146,14 +146,15 @@ pub enum CoreError {
     #[error("index: {index} is not a plant of the batch (0..{n})")]
     PlantIndex { index: i64, n: usize },
     /// A plant whose RK4 step is not the batch's.
-    #[error("plant: its dt = {dt} differs from the batch's {batch_dt}")]
+    #[error("plant: its dt = {} differs from the batch's {}", short(.dt), short(.batch_dt))]
     PlantStep { dt: f64, batch_dt: f64 },
     /// An error of plant `index` of a batch.
     #[error("plant {index}: {error}")]
     InPlant { index: usize, error: Box<CoreError> },
     /// A controller stepped one control instant at a time whose state became non-finite.
     #[error(
-        "controller: its state z[{index}] became {value} at t = {time}; the loop has diverged"
+        "controller: its state z[{index}] became {} at t = {}; the loop has diverged",
+        short(.value), short(.time)
     )]
     ControllerStateDiverged { index: usize, value: f64, time: f64 },
     /// A controller stepped one control instant at a time whose output (`what`: its command
