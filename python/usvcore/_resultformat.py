@@ -16,7 +16,7 @@ import numpy as np
 from ._version import __version__
 from .controllers import OpenLoop
 from .errors import ConfigurationError
-from .laws import is_law
+from .laws import CompiledLaw, is_law
 
 #: Version of the result file format.
 FORMAT_VERSION = 1
@@ -60,6 +60,9 @@ def result_arrays(result: Any) -> dict[str, np.ndarray]:
     if law is not None:
         arrays["law_name"] = np.array(law.name)
         arrays["law_kind"] = np.array(type(law).__name__)
+        arrays["law_n_states"] = np.array(law.n_states, dtype=np.int64)
+        if isinstance(law, CompiledLaw):
+            arrays["law_params"] = np.array(law.params, dtype=np.float64)
     for key in ROWS3:
         arrays[key] = np.asarray(getattr(result, key))
     if result.disturbance_estimate is not None:

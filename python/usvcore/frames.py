@@ -153,7 +153,8 @@ def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
 
 
 def _controller_params(scenario: Scenario) -> dict[str, Any]:
-    from .controllers import Adsc, DobSmc, OpenLoop
+    from .controllers import Adsc, DobSmc, OpenLoop, Pid
+    from .laws import CompiledLaw, is_law
     from .spec import _adsc_doc, _dobsmc_doc, _pid_doc
 
     c = scenario.controller
@@ -163,10 +164,17 @@ def _controller_params(scenario: Scenario) -> dict[str, Any]:
         doc = _adsc_doc(c)
     elif isinstance(c, OpenLoop):
         doc = {"tau": c.tau}
-    else:
-        doc = _pid_doc(c)  # type: ignore[arg-type]
+    elif isinstance(c, Pid):
+        doc = _pid_doc(c)
         # every reading of (42), defaults included, so that a batch's columns are complete
         doc.update(integral_frame=c.integral_frame, derivative=c.derivative, xi0=list(c.xi0))
+    elif is_law(c):
+        # a user law: what describes it as data (its code does not go into a table)
+        doc = {"name": c.name, "type": type(c).__name__, "n_states": c.n_states}
+        if isinstance(c, CompiledLaw):
+            doc["params"] = c.params.tolist()
+    else:  # pragma: no cover - a Scenario holds one of the controllers above
+        doc = {"type": type(c).__name__}
     doc.pop("kind", None)
     return doc
 
@@ -185,7 +193,10 @@ def scenario_row(scenario: Scenario) -> dict[str, Any]:
         ``integrator``, ``t_final`` (the trajectory's when the scenario leaves it open),
         ``record_every``, ``seed``; the controller's gains as ``controller.k[0]``,
         ``controller.h[0,1]``, ... (for C2 also ``controller.integral_frame``,
-        ``controller.derivative``, ``controller.xi0[0]``, ...); the vessel's 24 parameters as
+        ``controller.derivative``, ``controller.xi0[0]``, ...; for a user law, ``controller``
+        is ``"law"`` and ``controller.name``, ``controller.type`` (``"PythonLaw"`` or
+        ``"CompiledLaw"``), ``controller.n_states`` and, for a compiled law,
+        ``controller.params[0]``, ... describe it); the vessel's 24 parameters as
         ``vessel.m``, ... and ``vessel.coriolis_form``; the optional stages as in the scenario
         file (``actuator.max[0]``, ``sampling.period``, ``environment.waves.hs``, ...).
     """

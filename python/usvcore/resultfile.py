@@ -27,6 +27,8 @@ key                        dtype/shape  content
 ``law_name`` ``law_kind``  str ()       runs of a user law only: its name and ``PythonLaw`` or
                                         ``CompiledLaw`` (the scenario then holds a placeholder
                                         controller; ``load_result(path, law=...)`` restores it)
+``law_n_states``           int64 ()     runs of a user law only: its number of states
+``law_params``             f8 (p,)      runs of a compiled law only: its ``params``
 ``tau_command``            f8 (n, 3)    optional stages only (actuators, sampled-data control,
 ``environment_load``       f8 (n, 3)    environment): the command, the environment's load, the
 ``wave_elevation``         f8 (n,)      wave elevation, the water-jet's ``[T, delta]``, and the
@@ -62,6 +64,7 @@ from ._resultformat import (
 )
 from ._validate import frozen
 from .errors import ConfigurationError
+from .laws import is_law
 from .scenario import Scenario
 from .simulation import SimulationResult
 
@@ -218,6 +221,42 @@ def _check_against(
         raise f.error("t", f"ends at {float(t[-1])!r}, after last_valid_time = {last_valid!r}")
 
 
+def _check_law(f: _File, law: Any) -> None:
+    """``law`` must be the law the file's run was driven by: its name and kind, and (in files
+    that record them) its number of states and a compiled law's ``params``."""
+    name, kind = f.text("law_name"), f.text("law_kind")
+    held = f"{f.where} holds a run of the user law {name!r} ({kind})"
+    if law is None or law.name != name:
+        got = "" if law is None else f", got a law named {law.name!r}"
+        raise ConfigurationError(
+            f"law: {held}, whose code a result file cannot hold; pass it: "
+            f"load_result(path, law=...){got}"
+        )
+    if type(law).__name__ != kind:
+        raise ConfigurationError(f"law: {held}, got a {type(law).__name__} of that name")
+    if f.has("law_n_states"):
+        n = f.count("law_n_states")
+        if law.n_states != n:
+            raise ConfigurationError(
+                f"law: {held} with n_states = {n}, got a law with n_states = {law.n_states}"
+            )
+    if f.has("law_params"):
+        params = f.get("law_params", (None,))
+        if kind != "CompiledLaw":
+            raise f.error("law_params", f"present for a {kind}")
+        if params.shape != law.params.shape:
+            raise ConfigurationError(
+                f"law: {held} with {params.size} params, got a law with {law.params.size}"
+            )
+        differ = np.flatnonzero(params != law.params)
+        if differ.size:
+            i = int(differ[0])
+            raise ConfigurationError(
+                f"law: {held} with params[{i}] = {float(params[i])!r}, got a law with "
+                f"params[{i}] = {float(law.params[i])!r}"
+            )
+
+
 def load_result(path: str | os.PathLike[str], *, law: Any = None) -> SimulationResult:
     """Read a result written by :func:`save_result`, checking it first (module docstring).
 
@@ -225,8 +264,10 @@ def load_result(path: str | os.PathLike[str], *, law: Any = None) -> SimulationR
     ----------
     path : str or os.PathLike
     law : PythonLaw or CompiledLaw, optional
-        The user law of a run driven by one: the file records the law's name, not its code, so
-        the law (of that name) must be passed back.
+        The user law of a run driven by one: the file records the law's name, kind (class),
+        number of states and (compiled law) ``params``, not its code, so the law must be
+        passed back, and must match what the file records. Refused for the run of a built-in
+        controller.
 
     Returns
     -------
@@ -239,7 +280,11 @@ def load_result(path: str | os.PathLike[str], *, law: Any = None) -> SimulationR
         Not a usvcore result file; a missing key, a wrong dtype or shape, NaN or inf, a time
         vector that does not increase, an unknown status, a negative count, or an embedded
         scenario that does not load or does not match the arrays (the message names the file
-        and the key); a file of a user law's run without that law (``law``).
+        and the key); a file of a user law's run without that law, or with a law whose name,
+        kind, number of states or ``params`` differ from the file's (``law``); a ``law`` for the
+        run of a built-in controller.
+    TypeError
+        ``law`` is neither a PythonLaw nor a CompiledLaw.
     """
     f = _read(path)
     version = int(f.get("usvcore_result", (), "i"))
@@ -248,15 +293,18 @@ def load_result(path: str | os.PathLike[str], *, law: Any = None) -> SimulationR
             "usvcore_result", f"this usvcore reads format {FORMAT_VERSION}, got {version}"
         )
     scenario = Scenario.from_toml(f.text("scenario"), source=f"{f.where}: scenario")
+    if law is not None and not is_law(law):
+        raise TypeError(
+            f"law: expected a usvcore.PythonLaw or usvcore.CompiledLaw, got {type(law).__name__}"
+        )
     if f.has("law_name"):
-        name, kind = f.text("law_name"), f.text("law_kind")
-        if law is None or getattr(law, "name", None) != name:
-            got = "" if law is None else f", got a law named {getattr(law, 'name', law)!r}"
-            raise ConfigurationError(
-                f"law: {f.where} holds a run of the user law {name!r} ({kind}), whose code a "
-                f"result file cannot hold; pass it: load_result(path, law=...){got}"
-            )
+        _check_law(f, law)
         scenario = dataclasses.replace(scenario, controller=law)
+    elif law is not None:
+        raise ConfigurationError(
+            f"law: {f.where} holds a run of the built-in controller "
+            f"{scenario.controller.kind!r}, not of a user law; drop law="
+        )
     status = f.text("status")
     if status not in STATUSES:
         raise f.error("status", f"expected one of {list(STATUSES)}, got {status!r}")

@@ -26,7 +26,7 @@ from .controllers import Controller, DobSmc
 from .disturbance import Disturbance
 from .environment import Environment
 from .errors import ConfigurationError, DivergenceError, MemoryLimitError, UsvcoreError
-from .laws import CompiledLaw, PythonLaw
+from .laws import CompiledLaw, LawError, PythonLaw
 from .sampling import SampledControl
 from .spec import DIVERGENCE_BOUND, RunSpec
 from .trajectory import ArrayTrajectory, Trajectory
@@ -527,7 +527,7 @@ def prepare(spec: RunSpec) -> _Prepared:
         "law": None,
     }
     if isinstance(ctrl, PythonLaw | CompiledLaw):  # a user law runs in the controller's place
-        core["law"] = ctrl.core_law(x0)
+        core["law"] = _core_law(ctrl, x0)
     act, smp, env = spec.actuator, spec.sampling, spec.environment
     if act is not None or smp is not None or (env is not None and not env.is_empty):
         core["extras"] = {
@@ -537,6 +537,22 @@ def prepare(spec: RunSpec) -> _Prepared:
             **(env.to_core() if env is not None else {}),
         }
     return _Prepared(spec, tf, x0, core)
+
+
+def _core_law(law: PythonLaw | CompiledLaw, x0: NDArray[np.float64]) -> _core.Law:
+    """``law.core_law(x0)``; the user's ``initial_state(eta0, nu0)`` raising becomes the run's
+    :class:`LawError` (chained to it), as a law raising during the run does, so that in a
+    batch it fails that run alone."""
+    try:
+        return law.core_law(x0)
+    except UsvcoreError:
+        raise
+    except Exception as exc:
+        if not callable(law.initial_state):
+            raise
+        raise LawError(
+            f"initial_state: law {law.name!r}: initial_state(eta0, nu0) raised {exc!r}"
+        ) from exc
 
 
 def _spec_of(where: str, trajectory: Any, controller: Any, options: dict[str, Any]) -> RunSpec:
@@ -586,6 +602,11 @@ def _sample(
         raise ConfigurationError(
             f"trajectory: {type(trajectory).__name__}.evaluate must return three (n, 3) float "
             f"arrays (eta_d, eta_d_dot, eta_d_ddot), got {_describe(out)}: {exc}"
+        ) from exc
+    except Exception as exc:  # a user evaluate that raised: the run's error, not the batch's
+        raise ConfigurationError(
+            f"trajectory: {type(trajectory).__name__}.evaluate raised {exc!r} at the stage times "
+            f"{times[0]:.9g} to {times[-1]:.9g} s"
         ) from exc
     if len(parts) != 3 or any(p.shape != (n, 3) for p in parts):
         raise ConfigurationError(
