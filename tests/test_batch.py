@@ -6,6 +6,7 @@ from __future__ import annotations
 import _thread
 import math
 import pickle
+import re
 import threading
 
 import numpy as np
@@ -222,3 +223,58 @@ def test_a_batch_in_waves_equals_one_wave(serial, monkeypatch) -> None:
         assert tuple(batch.miac[i]) == _serial_triples(res)["miac"]
         got = batch.results[i]
         assert got is not None and np.array_equal(got.eta, res.eta)
+
+
+NO_VALID_PART = [
+    # the initial state beyond the divergence bound: nothing valid (last_valid_time None)
+    ("SET1", "dobsmc", {"initial_state": [1e9, 0.0, 0.0, 0.0, 0.0, 0.0]}),
+    ("SET1", "pid", {"initial_state": [1e9, 0.0, 0.0, 0.0, 0.0, 0.0]}),
+    # a valid initial state, a first step that is not: last_valid_time 0, an empty interval
+    ("SET1", usvcore.DobSmc(k=-1e200), {}),
+    ("SET2", usvcore.OpenLoop(tau=[1e308, 0.0, 0.0]), {}),
+]
+
+
+@pytest.mark.parametrize(("trajectory", "controller", "options"), NO_VALID_PART)
+def test_a_run_with_no_valid_part_has_nan_indices_not_zeros(
+    trajectory, controller, options
+) -> None:
+    bad = usvcore.Scenario(trajectory, controller, t_final=0.1, **options)
+    good = usvcore.Scenario("SET1", "pid", t_final=0.1)
+    batch = usvcore.simulate_batch([good, bad], metrics_only=False)
+    assert batch.status.tolist() == ["ok", "diverged"]
+    assert not batch.last_valid_time[1] > 0.0  # NaN or 0
+    for name in ("miac", "peak_error", "control_effort"):
+        values = getattr(batch, name)
+        assert np.isnan(values[1]).all(), name
+        assert np.isfinite(values[0]).all(), name
+        np.testing.assert_array_equal(np.nanmin(values, axis=0), values[0])
+    # the single run refuses the same indices
+    res = batch.results[1]
+    message = (
+        f"miac: the run diverged at t = {res.status_time!r} ({res.status_reason}) before it "
+        "had a valid step"
+    )
+    with pytest.raises(usvcore.DivergenceError, match=f"^{re.escape(message)}$"):
+        res.miac(allow_diverged=True)
+
+
+def test_observer_error_of_a_run_with_no_valid_part() -> None:
+    base = usvcore.Scenario("SET1", "dobsmc", t_final=0.1)
+    start = base.replace(initial_state=[1e9, 0.0, 0.0, 0.0, 0.0, 0.0])  # no valid state
+    first = base.replace(controller=usvcore.DobSmc(k=-1e200))  # the state at t = 0 is valid
+    batch = usvcore.simulate_batch([start, first], metrics_only=False)
+    assert np.isnan(batch.observer_error[0]).all()
+    # d - d-hat at the last valid time, t = 0: a value, as the run's final_observer_error
+    np.testing.assert_array_equal(batch.observer_error[1], batch.results[1].final_observer_error)
+
+
+def test_a_diverged_run_with_a_valid_part_keeps_its_indices() -> None:
+    bad = usvcore.Scenario("SET1", usvcore.DobSmc(k=-1e6), t_final=0.1)
+    batch = usvcore.simulate_batch([bad], metrics_only=False)
+    res = batch.results[0]
+    assert batch.status[0] == "diverged" and res.last_valid_time > 0.0
+    np.testing.assert_array_equal(batch.miac[0], list(res.miac(allow_diverged=True).values()))
+    np.testing.assert_array_equal(
+        batch.control_effort[0], list(res.control_effort(allow_diverged=True).values())
+    )

@@ -81,13 +81,17 @@ class BatchResult:
     last_valid_time : (n,) float
         ``t_final`` for an ok run, the end of the valid part of a diverged one, NaN if none.
     miac : (n, 3)
-        MIAC (44) of x, y, psi.
+        MIAC (44) of x, y, psi (of the valid part ``[0, last_valid_time]`` for a diverged run).
+        NaN for a failed run and for a run with no valid part (one that diverged at its first
+        step, ``last_valid_time`` NaN or 0, for which :meth:`SimulationResult.miac` raises
+        :class:`usvcore.DivergenceError`): ``numpy.nanmin`` over the batch skips them.
     peak_error : (n, 3)
-        ``max |e_j|`` over every step.
+        ``max |e_j|`` over every step; NaN where ``miac`` is.
     control_effort : (n, 3)
-        ``1/(t_f - t_0) * integral |tau_j| dt``.
+        ``1/(t_f - t_0) * integral |tau_j| dt``; NaN where ``miac`` is.
     observer_error : (n, 3)
-        ``d - d-hat`` at the last valid time; NaN for controllers without an observer.
+        ``d - d-hat`` at the last valid time; NaN for controllers without an observer, for a
+        failed run and for a run whose initial state was not valid.
     limited_fraction : (n,)
         Share of actuator updates with a magnitude or rate limit active (0 without actuator
         limits; NaN for a failed run). None (the default) gives zeros.
@@ -519,7 +523,13 @@ class _Outcome:
         self.steps[i] = raw["steps"]
         if raw["last_valid_time"] is not None:
             self.last_valid[i] = raw["last_valid_time"]
+        # A run that diverged before its first valid step has no valid part: its MIAC, peak
+        # error and control effort (which the core reports as 0) stay NaN, so that a minimum
+        # over the batch cannot pick it (SimulationResult.miac raises DivergenceError for it).
+        no_valid_part = raw["status"] != "ok" and not raw["last_valid_time"]
         for name, values in self.metrics.items():
+            if no_valid_part and name != "observer_error":
+                continue
             if raw[name] is not None:  # observer_error is None without an observer
                 values[i] = raw[name]
         updates = raw.get("actuator_updates", 0)
