@@ -4,6 +4,7 @@ nonlinear model (3) with the water-jet (7), computed here from the core's M, C(n
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -128,3 +129,55 @@ def test_bad_input() -> None:
         usvcore.linearize("paper", 3.0, None, math.nan)
     with pytest.raises(TypeError, match="^u0: expected a number"):
         usvcore.linearize("paper", "3")
+
+
+@pytest.mark.parametrize(
+    ("u0", "text"),
+    [
+        (3.0, "3"),
+        (30.0, "30"),
+        (2.5, "25e-1"),
+        (0.001, "1e-3"),
+        (1.5e20, "15e19"),
+        (2.123456789, "212346e-5"),
+        (1e-5, "1e-05"),
+    ],
+)
+@pytest.mark.parametrize("which", ["paper", "exact", "body"])
+def test_statespace_of_any_u0_has_a_name_python_control_takes(u0, text, which) -> None:
+    pytest.importorskip("control")
+    sys_ = usvcore.linearize("cybership2", u0=u0).to_statespace(which)
+    assert sys_.name == f"usvcore linear model ({which}, u0 = {text} m/s)"
+
+
+def _refused(message: str, **kwargs) -> None:
+    with pytest.raises(usvcore.ConfigurationError, match=f"^{re.escape(message)}$"):
+        usvcore.linearize("paper", **kwargs)
+
+
+@pytest.mark.parametrize("x_delta", [1e308, -1e308])
+def test_an_x_delta_that_overflows_is_blamed_not_u0(x_delta) -> None:
+    _refused(
+        f"x_delta: the water-jet's yaw moment per radian of (7), x_delta T0 = {x_delta!r} m * "
+        "2.16759 N, overflows; use a nozzle-to-CG distance of the vessel's size",
+        x_delta=x_delta,
+    )
+
+
+def test_an_x_delta_whose_b_r_over_tau_r_overflows_is_refused() -> None:
+    tau_r = usvcore.linearize("paper").tau_r
+    b_r = float(2.16759 * 8e307 / usvcore.Vessel.paper().mass_matrix()[2, 2])
+    _refused(
+        f"x_delta: B[3, 1] = b_r / tau_r of (14) overflows (b_r = T0 x_delta / m33 = {b_r!r}, "
+        f"tau_r = {tau_r!r} s); use a nozzle-to-CG distance of the vessel's size",
+        x_delta=8e307,
+    )
+    assert np.isfinite(usvcore.linearize("paper", x_delta=5e307).B).all()
+
+
+def test_a_tiny_u0_is_still_blamed_on_u0() -> None:
+    _refused(
+        "u0: the Jacobian of (3) at the equilibrium (8), u0 = 1e-310 m/s, overflows; use a "
+        "speed the vessel can hold",
+        u0=1e-310,
+    )

@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from decimal import Decimal
 from typing import Any
 
 import numpy as np
@@ -147,7 +148,10 @@ class LinearModel:
         Returns
         -------
         control.StateSpace
-            Continuous time; deviations from the equilibrium (8).
+            Continuous time; deviations from the equilibrium (8). Named
+            ``usvcore linear model (paper, u0 = 3 m/s)``; python-control refuses a ``.`` in a
+            name, so a ``u0`` whose ``format(u0, "g")`` has one is written as an integer
+            mantissa and exponent (``u0 = 25e-1 m/s`` for 2.5 m/s).
 
         Raises
         ------
@@ -182,7 +186,7 @@ class LinearModel:
             states=list(states),
             inputs=list(inputs),
             outputs=list(states),
-            name=f"usvcore linear model ({which}, u0 = {self.u0:g} m/s)",
+            name=f"usvcore linear model ({which}, u0 = {_dotless(self.u0)} m/s)",
         )
 
     def eigenvalues(self) -> NDArray[np.inexact[Any]]:
@@ -197,6 +201,19 @@ class LinearModel:
             The eigenvalues of ``A_exact``, float64 or complex128.
         """
         return np.linalg.eigvals(self.A_exact)
+
+
+def _dotless(x: float) -> str:
+    """``x`` to 6 significant digits (``format(x, "g")``), a decimal point written as an integer
+    mantissa and exponent instead: ``3``, ``25e-1``, ``15e19`` (a python-control system name may
+    not hold a ``.``)."""
+    text = f"{x:g}"
+    if "." not in text:
+        return text
+    sign, digits, exponent = Decimal(text).normalize().as_tuple()
+    mantissa = ("-" if sign else "") + "".join(map(str, digits))
+    assert isinstance(exponent, int)  # x is finite
+    return mantissa if exponent == 0 else f"{mantissa}e{exponent}"
 
 
 def damping_slopes(vessel: Vessel, u0: float) -> FloatArray:
@@ -282,8 +299,10 @@ def linearize(
     Raises
     ------
     ConfigurationError
-        ``u0 <= 0``, a ``T0`` that is not the equilibrium thrust, a non-finite value, or a
-        decoupled row without damping (``tau_r`` or ``tau_beta`` undefined).
+        ``u0 <= 0``, a ``T0`` that is not the equilibrium thrust, a non-finite value, a
+        decoupled row without damping (``tau_r`` or ``tau_beta`` undefined), or a model that
+        overflows a float (the message names ``u0``, or ``x_delta`` when the water-jet's
+        ``x_delta T0`` or ``b_r / tau_r`` does).
     """
     v = get_vessel(vessel)
     u0 = real("u0", u0, positive=True)
@@ -305,6 +324,11 @@ def linearize(
                 f"T0: (8) is an equilibrium only for T0 = d11(u0) u0 = {t_eq:.6g} N at "
                 f"u0 = {u0:g} m/s, got {t0:g}"
             )
+    if not math.isfinite(xd * t0):
+        raise ConfigurationError(
+            f"x_delta: the water-jet's yaw moment per radian of (7), x_delta T0 = {xd!r} m * "
+            f"{t0!r} N, overflows; use a nozzle-to-CG distance of the vessel's size"
+        )
     with np.errstate(over="ignore", invalid="ignore"):
         mass = v.mass_matrix()
         m_inv = np.asarray(np.linalg.inv(mass), dtype=np.float64)
@@ -342,19 +366,31 @@ def linearize(
             "vessel: the decoupled yaw or sway row has no damping at (8) "
             f"(m23 u0 - N_r = {n_mat[2, 2]:g}, -Y_v = {n_mat[1, 1]:g}); tau_r, tau_beta undefined"
         )
-    tau_r = m33 / n_mat[2, 2]
-    b_r = t0 * xd / m33
-    tau_beta = m22 / n_mat[1, 1]
-    k_beta = n_mat[1, 2] / (n_mat[1, 1] * u0)
-    a_paper = np.array(
-        [
-            [a_u, 0.0, 0.0, 0.0],
-            [0.0, -1.0 / tau_beta, 0.0, -k_beta / tau_beta],
-            [0.0, 0.0, 0.0, 1.0],
-            [0.0, 0.0, 0.0, -1.0 / tau_r],
-        ]
-    )
-    b_paper = np.array([[b_u, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, b_r / tau_r]])
+    with np.errstate(over="ignore", invalid="ignore"):  # overflows are refused below
+        tau_r = m33 / n_mat[2, 2]
+        b_r = t0 * xd / m33
+        tau_beta = m22 / n_mat[1, 1]
+        k_beta = n_mat[1, 2] / (n_mat[1, 1] * u0)
+        a_paper = np.array(
+            [
+                [a_u, 0.0, 0.0, 0.0],
+                [0.0, -1.0 / tau_beta, 0.0, -k_beta / tau_beta],
+                [0.0, 0.0, 0.0, 1.0],
+                [0.0, 0.0, 0.0, -1.0 / tau_r],
+            ]
+        )
+        b_paper = np.array([[b_u, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, b_r / tau_r]])
+    if not np.all(np.isfinite(b_paper)):
+        raise ConfigurationError(
+            f"x_delta: B[3, 1] = b_r / tau_r of (14) overflows (b_r = T0 x_delta / m33 = "
+            f"{float(b_r)!r}, tau_r = {float(tau_r)!r} s); use a nozzle-to-CG distance of the "
+            "vessel's size"
+        )
+    if not (np.all(np.isfinite(a_paper)) and math.isfinite(k_beta)):
+        raise ConfigurationError(
+            f"u0: the coefficients of (9)-(11) at u0 = {u0!r} m/s overflow (K_beta = "
+            f"{float(k_beta)!r} s); use a speed the vessel can hold"
+        )
     return LinearModel(
         u0=u0,
         T0=t0,
