@@ -53,6 +53,94 @@ def test_objective_refuses_a_bad_paper_entry() -> None:
         fit.log_residual(_scaled([1.0] * 6), paper)
 
 
+def _everywhere(value) -> dict[str, dict[str, object]]:
+    return {s: dict.fromkeys(CHANNELS, value) for s in SETS}
+
+
+ONES = {s: (1.0, 1.0, 1.0) for s in SETS}
+
+
+@pytest.mark.parametrize(
+    ("ours", "paper", "want"),
+    [
+        # the ratio underflows (5e-324 / 1e308 = 0) or overflows (1e308 / 1e-308): the logs do not
+        (5e-324, 1e308, math.log(1e308) - math.log(5e-324)),
+        (1e308, 1e-308, math.log(1e308) - math.log(1e-308)),
+        (1e-310, 1e10, math.log(1e10) - math.log(1e-310)),  # a subnormal ratio
+        (10**400, 1.0, math.log(10**400)),  # an int beyond a float
+    ],
+)
+def test_objective_at_extreme_values_is_the_log_difference(ours, paper, want) -> None:
+    r = fit.log_residual(_everywhere(ours), {s: (paper,) * 3 for s in SETS})
+    assert math.isfinite(r) and r == pytest.approx(want, rel=1e-15)
+
+
+def test_objective_keeps_its_value_where_the_ratio_is_a_float() -> None:
+    ours = _everywhere(2.5)
+    assert fit.log_residual(ours, {s: (0.5,) * 3 for s in SETS}) == math.log(2.5 / 0.5)
+
+
+@pytest.mark.parametrize(
+    ("value", "shown"),
+    [("a", "'a'"), (True, "True"), ([1.0], "[1.0]"), (1j, "1j")],
+)
+def test_objective_refuses_an_entry_that_is_not_a_number(value, shown) -> None:
+    message = f"ours['SET1']['x']: expected a number or None, got {shown}"
+    with pytest.raises(TypeError, match=f"^{re.escape(message)}$"):
+        fit.log_residual(_everywhere(value), ONES)
+
+
+@pytest.mark.parametrize(
+    ("value", "shown"),
+    [
+        ("x", "'x'"),
+        (None, "None"),
+        (10**400, "an integer of 401 digits (over 1.8e308)"),
+    ],
+)
+def test_objective_refuses_a_paper_entry_that_is_not_a_number(value, shown) -> None:
+    message = f"paper['SET1'][0]: expected a number > 0, got {shown}"
+    with pytest.raises(ConfigurationError, match=f"^{re.escape(message)}$"):
+        fit.log_residual(_everywhere(1.0), {**ONES, "SET1": (value, 1.0, 1.0)})
+
+
+def test_worst_factor_at_its_limits() -> None:
+    assert fit.worst_factor(0) == 1.0 and fit.worst_factor(0.0) == 1.0
+    assert fit.worst_factor(709.0) == math.exp(709.0)
+    assert fit.worst_factor(math.nan) is None
+
+
+@pytest.mark.parametrize(
+    ("residual", "message"),
+    [
+        (
+            709.79,
+            "residual: the factor exp(residual) overflows a float (residual > 709.78), got 709.79",
+        ),
+        (
+            1418.0,
+            "residual: the factor exp(residual) overflows a float (residual > 709.78), got 1418.0",
+        ),
+        (
+            10**400,
+            "residual: the factor exp(residual) overflows a float (residual > 709.78), got an "
+            "integer of 401 digits (over 1.8e308)",
+        ),
+        (-1.0, "residual: must be >= 0 (a log_residual), got -1.0"),
+    ],
+)
+def test_worst_factor_refuses_what_it_cannot_represent(residual, message) -> None:
+    with pytest.raises(ConfigurationError, match=f"^{re.escape(message)}$"):
+        fit.worst_factor(residual)
+
+
+@pytest.mark.parametrize(("value", "shown"), [("1", "'1'"), (True, "True"), ([0.5], "[0.5]")])
+def test_worst_factor_refuses_what_is_not_a_number(value, shown) -> None:
+    message = f"residual: expected a number or None, got {shown}"
+    with pytest.raises(TypeError, match=f"^{re.escape(message)}$"):
+        fit.worst_factor(value)
+
+
 def test_committed_fit_ships_in_the_package() -> None:
     assert resources.files("usvcore").joinpath("data/fit.json").is_file()
 

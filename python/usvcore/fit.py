@@ -34,6 +34,7 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
@@ -45,6 +46,7 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 
 from ._paper_miac import CHANNELS, PAPER_MIAC, SETS, fmt, jsonable
+from ._validate import _describe
 from .batch import simulate_batch
 from .controllers import H_PAPER, DobSmc, Pid
 from .disturbance import Disturbance
@@ -128,24 +130,47 @@ def log_residual(
     Returns
     -------
     float
-        The residual (>= 0; 0 is an exact match); ``inf`` when an entry of ``ours`` is
-        missing (a diverged run), not finite or not positive.
+        The residual (>= 0; 0 is an exact match), finite for any positive finite entries
+        (``log(ours) - log(paper)`` where the ratio would overflow or underflow a float);
+        ``inf`` when an entry of ``ours`` is missing or None (a diverged run), not finite or
+        not positive.
 
     Raises
     ------
     ConfigurationError
         A paper entry that is not a finite number > 0.
+    TypeError
+        An entry of ``ours`` that is neither a number nor None.
     """
     worst = 0.0
     for s in SETS:
         for i, ch in enumerate(CHANNELS):
-            p = float(paper[s][i])
+            raw = paper[s][i]
+            try:
+                p = float(raw)
+            except (TypeError, ValueError, OverflowError):
+                raise ConfigurationError(
+                    f"paper[{s!r}][{i}]: expected a number > 0, got {_number_text(raw)}"
+                ) from None
             if not (math.isfinite(p) and p > 0):
                 raise ConfigurationError(f"paper[{s!r}][{i}]: expected a number > 0, got {p}")
             v = ours[s][ch]
-            if v is None or not math.isfinite(v) or v <= 0:
+            if v is None:
                 return math.inf
-            worst = max(worst, abs(math.log(v / p)))
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise TypeError(
+                    f"ours[{s!r}][{ch!r}]: expected a number or None, got {_describe(v)}"
+                )
+            if v <= 0 or (isinstance(v, (float, np.floating)) and not math.isfinite(v)):
+                return math.inf
+            try:
+                ratio = v / p
+            except OverflowError:  # an int beyond a float
+                ratio = math.inf
+            if math.isfinite(ratio) and ratio >= sys.float_info.min:
+                worst = max(worst, abs(math.log(ratio)))
+            else:  # the ratio over- or underflows a float: the logs do not
+                worst = max(worst, abs(math.log(v) - math.log(p)))
     return worst
 
 
@@ -749,8 +774,49 @@ def worst_factor(residual: float | None) -> float | None:
     -------
     float or None
         ``exp(residual)``; None where the residual is None or not finite.
+
+    Raises
+    ------
+    ConfigurationError
+        A negative residual (a :func:`log_residual` is >= 0), or one whose factor overflows a
+        float (``residual`` above ``log(1.8e308)`` = 709.78).
+    TypeError
+        ``residual`` is neither a number nor None.
     """
-    return None if residual is None or not math.isfinite(residual) else math.exp(residual)
+    if residual is None:
+        return None
+    if isinstance(residual, bool) or not isinstance(
+        residual, (int, float, np.integer, np.floating)
+    ):
+        raise TypeError(f"residual: expected a number or None, got {_describe(residual)}")
+    if isinstance(residual, int) and residual > _LOG_MAX:
+        raise _factor_overflow(residual)
+    r = float(residual)
+    if not math.isfinite(r):
+        return None
+    if r < 0:
+        raise ConfigurationError(f"residual: must be >= 0 (a log_residual), got {r}")
+    if r > _LOG_MAX:
+        raise _factor_overflow(r)
+    return math.exp(r)
+
+
+#: The largest residual whose factor ``exp(residual)`` is a float.
+_LOG_MAX = math.log(sys.float_info.max)
+
+
+def _factor_overflow(residual: float) -> ConfigurationError:
+    return ConfigurationError(
+        f"residual: the factor exp(residual) overflows a float (residual > {_LOG_MAX:.5g}), got "
+        f"{_number_text(residual)}"
+    )
+
+
+def _number_text(value: Any) -> str:
+    """``value`` for a message; an int too large for a float by its number of digits."""
+    if isinstance(value, int) and abs(value) > sys.float_info.max:
+        return f"an integer of {len(str(abs(value)))} digits (over 1.8e308)"
+    return _describe(value)
 
 
 #: How the report names each field of a :class:`Reading`.
