@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 import usvcore
@@ -111,3 +113,61 @@ def test_controller_model_mismatch_costs_tracking_but_observer_compensates() -> 
 def test_bad_perturbations(call, exc, pattern) -> None:
     with pytest.raises(exc, match=pattern):
         call()
+
+
+@pytest.mark.parametrize(
+    ("seed", "exc", "message"),
+    [
+        (-1, ConfigurationError, "rng: a seed must be in [0, 2^64), got -1"),
+        (2**64, ConfigurationError, "rng: a seed must be in [0, 2^64), got 18446744073709551616"),
+        (np.int64(-5), ConfigurationError, "rng: a seed must be in [0, 2^64), got -5"),
+        (1.5, TypeError, "rng: expected a numpy.random.Generator or an integer seed, got 1.5"),
+        (True, TypeError, "rng: expected a numpy.random.Generator or an integer seed, got True"),
+        ("a", TypeError, "rng: expected a numpy.random.Generator or an integer seed, got 'a'"),
+        (None, TypeError, "rng: expected a numpy.random.Generator or an integer seed, got None"),
+        (
+            [1, 2],
+            TypeError,
+            "rng: expected a numpy.random.Generator or an integer seed, got [1, 2]",
+        ),
+    ],
+)
+def test_random_plant_names_a_bad_seed(seed, exc, message) -> None:
+    with pytest.raises(exc, match=f"^{re.escape(message)}$"):
+        random_plant(Vessel.paper(), seed)
+
+
+def test_random_plant_takes_every_seed_in_range() -> None:
+    v = Vessel.paper()
+    for seed in (0, 2**64 - 1, np.uint64(2**64 - 1), np.int32(7)):
+        assert random_plant(v, seed) == random_plant(v, np.random.default_rng(int(seed)))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (
+            {"mass": 1e308},
+            "mass: vessel.m = 23.8 scaled by 1e+308 overflows a float; use a perturbation "
+            "that keeps it finite",
+        ),
+        (
+            {"damping": 1e308},
+            "damping: vessel.y_r = -7.25 scaled by 1e+308 overflows a float; use a "
+            "perturbation that keeps it finite",
+        ),
+        (
+            {"parameters": {"iz": 1.1e308}},
+            "parameters['iz']: vessel.iz = 1.76 scaled by 1.1e+308 overflows a float; use a "
+            "perturbation that keeps it finite",
+        ),
+        (
+            {"mass": 1e200, "parameters": {"m": 1e200}},
+            "mass, parameters['m']: vessel.m = 23.8 scaled by inf overflows a float; use a "
+            "perturbation that keeps it finite",
+        ),
+    ],
+)
+def test_a_perturbation_that_overflows_names_itself(kwargs, message) -> None:
+    with pytest.raises(ConfigurationError, match=f"^{re.escape(message)}$"):
+        perturb(Vessel.paper(), **kwargs)

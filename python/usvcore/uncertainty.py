@@ -24,11 +24,12 @@ Relative perturbations scale groups of parameters by ``1 + p``:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
 
-from ._validate import real
+from ._validate import _describe, real
 from .errors import ConfigurationError
 from .vessel import Vessel
 
@@ -101,6 +102,7 @@ def perturb(
     if not isinstance(vessel, Vessel):
         raise TypeError(f"vessel: expected a usvcore.Vessel, got {type(vessel).__name__}")
     scale = {k: 1.0 for k in vessel.to_dict() if k != "coriolis_form"}  # numbers only
+    by: dict[str, list[str]] = {k: [] for k in scale}  # the perturbations of each parameter
     for group, p in (
         ("mass", mass),
         ("inertia", inertia),
@@ -111,14 +113,36 @@ def perturb(
         f = _factor(group, p)
         for k in GROUPS[group]:
             scale[k] *= f
+            if f != 1.0:
+                by[k].append(group)
     for k, p in (parameters or {}).items():
         if k not in scale:
             raise ConfigurationError(
                 f"parameters: unknown vessel parameter {k!r}; expected one of {sorted(scale)}"
             )
         scale[k] *= _factor(f"parameters[{k!r}]", p)
+        by[k].append(f"parameters[{k!r}]")
     values = {k: getattr(vessel, k) * s for k, s in scale.items()}
+    for k, value in values.items():
+        if not math.isfinite(value):  # a finite parameter times a huge factor
+            raise ConfigurationError(
+                f"{', '.join(by[k])}: vessel.{k} = {getattr(vessel, k)!r} scaled by "
+                f"{scale[k]!r} overflows a float; use a perturbation that keeps it finite"
+            )
     return vessel.replace(**values, name=name or f"{vessel.name}-perturbed")
+
+
+def _generator(rng: object) -> np.random.Generator:
+    """``rng`` itself, or the generator of an integer seed in ``[0, 2^64)``."""
+    if isinstance(rng, np.random.Generator):
+        return rng
+    if isinstance(rng, bool) or not isinstance(rng, (int, np.integer)):
+        raise TypeError(
+            f"rng: expected a numpy.random.Generator or an integer seed, got {_describe(rng)}"
+        )
+    if not 0 <= int(rng) < 2**64:
+        raise ConfigurationError(f"rng: a seed must be in [0, 2^64), got {rng}")
+    return np.random.default_rng(int(rng))
 
 
 def random_plant(
@@ -154,11 +178,14 @@ def random_plant(
     Raises
     ------
     TypeError
-        If ``vessel`` is not a :class:`usvcore.Vessel` or a spread is not a number.
+        If ``vessel`` is not a :class:`usvcore.Vessel`, a spread is not a number, or ``rng``
+        is neither a Generator nor an integer (None, which would draw a different plant on
+        every call, included).
     ConfigurationError
-        If a group is unknown, a spread is not in [0, 1), or the drawn M is not admissible.
+        If a seed is not in ``[0, 2^64)`` (as ``seed`` of :func:`usvcore.simulate`), a group is
+        unknown, a spread is not in [0, 1), or the drawn M is not admissible.
     """
-    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    gen = _generator(rng)
     spreads = dict.fromkeys(GROUPS, spread) if not isinstance(spread, Mapping) else dict(spread)
     for g, s in spreads.items():
         if g not in GROUPS:
