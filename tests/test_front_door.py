@@ -168,3 +168,50 @@ def test_ctrl_c_stops_a_threaded_sweep() -> None:
         timer.cancel()
     # The pool made by sweep is shut down: none of its threads is left running.
     assert not [t for t in threading.enumerate() if t.name.startswith("usvcore-sweep")]
+
+
+BAD_ARGUMENTS = [
+    (["reproduce", "--dt", "-1"], "dt: must be > 0, got -1.0"),
+    (["reproduce", "--dt", "nan"], "dt: must be finite, got nan"),
+    (
+        ["robustness", "--n", "1", "--trajectory", "SET9"],
+        "trajectory must be one of 'SET1', 'SET2' (case-insensitive) or a Trajectory instance, "
+        "got 'SET9'",
+    ),
+    (["robustness", "--n", "1", "--threads", "0"], "threads: must be >= 1, got 0"),
+    (
+        ["robustness", "--n", "1", "--control-period", "-1"],
+        "sampling.period: must be > 0, got -1.0",
+    ),
+    (
+        ["robustness", "--n", "1", "--rate-limits", "-1", "1", "1"],
+        "actuator.rate: limits must be > 0 (inf for none), got [-1.0, 1.0, 1.0]",
+    ),
+    (["robustness", "--n", "0"], "n: expected an integer >= 1, got 0"),
+]
+
+
+@pytest.mark.parametrize(("argv", "message"), BAD_ARGUMENTS)
+def test_a_bad_argument_leaves_no_out_directory_behind(tmp_path, capsys, argv, message) -> None:
+    from usvcore.cli import main
+
+    out = tmp_path / "deep" / "out"
+    assert main([*argv, "--out", str(out)]) == 2
+    assert capsys.readouterr().err == f"usvcore: error: {message}\n"
+    assert not (tmp_path / "deep").exists()
+
+
+def test_simulate_writes_no_scenario_for_a_run_it_refuses(tmp_path, capsys) -> None:
+    from usvcore.cli import main
+
+    saved, result = tmp_path / "s.toml", tmp_path / "r.npz"
+    argv = ["simulate", "SET1", "--t-final", "1e9", "--save-scenario", str(saved)]
+    assert main([*argv, "--out", str(result)]) == 2
+    assert capsys.readouterr().err == (
+        "usvcore: error: record_every: the run would record 1000000000001 samples "
+        "(200000000000200 bytes), over the limit of 4294967296 bytes (max_record_bytes); use "
+        "record_every >= 46567 or a shorter t_final\n"
+    )
+    assert list(tmp_path.iterdir()) == []
+    assert main(["simulate", "SET1", "--t-final", "0.01", "--save-scenario", str(saved)]) == 0
+    assert saved.exists()

@@ -74,7 +74,10 @@ def _check_writable(path: str, option: str) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .simulation import prepare
+
     scenario = _scenario_from_args(args)
+    prepare(scenario)  # what only a run checks (span, memory budget), before any file is written
     for path, option in ((args.out, "--out"), (args.save_scenario, "--save-scenario")):
         if path is not None:
             _check_writable(path, option)
@@ -136,6 +139,7 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ._validate import real
     from .reproduce import (  # loads matplotlib
         CONTROLLERS,
         PAPER_MIAC_PRINTED,
@@ -145,6 +149,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         reproduce,
     )
 
+    real("dt", args.dt, positive=True)  # as reproduce() checks it, before --out is created
     _out_dir(args.out)
     start = time.perf_counter()
     rep = reproduce(args.out, dt=args.dt, fit=args.fit)
@@ -329,6 +334,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         rate_limits=None if args.rate_limits is None else tuple(args.rate_limits),
         threads=args.threads,
     )
+    _check_study(settings)
     _out_dir(args.out)
     study = run_study(settings, progress=_show_progress(args))
     out = write_report(study, args.out)
@@ -341,6 +347,22 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     if study.missing:
         say(f"not in this build: {', '.join(study.missing)}")
     return 0
+
+
+def _check_study(settings: Any) -> None:
+    """What :func:`usvcore.robustness.run_study` checks only when it builds the runs (the
+    trajectory, the control period, the rate limits, the threads): checked on the first case,
+    so that a bad argument is refused before ``--out`` is created."""
+    import numpy as np
+
+    from .batch import _threads
+    from .robustness import _scenario, draw_case
+    from .simulation import prepare
+
+    case = draw_case(settings, 0, np.random.SeedSequence(settings.seed).spawn(1)[0])
+    for name in settings.controllers or ():
+        prepare(Scenario(**_scenario(settings, case, name)))
+    _threads(settings.threads)
 
 
 def _ascii_int(text: str) -> int:
