@@ -76,8 +76,12 @@ def real_array(
         raise TypeError(f"{name}: expected numbers, got {_describe(value)} (a boolean in it)")
     refuse_lossy(name, value)
     try:
-        arr = np.array(value, dtype=np.float64)
-    except OverflowError:
+        if _long_double(value):  # beyond a float it is an error, not inf (errstate costs 4 us)
+            with np.errstate(over="raise"):
+                arr = np.array(value, dtype=np.float64)
+        else:
+            arr = np.array(value, dtype=np.float64)
+    except (OverflowError, FloatingPointError, RuntimeWarning):  # (warnings as errors)
         raise ConfigurationError(
             f"{name}: a value is too large for a float (over 1.8e308)"
         ) from None
@@ -86,8 +90,18 @@ def real_array(
     if shape is not None and arr.shape != shape:
         raise ConfigurationError(f"{name}: expected shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
+        if np.all(np.isfinite(np.asarray(value))):  # a list of long doubles beyond a float
+            raise ConfigurationError(f"{name}: a value is too large for a float (over 1.8e308)")
         raise ConfigurationError(f"{name}: all values must be finite, got {_describe(value)}")
     return arr
+
+
+def _long_double(value: Any) -> bool:
+    """Whether ``value`` is a numpy float (or array of them) wider than float64 (a list of
+    them is caught when its conversion overflows)."""
+    if isinstance(value, (np.ndarray, np.floating)):
+        return value.dtype.kind == "f" and value.dtype.itemsize > 8
+    return False
 
 
 def vec3(name: str, value: ArrayLike) -> NDArray[np.float64]:
@@ -101,7 +115,9 @@ def vec3(name: str, value: ArrayLike) -> NDArray[np.float64]:
 
 
 def real(name: str, value: Any, *, positive: bool = False) -> float:
-    """A finite float (strictly positive if asked)."""
+    """A finite float (strictly positive if asked): a Python or numpy int or float of any
+    dtype (``np.float32``, ``np.int64``, ``np.uint64``, ...), converted; a bool is refused, and
+    a value beyond a float (a huge int, a long double over 1.8e308) is named as such."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name}: expected a number, got {_describe(value)}")
     try:
@@ -112,6 +128,10 @@ def real(name: str, value: Any, *, positive: bool = False) -> float:
             "1.8e308)"
         ) from None
     if not math.isfinite(x):  # not np.isfinite: a ufunc on one float costs 20x more
+        if isinstance(value, np.floating) and np.isfinite(value):  # a long double beyond
+            raise ConfigurationError(
+                f"{name}: must be finite, got {value!r} (over 1.8e308 as a float)"
+            )
         raise ConfigurationError(f"{name}: must be finite, got {x}")
     if positive and not x > 0:
         raise ConfigurationError(f"{name}: must be > 0, got {x}")
