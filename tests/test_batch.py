@@ -278,3 +278,30 @@ def test_a_diverged_run_with_a_valid_part_keeps_its_indices() -> None:
     np.testing.assert_array_equal(
         batch.control_effort[0], list(res.control_effort(allow_diverged=True).values())
     )
+
+
+def test_concatenate_names_a_part_that_is_not_a_batch() -> None:
+    batch = usvcore.simulate_batch([usvcore.Scenario("SET1", "pid", t_final=0.01)])
+    with pytest.raises(TypeError, match=r"^parts\[1\]: expected a usvcore.BatchResult, got int$"):
+        usvcore.BatchResult.concatenate([batch, 3])  # type: ignore[list-item]
+
+
+@pytest.mark.parametrize(
+    ("bins", "exc", "message"),
+    [
+        (0, ConfigurationError, "bins: must be >= 1, got 0"),
+        (-1, ConfigurationError, "bins: must be >= 1, got -1"),
+        (
+            "best",
+            ConfigurationError,
+            "bins: unknown estimator 'best'; expected an int >= 1 or one of ['auto', 'fd', "
+            "'doane', 'scott', 'stone', 'rice', 'sturges', 'sqrt']",
+        ),
+        (1.5, TypeError, "bins: expected an int or a str, got float"),
+        (True, TypeError, "bins: expected an int or a str, got bool"),
+    ],
+)
+def test_batch_plot_names_bad_bins(bins, exc, message) -> None:
+    batch = usvcore.simulate_batch([usvcore.Scenario("SET1", "pid", t_final=0.01)])
+    with pytest.raises(exc, match=f"^{re.escape(message)}$"):
+        batch.plot(bins=bins)

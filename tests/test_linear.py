@@ -181,3 +181,10 @@ def test_a_tiny_u0_is_still_blamed_on_u0() -> None:
         "speed the vessel can hold",
         u0=1e-310,
     )
+
+
+@pytest.mark.parametrize("which", ["nu", 5, ["paper"]])
+def test_statespace_of_an_unknown_which_is_a_configuration_error(which) -> None:
+    message = f"to_statespace: which must be 'paper', 'exact' or 'body', got {which!r}"
+    with pytest.raises(usvcore.ConfigurationError, match=f"^{re.escape(message)}$"):
+        usvcore.linearize().to_statespace(which)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import pickle
+import re
 import subprocess
 import sys
 
@@ -294,3 +295,12 @@ def test_cli_scenario_errors_and_divergence(tmp_path) -> None:
     out = _cli("simulate", "--scenario", str(tmp_path / "unstable.toml"))
     assert out.returncode == 3 and "run diverged at t = " in out.stderr
     assert "MIAC" not in out.stdout
+
+
+@pytest.mark.parametrize(("path", "shown"), [(3, "int"), (None, "NoneType"), (b"r.npz", "bytes")])
+def test_result_files_refuse_a_path_that_is_not_one(tmp_path, path, shown) -> None:
+    res = usvcore.simulate("SET1", "pid", t_final=0.01)
+    message = f"path: expected a str or os.PathLike, got {shown}"
+    for call in (res.save, lambda p: usvcore.save_result(res, p), usvcore.load_result):
+        with pytest.raises(TypeError, match=f"^{re.escape(message)}$"):
+            call(path)

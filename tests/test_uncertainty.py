@@ -171,3 +171,9 @@ def test_random_plant_takes_every_seed_in_range() -> None:
 def test_a_perturbation_that_overflows_names_itself(kwargs, message) -> None:
     with pytest.raises(ConfigurationError, match=f"^{re.escape(message)}$"):
         perturb(Vessel.paper(), **kwargs)
+
+
+def test_perturb_parameters_must_be_a_mapping() -> None:
+    message = "parameters: expected a mapping of vessel parameter names to numbers, got list"
+    with pytest.raises(TypeError, match=f"^{re.escape(message)}$"):
+        perturb(Vessel.paper(), parameters=[("m", 0.1)])  # type: ignore[arg-type]

@@ -100,7 +100,12 @@ def write_result(result: Any, path: str | os.PathLike[str]) -> None:
     ConfigurationError
         The run's trajectory cannot be written to a scenario (a user Trajectory subclass), or
         ``path`` cannot be written (the message names it and says why).
+    TypeError
+        ``path`` is not a str or os.PathLike (an int, which ``open`` would take for a file
+        descriptor, included).
     """
+    if not isinstance(path, (str, os.PathLike)):  # an int would be opened as a file descriptor
+        raise TypeError(f"path: expected a str or os.PathLike, got {type(path).__name__}")
     arrays = result_arrays(result)
     try:
         with open(path, "wb") as fh:

@@ -58,6 +58,10 @@ _ARRAYS = (
 )
 
 
+#: The bin estimators of :func:`numpy.histogram_bin_edges` (``BatchResult.plot(bins=...)``).
+_BIN_ESTIMATORS = ("auto", "fd", "doane", "scott", "stone", "rice", "sturges", "sqrt")
+
+
 @dataclass(frozen=True)
 class BatchResult:
     """The indices of many runs (arrays are read-only; row ``i`` is ``scenarios[i]``).
@@ -147,7 +151,14 @@ class BatchResult:
         ------
         ValueError
             Some parts have ``results`` and some do not.
+        TypeError
+            A part that is not a BatchResult (naming its index).
         """
+        for i, p in enumerate(parts):
+            if not isinstance(p, BatchResult):
+                raise TypeError(
+                    f"parts[{i}]: expected a usvcore.BatchResult, got {type(p).__name__}"
+                )
         if not parts:
             return _empty()
         with_results = [p.results is not None for p in parts]
@@ -171,7 +182,9 @@ class BatchResult:
         Parameters
         ----------
         bins : int or str
-            As :func:`numpy.histogram_bin_edges` takes them.
+            As :func:`numpy.histogram_bin_edges` takes them: a number of bins >= 1, or the name
+            of an estimator (``"auto"``, ``"fd"``, ``"doane"``, ``"scott"``, ``"stone"``,
+            ``"rice"``, ``"sturges"``, ``"sqrt"``).
 
         Returns
         -------
@@ -181,8 +194,23 @@ class BatchResult:
         ------
         ValueError
             No run reached ``t_final``.
+        ConfigurationError
+            A number of bins < 1 or an unknown estimator.
+        TypeError
+            ``bins`` is neither an int nor a str.
         """
         from .plots import plot_batch
+
+        if isinstance(bins, str):
+            if bins not in _BIN_ESTIMATORS:
+                raise ConfigurationError(
+                    f"bins: unknown estimator {bins!r}; expected an int >= 1 or one of "
+                    f"{list(_BIN_ESTIMATORS)}"
+                )
+        elif isinstance(bins, bool) or not isinstance(bins, (int, np.integer)):
+            raise TypeError(f"bins: expected an int or a str, got {type(bins).__name__}")
+        elif bins < 1:
+            raise ConfigurationError(f"bins: must be >= 1, got {bins}")
 
         return plot_batch(self, bins=bins)
 

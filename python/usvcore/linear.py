@@ -155,8 +155,8 @@ class LinearModel:
 
         Raises
         ------
-        ValueError
-            An unknown ``which``.
+        ConfigurationError
+            An unknown ``which`` (a ValueError, as before).
         ImportError
             python-control is not installed (``pip install 'usvcore[control]'``).
         """
@@ -165,8 +165,8 @@ class LinearModel:
             "exact": (self.A_exact, self.B_exact, STATES, INPUTS),
             "body": (self.A_nu, self.B_nu, ("u", "v", "r"), ("X", "Y", "N")),
         }
-        if which not in systems:
-            raise ValueError(
+        if not isinstance(which, str) or which not in systems:
+            raise ConfigurationError(
                 f"to_statespace: which must be 'paper', 'exact' or 'body', got {which!r}"
             )
         try:

@@ -83,7 +83,7 @@ def save_result(result: SimulationResult, path: str | os.PathLike[str]) -> None:
         The run's trajectory cannot be written to a scenario (a user Trajectory subclass), or
         the file cannot be written.
     TypeError
-        ``result`` is not a SimulationResult.
+        ``result`` is not a SimulationResult, or ``path`` is not a str or os.PathLike.
     """
     if not isinstance(result, SimulationResult):
         raise TypeError(f"result: expected a usvcore.SimulationResult, got {type(result).__name__}")
@@ -144,6 +144,8 @@ class _File:
 
 
 def _read(path: str | os.PathLike[str]) -> _File:
+    if not isinstance(path, (str, os.PathLike)):
+        raise TypeError(f"path: expected a str or os.PathLike, got {type(path).__name__}")
     where = os.fspath(path)
     try:
         fh = open(path, "rb")  # closed by the with below, whatever np.load does
@@ -284,7 +286,7 @@ def load_result(path: str | os.PathLike[str], *, law: Any = None) -> SimulationR
         kind, number of states or ``params`` differ from the file's (``law``); a ``law`` for the
         run of a built-in controller.
     TypeError
-        ``law`` is neither a PythonLaw nor a CompiledLaw.
+        ``law`` is neither a PythonLaw nor a CompiledLaw, or ``path`` is not a path.
     """
     f = _read(path)
     version = int(f.get("usvcore_result", (), "i"))

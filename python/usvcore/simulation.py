@@ -325,6 +325,8 @@ class SimulationResult:
         ConfigurationError
             The run's trajectory cannot be written to a scenario (a user Trajectory subclass),
             or the file cannot be written.
+        TypeError
+            ``path`` is not a str or os.PathLike.
         """
         write_result(self, path)
 

@@ -94,10 +94,12 @@ def perturb(
     Raises
     ------
     TypeError
-        If ``vessel`` is not a :class:`usvcore.Vessel` or a perturbation is not a number.
+        If ``vessel`` is not a :class:`usvcore.Vessel`, a perturbation is not a number, or
+        ``parameters`` is not a mapping.
     ConfigurationError
-        A perturbation <= -1, an unknown parameter, or a perturbed M that is not invertible with
-        a positive-definite symmetric part.
+        A perturbation <= -1, an unknown parameter, a perturbed parameter beyond a float (the
+        message names the perturbations), or a perturbed M that is not invertible with a
+        positive-definite symmetric part.
     """
     if not isinstance(vessel, Vessel):
         raise TypeError(f"vessel: expected a usvcore.Vessel, got {type(vessel).__name__}")
@@ -115,6 +117,11 @@ def perturb(
             scale[k] *= f
             if f != 1.0:
                 by[k].append(group)
+    if parameters is not None and not isinstance(parameters, Mapping):
+        raise TypeError(
+            "parameters: expected a mapping of vessel parameter names to numbers, got "
+            f"{type(parameters).__name__}"
+        )
     for k, p in (parameters or {}).items():
         if k not in scale:
             raise ConfigurationError(
