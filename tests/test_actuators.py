@@ -7,6 +7,7 @@ check every recorded actuator output against its limits and rates.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -182,3 +183,107 @@ def test_rate_limits_need_sampled_data_control() -> None:
 def test_bad_actuators(make, exc, pattern) -> None:
     with pytest.raises(exc, match=pattern):
         make()
+
+
+OVERFLOW = (
+    "x_delta: x_delta T in the water-jet's yaw moment x_delta T sin(delta) of (7) overflows a "
+    "float (x_delta = {x}, thrust = {t}, delta = {d})"
+)
+
+
+@pytest.mark.parametrize(
+    ("thrust", "delta", "x_delta", "shown"),
+    [
+        (1e308, 1.0, 1e308, ("1e308", "1e308", "1")),
+        (-1e308, -1.0, 1e308, ("1e308", "-1e308", "-1")),
+        (1e308, 0.0, 1e308, ("1e308", "1e308", "0")),  # inf * 0 would be NaN
+        (1e200, 0.5, 1e200, ("1e200", "1e200", "0.5")),
+    ],
+)
+@pytest.mark.parametrize("fn", [usvcore.waterjet_tau, usvcore._core.waterjet_tau])
+def test_waterjet_tau_refuses_a_force_it_cannot_represent(fn, thrust, delta, x_delta, shown):
+    x, t, d = shown
+    with pytest.raises(ConfigurationError, match=f"^{re.escape(OVERFLOW.format(x=x, t=t, d=d))}$"):
+        fn(thrust, delta, x_delta)
+
+
+def test_waterjet_tau_at_the_largest_representable_values() -> None:
+    tau = usvcore.waterjet_tau(1e308, 1.0, 1.0)
+    assert np.isfinite(tau).all()
+    np.testing.assert_array_equal(
+        tau, [1e308 * math.cos(1.0), -1e308 * math.sin(1.0)] + [1.0 * 1e308 * math.sin(1.0)]
+    )
+
+
+TOO_LARGE = "a value is too large for a float (over 1.8e308); use inf for no limit"
+
+
+@pytest.mark.parametrize(
+    ("make", "exc", "message"),
+    [
+        (lambda: ForceLimits(max=10**400), ConfigurationError, f"actuator.max: {TOO_LARGE}"),
+        (
+            lambda: ForceLimits(max=[1.0, 2.0, 10**400]),
+            ConfigurationError,
+            f"actuator.max: {TOO_LARGE}",
+        ),
+        (
+            lambda: ForceLimits(max=np.longdouble("1e400")),
+            ConfigurationError,
+            f"actuator.max: {TOO_LARGE}",
+        ),
+        (
+            lambda: ForceLimits(max=1.0, rate=10**400),
+            ConfigurationError,
+            f"actuator.rate: {TOO_LARGE}",
+        ),
+        (lambda: ForceLimits(max=True), TypeError, "actuator.max: expected numbers, got True"),
+        (
+            lambda: ForceLimits(max=[True, 1.0, 1.0]),
+            TypeError,
+            "actuator.max: expected numbers, got [True, 1.0, 1.0] (a boolean in it)",
+        ),
+        (
+            lambda: ForceLimits(max=np.array([True, False, True])),
+            TypeError,
+            "actuator.max: expected numbers, got array([ True, False,  True]) (a boolean in it)",
+        ),
+        (
+            lambda: WaterJet(thrust_max=1.0, thrust_rate=10**400),
+            ConfigurationError,
+            f"actuator.thrust_rate: {TOO_LARGE}",
+        ),
+        (
+            lambda: WaterJet(thrust_max=1.0, delta_rate=np.longdouble("1e400")),
+            ConfigurationError,
+            f"actuator.delta_rate: {TOO_LARGE}",
+        ),
+    ],
+)
+def test_limits_beyond_a_float_are_refused_not_taken_as_none(make, exc, message) -> None:
+    with pytest.raises(exc, match=f"^{re.escape(message)}$"):
+        make()
+
+
+@pytest.mark.parametrize(
+    ("actuator", "vessel", "name"),
+    [
+        (WaterJet(thrust_max=1e308, x_delta=1e308), "paper", "actuator.x_delta"),
+        (WaterJet(thrust_max=1.0, thrust_min=-1e308, x_delta=1e308), "paper", "actuator.x_delta"),
+        (
+            WaterJet(thrust_max=1e308),
+            usvcore.Vessel.paper().replace(x_delta=1e308),
+            "vessel.x_delta",
+        ),
+    ],
+)
+def test_a_waterjet_whose_yaw_moment_overflows_is_refused_before_the_run(actuator, vessel, name):
+    message = (
+        f"{name}: the water-jet's largest yaw moment x_delta |T| = 1e+308 m * 1e+308 N overflows "
+        "a float; use limits and a nozzle distance it can hold"
+    )
+    with pytest.raises(ConfigurationError, match=f"^{re.escape(message)}$"):
+        usvcore.simulate("SET1", "pid", t_final=0.1, actuator=actuator, vessel=vessel)
+    scenario = usvcore.Scenario("SET1", "pid", t_final=0.1, actuator=actuator, vessel=vessel)
+    batch = usvcore.simulate_batch([scenario])
+    assert batch.messages == (f"scenarios[0]: {message}",)

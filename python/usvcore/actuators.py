@@ -28,13 +28,26 @@ from ._validate import ArrayFieldsEq, frozen, real, real_array, refuse_lossy
 from .errors import ConfigurationError
 
 
+def _too_large(name: str) -> ConfigurationError:
+    return ConfigurationError(
+        f"{name}: a value is too large for a float (over 1.8e308); use inf for no limit"
+    )
+
+
 def _limit3(name: str, value: ArrayLike) -> NDArray[np.float64]:
     """Three strictly positive limits; ``inf`` means no limit."""
-    if isinstance(value, (str, bytes)) or value is None:
+    if isinstance(value, (str, bytes, bool, np.bool_)) or value is None:
         raise TypeError(f"{name}: expected numbers, got {value!r}")
+    if (isinstance(value, np.ndarray) and value.dtype == np.bool_) or (
+        isinstance(value, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in value)
+    ):
+        raise TypeError(f"{name}: expected numbers, got {value!r} (a boolean in it)")
     refuse_lossy(name, value)
     try:
-        arr = np.array(value, dtype=np.float64)
+        with np.errstate(over="raise"):  # a long double beyond a float
+            arr = np.array(value, dtype=np.float64)
+    except (OverflowError, FloatingPointError):
+        raise _too_large(name) from None
     except (TypeError, ValueError) as exc:
         raise TypeError(f"{name}: expected numbers, got {value!r}") from exc
     if arr.ndim == 0:
@@ -50,7 +63,12 @@ def _limit(name: str, value: Any) -> float:
     """One strictly positive limit; ``inf`` means no limit."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name}: expected a number, got {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # an int beyond a float
+        raise _too_large(name) from None
+    if math.isinf(x) and np.isfinite(value):  # a long double beyond a float
+        raise _too_large(name)
     if math.isnan(x) or x <= 0:
         raise ConfigurationError(f"{name}: must be > 0 (inf for none), got {x}")
     return x
@@ -220,10 +238,24 @@ class WaterJet(ArrayFieldsEq):
         -------
         dict
             The limits, rates, weights, initial state and the ``x_delta`` of (7) in use.
+
+        Raises
+        ------
+        ConfigurationError
+            The largest yaw moment of (7), ``x_delta`` times the largest ``|T|``, overflows a
+            float (the message names ``actuator.x_delta``, or ``vessel.x_delta`` in use).
         """
+        xd = float(self.x_delta if self.x_delta is not None else x_delta)
+        t_big = max(abs(self.thrust_max), abs(self.thrust_min))
+        if not math.isfinite(xd * t_big):
+            name = "actuator.x_delta" if self.x_delta is not None else "vessel.x_delta"
+            raise ConfigurationError(
+                f"{name}: the water-jet's largest yaw moment x_delta |T| = {xd!r} m * "
+                f"{t_big!r} N overflows a float; use limits and a nozzle distance it can hold"
+            )
         return {
             "kind": "waterjet",
-            "x_delta": float(self.x_delta if self.x_delta is not None else x_delta),
+            "x_delta": xd,
             "thrust_min": self.thrust_min,
             "thrust_max": self.thrust_max,
             "delta_max": self.delta_max,

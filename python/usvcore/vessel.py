@@ -362,7 +362,8 @@ def waterjet_tau(
     TypeError
         If an argument is not a number.
     ConfigurationError
-        If an argument is not finite.
+        If an argument is not finite, or ``x_delta T`` (in the yaw moment) overflows a float:
+        a force the mapping cannot represent is an error, not ``inf``.
     """
     return np.array(
         _core.waterjet_tau(real("thrust", thrust), real("delta", delta), real("x_delta", x_delta))

@@ -11,6 +11,18 @@ pub enum CoreError {
     /// A number that must be finite is NaN or infinite.
     #[error("{name} must be finite, got {}", short(.value))]
     NonFinite { name: String, value: f64 },
+    /// The water-jet mapping (7) of finite inputs whose product `x_delta T` (in the yaw
+    /// moment `x_delta T sin(delta)`) overflows a float (`evaluate::waterjet_tau`).
+    #[error(
+        "x_delta: x_delta T in the water-jet's yaw moment x_delta T sin(delta) of (7) \
+         overflows a float (x_delta = {}, thrust = {}, delta = {})",
+        short(.x_delta), short(.thrust), short(.delta)
+    )]
+    WaterJetOverflow {
+        thrust: f64,
+        delta: f64,
+        x_delta: f64,
+    },
     /// A number that must be strictly positive is not.
     #[error("{name} must be > 0, got {}", short(.value))]
     NotPositive { name: String, value: f64 },

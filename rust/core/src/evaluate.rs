@@ -34,12 +34,22 @@ pub fn vessel_matrices(vessel: &Vessel, nu: &[f64]) -> CoreResult<[Matrix3<f64>;
     Ok([vessel.mass, vessel.coriolis(&nu), vessel.damping(&nu)])
 }
 
-/// The water-jet mapping (7) of finite `thrust`, `delta` and `x_delta`.
+/// The water-jet mapping (7) of finite `thrust`, `delta` and `x_delta`; a force that is not
+/// finite is an error, not a value (only the yaw moment can be: `|X|, |Y| <= |T|`, and
+/// `x_delta T sin(delta)` is finite whenever `x_delta T` is).
 pub fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> CoreResult<Vector3<f64>> {
     finite("thrust", thrust)?;
     finite("delta", delta)?;
     finite("x_delta", x_delta)?;
-    Ok(vessel::waterjet_tau(thrust, delta, x_delta))
+    let tau = vessel::waterjet_tau(thrust, delta, x_delta);
+    if !(x_delta * thrust).is_finite() || !tau.iter().all(|v| v.is_finite()) {
+        return Err(CoreError::WaterJetOverflow {
+            thrust,
+            delta,
+            x_delta,
+        });
+    }
+    Ok(tau)
 }
 
 /// One evaluation of a controller's law at `(t, eta, nu)` with reference row `reference`
@@ -81,6 +91,12 @@ mod tests {
         assert_eq!(e.to_string(), "nu[1] must be finite, got NaN");
         let e = waterjet_tau(1.0, f64::INFINITY, 0.0).unwrap_err();
         assert_eq!(e.to_string(), "delta must be finite, got inf");
+        let e = waterjet_tau(1e308, 1.0, 1e308).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "x_delta: x_delta T in the water-jet's yaw moment x_delta T sin(delta) of (7) \
+             overflows a float (x_delta = 1e308, thrust = 1e308, delta = 1)"
+        );
         let pid = ControllerSpec::Pid(Pid::paper());
         let e = controller_output(&pid, f64::NAN, [0.0; 3], [0.0; 3], &[0.0; 9], None);
         assert_eq!(e.unwrap_err().to_string(), "t[0] must be finite, got NaN");
