@@ -36,9 +36,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import _core
+from .._validate import _describe, positive_int, real_array, refuse_lossy
 from ..actuators import ForceLimits
 from ..disturbance import Disturbance
-from ..errors import ConfigurationError, UsvcoreError
+from ..errors import ConfigurationError, MemoryLimitError, UsvcoreError
 from ..plant import Plant, _core_plant
 from ..simulation import DIVERGENCE_BOUND
 from ..trajectory import Arc, Line, SegmentTrajectory, Trajectory, get_trajectory
@@ -53,9 +54,104 @@ class EpisodeError(UsvcoreError):
     """``step`` before ``reset`` or after the episode ended."""
 
 
+#: The largest float32, what the observation and action spaces can hold.
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+#: The smallest normal float32: a force limit below it is 0 or imprecise in the action space.
+FLOAT32_TINY = float(np.finfo(np.float32).tiny)
+#: Largest weights of the reward: with them, the reward of any observation float32 can hold is
+#: finite (``w_p 2 FLOAT32_MAX^2 + w_psi pi^2 + 3 w_tau`` < 1.8e308).
+REWARD_WEIGHT_MAX = (1e230, 1e300, 1e300)
+#: The longest segment of a random path: an arc of radius 25 m turning pi (a line is <= 30 m).
+MAX_SEGMENT_LENGTH = 25.0 * math.pi
+
+
+def _short(v: float) -> str:
+    """A float as the core prints it in messages (``numfmt.rs`` ``Short``): the shortest digits,
+    positional for ``1e-4 <= |v| < 1e16`` (``0.001``, ``2``, ``12.5``), else with an exponent
+    (``1e300``, ``-2.5e-7``)."""
+    if math.isnan(v):
+        return "NaN"
+    text = repr(float(v))
+    if "e" in text:
+        mantissa, exp = text.split("e")
+        return f"{mantissa}e{int(exp)}"
+    return text.removesuffix(".0")
+
+
+def _count(v: float) -> str:
+    """A count or a number of bytes: all its digits below 1e16, else :func:`_short`."""
+    return str(int(v)) if v < 1e16 else _short(v)
+
+
+def _choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    if not (isinstance(value, str) and value in choices):
+        raise ConfigurationError(f"{name}: expected one of {list(choices)}, got {_describe(value)}")
+    return value
+
+
+def _positive(name: str, value: Any) -> float:
+    """A finite float > 0 from a Python or numpy number (a float32 is read as the decimal it
+    prints as: ``np.float32(0.1)`` is 0.1, not 0.10000000149011612, so it stays a multiple of
+    a ``dt`` of 1e-3)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
+        raise TypeError(f"{name}: expected a number, got {_describe(value)}")
+    try:
+        if isinstance(value, np.floating) and value.dtype.itemsize < 8:
+            x = float(str(value))
+        else:
+            x = float(value)
+    except OverflowError:
+        raise ConfigurationError(
+            f"{name}: must be a finite number > 0, got an integer of {len(str(abs(value)))} "
+            "digits (over 1.8e308)"
+        ) from None
+    if isinstance(value, np.floating) and np.isfinite(value) and not math.isfinite(x):
+        raise ConfigurationError(
+            f"{name}: must be a finite number > 0, got {value!r} (over 1.8e308 as a float)"
+        )
+    if not (math.isfinite(x) and x > 0):
+        shown = value if isinstance(value, (int, float)) else x
+        raise ConfigurationError(f"{name}: must be a finite number > 0, got {shown!r}")
+    return x
+
+
+def _real_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
+    """:func:`usvcore._validate.real_array`, with a ragged sequence a TypeError too (numpy's
+    ValueError, raised inside it, is not usvcore's)."""
+    try:
+        return real_array(name, value, shape)
+    except ValueError as exc:
+        if isinstance(exc, UsvcoreError):
+            raise
+        raise TypeError(f"{name}: expected numbers, got {_describe(value)}") from None
+
+
+def _reals(name: str, value: Any, n: int, expected: str) -> NDArray[np.float64]:
+    """``n`` finite floats: TypeError for what is not numbers, else ``expected`` in the
+    message of the ConfigurationError for a wrong count or a value that is not finite."""
+    try:
+        arr = _real_array(name, value)
+    except ConfigurationError:  # not finite, or over 1.8e308
+        arr = np.full(1, np.nan)
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise ConfigurationError(f"{name}: expected {expected}, got {_describe(value)}")
+    return arr
+
+
+def _shown(arr: NDArray[np.float64]) -> str:
+    return "(" + ", ".join(_short(float(v)) for v in arr) + ")"
+
+
 @dataclass(frozen=True)
 class TaskOptions:
     """The options of ``usvcore/PathTracking-v0`` (keyword arguments of ``gymnasium.make``).
+
+    Every number may be a Python or a numpy number (``np.float32``, ``np.float64``,
+    ``np.int64``, ...); the options hold them as Python floats and ints, and the sequences as
+    tuples. A numpy float32 scalar is read as the decimal it prints as
+    (``control_period=np.float32(0.1)`` is 0.1).
 
     Parameters
     ----------
@@ -71,33 +167,46 @@ class TaskOptions:
     dt : float
         RK4 sub-step of the plant (s): a larger one is faster and less accurate.
     force_limits : (3,)
-        ``|tau_i| <= force_limits[i]`` (N, N, N m): the action space and the actuator.
+        ``|tau_i| <= force_limits[i]`` (N, N, N m): the action space and the actuator. Each in
+        ``[1.1754944e-38, 3.4028235e38]``, the normal float32 range (the action space is
+        float32).
     reward_weights : (3,)
-        ``(w_p, w_psi, w_tau)`` of the reward.
+        ``(w_p, w_psi, w_tau)`` of the reward, ``0 <= w_p <= 1e230`` and
+        ``0 <= w_psi, w_tau <= 1e300`` (:data:`REWARD_WEIGHT_MAX`: the reward of any
+        observation float32 can hold is then finite).
     error_bound : float
         The episode terminates when the position error exceeds this (m).
     initial_offset : (3,), optional
-        Half-widths of a uniform offset added to the trajectory's initial pose (m, m, rad);
-        default zero on SET1/SET2 (the paper's initial conditions) and ``(1, 1, 0.2)`` on
-        random paths.
+        Half-widths of a uniform offset added to the trajectory's initial pose (m, m, rad),
+        each in ``[0, 1e8]`` (the plant's divergence bound); default zero on SET1/SET2 (the
+        paper's initial conditions) and ``(1, 1, 0.2)`` on random paths.
     random_segments : int
         Number of segments of the random paths, >= 1.
     random_speed : (float, float)
-        Range ``(low, high)`` of the random paths' speed (m/s), ``0 < low <= high``.
+        Range ``(low, high)`` of the random paths' speed (m/s), ``0 < low <= high <= 1e8``
+        (the vessel starts at the path's speed, and a state beyond the divergence bound 1e8 has
+        diverged).
+    max_record_bytes : int
+        Memory budget (bytes) of the references of the environments, default 4 GiB as
+        :func:`usvcore.simulate`'s: the environment refuses, when it is made, options whose
+        references (at their longest: a random path of ``random_segments`` segments of 78.5 m
+        at the low speed) would not fit, with :class:`usvcore.MemoryLimitError`.
 
     Raises
     ------
     ConfigurationError
         An unknown ``trajectory`` or ``disturbance``; ``control_period``, ``dt`` or
-        ``error_bound`` not a finite number > 0; ``force_limits`` not 3 finite values > 0;
-        ``reward_weights`` not 3 finite values >= 0; ``random_segments`` < 1;
-        ``random_speed`` not ``0 < low <= high``; an unknown vessel preset. (That
-        ``control_period`` is a multiple of ``dt`` is checked by the environment.)
+        ``error_bound`` not a finite number > 0; ``force_limits`` not 3 finite values > 0
+        or outside the float32 range; ``reward_weights`` not 3 finite values >= 0 or over
+        their limits; ``initial_offset`` not 3 finite values in ``[0, 1e8]``;
+        ``random_segments`` or ``max_record_bytes`` < 1; ``random_speed`` not
+        ``0 < low <= high <= 1e8``; an unknown vessel preset. (That ``control_period`` is a
+        multiple of ``dt`` is checked by the environment.)
     TypeError
-        A vessel that is neither a name nor a Vessel.
-    ValueError
-        ``force_limits`` or ``reward_weights`` holding something that is not a number, or a
-        ``random_speed`` that is not a pair.
+        A number option (``control_period``, ``dt``, ``error_bound``) that is not a number
+        (a bool included), an integer option (``random_segments``, ``max_record_bytes``)
+        that is not an integer, a sequence option holding something that is not a number,
+        or a vessel that is neither a name nor a Vessel.
     """
 
     trajectory: str = "SET1"
@@ -111,38 +220,151 @@ class TaskOptions:
     initial_offset: tuple[float, float, float] | None = None
     random_segments: int = 4
     random_speed: tuple[float, float] = (1.5, 3.0)
+    max_record_bytes: int = _core.DEFAULT_MAX_RECORD_BYTES
 
     def __post_init__(self) -> None:
-        if self.trajectory not in TRAJECTORIES:
-            raise ConfigurationError(
-                f"trajectory: expected one of {list(TRAJECTORIES)}, got {self.trajectory!r}"
-            )
-        if self.disturbance not in DISTURBANCES:
-            raise ConfigurationError(
-                f"disturbance: expected one of {list(DISTURBANCES)}, got {self.disturbance!r}"
-            )
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        put("trajectory", _choice("trajectory", self.trajectory, TRAJECTORIES))
+        put("disturbance", _choice("disturbance", self.disturbance, DISTURBANCES))
         for name in ("control_period", "dt", "error_bound"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ConfigurationError(f"{name}: must be a finite number > 0, got {v!r}")
-        lim = np.asarray(self.force_limits, dtype=np.float64)
-        if lim.shape != (3,) or not np.all(np.isfinite(lim)) or np.any(lim <= 0):
+            put(name, _positive(name, getattr(self, name)))
+        lim = _reals("force_limits", self.force_limits, 3, "3 finite values > 0")
+        if np.any(lim <= 0):
             raise ConfigurationError(
-                f"force_limits: expected 3 finite values > 0, got {self.force_limits!r}"
+                f"force_limits: expected 3 finite values > 0, got {_describe(self.force_limits)}"
             )
-        w = np.asarray(self.reward_weights, dtype=np.float64)
-        if w.shape != (3,) or not np.all(np.isfinite(w)) or np.any(w < 0):
+        if np.any(lim > FLOAT32_MAX) or np.any(lim < FLOAT32_TINY):
             raise ConfigurationError(
-                f"reward_weights: expected 3 finite values >= 0, got {self.reward_weights!r}"
+                "force_limits: expected 3 values in [1.1754944e-38, 3.4028235e38] (the normal "
+                f"float32 range: the action space is float32), got {_shown(lim)}"
             )
-        if self.random_segments < 1:
-            raise ConfigurationError(f"random_segments: must be >= 1, got {self.random_segments}")
-        lo, hi = self.random_speed
+        put("force_limits", tuple(float(v) for v in lim))
+        w = _reals("reward_weights", self.reward_weights, 3, "3 finite values >= 0")
+        if np.any(w < 0):
+            raise ConfigurationError(
+                "reward_weights: expected 3 finite values >= 0, got "
+                f"{_describe(self.reward_weights)}"
+            )
+        if np.any(w > np.array(REWARD_WEIGHT_MAX)):
+            raise ConfigurationError(
+                "reward_weights: expected w_p <= 1e230 and w_psi, w_tau <= 1e300 (larger ones "
+                f"can make the reward overflow), got {_shown(w)}"
+            )
+        put("reward_weights", tuple(float(v) for v in w))
+        if self.initial_offset is not None:
+            off = _reals("initial_offset", self.initial_offset, 3, "3 finite values >= 0")
+            if np.any(off < 0):
+                raise ConfigurationError(
+                    "initial_offset: expected 3 finite values >= 0, got "
+                    f"{_describe(self.initial_offset)}"
+                )
+            if np.any(off > DIVERGENCE_BOUND):
+                raise ConfigurationError(
+                    "initial_offset: expected 3 values <= 1e8 (the divergence bound of the "
+                    f"plant's state), got {_shown(off)}"
+                )
+            put("initial_offset", tuple(float(v) for v in off))
+        put("random_segments", positive_int("random_segments", self.random_segments))
+        try:
+            speed = _real_array("random_speed", self.random_speed, (2,))
+        except ConfigurationError:  # a wrong shape or a value that is not finite
+            speed = np.full(2, np.nan)
+        lo, hi = (float(v) for v in speed)
         if not 0 < lo <= hi:
             raise ConfigurationError(
-                f"random_speed: expected 0 < low <= high, got {self.random_speed!r}"
+                f"random_speed: expected 0 < low <= high, got {_describe(self.random_speed)}"
             )
+        if hi > DIVERGENCE_BOUND:
+            raise ConfigurationError(
+                "random_speed: expected high <= 1e8 m/s (the vessel starts at the path's speed, "
+                f"and the divergence bound of its state is 1e8), got {_shown(speed)}"
+            )
+        put("random_speed", (lo, hi))
+        put("max_record_bytes", positive_int("max_record_bytes", self.max_record_bytes))
         get_vessel(self.vessel)
+
+
+#: Bytes an environment holds whatever its reference: its plant, generator, episode and
+#: bookkeeping (measured: 14.9 KB per environment of a vector env of 20000 on a 4-row
+#: reference, with either disturbance).
+ENV_BYTES = 16384
+#: Bytes per reference row (control instant) and environment: the padded table of
+#: :class:`Tracker` (72); on random paths also the episode's own rows (72) and the copy made
+#: when the table grows (72). (SET1 measured: 38.1 KB per environment of 20000, estimated
+#: 39.9 KB.)
+ROW_BYTES, RANDOM_ROW_BYTES = 72, 216
+#: Bytes per reference row while one episode's reference is evaluated (the temporaries of
+#: :meth:`usvcore.SegmentTrajectory.evaluate`, measured 192).
+EVAL_ROW_BYTES = 256
+#: Bytes per segment of a random path (its Line or Arc and the path's arrays, measured 215).
+SEGMENT_BYTES = 256
+#: Bytes per control instant kept for rendering: a state per environment and a step's array.
+TRACK_ROW_BYTES, TRACK_STEP_BYTES = 48, 320
+
+
+def check_budget(n: int, opts: TaskOptions, render: bool = False, name: str = "num_envs") -> None:
+    """Refuse, before anything is allocated, ``n`` environments whose references could not fit
+    in ``opts.max_record_bytes``.
+
+    The estimate takes each episode at its longest: the named path's reference, or a random
+    path of ``random_segments`` segments of :data:`MAX_SEGMENT_LENGTH` at the low
+    ``random_speed``, sampled every ``control_period``; with ``render``, the states kept for
+    the drawing.
+
+    Parameters
+    ----------
+    n : int
+        Number of environments.
+    opts : TaskOptions
+        The task.
+    render : bool
+        Whether the states of each step are kept for rendering.
+    name : str
+        The parameter that says ``n`` (named in the message when ``n`` environments do not fit
+        but one does).
+
+    Raises
+    ------
+    MemoryLimitError
+        One environment's reference does not fit (the message names the options to change),
+        or ``n`` of them do not (the message says how many would).
+    """
+    cp = opts.control_period
+    segments, row = 0, ROW_BYTES
+    if opts.trajectory == "random":
+        segments, row = opts.random_segments, RANDOM_ROW_BYTES
+        t_final = segments * MAX_SEGMENT_LENGTH / opts.random_speed[0]
+    else:
+        t_final = get_trajectory(opts.trajectory).t_final
+    rows = math.floor(min(t_final / cp, 1e300)) + 1.0
+    per_env = ENV_BYTES + rows * (row + render * TRACK_ROW_BYTES) + segments * SEGMENT_BYTES
+    once = rows * (EVAL_ROW_BYTES + render * TRACK_STEP_BYTES)
+    limit = opts.max_record_bytes
+    if per_env + once > limit:
+        if opts.trajectory == "random":
+            what = (
+                f"a 'random' path of {segments} segments (up to {MAX_SEGMENT_LENGTH:.1f} m "
+                f"each) at the low random_speed {_short(opts.random_speed[0])} m/s lasts up to "
+                f"{_short(t_final)} s"
+            )
+            fix = "fewer random_segments, a larger low random_speed or a longer control_period"
+        else:
+            what = f"{opts.trajectory!r} lasts {_short(t_final)} s"
+            fix = "a longer control_period"
+        raise MemoryLimitError(
+            f"trajectory: {what}, a reference of {_count(rows)} control instants of "
+            f"{_short(cp)} s ({_count(per_env + once)} bytes for one environment), over the "
+            f"limit of {limit} bytes (max_record_bytes); use {fix}"
+        )
+    if n * per_env + once > limit:
+        fits = int((limit - once) // per_env)
+        raise MemoryLimitError(
+            f"{name}: {_count(n)} environments would need {_count(n * per_env + once)} bytes "
+            f"({_count(per_env)} each, a reference of {_count(rows)} control instants), over "
+            f"the limit of {limit} bytes (max_record_bytes); use {name} <= {fits}"
+        )
 
 
 @dataclass(frozen=True)
@@ -334,6 +556,11 @@ def observe(
 class Tracker:
     """``n`` path-tracking environments on one :class:`usvcore.PlantBatch` (see the module).
 
+    A vessel that diverges (the plant reports it, or its state is not finite or beyond the
+    divergence bound 1e8) ends its episode: the step is ``terminated``, its observation and
+    reward are those of its last valid state (finite), :attr:`status` says ``"diverged"`` and
+    :attr:`reasons` why. The environments never return a non-finite observation or reward.
+
     Parameters
     ----------
     n : int
@@ -342,16 +569,26 @@ class Tracker:
         The task (checked already by :class:`TaskOptions`).
     threads : int, optional
         Threads of the core's batch step; default ``os.cpu_count()``.
+    render : bool
+        Whether the environments keep the states of each step for rendering (counted in the
+        memory budget).
 
     Raises
     ------
+    MemoryLimitError
+        The references of ``n`` environments would not fit in ``opts.max_record_bytes``
+        (:func:`check_budget`).
     ConfigurationError
         ``opts.control_period`` is not a positive whole multiple of ``opts.dt``.
     """
 
-    def __init__(self, n: int, opts: TaskOptions, threads: int | None = None) -> None:
+    def __init__(
+        self, n: int, opts: TaskOptions, threads: int | None = None, render: bool = False
+    ) -> None:
+        check_budget(n, opts, render)
         self.n = n
         self.opts = opts
+        self.render = render
         self.vessel = get_vessel(opts.vessel)
         self.limits = np.asarray(opts.force_limits, dtype=np.float64)
         self.weights = np.asarray(opts.reward_weights, dtype=np.float64)
@@ -374,11 +611,38 @@ class Tracker:
         self.k = np.zeros(n, dtype=np.int64)
         self.done = np.ones(n, dtype=bool)
         self.started = np.zeros(n, dtype=bool)
+        #: ``(n, 6)`` and ``(n,)``: each vessel's last valid state and its time.
+        self.states = self._core.states()
+        self.times = self._core.times()
+        #: ``(n,)`` ``"ok"`` or ``"diverged"``, and why it diverged (``""`` while ok).
+        self.status = np.full(n, "ok", dtype=object)
+        self.reasons = np.full(n, "", dtype=object)
+        #: ``(n,)`` whether each vessel diverged this episode.
+        self.diverged = np.zeros(n, dtype=bool)
 
     def _plant(self, dist: Disturbance) -> _core.PlantCore:
         return _core_plant(
             self.vessel, dist, self.opts.dt, None, self.actuator, 0, DIVERGENCE_BOUND
         )[0]
+
+    def set_options(self, opts: TaskOptions) -> None:
+        """Use ``opts`` (the environment's options with a reset's episode options) for the next
+        resets; a ``trajectory`` other than the environment's is checked against the memory
+        budget first (:func:`check_budget`).
+
+        Parameters
+        ----------
+        opts : TaskOptions
+            The options of the episodes to draw.
+
+        Raises
+        ------
+        MemoryLimitError
+            The references of that trajectory would not fit.
+        """
+        if opts.trajectory != self.opts.trajectory:
+            check_budget(self.n, opts, self.render)
+        self.opts = opts
 
     def reset(self, i: int, rng: np.random.Generator) -> None:
         """Draw environment ``i``'s next episode from ``rng`` and put its plant at the start.
@@ -395,26 +659,41 @@ class Tracker:
         ConfigurationError
             ``i`` is not an environment of the tracker, or the episode's trajectory or
             disturbance is refused (an unknown preset in ``opts``).
+        MemoryLimitError
+            The allocator refused the memory of the episode's reference (the budget allowed
+            it).
         """
-        ep = draw_episode(rng, self.opts, self.substeps)
+        try:
+            ep = draw_episode(rng, self.opts, self.substeps)
+            rows = ep.reference.shape[0]
+            if rows > self._refs.shape[1]:
+                grown = np.empty((self.n, rows, 9))
+                grown[:, : self._refs.shape[1]] = self._refs
+                grown[:, self._refs.shape[1] :] = self._refs[:, -1:]
+                self._refs = grown
+        except MemoryError:
+            raise MemoryLimitError(
+                f"trajectory: could not allocate the reference of a {self.opts.trajectory!r} "
+                f"episode for {self.n} environments; lower max_record_bytes, use fewer "
+                "environments or a longer control_period"
+            ) from None
         if self.opts.disturbance == "random":
             self._core.replace(i, self._plant(ep.disturbance))
         else:
             self._core.replace(i, self._plain[self.opts.disturbance])
         self._core.reset(i, ep.state0.tolist(), 0.0)
         self.episodes[i] = ep
-        rows = ep.reference.shape[0]
-        if rows > self._refs.shape[1]:
-            grown = np.empty((self.n, rows, 9))
-            grown[:, : self._refs.shape[1]] = self._refs
-            grown[:, self._refs.shape[1] :] = self._refs[:, -1:]
-            self._refs = grown
         self._refs[i, :rows] = ep.reference
         self._refs[i, rows:] = ep.reference[-1]
         self._last[i] = rows - 1
         self.k[i] = 0
         self.done[i] = False
         self.started[i] = True
+        self.states[i] = ep.state0
+        self.times[i] = 0.0
+        self.status[i] = "ok"
+        self.reasons[i] = ""
+        self.diverged[i] = False
 
     def references(self) -> NDArray[np.float64]:
         """``(n, 9)``: each environment's reference at its present control instant.
@@ -432,9 +711,9 @@ class Tracker:
         Returns
         -------
         ndarray, shape (n, 12), float32
-            As :func:`observe` of the states against :meth:`references`.
+            As :func:`observe` of the last valid states against :meth:`references`.
         """
-        return observe(self._core.states(), self.references())[0]
+        return observe(self.states, self.references())[0]
 
     def check_actions(self, actions: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
         """``actions`` as a float array of ``shape``; a wrong shape or NaN is an error.
@@ -454,14 +733,16 @@ class Tracker:
         Raises
         ------
         TypeError
-            ``actions`` is not numbers.
+            ``actions`` is not real numbers: strings, booleans, complex numbers (whose
+            imaginary part would be dropped) or a masked array (whose mask would be).
         ConfigurationError
-            A shape other than ``shape``, or a value that is not finite (the entry is named).
+            A shape other than ``shape``, a value that is not finite (the entry is named), or
+            an integer too large for a float.
         """
-        try:
+        if type(actions) is np.ndarray and actions.dtype.kind == "f":
             a = np.asarray(actions, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"action: expected numbers of shape {shape}, got {actions!r}") from exc
+        else:
+            a = _action_array(actions, shape)
         if a.shape != shape:
             raise ConfigurationError(f"action: expected shape {shape}, got {a.shape}")
         bad = np.argwhere(~np.isfinite(a))
@@ -485,20 +766,31 @@ class Tracker:
         Returns
         -------
         obs : (n, 12) float32
-            Observations after the step.
+            Observations after the step (finite; of the last valid state for a vessel that
+            diverged).
         reward : (n,)
             ``-(w_p |e_xy|^2 + w_psi e_psi^2 + w_tau sum((tau / tau_max)^2))`` with the
-            saturated ``tau``.
+            saturated ``tau`` (finite).
         terminated : (n,) bool
             Active environments that diverged or whose position error passed ``error_bound``.
         truncated : (n,) bool
             Active environments at their trajectory's end (and not terminated).
         state : (n, 6)
-            The states ``[x, y, psi, u, v, r]`` after the step.
+            The states ``[x, y, psi, u, v, r]`` after the step (the last valid ones).
         """
         self._core.step(np.ascontiguousarray(tau), self.substeps, self.threads, active.tolist())
         self.k[active] += 1
         state = self._core.states()
+        times = self._core.times()
+        flagged = self._core.diverged()
+        # NaN fails the comparison too: a state not finite or past the bound is not valid.
+        if flagged.any() or not np.abs(state).max() <= DIVERGENCE_BOUND:
+            valid = (np.abs(state) <= DIVERGENCE_BOUND).all(axis=1)
+            diverged = active & (flagged | ~valid)
+            self._diverged(np.flatnonzero(diverged), state, times)
+        else:
+            diverged = flagged
+        self.states, self.times = state, times
         ref = self.references()
         obs, e = observe(state, ref)
         applied = np.clip(tau, -self.limits, self.limits)
@@ -507,8 +799,69 @@ class Tracker:
         e2 = e[:, 0] ** 2 + e[:, 1] ** 2
         e_psi = wrap(state[:, 2] - ref[:, 2])
         reward = -(w[0] * e2 + w[1] * e_psi**2 + w[2] * effort)
-        diverged = self._core.diverged()
         terminated = active & (diverged | (np.sqrt(e2) > self.opts.error_bound))
         truncated = active & (self.k >= self._last) & ~terminated
         self.done |= terminated | truncated
         return obs, reward, terminated, truncated, state
+
+    def _diverged(
+        self, idx: NDArray[np.intp], state: NDArray[np.float64], times: NDArray[np.float64]
+    ) -> None:
+        """Put the vessels ``idx`` that diverged back at their last valid state and control
+        instant, and record why."""
+        for i in idx:
+            status, reason = self._core.status(int(i))
+            if status == "ok":  # a state the plant let through: say what is wrong with it
+                j = int(np.argmin(np.abs(state[i]) <= DIVERGENCE_BOUND))
+                reason = _problem(STATE_NAMES[j], float(state[i, j]))
+            self.status[i] = "diverged"
+            self.reasons[i] = reason
+        self.diverged[idx] = True
+        state[idx] = self.states[idx]
+        times[idx] = self.times[idx]
+        self.k[idx] -= 1
+
+
+#: The names of the state entries, as the core's divergence reasons name them.
+STATE_NAMES = ("x", "y", "psi", "u", "v", "r")
+
+
+def _problem(name: str, v: float) -> str:
+    """Why a state entry is not valid, worded as the core's ``divergence::problem``."""
+    if not math.isfinite(v):
+        return f"{name} became non-finite ({_short(v)})"
+    mantissa, exp = f"{abs(v):.3e}".split("e")
+    return f"|{name}| = {mantissa}e{int(exp)} exceeded the divergence bound 1e8"
+
+
+def _action_array(actions: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
+    """``actions`` (not a plain float array) as float64, or the TypeError of
+    :meth:`Tracker.check_actions`."""
+    if _has_bool(actions):
+        raise TypeError(f"action: expected numbers of shape {shape}, got booleans")
+    expected = f"action: expected numbers of shape {shape}, got {_describe(actions)}"
+    try:
+        refuse_lossy("action", actions)
+    except ValueError:  # numpy's, on a ragged sequence
+        raise TypeError(expected) from None
+    try:
+        raw = np.asarray(actions)
+        if raw.dtype.kind not in "fiuO":
+            raise TypeError(f"not numbers: {raw.dtype}")
+        return np.asarray(raw, dtype=np.float64)
+    except OverflowError:
+        raise ConfigurationError(
+            "action: a value is too large for a float (over 1.8e308)"
+        ) from None
+    except (TypeError, ValueError) as exc:
+        raise TypeError(expected) from exc
+
+
+def _has_bool(value: Any) -> bool:
+    if isinstance(value, (bool, np.bool_)):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype == np.bool_
+    if isinstance(value, (list, tuple)):
+        return any(_has_bool(v) for v in value)
+    return False

@@ -5,11 +5,19 @@ action is the body-frame force ``tau = [X, Y, N]`` (a Box within the actuator's 
 values outside are saturated by the actuator), held for the control period.
 ``terminated``: the vessel diverged or its position error passed ``error_bound``;
 ``truncated``: the trajectory's end. ``info``: ``t`` (s), ``state`` ``[eta, nu]``,
-``reference`` (``[eta_d, eta_d-dot, eta_d-ddot]`` at ``t``).
+``reference`` (``[eta_d, eta_d-dot, eta_d-ddot]`` at ``t``), ``status`` (``"ok"`` or
+``"diverged"``) and, once the vessel diverged, ``status_reason`` (e.g.
+``|x| = 2.437e21 exceeded the divergence bound 1e8``).
+
+Observations and rewards are always finite: the options that could make them overflow (float32
+for the observation, float64 for the reward) are refused by :class:`TaskOptions`, and a vessel
+that diverges (its state not finite or beyond the divergence bound 1e8) ends its episode
+(``terminated``) with the observation, reward, ``t`` and ``state`` of its last valid state.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -17,7 +25,39 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from .._validate import _describe
+from ..errors import ConfigurationError
 from ._tracking import OBS_SIZE, EpisodeError, TaskOptions, Tracker
+
+
+def check_seed(name: str, seed: Any) -> int | None:
+    """``seed`` as an int >= 0 (a Python or numpy integer) or None, as Gymnasium seeds.
+
+    Parameters
+    ----------
+    name : str
+        The parameter (in the messages).
+    seed : int or None
+        The seed.
+
+    Returns
+    -------
+    int or None
+
+    Raises
+    ------
+    TypeError
+        Not an integer or None (a bool included).
+    ConfigurationError
+        A negative integer.
+    """
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"{name}: expected an integer >= 0 or None, got {_describe(seed)}")
+    if seed < 0:
+        raise ConfigurationError(f"{name}: must be >= 0, got {seed}")
+    return int(seed)
 
 
 def spaces_of(opts: TaskOptions) -> tuple[spaces.Box, spaces.Box]:
@@ -64,18 +104,24 @@ def episode_options(opts: TaskOptions, options: dict[str, Any] | None) -> TaskOp
 
     Raises
     ------
+    TypeError
+        ``options`` is not a dict, or a value :class:`TaskOptions` refuses as a TypeError.
     ConfigurationError
         An option other than :data:`EPISODE_OPTIONS`, or a value :class:`TaskOptions`
         refuses.
-    ValueError
-        A value :class:`TaskOptions` refuses as :class:`ValueError` (see there).
     """
+    if options is None:
+        return opts
+    if not isinstance(options, Mapping):
+        raise TypeError(f"options: expected a dict or None, got {_describe(options)}")
     if not options:
         return opts
-    unknown = sorted(set(options) - set(EPISODE_OPTIONS))
+    unknown = [k for k in options if k not in EPISODE_OPTIONS]
     if unknown:
-        from ..errors import ConfigurationError
-
+        try:
+            unknown = sorted(unknown)
+        except TypeError:  # keys of several types
+            pass
         raise ConfigurationError(f"options: unknown {unknown}; reset takes {list(EPISODE_OPTIONS)}")
     import dataclasses
 
@@ -100,8 +146,12 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     ConfigurationError
         An option :class:`usvcore.envs.TaskOptions` refuses, or a ``control_period`` that is
         not a multiple of ``dt``.
+    MemoryLimitError
+        The episode's reference could not fit in ``max_record_bytes`` (at its longest, for a
+        random path: see :class:`usvcore.envs.TaskOptions`).
     TypeError
-        An unknown option.
+        An unknown option, or a value :class:`usvcore.envs.TaskOptions` refuses as a
+        TypeError.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -113,7 +163,7 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.options.control_period}
         self.action_space, self.observation_space = spaces_of(self.options)
-        self._task = Tracker(1, self.options, threads=1)
+        self._task = Tracker(1, self.options, threads=1, render=render_mode is not None)
         self._track: list[NDArray[np.float64]] = []
 
     def reset(
@@ -124,7 +174,8 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         Parameters
         ----------
         seed : int, optional
-            Reseed the generator (Gymnasium's rule: only when given, or on the first reset).
+            Reseed the generator (Gymnasium's rule: only when given, or on the first reset);
+            an integer >= 0 (Python or numpy).
         options : dict, optional
             ``trajectory``, ``disturbance`` and/or ``initial_offset`` for this episode only.
 
@@ -133,30 +184,41 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         observation : (12,) float32
             The first observation.
         info : dict
-            ``t`` (s), ``state`` ``[eta, nu]`` and ``reference`` at ``t``.
+            ``t`` (s), ``state`` ``[eta, nu]``, ``reference`` at ``t`` and ``status``.
 
         Raises
         ------
         ConfigurationError
-            An unknown option, or a value :class:`usvcore.envs.TaskOptions` refuses.
-        ValueError
-            An ``initial_offset`` that is not 3 numbers.
+            A negative seed, an unknown option, or a value :class:`usvcore.envs.TaskOptions`
+            refuses.
+        TypeError
+            A seed that is not an integer, ``options`` not a dict, or an option value
+            :class:`usvcore.envs.TaskOptions` refuses as a TypeError.
+        MemoryLimitError
+            A ``trajectory`` option whose reference would not fit in ``max_record_bytes``.
         """
-        super().reset(seed=seed)
-        self._task.opts = episode_options(self.options, options)
-        self._task.reset(0, self.np_random)
-        self._task.opts = self.options
+        seed = check_seed("seed", seed)
+        self._task.set_options(episode_options(self.options, options))
+        try:
+            super().reset(seed=seed)
+            self._task.reset(0, self.np_random)
+        finally:
+            self._task.opts = self.options
         obs = self._task.observe()[0]
-        self._track = [self._task._core.states()[0]]
+        self._track = [self._task.states[0].copy()]
         return obs, self._info()
 
     def _info(self) -> dict[str, Any]:
-        t = float(self._task._core.times()[0])
-        return {
-            "t": t,
-            "state": self._task._core.states()[0],
-            "reference": self._task.references()[0],
+        task = self._task
+        info = {
+            "t": float(task.times[0]),
+            "state": task.states[0].copy(),
+            "reference": task.references()[0],
+            "status": task.status[0],
         }
+        if task.reasons[0]:
+            info["status_reason"] = task.reasons[0]
+        return info
 
     def step(
         self, action: NDArray[np.float32]
@@ -174,20 +236,24 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         reward : float
             See :mod:`usvcore.envs._tracking`.
         terminated : bool
-            The vessel diverged or its position error passed ``error_bound``.
+            The vessel diverged (``info["status"] == "diverged"``, and
+            ``info["status_reason"]`` says why; the observation, reward and ``info`` are then
+            those of its last valid state) or its position error passed ``error_bound``.
         truncated : bool
             The trajectory's end.
         info : dict
-            ``t``, ``state`` and ``reference``.
+            ``t``, ``state``, ``reference``, ``status`` and, after a divergence,
+            ``status_reason``.
 
         Raises
         ------
         EpisodeError
             ``step`` before ``reset``, or after the episode ended.
         ConfigurationError
-            ``action`` not of shape (3,) or not finite.
+            ``action`` not of shape (3,), not finite, or an integer too large for a float.
         TypeError
-            ``action`` is not numbers.
+            ``action`` is not real numbers (strings, booleans, complex numbers, a masked
+            array).
         """
         if not self._task.started[0]:
             raise EpisodeError("step: call reset() before the first step()")
@@ -200,7 +266,7 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         obs, reward, terminated, truncated, state = self._task.step(
             tau[None, :], np.ones(1, dtype=bool)
         )
-        self._track.append(state[0])
+        self._track.append(state[0].copy())
         return obs[0], float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info()
 
     def render(self) -> NDArray[np.uint8] | None:
