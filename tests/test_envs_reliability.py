@@ -787,3 +787,54 @@ def test_the_float32_limits_are_those_of_the_docs() -> None:
     w = _tracking.REWARD_WEIGHT_MAX
     assert np.isfinite(w[0] * 2 * float(f32) ** 2 + w[1] * np.pi**2 + 3 * w[2])
     assert usvcore.envs.TaskOptions is TaskOptions
+
+
+STEPS = "over the 274877906944 a plant may take between resets"
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        (
+            {"control_period": 1e300},
+            f"control_period: 1e300 s is 1e303 sub-steps of dt = 0.001 s, {STEPS}; use a shorter "
+            "control_period or a larger dt",
+        ),
+        (
+            {"dt": 1e-300},
+            f"control_period: 0.1 s is 1e299 sub-steps of dt = 1e-300 s, {STEPS}; use a shorter "
+            "control_period or a larger dt",
+        ),
+        (
+            {"control_period": 1e12, "dt": 1.0},
+            f"control_period: 1000000000000 s is 1000000000000 sub-steps of dt = 1 s, {STEPS}; "
+            "use a shorter control_period or a larger dt",
+        ),
+        (
+            {
+                "trajectory": "random",
+                "random_speed": (1e-6, 1e-6),
+                "control_period": 20.0,
+                "max_record_bytes": 2**40,
+            },
+            "dt: a 'random' path of 4 segments (up to 78.5 m each) at the low random_speed 1e-6 "
+            f"m/s lasts up to 314159265.35897934 s, 314159265358 sub-steps of dt = 0.001 s, {STEPS}"
+            "; use fewer random_segments, a larger low random_speed or a larger dt",
+        ),
+    ],
+)
+def test_episodes_a_plant_could_not_finish_are_refused(kw: dict[str, Any], message: str) -> None:
+    """Such an episode would fail part-way (the core refuses the step that passes the plant's
+    sub-step budget), and the whole batch step of a vector env with it."""
+    for make in (PathTrackingEnv, lambda **k: PathTrackingVectorEnv(2, **k)):
+        with pytest.raises(ConfigurationError, match="^" + re.escape(message) + "$"):
+            make(**kw)
+
+
+def test_the_plant_step_budget_is_the_cores() -> None:
+    import usvcore
+
+    plant = usvcore.Plant("paper", "none", 1.0, seed=0)
+    with pytest.raises(ConfigurationError, match=str(_tracking.MAX_PLANT_STEPS)):
+        plant._core.substeps(1e12)
+    assert plant._core.substeps(float(_tracking.MAX_PLANT_STEPS)) == _tracking.MAX_PLANT_STEPS

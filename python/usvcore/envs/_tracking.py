@@ -22,6 +22,12 @@ index  value
 Reward after holding ``tau`` for one control period, with weights ``(w_p, w_psi, w_tau)``
 (option ``reward_weights``) and the actuator limits ``tau_max``:
 ``-(w_p |e_xy|^2 + w_psi e_psi^2 + w_tau sum((tau / tau_max)^2))``.
+
+Observations and rewards are always finite (``docs/reliability.md``): :class:`TaskOptions`
+refuses the options that could make them overflow, and a vessel that diverges ends its episode
+at its last valid state (:class:`Tracker`). Before anything is allocated, :func:`check_budget`
+refuses references that would not fit in ``max_record_bytes`` (:class:`usvcore.MemoryLimitError`)
+and :func:`check_steps` episodes a plant could not finish.
 """
 
 from __future__ import annotations
@@ -304,6 +310,61 @@ SEGMENT_BYTES = 256
 TRACK_ROW_BYTES, TRACK_STEP_BYTES = 48, 320
 
 
+#: Sub-steps a plant may take between resets (``MAX_PLANT_STEPS`` of
+#: ``rust/core/src/plant_step.rs``): an episode must fit in them.
+MAX_PLANT_STEPS = 2**38
+
+
+def _longest(opts: TaskOptions) -> tuple[float, str]:
+    """The longest an episode of ``opts`` can last (s), and how that reads in a message."""
+    if opts.trajectory == "random":
+        t_final = opts.random_segments * MAX_SEGMENT_LENGTH / opts.random_speed[0]
+        what = (
+            f"a 'random' path of {opts.random_segments} segments (up to "
+            f"{MAX_SEGMENT_LENGTH:.1f} m each) at the low random_speed "
+            f"{_short(opts.random_speed[0])} m/s lasts up to {_short(t_final)} s"
+        )
+        return t_final, what
+    t_final = get_trajectory(opts.trajectory).t_final
+    return t_final, f"{opts.trajectory!r} lasts {_short(t_final)} s"
+
+
+def check_steps(opts: TaskOptions) -> None:
+    """Refuse an episode that could need more RK4 sub-steps than a plant may take between
+    resets (:data:`MAX_PLANT_STEPS`), which would fail part-way.
+
+    Parameters
+    ----------
+    opts : TaskOptions
+        The task.
+
+    Raises
+    ------
+    ConfigurationError
+        The longest episode (as :func:`check_budget` takes it) over ``dt`` exceeds
+        :data:`MAX_PLANT_STEPS`.
+    """
+    t_final, what = _longest(opts)
+    cp, dt = opts.control_period, opts.dt
+    if cp / dt > MAX_PLANT_STEPS:  # (the core refuses it too, printing every digit)
+        raise ConfigurationError(
+            f"control_period: {_short(cp)} s is {_count(cp / dt)} sub-steps of dt = {_short(dt)} "
+            f"s, over the {MAX_PLANT_STEPS} a plant may take between resets; use a shorter "
+            "control_period or a larger dt"
+        )
+    steps = t_final / dt
+    if steps > MAX_PLANT_STEPS:
+        fix = (
+            "fewer random_segments, a larger low random_speed or a larger dt"
+            if opts.trajectory == "random"
+            else "a larger dt"
+        )
+        raise ConfigurationError(
+            f"dt: {what}, {_count(steps)} sub-steps of dt = {_short(opts.dt)} s, over the "
+            f"{MAX_PLANT_STEPS} a plant may take between resets; use {fix}"
+        )
+
+
 def check_budget(n: int, opts: TaskOptions, render: bool = False, name: str = "num_envs") -> None:
     """Refuse, before anything is allocated, ``n`` environments whose references could not fit
     in ``opts.max_record_bytes``.
@@ -335,23 +396,15 @@ def check_budget(n: int, opts: TaskOptions, render: bool = False, name: str = "n
     segments, row = 0, ROW_BYTES
     if opts.trajectory == "random":
         segments, row = opts.random_segments, RANDOM_ROW_BYTES
-        t_final = segments * MAX_SEGMENT_LENGTH / opts.random_speed[0]
-    else:
-        t_final = get_trajectory(opts.trajectory).t_final
+    t_final, what = _longest(opts)
     rows = math.floor(min(t_final / cp, 1e300)) + 1.0
     per_env = ENV_BYTES + rows * (row + render * TRACK_ROW_BYTES) + segments * SEGMENT_BYTES
     once = rows * (EVAL_ROW_BYTES + render * TRACK_STEP_BYTES)
     limit = opts.max_record_bytes
     if per_env + once > limit:
         if opts.trajectory == "random":
-            what = (
-                f"a 'random' path of {segments} segments (up to {MAX_SEGMENT_LENGTH:.1f} m "
-                f"each) at the low random_speed {_short(opts.random_speed[0])} m/s lasts up to "
-                f"{_short(t_final)} s"
-            )
             fix = "fewer random_segments, a larger low random_speed or a longer control_period"
         else:
-            what = f"{opts.trajectory!r} lasts {_short(t_final)} s"
             fix = "a longer control_period"
         raise MemoryLimitError(
             f"trajectory: {what}, a reference of {_count(rows)} control instants of "
@@ -579,13 +632,15 @@ class Tracker:
         The references of ``n`` environments would not fit in ``opts.max_record_bytes``
         (:func:`check_budget`).
     ConfigurationError
-        ``opts.control_period`` is not a positive whole multiple of ``opts.dt``.
+        ``opts.control_period`` is not a positive whole multiple of ``opts.dt``, or an
+        episode could need more sub-steps than a plant may take (:func:`check_steps`).
     """
 
     def __init__(
         self, n: int, opts: TaskOptions, threads: int | None = None, render: bool = False
     ) -> None:
         check_budget(n, opts, render)
+        check_steps(opts)
         self.n = n
         self.opts = opts
         self.render = render
@@ -639,9 +694,13 @@ class Tracker:
         ------
         MemoryLimitError
             The references of that trajectory would not fit.
+        ConfigurationError
+            Its episodes could need more sub-steps than a plant may take
+            (:func:`check_steps`).
         """
         if opts.trajectory != self.opts.trajectory:
             check_budget(self.n, opts, self.render)
+            check_steps(opts)
         self.opts = opts
 
     def reset(self, i: int, rng: np.random.Generator) -> None:
