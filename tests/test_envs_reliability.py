@@ -838,3 +838,76 @@ def test_the_plant_step_budget_is_the_cores() -> None:
     with pytest.raises(ConfigurationError, match=str(_tracking.MAX_PLANT_STEPS)):
         plant._core.substeps(1e12)
     assert plant._core.substeps(float(_tracking.MAX_PLANT_STEPS)) == _tracking.MAX_PLANT_STEPS
+
+
+@pytest.mark.parametrize("mode", ["human", np.array(["rgb_array", "x"]), ["rgb_array"], 1])
+def test_render_mode_is_refused_as_before_whatever_its_type(mode: Any) -> None:
+    want = f"render_mode: expected None or 'rgb_array', got {mode!r}"
+    with pytest.raises(ValueError, match="^" + re.escape(want) + "$"):
+        PathTrackingEnv(render_mode=mode)
+    with pytest.raises(ValueError, match="^" + re.escape(want) + "$"):
+        PathTrackingVectorEnv(2, render_mode=mode)
+
+
+def _log(lo: float, hi: float) -> Any:
+    from hypothesis import strategies as st
+
+    return st.floats(np.log10(lo), np.log10(hi)).map(lambda e: float(10.0**e))
+
+
+def test_any_accepted_options_give_finite_observations_and_rewards() -> None:
+    """Options drawn over their whole accepted ranges (log-uniform), actions up to 10**6 times
+    the limits: every observation and reward is finite, terminated or not."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    limit = _log(1.2e-38, 3.4e38)
+    weight = st.one_of(st.just(0.0), _log(1e-300, 1e230))
+
+    @settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+    @given(
+        trajectory=st.sampled_from(["SET1", "SET2", "random"]),
+        disturbance=st.sampled_from(["paper", "none", "random"]),
+        force_limits=st.tuples(limit, limit, limit),
+        reward_weights=st.tuples(weight, weight, weight),
+        initial_offset=st.tuples(*[st.one_of(st.just(0.0), _log(1e-300, 1e8))] * 3),
+        speed=_log(1.0, 1e8),  # (slower ones: long references, tested above)
+        substeps=st.sampled_from([1, 10, 100]),
+        dt=_log(1e-2, 1.0),
+        scale=_log(1e-3, 1e6),
+        seed=st.integers(0, 2**32),
+    )
+    def run(
+        trajectory: str,
+        disturbance: str,
+        force_limits: tuple[float, float, float],
+        reward_weights: tuple[float, float, float],
+        initial_offset: tuple[float, float, float],
+        speed: float,
+        substeps: int,
+        dt: float,
+        scale: float,
+        seed: int,
+    ) -> None:
+        env = PathTrackingEnv(
+            trajectory=trajectory,
+            disturbance=disturbance,
+            force_limits=force_limits,
+            reward_weights=reward_weights,
+            initial_offset=initial_offset,
+            random_speed=(speed, speed),
+            random_segments=1,
+            dt=dt,
+            control_period=substeps * dt,
+        )
+        obs, _ = env.reset(seed=seed)
+        assert np.all(np.isfinite(obs))
+        rng = np.random.default_rng(seed)
+        lim = np.asarray(force_limits)
+        for _ in range(5):
+            obs, reward, term, trunc, info = env.step(rng.uniform(-scale, scale, 3) * lim)
+            assert np.all(np.isfinite(obs)) and np.isfinite(reward), info
+            if term or trunc:
+                break
+
+    run()

@@ -157,7 +157,9 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, render_mode: str | None = None, **options: Any) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+        if render_mode is not None and not (
+            isinstance(render_mode, str) and render_mode in self.metadata["render_modes"]
+        ):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.options = TaskOptions(**options)
         self.render_mode = render_mode

@@ -84,7 +84,9 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         self.num_envs = positive_int("num_envs", num_envs)
         if threads is not None:
             threads = positive_int("threads", threads)
-        if render_mode is not None and render_mode != "rgb_array":
+        if render_mode is not None and not (
+            isinstance(render_mode, str) and render_mode == "rgb_array"
+        ):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.options = TaskOptions(**options)
         self.render_mode = render_mode
