@@ -192,13 +192,13 @@ REPRESENTABLE = [
     ),
     (
         {"initial_offset": (1e300, 0.0, 0.0)},
-        "initial_offset: expected 3 values <= 1e8 (the divergence bound of the plant's state), "
-        "got (1e300, 0, 0)",
+        "initial_offset: expected 3 values <= 1e7 (the initial pose must stay within the "
+        "divergence bound 1e8 of the plant's state), got (1e300, 0, 0)",
     ),
     (
-        {"initial_offset": (0.0, 0.0, 2e8)},
-        "initial_offset: expected 3 values <= 1e8 (the divergence bound of the plant's state), "
-        "got (0, 0, 200000000)",
+        {"initial_offset": (0.0, 0.0, np.nextafter(1e7, 1e8))},
+        "initial_offset: expected 3 values <= 1e7 (the initial pose must stay within the "
+        "divergence bound 1e8 of the plant's state), got (0, 0, 10000000.000000002)",
     ),
     (
         {"random_speed": (1.0, 1e20)},
@@ -222,7 +222,7 @@ def test_options_that_cannot_be_represented_are_refused(kw: dict[str, Any], mess
         # The limits themselves are accepted, and so is the issue's random_speed=(1e6, 1e6).
         {"force_limits": (3.4028234e38,) * 3, "reward_weights": (1e230, 1e300, 1e300)},
         {"force_limits": (1.2e-38,) * 3},
-        {"initial_offset": (1e8, 1e8, 1e8), "reward_weights": (1e230, 1e300, 1e300)},
+        {"initial_offset": (1e7, 1e7, 1e7), "reward_weights": (1e230, 1e300, 1e300)},
         {"trajectory": "random", "random_speed": (1e6, 1e6)},
         {"trajectory": "random", "random_speed": (1e8, 1e8), "disturbance": "random"},
         {"trajectory": "SET2", "control_period": 5.0, "dt": 0.5},
@@ -870,7 +870,7 @@ def test_any_accepted_options_give_finite_observations_and_rewards() -> None:
         disturbance=st.sampled_from(["paper", "none", "random"]),
         force_limits=st.tuples(limit, limit, limit),
         reward_weights=st.tuples(weight, weight, weight),
-        initial_offset=st.tuples(*[st.one_of(st.just(0.0), _log(1e-300, 1e8))] * 3),
+        initial_offset=st.tuples(*[st.one_of(st.just(0.0), _log(1e-300, 1e7))] * 3),
         speed=_log(1.0, 1e8),  # (slower ones: long references, tested above)
         substeps=st.sampled_from([1, 10, 100]),
         dt=_log(1e-2, 1.0),
@@ -911,3 +911,65 @@ def test_any_accepted_options_give_finite_observations_and_rewards() -> None:
                 break
 
     run()
+
+
+class _Interrupted(_NaNPlants):
+    """Ctrl-C during the core's step (the step API's core checks for it between chunks)."""
+
+    def __init__(self, core: Any) -> None:
+        super().__init__(core, 0.0)
+
+    def states(self) -> np.ndarray:
+        return self._inner.states()
+
+    def diverged(self) -> np.ndarray:
+        return self._inner.diverged()
+
+    def step(self, *args: Any) -> None:
+        raise KeyboardInterrupt
+
+
+def test_an_interrupted_step_ends_the_episodes_it_was_stepping() -> None:
+    env = PathTrackingEnv()
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    inner = env._task._core
+    env._task._core = _Interrupted(inner)  # type: ignore[assignment]
+    with pytest.raises(KeyboardInterrupt):
+        env.step(np.zeros(3))
+    env._task._core = inner
+    with pytest.raises(
+        usvcore.envs.EpisodeError,
+        match="^"
+        + re.escape(
+            "step: the last step was interrupted (KeyboardInterrupt) part-way through its "
+            "control period; call reset() before stepping again"
+        )
+        + "$",
+    ):
+        env.step(np.zeros(3))
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+
+    venv = PathTrackingVectorEnv(2)
+    venv.reset(seed=0)
+    inner = venv._task._core
+    venv._task._core = _Interrupted(inner)  # type: ignore[assignment]
+    with pytest.raises(KeyboardInterrupt):
+        venv.step(np.zeros((2, 3)))
+    venv._task._core = inner
+    _, rewards, term, trunc, infos = venv.step(np.zeros((2, 3)))  # resets both
+    assert list(rewards) == [0.0, 0.0] and not term.any() and not trunc.any()
+    assert list(infos["t"]) == [0.0, 0.0]
+    venv.step(np.zeros((2, 3)))
+
+
+@pytest.mark.parametrize("trajectory", ["SET1", "SET2", "random"])
+def test_the_largest_initial_offset_keeps_the_reset_state_within_the_bound(
+    trajectory: str,
+) -> None:
+    """The step API's plants refuse a reset state beyond the divergence bound."""
+    env = PathTrackingEnv(trajectory=trajectory, initial_offset=(1e7, 1e7, 1e7))
+    for seed in range(20):
+        state = env.reset(seed=seed)[1]["state"]
+        assert np.all(np.abs(state) <= 1e8)

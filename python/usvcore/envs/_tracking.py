@@ -67,6 +67,9 @@ FLOAT32_TINY = float(np.finfo(np.float32).tiny)
 #: Largest weights of the reward: with them, the reward of any observation float32 can hold is
 #: finite (``w_p 2 FLOAT32_MAX^2 + w_psi pi^2 + 3 w_tau`` < 1.8e308).
 REWARD_WEIGHT_MAX = (1e230, 1e300, 1e300)
+#: The largest half-width of ``initial_offset``: with it, the initial pose (the path's, within
+#: 30 m and pi of the origin, plus the offset) stays within the divergence bound 1e8.
+MAX_INITIAL_OFFSET = 1e7
 #: The longest segment of a random path: an arc of radius 25 m turning pi (a line is <= 30 m).
 MAX_SEGMENT_LENGTH = 25.0 * math.pi
 
@@ -184,8 +187,9 @@ class TaskOptions:
         The episode terminates when the position error exceeds this (m).
     initial_offset : (3,), optional
         Half-widths of a uniform offset added to the trajectory's initial pose (m, m, rad),
-        each in ``[0, 1e8]`` (the plant's divergence bound); default zero on SET1/SET2 (the
-        paper's initial conditions) and ``(1, 1, 0.2)`` on random paths.
+        each in ``[0, 1e7]`` (:data:`MAX_INITIAL_OFFSET`: the initial pose stays within the
+        plant's divergence bound 1e8, which a reset state may not pass); default zero on
+        SET1/SET2 (the paper's initial conditions) and ``(1, 1, 0.2)`` on random paths.
     random_segments : int
         Number of segments of the random paths, >= 1.
     random_speed : (float, float)
@@ -204,7 +208,7 @@ class TaskOptions:
         An unknown ``trajectory`` or ``disturbance``; ``control_period``, ``dt`` or
         ``error_bound`` not a finite number > 0; ``force_limits`` not 3 finite values > 0
         or outside the float32 range; ``reward_weights`` not 3 finite values >= 0 or over
-        their limits; ``initial_offset`` not 3 finite values in ``[0, 1e8]``;
+        their limits; ``initial_offset`` not 3 finite values in ``[0, 1e7]``;
         ``random_segments`` or ``max_record_bytes`` < 1; ``random_speed`` not
         ``0 < low <= high <= 1e8``; an unknown vessel preset. (That ``control_period`` is a
         multiple of ``dt`` is checked by the environment.)
@@ -266,10 +270,10 @@ class TaskOptions:
                     "initial_offset: expected 3 finite values >= 0, got "
                     f"{_describe(self.initial_offset)}"
                 )
-            if np.any(off > DIVERGENCE_BOUND):
+            if np.any(off > MAX_INITIAL_OFFSET):
                 raise ConfigurationError(
-                    "initial_offset: expected 3 values <= 1e8 (the divergence bound of the "
-                    f"plant's state), got {_shown(off)}"
+                    "initial_offset: expected 3 values <= 1e7 (the initial pose must stay within "
+                    f"the divergence bound 1e8 of the plant's state), got {_shown(off)}"
                 )
             put("initial_offset", tuple(float(v) for v in off))
         put("random_segments", positive_int("random_segments", self.random_segments))
@@ -674,6 +678,8 @@ class Tracker:
         self.reasons = np.full(n, "", dtype=object)
         #: ``(n,)`` whether each vessel diverged this episode.
         self.diverged = np.zeros(n, dtype=bool)
+        #: ``(n,)`` whether a step of this episode was interrupted (KeyboardInterrupt).
+        self.interrupted = np.zeros(n, dtype=bool)
 
     def _plant(self, dist: Disturbance) -> _core.PlantCore:
         return _core_plant(
@@ -753,6 +759,7 @@ class Tracker:
         self.status[i] = "ok"
         self.reasons[i] = ""
         self.diverged[i] = False
+        self.interrupted[i] = False
 
     def references(self) -> NDArray[np.float64]:
         """``(n, 9)``: each environment's reference at its present control instant.
@@ -836,8 +843,20 @@ class Tracker:
             Active environments at their trajectory's end (and not terminated).
         state : (n, 6)
             The states ``[x, y, psi, u, v, r]`` after the step (the last valid ones).
+
+        Raises
+        ------
+        KeyboardInterrupt
+            Ctrl-C during the step (the core stops the plants part-way through the period):
+            the active environments are done (:attr:`interrupted`) until they are reset.
         """
-        self._core.step(np.ascontiguousarray(tau), self.substeps, self.threads, active.tolist())
+        try:
+            self._core.step(np.ascontiguousarray(tau), self.substeps, self.threads, active.tolist())
+        except KeyboardInterrupt:
+            # Ctrl-C stops the plants part-way through the period: their episodes cannot go on.
+            self.done |= active
+            self.interrupted |= active
+            raise
         self.k[active] += 1
         state = self._core.states()
         times = self._core.times()

@@ -250,7 +250,11 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         Raises
         ------
         EpisodeError
-            ``step`` before ``reset``, or after the episode ended.
+            ``step`` before ``reset``, after the episode ended, or after a step that was
+            interrupted.
+        KeyboardInterrupt
+            Ctrl-C during the step: the plant stopped part-way through the control period,
+            so the episode has ended (reset it).
         ConfigurationError
             ``action`` not of shape (3,), not finite, or an integer too large for a float.
         TypeError
@@ -259,6 +263,11 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         """
         if not self._task.started[0]:
             raise EpisodeError("step: call reset() before the first step()")
+        if self._task.interrupted[0]:
+            raise EpisodeError(
+                "step: the last step was interrupted (KeyboardInterrupt) part-way through its "
+                "control period; call reset() before stepping again"
+            )
         if self._task.done[0]:
             raise EpisodeError(
                 "step: the episode has ended (terminated or truncated); call reset() before "

@@ -266,6 +266,9 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         ------
         EpisodeError
             ``step`` before every environment was reset once.
+        KeyboardInterrupt
+            Ctrl-C during the step: the plants stepped stopped part-way through the control
+            period, so the next step resets them (as after their episodes' end).
         ConfigurationError
             ``actions`` not of shape ``(num_envs, 3)``, not finite, or an integer too large
             for a float.
@@ -279,7 +282,13 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         again = self._autoreset.copy()
         for i in np.flatnonzero(again):
             self._task.reset(int(i), self._rngs[i])
-        obs, reward, terminated, truncated, _ = self._task.step(tau, ~again)
+        try:
+            obs, reward, terminated, truncated, _ = self._task.step(tau, ~again)
+        except KeyboardInterrupt:
+            # The stepped plants stopped part-way through the period: the next step resets them.
+            self._autoreset = ~again
+            self._record(again)
+            raise
         reward[again] = 0.0
         terminated[again] = False
         truncated[again] = False
