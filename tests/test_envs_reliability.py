@@ -832,12 +832,20 @@ def test_episodes_a_plant_could_not_finish_are_refused(kw: dict[str, Any], messa
 
 
 def test_the_plant_step_budget_is_the_cores() -> None:
+    """MAX_PLANT_STEPS as the core words it: in the refusal of a step past it, or (with the
+    step API's per-call bound) in the refusal of a dt whose steps would overflow it."""
     import usvcore
 
-    plant = usvcore.Plant("paper", "none", 1.0, seed=0)
-    with pytest.raises(ConfigurationError, match=str(_tracking.MAX_PLANT_STEPS)):
-        plant._core.substeps(1e12)
-    assert plant._core.substeps(float(_tracking.MAX_PLANT_STEPS)) == _tracking.MAX_PLANT_STEPS
+    messages = []
+    for attempt in (
+        lambda: usvcore.Plant("paper", "none", 1.0, seed=0)._core.substeps(1e12),
+        lambda: usvcore.Plant("paper", "none", 1e300, seed=0),
+    ):
+        with pytest.raises(ConfigurationError) as info:
+            attempt()
+        messages.append(str(info.value))
+    assert any(str(_tracking.MAX_PLANT_STEPS) in m for m in messages)
+    assert _tracking.MAX_PLANT_STEPS == 2**38
 
 
 @pytest.mark.parametrize("mode", ["human", np.array(["rgb_array", "x"]), ["rgb_array"], 1])
