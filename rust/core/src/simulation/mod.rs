@@ -43,6 +43,8 @@ mod tests;
 #[cfg(test)]
 mod tests_chunks;
 #[cfg(test)]
+mod tests_options;
+#[cfg(test)]
 mod tests_stages;
 
 pub use config::{
