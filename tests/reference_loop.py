@@ -6,8 +6,12 @@ Sliding Mode Control Design for Nonlinear Unmanned Surface Vessel With Uncertain
 the DOB-SMC controller C3 ((15)-(21)), the PID controller C2 (42), a classic RK4 closed
 loop and the MIAC index (44); also the CyberShip II vessel with its nonlinear damping
 (``/work/shared/paper/cybership2.md``, :data:`CYBERSHIP2`) and per-channel force limits, with
-the observer (19) driven by the force the plant actually received. It deliberately shares no
-code with ``usvcore``: the tests in ``test_reference.py`` compare the two.
+the observer (19) driven by the force the plant actually received; and a constant ocean
+current and a steady wind (Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion
+Control*, 2nd ed., Secs. 10.1 and 10.3; the model as ``docs/beyond_the_paper.md``,
+"Environment", states it), :class:`ReferenceCurrent` and :class:`ReferenceWind`. It
+deliberately shares no code with ``usvcore``: the tests in ``test_reference.py`` and
+``test_reference_environment.py`` compare the two.
 
 Equation numbers in comments refer to the paper (``/work/shared/paper/dob_smc_usv.md``).
 The loop is written plainly (one Python ``for`` loop over steps, the reference evaluated once
@@ -437,6 +441,97 @@ TRAJECTORIES: dict[str, ReferenceTrajectory] = {
 
 
 # --------------------------------------------------------------------------------------
+# Environment: a constant ocean current and a steady wind (Fossen 2021, Ch. 10)
+# --------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ReferenceCurrent:
+    """A constant, irrotational, uniform current (Fossen 2021, Sec. 10.3).
+
+    The current moves at ``speed`` towards ``direction`` (rad from the earth x axis), so its
+    earth-frame velocity is ``V_c = speed [cos beta_c, sin beta_c, 0]``. The plant is written in
+    the relative velocity ``nu_r = nu - nu_c`` (Fossen's 3-DOF model with current, as
+    ``docs/beyond_the_paper.md``, "Environment", states it):
+
+    ``M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau + d + tau_wind``, with ``nu`` the velocity
+    over ground, ``eta_dot = R(psi) nu`` (1) unchanged.
+
+    Parameters
+    ----------
+    speed : float
+        ``V_c`` (m/s).
+    direction : float
+        ``beta_c`` (rad), the direction the current flows towards.
+    """
+
+    speed: float
+    direction: float = 0.0
+
+    def earth(self) -> FloatArray:
+        """``V_c`` in the earth frame, shape (3,) (no rotation: irrotational)."""
+        return self.speed * np.array([math.cos(self.direction), math.sin(self.direction), 0.0])
+
+    def body(self, psi: float) -> FloatArray:
+        """``nu_c = R(psi)^T V_c``: the current seen from the body frame, by (2)."""
+        return rotation(psi).T @ self.earth()
+
+    def body_rate(self, psi: float, r: float) -> FloatArray:
+        """``nu_c_dot = d/dt (R(psi)^T V_c) = R_dot^T V_c`` with ``psi_dot = r`` (1).
+
+        ``V_c`` is constant in the earth frame; the body frame turns under it, which is the
+        whole of ``nu_c_dot``: its rotational term.
+        """
+        return rotation_dot(psi, r).T @ self.earth()
+
+
+@dataclass(frozen=True)
+class ReferenceWind:
+    """A steady wind on the hull above water, with Fossen's uniform-flow coefficients
+    (Fossen 2021, Sec. 10.1).
+
+    Wind of speed ``V_w`` blowing towards ``beta_w`` (earth frame), velocity ``V_w [cos beta_w,
+    sin beta_w, 0]``; seen from the hull moving at ``nu`` over ground the relative wind is
+    ``[u_rw, v_rw] = [u, v] - (R(psi)^T V_w)[0:2]``, of speed ``V_rw`` and angle
+    ``gamma_rw = -atan2(v_rw, u_rw)`` (0 when the wind comes from ahead). The load is
+
+    ``tau_wind = 1/2 rho_a V_rw^2 [C_X(g) A_Fw, C_Y(g) A_Lw, C_N(g) A_Lw L_oa]``,
+    ``C_X = -c_x cos g``, ``C_Y = c_y sin g``, ``C_N = c_n sin 2g``.
+
+    The defaults are ``usvcore.Wind``'s documented CyberShip-scale geometry (``docs/
+    beyond_the_paper.md``, "Wind").
+    """
+
+    speed: float
+    direction: float = 0.0
+    air_density: float = 1.226
+    frontal_area: float = 0.029
+    lateral_area: float = 0.126
+    length: float = 1.255
+    cx: float = 0.7
+    cy: float = 0.8
+    cn: float = 0.1
+
+    def load(self, psi: float, nu: FloatArray) -> FloatArray:
+        """``tau_wind`` at heading ``psi`` and velocity over ground ``nu``, shape (3,)."""
+        wind_earth = self.speed * np.array(
+            [math.cos(self.direction), math.sin(self.direction), 0.0]
+        )
+        wind_body = rotation(psi).T @ wind_earth
+        u_rw, v_rw = nu[0] - wind_body[0], nu[1] - wind_body[1]
+        v2 = u_rw * u_rw + v_rw * v_rw
+        if v2 == 0.0:
+            return np.zeros(3)
+        g = -math.atan2(v_rw, u_rw)
+        q = 0.5 * self.air_density * v2
+        return q * np.array(
+            [
+                -self.cx * math.cos(g) * self.frontal_area,
+                self.cy * math.sin(g) * self.lateral_area,
+                self.cn * math.sin(2.0 * g) * self.lateral_area * self.length,
+            ]
+        )
+
+
+# --------------------------------------------------------------------------------------
 # Controllers
 # --------------------------------------------------------------------------------------
 def saturation(s: ArrayLike, delta: float) -> FloatArray:
@@ -684,6 +779,9 @@ class ReferenceResult:
     disturbance: FloatArray
     disturbance_estimate: FloatArray | None
     tau_command: FloatArray | None = None
+    #: With a current or wind: their load relative to the still-water plant,
+    #: ``tau_wind + (C(nu) + D(nu)) nu - (C(nu_r) + D(nu_r)) nu_r + M nu_c_dot``.
+    environment_load: FloatArray | None = None
 
     def miac(self) -> FloatArray:
         """MIAC (44) of ``x_e``, ``y_e``, ``psi_e``, shape (3,)."""
@@ -713,10 +811,16 @@ def simulate(
     disturbance: DisturbanceFn = paper_disturbance,
     force_limit: ArrayLike | None = None,
     integrator: str = "rk4",
+    current: ReferenceCurrent | None = None,
+    wind: ReferenceWind | None = None,
 ) -> ReferenceResult:
     """Integrate the closed loop with classic RK4 (or explicit Euler) and record every step.
 
-    Plant: ``eta_dot = R(psi) V`` (1), ``V_dot = M^-1 (tau + d(t) - C(V) V - D(V) V)`` (3).
+    Plant: ``eta_dot = R(psi) V`` (1), ``V_dot = M^-1 (tau + d(t) - C(V) V - D(V) V)`` (3);
+    with a current, (3) in the relative velocity ``V_r = V - V_c`` (:class:`ReferenceCurrent`):
+    ``V_dot = V_c_dot + M^-1 (tau + d(t) + tau_wind - C(V_r) V_r - D(V_r) V_r)``; the wind
+    adds ``tau_wind`` (:class:`ReferenceWind`). The controllers see ``V`` over ground and keep
+    their still-water model.
     The augmented state is ``[eta, V, aux]`` with ``aux`` the observer state ``Z`` (C3)
     or the PID integral ``xi`` (C2); the controller is evaluated at every RK4 stage at
     the stage time.
@@ -744,6 +848,10 @@ def simulate(
     integrator : str
         ``"rk4"`` (classic RK4) or ``"euler"``: ``x_{k+1} = x_k + h f(t_k, x_k)`` with the
         reference and ``d`` at the step's start only.
+    current : ReferenceCurrent, optional
+        A constant current, evaluated at every stage's heading.
+    wind : ReferenceWind, optional
+        A steady wind, evaluated at every stage's heading and velocity.
 
     Returns
     -------
@@ -780,17 +888,35 @@ def simulate(
                 aux_dot = controller.observer_z_dot(nu, aux, applied)  # (19) with the applied force
         return tau, applied, aux_dot, d_hat
 
+    def hydro(nu: FloatArray) -> FloatArray:
+        return coriolis(nu, vessel, mm) @ nu + damping(vessel, nu) @ nu  # (C(V) + D(V)) V
+
+    def environment(eta: FloatArray, nu: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(tau_wind, V_r, V_c_dot)`` at the pose ``eta`` and velocity ``nu``."""
+        psi = float(eta[2])
+        tau_wind = np.zeros(3) if wind is None else wind.load(psi, nu)
+        if current is None:
+            return tau_wind, nu, np.zeros(3)
+        return tau_wind, nu - current.body(psi), current.body_rate(psi, float(nu[2]))
+
     def rhs(t: float, x: FloatArray, row: int) -> tuple[FloatArray, tuple]:
         eta, nu = x[0:3], x[3:6]
         tau, applied, aux_dot, d_hat = outputs(t, x, row)
         eta_dot = rotation(eta[2]) @ nu  # (1)
-        forces = applied + dist[row] - coriolis(nu, vessel, mm) @ nu - damping(vessel, nu) @ nu
-        nu_dot = minv @ forces  # (3)
-        return np.concatenate([eta_dot, nu_dot, aux_dot]), (tau, applied, d_hat)
+        if current is None and wind is None:
+            forces = applied + dist[row] - coriolis(nu, vessel, mm) @ nu - damping(vessel, nu) @ nu
+            nu_dot = minv @ forces  # (3)
+            load = None
+        else:
+            tau_wind, nu_r, nu_c_dot = environment(eta, nu)
+            # (3) in the relative velocity: M (V_dot - V_c_dot) + (C + D)(V_r) V_r = forces
+            nu_dot = nu_c_dot + minv @ (applied + dist[row] + tau_wind - hydro(nu_r))
+            load = tau_wind + hydro(nu) - hydro(nu_r) + mm @ nu_c_dot
+        return np.concatenate([eta_dot, nu_dot, aux_dot]), (tau, applied, d_hat, load)
 
     x = np.concatenate([eta_init, nu_init, controller.initial_aux(eta_init, nu_init)])
     states = [x.copy()]
-    recorded = []  # (tau, applied, d_hat) at each step's start: the outputs of its first stage
+    recorded = []  # (tau, applied, d_hat, load) at each step's start: its first stage's outputs
     if integrator not in ("rk4", "euler"):
         raise ValueError(f"integrator: {integrator!r}")
     for k, (ts, h) in enumerate(steps):  # classic RK4
@@ -806,8 +932,8 @@ def simulate(
         x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         states.append(x.copy())
         recorded.append(out)
-    tau_f, applied_f, _, d_hat_f = outputs(times[-1], x, 3 * len(steps))
-    recorded.append((tau_f, applied_f, d_hat_f))
+    _, last = rhs(times[-1], x, 3 * len(steps))
+    recorded.append(last)
 
     t_arr = np.array(times)
     xs = np.array(states)
@@ -825,6 +951,9 @@ def simulate(
             np.array([r[2] for r in recorded]) if controller.has_observer else None
         ),
         tau_command=None if limit is None else np.array([r[0] for r in recorded]),
+        environment_load=(
+            None if current is None and wind is None else np.array([r[3] for r in recorded])
+        ),
     )
 
 
