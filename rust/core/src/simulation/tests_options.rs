@@ -1,12 +1,14 @@
 //! Unit tests of the loop's options against hand computations (issue 25): the reference and
 //! `d` an Euler step samples, the body-frame integral of the PID (42), the measurement delay of
-//! sampled-data control, and the control effort of the delivered (not the commanded) force.
+//! sampled-data control, the control effort of the delivered (not the commanded) force, and
+//! the rotational term of a current's rate.
 //!
 //! Each expected number is written out here from the documented equations (the module docs of
-//! `integrator.rs`, `controller/pid.rs`, `sampling.rs`, `metrics.rs`), with Table 1's numbers
-//! typed in and `sin_cos` of the standard library, so a plausible slip in the loop (an Euler
-//! step reading the midpoint sample, an integral kept in the earth frame, a delay one period
-//! short, the command integrated instead of the delivered force) changes them.
+//! `integrator.rs`, `controller/pid.rs`, `sampling.rs`, `metrics.rs`, `environment/current.rs`),
+//! with Table 1's numbers typed in and `sin_cos` of the standard library, so a plausible slip in
+//! the loop (an Euler step reading the midpoint sample, an integral kept in the earth frame, a
+//! delay one period short, the command integrated instead of the delivered force, the current's
+//! rate without its rotational term) changes them.
 
 use super::*;
 use crate::actuator::{Actuator, ForceLimits};
@@ -455,4 +457,59 @@ fn control_effort_is_that_of_the_delivered_force() {
         (commanded - delivered).amax() > 0.5,
         "{commanded} vs {delivered}"
     );
+}
+
+// ------------------------------------------------------------------------------------------
+// Current: the rotational term of its rate
+// ------------------------------------------------------------------------------------------
+
+/// A vessel spinning at `r` while it drifts with a constant current `V_c`: `nu_r = [0, 0, r]`,
+/// held there by the constant force `tau = (C(nu_r) + D(nu_r)) nu_r = [-m23 r^2, d23 r, d33 r]`
+/// (Table 1: `m23 = m x_G - Y_r-dot = 1.1948`, `d23 = -Y_r = 7.25`, `d33 = -N_r = 1.9`). Then
+/// `nu_r-dot = 0`, so `nu-dot = nu_c-dot = [r v_c, -r u_c, 0]` (the body frame turning under the
+/// current), and the exact motion is `psi = psi0 + r t`, `nu = R(psi)^T V_c + [0, 0, r]`,
+/// `(x, y) = (x0, y0) + V_c t`: it drifts with the water. Without the rotational term the body
+/// velocity would stay constant and the vessel would go round in circles.
+#[test]
+fn a_vessel_spinning_in_a_current_drifts_with_it() {
+    use crate::controller::OpenLoop;
+    use crate::environment::Current;
+    let (speed, beta, r): (f64, f64, f64) = (0.3, 0.8, 0.5);
+    let vc = Vector3::new(speed * beta.cos(), speed * beta.sin(), 0.0);
+    let (x0, y0, psi0) = (1.0, -2.0, 0.4);
+    let tau = Vector3::new(-1.1948 * r * r, 7.25 * r, 1.9 * r);
+    let grid = TimeGrid::new(1e-3, 4.0).unwrap();
+    let mut cfg = config(
+        ControllerSpec::OpenLoop(OpenLoop::new(tau).unwrap()),
+        Disturbance::none(),
+        grid,
+        Vector3::new(x0, y0, psi0),
+        rot_t(psi0, &vc) + Vector3::new(0.0, 0.0, r),
+    );
+    cfg.extras.environment.current = Some(Current::constant(speed, beta));
+    cfg.record_every = 100;
+    let rest = RefSample {
+        eta: Vector3::zeros(),
+        eta_dot: Vector3::zeros(),
+        eta_ddot: Vector3::zeros(),
+    };
+    let out = simulate(&cfg, &sampled(&cfg.grid, |_| rest)).unwrap();
+    assert_eq!(out.status, Status::Ok);
+    let rec = &out.records;
+    assert_eq!(rec.len(), 41);
+    for i in 0..rec.len() {
+        let t = rec.t[i];
+        let psi = psi0 + r * t;
+        let eta = Vector3::new(x0 + vc[0] * t, y0 + vc[1] * t, psi);
+        let nu = rot_t(psi, &vc) + Vector3::new(0.0, 0.0, r);
+        let (got_eta, got_nu) = (row(&rec.eta, i), row(&rec.nu, i));
+        assert!(
+            (got_eta - eta).amax() < 1e-11, // RK4 round-off over 4000 steps: 2.3e-13
+            "t = {t}: eta {got_eta} vs {eta}"
+        );
+        assert!((got_nu - nu).amax() < 1e-12, "t = {t}: nu {got_nu} vs {nu}");
+    }
+    // Two radians of turn: the body velocity did change, by the whole current's.
+    let last = rec.len() - 1;
+    assert!((row(&rec.nu, last) - row(&rec.nu, 0)).norm() > 0.5 * speed);
 }
