@@ -790,6 +790,7 @@ def test_the_float32_limits_are_those_of_the_docs() -> None:
 
 
 STEPS = "over the 274877906944 a plant may take between resets"
+CALL = "over the 100000000 a plant takes in one step"
 
 
 @pytest.mark.parametrize(
@@ -797,17 +798,23 @@ STEPS = "over the 274877906944 a plant may take between resets"
     [
         (
             {"control_period": 1e300},
-            f"control_period: 1e300 s is 1e303 sub-steps of dt = 0.001 s, {STEPS}; use a shorter "
+            f"control_period: 1e300 s is 1e303 sub-steps of dt = 0.001 s, {CALL}; use a shorter "
             "control_period or a larger dt",
         ),
         (
             {"dt": 1e-300},
-            f"control_period: 0.1 s is 1e299 sub-steps of dt = 1e-300 s, {STEPS}; use a shorter "
+            f"control_period: 0.1 s is 1e299 sub-steps of dt = 1e-300 s, {CALL}; use a shorter "
             "control_period or a larger dt",
         ),
         (
             {"control_period": 1e12, "dt": 1.0},
-            f"control_period: 1000000000000 s is 1000000000000 sub-steps of dt = 1 s, {STEPS}; "
+            f"control_period: 1000000000000 s is 1000000000000 sub-steps of dt = 1 s, {CALL}; "
+            "use a shorter control_period or a larger dt",
+        ),
+        (
+            # Within a plant's budget between resets, over what one step may take.
+            {"control_period": 200.0, "dt": 1e-6},
+            f"control_period: 200 s is 200000000 sub-steps of dt = 1e-6 s, {CALL}; "
             "use a shorter control_period or a larger dt",
         ),
         (
@@ -846,6 +853,7 @@ def test_the_plant_step_budget_is_the_cores() -> None:
         messages.append(str(info.value))
     assert any(str(_tracking.MAX_PLANT_STEPS) in m for m in messages)
     assert _tracking.MAX_PLANT_STEPS == 2**38
+    assert _tracking.MAX_CALL_STEPS == usvcore.plant.MAX_CALL_STEPS == 10**8
 
 
 @pytest.mark.parametrize("mode", ["human", np.array(["rgb_array", "x"]), ["rgb_array"], 1])

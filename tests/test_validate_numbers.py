@@ -72,3 +72,20 @@ def test_non_finite_numpy_scalars_are_still_refused(value, message) -> None:
 def test_what_real_does_not_take(value) -> None:
     with pytest.raises(TypeError, match=r"^p: expected a number, got "):
         real("p", value)
+
+
+
+@pytest.mark.parametrize(
+    ("value", "error", "message"),
+    [
+        ((None, 1.0), ConfigurationError, "p: all values must be finite, got (None, 1.0)"),
+        ([None, None, 1.0], ConfigurationError, "p: all values must be finite, got [None, None, 1.0]"),
+        ([[1.0], 2.0], TypeError, "p: expected numbers, got [[1.0], 2.0]"),
+        ([[1.0, 2.0], [3.0]], TypeError, "p: expected numbers, got [[1.0, 2.0], [3.0]]"),
+    ],
+)
+def test_none_in_a_sequence_is_not_finite(value: object, error: type, message: str) -> None:
+    """None converts to NaN in a float array: the message says a value is not finite (not
+    numpy's TypeError from the long-double check looking at the object array)."""
+    with pytest.raises(error, match="^" + re.escape(message) + "$"):
+        real_array("p", value)

@@ -18,6 +18,10 @@ VESSEL_PARAMS: list[str]
 DEFAULT_MAX_RECORD_BYTES: int
 CHUNK_STEPS: int
 MAX_LAW_STATES: int
+MAX_PLANT_STEPS: int
+MAX_CALL_STEPS: int
+PLANT_CHUNK_STEPS: int
+TIME_RESOLUTION: float
 
 def stage_times(
     dt: float,
@@ -124,11 +128,15 @@ __all__ = [
     "DEFAULT_MAX_RECORD_BYTES",
     "Law",
     "LawError",
+    "MAX_CALL_STEPS",
     "MAX_LAW_STATES",
+    "MAX_PLANT_STEPS",
     "MemoryLimitError",
     "PlantBatchCore",
+    "PLANT_CHUNK_STEPS",
     "PlantCore",
     "Run",
+    "TIME_RESOLUTION",
     "UsvcoreError",
     "VESSEL_PARAMS",
     "advance_many",

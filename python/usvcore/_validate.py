@@ -53,7 +53,11 @@ def refuse_lossy(name: str, value: Any) -> None:
             f"{name}: expected a plain array of real numbers, got a masked array (its mask "
             "would be dropped); pass value.filled(...) or the unmasked part"
         )
-    if isinstance(value, complex) or np.iscomplexobj(value):
+    try:
+        lossy = isinstance(value, complex) or np.iscomplexobj(value)
+    except ValueError:  # a ragged sequence: not an array of numbers at all
+        raise TypeError(f"{name}: expected numbers, got {_describe(value)}") from None
+    if lossy:
         raise TypeError(
             f"{name}: expected real numbers, got complex values (the imaginary part would be "
             "dropped)"
@@ -90,7 +94,8 @@ def real_array(
     if shape is not None and arr.shape != shape:
         raise ConfigurationError(f"{name}: expected shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        if np.all(np.isfinite(np.asarray(value))):  # a list of long doubles beyond a float
+        raw = np.asarray(value)  # a list of long doubles beyond a float (not None, objects)
+        if raw.dtype.kind == "f" and np.all(np.isfinite(raw)):
             raise ConfigurationError(f"{name}: a value is too large for a float (over 1.8e308)")
         raise ConfigurationError(f"{name}: all values must be finite, got {_describe(value)}")
     return arr

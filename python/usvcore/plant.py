@@ -47,13 +47,13 @@ EnvironmentSpec = Environment | Source | tuple[Source, ...] | None
 
 #: Sub-steps one :meth:`Plant.step` / :meth:`PlantBatch.step` call may take (the core's bound:
 #: 10 to 100 s of work at 0.1 to 1 us a sub-step; hold a force longer over several calls).
-MAX_CALL_STEPS = 100_000_000
+MAX_CALL_STEPS: int = _core.MAX_CALL_STEPS
 
 #: Sub-steps between two looks for Ctrl-C during a step (the core's chunk).
-CHUNK_STEPS = 4096
+CHUNK_STEPS: int = _core.PLANT_CHUNK_STEPS
 
 #: The coarsest spacing of doubles a plant's time may have, as a fraction of ``dt``.
-TIME_RESOLUTION = 1e-3
+TIME_RESOLUTION: float = _core.TIME_RESOLUTION
 
 #: The most vessels a :class:`PlantBatch` may hold.
 MAX_BATCH = 2**20

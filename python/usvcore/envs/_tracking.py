@@ -314,9 +314,10 @@ SEGMENT_BYTES = 256
 TRACK_ROW_BYTES, TRACK_STEP_BYTES = 48, 320
 
 
-#: Sub-steps a plant may take between resets (``MAX_PLANT_STEPS`` of
-#: ``rust/core/src/plant_step.rs``): an episode must fit in them.
-MAX_PLANT_STEPS = 2**38
+#: Sub-steps a plant may take between resets (the core's): an episode must fit in them.
+MAX_PLANT_STEPS: int = _core.MAX_PLANT_STEPS
+#: Sub-steps one step of a plant may take (the core's): a control period must fit in them.
+MAX_CALL_STEPS: int = _core.MAX_CALL_STEPS
 
 
 def _longest(opts: TaskOptions) -> tuple[float, str]:
@@ -350,10 +351,10 @@ def check_steps(opts: TaskOptions) -> None:
     """
     t_final, what = _longest(opts)
     cp, dt = opts.control_period, opts.dt
-    if cp / dt > MAX_PLANT_STEPS:  # (the core refuses it too, printing every digit)
+    if cp / dt > MAX_CALL_STEPS:  # (the core refuses it too, at the first step)
         raise ConfigurationError(
             f"control_period: {_short(cp)} s is {_count(cp / dt)} sub-steps of dt = {_short(dt)} "
-            f"s, over the {MAX_PLANT_STEPS} a plant may take between resets; use a shorter "
+            f"s, over the {MAX_CALL_STEPS} a plant takes in one step; use a shorter "
             "control_period or a larger dt"
         )
     steps = t_final / dt

@@ -326,4 +326,16 @@ mod _core {
 
     #[pymodule_export]
     const CHUNK_STEPS: u64 = usvcore_core::simulation::CHUNK_STEPS;
+
+    #[pymodule_export]
+    const MAX_PLANT_STEPS: u64 = usvcore_core::plant_step::MAX_PLANT_STEPS;
+
+    #[pymodule_export]
+    const MAX_CALL_STEPS: u64 = usvcore_core::plant_step::MAX_CALL_STEPS;
+
+    #[pymodule_export]
+    const PLANT_CHUNK_STEPS: u64 = usvcore_core::plant_step::CHUNK_STEPS;
+
+    #[pymodule_export]
+    const TIME_RESOLUTION: f64 = usvcore_core::plant_step::TIME_RESOLUTION;
 }
