@@ -384,6 +384,28 @@ pub enum CoreError {
     /// A compiled user law whose function address is null.
     #[error("fn: law {law:?}: the function address is 0 (a null pointer)")]
     LawNullAddress { law: String },
+    /// A compiled user law whose function address is in the low pages no process maps (below
+    /// `min`, `controller::callback::MIN_LAW_ADDRESS`).
+    #[error(
+        "fn: law {law:?}: the function address {address:#x} is in the null page region (below \
+         {min:#x}), which no process maps"
+    )]
+    LawLowAddress {
+        law: String,
+        address: usize,
+        min: usize,
+    },
+    /// A compiled user law whose function address is beyond the user-space address range of the
+    /// platform (`max`, `controller::callback::MAX_LAW_ADDRESS`, exclusive).
+    #[error(
+        "fn: law {law:?}: the function address {address:#x} is beyond the user-space address \
+         range (below {max:#x})"
+    )]
+    LawHighAddress {
+        law: String,
+        address: usize,
+        max: usize,
+    },
     /// A user law given both a Python function and a C function address.
     #[error("Law: give a Python function or a C function address, not both")]
     LawTwoSources,
@@ -482,6 +504,77 @@ pub enum LawFault {
     /// An output with a NaN or an infinity (an output left unwritten is NaN).
     #[error("returned a non-finite {value} {values:?}")]
     NonFinite { value: LawValue, values: Vec<f64> },
+    /// An output array whose values are not real numbers (numpy's dtype `kind`: `c` complex,
+    /// `b` boolean, `U`/`S` text, ...): refused, not converted (numpy would drop an imaginary
+    /// part, read `True` as 1, parse `"1.0"`).
+    #[error(
+        "returned {} {value} (dtype {dtype}), expected {expected} real floats (refused, not \
+         converted)",
+        kind_name(*.kind)
+    )]
+    NotReal {
+        value: LawValue,
+        kind: char,
+        dtype: String,
+        expected: usize,
+    },
+    /// An entry of an output (a sequence or an object array) that is not a real number (a
+    /// bool, a complex, a string, or of a type without `__float__`).
+    #[error(
+        "returned {value} whose entry {index} is of type {type_name}, expected {expected} real \
+         floats (refused, not converted)"
+    )]
+    NotRealEntry {
+        value: LawValue,
+        index: usize,
+        type_name: String,
+        expected: usize,
+    },
+    /// An entry of an output whose conversion to float (`float(x)`, its `__float__`) raised;
+    /// `repr` is the exception's.
+    #[error("returned {value} whose entry {index} (of type {type_name}) raised {} in float()", or_unknown(.repr))]
+    EntryRaised {
+        value: LawValue,
+        index: usize,
+        type_name: String,
+        repr: Option<String>,
+    },
+    /// An output given as a masked array: its mask would be dropped.
+    #[error(
+        "returned {value} as a masked array, expected {expected} real floats (its mask would be \
+         lost)"
+    )]
+    Masked { value: LawValue, expected: usize },
+    /// A law that gave a disturbance estimate at some calls and none at others (`had`: whether
+    /// it gave one at every call from its first, at `since`, up to this one): its recorded
+    /// estimate, and the observer error computed from it, would be wrong where it gave none.
+    #[error(
+        "returned {} (it returned {} at every call from t = {since} on; a law returns d_hat at \
+         every call or at none)",
+        if *.had { "no d_hat" } else { "a d_hat" },
+        if *.had { "one" } else { "none" }
+    )]
+    EstimateChanged { had: bool, since: f64 },
+    /// A compiled law's `d_hat` with NaN in some entries only: written in part (the entries it
+    /// did not write are NaN) or not finite.
+    #[error(
+        "returned a d_hat with NaN in part {values:?} (an entry left unwritten or not finite; a \
+         law writes all 3 entries of d_hat at every call, or none at any)"
+    )]
+    PartialEstimate { values: Vec<f64> },
+}
+
+/// What numpy's dtype kind `kind` is, for [`LawFault::NotReal`].
+fn kind_name(kind: char) -> &'static str {
+    match kind {
+        'c' => "a complex",
+        'b' => "a boolean",
+        'U' | 'S' => "a text",
+        'M' | 'm' => "a date/time",
+        'V' => "a structured",
+        'O' => "an object",
+        _ => "a non-numeric",
+    }
 }
 
 /// `text`, or `?` when there is none.

@@ -19,8 +19,9 @@ use super::{ControlOutput, Controller, CtrlState, Measurement, CTRL_STATES};
 use crate::error::{CoreError, CoreResult};
 pub use crate::error::{LawFailure, LawFault, LawValue};
 use nalgebra::Vector3;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Mutex;
+use std::any::Any;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicU8, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// The most states a law may have (the loop state reserves [`CTRL_STATES`]).
 pub const MAX_LAW_STATES: usize = CTRL_STATES;
@@ -38,13 +39,46 @@ pub fn law_states(law: &str, n_states: i64) -> CoreResult<usize> {
         })
 }
 
+/// The lowest address a compiled law's function may have: below it lies the null page region
+/// that no process maps (Linux's default `vm.mmap_min_addr` is 65536, Windows reserves the
+/// first 64 KiB, 64 KiB is also the largest page size of x86-64 and aarch64; on 64-bit macOS,
+/// `__PAGEZERO` covers the first 4 GiB).
+#[cfg(all(target_os = "macos", target_pointer_width = "64"))]
+pub const MIN_LAW_ADDRESS: usize = 1 << 32;
+#[cfg(not(all(target_os = "macos", target_pointer_width = "64")))]
+pub const MIN_LAW_ADDRESS: usize = 0x1_0000;
+
+/// The end (exclusive) of the user-space address range: the lower canonical half of x86-64
+/// with 5-level paging (`2^56`; `2^47` with 4-level paging, which is not known from here), the
+/// 52-bit virtual addresses of aarch64; the whole range elsewhere.
+#[cfg(target_arch = "x86_64")]
+pub const MAX_LAW_ADDRESS: usize = 1 << 56;
+#[cfg(target_arch = "aarch64")]
+pub const MAX_LAW_ADDRESS: usize = 1 << 52;
+#[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
+pub const MAX_LAW_ADDRESS: usize = usize::MAX;
+
 /// Check that the law `law` is given exactly one way: a callback of the caller's
-/// (`has_callback`) or the address of a C function (`address`, not null).
+/// (`has_callback`) or the address of a C function (`address`, not null, not in the low pages,
+/// within the user-space range: [`MIN_LAW_ADDRESS`], [`MAX_LAW_ADDRESS`]). An address in that
+/// range may still be unmapped, or not the code of a function of signature [`LawFn`]: that
+/// cannot be known here.
 pub fn check_law_source(law: &str, has_callback: bool, address: usize) -> CoreResult<()> {
     match (has_callback, address) {
-        (true, 0) | (false, 1..) => Ok(()),
-        (false, 0) => Err(CoreError::LawNullAddress { law: law.into() }),
+        (true, 0) => Ok(()),
         (true, _) => Err(CoreError::LawTwoSources),
+        (false, 0) => Err(CoreError::LawNullAddress { law: law.into() }),
+        (false, a) if a < MIN_LAW_ADDRESS => Err(CoreError::LawLowAddress {
+            law: law.into(),
+            address: a,
+            min: MIN_LAW_ADDRESS,
+        }),
+        (false, a) if a >= MAX_LAW_ADDRESS => Err(CoreError::LawHighAddress {
+            law: law.into(),
+            address: a,
+            max: MAX_LAW_ADDRESS,
+        }),
+        (false, _) => Ok(()),
     }
 }
 
@@ -62,7 +96,14 @@ pub fn check_law_source(law: &str, has_callback: bool, address: usize) -> CoreRe
 /// itself (a law may ignore them and read three values).
 ///
 /// `tau` and `z_dot` arrive filled with NaN, so an output the law forgets to write is caught;
-/// `d_hat` arrives filled with NaN too, and a law that leaves all three NaN has no estimate.
+/// `d_hat` arrives filled with NaN too, and a law that leaves all three NaN has no estimate. A
+/// law writes all three entries of `d_hat` at every call, or none at any call of its run: an
+/// estimate at some calls only, or written in part, is a failure ([`LawFault::EstimateChanged`],
+/// [`LawFault::PartialEstimate`]).
+///
+/// `params` holds the law's parameters and then one NaN: it is a valid pointer when there are
+/// none, and a law reading one entry past them reads NaN, reported as a non-finite output if it
+/// reaches one. `z` is a valid pointer with `n_states = 0` too (to the loop's controller state).
 pub type LawFn = unsafe extern "C" fn(
     t: f64,
     eta: *const f64,
@@ -113,21 +154,43 @@ pub trait LawCallback {
     fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault>;
 }
 
-/// A C function of signature [`LawFn`] with its parameter vector.
+/// A C function of signature [`LawFn`] with its parameter vector, and what owns its code.
 #[derive(Debug, Clone)]
 pub struct CFnLaw {
     f: LawFn,
+    /// The parameters followed by one NaN (see [`LawFn`]).
     params: Vec<f64>,
+    /// What must live as long as `f` may be called (a ctypes callback, a numba cfunc): kept by
+    /// every copy of the law, so by every run that holds one.
+    owner: Option<Arc<dyn Any + Send + Sync>>,
 }
 
 impl CFnLaw {
     /// # Safety
     /// `f` must have the signature [`LawFn`], read at most the entries documented there (with
     /// `params.len()` parameters and the law's `n_states`), write only `tau`, `z_dot` and
-    /// `d_hat`, and be safe to call from any thread (a batch calls it on several at once).
+    /// `d_hat`, and be safe to call from any thread (a batch calls it on several at once); its
+    /// code must live as long as the law (or be owned by the law: [`CFnLaw::owned_by`]).
     pub unsafe fn new(f: LawFn, params: Vec<f64>) -> CoreResult<Self> {
         crate::error::all_finite("params", &params)?;
-        Ok(Self { f, params })
+        let mut params = params;
+        params.push(f64::NAN);
+        Ok(Self {
+            f,
+            params,
+            owner: None,
+        })
+    }
+
+    /// The law keeping `owner` (what owns the function's code) alive as long as it lives.
+    pub fn owned_by(mut self, owner: Arc<dyn Any + Send + Sync>) -> Self {
+        self.owner = Some(owner);
+        self
+    }
+
+    /// The parameters (without the NaN that follows them).
+    pub fn params(&self) -> &[f64] {
+        &self.params[..self.params.len() - 1]
     }
 }
 
@@ -135,7 +198,8 @@ impl LawCallback for CFnLaw {
     #[inline]
     fn call(&self, input: &LawInput<'_>, out: &mut LawOutput) -> Result<(), LawFault> {
         // SAFETY: the contract of `CFnLaw::new`; every pointer is to an array at least as long
-        // as the signature says (`z` has `n_states` entries, `z_dot` MAX_LAW_STATES).
+        // as the signature says (`z` has `n_states` entries and points into the loop's state
+        // even when empty, `params` at least one, `z_dot` MAX_LAW_STATES).
         unsafe {
             (self.f)(
                 input.t,
@@ -163,8 +227,16 @@ pub struct CallbackLaw<F> {
     /// Set at the first failure (checked at every call; the details are in `failure`).
     failed: AtomicBool,
     failure: Mutex<Option<LawFailure>>,
-    gave_estimate: AtomicBool,
+    /// Whether the law gives a disturbance estimate: [`UNKNOWN`] before its first call, then
+    /// [`NO_ESTIMATE`] or [`ESTIMATE`], which every later call must keep.
+    estimate: AtomicU8,
+    /// The time of the first call (its bits), for the message when a call breaks `estimate`.
+    first_t: AtomicU64,
 }
+
+const UNKNOWN: u8 = 0;
+const NO_ESTIMATE: u8 = 1;
+const ESTIMATE: u8 = 2;
 
 impl<F: LawCallback> CallbackLaw<F> {
     /// A law named `name` with `n_states` states starting at `z0`.
@@ -192,7 +264,8 @@ impl<F: LawCallback> CallbackLaw<F> {
             z0: z,
             failed: AtomicBool::new(false),
             failure: Mutex::new(None),
-            gave_estimate: AtomicBool::new(false),
+            estimate: AtomicU8::new(UNKNOWN),
+            first_t: AtomicU64::new(0),
         })
     }
 
@@ -202,9 +275,10 @@ impl<F: LawCallback> CallbackLaw<F> {
         slot.clone()
     }
 
-    /// Whether the law returned a disturbance estimate (`d_hat`) at some call.
+    /// Whether the law returned a disturbance estimate (`d_hat`): at every call, since a law
+    /// that gives one at some calls only fails ([`LawFault::EstimateChanged`]).
     pub fn gave_estimate(&self) -> bool {
-        self.gave_estimate.load(Ordering::Relaxed)
+        self.estimate.load(Ordering::Relaxed) == ESTIMATE
     }
 
     /// The callback, for its caller's own failure details.
@@ -233,10 +307,40 @@ impl<F: LawCallback> CallbackLaw<F> {
                     (LawValue::DHat, &out.d_hat[..])
                 };
                 let values = values.to_vec();
-                LawFault::NonFinite { value, values }
+                if value == LawValue::DHat && values.iter().any(|x| x.is_nan()) {
+                    LawFault::PartialEstimate { values }
+                } else {
+                    LawFault::NonFinite { value, values }
+                }
             }
         };
         self.fail(t, fault)
+    }
+
+    /// Record at the first call whether the law gives an estimate (`gives`); at a later call,
+    /// whether it still does (`false`: it changed, and has failed).
+    #[inline]
+    fn keeps_estimate(&self, t: f64, gives: bool) -> bool {
+        let now = if gives { ESTIMATE } else { NO_ESTIMATE };
+        let was = self.estimate.load(Ordering::Relaxed);
+        if was == now {
+            return true;
+        }
+        self.estimate_changed(t, now, was)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn estimate_changed(&self, t: f64, now: u8, was: u8) -> bool {
+        if was == UNKNOWN {
+            self.estimate.store(now, Ordering::Relaxed);
+            self.first_t.store(t.to_bits(), Ordering::Relaxed);
+            return true;
+        }
+        let since = f64::from_bits(self.first_t.load(Ordering::Relaxed));
+        let had = was == ESTIMATE;
+        self.fail(t, LawFault::EstimateChanged { had, since });
+        false
     }
 
     fn fail(&self, t: f64, fault: LawFault) -> ControlOutput {
@@ -275,7 +379,8 @@ fn all_finite_masked(tau: &[f64; 3], z_dot: &[f64; MAX_LAW_STATES], n: usize) ->
 
 impl<F: LawCallback> Controller for CallbackLaw<F> {
     /// Always: the `d_hat` column is recorded, and dropped by the caller when the law never
-    /// returned an estimate ([`CallbackLaw::gave_estimate`]).
+    /// returned an estimate ([`CallbackLaw::gave_estimate`]); a law returns one at every call
+    /// or at none, so the column is never partly zeros.
     fn has_observer(&self) -> bool {
         true
     }
@@ -309,12 +414,12 @@ impl<F: LawCallback> Controller for CallbackLaw<F> {
         if called.is_err() || !all_finite_masked(&out.tau, &out.z_dot, n) || !estimate_ok {
             return self.reject(m.t, called, &out);
         }
+        if !self.keeps_estimate(m.t, !no_estimate) {
+            return Self::stopped();
+        }
         let d_hat = if no_estimate {
             Vector3::zeros()
         } else {
-            if !self.gave_estimate.load(Ordering::Relaxed) {
-                self.gave_estimate.store(true, Ordering::Relaxed);
-            }
             Vector3::from(out.d_hat)
         };
         // Fixed-size, so no call to memcpy for a handful of values.
@@ -469,7 +574,7 @@ mod tests {
         assert_eq!(e, "n_states: law \"x\": expected 0 to 6 states, got -1");
         assert!(law_states("x", 7).is_err());
         assert_eq!(check_law_source("x", true, 0), Ok(()));
-        assert_eq!(check_law_source("x", false, 8), Ok(()));
+        assert_eq!(check_law_source("x", false, 0x10_0000), Ok(()));
         assert_eq!(
             check_law_source("x", true, 8),
             Err(CoreError::LawTwoSources)
@@ -493,6 +598,149 @@ mod tests {
         assert!(e.unwrap_err().to_string().starts_with("initial_state:"));
         let e = unsafe { CFnLaw::new(pd, vec![f64::NAN]) }.unwrap_err();
         assert_eq!(e.to_string(), "params[0] must be finite, got NaN");
+    }
+
+    unsafe extern "C" fn reads_params_and_z(
+        _t: f64,
+        _eta: *const f64,
+        _nu: *const f64,
+        _reference: *const f64,
+        z: *const f64,
+        params: *const f64,
+        tau: *mut f64,
+        _z_dot: *mut f64,
+        _d_hat: *mut f64,
+    ) {
+        // params[0] and z[0] with no params and no states: valid pointers, NaN and 0.
+        *tau = *params;
+        *tau.add(1) = *z;
+        *tau.add(2) = 0.0;
+    }
+
+    /// Writes `d_hat` at `t < 1` only (`params[0] > 0`: from `t >= 1` only; `params[0] == 0`:
+    /// only `d_hat[0]`).
+    unsafe extern "C" fn some_estimates(
+        t: f64,
+        _eta: *const f64,
+        _nu: *const f64,
+        _reference: *const f64,
+        _z: *const f64,
+        params: *const f64,
+        tau: *mut f64,
+        _z_dot: *mut f64,
+        d_hat: *mut f64,
+    ) {
+        for i in 0..3 {
+            *tau.add(i) = 0.0;
+        }
+        let mode = *params;
+        let n = if mode == 0.0 {
+            1
+        } else if (t < 1.0) == (mode < 0.0) {
+            3
+        } else {
+            0
+        };
+        for i in 0..n {
+            *d_hat.add(i) = 1.0;
+        }
+    }
+
+    fn call_at(law: &CallbackLaw<CFnLaw>, t: f64) -> ControlOutput {
+        let r = sample();
+        let m = Measurement::new(t, Vector3::zeros(), Vector3::zeros(), &r);
+        law.control(&m, &CtrlState::zeros())
+    }
+
+    #[test]
+    fn empty_params_and_z_are_valid_pointers_to_nan_and_zero() {
+        let f = unsafe { CFnLaw::new(reads_params_and_z, vec![]) }.unwrap();
+        assert!(f.params().is_empty());
+        let law = CallbackLaw::new(f, "reads", 0, &[]).unwrap();
+        let out = call_at(&law, 0.5);
+        assert!(out.tau[0].is_nan());
+        let fail = law.failure().unwrap();
+        assert_eq!(
+            fail.to_string(),
+            "law \"reads\" returned a non-finite tau [NaN, 0.0, 0.0] at t = 0.5"
+        );
+        // One past the last parameter is NaN too.
+        let f = unsafe { CFnLaw::new(reads_params_and_z, vec![2.0]) }.unwrap();
+        assert_eq!(f.params(), [2.0]);
+        let out = call_at(&CallbackLaw::new(f, "reads", 0, &[]).unwrap(), 0.5);
+        assert_eq!(out.tau, Vector3::new(2.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn an_estimate_at_some_calls_only_is_a_failure_either_way() {
+        for (mode, had, message) in [
+            (-1.0, true, "returned no d_hat (it returned one at every call from t = 0.5 on; a law returns d_hat at every call or at none)"),
+            (1.0, false, "returned a d_hat (it returned none at every call from t = 0.5 on; a law returns d_hat at every call or at none)"),
+        ] {
+            let f = unsafe { CFnLaw::new(some_estimates, vec![mode]) }.unwrap();
+            let law = CallbackLaw::new(f, "some", 0, &[]).unwrap();
+            assert!(call_at(&law, 0.5).tau[0] == 0.0);
+            assert!(call_at(&law, 0.75).tau[0] == 0.0);
+            assert_eq!(law.gave_estimate(), had);
+            assert!(call_at(&law, 1.0).tau[0].is_nan());
+            let fail = law.failure().unwrap();
+            assert_eq!(fail.fault, LawFault::EstimateChanged { had, since: 0.5 });
+            assert_eq!(fail.to_string(), format!("law \"some\" {message} at t = 1"));
+            // Stopped from then on.
+            assert!(call_at(&law, 0.5).tau[0].is_nan());
+        }
+    }
+
+    #[test]
+    fn an_estimate_written_in_part_is_a_failure() {
+        let f = unsafe { CFnLaw::new(some_estimates, vec![0.0]) }.unwrap();
+        let law = CallbackLaw::new(f, "part", 0, &[]).unwrap();
+        assert!(call_at(&law, 0.0).tau[0].is_nan());
+        assert_eq!(
+            law.failure().unwrap().to_string(),
+            "law \"part\" returned a d_hat with NaN in part [1.0, NaN, NaN] (an entry left \
+             unwritten or not finite; a law writes all 3 entries of d_hat at every call, or \
+             none at any) at t = 0"
+        );
+    }
+
+    #[test]
+    fn the_owner_of_the_code_lives_as_long_as_every_copy_of_the_law() {
+        let owner: Arc<dyn Any + Send + Sync> = Arc::new(String::from("code"));
+        let f = unsafe { CFnLaw::new(pd, vec![1.0, 2.0]) }
+            .unwrap()
+            .owned_by(owner.clone());
+        let copy = f.clone();
+        assert_eq!(Arc::strong_count(&owner), 3);
+        let law = CallbackLaw::new(f, "pd", 3, &[0.0; 3]).unwrap();
+        drop(copy);
+        assert_eq!(Arc::strong_count(&owner), 2);
+        drop(law);
+        assert_eq!(Arc::strong_count(&owner), 1);
+    }
+
+    #[test]
+    fn addresses_no_process_maps_are_refused() {
+        let e = check_law_source("x", false, 12345).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "fn: law \"x\": the function address 0x3039 is in the null page region (below \
+                 {MIN_LAW_ADDRESS:#x}), which no process maps"
+            )
+        );
+        assert!(check_law_source("x", false, MIN_LAW_ADDRESS - 1).is_err());
+        assert_eq!(check_law_source("x", false, MIN_LAW_ADDRESS), Ok(()));
+        assert_eq!(check_law_source("x", false, MAX_LAW_ADDRESS - 1), Ok(()));
+        let e = check_law_source("x", false, MAX_LAW_ADDRESS).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "fn: law \"x\": the function address {MAX_LAW_ADDRESS:#x} is beyond the \
+                 user-space address range (below {MAX_LAW_ADDRESS:#x})"
+            )
+        );
+        assert!(check_law_source("x", false, usize::MAX).is_err());
     }
 
     /// C3 behind the callback interface: the loop must give what it gives the built-in law.
