@@ -4,7 +4,7 @@ Every function checks its input and raises ConfigurationError / MemoryLimitError
 subclasses) or TypeError; a panic in the core surfaces as UsvcoreError, never PanicException."""
 
 from collections.abc import Callable, Sequence
-from typing import Any, final
+from typing import Any, ClassVar, final
 
 import numpy as np
 from numpy.typing import NDArray
@@ -73,7 +73,10 @@ class Law:
         function: Callable[..., Any] | None = None,
         address: int = 0,
         params: list[float] = ...,
+        owner: object | None = None,
     ) -> Law: ...
+    MIN_ADDRESS: ClassVar[int]
+    MAX_ADDRESS: ClassVar[int]
     @property
     def name(self) -> str: ...
     @property

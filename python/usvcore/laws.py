@@ -23,11 +23,30 @@ and ``sin`` itself (one that ignores them reads three values, as the signature s
 It runs with the interpreter released, so batches of it use every thread. ``d_hat`` (3
 values) is optional: a law that leaves it untouched has no disturbance estimate. ``tau``,
 ``z_dot`` and ``d_hat`` arrive filled with NaN, so an output the law forgets is reported.
+``params`` has ``len(params)`` entries (followed by one NaN, so that it is a valid pointer
+when empty); ``z`` has ``n_states`` (a valid pointer when 0).
+
+A disturbance estimate is given at every call or at none: a law that returns ``d_hat`` at
+some calls and not at others (a :class:`PythonLaw` returning ``(tau, z_dot, d_hat)`` at some
+calls and ``(tau, z_dot)`` at others, a compiled law writing ``d_hat`` at some calls), or
+writes it only in part, stops its run with :class:`LawError`: the recorded estimate and the
+observer error computed from it would otherwise hold zeros where it gave none.
+
+The object that owns a compiled law's code (a ctypes callback, a numba ``cfunc``) is kept
+alive by the law, by its :meth:`CompiledLaw.with_params` copies and by every run made from
+it. A raw address (an ``int``, a ``ctypes.c_void_p``) keeps nothing alive, and is checked as
+far as can be known: not null, not in the low pages, within the user-space address range,
+and (on Linux) inside an executable mapping of the process; that it is a function of the
+right signature cannot be checked.
 
 Errors: bad parameters raise :class:`ConfigurationError` (or ``TypeError``) naming the
 parameter; a law that raises, or returns the wrong shape, type or a non-finite value, stops
 its run with :class:`LawError`, naming the law and the time (the user's exception is its
-``__cause__``, with its traceback). In a batch, only that run is marked ``"failed"``.
+``__cause__``, with its traceback). A :class:`PythonLaw`'s outputs must be real numbers: a
+complex, boolean or text value is refused, not converted (numpy would drop an imaginary part,
+read ``True`` as 1, parse ``"1.0"``), and so is a masked array; entries of other types go
+through ``float()`` (an exception it raises is the ``__cause__``). In a batch, only that run
+is marked ``"failed"``.
 
 Neither kind of law can be written to a TOML scenario; a result file records the law's name.
 numba is optional (``pip install 'usvcore[jit]'``).
@@ -59,6 +78,14 @@ JIT_EXTRA = "pip install 'usvcore[jit]'"
 
 # Placeholder controller of a run driven by a law: the core runs the law in its place.
 _PLACEHOLDER = {"kind": "open_loop", "tau": [0.0, 0.0, 0.0]}
+
+#: The lowest function address of a compiled law (below: the null page region no process
+#: maps; 64 KiB, 4 GiB on 64-bit macOS) and the end of the user-space address range.
+MIN_ADDRESS: int = _core.Law.MIN_ADDRESS
+MAX_ADDRESS: int = _core.Law.MAX_ADDRESS
+
+# The ctypes argument types of LAW_SIGNATURE: a double, then eight pointers.
+_N_POINTERS = 8
 
 
 def _n_states(value: Any, name: str) -> int:
@@ -142,7 +169,9 @@ class PythonLaw(_Law):
         Returns ``tau`` (3 values), or ``(tau, z_dot)``, or ``(tau, z_dot, d_hat)``. ``eta``
         and ``nu`` have shape (3,), ``ref`` (3, 3) (rows ``eta_d``, ``eta_d``-dot,
         ``eta_d``-ddot at ``t``), ``z`` (n_states,). A ``d_hat`` is recorded in
-        ``res.disturbance_estimate``.
+        ``res.disturbance_estimate``; it must be given at every call or at none. The values
+        must be real numbers (complex, boolean, text and masked values are refused, see the
+        module docstring).
     n_states : int
         Number of the law's own states, 0 to :data:`MAX_STATES`.
     initial_state : array (n_states,) or callable ``(eta0, nu0) -> array``, optional
@@ -209,15 +238,21 @@ class CompiledLaw(_Law):
 
     Parameters
     ----------
-    fn : numba cfunc, Python function, int or ctypes function pointer
+    fn : numba cfunc, Python function, ctypes function object, int or ctypes.c_void_p
         A ``numba.cfunc`` compiled with :data:`LAW_SIGNATURE`; a Python function of that
-        signature (compiled here with numba); or the address of a C function of that
-        signature (an ``int``, or a ctypes function object), which must be safe to call from
-        several threads at once.
+        signature (compiled here with numba; what numba cannot compile raises
+        :class:`ConfigurationError`, numba's error its ``__cause__``); a ctypes function object
+        (its ``argtypes``, if declared, checked against the signature); or the address of a C
+        function of that signature (an ``int`` or a ``ctypes.c_void_p``). It must be safe to
+        call from several threads at once. The cfunc or ctypes object is kept alive by the law
+        and its runs; a raw address owns nothing, and is refused where no process can have
+        mapped code (negative, null, below :data:`MIN_ADDRESS`, from :data:`MAX_ADDRESS` on,
+        and on Linux outside every executable mapping of the process).
     n_states : int
         Number of the law's own states, 0 to :data:`MAX_STATES`.
     params : array of floats
-        Passed as ``params`` at every call: one compiled function serves a sweep over gains.
+        Passed as ``params`` at every call: one compiled function serves a sweep over gains. The
+        law sees ``len(params)`` entries followed by one NaN (a valid pointer when empty).
     initial_state : array (n_states,) or callable ``(eta0, nu0) -> array``, optional
         The states at ``t = 0``; zeros by default.
     name : str, optional
@@ -240,46 +275,45 @@ class CompiledLaw(_Law):
     ) -> None:
         self.pyfunc: Callable[..., Any] | None = None
         self._cfunc: Any = None
+        # What owns the code at the address (a ctypes callback, a numba cfunc), kept alive with
+        # the law and handed to every run (None: a raw address, which owns nothing).
+        self._owner: Any = None
+        checked = False  # whether the address is known to be code (a cfunc numba compiled)
         if isinstance(fn, bool):
             raise TypeError("fn: expected a numba cfunc, a Python function or an address, got bool")
         if isinstance(fn, int | np.integer):
             address, default = int(fn), f"law at {int(fn):#x}"
+        elif isinstance(fn, ctypes.c_void_p):
+            address = fn.value or 0
+            default = f"law at {address:#x}"
         elif isinstance(fn, ctypes._CFuncPtr):  # type: ignore[attr-defined]
-            address = ctypes.cast(fn, ctypes.c_void_p).value or 0
+            # The pointer the object holds (ctypes.cast would store fn in its own _objects).
+            address = ctypes.c_void_p.from_buffer(fn).value or 0
             default = getattr(fn, "__name__", f"law at {address:#x}")
+            _check_ctypes_signature(fn, _law_name(name, default))
+            self._owner = fn
         elif _is_cfunc(fn):
             self._check_signature(fn, _law_name(name, fn.__name__))
             self._cfunc, self.pyfunc = fn, fn._pyfunc
             address, default = int(fn.address), fn.__name__
+            self._owner, checked = fn, True
         elif callable(fn):
             numba = _numba()
             self.pyfunc = fn
-            self._cfunc = numba.cfunc(LAW_SIGNATURE, nopython=True)(fn)
-            address, default = int(self._cfunc.address), getattr(fn, "__name__", "law")
+            default = getattr(fn, "__name__", "law")
+            self._cfunc = _compile(numba, fn, _law_name(name, default))
+            address = int(self._cfunc.address)
+            self._owner, checked = self._cfunc, True
         else:
             raise TypeError(
                 "fn: expected a numba cfunc compiled with usvcore.LAW_SIGNATURE, a Python "
-                f"function, or a C function address (int or ctypes), got {type(fn).__name__}"
+                "function, or a C function: a ctypes function object, or its address (an int "
+                f"or a ctypes.c_void_p), got {type(fn).__name__}"
             )
         self.name = _law_name(name, default)
-        if address <= 0:
-            raise ConfigurationError(
-                f"fn: law {self.name!r}: the function address is {address} (a null pointer)"
-            )
+        _check_address(address, self.name, checked)
         self.address = address
-        try:
-            p = np.asarray(params, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ConfigurationError(f"params: law {self.name!r}: not floats: {exc}") from None
-        if p.ndim != 1:
-            raise ConfigurationError(
-                f"params: law {self.name!r}: expected a 1-D array, got shape {p.shape}"
-            )
-        if not np.all(np.isfinite(p)):
-            raise ConfigurationError(f"params: law {self.name!r}: not finite: {p}")
-        p = p.copy()
-        p.setflags(write=False)
-        self.params = p
+        self.params = _params(params, self.name)
         self._init_states(n_states, initial_state)
 
     @staticmethod
@@ -293,17 +327,11 @@ class CompiledLaw(_Law):
             )
 
     def with_params(self, params: ArrayLike) -> CompiledLaw:
-        """The same compiled function with other ``params`` (no compilation)."""
+        """The same compiled function with other ``params`` (no compilation, no new check of
+        the function); the copy keeps the function's owner alive as this law does."""
         new = object.__new__(CompiledLaw)
         new.__dict__.update(self.__dict__)
-        CompiledLaw.__init__(
-            new,
-            self._cfunc if self._cfunc is not None else self.address,
-            self.n_states,
-            params,
-            self.initial_state,
-            self.name,
-        )
+        new.params = _params(params, self.name)
         return new
 
     def core_law(self, x0: ArrayLike) -> _core.Law:
@@ -314,6 +342,7 @@ class CompiledLaw(_Law):
             initial_state=self.initial_state_at(x[:3], x[3:]).tolist(),
             address=self.address,
             params=self.params.tolist(),
+            owner=self._owner,
         )
 
     def __reduce__(self) -> Any:
@@ -333,6 +362,103 @@ class CompiledLaw(_Law):
                 self.name,
             ),
         )
+
+
+def _compile(numba: Any, fn: Any, name: str) -> Any:
+    """``fn`` compiled by numba as a cfunc of :data:`LAW_SIGNATURE`; what numba refuses as a
+    :class:`ConfigurationError` naming ``fn`` and the law, numba's error its ``__cause__``."""
+    try:
+        return numba.cfunc(LAW_SIGNATURE, nopython=True)(fn)
+    except Exception as exc:
+        lines = [line.strip().rstrip(":") for line in str(exc).splitlines() if line.strip()]
+        # numba's first line is often the pipeline stage only ("Failed in nopython mode
+        # pipeline (step: ...)"): the next says what failed.
+        first = "; ".join(lines[:2] if lines and lines[0].startswith("Failed in") else lines[:1])
+        raise ConfigurationError(
+            f"fn: law {name!r}: numba could not compile it with usvcore.LAW_SIGNATURE: "
+            f"{type(exc).__name__}: {first} (numba's full message is the __cause__)"
+        ) from exc
+
+
+def _params(params: Any, name: str) -> NDArray[np.float64]:
+    """``params`` as a read-only 1-D array of finite floats."""
+    try:
+        p = np.asarray(params, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ConfigurationError(f"params: law {name!r}: not floats: {exc}") from None
+    if p.ndim != 1:
+        raise ConfigurationError(f"params: law {name!r}: expected a 1-D array, got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ConfigurationError(f"params: law {name!r}: not finite: {p}")
+    p = p.copy()
+    p.setflags(write=False)
+    return p
+
+
+def _check_ctypes_signature(fn: Any, name: str) -> None:
+    """Refuse a ctypes function whose declared argument types are not those of
+    :data:`LAW_SIGNATURE` (a double and eight pointers); one that declares none (a function of a
+    ``ctypes.CDLL`` without ``argtypes``) cannot be checked."""
+    argtypes = getattr(fn, "argtypes", None)
+    if argtypes is None:
+        return
+
+    def pointer(t: Any) -> bool:
+        return isinstance(t, type) and issubclass(t, ctypes._Pointer | ctypes.c_void_p)
+
+    argtypes = tuple(argtypes)
+    if (
+        len(argtypes) != 1 + _N_POINTERS
+        or argtypes[0] is not ctypes.c_double
+        or not all(pointer(t) for t in argtypes[1:])
+    ):
+        got = ", ".join(getattr(t, "__name__", repr(t)) for t in argtypes)
+        raise ConfigurationError(
+            f"fn: law {name!r}: the ctypes function takes ({got}), expected (c_double, "
+            f"{_N_POINTERS} pointers) (usvcore.LAW_SIGNATURE)"
+        )
+
+
+def _check_address(address: int, name: str, compiled: bool) -> None:
+    """Refuse a function address no process can have mapped (negative, null, in the low pages,
+    beyond the user-space range) and, on Linux, one in no executable mapping of this process
+    (unless ``compiled``: numba just made the code)."""
+    if address < 0:
+        raise ConfigurationError(
+            f"fn: law {name!r}: the function address is negative, got {address}"
+        )
+    if address == 0:
+        raise ConfigurationError(f"fn: law {name!r}: the function address is 0 (a null pointer)")
+    if address < MIN_ADDRESS:
+        raise ConfigurationError(
+            f"fn: law {name!r}: the function address {address:#x} is in the null page region "
+            f"(below {MIN_ADDRESS:#x}), which no process maps"
+        )
+    if address >= MAX_ADDRESS:
+        raise ConfigurationError(
+            f"fn: law {name!r}: the function address {address:#x} is beyond the user-space "
+            f"address range (below {MAX_ADDRESS:#x})"
+        )
+    if not compiled and _executable(address) is False:
+        raise ConfigurationError(
+            f"fn: law {name!r}: the function address {address:#x} is in no executable mapping "
+            "of this process (/proc/self/maps): calling it would crash"
+        )
+
+
+def _executable(address: int) -> bool | None:
+    """Whether ``address`` lies in an executable mapping of this process, from Linux's
+    ``/proc/self/maps`` (``None`` where that cannot be read)."""
+    try:
+        with open("/proc/self/maps", encoding="ascii", errors="replace") as maps:
+            for line in maps:
+                span, perms = line.split(maxsplit=2)[:2]
+                lo, hi = span.split("-")
+                if int(lo, 16) <= address < int(hi, 16):
+                    return "x" in perms
+    except (OSError, ValueError):
+        return None
+    return False
 
 
 def _by_name(pyfunc: Any, cfunc: Any) -> Any:
@@ -382,7 +508,9 @@ def is_law(obj: Any) -> bool:
 __all__ = [
     "JIT_EXTRA",
     "LAW_SIGNATURE",
+    "MAX_ADDRESS",
     "MAX_STATES",
+    "MIN_ADDRESS",
     "CompiledLaw",
     "Law",
     "LawError",

@@ -7,19 +7,26 @@
 //!   holds it already, as a serial run does); an exception it raises is kept and re-raised by
 //!   the run, chained (`__cause__`) to the user's exception and its traceback.
 //! - A compiled law is a plain C call; runs driven by one release the interpreter for their
-//!   whole chunk, serial or in a batch.
+//!   whole chunk, serial or in a batch. The Python object that owns its code (`owner`: a ctypes
+//!   callback, a numba cfunc) is kept by the `Law` and by every run built from it.
+//! - A Python law's outputs are read as real numbers without numpy's lossy conversions: a
+//!   complex, boolean or text array (or entry) is refused, as is a masked array; entries of an
+//!   object array (or a list numpy makes one of) go through `float()`, whose exception is kept.
 
 use crate::error::{BindResult, UsvcoreError};
 use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayLike1, PyUntypedArray,
+    PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
-use std::sync::Mutex;
+use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyString, PyTuple};
+use std::sync::{Arc, Mutex};
 use usvcore_core::controller::callback::{
     check_law_source, law_states, CFnLaw, CallbackLaw, LawCallback, LawFault, LawFn, LawInput,
-    LawOutput, LawValue,
+    LawOutput, LawValue, MAX_LAW_ADDRESS, MIN_LAW_ADDRESS,
 };
 use usvcore_core::error::CoreResult;
 use usvcore_core::user_law::UserLaw;
@@ -42,14 +49,18 @@ pub struct PyLaw {
     function: Option<Py<PyAny>>,
     address: usize,
     params: Vec<f64>,
+    /// What owns the code at `address` (a ctypes callback, a numba cfunc), kept alive by this
+    /// law and by every run built from it.
+    owner: Option<Arc<Py<PyAny>>>,
 }
 
 #[pymethods]
 impl PyLaw {
     /// `function(t, eta, nu, ref, z)` (a Python law) or `address` (a C function of the
-    /// signature of `usvcore.LAW_SIGNATURE`, with `params`): exactly one of the two.
+    /// signature of `usvcore.LAW_SIGNATURE`, with `params`, and `owner`, the object that owns
+    /// its code, if any): exactly one of the two.
     #[new]
-    #[pyo3(signature = (*, name, n_states, initial_state, function = None, address = 0, params = Vec::new()))]
+    #[pyo3(signature = (*, name, n_states, initial_state, function = None, address = 0, params = Vec::new(), owner = None))]
     fn new(
         name: String,
         n_states: i64,
@@ -57,6 +68,7 @@ impl PyLaw {
         function: Option<Py<PyAny>>,
         address: usize,
         params: Vec<f64>,
+        owner: Option<Py<PyAny>>,
     ) -> BindResult<Self> {
         let n_states = law_states(&name, n_states)?;
         check_law_source(&name, function.is_some(), address)?;
@@ -67,6 +79,7 @@ impl PyLaw {
             function,
             address,
             params,
+            owner: owner.map(Arc::new),
         };
         // The checks of the core's law (states, initial state, params), before any run.
         law.build()?;
@@ -87,6 +100,14 @@ impl PyLaw {
     fn compiled(&self) -> bool {
         self.function.is_none()
     }
+
+    /// The lowest function address a compiled law may have (below: the null page region).
+    #[classattr]
+    const MIN_ADDRESS: usize = MIN_LAW_ADDRESS;
+
+    /// The end (exclusive) of the user-space address range of this platform.
+    #[classattr]
+    const MAX_ADDRESS: usize = MAX_LAW_ADDRESS;
 }
 
 impl PyLaw {
@@ -108,7 +129,10 @@ impl PyLaw {
                 // against LAW_SIGNATURE) or its user vouched for it (a raw address, documented
                 // as needing that C signature); the address is not null.
                 let f: LawFn = unsafe { std::mem::transmute::<usize, LawFn>(self.address) };
-                let cf = unsafe { CFnLaw::new(f, self.params.clone()) }?;
+                let mut cf = unsafe { CFnLaw::new(f, self.params.clone()) }?;
+                if let Some(owner) = &self.owner {
+                    cf = cf.owned_by(owner.clone());
+                }
                 UserLaw::Compiled(CallbackLaw::new(cf, name, n, z0)?)
             }
         })
@@ -121,8 +145,148 @@ pub struct PyCallback {
     raised: Mutex<Option<PyErr>>,
 }
 
-/// `obj` as `n` floats written to `out`, or what is wrong with it (`value`: which output).
+/// `obj` as `n` floats written to `out`, or what is wrong with it (`value`: which output; the
+/// exception of an entry's `float()` is kept in `raised`). The values are looked at as numpy
+/// sees them before any conversion: numpy would drop an imaginary part, read a bool as 0 or 1
+/// and parse a string, so a complex, boolean or text array is refused, and so is a masked
+/// array (its mask would be lost); an object array's entries go through `float()`.
 fn floats(
+    obj: &Bound<'_, PyAny>,
+    value: LawValue,
+    expected: usize,
+    out: &mut [f64],
+    raised: &Mutex<Option<PyErr>>,
+) -> Result<(), LawFault> {
+    let given = obj.cast::<PyUntypedArray>().ok();
+    let array = match given {
+        Some(a) => Some(a.clone()),
+        // A string is not a sequence of numbers (numpy would make a 0-d text array of it).
+        None if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() => None,
+        None => as_array(obj),
+    };
+    if let Some(a) = array.filter(|a| a.ndim() == 1) {
+        if given.is_some() && !obj.is_exact_instance_of::<PyUntypedArray>() && is_masked(obj) {
+            return Err(LawFault::Masked { value, expected });
+        }
+        let dtype = a.dtype();
+        match dtype.kind() {
+            b'f' | b'i' | b'u' => return numbers(a.as_any(), value, expected, out),
+            b'O' => return object_floats(&a, value, expected, out, raised),
+            kind => {
+                return Err(LawFault::NotReal {
+                    value,
+                    kind: char::from(kind),
+                    dtype: dtype.to_string(),
+                    expected,
+                })
+            }
+        }
+    }
+    numbers(obj, value, expected, out)
+}
+
+/// `numpy.asarray(obj)` (no conversion), if numpy makes an array of it.
+fn as_array<'py>(obj: &Bound<'py, PyAny>) -> Option<Bound<'py, PyUntypedArray>> {
+    let np = obj.py().import("numpy").ok()?;
+    let a = np.getattr("asarray").ok()?.call1((obj,)).ok()?;
+    a.cast_into::<PyUntypedArray>().ok()
+}
+
+/// Whether the ndarray subclass `obj` is a numpy masked array.
+fn is_masked(obj: &Bound<'_, PyAny>) -> bool {
+    let py = obj.py();
+    py.import("numpy.ma")
+        .and_then(|ma| ma.getattr("isMaskedArray"))
+        .and_then(|f| f.call1((obj,)))
+        .and_then(|r| r.is_truthy())
+        .unwrap_or(false)
+}
+
+/// The entries of the 1-D object array `a` through `float()`; a bool, complex or string entry
+/// (or one of a type with neither `__float__` nor `__index__`) is refused.
+fn object_floats(
+    a: &Bound<'_, PyUntypedArray>,
+    value: LawValue,
+    expected: usize,
+    out: &mut [f64],
+    raised: &Mutex<Option<PyErr>>,
+) -> Result<(), LawFault> {
+    let py = a.py();
+    let got = a.len();
+    if got != expected {
+        return Err(LawFault::WrongLength {
+            value,
+            got,
+            expected,
+        });
+    }
+    let not_real = |x: &Bound<'_, PyAny>| -> bool {
+        if x.is_instance_of::<PyBool>()
+            || x.is_instance_of::<PyComplex>()
+            || x.is_instance_of::<PyString>()
+            || x.is_instance_of::<PyBytes>()
+        {
+            return true;
+        }
+        let np = py.import("numpy");
+        let is = |name: &str| {
+            np.as_ref()
+                .ok()
+                .and_then(|np| np.getattr(name).ok())
+                .is_some_and(|t| x.is_instance(&t).unwrap_or(false))
+        };
+        let ty = x.get_type();
+        is("bool_")
+            || is("complexfloating")
+            || !(ty.hasattr("__float__").unwrap_or(false)
+                || ty.hasattr("__index__").unwrap_or(false))
+    };
+    let type_name = |x: &Bound<'_, PyAny>| {
+        x.get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_else(|_| "?".into())
+    };
+    let entries = a.as_any().try_iter().map_err(|_| LawFault::NotAnArray {
+        value,
+        type_name: Some("ndarray".into()),
+        expected,
+    })?;
+    for (index, (x, o)) in entries.zip(out.iter_mut()).enumerate() {
+        let Ok(x) = x else {
+            return Err(LawFault::NotAnArray {
+                value,
+                type_name: Some("ndarray".into()),
+                expected,
+            });
+        };
+        if not_real(&x) {
+            return Err(LawFault::NotRealEntry {
+                value,
+                index,
+                type_name: type_name(&x),
+                expected,
+            });
+        }
+        match x.extract::<f64>() {
+            Ok(v) => *o = v,
+            Err(e) => {
+                let repr = e.value(py).repr().ok().map(|r| r.to_string());
+                *raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                return Err(LawFault::EntryRaised {
+                    value,
+                    index,
+                    type_name: type_name(&x),
+                    repr,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `obj` (real numbers) as `n` floats written to `out`, converted by numpy.
+fn numbers(
     obj: &Bound<'_, PyAny>,
     value: LawValue,
     expected: usize,
@@ -189,14 +353,23 @@ impl PyCallback {
             }
             _ => vec![ret],
         };
-        floats(&parts[0], LawValue::Tau, 3, &mut out.tau)?;
+        let raised = &self.raised;
+        floats(&parts[0], LawValue::Tau, 3, &mut out.tau, raised)?;
         match parts.get(1) {
-            Some(z_dot) => floats(z_dot, LawValue::ZDot, n, &mut out.z_dot[..n])?,
+            Some(z_dot) => floats(z_dot, LawValue::ZDot, n, &mut out.z_dot[..n], raised)?,
             None if n > 0 => return Err(LawFault::TauAlone { n_states: n }),
             None => {}
         }
         if let Some(d_hat) = parts.get(2) {
-            floats(d_hat, LawValue::DHat, 3, &mut out.d_hat)?;
+            floats(d_hat, LawValue::DHat, 3, &mut out.d_hat, raised)?;
+            // A NaN the law returned is not "no estimate" (as an unwritten d_hat of a compiled
+            // law is): reported as it is, unless tau or z_dot is already (the core says which).
+            let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+            if out.d_hat.iter().any(|x| x.is_nan()) && finite(&out.tau) && finite(&out.z_dot[..n]) {
+                let values = out.d_hat.to_vec();
+                let value = LawValue::DHat;
+                return Err(LawFault::NonFinite { value, values });
+            }
         }
         Ok(())
     }
