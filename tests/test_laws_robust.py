@@ -453,7 +453,7 @@ _BAD_OUTPUTS = [
     ([1.0, 2j, 0.0], "returned a complex {v} (dtype complex128), " + _REAL),
     (np.array([1, 0, 0], dtype=np.complex64), "returned a complex {v} (dtype complex64), " + _REAL),
     (np.array([True, False, True]), "returned a boolean {v} (dtype bool), " + _REAL),
-    ([True, False, True], "returned a boolean {v} (dtype bool), " + _REAL),
+    ([True, False, True], "returned {v} whose entry 0 is of type bool, " + _REAL),
     (["1.0", "2", "3"], "returned a text {v} (dtype <U3), " + _REAL),
     ([b"1", b"2", b"3"], "returned a text {v} (dtype |S1), " + _REAL),
     ([1.0, "2.0", 3.0], "returned a text {v} (dtype <U32), " + _REAL),
@@ -466,6 +466,8 @@ _BAD_OUTPUTS = [
         "returned {v} whose entry 1 is of type complex, " + _REAL,
     ),
     ([1.0, True, _RaisingFloat()], "returned {v} whose entry 1 is of type bool, " + _REAL),
+    ([1.0, True, 0.0], "returned {v} whose entry 1 is of type bool, " + _REAL),
+    ((0.0, 1.0, np.bool_(False)), "returned {v} whose entry 2 is of type bool, " + _REAL),
     (
         [1.0, np.bool_(True), _RaisingFloat()],
         "returned {v} whose entry 1 is of type bool, " + _REAL,
@@ -619,3 +621,76 @@ def test_what_fn_may_be_is_said_right() -> None:
         "a C function: a ctypes function object, or its address (an int or a ctypes.c_void_p), "
         "got c_int"
     )
+
+
+# --- siblings: the law's parameters, its initial state, tiny times ---------------------------
+
+_NOT_CONVERTED = "refused, not converted"
+
+
+@pytest.mark.parametrize(
+    ("value", "what"),
+    [
+        ([1.0, 2j], f"a complex array (dtype complex128), {_NOT_CONVERTED}"),
+        (np.array([True, False]), f"a boolean array (dtype bool), {_NOT_CONVERTED}"),
+        (["1.0", "2.0"], f"a text array (dtype <U3), {_NOT_CONVERTED}"),
+        ([1.0, True], f"entry 1 is of type bool, {_NOT_CONVERTED}"),
+        (np.array([1.0, "2"], dtype=object), f"entry 1 is of type str, {_NOT_CONVERTED}"),
+        (np.ma.masked_array([1.0, 2.0], mask=[0, 1]), "a masked array (its mask would be lost)"),
+    ],
+    ids=lambda v: repr(v)[:30],
+)
+def test_lossy_params_and_initial_states_are_refused(value, what: str) -> None:
+    with pytest.raises(ConfigurationError) as info:
+        usvcore.PythonLaw(_zero, n_states=2, initial_state=value)
+    assert (
+        str(info.value)
+        == f"initial_state: law '_zero': the array is not an array of floats: {what}"
+    )
+    law = usvcore.PythonLaw(_zero, n_states=2, initial_state=lambda eta0, nu0: value)
+    with pytest.raises(ConfigurationError) as info:
+        _run(law)
+    assert str(info.value) == (
+        "initial_state: law '_zero': the value of initial_state(eta0, nu0) is not an array of "
+        f"floats: {what}"
+    )
+    with pytest.raises(ConfigurationError) as info:
+        usvcore.CompiledLaw(_address_of_a_function(), params=value, name="c")
+    assert str(info.value) == f"params: law 'c': not floats: {what}"
+
+
+def _zero(t, eta, nu, ref, z):
+    return np.zeros(3), np.zeros(2)
+
+
+def _address_of_a_function() -> int:
+    return ctypes.cast(ctypes.pythonapi.Py_IsInitialized, ctypes.c_void_p).value
+
+
+def test_an_initial_state_callable_that_raises_is_a_configuration_error() -> None:
+    def init(eta0, nu0):
+        raise RuntimeError("no state yet")
+
+    law = usvcore.PythonLaw(_zero, n_states=2, initial_state=init)
+    with pytest.raises(ConfigurationError) as info:
+        _run(law)
+    assert str(info.value) == (
+        "initial_state: law '_zero': initial_state(eta0, nu0) raised RuntimeError('no state yet')"
+    )
+    assert isinstance(info.value.__cause__, RuntimeError)
+    # In a batch, only its scenario fails (the raw exception lost the whole batch).
+    base = usvcore.Scenario("SET1", "pid", t_final=0.2)
+    batch = usvcore.simulate_batch([base, base.replace(controller=law), base], threads=2)
+    assert list(batch.status) == ["ok", "failed", "ok"]
+    assert batch.messages[1] == "scenarios[1]: " + str(info.value)
+
+
+def test_a_tiny_time_is_in_the_short_number_format() -> None:
+    def late(t, eta, nu, ref, z):
+        if t > 0:
+            raise RuntimeError("late")
+        return np.zeros(3)
+
+    with pytest.raises(usvcore.LawError) as info:
+        usvcore.simulate("SET1", usvcore.PythonLaw(late), dt=1e-5, t_final=1e-4)
+    assert str(info.value) == "law \"late\" raised RuntimeError('late') at t = 5e-6"

@@ -45,8 +45,10 @@ its run with :class:`LawError`, naming the law and the time (the user's exceptio
 ``__cause__``, with its traceback). A :class:`PythonLaw`'s outputs must be real numbers: a
 complex, boolean or text value is refused, not converted (numpy would drop an imaginary part,
 read ``True`` as 1, parse ``"1.0"``), and so is a masked array; entries of other types go
-through ``float()`` (an exception it raises is the ``__cause__``). In a batch, only that run
-is marked ``"failed"``.
+through ``float()`` (an exception it raises is the ``__cause__``). The same values are
+refused as ``params`` and ``initial_state`` (:class:`ConfigurationError`), and an
+``initial_state`` callable that raises is a :class:`ConfigurationError` too. In a batch, only
+that run is marked ``"failed"``.
 
 Neither kind of law can be written to a TOML scenario; a result file records the law's name.
 numba is optional (``pip install 'usvcore[jit]'``).
@@ -99,7 +101,37 @@ def _n_states(value: Any, name: str) -> int:
     return n
 
 
+_KIND_NAMES = {"b": "boolean", "c": "complex", "U": "text", "S": "text", "M": "date/time"}
+
+
+def _unreal(value: Any) -> str | None:
+    """What makes ``value`` not real numbers that numpy would convert with a loss (a complex,
+    boolean or text value, a masked array), or ``None``: the check of a Python law's outputs,
+    for the law's parameters."""
+    if isinstance(value, np.ma.MaskedArray):
+        return "a masked array (its mask would be lost)"
+    items = value if isinstance(value, list | tuple) else ()
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError):
+        return None  # not an array at all: said by the conversion
+    if arr.dtype.kind == "O":
+        items = arr.ravel().tolist()
+    elif arr.dtype.kind not in "fiu":
+        kind = _KIND_NAMES.get(arr.dtype.kind, "non-numeric")
+        return f"a {kind} array (dtype {arr.dtype}), refused, not converted"
+    for i, x in enumerate(items):
+        if isinstance(x, bool | np.bool_ | complex | np.complexfloating | str | bytes):
+            return f"entry {i} is of type {type(x).__name__}, refused, not converted"
+    return None
+
+
 def _state(value: Any, n: int, name: str, what: str) -> NDArray[np.float64]:
+    unreal = _unreal(value)
+    if unreal is not None:
+        raise ConfigurationError(
+            f"initial_state: law {name!r}: {what} is not an array of floats: {unreal}"
+        )
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -140,8 +172,14 @@ class _Law:
         if init is None:
             return np.zeros(self.n_states)
         if callable(init):
+            try:
+                value = init(np.array(eta0, dtype=np.float64), np.array(nu0, dtype=np.float64))
+            except Exception as exc:
+                raise ConfigurationError(
+                    f"initial_state: law {self.name!r}: initial_state(eta0, nu0) raised {exc!r}"
+                ) from exc
             return _state(
-                init(np.array(eta0, dtype=np.float64), np.array(nu0, dtype=np.float64)),
+                value,
                 self.n_states,
                 self.name,
                 "the value of initial_state(eta0, nu0)",
@@ -382,6 +420,9 @@ def _compile(numba: Any, fn: Any, name: str) -> Any:
 
 def _params(params: Any, name: str) -> NDArray[np.float64]:
     """``params`` as a read-only 1-D array of finite floats."""
+    unreal = _unreal(params)
+    if unreal is not None:
+        raise ConfigurationError(f"params: law {name!r}: not floats: {unreal}")
     try:
         p = np.asarray(params, dtype=np.float64)
     except (TypeError, ValueError) as exc:

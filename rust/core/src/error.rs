@@ -434,7 +434,7 @@ pub enum CoreError {
 
 /// Why a user law (`controller::callback`) stopped its run: `law "name" returned ... at t = ...`.
 #[derive(Debug, Clone, PartialEq, Error)]
-#[error("law {law:?} {fault} at t = {t}")]
+#[error("law {law:?} {fault} at t = {}", short(.t))]
 pub struct LawFailure {
     /// The law's name.
     pub law: String,
@@ -549,10 +549,11 @@ pub enum LawFault {
     /// it gave one at every call from its first, at `since`, up to this one): its recorded
     /// estimate, and the observer error computed from it, would be wrong where it gave none.
     #[error(
-        "returned {} (it returned {} at every call from t = {since} on; a law returns d_hat at \
+        "returned {} (it returned {} at every call from t = {} on; a law returns d_hat at \
          every call or at none)",
         if *.had { "no d_hat" } else { "a d_hat" },
-        if *.had { "one" } else { "none" }
+        if *.had { "one" } else { "none" },
+        short(.since)
     )]
     EstimateChanged { had: bool, since: f64 },
     /// A compiled law's `d_hat` with NaN in some entries only: written in part (the entries it

@@ -22,7 +22,7 @@ use numpy::{
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyString, PyTuple};
+use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyList, PyString, PyTuple};
 use std::sync::{Arc, Mutex};
 use usvcore_core::controller::callback::{
     check_law_source, law_states, CFnLaw, CallbackLaw, LawCallback, LawFault, LawFn, LawInput,
@@ -149,7 +149,8 @@ pub struct PyCallback {
 /// exception of an entry's `float()` is kept in `raised`). The values are looked at as numpy
 /// sees them before any conversion: numpy would drop an imaginary part, read a bool as 0 or 1
 /// and parse a string, so a complex, boolean or text array is refused, and so is a masked
-/// array (its mask would be lost); an object array's entries go through `float()`.
+/// array (its mask would be lost); an object array's entries go through `float()`. A bool in a
+/// list or tuple is refused too (numpy would promote `[1.0, True, 0.0]` to floats).
 fn floats(
     obj: &Bound<'_, PyAny>,
     value: LawValue,
@@ -162,7 +163,22 @@ fn floats(
         Some(a) => Some(a.clone()),
         // A string is not a sequence of numbers (numpy would make a 0-d text array of it).
         None if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() => None,
-        None => as_array(obj),
+        None => {
+            let items = match (obj.cast::<PyList>(), obj.cast::<PyTuple>()) {
+                (Ok(l), _) => Some(l.iter().collect::<Vec<_>>()),
+                (_, Ok(t)) => Some(t.iter().collect()),
+                _ => None,
+            };
+            if let Some((index, x)) = items.iter().flatten().enumerate().find(|(_, x)| is_bool(x)) {
+                return Err(LawFault::NotRealEntry {
+                    value,
+                    index,
+                    type_name: type_name(x),
+                    expected,
+                });
+            }
+            as_array(obj)
+        }
     };
     if let Some(a) = array.filter(|a| a.ndim() == 1) {
         if given.is_some() && !obj.is_exact_instance_of::<PyUntypedArray>() && is_masked(obj) {
@@ -183,6 +199,23 @@ fn floats(
         }
     }
     numbers(obj, value, expected, out)
+}
+
+/// Whether `x` is a Python or numpy bool.
+fn is_bool(x: &Bound<'_, PyAny>) -> bool {
+    x.is_instance_of::<PyBool>()
+        || x.py()
+            .import("numpy")
+            .and_then(|np| np.getattr("bool_"))
+            .is_ok_and(|t| x.is_instance(&t).unwrap_or(false))
+}
+
+/// The name of `x`'s type.
+fn type_name(x: &Bound<'_, PyAny>) -> String {
+    x.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into())
 }
 
 /// `numpy.asarray(obj)` (no conversion), if numpy makes an array of it.
@@ -221,7 +254,7 @@ fn object_floats(
         });
     }
     let not_real = |x: &Bound<'_, PyAny>| -> bool {
-        if x.is_instance_of::<PyBool>()
+        if is_bool(x)
             || x.is_instance_of::<PyComplex>()
             || x.is_instance_of::<PyString>()
             || x.is_instance_of::<PyBytes>()
@@ -236,16 +269,9 @@ fn object_floats(
                 .is_some_and(|t| x.is_instance(&t).unwrap_or(false))
         };
         let ty = x.get_type();
-        is("bool_")
-            || is("complexfloating")
+        is("complexfloating")
             || !(ty.hasattr("__float__").unwrap_or(false)
                 || ty.hasattr("__index__").unwrap_or(false))
-    };
-    let type_name = |x: &Bound<'_, PyAny>| {
-        x.get_type()
-            .name()
-            .map(|n| n.to_string())
-            .unwrap_or_else(|_| "?".into())
     };
     let entries = a.as_any().try_iter().map_err(|_| LawFault::NotAnArray {
         value,
