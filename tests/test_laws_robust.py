@@ -694,3 +694,30 @@ def test_a_tiny_time_is_in_the_short_number_format() -> None:
     with pytest.raises(usvcore.LawError) as info:
         usvcore.simulate("SET1", usvcore.PythonLaw(late), dt=1e-5, t_final=1e-4)
     assert str(info.value) == "law \"late\" raised RuntimeError('late') at t = 5e-6"
+
+
+class _NoArray:
+    def __array__(self, dtype=None, copy=None):
+        raise RuntimeError("no array today")
+
+
+def test_an_output_numpy_cannot_convert_keeps_the_exception() -> None:
+    with pytest.raises(usvcore.LawError) as info:
+        _run(usvcore.PythonLaw(lambda t, eta, nu, ref, z: _NoArray(), name="f"))
+    assert str(info.value) == (
+        'law "f" returned tau of type _NoArray, which numpy.asarray could not convert: '
+        "RuntimeError('no array today') at t = 0"
+    )
+    cause = info.value.__cause__
+    assert isinstance(cause, RuntimeError) and str(cause) == "no array today"
+
+
+def test_a_ragged_output_says_what_numpy_said() -> None:
+    with pytest.raises(usvcore.LawError) as info:
+        _run(usvcore.PythonLaw(lambda t, eta, nu, ref, z: [[1.0, 2.0], [3.0]], name="f"))
+    cause = info.value.__cause__
+    assert isinstance(cause, ValueError)
+    assert str(info.value) == (
+        f'law "f" returned tau of type list, which numpy.asarray could not convert: {cause!r} '
+        "at t = 0"
+    )

@@ -45,7 +45,8 @@ its run with :class:`LawError`, naming the law and the time (the user's exceptio
 ``__cause__``, with its traceback). A :class:`PythonLaw`'s outputs must be real numbers: a
 complex, boolean or text value is refused, not converted (numpy would drop an imaginary part,
 read ``True`` as 1, parse ``"1.0"``), and so is a masked array; entries of other types go
-through ``float()`` (an exception it raises is the ``__cause__``). The same values are
+through ``float()`` (an exception it raises is the ``__cause__``, as is one ``numpy.asarray``
+raises on an output, e.g. a ragged list or a failing ``__array__``). The same values are
 refused as ``params`` and ``initial_state`` (:class:`ConfigurationError`), and an
 ``initial_state`` callable that raises is a :class:`ConfigurationError` too. In a batch, only
 that run is marked ``"failed"``.

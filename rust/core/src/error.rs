@@ -539,6 +539,18 @@ pub enum LawFault {
         type_name: String,
         repr: Option<String>,
     },
+    /// An output numpy could not make an array of (`numpy.asarray` raised: a ragged list, an
+    /// object whose `__array__` or `__len__` raised); `repr` is the exception's, kept by the
+    /// callback as the failure's cause.
+    #[error(
+        "returned {value} of type {type_name}, which numpy.asarray could not convert: {}",
+        or_unknown(.repr)
+    )]
+    ArrayRaised {
+        value: LawValue,
+        type_name: String,
+        repr: Option<String>,
+    },
     /// An output given as a masked array: its mask would be dropped.
     #[error(
         "returned {value} as a masked array, expected {expected} real floats (its mask would be \

@@ -22,7 +22,8 @@ use numpy::{
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyList, PyString, PyTuple};
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyBool, PyBytes, PyComplex, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::sync::{Arc, Mutex};
 use usvcore_core::controller::callback::{
     check_law_source, law_states, CFnLaw, CallbackLaw, LawCallback, LawFault, LawFn, LawInput,
@@ -164,20 +165,26 @@ fn floats(
         // A string is not a sequence of numbers (numpy would make a 0-d text array of it).
         None if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() => None,
         None => {
-            let items = match (obj.cast::<PyList>(), obj.cast::<PyTuple>()) {
-                (Ok(l), _) => Some(l.iter().collect::<Vec<_>>()),
-                (_, Ok(t)) => Some(t.iter().collect()),
-                _ => None,
-            };
-            if let Some((index, x)) = items.iter().flatten().enumerate().find(|(_, x)| is_bool(x)) {
+            if let Some((index, x)) = first_bool(obj) {
                 return Err(LawFault::NotRealEntry {
                     value,
                     index,
-                    type_name: type_name(x),
+                    type_name: type_name(&x),
                     expected,
                 });
             }
-            as_array(obj)
+            match as_array(obj) {
+                Ok(a) => a,
+                Err(e) => {
+                    let repr = e.value(obj.py()).repr().ok().map(|r| r.to_string());
+                    *raised.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                    return Err(LawFault::ArrayRaised {
+                        value,
+                        type_name: type_name(obj),
+                        repr,
+                    });
+                }
+            }
         }
     };
     if let Some(a) = array.filter(|a| a.ndim() == 1) {
@@ -201,13 +208,32 @@ fn floats(
     numbers(obj, value, expected, out)
 }
 
-/// Whether `x` is a Python or numpy bool.
+static ASARRAY: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static NUMPY_BOOL: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static NUMPY_COMPLEX: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+static IS_MASKED: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+
+/// Whether `x` is an instance of numpy's `name` (`cell` holds it once imported).
+fn numpy_instance(x: &Bound<'_, PyAny>, cell: &PyOnceLock<Py<PyAny>>, name: &str) -> bool {
+    cell.import(x.py(), "numpy", name)
+        .is_ok_and(|t| x.is_instance(t).unwrap_or(false))
+}
+
+/// Whether `x` is a Python or numpy bool (a float or an int at once: the common case).
 fn is_bool(x: &Bound<'_, PyAny>) -> bool {
-    x.is_instance_of::<PyBool>()
-        || x.py()
-            .import("numpy")
-            .and_then(|np| np.getattr("bool_"))
-            .is_ok_and(|t| x.is_instance(&t).unwrap_or(false))
+    if x.is_exact_instance_of::<PyFloat>() || x.is_exact_instance_of::<PyInt>() {
+        return false;
+    }
+    x.is_instance_of::<PyBool>() || numpy_instance(x, &NUMPY_BOOL, "bool_")
+}
+
+/// The first bool in the list or tuple `obj`, with its index.
+fn first_bool<'py>(obj: &Bound<'py, PyAny>) -> Option<(usize, Bound<'py, PyAny>)> {
+    if let Ok(l) = obj.cast::<PyList>() {
+        return l.iter().enumerate().find(|(_, x)| is_bool(x));
+    }
+    let t = obj.cast::<PyTuple>().ok()?;
+    t.iter().enumerate().find(|(_, x)| is_bool(x))
 }
 
 /// The name of `x`'s type.
@@ -218,18 +244,16 @@ fn type_name(x: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "?".into())
 }
 
-/// `numpy.asarray(obj)` (no conversion), if numpy makes an array of it.
-fn as_array<'py>(obj: &Bound<'py, PyAny>) -> Option<Bound<'py, PyUntypedArray>> {
-    let np = obj.py().import("numpy").ok()?;
-    let a = np.getattr("asarray").ok()?.call1((obj,)).ok()?;
-    a.cast_into::<PyUntypedArray>().ok()
+/// `numpy.asarray(obj)` (no conversion), or the exception it raised (`None`: not an array).
+fn as_array<'py>(obj: &Bound<'py, PyAny>) -> PyResult<Option<Bound<'py, PyUntypedArray>>> {
+    let asarray = ASARRAY.import(obj.py(), "numpy", "asarray")?;
+    Ok(asarray.call1((obj,))?.cast_into::<PyUntypedArray>().ok())
 }
 
 /// Whether the ndarray subclass `obj` is a numpy masked array.
 fn is_masked(obj: &Bound<'_, PyAny>) -> bool {
-    let py = obj.py();
-    py.import("numpy.ma")
-        .and_then(|ma| ma.getattr("isMaskedArray"))
+    IS_MASKED
+        .import(obj.py(), "numpy.ma", "isMaskedArray")
         .and_then(|f| f.call1((obj,)))
         .and_then(|r| r.is_truthy())
         .unwrap_or(false)
@@ -261,15 +285,8 @@ fn object_floats(
         {
             return true;
         }
-        let np = py.import("numpy");
-        let is = |name: &str| {
-            np.as_ref()
-                .ok()
-                .and_then(|np| np.getattr(name).ok())
-                .is_some_and(|t| x.is_instance(&t).unwrap_or(false))
-        };
         let ty = x.get_type();
-        is("complexfloating")
+        numpy_instance(x, &NUMPY_COMPLEX, "complexfloating")
             || !(ty.hasattr("__float__").unwrap_or(false)
                 || ty.hasattr("__index__").unwrap_or(false))
     };
