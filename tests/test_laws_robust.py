@@ -667,12 +667,12 @@ def _address_of_a_function() -> int:
     return ctypes.cast(ctypes.pythonapi.Py_IsInitialized, ctypes.c_void_p).value
 
 
-def test_an_initial_state_callable_that_raises_is_a_configuration_error() -> None:
+def test_an_initial_state_callable_that_raises_is_a_law_error() -> None:
     def init(eta0, nu0):
         raise RuntimeError("no state yet")
 
     law = usvcore.PythonLaw(_zero, n_states=2, initial_state=init)
-    with pytest.raises(ConfigurationError) as info:
+    with pytest.raises(usvcore.LawError) as info:
         _run(law)
     assert str(info.value) == (
         "initial_state: law '_zero': initial_state(eta0, nu0) raised RuntimeError('no state yet')"

@@ -74,12 +74,15 @@ def test_what_real_does_not_take(value) -> None:
         real("p", value)
 
 
-
 @pytest.mark.parametrize(
     ("value", "error", "message"),
     [
         ((None, 1.0), ConfigurationError, "p: all values must be finite, got (None, 1.0)"),
-        ([None, None, 1.0], ConfigurationError, "p: all values must be finite, got [None, None, 1.0]"),
+        (
+            [None, None, 1.0],
+            ConfigurationError,
+            "p: all values must be finite, got [None, None, 1.0]",
+        ),
         ([[1.0], 2.0], TypeError, "p: expected numbers, got [[1.0], 2.0]"),
         ([[1.0, 2.0], [3.0]], TypeError, "p: expected numbers, got [[1.0, 2.0], [3.0]]"),
     ],

@@ -175,8 +175,8 @@ class _Law:
         if callable(init):
             try:
                 value = init(np.array(eta0, dtype=np.float64), np.array(nu0, dtype=np.float64))
-            except Exception as exc:
-                raise ConfigurationError(
+            except Exception as exc:  # the run's LawError, as a law raising during the run
+                raise LawError(
                     f"initial_state: law {self.name!r}: initial_state(eta0, nu0) raised {exc!r}"
                 ) from exc
             return _state(

@@ -26,7 +26,7 @@ from .controllers import Controller, DobSmc
 from .disturbance import Disturbance
 from .environment import Environment
 from .errors import ConfigurationError, DivergenceError, MemoryLimitError, UsvcoreError
-from .laws import CompiledLaw, LawError, PythonLaw
+from .laws import CompiledLaw, PythonLaw
 from .sampling import SampledControl
 from .spec import DIVERGENCE_BOUND, RunSpec
 from .trajectory import ArrayTrajectory, Trajectory
@@ -529,7 +529,7 @@ def prepare(spec: RunSpec) -> _Prepared:
         "law": None,
     }
     if isinstance(ctrl, PythonLaw | CompiledLaw):  # a user law runs in the controller's place
-        core["law"] = _core_law(ctrl, x0)
+        core["law"] = ctrl.core_law(x0)  # an initial_state that raises: LawError
     act, smp, env = spec.actuator, spec.sampling, spec.environment
     if act is not None or smp is not None or (env is not None and not env.is_empty):
         core["extras"] = {
@@ -539,22 +539,6 @@ def prepare(spec: RunSpec) -> _Prepared:
             **(env.to_core() if env is not None else {}),
         }
     return _Prepared(spec, tf, x0, core)
-
-
-def _core_law(law: PythonLaw | CompiledLaw, x0: NDArray[np.float64]) -> _core.Law:
-    """``law.core_law(x0)``; the user's ``initial_state(eta0, nu0)`` raising becomes the run's
-    :class:`LawError` (chained to it), as a law raising during the run does, so that in a
-    batch it fails that run alone."""
-    try:
-        return law.core_law(x0)
-    except UsvcoreError:
-        raise
-    except Exception as exc:
-        if not callable(law.initial_state):
-            raise
-        raise LawError(
-            f"initial_state: law {law.name!r}: initial_state(eta0, nu0) raised {exc!r}"
-        ) from exc
 
 
 def _spec_of(where: str, trajectory: Any, controller: Any, options: dict[str, Any]) -> RunSpec:

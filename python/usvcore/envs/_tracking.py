@@ -921,8 +921,10 @@ def _action_array(actions: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
     expected = f"action: expected numbers of shape {shape}, got {_describe(actions)}"
     try:
         refuse_lossy("action", actions)
-    except ValueError:  # numpy's, on a ragged sequence
-        raise TypeError(expected) from None
+    except TypeError as exc:  # complex or masked (worded by refuse_lossy), or ragged
+        if "expected numbers, got" in str(exc):
+            raise TypeError(expected) from None
+        raise
     try:
         raw = np.asarray(actions)
         if raw.dtype.kind not in "fiuO":
