@@ -23,6 +23,14 @@ create_exception!(
     ConfigurationError,
     "A run whose records would not fit in the memory budget; the message says what would fit."
 );
+create_exception!(
+    usvcore,
+    LawError,
+    UsvcoreError,
+    "A user control law failed during a run: it raised (the exception is the __cause__), or it \
+     returned the wrong shape, the wrong type or a non-finite value. The message names the law \
+     and the time."
+);
 
 /// The binding's error: a core error (mapped to its exception in one place, below) or a Python
 /// exception raised on the way. Every function of the binding returns [`BindResult`], so `?`
@@ -58,7 +66,7 @@ impl From<BindError> for PyErr {
             | CoreError::ReferenceTooLarge { .. }
             | CoreError::Allocation { .. }) => MemoryLimitError::new_err(err.to_string()),
             err @ CoreError::WrongType { .. } => PyTypeError::new_err(err.to_string()),
-            err @ CoreError::Law(_) => crate::laws::LawError::new_err(err.to_string()),
+            err @ CoreError::Law(_) => LawError::new_err(err.to_string()),
             err @ (CoreError::Internal { .. } | CoreError::NonFiniteOutput { .. }) => {
                 UsvcoreError::new_err(err.to_string())
             }

@@ -13,13 +13,12 @@
 //!   complex, boolean or text array (or entry) is refused, as is a masked array; entries of an
 //!   object array (or a list numpy makes one of) go through `float()`, whose exception is kept.
 
-use crate::error::{BindResult, UsvcoreError};
+use crate::error::{BindResult, LawError};
 use numpy::ndarray::Array2;
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayLike1, PyUntypedArray,
     PyUntypedArrayMethods,
 };
-use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -31,15 +30,6 @@ use usvcore_core::controller::callback::{
 };
 use usvcore_core::error::CoreResult;
 use usvcore_core::user_law::UserLaw;
-
-create_exception!(
-    usvcore,
-    LawError,
-    UsvcoreError,
-    "A user control law failed during a run: it raised (the exception is the __cause__), or it \
-     returned the wrong shape, the wrong type or a non-finite value. The message names the law \
-     and the time."
-);
 
 /// A law as `usvcore.laws` describes it to the core, for one run.
 #[pyclass(frozen, module = "usvcore._core", name = "Law")]

@@ -300,9 +300,9 @@ fn jonswap_density<'py>(
 #[pymodule]
 mod _core {
     #[pymodule_export]
-    use super::error::{ConfigurationError, MemoryLimitError, UsvcoreError};
+    use super::error::{ConfigurationError, LawError, MemoryLimitError, UsvcoreError};
     #[pymodule_export]
-    use super::laws::{LawError, PyLaw};
+    use super::laws::PyLaw;
     #[pymodule_export]
     use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     #[pymodule_export]
