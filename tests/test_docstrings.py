@@ -61,6 +61,7 @@ COVERED_MODULES = [
     "usvcore.tables",
     "usvcore.errors",
     "usvcore.plant",
+    "usvcore.envs._options",
     "usvcore.envs._tracking",
     "usvcore.envs.path_tracking",
     "usvcore.envs.vector",

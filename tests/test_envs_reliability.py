@@ -23,7 +23,7 @@ from usvcore.envs import (  # noqa: E402
     PathTrackingEnv,
     PathTrackingVectorEnv,
     TaskOptions,
-    _tracking,  # noqa: E402
+    _options,  # noqa: E402
 )
 
 ID = "usvcore/PathTracking-v0"
@@ -159,7 +159,7 @@ def test_the_budget_estimate_is_above_what_the_environments_take() -> None:
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     per_env = float(proc.stdout)
-    estimate = _tracking.ENV_BYTES + 326 * _tracking.ROW_BYTES
+    estimate = _options.ENV_BYTES + 326 * _options.ROW_BYTES
     assert per_env < estimate
 
 
@@ -781,10 +781,10 @@ def test_the_checks_are_fast() -> None:
 
 
 def test_the_float32_limits_are_those_of_the_docs() -> None:
-    assert str(np.float32(_tracking.FLOAT32_MAX)) == "3.4028235e+38"
-    assert str(np.float32(_tracking.FLOAT32_TINY)) == "1.1754944e-38"
+    assert str(np.float32(_options.FLOAT32_MAX)) == "3.4028235e+38"
+    assert str(np.float32(_options.FLOAT32_TINY)) == "1.1754944e-38"
     f32 = np.finfo(np.float32).max
-    w = _tracking.REWARD_WEIGHT_MAX
+    w = _options.REWARD_WEIGHT_MAX
     assert np.isfinite(w[0] * 2 * float(f32) ** 2 + w[1] * np.pi**2 + 3 * w[2])
     assert usvcore.envs.TaskOptions is TaskOptions
 
@@ -851,9 +851,9 @@ def test_the_plant_step_budget_is_the_cores() -> None:
         with pytest.raises(ConfigurationError) as info:
             attempt()
         messages.append(str(info.value))
-    assert any(str(_tracking.MAX_PLANT_STEPS) in m for m in messages)
-    assert _tracking.MAX_PLANT_STEPS == 2**38
-    assert _tracking.MAX_CALL_STEPS == usvcore.plant.MAX_CALL_STEPS == 10**8
+    assert any(str(_options.MAX_PLANT_STEPS) in m for m in messages)
+    assert _options.MAX_PLANT_STEPS == 2**38
+    assert _options.MAX_CALL_STEPS == usvcore.plant.MAX_CALL_STEPS == 10**8
 
 
 @pytest.mark.parametrize("mode", ["human", np.array(["rgb_array", "x"]), ["rgb_array"], 1])

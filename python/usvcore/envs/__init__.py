@@ -21,7 +21,7 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the installation
     raise ImportError("usvcore.envs needs gymnasium 1.x: pip install 'usvcore[gym]'") from exc
 
-from ._tracking import EpisodeError, TaskOptions
+from ._options import EpisodeError, TaskOptions
 from .path_tracking import PathTrackingEnv
 from .vector import PathTrackingVectorEnv
 

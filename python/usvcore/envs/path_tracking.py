@@ -27,7 +27,8 @@ from numpy.typing import NDArray
 
 from .._validate import _describe
 from ..errors import ConfigurationError
-from ._tracking import OBS_SIZE, EpisodeError, TaskOptions, Tracker
+from ._options import OBS_SIZE, EpisodeError, TaskOptions
+from ._tracking import Tracker
 
 
 def check_seed(name: str, seed: Any) -> int | None:

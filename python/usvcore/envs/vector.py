@@ -27,7 +27,8 @@ from numpy.typing import NDArray
 
 from .._validate import _describe, positive_int
 from ..errors import ConfigurationError, MemoryLimitError
-from ._tracking import EpisodeError, TaskOptions, Tracker
+from ._options import EpisodeError, TaskOptions
+from ._tracking import Tracker
 from .path_tracking import check_seed, episode_options, spaces_of
 
 
@@ -40,7 +41,7 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
     num_envs : int
         Number of environments, >= 1 (a Python or numpy integer); as many as fit in the
         memory budget ``max_record_bytes`` (about 16 KB per environment plus its reference:
-        :func:`usvcore.envs._tracking.check_budget`).
+        :func:`usvcore.envs._options.check_budget`).
     threads : int, optional
         Worker threads of the core's step, >= 1; default ``os.cpu_count()``.
     render_mode : None or "rgb_array"
