@@ -555,7 +555,11 @@ def test_vector_env(
         return
     obs, info = out
     assert np.all(np.isfinite(obs))
-    if rparam == "options" and isinstance(rvalue, dict) and "reset_mask" in rvalue:
+    if (
+        rparam == "options"
+        and isinstance(rvalue, dict)
+        and not np.all(rvalue.get("reset_mask", True))
+    ):
         # The environments left out of a first reset are not started: stepping says so.
         with pytest.raises(UsvcoreError, match=re.escape("call reset() before the first step")):
             env.step(np.zeros((env.num_envs, 3), dtype=np.float32))
