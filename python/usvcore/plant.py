@@ -121,16 +121,23 @@ def _no_booleans(tau: Any) -> None:
         raise TypeError(f"tau: expected numbers, got {_describe(tau)} (a boolean in it)")
 
 
-def _force(tau: ArrayLike) -> list[float]:
+def _force_array(tau: ArrayLike, expected: str) -> NDArray[np.float64]:
+    """``tau`` as a contiguous float64 array (any shape), or the ``TypeError`` ``tau: expected
+    {expected}, got ...`` (strings, booleans, complex or masked values, non-numbers), or the
+    ``ConfigurationError`` of an integer too large for a float."""
     if isinstance(tau, (str, bytes)) or tau is None:
-        raise TypeError(f"tau: expected 3 numbers [X, Y, N], got {tau!r}")
+        raise TypeError(f"tau: expected {expected}, got {tau!r}")
     _no_booleans(tau)
     try:
-        arr = np.asarray(tau, dtype=np.float64)
+        return np.ascontiguousarray(tau, dtype=np.float64)
     except OverflowError:
         raise ConfigurationError("tau: a value is too large for a float (over 1.8e308)") from None
     except (TypeError, ValueError) as exc:
-        raise TypeError(f"tau: expected 3 numbers [X, Y, N], got {tau!r}") from exc
+        raise TypeError(f"tau: expected {expected}, got {_describe(tau)}") from exc
+
+
+def _force(tau: ArrayLike) -> list[float]:
+    arr = _force_array(tau, "3 numbers [X, Y, N]")
     if arr.shape != (3,):
         raise ConfigurationError(f"tau: expected shape (3,) [X, Y, N], got {arr.shape}")
     bad = np.flatnonzero(~np.isfinite(arr))
@@ -582,19 +589,7 @@ class PlantBatch:
         The state each vessel ends on is checked as in :meth:`Plant.step`: one that is not
         finite or beyond ``divergence_bound`` marks that vessel diverged (:attr:`diverged`).
         """
-        if isinstance(tau, (str, bytes)) or tau is None:
-            raise TypeError(f"tau: expected an ({self.n}, 3) array of numbers, got {tau!r}")
-        _no_booleans(tau)
-        try:
-            arr = np.ascontiguousarray(tau, dtype=np.float64)
-        except OverflowError:
-            raise ConfigurationError(
-                "tau: a value is too large for a float (over 1.8e308)"
-            ) from None
-        except (TypeError, ValueError) as exc:
-            raise TypeError(
-                f"tau: expected an ({self.n}, 3) array of numbers, got {_describe(tau)}"
-            ) from exc
+        arr = _force_array(tau, f"an ({self.n}, 3) array of numbers")
         if arr.shape != (self.n, 3):
             raise ConfigurationError(f"tau: expected shape ({self.n}, 3), got {arr.shape}")
         n = 1 if duration is None else self._probe.substeps(real("duration", duration))
