@@ -289,8 +289,10 @@ def test_concatenate_names_a_part_that_is_not_a_batch() -> None:
 @pytest.mark.parametrize(
     ("bins", "exc", "message"),
     [
-        (0, ConfigurationError, "bins: must be >= 1, got 0"),
-        (-1, ConfigurationError, "bins: must be >= 1, got -1"),
+        (0, ConfigurationError, "bins: must be between 1 and 100000, got 0"),
+        (-1, ConfigurationError, "bins: must be between 1 and 100000, got -1"),
+        (10**30, ConfigurationError, f"bins: must be between 1 and 100000, got {10**30}"),
+        (100_001, ConfigurationError, "bins: must be between 1 and 100000, got 100001"),
         (
             "best",
             ConfigurationError,

@@ -58,6 +58,10 @@ _ARRAYS = (
 )
 
 
+#: The most histogram bins ``BatchResult.plot`` draws (numpy would try to allocate the edges of
+#: any number, and fail with its own error for a huge one).
+MAX_BINS = 100_000
+
 #: The bin estimators of :func:`numpy.histogram_bin_edges` (``BatchResult.plot(bins=...)``).
 _BIN_ESTIMATORS = ("auto", "fd", "doane", "scott", "stone", "rice", "sturges", "sqrt")
 
@@ -195,7 +199,7 @@ class BatchResult:
         ValueError
             No run reached ``t_final``.
         ConfigurationError
-            A number of bins < 1 or an unknown estimator.
+            A number of bins outside ``[1, MAX_BINS]`` or an unknown estimator.
         TypeError
             ``bins`` is neither an int nor a str.
         """
@@ -209,8 +213,8 @@ class BatchResult:
                 )
         elif isinstance(bins, bool) or not isinstance(bins, (int, np.integer)):
             raise TypeError(f"bins: expected an int or a str, got {type(bins).__name__}")
-        elif bins < 1:
-            raise ConfigurationError(f"bins: must be >= 1, got {bins}")
+        elif not 1 <= bins <= MAX_BINS:
+            raise ConfigurationError(f"bins: must be between 1 and {MAX_BINS}, got {bins}")
 
         return plot_batch(self, bins=bins)
 
