@@ -449,11 +449,12 @@ def test_control_stepper(
         args[uparam] = uvalue
     for _ in range(calls):
         # A command that cannot be finite from these values is refused, naming what is wrong:
-        # the state or the reference it came from, or the command itself.
+        # the state or the reference it came from, or the command itself; a user law that
+        # raises on them (numpy's overflow warning, an error here) is a LawError naming the law.
         tau = check_call(
             lambda: c.update(**args),
             uparam,
-            (uparam or "", "state", "reference", "tau", "command", "diverged", "controller"),
+            (uparam or "", "state", "reference", "tau", "command", "diverged", "controller", "law"),
         )
         if tau is None:
             return
