@@ -3,6 +3,7 @@ and ``ControlStepper`` (Ctrl-C, bounds, checked states, user laws, refused coerc
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import signal
@@ -748,3 +749,31 @@ def test_batch_status_reason_refuses_what_is_not_a_vessel(
     with _raises(exc, message):
         PlantBatch(2).status_reason(i)  # type: ignore[arg-type]
     assert PlantBatch(2).status_reason(np.int64(1)) == ""
+
+
+@pytest.mark.parametrize(
+    ("tau", "error", "message"),
+    [
+        ([True, 0, 0], TypeError, "tau: expected numbers, got [True, 0, 0] (a boolean in it)"),
+        (
+            [10**400, 0, 0],
+            ConfigurationError,
+            "tau: a value is too large for a float (over 1.8e308)",
+        ),
+        ([math.nan, 0.0, 0.0], ConfigurationError, "tau[0] must be finite, got nan"),
+        ((1.0, 2.0), ConfigurationError, "tau: expected shape (3,) [X, Y, N], got (2,)"),
+        (np.array([0.0, math.inf, 0.0]), ConfigurationError, "tau[1] must be finite, got inf"),
+    ],
+)
+def test_the_fast_path_of_a_plant_force_refuses_what_the_general_path_refuses(
+    tau: object, error: type, message: str
+) -> None:
+    """Plant.step takes 3 Python numbers or a float64 array of 3 without numpy's conversion
+    (a step of an RL loop: 12 -> 5 us here); what that path does not take goes the general way,
+    with the same messages."""
+    p = usvcore.Plant(seed=0)
+    with pytest.raises(error, match="^" + re.escape(message) + "$"):
+        p.step(tau)
+    # Both paths hold the same force: ints, floats, float32 (the general path) alike.
+    a, b = usvcore.Plant(seed=0), usvcore.Plant(seed=0)
+    assert a.step((20, 0.0, 1)).tolist() == b.step(np.array([20, 0, 1], dtype=np.float32)).tolist()

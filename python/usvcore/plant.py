@@ -22,6 +22,7 @@ longer advance by ``dt``).
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -137,6 +138,20 @@ def _force_array(tau: ArrayLike, expected: str) -> NDArray[np.float64]:
 
 
 def _force(tau: ArrayLike) -> list[float]:
+    # The common cases without numpy: 3 Python floats or ints, or a float64 array of 3, finite
+    # (a step of an RL loop pays this on every call; the general path below costs 10 us).
+    if type(tau) is list or type(tau) is tuple:
+        if len(tau) == 3 and all(type(v) is float or type(v) is int for v in tau):
+            try:
+                vals = [float(v) for v in tau]
+            except OverflowError:
+                vals = []
+            if vals and all(map(math.isfinite, vals)):
+                return vals
+    elif type(tau) is np.ndarray and tau.dtype == np.float64 and tau.shape == (3,):
+        vals = tau.tolist()
+        if all(map(math.isfinite, vals)):
+            return vals
     arr = _force_array(tau, "3 numbers [X, Y, N]")
     if arr.shape != (3,):
         raise ConfigurationError(f"tau: expected shape (3,) [X, Y, N], got {arr.shape}")
