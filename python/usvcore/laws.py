@@ -47,9 +47,10 @@ complex, boolean or text value is refused, not converted (numpy would drop an im
 read ``True`` as 1, parse ``"1.0"``), and so is a masked array; entries of other types go
 through ``float()`` (an exception it raises is the ``__cause__``, as is one ``numpy.asarray``
 raises on an output, e.g. a ragged list or a failing ``__array__``). The same values are
-refused as ``params`` and ``initial_state`` (:class:`ConfigurationError`), and an
-``initial_state`` callable that raises is a :class:`ConfigurationError` too. In a batch, only
-that run is marked ``"failed"``.
+refused as ``params`` and ``initial_state`` (:class:`ConfigurationError`); an
+``initial_state`` callable that raises stops its run with :class:`LawError` (the exception its
+``__cause__``), as a law that raises during the run does. In a batch, only that run is marked
+``"failed"``.
 
 Neither kind of law can be written to a TOML scenario; a result file records the law's name.
 numba is optional (``pip install 'usvcore[jit]'``).
