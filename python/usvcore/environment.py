@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._validate import ArrayFieldsEq, frozen, real, real_array
+from ._validate import ArrayFieldsEq, _describe, frozen, real, real_array
 from .errors import ConfigurationError
 
 #: Sea-water density (kg/m^3) and gravity (m/s^2) used by the wave model.
@@ -618,11 +618,12 @@ class Waves:
         return np.asarray(_core.wave_loads(self.to_core(), _seed(seed), tt, list(e)))
 
 
-def _seed(seed: Any) -> int:
+def _seed(seed: Any, name: str = "seed") -> int:
+    """A seed: an integer (not a bool) in ``[0, 2^64)``; the messages name ``name``."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise TypeError(f"seed: expected an integer, got {seed!r}")
+        raise TypeError(f"{name}: expected an integer, got {_describe(seed)}")
     if not 0 <= int(seed) < 2**64:
-        raise ConfigurationError(f"seed: must be in [0, 2^64), got {seed}")
+        raise ConfigurationError(f"{name}: must be in [0, 2^64), got {seed}")
     return int(seed)
 
 

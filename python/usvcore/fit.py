@@ -108,7 +108,8 @@ REFINE_EVALUATIONS = 16
 NOT_SEARCHED = (
     "adaptive-step integration such as Matlab's ode45 (the core integrates at fixed steps; "
     "how far the default reading is from a converged one is checked at a 4x finer step)",
-    "gains other than the printed ones (the issue asks for the paper's settings, not a retune)",
+    "gains other than the printed ones (the question is which reading of the paper's own "
+    "settings fits, not a retune)",
 )
 
 #: Where the committed result of the search lives, in the package.

@@ -417,12 +417,7 @@ def _seeds(seeds: Any, m: int) -> list[int]:
     values = np.asarray(seeds, dtype=object).reshape(-1).tolist()
     if len(values) != m:
         raise ConfigurationError(f"seeds: expected {m} values, got {len(values)}")
-    for j, v in enumerate(values):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
-            raise TypeError(f"seeds[{j}]: expected an integer, got {_describe(v)}")
-        if not 0 <= v < 2**64:
-            raise ConfigurationError(f"seeds[{j}]: must be in [0, 2^64), got {v}")
-    return [int(v) for v in values]
+    return [_seed(v, f"seeds[{j}]") for j, v in enumerate(values)]
 
 
 class PlantBatch:

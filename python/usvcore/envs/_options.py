@@ -98,22 +98,11 @@ def _positive(name: str, value: Any) -> float:
     return x
 
 
-def _real_array(name: str, value: Any, shape: tuple[int, ...] | None = None) -> NDArray[np.float64]:
-    """:func:`usvcore._validate.real_array`, with a ragged sequence a TypeError too (numpy's
-    ValueError, raised inside it, is not usvcore's)."""
-    try:
-        return real_array(name, value, shape)
-    except ValueError as exc:
-        if isinstance(exc, UsvcoreError):
-            raise
-        raise TypeError(f"{name}: expected numbers, got {_describe(value)}") from None
-
-
 def _reals(name: str, value: Any, n: int, expected: str) -> NDArray[np.float64]:
     """``n`` finite floats: TypeError for what is not numbers, else ``expected`` in the
     message of the ConfigurationError for a wrong count or a value that is not finite."""
     try:
-        arr = _real_array(name, value)
+        arr = real_array(name, value)
     except ConfigurationError:  # not finite, or over 1.8e308
         arr = np.full(1, np.nan)
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
@@ -250,7 +239,7 @@ class TaskOptions:
             put("initial_offset", tuple(float(v) for v in off))
         put("random_segments", positive_int("random_segments", self.random_segments))
         try:
-            speed = _real_array("random_speed", self.random_speed, (2,))
+            speed = real_array("random_speed", self.random_speed, (2,))
         except ConfigurationError:  # a wrong shape or a value that is not finite
             speed = np.full(2, np.nan)
         lo, hi = (float(v) for v in speed)

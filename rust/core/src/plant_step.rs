@@ -488,21 +488,20 @@ impl PlantStepper {
         };
         let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
         let mut left = n;
-        let mut first = true;
-        let completed = with_loop!(&mut self.imp, l => loop {
-            let m = left.min(CHUNK_STEPS);
-            let samples = 2 * m as usize + usize::from(l.stages_received() == 0);
-            if first {
-                l.sampling_mut().hold(*tau, period);
-                first = false;
-            }
-            l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))?;
-            left -= m;
-            if left == 0 || l.status() != &Status::Ok {
-                break true;
-            }
-            if stop() {
-                break false;
+        let completed = with_loop!(&mut self.imp, l => {
+            // One hold over the whole call (a rate limit acts over all of it), then the chunks.
+            l.sampling_mut().hold(*tau, period);
+            loop {
+                let m = left.min(CHUNK_STEPS);
+                let samples = 2 * m as usize + usize::from(l.stages_received() == 0);
+                l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))?;
+                left -= m;
+                if left == 0 || l.status() != &Status::Ok {
+                    break true;
+                }
+                if stop() {
+                    break false;
+                }
             }
         });
         self.check_end();
