@@ -149,25 +149,25 @@ def test_defaults_names_and_identified() -> None:
             usvcore.ConfigurationError,
             "controller.b[1]: the input gain must be nonzero (the law divides by it), got 0",
         ),
-        ({"tau": 0.0}, usvcore.ConfigurationError, "controller.tau: must be > 0, got 0.0"),
-        ({"k_v": -1.0}, usvcore.ConfigurationError, "controller.k_v: must be > 0, got -1.0"),
+        ({"tau": 0.0}, usvcore.ConfigurationError, "controller.tau must be > 0, got 0"),
+        ({"k_v": -1.0}, usvcore.ConfigurationError, "controller.k_v must be > 0, got -1"),
         ({"d_w": -0.1}, usvcore.ConfigurationError, "controller.d_w: must be >= 0, got -0.1"),
         (
             {"gamma": [0.1, -0.1, 0]},
             usvcore.ConfigurationError,
-            "controller.gamma: must be >= 0, got [0.1, -0.1, 0.0]",
+            "controller.gamma[1]: must be >= 0, got -0.1",
         ),
         (
             {"a": [0.0, math.nan, 0.0]},
             usvcore.ConfigurationError,
-            "controller.a: all values must be finite",
+            "controller.a[1]: expected a finite number, got nan",
         ),
         (
             {"a": [1.0, 2.0]},
             usvcore.ConfigurationError,
             "controller.a: expected a scalar or 3 values",
         ),
-        ({"k_c1": "1"}, TypeError, "controller.k_c1: expected a number"),
+        ({"k_c1": "1"}, TypeError, "controller.k_c1: expected a float, got '1'"),
     ],
 )
 def test_bad_parameters_name_themselves(kwargs, exc, msg) -> None:

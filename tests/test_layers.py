@@ -20,6 +20,7 @@ LAYERS: dict[str, int] = {
     "errors": 0,
     "_validate": 0,
     "_toml": 0,
+    "_settings": 0,
     "_paper_miac": 0,
     "plots": 0,
     "vessel": 1,

@@ -184,14 +184,14 @@ def test_scenario_toml_and_result_file_round_trip(tmp_path) -> None:
         (
             {"xi0": [1.0, 2.0]},
             usvcore.ConfigurationError,
-            "controller.xi0: expected a scalar or 3 values, got shape (2,)",
+            "controller.xi0: expected a scalar or 3 values, got 2 values",
         ),
         (
             {"xi0": [math.nan, 0.0, 0.0]},
             usvcore.ConfigurationError,
-            "controller.xi0: all values must be finite, got [nan, 0.0, 0.0]",
+            "controller.xi0[0]: expected a finite number, got nan",
         ),
-        ({"xi0": "a"}, TypeError, "controller.xi0: expected numbers, got 'a'"),
+        ({"xi0": "a"}, TypeError, "controller.xi0: expected a scalar or 3 values, got 'a'"),
     ],
 )
 def test_bad_options_are_refused(kwargs, error, message) -> None:
@@ -213,8 +213,8 @@ def test_bad_options_are_refused(kwargs, error, message) -> None:
             "kick",
             "controller.derivative: expected 'error' or 'measurement', got 'kick'",
         ),
-        ("xi0", [0.0, math.inf, 0.0], "controller.xi0[1] must be finite, got inf"),
-        ("xi0", [0.0, 1.0], "controller.xi0: expected 3 values, got 2"),
+        ("xi0", [0.0, math.inf, 0.0], "controller.xi0[1]: expected a finite number, got inf"),
+        ("xi0", [0.0, 1.0], "controller.xi0: expected a scalar or 3 values, got 2 values"),
     ],
 )
 def test_core_refuses_bad_options(key, value, message) -> None:

@@ -208,7 +208,7 @@ trajectory = "SET2"
             GOOD.replace('controller = "pid"\n', "")
             + "[controller]\nkind = 'dobsmc'\ndelta = -1.0\n",
             ConfigurationError,
-            "scenario: controller.delta: must be > 0, got -1.0",
+            "scenario: controller.delta must be > 0, got -1",
         ),
         (GOOD + "[vessel]\nm = 23.8\n", ConfigurationError, "scenario: vessel.iz: missing key"),
         (

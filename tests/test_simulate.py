@@ -219,15 +219,15 @@ def test_singular_or_indefinite_mass_matrix():
 
 
 def test_bad_controller_parameters():
-    with pytest.raises(ConfigurationError, match=r"controller.delta: must be > 0, got 0.0"):
+    with pytest.raises(ConfigurationError, match=r"controller.delta must be > 0, got 0"):
         usvcore.DobSmc(delta=0.0)
     with pytest.raises(ConfigurationError, match=r"controller.h: H is singular"):
         usvcore.DobSmc(h=np.zeros((3, 3)))
     with pytest.raises(
-        ConfigurationError, match=r"controller.k: expected a scalar or 3 values, got shape \(2,\)"
+        ConfigurationError, match=r"controller.k: expected a scalar or 3 values, got 2 values"
     ):
         usvcore.DobSmc(k=[1.0, 2.0])
-    with pytest.raises(ConfigurationError, match=r"controller.kp: all values must be finite"):
+    with pytest.raises(ConfigurationError, match=r"controller.kp\[1\]: expected a finite number, got inf"):
         usvcore.Pid(kp=[1.0, np.inf, 1.0])
 
 

@@ -140,12 +140,12 @@ def test_memory_guard_suggests_the_smallest_record_every_that_fits() -> None:
 
 
 def test_controller_and_vessel_constructors() -> None:
-    _raises(CE, "controller.delta: must be > 0, got -0.1", usvcore.DobSmc, delta=-0.1)
+    _raises(CE, "controller.delta must be > 0, got -0.1", usvcore.DobSmc, delta=-0.1)
     # k=False used to be taken as the gain 0 (found by tests/test_public_api_hypothesis.py).
-    _raises(TypeError, "controller.k: expected numbers, got False", usvcore.DobSmc, k=False)
+    _raises(TypeError, "controller.k: expected a scalar or 3 values, got False", usvcore.DobSmc, k=False)
     _raises(
         CE,
-        "controller.k: expected a scalar or 3 values, got shape (2,)",
+        "controller.k: expected a scalar or 3 values, got 2 values",
         usvcore.DobSmc,
         k=[1.0, 2.0],
     )
@@ -176,7 +176,7 @@ def test_controller_and_vessel_constructors() -> None:
         usvcore.DobSmc,
         model="paper",
     )
-    _raises(CE, "controller.kp: all values must be finite, got inf", usvcore.Pid, kp=float("inf"))
+    _raises(CE, "controller.kp: expected a finite number, got inf", usvcore.Pid, kp=float("inf"))
     _raises(CE, "vessel.m: must be finite, got nan", usvcore.Vessel.paper().replace, m=float("nan"))
     _raises(
         TypeError, "vessel.name: expected a str, got int", usvcore.Vessel.paper().replace, name=3
@@ -314,14 +314,15 @@ CORE_CASES = [
         "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc' or 'open_loop'",
     ),
     (
-        {"controller": {**usvcore.DobSmc().to_core(), "h": [1.0] * 9}},
+        {"controller": {**usvcore.DobSmc().to_core(), "h": [0.0] * 9}},
         CE,
-        "controller.h: H must be invertible, got det(H) = 0",
+        "controller.h: H is singular (singular values [0.0, 0.0, 0.0]); the observer (19) needs "
+        "H^-1, got [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]",
     ),
     (
         {"controller": {**usvcore.DobSmc().to_core(), "k": [1.0, float("nan"), 1.0]}},
         CE,
-        "controller.k[1] must be finite, got NaN",
+        "controller.k[1]: expected a finite number, got nan",
     ),
     (
         {"disturbance_terms": np.array([[0.0, 2.0, 1.0, 1.0, 0.0]])},

@@ -11,32 +11,20 @@
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from ._validate import frozen, real, real_array, resolve, vec3
-from .errors import ConfigurationError
+from ._settings import check, default, defaults, settings
+from ._validate import resolve
 from .laws import CompiledLaw, PythonLaw
 from .vessel import Vessel
 
-#: The paper's observer gain: H = 0.1309 I (Matlab's feasp answer to the LMI (31), gamma = 0.1 I).
-H_PAPER = 0.1309
-
-
-def _matrix3(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    arr = real_array(name, value)
-    if arr.ndim == 0:
-        return np.eye(3) * float(arr)
-    if arr.shape == (3,):
-        return np.diag(arr)
-    if arr.shape == (3, 3):
-        return arr
-    raise ConfigurationError(
-        f"{name}: expected a scalar, 3 values or a 3x3 matrix, got shape {arr.shape}"
-    )
+#: The paper's observer gain: H = H_PAPER I (Matlab's feasp answer to the LMI (31), gamma = 0.1 I;
+#: defined in the core, ``rust/core/src/controller/dobsmc.rs``).
+H_PAPER: float = defaults("dobsmc")["h"][0][0]
 
 
 @dataclass(frozen=True)
@@ -73,43 +61,24 @@ class DobSmc:
         unknown, or H is singular.
     """
 
-    k: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 10.0))
-    epsilon: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 100.0))
-    h: NDArray[np.float64] = field(default_factory=lambda: np.eye(3) * H_PAPER)
-    delta: float = 0.1
-    d_hat0: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    form: Literal["exact", "printed"] = "exact"
+    k: NDArray[np.float64] = default("dobsmc", "k")
+    epsilon: NDArray[np.float64] = default("dobsmc", "epsilon")
+    h: NDArray[np.float64] = default("dobsmc", "h")
+    delta: float = default("dobsmc", "delta")
+    d_hat0: NDArray[np.float64] = default("dobsmc", "d_hat0")
+    form: Literal["exact", "printed"] = default("dobsmc", "form")
     model: Vessel | None = None
 
     kind = "dobsmc"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "k", frozen(vec3("controller.k", self.k)))
-        object.__setattr__(self, "epsilon", frozen(vec3("controller.epsilon", self.epsilon)))
         h = getattr(self.h, "h", self.h)  # accept a design result with an .h attribute
-        object.__setattr__(self, "h", frozen(_matrix3("controller.h", h)))
-        object.__setattr__(self, "delta", real("controller.delta", self.delta, positive=True))
-        object.__setattr__(self, "d_hat0", frozen(vec3("controller.d_hat0", self.d_hat0)))
-        if self.form not in ("exact", "printed"):
-            raise ConfigurationError(
-                f"controller.form: expected 'exact' or 'printed', got {self.form!r}"
-            )
+        object.__setattr__(self, "h", h)
         if self.model is not None and not isinstance(self.model, Vessel):
             raise TypeError(
                 f"controller.model: expected a usvcore.Vessel, got {type(self.model).__name__}"
             )
-        sv = np.linalg.svd(self.h, compute_uv=False)
-        if not sv[-1] > 0.0:
-            raise ConfigurationError(
-                f"controller.h: H is singular (singular values {sv.tolist()}); the observer (19) "
-                f"needs H^-1, got {self.h.tolist()}"
-            )
-        if not sv[-1] > 1e-12 * sv[0]:
-            raise ConfigurationError(
-                f"controller.h: H is ill-conditioned (condition number {sv[0] / sv[-1]:.3g} > "
-                f"1e12, singular values {sv.tolist()}); the observer (19) needs an accurate "
-                f"H^-1, got {self.h.tolist()}"
-            )
+        check(self, skip=("model",))
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -117,22 +86,9 @@ class DobSmc:
         Returns
         -------
         dict
-            ``kind`` and the gains (H row-major); a fresh copy.
+            ``kind`` and every gain, as plain data (H as 3 rows); a fresh copy.
         """
-        return dict(self._core_spec)
-
-    @functools.cached_property
-    def _core_spec(self) -> dict[str, Any]:
-        # Built once per (immutable) controller: simulate calls to_core on every run.
-        return {
-            "kind": "dobsmc",
-            "k": list(self.k),
-            "epsilon": list(self.epsilon),
-            "h": list(self.h.ravel()),
-            "delta": self.delta,
-            "d_hat0": list(self.d_hat0),
-            "form": self.form,
-        }
+        return settings(self)
 
 
 @dataclass(frozen=True)
@@ -169,28 +125,18 @@ class Pid:
         ``derivative`` is not one of its choices.
     """
 
-    kp: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 100.0))
-    kd: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 100.0))
-    ki: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 20.0))
-    integral_frame: Literal["earth", "body"] = "earth"
-    derivative: Literal["error", "measurement"] = "error"
-    xi0: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    kp: NDArray[np.float64] = default("pid", "kp")
+    kd: NDArray[np.float64] = default("pid", "kd")
+    ki: NDArray[np.float64] = default("pid", "ki")
+    integral_frame: Literal["earth", "body"] = default("pid", "integral_frame")
+    derivative: Literal["error", "measurement"] = default("pid", "derivative")
+    xi0: NDArray[np.float64] = default("pid", "xi0")
 
     kind = "pid"
     model = None
 
     def __post_init__(self) -> None:
-        for name in ("kp", "kd", "ki", "xi0"):
-            object.__setattr__(self, name, frozen(vec3(f"controller.{name}", getattr(self, name))))
-        for name, choices in (
-            ("integral_frame", ("earth", "body")),
-            ("derivative", ("error", "measurement")),
-        ):
-            value = getattr(self, name)
-            if not isinstance(value, str) or value not in choices:
-                raise ConfigurationError(
-                    f"controller.{name}: expected {choices[0]!r} or {choices[1]!r}, got {value!r}"
-                )
+        check(self)
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -201,26 +147,15 @@ class Pid:
             ``kind``, ``kp``, ``kd``, ``ki``, ``integral_frame``, ``derivative`` and ``xi0``; a
             fresh copy.
         """
-        return dict(self._core_spec)
-
-    @functools.cached_property
-    def _core_spec(self) -> dict[str, Any]:
-        return {
-            "kind": "pid",
-            "kp": list(self.kp),
-            "kd": list(self.kd),
-            "ki": list(self.ki),
-            "integral_frame": self.integral_frame,
-            "derivative": self.derivative,
-            "xi0": list(self.xi0),
-        }
+        return settings(self)
 
 
 #: C1's default identified model, ``nu_i-dot = -a_i nu_i + b_i tau_i``: what
 #: ``usvcore.identify("paper", u0=3.0)`` returns for the paper's vessel at its equilibrium (8)
 #: (5 significant digits; ``tests/test_identification.py`` checks they agree).
-ADSC_A_PAPER = (0.028005, -0.43832, 1.5058)
-ADSC_B_PAPER = (0.038760, 0.030214, 0.54906)
+#: (Defined in the core, ``rust/core/src/controller/adsc.rs``.)
+ADSC_A_PAPER: tuple[float, ...] = tuple(defaults("adsc")["a"])
+ADSC_B_PAPER: tuple[float, ...] = tuple(defaults("adsc")["b"])
 
 
 @dataclass(frozen=True)
@@ -260,38 +195,20 @@ class Adsc:
         ``d_w`` or ``gamma`` is negative.
     """
 
-    a: NDArray[np.float64] = field(default_factory=lambda: np.array(ADSC_A_PAPER))
-    b: NDArray[np.float64] = field(default_factory=lambda: np.array(ADSC_B_PAPER))
-    k_v: float = 100.0
-    k_c1: float = 1.0
-    k_c2: float = 1.0
-    d_w: float = 0.1
-    tau: float = 0.1
-    gamma: NDArray[np.float64] = field(default_factory=lambda: np.full(3, 0.01))
+    a: NDArray[np.float64] = default("adsc", "a")
+    b: NDArray[np.float64] = default("adsc", "b")
+    k_v: float = default("adsc", "k_v")
+    k_c1: float = default("adsc", "k_c1")
+    k_c2: float = default("adsc", "k_c2")
+    d_w: float = default("adsc", "d_w")
+    tau: float = default("adsc", "tau")
+    gamma: NDArray[np.float64] = default("adsc", "gamma")
 
     kind = "adsc"
     model = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "a", frozen(vec3("controller.a", self.a)))
-        b = frozen(vec3("controller.b", self.b))
-        if np.any(b == 0.0):
-            i = int(np.flatnonzero(b == 0.0)[0])
-            raise ConfigurationError(
-                f"controller.b[{i}]: the input gain must be nonzero (the law divides by it), got 0"
-            )
-        object.__setattr__(self, "b", b)
-        for name in ("k_v", "k_c1", "k_c2", "tau"):
-            value = real(f"controller.{name}", getattr(self, name), positive=True)
-            object.__setattr__(self, name, value)
-        d_w = real("controller.d_w", self.d_w)
-        if d_w < 0:
-            raise ConfigurationError(f"controller.d_w: must be >= 0, got {d_w}")
-        object.__setattr__(self, "d_w", d_w)
-        gamma = frozen(vec3("controller.gamma", self.gamma))
-        if np.any(gamma < 0):
-            raise ConfigurationError(f"controller.gamma: must be >= 0, got {gamma.tolist()}")
-        object.__setattr__(self, "gamma", gamma)
+        check(self)
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -301,17 +218,7 @@ class Adsc:
         dict
             ``kind``, the model ``a``, ``b`` and the gains.
         """
-        return {
-            "kind": "adsc",
-            "a": list(self.a),
-            "b": list(self.b),
-            "k_v": self.k_v,
-            "k_c1": self.k_c1,
-            "k_c2": self.k_c2,
-            "d_w": self.d_w,
-            "tau": self.tau,
-            "gamma": list(self.gamma),
-        }
+        return settings(self)
 
 
 @dataclass(frozen=True)
@@ -334,13 +241,13 @@ class OpenLoop:
         If ``tau`` is not a scalar or 3 finite values.
     """
 
-    tau: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    tau: NDArray[np.float64] = default("open_loop", "tau")
 
     kind = "open_loop"
     model = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "tau", frozen(vec3("controller.tau", self.tau)))
+        check(self)
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -350,7 +257,7 @@ class OpenLoop:
         dict
             ``kind`` and ``tau``.
         """
-        return {"kind": "open_loop", "tau": list(self.tau)}
+        return settings(self)
 
 
 Controller = DobSmc | Pid | Adsc | OpenLoop | PythonLaw | CompiledLaw

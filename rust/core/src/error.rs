@@ -205,7 +205,26 @@ pub enum CoreError {
     RateLimitNeedsSampling,
     /// The observer's `H` of (20) cannot be inverted.
     #[error("controller.h: H must be invertible, got det(H) = {}", short(.det))]
-    SingularObserverGain { det: f64 },
+    NonInvertibleObserverGain { det: f64 },
+    /// An observer gain `H` with a zero singular value.
+    #[error("{name}: H is singular (singular values {singular_values}); the observer (19) needs H^-1, got {h}")]
+    SingularObserverGain {
+        name: String,
+        singular_values: String,
+        h: String,
+    },
+    /// An observer gain `H` whose condition number is over `1e12`.
+    #[error(
+        "{name}: H is ill-conditioned (condition number {} > 1e12, singular values \
+         {singular_values}); the observer (19) needs an accurate H^-1, got {h}",
+        crate::numfmt::sig3(*.condition)
+    )]
+    IllConditionedObserverGain {
+        name: String,
+        condition: f64,
+        singular_values: String,
+        h: String,
+    },
     /// An input gain of C1 that is zero.
     #[error(
         "controller.b[{index}]: the input gain must be nonzero (the law divides by it), got 0"
@@ -314,6 +333,24 @@ pub enum CoreError {
         expected: usize,
         got: usize,
     },
+    /// A setting of the right type outside its domain, or with the wrong number of values
+    /// (read through the schema, `crate::schema`).
+    #[error("{name}: expected {expected}, got {got}")]
+    BadSetting {
+        name: String,
+        expected: String,
+        got: String,
+    },
+    /// A name (a controller's `kind`, a choice) that is not one of the known ones.
+    #[error("{name}: unknown kind {got}; expected {expected}")]
+    UnknownChoice {
+        name: String,
+        got: String,
+        expected: String,
+    },
+    /// Any other fault of a setting read through the schema.
+    #[error("{name}: {detail}")]
+    Setting { name: String, detail: String },
     /// A required key missing from a settings dict.
     #[error("{what}: missing key '{key}'")]
     MissingKey { what: String, key: String },

@@ -46,6 +46,7 @@ pub mod pool;
 pub mod reference;
 pub mod rng;
 pub mod sampling;
+pub mod schema;
 pub mod settings;
 pub mod simulation;
 pub mod stage_settings;

@@ -31,6 +31,53 @@ macro_rules! named_choices {
                 }
             }
         }
+
+        /// Written as its name.
+        impl serde::Serialize for $ty {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                s.serialize_str(self.name())
+            }
+        }
+
+        /// Read from its name; any other value (a string or not) is a value error naming the
+        /// choices.
+        impl<'de> serde::Deserialize<'de> for $ty {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                use serde::de::{Error, Unexpected};
+                struct Choice;
+                impl<'de> serde::de::Visitor<'de> for Choice {
+                    type Value = $ty;
+                    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                        f.write_str(<$ty>::NAMES)
+                    }
+                    fn visit_str<E: Error>(self, v: &str) -> Result<$ty, E> {
+                        <$ty>::from_name(v).map_err(|_| E::invalid_value(Unexpected::Str(v), &self))
+                    }
+                    fn visit_bool<E: Error>(self, v: bool) -> Result<$ty, E> {
+                        Err(E::invalid_value(Unexpected::Bool(v), &self))
+                    }
+                    fn visit_i64<E: Error>(self, v: i64) -> Result<$ty, E> {
+                        Err(E::invalid_value(Unexpected::Signed(v), &self))
+                    }
+                    fn visit_u64<E: Error>(self, v: u64) -> Result<$ty, E> {
+                        Err(E::invalid_value(Unexpected::Unsigned(v), &self))
+                    }
+                    fn visit_f64<E: Error>(self, v: f64) -> Result<$ty, E> {
+                        Err(E::invalid_value(Unexpected::Float(v), &self))
+                    }
+                    fn visit_unit<E: Error>(self) -> Result<$ty, E> {
+                        Err(E::invalid_value(Unexpected::Unit, &self))
+                    }
+                    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, _: A) -> Result<$ty, A::Error> {
+                        Err(A::Error::invalid_value(Unexpected::Seq, &self))
+                    }
+                    fn visit_map<A: serde::de::MapAccess<'de>>(self, _: A) -> Result<$ty, A::Error> {
+                        Err(A::Error::invalid_value(Unexpected::Map, &self))
+                    }
+                }
+                d.deserialize_any(Choice)
+            }
+        }
     };
 }
 pub(crate) use named_choices;

@@ -23,3 +23,21 @@ impl std::fmt::Display for Short {
 pub fn short(v: impl std::borrow::Borrow<f64>) -> Short {
     Short(*v.borrow())
 }
+
+/// A float with 3 significant digits as Python's `format(v, ".3g")` prints it in exponent form
+/// (`1e+13`, `2.5e+12`), for numbers of `1e3` or more (a condition number over a bound).
+pub fn sig3(v: f64) -> String {
+    let s = format!("{v:.2e}");
+    let Some((mantissa, exponent)) = s.split_once('e') else {
+        return s;
+    };
+    let mantissa = if mantissa.contains('.') {
+        mantissa.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        mantissa
+    };
+    match exponent.strip_prefix('-') {
+        Some(e) => format!("{mantissa}e-{e:0>2}"),
+        None => format!("{mantissa}e+{exponent:0>2}"),
+    }
+}

@@ -41,7 +41,7 @@ impl DisturbanceObserver {
                 inv.iter().all(|v| v.is_finite())
                     && (h * inv - Matrix3::identity()).abs().max() < 1e-9
             })
-            .ok_or_else(|| CoreError::SingularObserverGain {
+            .ok_or_else(|| CoreError::NonInvertibleObserverGain {
                 det: h.determinant(),
             })?;
         let l = h_inv * model.mass_inv;

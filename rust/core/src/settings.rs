@@ -1,11 +1,8 @@
-//! Readers of settings tables: the vessel, the controller and (in [`crate::stage_settings`]) the
+//! Readers of settings tables: the vessel and (in [`crate::stage_settings`]) the
 //! optional stages, from nested key-value tables such as the dicts the Python layer builds. A
 //! front end implements [`Table`] (only the conversion of its values to `f64`, strings and
 //! lists); every check and every message is here, so each reads the same in every front end.
 
-use crate::controller::dobsmc::LawForm;
-use crate::controller::pid::{Derivative, IntegralFrame};
-use crate::controller::{Adsc, ControllerSpec, DobSmc, OpenLoop, Pid};
 use crate::error::CoreError;
 use crate::integrator::Integrator;
 use crate::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
@@ -205,7 +202,7 @@ macro_rules! named_item {
         }
     )*};
 }
-named_item!(LawForm, IntegralFrame, Derivative, CoriolisForm, Integrator);
+named_item!(CoriolisForm, Integrator);
 
 /// A vessel from a table of the 24 parameters of [`PARAM_NAMES`] and, optionally,
 /// `"coriolis_form"` (the reading of (5); `"printed"` when absent); unknown keys are refused.
@@ -245,51 +242,6 @@ fn known_names<T: Table>(table: &T, what: &str) -> Result<(), T::Error> {
         }
     }
     Ok(())
-}
-
-/// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.
-pub fn controller<T: Table>(table: &T, model: Option<Vessel>) -> Result<ControllerSpec, T::Error> {
-    let c = Section::new(table, "controller");
-    let spec = match c.get::<String>("kind")?.as_str() {
-        "dobsmc" => ControllerSpec::DobSmc(DobSmc::new(
-            model.ok_or(CoreError::NoModel)?,
-            c.get("k")?,
-            c.get("epsilon")?,
-            c.get("delta")?,
-            c.get("h")?,
-            c.get("d_hat0")?,
-            c.get("form")?,
-        )?),
-        "pid" => {
-            let mut pid = Pid::new(c.get("kp")?, c.get("kd")?, c.get("ki")?);
-            // the readings of (42) beyond the printed one; absent: as printed
-            pid.integral_frame = c.get_opt("integral_frame")?.unwrap_or_default();
-            pid.derivative = c.get_opt("derivative")?.unwrap_or_default();
-            pid.xi0 = c.get_opt("xi0")?.unwrap_or_default();
-            pid.validate()?;
-            ControllerSpec::Pid(pid)
-        }
-        "adsc" => ControllerSpec::Adsc(Adsc::new(
-            c.get("a")?,
-            c.get("b")?,
-            c.get("k_v")?,
-            c.get("k_c1")?,
-            c.get("k_c2")?,
-            c.get("d_w")?,
-            c.get("tau")?,
-            c.get("gamma")?,
-        )?),
-        "open_loop" => ControllerSpec::OpenLoop(OpenLoop::new(c.get("tau")?)?),
-        other => {
-            return Err(CoreError::UnknownKind {
-                what: "controller",
-                got: other.into(),
-                expected: "'dobsmc', 'pid', 'adsc' or 'open_loop'",
-            }
-            .into())
-        }
-    };
-    Ok(spec)
 }
 
 #[cfg(test)]
@@ -407,27 +359,5 @@ mod tests {
                 got: "'big'".into()
             }
         );
-        let pid = |kp: V| {
-            let keys = [("kind", V::S("pid")), ("kp", kp)];
-            let mut t = Map(keys.map(|(k, v)| (k.to_string(), v)).into());
-            for k in ["kd", "ki"] {
-                t.0.insert(k.into(), V::L(vec![1.0; 3]));
-            }
-            controller(&t, None)
-        };
-        assert_eq!(
-            pid(V::L(vec![1.0, 2.0])).unwrap_err(),
-            CoreError::WrongLength {
-                name: "controller.kp".into(),
-                expected: 3,
-                got: 2
-            }
-        );
-        let e = pid(V::F(1.0)).unwrap_err().to_string();
-        assert!(
-            e.contains("controller.kp") && e.contains("a sequence of 3 floats"),
-            "{e}"
-        );
-        assert!(pid(V::L(vec![1.0; 3])).is_ok());
     }
 }

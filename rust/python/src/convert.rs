@@ -128,7 +128,8 @@ pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> BindResult<Vessel> {
 
 /// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.
 pub fn controller(d: &Bound<'_, PyDict>, model: Option<Vessel>) -> BindResult<ControllerSpec> {
-    settings::controller(&Dict::of(d), model)
+    let value = crate::schema::value_of(d.as_any())?;
+    Ok(usvcore_core::controller::from_settings(&value, model)?)
 }
 
 /// A disturbance from its bias and an `(n, 5)` array of `[channel, kind, amplitude, omega,

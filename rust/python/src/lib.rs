@@ -7,6 +7,7 @@ mod error;
 mod laws;
 mod plant;
 mod run;
+mod schema;
 
 use error::{internal_err, BindResult};
 use numpy::ndarray::{Array2, ArrayView1, ArrayView2};
@@ -307,6 +308,8 @@ mod _core {
     use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     #[pymodule_export]
     use super::run::{advance_many, PyRun};
+    #[pymodule_export]
+    use super::schema::{controller_defaults, controller_settings};
     #[pymodule_export]
     use super::{
         check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,

@@ -58,7 +58,9 @@
 use super::{ControlOutput, Controller, CtrlState, Measurement};
 use crate::error::{all_finite, finite, positive, CoreError, CoreResult};
 use crate::kinematics::{pose_error, rotation};
+use crate::schema::{Diag3, Setting};
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
 /// Width of the robust term, `d_w tanh(z2 / ROBUST_WIDTH)`, as the reconstruction fixes it.
 pub const ROBUST_WIDTH: f64 = 0.1;
@@ -84,7 +86,67 @@ pub struct Adsc {
     pub gamma: Vector3<f64>,
 }
 
+/// C1's default identified model `nu_i-dot = -a_i nu_i + b_i tau_i`: what
+/// `usvcore.identify("paper", u0=3.0)` returns for the paper's vessel at its equilibrium (8), to
+/// 5 significant digits (`tests/test_identification.py` checks they agree).
+pub const A_PAPER: [f64; 3] = [0.028005, -0.43832, 1.5058];
+/// See [`A_PAPER`].
+pub const B_PAPER: [f64; 3] = [0.038760, 0.030214, 0.54906];
+
+/// C1's settings, as the Python class `usvcore.Adsc` and the scenario files give them (the
+/// schema's one definition of their names, defaults and checks). Defaults: the paper's gains on
+/// the model [`A_PAPER`], [`B_PAPER`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AdscSpec {
+    /// Identified decay rates `a_i` (1/s), also `a-hat(0)`.
+    pub a: Diag3,
+    /// Identified input gains `b_i`, nonzero.
+    pub b: Diag3,
+    /// Velocity-error gain, `> 0`. Paper: 100.
+    pub k_v: f64,
+    /// Position-error gain of the virtual control, `> 0`. Paper: 1.
+    pub k_c1: f64,
+    /// Cross gain, `> 0`. Paper: 1.
+    pub k_c2: f64,
+    /// Robust gain, `>= 0`. Paper: 0.1.
+    pub d_w: f64,
+    /// Dynamic-surface filter time constant (s), `> 0`. Paper: 0.1.
+    pub tau: f64,
+    /// Adaptation rates `gamma_u, gamma_beta, gamma_r`, `>= 0`. Paper: 0.01.
+    pub gamma: Diag3,
+}
+
+impl Default for AdscSpec {
+    fn default() -> Self {
+        Self {
+            a: A_PAPER.into(),
+            b: B_PAPER.into(),
+            k_v: 100.0,
+            k_c1: 1.0,
+            k_c2: 1.0,
+            d_w: 0.1,
+            tau: 0.1,
+            gamma: Diag3::repeat(0.01),
+        }
+    }
+}
+
+/// The checks of [`Adsc::new`].
+impl Setting for AdscSpec {
+    fn check(&self, _what: &str) -> CoreResult<()> {
+        Adsc::from_spec(self).map(|_| ())
+    }
+}
+
 impl Adsc {
+    /// C1 with the settings `spec`, checked.
+    pub fn from_spec(spec: &AdscSpec) -> CoreResult<Self> {
+        Self::new(
+            spec.a.0, spec.b.0, spec.k_v, spec.k_c1, spec.k_c2, spec.d_w, spec.tau, spec.gamma.0,
+        )
+    }
+
     /// Build and validate: `b_i != 0`, `k_v, k_c1, k_c2, tau > 0`, `d_w, gamma_i >= 0`.
     #[allow(clippy::too_many_arguments)]
     pub fn new(

@@ -19,11 +19,13 @@
 //! `Z(0) = -H^-1 nu(0)`.
 
 use super::{ControlOutput, Controller, CtrlState, Measurement};
-use crate::error::{all_finite, positive, CoreResult};
+use crate::error::{all_finite, positive, CoreError, CoreResult};
 use crate::kinematics::{pose_error, rotation_dot_times, Rotation};
 use crate::observer::DisturbanceObserver;
+use crate::schema::{py_float, Diag3, Gain3, Setting};
 use crate::vessel::Vessel;
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// Which form of the control law (17) to evaluate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,6 +37,72 @@ pub enum LawForm {
 }
 
 crate::named::named_choices!(LawForm, "controller.form", "exact" => Exact, "printed" => Printed);
+
+/// The paper's observer gain `H = 0.1309 I`: Matlab's `feasp` answer to the LMI (31) with
+/// `gamma = 0.1 I` (the one place the number is written; Python reads it from the core).
+pub const H_PAPER: f64 = 0.1309;
+
+/// C3's settings, as the Python class `usvcore.DobSmc` and the scenario files give them: the
+/// schema's one definition of their names, defaults (the paper's) and checks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DobSmcSpec {
+    /// Diagonal of `K` in the sliding surface (15). Paper: 10.
+    pub k: Diag3,
+    /// Diagonal of `eps` in (17). Paper: 100.
+    pub epsilon: Diag3,
+    /// The observer gain `H` of (20)-(21). Paper: [`H_PAPER`] `I`.
+    pub h: Gain3,
+    /// The boundary layer `Delta` of (18), `> 0`. Not in the paper; 0.1.
+    pub delta: f64,
+    /// The estimate the observer starts from, `d-hat(0)`. Not in the paper; 0.
+    pub d_hat0: Diag3,
+    /// Which form of (17) to evaluate.
+    pub form: LawForm,
+}
+
+impl Default for DobSmcSpec {
+    fn default() -> Self {
+        Self {
+            k: Diag3::repeat(10.0),
+            epsilon: Diag3::repeat(100.0),
+            h: Gain3(Matrix3::identity() * H_PAPER),
+            delta: 0.1,
+            d_hat0: Diag3::repeat(0.0),
+            form: LawForm::Exact,
+        }
+    }
+}
+
+/// A matrix's rows as Python prints a nested list.
+fn rows(m: &Matrix3<f64>) -> String {
+    let row = |i: usize| format!("[{}, {}, {}]", py_float(m[(i, 0)]), py_float(m[(i, 1)]), py_float(m[(i, 2)]));
+    format!("[{}, {}, {}]", row(0), row(1), row(2))
+}
+
+impl Setting for DobSmcSpec {
+    /// `Delta > 0`; `H` invertible and not ill-conditioned: its singular values are nonzero and
+    /// their ratio at most `1e12`, so that the observer's `H^-1` of (20)-(21) is accurate.
+    fn check(&self, what: &str) -> CoreResult<()> {
+        positive(format_args!("{what}.delta"), self.delta)?;
+        let h = self.h.0;
+        let mut sv: Vec<f64> = h.svd(false, false).singular_values.iter().copied().collect();
+        sv.sort_by(|a, b| b.total_cmp(a));
+        let values = format!("[{}]", sv.iter().map(|&x| py_float(x)).collect::<Vec<_>>().join(", "));
+        if !(sv[2] > 0.0) {
+            return Err(CoreError::SingularObserverGain { name: format!("{what}.h"), singular_values: values, h: rows(&h) });
+        }
+        if !(sv[2] > 1e-12 * sv[0]) {
+            return Err(CoreError::IllConditionedObserverGain {
+                name: format!("{what}.h"),
+                condition: sv[0] / sv[2],
+                singular_values: values,
+                h: rows(&h),
+            });
+        }
+        Ok(())
+    }
+}
 
 /// C3 with its nominal model, gains and observer.
 #[derive(Debug, Clone, PartialEq)]
@@ -76,18 +144,15 @@ impl DobSmc {
         })
     }
 
-    /// The paper's C3 on `model`: `K = diag(10)`, `eps = diag(100)`, `H = 0.1309 I`,
-    /// `Delta = 0.1`, `d-hat(0) = 0`.
+    /// C3 with the settings `spec` (checked by [`Setting::check`]) on `model`.
+    pub fn from_spec(spec: &DobSmcSpec, model: Vessel) -> CoreResult<Self> {
+        Self::new(model, spec.k.0, spec.epsilon.0, spec.delta, spec.h.0, spec.d_hat0.0, spec.form)
+    }
+
+    /// The paper's C3 on `model`: [`DobSmcSpec::default`] (`K = diag(10)`, `eps = diag(100)`,
+    /// `H = H_PAPER I`, `Delta = 0.1`, `d-hat(0) = 0`).
     pub fn paper(model: Vessel) -> CoreResult<Self> {
-        Self::new(
-            model,
-            Vector3::repeat(10.0),
-            Vector3::repeat(100.0),
-            0.1,
-            Matrix3::identity() * 0.1309,
-            Vector3::zeros(),
-            LawForm::Exact,
-        )
+        Self::from_spec(&DobSmcSpec::default(), model)
     }
 
     /// Sliding variable (15): `s = K e + e-dot`, `e-dot = R(psi) nu - eta_d-dot`.

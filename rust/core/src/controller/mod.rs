@@ -15,13 +15,15 @@ pub mod dobsmc;
 pub mod open_loop;
 pub mod pid;
 
-pub use adsc::Adsc;
-pub use dobsmc::DobSmc;
-pub use open_loop::OpenLoop;
-pub use pid::Pid;
+pub use adsc::{Adsc, AdscSpec};
+pub use dobsmc::{DobSmc, DobSmcSpec};
+pub use open_loop::{OpenLoop, OpenLoopSpec};
+pub use pid::{Pid, PidSpec};
 
+use crate::error::{CoreError, CoreResult};
 use crate::kinematics::Rotation;
 use crate::reference::RefSample;
+use crate::schema::{self, Value};
 use crate::vessel::Vessel;
 use nalgebra::{SVector, Vector3};
 
@@ -155,9 +157,78 @@ impl ControllerSpec {
 
     /// The nominal model the controller was built with, if any.
     pub fn model(&self) -> Option<&Vessel> {
-        match self {
-            Self::DobSmc(c) => Some(&c.model),
-            Self::Pid(_) | Self::Adsc(_) | Self::OpenLoop(_) => None,
-        }
+        with_controller!(self, c => c.nominal_model())
     }
+}
+
+/// How errors name a controller's settings.
+const WHAT: &str = "controller";
+
+/// `fields` with `"kind": kind` first.
+fn with_kind(kind: &str, fields: Value) -> Value {
+    let mut pairs = vec![("kind".to_string(), Value::Str(kind.into()))];
+    if let Value::Map(rest) = fields {
+        pairs.extend(rest);
+    }
+    Value::Map(pairs)
+}
+
+/// The readers of the built-in controllers' settings, from one list of `kind => spec type =>
+/// builder`: [`KINDS`], [`from_settings`], [`normalise`] and [`defaults`].
+macro_rules! controller_kinds {
+    ($($name:literal => $spec:ty => $build:expr),* $(,)?) => {
+        /// The `kind`s of the built-in controllers' settings.
+        pub const KINDS: &[&str] = &[$($name),*];
+
+        fn unknown(kind: &str) -> CoreError {
+            CoreError::UnknownChoice {
+                name: WHAT.into(),
+                got: format!("'{kind}'"),
+                expected: schema::choices(KINDS),
+            }
+        }
+
+        /// The controller the settings `value` (a map with its `kind`) describe, checked;
+        /// `model` is the nominal vessel of a controller that has one (C3).
+        pub fn from_settings(value: &Value, model: Option<Vessel>) -> CoreResult<ControllerSpec> {
+            match schema::kind(value, WHAT)? {
+                $($name => {
+                    let spec: $spec = schema::read(value, WHAT, Some("kind"))?;
+                    ($build)(&spec, model)
+                })*
+                other => Err(unknown(other)),
+            }
+        }
+
+        /// The settings `value` checked and written back whole: `kind` first, then every field
+        /// (the defaults filled in, a scalar gain spread to its 3 values).
+        pub fn normalise(value: &Value) -> CoreResult<Value> {
+            let kind = schema::kind(value, WHAT)?;
+            let fields = match kind {
+                $($name => schema::write(&schema::read::<$spec>(value, WHAT, Some("kind"))?),)*
+                other => return Err(unknown(other)),
+            };
+            Ok(with_kind(kind, fields))
+        }
+
+        /// The default settings of `kind` (the paper's gains), written whole.
+        pub fn defaults(kind: &str) -> CoreResult<Value> {
+            match kind {
+                $($name => Ok(with_kind(kind, schema::write(&<$spec>::default()))),)*
+                other => Err(unknown(other)),
+            }
+        }
+    };
+}
+
+controller_kinds! {
+    "dobsmc" => DobSmcSpec => |s: &DobSmcSpec, model: Option<Vessel>| {
+        let model = model.ok_or(CoreError::NoModel)?;
+        Ok(ControllerSpec::DobSmc(DobSmc::from_spec(s, model)?))
+    },
+    "pid" => PidSpec => |s: &PidSpec, _: Option<Vessel>| Ok(ControllerSpec::Pid(Pid::from_spec(s))),
+    "adsc" => AdscSpec => |s: &AdscSpec, _: Option<Vessel>| Ok(ControllerSpec::Adsc(Adsc::from_spec(s)?)),
+    "open_loop" => OpenLoopSpec => |s: &OpenLoopSpec, _: Option<Vessel>| {
+        Ok(ControllerSpec::OpenLoop(OpenLoop::new(s.tau.0)?))
+    },
 }

@@ -5,7 +5,33 @@
 
 use super::{ControlOutput, Controller, CtrlState, Measurement};
 use crate::error::{all_finite, CoreResult};
+use crate::schema::{Diag3, Setting};
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// The open loop's setting, as the Python class `usvcore.OpenLoop` and the scenario files give
+/// it: the force `tau` (default 0).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OpenLoopSpec {
+    /// Body-frame force and moment `[X, Y, N]`.
+    pub tau: Diag3,
+}
+
+impl Default for OpenLoopSpec {
+    fn default() -> Self {
+        Self {
+            tau: Diag3::repeat(0.0),
+        }
+    }
+}
+
+/// A finite force: the type checks it.
+impl Setting for OpenLoopSpec {
+    fn check(&self, _what: &str) -> CoreResult<()> {
+        Ok(())
+    }
+}
 
 /// Open loop: the same force at every instant.
 #[derive(Debug, Clone, PartialEq)]

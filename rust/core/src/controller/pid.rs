@@ -18,7 +18,49 @@
 use super::{ControlOutput, Controller, CtrlState, Measurement};
 use crate::error::{all_finite, CoreResult};
 use crate::kinematics::pose_error;
+use crate::schema::{Diag3, Setting};
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// C2's settings, as the Python class `usvcore.Pid` and the scenario files give them (the
+/// schema's one definition of their names, defaults and checks). Defaults: the paper's gains and
+/// (42) as printed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PidSpec {
+    /// Diagonal of `Kp`. Paper: 100.
+    pub kp: Diag3,
+    /// Diagonal of `Kd`. Paper: 100.
+    pub kd: Diag3,
+    /// Diagonal of `Ki`. Paper: 20.
+    pub ki: Diag3,
+    /// The frame of the integral.
+    pub integral_frame: IntegralFrame,
+    /// What the derivative term acts on.
+    pub derivative: Derivative,
+    /// The integral's initial value `xi(0)`.
+    pub xi0: Diag3,
+}
+
+impl Default for PidSpec {
+    fn default() -> Self {
+        Self {
+            kp: Diag3::repeat(100.0),
+            kd: Diag3::repeat(100.0),
+            ki: Diag3::repeat(20.0),
+            integral_frame: IntegralFrame::Earth,
+            derivative: Derivative::Error,
+            xi0: Diag3::repeat(0.0),
+        }
+    }
+}
+
+/// Every value is a finite number or one of its choices: the types check it all.
+impl Setting for PidSpec {
+    fn check(&self, _what: &str) -> CoreResult<()> {
+        Ok(())
+    }
+}
 
 /// The frame the integral of (42) is kept in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -59,13 +101,22 @@ pub struct Pid {
 }
 
 impl Pid {
-    /// The paper's gains: `Kp = Kd = diag(100)`, `Ki = diag(20)`, (42) as printed, `xi0 = 0`.
+    /// The paper's gains: [`PidSpec::default`] (`Kp = Kd = diag(100)`, `Ki = diag(20)`, (42) as
+    /// printed, `xi0 = 0`).
     pub fn paper() -> Self {
-        Self::new(
-            Vector3::repeat(100.0),
-            Vector3::repeat(100.0),
-            Vector3::repeat(20.0),
-        )
+        Self::from_spec(&PidSpec::default())
+    }
+
+    /// C2 with the settings `spec`.
+    pub fn from_spec(spec: &PidSpec) -> Self {
+        Self {
+            kp: spec.kp.0,
+            kd: spec.kd.0,
+            ki: spec.ki.0,
+            integral_frame: spec.integral_frame,
+            derivative: spec.derivative,
+            xi0: spec.xi0.0,
+        }
     }
 
     /// The law (42) as printed with gains `kp`, `kd`, `ki` and `xi0 = 0`.

@@ -1,0 +1,68 @@
+"""The Python face of the core's settings schema (``rust/core/src/schema``).
+
+A setting class (``DobSmc``, ``Pid``, ...) is a frozen dataclass whose fields are the names of the
+core's spec type. It declares no checks of its own: :func:`check` hands its fields to the core
+once, at construction, and stores back what the core returns (the values normalised: a scalar
+gain spread to 3 values, H as 3 rows, every default filled in), so a bad value is refused with the
+core's message naming the parameter. :func:`default` gives a field the core's default (the paper's
+values live in the core alone), and the class's scenario-file form is :func:`settings`, the same
+normalised data.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._validate import frozen
+
+
+@functools.cache
+def defaults(kind: str) -> dict[str, Any]:
+    """The core's default settings of the controller ``kind`` (read once)."""
+    out: dict[str, Any] = _core.controller_defaults(kind)
+    return out
+
+
+def _python(value: Any) -> Any:
+    """A value of the core's plain data as the dataclass holds it: lists as read-only arrays."""
+    if isinstance(value, list):
+        return frozen(np.array(value, dtype=np.float64))
+    return value
+
+
+def default(kind: str, name: str) -> Any:
+    """A dataclass field whose default is the core's (a fresh read-only array, or a scalar)."""
+    value = defaults(kind)[name]
+    if isinstance(value, list):
+        factory: Callable[[], Any] = functools.partial(_python, value)
+        return dataclasses.field(default_factory=factory)
+    return dataclasses.field(default=value)
+
+
+def check(obj: Any, skip: tuple[str, ...] = ()) -> None:
+    """Hand ``obj``'s fields (but ``skip``) to the core's checker and store what it returns.
+
+    Raises what the core raises: :class:`usvcore.ConfigurationError` for a value outside its
+    domain, ``TypeError`` for one of the wrong type, each naming ``controller.<field>``.
+    """
+    data: dict[str, Any] = {"kind": obj.kind}
+    for f in dataclasses.fields(obj):
+        if f.name not in skip:
+            data[f.name] = getattr(obj, f.name)
+    checked = _core.controller_settings(data)
+    for name, value in checked.items():
+        if name != "kind":
+            object.__setattr__(obj, name, _python(value))
+    object.__setattr__(obj, "_settings", checked)
+
+
+def settings(obj: Any) -> dict[str, Any]:
+    """``obj``'s settings as the core took them: ``kind`` and every field, as plain data."""
+    out: dict[str, Any] = dict(obj._settings)
+    return out

@@ -1,0 +1,105 @@
+//! Python values to the core's settings schema (`usvcore_core::schema::Value`) and back. Only
+//! conversion lives here: the checks and the messages are the core's.
+
+use crate::convert::describe;
+use crate::error::BindResult;
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use usvcore_core::controller;
+use usvcore_core::schema::Value;
+
+/// `obj` as plain data: numbers, strings, lists (a tuple or a numpy array too, through
+/// `tolist`), string-keyed dicts, None; anything else is kept as its repr, which the core
+/// refuses with a message naming the setting.
+pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if obj.is_none() {
+        return Ok(Value::Null);
+    }
+    if let Ok(b) = obj.cast::<PyBool>() {
+        return Ok(Value::Bool(b.is_true()));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return Ok(match obj.extract::<i128>() {
+            Ok(i) => Value::Int(i),
+            Err(_) => Value::Other(describe(obj)),
+        });
+    }
+    if obj.is_instance_of::<PyFloat>() {
+        return Ok(Value::Float(obj.extract()?));
+    }
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(Value::Str(s.to_str()?.to_owned()));
+    }
+    if let Ok(list) = obj.cast::<PyList>() {
+        return list.iter().map(|v| value_of(&v)).collect::<PyResult<_>>().map(Value::List);
+    }
+    if let Ok(tuple) = obj.cast::<PyTuple>() {
+        return tuple.iter().map(|v| value_of(&v)).collect::<PyResult<_>>().map(Value::List);
+    }
+    if let Ok(dict) = obj.cast::<PyDict>() {
+        let mut pairs = Vec::with_capacity(dict.len());
+        for (k, v) in dict.iter() {
+            let key = match k.cast::<PyString>() {
+                Ok(s) => s.to_str()?.to_owned(),
+                Err(_) => return Ok(Value::Other(describe(obj))),
+            };
+            pairs.push((key, value_of(&v)?));
+        }
+        return Ok(Value::Map(pairs));
+    }
+    // numpy arrays and scalars: their plain values (a complex or object entry stays itself and
+    // is refused by the core).
+    if is_numpy(obj) {
+        if let Ok(plain) = obj.call_method0("tolist") {
+            return value_of(&plain);
+        }
+    }
+    Ok(Value::Other(describe(obj)))
+}
+
+fn is_numpy(obj: &Bound<'_, PyAny>) -> bool {
+    obj.get_type()
+        .module()
+        .map(|m| m.to_str().is_ok_and(|m| m == "numpy"))
+        .unwrap_or(false)
+}
+
+/// `value` as Python data: floats, ints, strs, bools, None, lists and dicts.
+pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match value {
+        Value::Null => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Int(i) => i.into_pyobject(py)?.into_any(),
+        Value::Float(x) => PyFloat::new(py, *x).into_any(),
+        Value::Str(s) => PyString::new(py, s).into_any(),
+        Value::List(items) => {
+            let items = items.iter().map(|v| to_py(py, v)).collect::<PyResult<Vec<_>>>()?;
+            PyList::new(py, items)?.into_any()
+        }
+        Value::Map(pairs) => {
+            let d = PyDict::new(py);
+            for (k, v) in pairs {
+                d.set_item(k, to_py(py, v)?)?;
+            }
+            d.into_any()
+        }
+        Value::Other(repr) => PyString::new(py, repr).into_any(),
+    })
+}
+
+/// A controller's settings (`{"kind": ..., ...}`) checked by the core and written back whole:
+/// `kind` first, every field, a scalar gain spread to 3 values, H as 3 rows.
+#[pyfunction]
+pub fn controller_settings<'py>(
+    py: Python<'py>,
+    settings: &Bound<'py, PyAny>,
+) -> BindResult<Bound<'py, PyAny>> {
+    let value = controller::normalise(&value_of(settings)?)?;
+    Ok(to_py(py, &value)?)
+}
+
+/// The default settings of the controller `kind` (the paper's), written whole.
+#[pyfunction]
+pub fn controller_defaults<'py>(py: Python<'py>, kind: &str) -> BindResult<Bound<'py, PyAny>> {
+    Ok(to_py(py, &controller::defaults(kind)?)?)
+}
