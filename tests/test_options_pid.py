@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pytest
 import usvcore
-from usvcore import _core
+from usvcore import Pid, _core
 
 try:  # tests/ as a package
     from . import reference_loop as ref
@@ -143,11 +143,14 @@ def test_scenario_toml_and_result_file_round_trip(tmp_path) -> None:
     res.save(tmp_path / "pid.npz")
     loaded = usvcore.load_result(tmp_path / "pid.npz")
     assert loaded.spec == s and np.array_equal(loaded.tau, res.tau)
-    # The printed law writes what it always did: the preset name, or only the gains.
+    # The paper's law writes the preset name; any other writes every setting (the core's
+    # settings table, defaults included), and a file with the gains alone still loads.
     assert 'controller = "pid"' in usvcore.Scenario("SET1", "pid").to_toml()
-    gains_only = usvcore.Scenario("SET1", usvcore.Pid(kp=50.0)).to_toml()
+    written = usvcore.Scenario("SET1", Pid(kp=50.0)).to_toml()
     for key in ("integral_frame", "derivative", "xi0"):
-        assert key not in gains_only
+        assert f"\n{key} = " in written
+    minimal = 'usvcore_scenario = 1\ntrajectory = "SET1"\n[controller]\nkind = "pid"\nkp = 50.0\n'
+    assert usvcore.Scenario.from_toml(minimal).controller.to_core() == Pid(kp=50.0).to_core()
     # Each option alone round-trips.
     for one in (
         usvcore.Pid(integral_frame="body"),

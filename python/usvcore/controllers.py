@@ -262,6 +262,17 @@ class OpenLoop:
 
 Controller = DobSmc | Pid | Adsc | OpenLoop | PythonLaw | CompiledLaw
 
+#: The built-in controllers by the ``kind`` of their settings (the core's
+#: ``controller::KINDS``; ``tests/test_settings_schema.py`` checks the two agree).
+CONTROLLER_KINDS: dict[str, type[DobSmc | Pid | Adsc | OpenLoop]] = {
+    "dobsmc": DobSmc,
+    "pid": Pid,
+    "adsc": Adsc,
+    "open_loop": OpenLoop,
+}
+#: The kinds a scenario file may name alone (their default gains are the paper's).
+CONTROLLER_PRESETS = ("dobsmc", "pid", "adsc")
+
 _NAMES: dict[str, type] = {
     "dobsmc": DobSmc,
     "c3": DobSmc,

@@ -153,21 +153,17 @@ def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
 
 
 def _controller_params(scenario: Scenario) -> dict[str, Any]:
-    from .controllers import Adsc, DobSmc, OpenLoop, Pid
+    from .controllers import CONTROLLER_KINDS
     from .laws import CompiledLaw, is_law
-    from .spec import _adsc_doc, _dobsmc_doc, _pid_doc
+    from .spec import _vessel_doc
 
     c = scenario.controller
-    if isinstance(c, DobSmc):
-        doc = _dobsmc_doc(c)
-    elif isinstance(c, Adsc):
-        doc = _adsc_doc(c)
-    elif isinstance(c, OpenLoop):
-        doc = {"tau": c.tau}
-    elif isinstance(c, Pid):
-        doc = _pid_doc(c)
-        # every reading of (42), defaults included, so that a batch's columns are complete
-        doc.update(integral_frame=c.integral_frame, derivative=c.derivative, xi0=list(c.xi0))
+    doc: dict[str, Any]
+    if isinstance(c, tuple(CONTROLLER_KINDS.values())):
+        # every setting, defaults included, so that a batch's columns are complete
+        doc = c.to_core()
+        if c.model is not None:
+            doc["model"] = _vessel_doc(c.model)
     elif is_law(c):
         # a user law: what describes it as data (its code does not go into a table)
         doc = {"name": c.name, "type": type(c).__name__, "n_states": c.n_states}

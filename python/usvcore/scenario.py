@@ -82,12 +82,11 @@ import numpy as np
 from . import _core
 from ._scenario_stages import stages_from
 from ._validate import _describe, positive_int, real, real_array
-from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid
+from .controllers import CONTROLLER_KINDS, CONTROLLER_PRESETS, Controller
 from .disturbance import Disturbance
 from .errors import ConfigurationError, UsvcoreError
 from .simulation import SimulationResult, run_spec
 from .spec import (
-    _ADSC_SCALARS,
     DIVERGENCE_BOUND,
     FORMAT_VERSION,
     TRAJECTORY_PRESETS,
@@ -586,48 +585,20 @@ def _disturbance_from(parent: _Table) -> Disturbance:
 
 
 def _controller_from(parent: _Table) -> Controller:
-    presets = {"dobsmc": DobSmc, "pid": Pid, "adsc": Adsc}
+    """A controller from its preset name or its settings table, checked by the core alone."""
+    presets = {kind: CONTROLLER_KINDS[kind] for kind in CONTROLLER_PRESETS}
     preset = _preset(parent, "controller", presets)
     if preset is not None:
         return preset()
     t = parent.table("controller")
-    kind = t.string("kind")
-    if kind == "dobsmc":
-        d = DobSmc()
-        kwargs: dict[str, Any] = {
-            "k": t.array("k", d.k),
-            "epsilon": t.array("epsilon", d.epsilon),
-            "h": t.array("h", d.h),
-            "delta": t.number("delta", d.delta),
-            "d_hat0": t.array("d_hat0", d.d_hat0),
-            "form": t.string("form", d.form),
-        }
-        if t.has("model"):
-            kwargs["model"] = _vessel_from(t, "model")
-        else:
-            t.raw("model", None)
-        t.done()
-        return _build(t.path, lambda: DobSmc(**kwargs))
-    if kind == "pid":
-        p = Pid()
-        kwargs = {name: t.array(name, getattr(p, name)) for name in ("kp", "kd", "ki", "xi0")}
-        kwargs["integral_frame"] = t.string("integral_frame", p.integral_frame)
-        kwargs["derivative"] = t.string("derivative", p.derivative)
-        t.done()
-        return _build(t.path, lambda: Pid(**kwargs))
-    if kind == "adsc":
-        c = Adsc()
-        kwargs = {name: t.array(name, getattr(c, name)) for name in ("a", "b", "gamma")}
-        kwargs.update({name: t.number(name, getattr(c, name)) for name in _ADSC_SCALARS})
-        t.done()
-        return _build(t.path, lambda: Adsc(**kwargs))
-    if kind == "open_loop":
-        tau = t.array("tau", np.zeros(3))
-        t.done()
-        return _build(t.path, lambda: OpenLoop(tau=tau))
-    raise ConfigurationError(
-        f"{t.key('kind')}: expected 'dobsmc', 'pid', 'adsc' or 'open_loop', got {kind!r}"
-    )
+    fields = dict(t.data)
+    t.used.update(fields)
+    model = _vessel_from(t, "model") if fields.pop("model", None) is not None else None
+    checked = _build(t.path, lambda: _core.controller_settings(fields))
+    cls = CONTROLLER_KINDS[checked.pop("kind")]
+    if model is not None:
+        checked["model"] = model
+    return _build(t.path, lambda: cls(**checked))
 
 
 def _trajectory_from(parent: _Table) -> Trajectory:

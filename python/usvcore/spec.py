@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from . import _core, _toml
 from ._validate import frozen, positive_int, real, real_array
 from .actuators import Actuator, check_actuator
-from .controllers import Adsc, Controller, DobSmc, OpenLoop, Pid, get_controller
+from .controllers import CONTROLLER_PRESETS, Controller, get_controller
 from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, _seed, get_environment
 from .errors import ConfigurationError
@@ -295,62 +295,19 @@ def _disturbance_doc(d: Disturbance) -> Any:
     return {"name": d.name, "bias": _floats(d.bias), "terms": _floats(d.terms)}
 
 
-def _dobsmc_doc(c: DobSmc) -> dict[str, Any]:
-    doc: dict[str, Any] = {
-        "kind": "dobsmc",
-        "k": _floats(c.k),
-        "epsilon": _floats(c.epsilon),
-        "h": _floats(c.h),
-        "delta": c.delta,
-        "d_hat0": _floats(c.d_hat0),
-        "form": c.form,
-    }
-    if c.model is not None:
-        doc["model"] = _vessel_doc(c.model)
-    return doc
-
-
 def _controller_doc(c: Controller) -> Any:
-    """A preset name when ``c`` equals the preset, else a table."""
+    """A preset name when ``c`` equals its kind's default, else the core's settings table."""
     if isinstance(c, PythonLaw | CompiledLaw):
         raise ConfigurationError(
             f"controller: a {type(c).__name__} ({c.name!r}) cannot be written to a TOML "
             "scenario: its function is code, not data; keep the Scenario in Python (it "
             "pickles) or use a built-in controller"
         )
-    if isinstance(c, DobSmc):
-        doc = _dobsmc_doc(c)
-        return "dobsmc" if _canonical(doc) == _canonical(_dobsmc_doc(DobSmc())) else doc
-    if isinstance(c, Adsc):
-        doc = _adsc_doc(c)
-        return "adsc" if _canonical(doc) == _canonical(_adsc_doc(Adsc())) else doc
-    if isinstance(c, OpenLoop):
-        return {"kind": "open_loop", "tau": _floats(c.tau)}
-    doc = _pid_doc(c)
-    return "pid" if _canonical(doc) == _canonical(_pid_doc(Pid())) else doc
-
-
-_ADSC_SCALARS = ("k_v", "k_c1", "k_c2", "d_w", "tau")
-
-
-def _adsc_doc(c: Adsc) -> dict[str, Any]:
-    doc: dict[str, Any] = {"kind": "adsc", "a": _floats(c.a), "b": _floats(c.b)}
-    doc.update({k: getattr(c, k) for k in _ADSC_SCALARS})
-    doc["gamma"] = _floats(c.gamma)
-    return doc
-
-
-def _pid_doc(c: Pid) -> dict[str, Any]:
-    doc: dict[str, Any] = {"kind": "pid", "kp": _floats(c.kp), "kd": _floats(c.kd)}
-    doc["ki"] = _floats(c.ki)
-    # The readings of (42) beyond the printed one, written only when set (files stay as they
-    # were for the printed law).
-    if c.integral_frame != "earth":
-        doc["integral_frame"] = c.integral_frame
-    if c.derivative != "error":
-        doc["derivative"] = c.derivative
-    if _canonical(_floats(c.xi0)) != _canonical([0.0, 0.0, 0.0]):
-        doc["xi0"] = _floats(c.xi0)
+    doc: dict[str, Any] = c.to_core()
+    if c.model is not None:
+        doc["model"] = _vessel_doc(c.model)
+    elif c.kind in CONTROLLER_PRESETS and _canonical(doc) == _canonical(type(c)().to_core()):
+        return c.kind
     return doc
 
 
