@@ -15,6 +15,7 @@ class MemoryLimitError(ConfigurationError): ...
 class LawError(UsvcoreError): ...
 
 VESSEL_PARAMS: list[str]
+DEFAULT_DIVERGENCE_BOUND: float
 DEFAULT_MAX_RECORD_BYTES: int
 CHUNK_STEPS: int
 MAX_LAW_STATES: int
@@ -41,6 +42,9 @@ def vessel_matrices(
     vessel: dict[str, Any], nu: list[float] | tuple[float, float, float]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
 def waterjet_tau(thrust: float, delta: float, x_delta: float) -> list[float]: ...
+def vessel_preset(name: str) -> list[tuple[str, float]]: ...
+def controller_settings(settings: Any) -> dict[str, Any]: ...
+def controller_defaults(kind: str) -> dict[str, Any]: ...
 def controller_output(
     *,
     controller: dict[str, Any],
@@ -128,6 +132,7 @@ __all__ = [
     "CHUNK_STEPS",
     "ConfigurationError",
     "ControlStepperCore",
+    "DEFAULT_DIVERGENCE_BOUND",
     "DEFAULT_MAX_RECORD_BYTES",
     "Law",
     "LawError",
@@ -144,12 +149,15 @@ __all__ = [
     "VESSEL_PARAMS",
     "advance_many",
     "check_record_budget",
+    "controller_defaults",
     "controller_output",
+    "controller_settings",
     "jonswap_density",
     "n_stages",
     "paper_path",
     "stage_times",
     "vessel_matrices",
+    "vessel_preset",
     "wave_components",
     "wave_elevation",
     "wave_loads",

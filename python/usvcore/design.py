@@ -119,6 +119,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ._settings import defaults
 from .errors import DesignError
 
 __all__ = ["ObserverDesign", "decay_rate", "evaluate_gain", "mass_matrix_of", "observer_gain"]
@@ -126,8 +127,9 @@ __all__ = ["ObserverDesign", "decay_rate", "evaluate_gain", "mass_matrix_of", "o
 Method = Literal["center", "fastest", "paper"]
 FloatArray = NDArray[np.float64]
 
-#: The paper's H (Section IV.A): Matlab's feasp answer to (31) for gamma = 0.1 I.
-H_PAPER = 0.1309
+#: The paper's H (Section IV.A): Matlab's feasp answer to (31) for gamma = 0.1 I (defined in
+#: the core, ``rust/core/src/controller/dobsmc.rs``).
+H_PAPER: float = defaults("dobsmc")["h"][0][0]
 
 #: Relative back-off of the decay rate in the second stage of ``"fastest"``.
 FASTEST_BACKOFF = 1e-4

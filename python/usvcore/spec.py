@@ -49,7 +49,7 @@ FORMAT_VERSION = 1
 INTEGRATORS = ("rk4", "euler")
 
 #: Default bound on any state entry beyond which a run is declared diverged.
-DIVERGENCE_BOUND = 1e8
+DIVERGENCE_BOUND: float = _core.DEFAULT_DIVERGENCE_BOUND
 
 VESSEL_PRESETS = {"paper": Vessel.paper, "cybership2": Vessel.cybership2}
 TRAJECTORY_PRESETS: dict[str, type[PaperSet1] | type[PaperSet2]] = {

@@ -29,11 +29,16 @@ CORIOLIS_FORMS = ("printed", "symmetric")
 
 #: Nozzle-to-CG distance of both presets (m): CyberShip II is 1.255 m long, CG 0.046 m ahead of
 #: midships, nozzle at the transom: 1.255 / 2 + 0.046.
-X_DELTA_CYBERSHIP2 = 0.6735
+X_DELTA_CYBERSHIP2: float = dict(_core.vessel_preset("cybership2"))["x_delta"]
 
 
 def _shown(value: Any) -> str:
     return repr(str(value)) if isinstance(value, str) else repr(value)
+
+
+def _preset_params(name: str) -> dict[str, float]:
+    """The preset's 24 parameters, as the core defines them (``rust/core/src/vessel.rs``)."""
+    return dict(_core.vessel_preset(name))
 
 
 @dataclass(frozen=True)
@@ -140,22 +145,7 @@ class Vessel:
         Vessel
             The paper's vessel, named ``"paper"``.
         """
-        return cls(
-            m=23.8,
-            iz=1.76,
-            xg=0.046,
-            x_udot=-2.0,
-            y_vdot=-10.0,
-            y_rdot=-0.1,
-            n_vdot=0.0,
-            n_rdot=-0.1,
-            x_u=-0.72253,
-            y_v=-0.88965,
-            y_r=-7.25,
-            n_v=0.0313,
-            n_r=-1.9,
-            name="paper",
-        )
+        return cls(**_preset_params("paper"), name="paper")
 
     @classmethod
     def cybership2(cls) -> Vessel:
@@ -166,32 +156,7 @@ class Vessel:
         Vessel
             CyberShip II with its nonlinear damping terms, named ``"cybership2"``.
         """
-        return cls(
-            m=23.8,
-            iz=1.76,
-            xg=0.046,
-            x_udot=-2.0,
-            y_vdot=-10.0,
-            y_rdot=0.0,
-            n_vdot=0.0,
-            n_rdot=-1.0,
-            x_u=-0.72253,
-            y_v=-0.88965,
-            y_r=-7.250,
-            n_v=0.03130,
-            n_r=-1.900,
-            x_absu_u=-1.32742,
-            x_uuu=-5.86643,
-            y_absv_v=-36.47287,
-            y_absr_v=-0.805,
-            y_absv_r=-0.845,
-            y_absr_r=-3.450,
-            n_absv_v=3.95645,
-            n_absr_v=0.130,
-            n_absv_r=0.080,
-            n_absr_r=-0.750,
-            name="cybership2",
-        )
+        return cls(**_preset_params("cybership2"), name="cybership2")
 
     def replace(self, **changes: Any) -> Vessel:
         """A copy with some parameters changed, validated again.

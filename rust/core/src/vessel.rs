@@ -51,7 +51,20 @@ pub const PARAM_NAMES: [&str; 24] = [
 /// ahead of midships, so a nozzle at the transom sits 1.255/2 + 0.046 = 0.6735 m behind the CG.
 pub const CYBERSHIP2_X_DELTA: f64 = 0.6735;
 
+/// The names of the vessel presets, in [`VesselParams::preset`].
+pub const PRESETS: [&str; 2] = ["paper", "cybership2"];
+
 impl VesselParams {
+    /// The preset of `name` (one of [`PRESETS`]): the one place their parameters are written
+    /// (Python's `Vessel.paper()` and `Vessel.cybership2()` read them from here).
+    pub fn preset(name: &str) -> Option<Self> {
+        match name {
+            "paper" => Some(Self::paper()),
+            "cybership2" => Some(Self::cybership2()),
+            _ => None,
+        }
+    }
+
     /// Table 1 of the paper exactly as printed (linear damping; `Y_rdot = N_rdot = -0.1`, so M is
     /// not symmetric).
     pub fn paper() -> Self {

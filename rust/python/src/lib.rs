@@ -147,6 +147,21 @@ type Triple<'py> = (
     Bound<'py, PyArray2<f64>>,
 );
 
+/// The parameters of the vessel preset `name` ("paper", "cybership2"), by their names in
+/// `VESSEL_PARAMS` order.
+#[pyfunction]
+fn vessel_preset(name: &str) -> BindResult<Vec<(&'static str, f64)>> {
+    use usvcore_core::vessel::{VesselParams, PARAM_NAMES, PRESETS};
+    let params = VesselParams::preset(name).ok_or_else(|| {
+        convert::err(usvcore_core::CoreError::UnknownChoice {
+            name: "vessel".into(),
+            got: format!("'{name}'"),
+            expected: usvcore_core::schema::choices(&PRESETS),
+        })
+    })?;
+    Ok(PARAM_NAMES.into_iter().zip(params.to_array()).collect())
+}
+
 /// Mass (4), Coriolis (5) and damping (6) matrices of a vessel at `nu`.
 #[pyfunction]
 fn vessel_matrices<'py>(
@@ -313,6 +328,7 @@ mod _core {
     #[pymodule_export]
     use super::{
         check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,
+        vessel_preset,
         waterjet_tau,
     };
     #[pymodule_export]
@@ -320,6 +336,9 @@ mod _core {
 
     #[pymodule_export]
     const VESSEL_PARAMS: [&str; 24] = usvcore_core::vessel::PARAM_NAMES;
+
+    #[pymodule_export]
+    const DEFAULT_DIVERGENCE_BOUND: f64 = usvcore_core::simulation::DEFAULT_DIVERGENCE_BOUND;
 
     #[pymodule_export]
     const DEFAULT_MAX_RECORD_BYTES: u64 = usvcore_core::simulation::DEFAULT_MAX_RECORD_BYTES;

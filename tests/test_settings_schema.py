@@ -1,0 +1,143 @@
+"""The controllers' settings are described once, in the core (issue: each setting described
+once): the Python classes hold no defaults or checks of their own, the core's messages reach the
+user at construction, and the scenario form is the core's settings table."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import usvcore
+from usvcore import _core
+from usvcore.controllers import ADSC_A_PAPER, CONTROLLER_KINDS, H_PAPER
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_python_classes_are_the_core_s_kinds() -> None:
+    for kind, cls in CONTROLLER_KINDS.items():
+        defaults = _core.controller_defaults(kind)
+        assert defaults["kind"] == kind == cls.kind
+        fields = [f.name for f in dataclasses.fields(cls) if f.name != "model"]
+        assert fields == [k for k in defaults if k != "kind"], kind
+    with pytest.raises(usvcore.ConfigurationError) as info:
+        _core.controller_defaults("lqr")
+    assert str(info.value) == (
+        "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc' or 'open_loop'"
+    )
+
+
+def test_defaults_come_from_the_core() -> None:
+    assert H_PAPER == 0.1309
+    assert np.array_equal(usvcore.DobSmc().h, np.eye(3) * 0.1309)
+    assert ADSC_A_PAPER == (0.028005, -0.43832, 1.5058)
+    assert usvcore.Pid().ki.tolist() == [20.0, 20.0, 20.0]
+    assert not usvcore.DobSmc().k.flags.writeable
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs", "exc", "message"),
+    [
+        (
+            usvcore.DobSmc,
+            {"epsilon": [1.0, 2.0, 3.0, 4.0]},
+            usvcore.ConfigurationError,
+            "controller.epsilon: expected a scalar or 3 values, got 4 values",
+        ),
+        (
+            usvcore.DobSmc,
+            {"h": [[1.0, 0.0], [0.0, 1.0]]},
+            usvcore.ConfigurationError,
+            "controller.h[0]: expected a row of 3 values, got 2 values",
+        ),
+        (
+            usvcore.DobSmc,
+            {"d_hat0": np.array([1.0, np.inf, 0.0])},
+            usvcore.ConfigurationError,
+            "controller.d_hat0[1]: expected a finite number, got inf",
+        ),
+        (
+            usvcore.DobSmc,
+            {"delta": "0.1"},
+            TypeError,
+            "controller.delta: expected a float, got '0.1'",
+        ),
+        (
+            usvcore.DobSmc,
+            {"k": np.array([1 + 1j, 0, 0])},
+            TypeError,
+            "controller.k[0]: expected a float, got (1+1j)",
+        ),
+        (
+            usvcore.Pid,
+            {"kd": None},
+            TypeError,
+            "controller.kd: expected a scalar or 3 values, got None",
+        ),
+        (
+            usvcore.Adsc,
+            {"k_c2": 0},
+            usvcore.ConfigurationError,
+            "controller.k_c2 must be > 0, got 0",
+        ),
+        (
+            usvcore.OpenLoop,
+            {"tau": [1.0, "x", 0.0]},
+            TypeError,
+            "controller.tau[1]: expected a float, got 'x'",
+        ),
+    ],
+)
+def test_the_core_s_message_reaches_the_user(cls, kwargs, exc, message) -> None:
+    with pytest.raises(exc) as info:
+        cls(**kwargs)
+    assert str(info.value) == message
+
+
+def test_normalised_values_round_trip_bit_for_bit() -> None:
+    c = usvcore.DobSmc(k=np.float32(0.1), h=[0.3, 0.2, 0.1], delta=np.int64(2))
+    assert c.k.tolist() == [float(np.float32(0.1))] * 3
+    assert np.array_equal(c.h, np.diag([0.3, 0.2, 0.1]))
+    assert c.delta == 2.0 and isinstance(c.delta, float)
+    again = usvcore.DobSmc(**{k: v for k, v in c.to_core().items() if k != "kind"})
+    assert again.to_core() == c.to_core()
+    text = usvcore.Scenario("SET1", c).to_toml()
+    back = usvcore.Scenario.from_toml(text).controller
+    assert back.to_core() == c.to_core()
+
+
+def test_scenario_tables_are_checked_by_the_core() -> None:
+    text = 'usvcore_scenario = 1\ntrajectory = "SET1"\n[controller]\nkind = "dobsmc"\nkk = 1.0\n'
+    with pytest.raises(usvcore.ConfigurationError) as info:
+        usvcore.Scenario.from_toml(text)
+    assert "controller: unknown parameter 'kk'; expected k, epsilon, h, delta, d_hat0, form" in (
+        str(info.value)
+    )
+
+
+def test_the_paper_s_numbers_are_written_once() -> None:
+    """0.1309 and the vessel presets are defined in the core alone (tests aside)."""
+    out = subprocess.run(
+        ["grep", "-rn", "0\\.1309", "python", "rust", "--include=*.py", "--include=*.rs"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+    ).stdout.splitlines()
+    code = [line for line in out if "/tests" not in line and "tests.rs" not in line]
+    assignment = re.compile(r"^[^:]+:\d+:\s*(pub const )?[A-Za-z_]\w*(: \w+)? = [^=]*0\.1309")
+    definitions = [line for line in code if assignment.search(line)]
+    assert len(definitions) == 1 and "dobsmc.rs" in definitions[0], definitions
+    presets = subprocess.run(
+        ["grep", "-rln", "-e", "-0.72253", "python", "rust"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=False,
+    ).stdout.split()
+    assert [p for p in presets if "test" not in p] == ["rust/core/src/vessel.rs"], presets
