@@ -1,4 +1,4 @@
-"""usvcore.fit: the objective on known numbers, the committed search (its scenarios give its
+"""usvcore.paper.fit: the objective on known numbers, the committed search (its scenarios give its
 MIAC bit for bit, it is what the code computes today), and the report section."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from importlib import resources
 
 import pytest
 import usvcore
-from usvcore import fit
 from usvcore.errors import ConfigurationError
-from usvcore.reproduce import CHANNELS, PAPER_MIAC, SETS, fmt
+from usvcore.paper import fit, fit_report
+from usvcore.paper.reproduce import CHANNELS, PAPER_MIAC, SETS, fmt
 
 PAPER_C3 = {s: PAPER_MIAC[s]["C3"] for s in SETS}
 
@@ -142,7 +142,7 @@ def test_worst_factor_refuses_what_is_not_a_number(value, shown) -> None:
 
 
 def test_committed_fit_ships_in_the_package() -> None:
-    assert resources.files("usvcore").joinpath("data/fit.json").is_file()
+    assert resources.files("usvcore.paper").joinpath("data/fit.json").is_file()
 
 
 @pytest.mark.parametrize("controller", fit.FIT_CONTROLLERS)
@@ -181,7 +181,7 @@ def test_committed_c2_search_is_current(committed) -> None:
 
 
 def test_section_states_the_committed_numbers(committed) -> None:
-    text = "\n".join(fit.render_section(committed))
+    text = "\n".join(fit_report.render_section(committed))
     assert text.startswith("## Which reading reproduces the paper")
     assert committed["search"]["commit"] in text
     rows = re.search(r"<!-- fit -->\n(.*?)<!-- /fit -->", text, re.S)

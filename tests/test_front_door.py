@@ -215,3 +215,14 @@ def test_simulate_writes_no_scenario_for_a_run_it_refuses(tmp_path, capsys) -> N
     assert list(tmp_path.iterdir()) == []
     assert main(["simulate", "SET1", "--t-final", "0.01", "--save-scenario", str(saved)]) == 0
     assert saved.exists()
+
+
+def test_the_paper_subpackage_loads_on_first_use() -> None:
+    out = _python(
+        "import json, sys, usvcore\n"
+        "before = [m for m in sys.modules if m.startswith('usvcore.paper')]\n"
+        "usvcore.paper\n"
+        "after = sorted(m for m in sys.modules if m.startswith('usvcore.paper'))\n"
+        "print(json.dumps([before, after, 'matplotlib' in sys.modules]))"
+    )
+    assert json.loads(out.stdout) == [[], ["usvcore.paper"], False]

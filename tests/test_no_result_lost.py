@@ -261,19 +261,19 @@ def test_cli_reproduce_refuses_bad_dt_and_a_file_as_out(tmp_path, capsys) -> Non
     assert (
         capsys.readouterr().err == f"usvcore: error: --out: '{afile}' is a file, not a directory\n"
     )
-    from usvcore.reproduce import reproduce
+    from usvcore.paper.reproduce import reproduce
 
     _raises(ConfigurationError, f"out: '{afile}' is a file, not a directory", reproduce, afile)
     _raises(ConfigurationError, "workers: must be >= 1, got 0", reproduce, tmp_path, workers=0)
 
 
 def test_cli_ctrl_c_in_robustness_is_one_line(tmp_path, capsys, monkeypatch) -> None:
-    import usvcore.robustness
+    import usvcore.paper.robustness
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(usvcore.robustness, "run_study", interrupted)
+    monkeypatch.setattr(usvcore.paper.robustness, "run_study", interrupted)
     assert main(["robustness", "--n", "2", "--out", str(tmp_path / "rob")]) == 130
     assert capsys.readouterr().err == "usvcore: interrupted (Ctrl-C)\n"
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import usvcore
 from usvcore.cli import main
-from usvcore.reproduce import CHANNELS, CONTROLLERS, PAPER_MIAC, PAPER_MIAC_PRINTED, SETS, fmt
+from usvcore.paper._miac import CHANNELS, CONTROLLERS, PAPER_MIAC, PAPER_MIAC_PRINTED, SETS, fmt
 
 FIGURES = (
     "fig3_set1_desired.png",
@@ -168,6 +168,6 @@ def test_identification_in_report(report, results) -> None:
 def test_report_is_a_function_of_results_json(report, results) -> None:
     """report.md is rendered from exactly what results.json holds: re-rendering it from the
     file gives the same text, so the two cannot disagree."""
-    from usvcore.reproduce import render_report
+    from usvcore.paper.reproduce import render_report
 
     assert render_report(results, results["figures"]) == report

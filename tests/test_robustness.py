@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 import usvcore
 from usvcore.cli import main
-from usvcore.robustness import (
+from usvcore.paper.robustness import (
     PERCENTILES,
     StudySettings,
     available_controllers,
     draw_case,
     run_study,
 )
-from usvcore.robustness_report import write_report
+from usvcore.paper.robustness_report import write_report
 
 SMALL = {"n": 4, "t_final": 4.0, "controllers": ("pid", "dobsmc")}
 

@@ -5,7 +5,8 @@ Vessel With Uncertainties" (IEEE Access): the 3-DOF model (1)-(7), the DOB-SMC c
 (15)-(21) and the PID (42), on the paper's trajectories (45)-(50) under the disturbance (43),
 scored by MIAC (44); the linear model (8)-(14) (:func:`linearize`), its identification from
 step responses (:func:`identify`) and C1, a reconstruction of the adaptive dynamic-surface
-controller of the paper's [11] (:class:`Adsc`). ``usvcore reproduce`` writes the comparison.
+controller of the paper's [11] (:class:`Adsc`). ``usvcore reproduce`` writes the comparison (the
+paper's studies are in :mod:`usvcore.paper`).
 
 >>> import usvcore
 >>> res = usvcore.simulate("SET1", "dobsmc")
@@ -42,6 +43,7 @@ from .vessel import Vessel, get_vessel, waterjet_tau
 _LAZY = {
     "design": ("usvcore.design", None),
     "frames": ("usvcore.frames", None),
+    "paper": ("usvcore.paper", None),
     "plots": ("usvcore.plots", None),
     "stability": ("usvcore.stability", None),
     "tables": ("usvcore.tables", None),

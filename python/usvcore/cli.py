@@ -5,7 +5,7 @@
 ``usvcore reproduce [--out DIR]`` reproduces the paper's comparison (Tables 2, 3, Figs. 3-8).
 Exit status: 0 ok, 2 bad input, 3 the run diverged.
 ``usvcore robustness --n 1000 --out DIR`` runs the Monte Carlo robustness study
-(:mod:`usvcore.robustness`) and writes its report to DIR.
+(:mod:`usvcore.paper.robustness`) and writes its report to DIR.
 ``usvcore --version`` prints the version. Every command takes ``-q``/``--quiet`` (nothing on
 stdout and no progress bar; files are still written, errors still go to stderr). Progress bars
 are drawn only when stderr is a terminal, unless ``--progress`` asks for one.
@@ -140,14 +140,8 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ._validate import real
-    from .reproduce import (  # loads matplotlib
-        CONTROLLERS,
-        PAPER_MIAC_PRINTED,
-        SETS,
-        diverged_runs,
-        fmt,
-        reproduce,
-    )
+    from .paper._miac import CONTROLLERS, PAPER_MIAC_PRINTED, SETS, fmt
+    from .paper.reproduce import diverged_runs, reproduce  # loads matplotlib
 
     real("dt", args.dt, positive=True)  # as reproduce() checks it, before --out is created
     _out_dir(args.out)
@@ -167,7 +161,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
             paper = " | ".join(PAPER_MIAC_PRINTED[s][c])
             say(f"| {s} | {c} | {ours} | {paper} |")
     if args.fit:
-        from .fit import worst_factor
+        from .paper.fit import worst_factor
 
         srch = res["fit"]["search"]
         for c in ("C2", "C3"):
@@ -322,8 +316,8 @@ def _out_dir(path: str) -> None:
 
 
 def _cmd_robustness(args: argparse.Namespace) -> int:
-    from .robustness import StudySettings, run_study
-    from .robustness_report import write_report
+    from .paper.robustness import StudySettings, run_study
+    from .paper.robustness_report import write_report
 
     settings = StudySettings(
         n=args.n,
@@ -350,13 +344,13 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
 
 
 def _check_study(settings: Any) -> None:
-    """What :func:`usvcore.robustness.run_study` checks only when it builds the runs (the
+    """What :func:`usvcore.paper.robustness.run_study` checks only when it builds the runs (the
     trajectory, the control period, the rate limits, the threads): checked on the first case,
     so that a bad argument is refused before ``--out`` is created."""
     import numpy as np
 
     from .batch import _threads
-    from .robustness import _scenario, draw_case
+    from .paper.robustness import _scenario, draw_case
     from .simulation import prepare
 
     case = draw_case(settings, 0, np.random.SeedSequence(settings.seed).spawn(1)[0])

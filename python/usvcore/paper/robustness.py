@@ -33,15 +33,15 @@ from typing import Any
 
 import numpy as np
 
-from .actuators import ForceLimits
-from .batch import simulate_batch
-from .controllers import DobSmc, get_controller
-from .environment import Current, Environment, Waves, Wind
-from .errors import ConfigurationError
-from .sampling import SampledControl
-from .scenario import Scenario
-from .uncertainty import random_plant
-from .vessel import Vessel, get_vessel
+from ..actuators import ForceLimits
+from ..batch import simulate_batch
+from ..controllers import DobSmc, get_controller
+from ..environment import Current, Environment, Waves, Wind
+from ..errors import ConfigurationError
+from ..sampling import SampledControl
+from ..scenario import Scenario
+from ..uncertainty import random_plant
+from ..vessel import Vessel, get_vessel
 
 CHANNELS = ("x", "y", "psi")
 EFFORT_CHANNELS = ("X", "Y", "N")

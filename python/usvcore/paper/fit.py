@@ -37,7 +37,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -45,40 +45,25 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from ._paper_miac import CHANNELS, PAPER_MIAC, SETS, fmt, jsonable
-from ._validate import _describe
-from .batch import simulate_batch
-from .controllers import H_PAPER, DobSmc, Pid
-from .disturbance import Disturbance
-from .errors import ConfigurationError
-from .sampling import SampledControl, boundary_layer_period_limit
-from .scenario import Scenario
-from .trajectory import get_trajectory
-from .vessel import Vessel
-
-#: Recorded samples of the scenarios (every 10th step, as ``usvcore reproduce``; MIAC uses every
-#: step whatever it is).
-RECORD_EVERY = 10
+from .._validate import _describe
+from ..batch import simulate_batch
+from ..controllers import DobSmc
+from ..errors import ConfigurationError
+from ..sampling import boundary_layer_period_limit
+from ..scenario import Scenario
+from ._miac import CHANNELS, PAPER_MIAC, SETS, jsonable
+from .readings import (
+    CORIOLIS_READINGS,
+    D_HAT0_READINGS,
+    INTEGRATORS,
+    PID_DERIVATIVES,
+    PID_FRAMES,
+    XI0_READINGS,
+    Reading,
+)
 
 #: The controllers the search fits.
 FIT_CONTROLLERS = ("C2", "C3")
-
-#: The observer's starts searched, by key: what d-hat(0) is.
-D_HAT0_READINGS = ("0", "H^-1 nu(0)", "d(0)")
-
-#: C2's integral starts searched, by key: xi(0) = 0, or the xi(0) whose Ki xi(0) cancels d(0).
-XI0_READINGS = ("0", "-d(0)/Ki")
-
-#: The vessel readings of C(nu) in (5) (``Vessel.coriolis``).
-CORIOLIS_READINGS = ("printed", "symmetric")
-
-#: The integration schemes (``simulate(integrator=...)``).
-INTEGRATORS = ("rk4", "euler")
-
-#: C2's frames of the integral and places of the derivative (``Pid.integral_frame``,
-#: ``Pid.derivative``).
-PID_FRAMES = ("earth", "body")
-PID_DERIVATIVES = ("error", "measurement")
 
 #: Coarse grid of C3: boundary layer, observer start, (control period, RK4 step).
 C3_DELTAS = (0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
@@ -173,176 +158,6 @@ def log_residual(
             else:  # the ratio over- or underflows a float: the logs do not
                 worst = max(worst, abs(math.log(v) - math.log(p)))
     return worst
-
-
-@dataclass(frozen=True)
-class Reading:
-    """One reading of the open settings.
-
-    Parameters
-    ----------
-    dt : float
-        Integration step (s).
-    period : float, optional
-        Control period ``T_c`` of a zero-order hold (s); None: continuous-time control.
-    delta : float, optional
-        C3's boundary layer (18) (None for C2).
-    d_hat0 : str, optional
-        C3's observer start, a key of :data:`D_HAT0_READINGS` (None for C2).
-    integrator : str
-        ``"rk4"`` or ``"euler"`` (:data:`INTEGRATORS`).
-    coriolis : str
-        The vessel's reading of C(nu) in (5), ``"printed"`` or ``"symmetric"``.
-    integral_frame, derivative, xi0 : str, optional
-        C2's frame of the integral (:data:`PID_FRAMES`), place of the derivative
-        (:data:`PID_DERIVATIVES`) and integral start (a key of :data:`XI0_READINGS`); None for
-        C3. None for C2 reads as ``"earth"``, ``"error"``, ``"0"`` (usvcore's defaults).
-    """
-
-    dt: float
-    period: float | None = None
-    delta: float | None = None
-    d_hat0: str | None = None
-    integrator: str = "rk4"
-    coriolis: str = "printed"
-    integral_frame: str | None = None
-    derivative: str | None = None
-    xi0: str | None = None
-
-    def controller(self, set_name: str = "SET1") -> DobSmc | Pid:
-        """The controller of this reading: C3 when ``delta`` is set, else C2 as printed.
-
-        Parameters
-        ----------
-        set_name : {"SET1", "SET2"}
-            The trajectory (C2's ``xi0 = "-d(0)/Ki"`` depends on its start heading).
-
-        Returns
-        -------
-        DobSmc or Pid
-            C3 with this ``delta`` and ``d_hat0``, or C2 with the gains of the paper and this
-            reading's integral and derivative.
-
-        Raises
-        ------
-        ConfigurationError
-            ``d_hat0`` or ``xi0`` is not one of its keys.
-        """
-        if self.delta is None:
-            frame = self.integral_frame or "earth"
-            return Pid(
-                integral_frame=frame,  # type: ignore[arg-type]
-                derivative=self.derivative or "error",  # type: ignore[arg-type]
-                xi0=_xi0(self.xi0 or "0", frame, set_name),
-            )
-        return DobSmc(delta=self.delta, d_hat0=_d_hat0(self.d_hat0 or "0"))
-
-    def vessel(self) -> Vessel:
-        """The paper's vessel (Table 1) with this reading of C(nu) in (5).
-
-        Returns
-        -------
-        Vessel
-            :meth:`usvcore.Vessel.paper` with ``coriolis_form`` set to :attr:`coriolis`.
-        """
-        return replace(Vessel.paper(), coriolis_form=self.coriolis)
-
-    def scenario(self, set_name: str) -> Scenario:
-        """The run of this reading on ``set_name`` (vessel and disturbance of the paper).
-
-        Parameters
-        ----------
-        set_name : {"SET1", "SET2"}
-            The trajectory.
-
-        Returns
-        -------
-        Scenario
-            Runnable as is; its TOML is what results.json's ``fit`` holds.
-
-        Raises
-        ------
-        ConfigurationError
-            An unknown trajectory, or a bad setting (checked by :class:`usvcore.Scenario`).
-        """
-        return Scenario(
-            trajectory=get_trajectory(set_name),
-            controller=self.controller(set_name),
-            vessel=self.vessel(),
-            disturbance=Disturbance.paper(),
-            dt=self.dt,
-            integrator=self.integrator,  # type: ignore[arg-type]
-            record_every=RECORD_EVERY,
-            sampling=None if self.period is None else SampledControl(self.period),
-        )
-
-    def describe(self) -> str:
-        """The reading in words, as the report writes it.
-
-        Returns
-        -------
-        str
-            E.g. ``"C(ν) as printed, Δ = 0.1, d̂(0) = 0, continuous-time control, RK4 dt =
-            0.001 s"``.
-        """
-        parts = [
-            "C(ν) with m23 as printed"
-            if self.coriolis == "printed"
-            else "C(ν) with the symmetric (m23 + m32)/2"
-        ]
-        if self.delta is not None:
-            parts.append(f"Δ = {fmt(self.delta)}")
-            parts.append(f"d̂(0) = {self.d_hat0}")
-        else:
-            parts.append(f"integral in the {self.integral_frame or 'earth'} frame")
-            parts.append(f"derivative on the {self.derivative or 'error'}")
-            parts.append(f"ξ(0) = {self.xi0 or '0'}")
-        parts.append(
-            "continuous-time control"
-            if self.period is None
-            else f"zero-order hold at T_c = {fmt(self.period)} s"
-        )
-        scheme = "RK4" if self.integrator == "rk4" else "Euler"
-        parts.append(f"{scheme} dt = {fmt(self.dt)} s")
-        return ", ".join(parts)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The reading as plain data (results.json).
-
-        Returns
-        -------
-        dict
-            Every field (None where not set).
-        """
-        return asdict(self)
-
-
-def _d_hat0(key: str) -> np.ndarray:
-    if key == "0":
-        return np.zeros(3)
-    if key == "H^-1 nu(0)":
-        return np.array([3.0, 0.0, 0.0]) / H_PAPER  # both SETs start with nu(0) = (3, 0, 0)
-    if key == "d(0)":
-        return Disturbance.paper().evaluate(0.0).ravel()
-    raise ConfigurationError(f"d_hat0: expected one of {D_HAT0_READINGS}, got {key!r}")
-
-
-def _xi0(key: str, frame: str, set_name: str) -> np.ndarray:
-    """C2's integral start: 0, or the xi(0) with ``Ki xi(0) = -d(0)`` in the body frame (the
-    force ``Ki xi`` adds at t = 0 then cancels (43)'s d(0); in the earth frame ``R(psi0)`` turns
-    it there)."""
-    if key == "0":
-        return np.zeros(3)
-    if key == "-d(0)/Ki":
-        cancel = -Disturbance.paper().evaluate(0.0).ravel()  # the force Ki xi(0) should be
-        if frame == "earth":  # Ki xi enters (42) as R(psi)^T Ki xi: turn it by R(psi0)
-            psi0 = float(get_trajectory(set_name).eta0[2])
-            c, s = math.cos(psi0), math.sin(psi0)
-            cancel = np.array(
-                [c * cancel[0] - s * cancel[1], s * cancel[0] + c * cancel[1], cancel[2]]
-            )
-        return cancel / Pid().ki
-    raise ConfigurationError(f"xi0: expected one of {XI0_READINGS}, got {key!r}")
 
 
 def _paper(controller: str) -> dict[str, tuple[float, ...]]:
@@ -604,8 +419,9 @@ def _summary(reading: Reading, paper: dict[str, tuple[float, ...]]) -> dict[str,
 
 def _commit() -> str | None:
     """The git commit of the source tree this module runs from (``+dirty`` with local changes),
-    or None outside a git checkout."""
-    here = Path(__file__).resolve().parent
+    or None outside a git checkout. Local changes count anywhere in the package, whose code
+    the fit runs."""
+    here = Path(__file__).resolve().parents[1]
     try:
         head = subprocess.run(
             ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, check=True
@@ -652,8 +468,8 @@ def run_fit(*, threads: int = 1) -> dict[str, Any]:
 
 
 def write_fit(path: str | Path | None = None, *, threads: int = 1) -> Path:
-    """Run the search and write it as the committed result (how ``usvcore/data/fit.json`` is
-    made: ``python -c "import usvcore.fit as f; f.write_fit()"`` in a clean checkout, then
+    """Run the search and write it as the committed result (how ``usvcore/paper/data/fit.json`` is
+    made: ``python -c "import usvcore.paper.fit as f; f.write_fit()"`` in a clean checkout, then
     commit the file).
 
     Parameters
@@ -676,7 +492,7 @@ def write_fit(path: str | Path | None = None, *, threads: int = 1) -> Path:
 
 
 def committed_fit() -> dict[str, Any]:
-    """The search's result as committed in the package (``usvcore/data/fit.json``).
+    """The search's result as committed in the package (``usvcore/paper/data/fit.json``).
 
     Returns
     -------
@@ -689,78 +505,14 @@ def committed_fit() -> dict[str, Any]:
         The file is missing from the installation.
     """
     try:
-        text = resources.files("usvcore").joinpath(DATA_FILE).read_text(encoding="utf-8")
+        text = resources.files("usvcore.paper").joinpath(DATA_FILE).read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigurationError(
-            f"the committed fit usvcore/{DATA_FILE} is missing ({exc})"
+            f"the committed fit usvcore/paper/{DATA_FILE} is missing ({exc})"
         ) from None
     doc = json.loads(text)
     doc["search"]["source"] = "committed"
     return doc
-
-
-def render_section(fit: dict[str, Any]) -> list[str]:
-    """The report's section "Which reading reproduces the paper", from the fit.
-
-    Parameters
-    ----------
-    fit : dict
-        What :func:`run_fit` or :func:`committed_fit` returns.
-
-    Returns
-    -------
-    list of str
-        The section's markdown lines.
-    """
-    srch = fit["search"]
-    commit = srch.get("commit") or "an unknown commit"
-    if srch["source"] == "committed":
-        origin = (
-            f"The search below was computed by `usvcore reproduce --fit` at commit {commit} "
-            f"(`python/usvcore/{DATA_FILE}`, {srch['runs']} runs); `usvcore reproduce --fit` "
-            "runs it again."
-        )
-    else:
-        origin = f"The search below was run by this command ({srch['runs']} runs, commit {commit})."
-    lines = [
-        "## Which reading reproduces the paper",
-        "",
-        origin + " It looks for the reading of the paper's open settings that brings a "
-        "controller's six MIAC entries closest to Tables 2 and 3, by the objective "
-        "max |log(ours/paper)| over SET1, SET2 and x, y, ψ (its exp is the factor by which the "
-        "worst entry misses). Searched: the vessel's C(ν) in (5) with m23 as printed or with "
-        "the symmetric (m23 + m32)/2 of Skjetne's model; RK4 or fixed-step Euler at dt = 1, 5 "
-        "and 10 ms; continuous-time or zero-order-hold control at a period T_c; for C3 its Δ "
-        "and the observer's start d̂(0) (0, H⁻¹ν(0) i.e. Z(0) = 0, or d(0)); for C2, with the "
-        "gains as printed, the frame of its integral (earth or body), its derivative on the "
-        "error or on the measurement, and the integral's start ξ(0) (0, or the value whose "
-        "Ki ξ(0) cancels d(0)). A coarse grid, then a bounded scalar search (scipy) on log Δ "
-        "(C3) and log T_c (sampled readings). The scenarios of the best readings are in "
-        "results.json (`fit`), runnable as is.",
-        "",
-        "<!-- fit -->",
-        "| controller | reading | SET | MIAC x_e | MIAC y_e | MIAC ψ_e | paper x_e | paper y_e "
-        "| paper ψ_e | worst factor |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for c in FIT_CONTROLLERS:
-        f = fit[c]
-        for label, part in (("best", f), ("default", f["default"])):
-            for i, s in enumerate(SETS):
-                ours = " | ".join(fmt(part["miac"][s][ch]) for ch in CHANNELS)
-                pap = " | ".join(fmt(f["paper"][s][ch]) for ch in CHANNELS)
-                head = f"{c} | {label}: {part['description']}" if i == 0 else " | "
-                factor = fmt(worst_factor(part["log_residual"])) if i == 0 else ""
-                lines.append(f"| {head} | {s} | {ours} | {pap} | {factor} |")
-    lines += ["<!-- /fit -->", ""]
-    for c in FIT_CONTROLLERS:
-        lines.append("- " + _verdict(c, fit[c]))
-    lines += [
-        "",
-        "Not searched: " + "; ".join(srch["not_searched"]) + ".",
-        "",
-    ]
-    return lines
 
 
 def worst_factor(residual: float | None) -> float | None:
@@ -820,88 +572,6 @@ def _number_text(value: Any) -> str:
     return _describe(value)
 
 
-#: How the report names each field of a :class:`Reading`.
-_FIELD_WORDS = {
-    "dt": "the step",
-    "period": "the zero-order hold",
-    "delta": "Δ",
-    "d_hat0": "the observer's start",
-    "integrator": "the integrator",
-    "coriolis": "the C(ν) reading",
-    "integral_frame": "the integral's frame",
-    "derivative": "the derivative's place",
-    "xi0": "the integral's start",
-}
-
-
-def _verdict(c: str, f: dict[str, Any]) -> str:
-    """The honest sentence on what a controller's fit suggests."""
-    best, base = worst_factor(f["log_residual"]), worst_factor(f["default"]["log_residual"])
-    ratios = [
-        f["miac"][s][ch] / f["paper"][s][ch]
-        for s in SETS
-        for ch in CHANNELS
-        if f["miac"][s][ch] is not None
-    ]
-    if best is None:
-        return f"{c}: no reading searched gives all six entries (a run diverged)."
-    text = (
-        f"**{c}**: the closest reading, {f['description']}, comes within a factor "
-        f"{fmt(best)} of all six of the paper's entries (the default reading: "
-        f"{fmt(base)}); its entries are {fmt(min(ratios))} to {fmt(max(ratios))} times the "
-        "paper's."
-    )
-    srch = f["searched"]
-    if srch["factor_range"] is not None:
-        lo, hi = srch["factor_range"]
-        text += (
-            f" Over the {srch['readings']} readings evaluated the worst factor ranges from "
-            f"{fmt(lo)} to {fmt(hi)}"
-            + (f" ({srch['diverged']} diverged)." if srch["diverged"] else ".")
-        )
-    parts = [
-        f"{_FIELD_WORDS[a['field']]} (factor {fmt(a['factor_without'])} without it)"
-        if a["factor_without"] is not None
-        else f"{_FIELD_WORDS[a['field']]} (diverges without it)"
-        for a in f.get("attribution", [])
-    ]
-    if parts:
-        text += " What it changes from the default, each put back alone: " + "; ".join(parts) + "."
-    chk = f.get("step_check")
-    if chk is not None:
-        text += (
-            f" The default reading's entries move by at most "
-            f"{fmt(100 * chk['max_relative_change'])} % from dt = {fmt(chk['dt'])} s to "
-            f"{fmt(chk['fine_dt'])} s, so integration error does not explain the gap."
-        )
-    own = f.get("best_step_check")
-    if own is not None and own["max_relative_change"] > 0.05:
-        text += (
-            f" The closest reading's own entries move by up to "
-            f"{fmt(100 * own['max_relative_change'])} % at a {CHECK_REFINEMENT}x finer step: "
-            "much of its approach to the tables is integration error, not a set-up."
-        )
-    limit, period = f.get("period_limit"), f["reading"]["period"]
-    if limit is not None and period is not None and period > limit:
-        text += (
-            f" Its control period is {fmt(period / limit)} times the largest one at which C3's "
-            f"boundary layer stays stable ({fmt(limit)} s, `boundary_layer_period_limit`): in "
-            "this reading the sampled loop chatters inside the layer."
-        )
-    if best < 1.1:
-        return text + " This reading reproduces the tables to within 10 %."
-    if best < 1.5:
-        return text + (
-            " This reading comes near the tables but not to the printed digits: it is a "
-            "plausible account of the paper's set-up, not a proof of it."
-        )
-    return text + (
-        f" No reading within the model comes within a factor {fmt(best)}: the paper's "
-        f"{c} numbers need something the searched settings do not give (one of the settings "
-        "not searched below, or a set-up the paper does not describe)."
-    )
-
-
 __all__ = [
     "D_HAT0_READINGS",
     "FIT_CONTROLLERS",
@@ -911,7 +581,6 @@ __all__ = [
     "default_reading",
     "fit_controller",
     "log_residual",
-    "render_section",
     "run_fit",
     "worst_factor",
     "write_fit",

@@ -30,7 +30,7 @@ def report_markdown(study: StudyResult) -> str:
     Parameters
     ----------
     study : StudyResult
-        What :func:`usvcore.robustness.run_study` produced.
+        What :func:`usvcore.paper.robustness.run_study` produced.
 
     Returns
     -------
@@ -281,7 +281,7 @@ def write_report(study: StudyResult, out: str | os.PathLike[str]) -> Path:
     Parameters
     ----------
     study : StudyResult
-        What :func:`usvcore.robustness.run_study` produced.
+        What :func:`usvcore.paper.robustness.run_study` produced.
     out : str or os.PathLike
         The output directory (created with its parents if needed; files of the same names are
         replaced).

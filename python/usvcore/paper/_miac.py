@@ -1,5 +1,7 @@
-"""The paper's Tables 2 and 3 (MIAC (44) of C1, C2, C3 on SET1 and SET2) and how the
-reproduction writes numbers; shared by :mod:`usvcore.reproduce` and :mod:`usvcore.fit`."""
+"""The paper's Tables 2 and 3 (MIAC (44) of C1, C2, C3 on SET1 and SET2), C3's sensitivity
+grid and how the reproduction writes numbers (a diverged run's do not exist); shared by
+:mod:`usvcore.paper.reproduce`, :mod:`usvcore.paper.reproduce_report` and
+:mod:`usvcore.paper.fit`."""
 
 from __future__ import annotations
 
@@ -11,6 +13,10 @@ import numpy as np
 CHANNELS = ("x", "y", "psi")
 CONTROLLERS = ("C1", "C2", "C3")
 SETS = ("SET1", "SET2")
+
+#: Sensitivity grid of C3 (everything else at the paper's settings).
+DELTAS = (0.01, 0.05, 0.1, 0.5, 1.0, 2.0)
+DTS = (1e-2, 5e-3, 1e-3, 2.5e-4)
 
 #: Tables 2 and 3 of the paper as printed: MIAC of x_e, y_e, psi_e.
 PAPER_MIAC_PRINTED: dict[str, dict[str, tuple[str, str, str]]] = {
@@ -77,3 +83,15 @@ def jsonable(x: Any) -> Any:
     if isinstance(x, (np.integer, np.bool_)):
         return x.item()
     return x
+
+
+def extent(values: list[Any]) -> tuple[float | None, float | None]:
+    """``(min, max)`` of the values that exist (a diverged run's are NaN, or None in
+    results.json); ``(None, None)`` when none does."""
+    known = [v for v in values if v is not None and math.isfinite(v)]
+    return (min(known), max(known)) if known else (None, None)
+
+
+def times(a: float, b: float | None) -> float | None:
+    """``a * b``, or None where ``b`` does not exist (a diverged run's number)."""
+    return None if b is None else a * b

@@ -3,7 +3,7 @@ shrinks (a study over :func:`usvcore.simulate` runs with :class:`usvcore.Sampled
 
 from __future__ import annotations
 
-from .simulation import simulate
+from ..simulation import simulate
 
 
 def convergence_table(
