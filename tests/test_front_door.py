@@ -217,6 +217,72 @@ def test_simulate_writes_no_scenario_for_a_run_it_refuses(tmp_path, capsys) -> N
     assert saved.exists()
 
 
+#: The paper's studies moved to usvcore.paper; the old modules keep their public names for one
+#: release: old module -> {name: the module of usvcore.paper that now has it}.
+OLD_PATHS = {
+    "reproduce": {
+        "reproduce": "reproduce",
+        "Reproduction": "reproduce",
+        "build_results": "reproduce",
+        "DELTAS": "_miac",
+        "DTS": "_miac",
+        "RK4_LIMIT": "reproduce",
+        "ROBUST_WIDTH": "reproduce",
+        "RECORD_EVERY": "reproduce",
+        "PAPER_PERCENT_TEXT": "reproduce",
+        "render_report": "reproduce_report",
+        "diverged_runs": "reproduce_report",
+        "PAPER_MIAC": "_miac",
+        "PAPER_MIAC_PRINTED": "_miac",
+        "CHANNELS": "_miac",
+        "CONTROLLERS": "_miac",
+        "SETS": "_miac",
+        "fmt": "_miac",
+        "committed_fit": "fit",
+        "run_fit": "fit",
+        "render_section": "fit_report",
+    },
+    "fit": {
+        "fit_controller": "fit",
+        "run_fit": "fit",
+        "write_fit": "fit",
+        "log_residual": "fit",
+        "worst_factor": "fit",
+        "default_reading": "fit",
+        "NOT_SEARCHED": "fit",
+        "Reading": "readings",
+        "D_HAT0_READINGS": "readings",
+        "RECORD_EVERY": "readings",
+        "render_section": "fit_report",
+        "jsonable": "_miac",
+    },
+    "robustness": {
+        "run_study": "robustness",
+        "StudySettings": "robustness",
+        "LABELS": "robustness",
+    },
+    "robustness_report": {
+        "write_report": "robustness_report",
+        "report_markdown": "robustness_report",
+    },
+    "convergence": {"convergence_table": "convergence"},
+}
+
+
+@pytest.mark.parametrize("old", sorted(OLD_PATHS))
+def test_the_old_paths_of_the_paper_studies_still_work(old: str) -> None:
+    import importlib
+
+    module = importlib.import_module(f"usvcore.{old}")
+    for name, new in OLD_PATHS[old].items():
+        assert getattr(module, name) is getattr(
+            importlib.import_module(f"usvcore.paper.{new}"), name
+        ), name
+    assert set(module.__all__) <= set(vars(module))
+    # from usvcore.<old> import <name> works for every name it had before the move
+    exec(f"from usvcore.{old} import {', '.join(OLD_PATHS[old])}", {})
+
+
 def test_the_paper_subpackage_loads_on_first_use() -> None:
     out = _python(
         "import json, sys, usvcore\n"
