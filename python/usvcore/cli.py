@@ -141,7 +141,8 @@ def _show_progress(args: argparse.Namespace) -> bool:
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ._validate import real
     from .paper._miac import CONTROLLERS, PAPER_MIAC_PRINTED, SETS, fmt
-    from .paper.reproduce import diverged_runs, reproduce  # loads matplotlib
+    from .paper.reproduce import reproduce  # loads matplotlib
+    from .paper.reproduce_report import diverged_runs
 
     real("dt", args.dt, positive=True)  # as reproduce() checks it, before --out is created
     _out_dir(args.out)

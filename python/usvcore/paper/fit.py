@@ -573,10 +573,8 @@ def _number_text(value: Any) -> str:
 
 
 __all__ = [
-    "D_HAT0_READINGS",
     "FIT_CONTROLLERS",
     "NOT_SEARCHED",
-    "Reading",
     "committed_fit",
     "default_reading",
     "fit_controller",

@@ -49,7 +49,7 @@ from ._miac import (
 from ._miac import extent as _extent
 from ._miac import jsonable as _jsonable
 from .fit import committed_fit, run_fit
-from .reproduce_report import diverged_runs, render_report
+from .reproduce_report import render_report
 
 #: The percentages the paper's text quotes (C3 as a share of C1 and of C2), per SET and channel.
 PAPER_PERCENT_TEXT: dict[str, dict[str, tuple[float, float]]] = {
@@ -521,4 +521,4 @@ def reproduce(
     )
 
 
-__all__ = ["PAPER_MIAC", "PAPER_PERCENT_TEXT", "Reproduction", "diverged_runs", "fmt", "reproduce"]
+__all__ = ["PAPER_MIAC", "PAPER_PERCENT_TEXT", "Reproduction", "build_results", "fmt", "reproduce"]
