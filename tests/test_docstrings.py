@@ -47,6 +47,7 @@ COVERED_MODULES = [
     "usvcore.resultfile",
     "usvcore.spec",
     "usvcore.design",
+    "usvcore._design_certificates",
     "usvcore.stability",
     "usvcore.linear",
     "usvcore.identification",
