@@ -52,6 +52,7 @@ LAYERS: dict[str, int] = {
     "robustness": 5,
     "robustness_report": 5,
     "stability": 5,
+    "_stability_loop": 5,
     "convergence": 5,
     "paper": 5,
     "envs": 5,

@@ -168,7 +168,7 @@ def test_certify_with_a_designed_gain_and_an_explicit_gamma():
 def test_certify_uses_the_cores_coriolis_which_is_linear_in_nu(vessel) -> None:
     # certify builds C(nu) s from the three C(e_k) of Vessel.coriolis (the core's C of (5)):
     # exact only because C is linear in nu, checked here against the core at random velocities.
-    from usvcore.stability import _coriolis_times
+    from usvcore._stability_loop import _coriolis_times
 
     v = usvcore.get_vessel(vessel)
     rng = np.random.default_rng(5)
