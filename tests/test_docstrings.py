@@ -65,6 +65,7 @@ COVERED_MODULES = [
     "usvcore.tables",
     "usvcore.errors",
     "usvcore.plant",
+    "usvcore.control_step",
     "usvcore.envs._options",
     "usvcore.envs._tracking",
     "usvcore.envs.path_tracking",

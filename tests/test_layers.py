@@ -40,6 +40,7 @@ LAYERS: dict[str, int] = {
     "simulation": 3,
     "identification": 3,
     "plant": 3,
+    "control_step": 3,
     "frames": 3,
     "tables": 3,
     "scenario": 4,
