@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import usvcore
 from usvcore import _core
 from usvcore.controllers import ADSC_A_PAPER, CONTROLLER_KINDS, H_PAPER

@@ -227,7 +227,9 @@ def test_bad_controller_parameters():
         ConfigurationError, match=r"controller.k: expected a scalar or 3 values, got 2 values"
     ):
         usvcore.DobSmc(k=[1.0, 2.0])
-    with pytest.raises(ConfigurationError, match=r"controller.kp\[1\]: expected a finite number, got inf"):
+    with pytest.raises(
+        ConfigurationError, match=r"controller.kp\[1\]: expected a finite number, got inf"
+    ):
         usvcore.Pid(kp=[1.0, np.inf, 1.0])
 
 

@@ -142,7 +142,9 @@ def test_memory_guard_suggests_the_smallest_record_every_that_fits() -> None:
 def test_controller_and_vessel_constructors() -> None:
     _raises(CE, "controller.delta must be > 0, got -0.1", usvcore.DobSmc, delta=-0.1)
     # k=False used to be taken as the gain 0 (found by tests/test_public_api_hypothesis.py).
-    _raises(TypeError, "controller.k: expected a scalar or 3 values, got False", usvcore.DobSmc, k=False)
+    _raises(
+        TypeError, "controller.k: expected a scalar or 3 values, got False", usvcore.DobSmc, k=False
+    )
     _raises(
         CE,
         "controller.k: expected a scalar or 3 values, got 2 values",
