@@ -133,7 +133,7 @@ def test_the_paper_s_numbers_are_written_once() -> None:
     definitions = [line for line in code if assignment.search(line)]
     assert len(definitions) == 1 and "dobsmc.rs" in definitions[0], definitions
     presets = subprocess.run(
-        ["grep", "-rln", "-e", "-0.72253", "python", "rust"],
+        ["grep", "-rln", "-e", "-0.88965", "-e", "-36.47287", "python", "rust"],
         cwd=ROOT,
         capture_output=True,
         text=True,

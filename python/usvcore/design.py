@@ -259,7 +259,8 @@ def _paper_design(req: _Requirements) -> ObserverDesign:
     bad = req.violations(d)
     if bad:
         raise DesignError(
-            "infeasible: the paper's H = 0.1309 I does not meet the requirements: " + "; ".join(bad)
+            f"infeasible: the paper's H = {H_PAPER} I does not meet the requirements: "
+            + "; ".join(bad)
         )
     return d
 
