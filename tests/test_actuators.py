@@ -149,7 +149,7 @@ def test_rate_limits_need_sampled_data_control() -> None:
         (
             lambda: ForceLimits(max=[1, 0, 1]),
             ConfigurationError,
-            r"^actuator\.max: limits must be > 0",
+            r"^actuator\.max\[1\] must be > 0, got 0$",
         ),
         (
             lambda: ForceLimits(max=[1, 2]),
@@ -157,7 +157,7 @@ def test_rate_limits_need_sampled_data_control() -> None:
             r"^actuator\.max: expected a scalar or 3 values",
         ),
         (lambda: ForceLimits(max=float("nan")), ConfigurationError, r"^actuator\.max"),
-        (lambda: ForceLimits(max="big"), TypeError, r"^actuator\.max: expected numbers"),
+        (lambda: ForceLimits(max="big"), TypeError, r"^actuator\.max: expected a scalar or 3"),
         (
             lambda: WaterJet(thrust_max=10, thrust_min=20),
             ConfigurationError,
@@ -171,7 +171,7 @@ def test_rate_limits_need_sampled_data_control() -> None:
         (
             lambda: WaterJet(thrust_max=10, thrust_rate=-1),
             ConfigurationError,
-            r"^actuator\.thrust_rate: must be > 0",
+            r"^actuator\.thrust_rate must be > 0, got -1$",
         ),
         (
             lambda: usvcore.simulate("SET1", "pid", t_final=0.1, actuator="jet"),
@@ -215,48 +215,58 @@ def test_waterjet_tau_at_the_largest_representable_values() -> None:
     )
 
 
-TOO_LARGE = "a value is too large for a float (over 1.8e308); use inf for no limit"
+TOO_LARGE = (
+    "expected a number a float can hold (at most 1.8e308 in magnitude; inf for no limit), got"
+)
 
 
 @pytest.mark.parametrize(
     ("make", "exc", "message"),
     [
-        (lambda: ForceLimits(max=10**400), ConfigurationError, f"actuator.max: {TOO_LARGE}"),
+        (
+            lambda: ForceLimits(max=10**400),
+            ConfigurationError,
+            f"actuator.max: {TOO_LARGE} {str(10**400)[:77]}...",
+        ),
         (
             lambda: ForceLimits(max=[1.0, 2.0, 10**400]),
             ConfigurationError,
-            f"actuator.max: {TOO_LARGE}",
+            f"actuator.max[2]: {TOO_LARGE} {str(10**400)[:77]}...",
         ),
         (
             lambda: ForceLimits(max=np.longdouble("1e400")),
             ConfigurationError,
-            f"actuator.max: {TOO_LARGE}",
+            f"actuator.max: {TOO_LARGE} np.longdouble('1e+400')",
         ),
         (
             lambda: ForceLimits(max=1.0, rate=10**400),
             ConfigurationError,
-            f"actuator.rate: {TOO_LARGE}",
+            f"actuator.rate: {TOO_LARGE} {str(10**400)[:77]}...",
         ),
-        (lambda: ForceLimits(max=True), TypeError, "actuator.max: expected numbers, got True"),
+        (
+            lambda: ForceLimits(max=True),
+            TypeError,
+            "actuator.max: expected a scalar or 3 values, got True",
+        ),
         (
             lambda: ForceLimits(max=[True, 1.0, 1.0]),
             TypeError,
-            "actuator.max: expected numbers, got [True, 1.0, 1.0] (a boolean in it)",
+            "actuator.max[0]: expected a float, got True",
         ),
         (
             lambda: ForceLimits(max=np.array([True, False, True])),
             TypeError,
-            "actuator.max: expected numbers, got array([ True, False,  True]) (a boolean in it)",
+            "actuator.max[0]: expected a float, got True",
         ),
         (
             lambda: WaterJet(thrust_max=1.0, thrust_rate=10**400),
             ConfigurationError,
-            f"actuator.thrust_rate: {TOO_LARGE}",
+            f"actuator.thrust_rate: {TOO_LARGE} {str(10**400)[:77]}...",
         ),
         (
             lambda: WaterJet(thrust_max=1.0, delta_rate=np.longdouble("1e400")),
             ConfigurationError,
-            f"actuator.delta_rate: {TOO_LARGE}",
+            f"actuator.delta_rate: {TOO_LARGE} np.longdouble('1e+400')",
         ),
     ],
 )

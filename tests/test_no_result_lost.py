@@ -348,7 +348,7 @@ def test_corrected_messages() -> None:
     )
     _raises(
         ConfigurationError,
-        "actuator.weights: the allocation's weights of X, Y, N must be > 0, got [0.0, 0.0, 0.0]",
+        "actuator.weights[0] must be > 0, got 0",
         usvcore.WaterJet,
         thrust_max=100.0,
         weights=[0, 0, 0],
@@ -403,8 +403,7 @@ def test_refused_not_converted(tmp_path) -> None:
     assert Scenario.from_toml(HEAD + 'seed = "12"\n').seed == 12
     _raises(
         TypeError,
-        "actuator.max: expected real numbers, got complex values (the imaginary part would be "
-        "dropped)",
+        "actuator.max[0]: expected a float, got (1+0j)",
         usvcore.ForceLimits,
         max=np.array([1.0, 2.0, 3.0]) + 0j,
     )

@@ -127,11 +127,11 @@ def test_bad_sampling(kwargs, exc, pattern) -> None:
 @pytest.mark.parametrize(
     ("make", "pattern"),
     [
-        (lambda: SampledControl(0.0), r"^sampling\.period: must be > 0"),
+        (lambda: SampledControl(0.0), r"^sampling\.period must be > 0, got 0$"),
         (lambda: SampledControl(0.01, delay=-0.01), r"^sampling\.delay: must be >= 0"),
         (
             lambda: SampledControl(0.01, noise_eta=[0.1, -0.1, 0]),
-            r"^sampling\.noise_eta: standard deviations must be >= 0",
+            r"^sampling\.noise_eta\[1\]: must be finite and >= 0, got -0\.1$",
         ),
     ],
 )

@@ -45,19 +45,29 @@ def default(kind: str, name: str) -> Any:
     return dataclasses.field(default=value)
 
 
-def check(obj: Any, skip: tuple[str, ...] = ()) -> None:
-    """Hand ``obj``'s fields (but ``skip``) to the core's checker and store what it returns.
+def check(
+    obj: Any, what: str = "controller", skip: tuple[str, ...] = (), open_: tuple[str, ...] = ()
+) -> None:
+    """Hand ``obj``'s fields (but ``skip``) to the core's checker of the setting ``what``
+    (``"controller"``, ``"actuator"``, ``"sampling"``) and store what it returns.
+
+    A field of ``open_`` left None is not handed over (the core takes its default for the
+    check) and stays None (a run fills it in, e.g. a water-jet's ``x_delta`` from the vessel).
 
     Raises what the core raises: :class:`usvcore.ConfigurationError` for a value outside its
-    domain, ``TypeError`` for one of the wrong type, each naming ``controller.<field>``.
+    domain, ``TypeError`` for one of the wrong type, each naming ``<what>.<field>``.
     """
-    data: dict[str, Any] = {"kind": obj.kind}
+    kind = getattr(type(obj), "kind", None)
+    data: dict[str, Any] = {} if kind is None else {"kind": kind}
     for f in dataclasses.fields(obj):
-        if f.name not in skip:
-            data[f.name] = getattr(obj, f.name)
-    checked = _core.controller_settings(data)
+        value = getattr(obj, f.name)
+        if f.name not in skip and not (f.name in open_ and value is None):
+            data[f.name] = value
+    checked = _core.check_setting(what, data)
     for name, value in checked.items():
-        if name != "kind":
+        if name != "kind" and name in data:
+            object.__setattr__(obj, name, _python(value))
+        elif name != "kind" and name not in open_:
             object.__setattr__(obj, name, _python(value))
     object.__setattr__(obj, "_settings", checked)
 

@@ -22,56 +22,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from ._validate import ArrayFieldsEq, frozen, real, real_array, refuse_lossy
+from ._settings import check, settings
+from ._validate import ArrayFieldsEq
 from .errors import ConfigurationError
-
-
-def _too_large(name: str) -> ConfigurationError:
-    return ConfigurationError(
-        f"{name}: a value is too large for a float (over 1.8e308); use inf for no limit"
-    )
-
-
-def _limit3(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    """Three strictly positive limits; ``inf`` means no limit."""
-    if isinstance(value, (str, bytes, bool, np.bool_)) or value is None:
-        raise TypeError(f"{name}: expected numbers, got {value!r}")
-    if (isinstance(value, np.ndarray) and value.dtype == np.bool_) or (
-        isinstance(value, (list, tuple)) and any(isinstance(v, (bool, np.bool_)) for v in value)
-    ):
-        raise TypeError(f"{name}: expected numbers, got {value!r} (a boolean in it)")
-    refuse_lossy(name, value)
-    try:
-        with np.errstate(over="raise"):  # a long double beyond a float
-            arr = np.array(value, dtype=np.float64)
-    except (OverflowError, FloatingPointError):
-        raise _too_large(name) from None
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name}: expected numbers, got {value!r}") from exc
-    if arr.ndim == 0:
-        arr = np.full(3, float(arr))
-    if arr.shape != (3,):
-        raise ConfigurationError(f"{name}: expected a scalar or 3 values, got shape {arr.shape}")
-    if np.any(np.isnan(arr)) or np.any(arr <= 0):
-        raise ConfigurationError(f"{name}: limits must be > 0 (inf for none), got {arr.tolist()}")
-    return frozen(arr)
-
-
-def _limit(name: str, value: Any) -> float:
-    """One strictly positive limit; ``inf`` means no limit."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name}: expected a number, got {value!r}")
-    try:
-        x = float(value)
-    except OverflowError:  # an int beyond a float
-        raise _too_large(name) from None
-    if math.isinf(x) and np.isfinite(value):  # a long double beyond a float
-        raise _too_large(name)
-    if math.isnan(x) or x <= 0:
-        raise ConfigurationError(f"{name}: must be > 0 (inf for none), got {x}")
-    return x
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,14 +58,7 @@ class ForceLimits(ArrayFieldsEq):
     kind = "forces"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "max", _limit3("actuator.max", self.max))
-        object.__setattr__(self, "rate", _limit3("actuator.rate", self.rate))
-        init = real_array("actuator.initial", self.initial)
-        if init.ndim == 0:
-            init = np.full(3, float(init))
-        if init.shape != (3,):
-            raise ConfigurationError(f"actuator.initial: expected 3 values, got shape {init.shape}")
-        object.__setattr__(self, "initial", frozen(init))
+        check(self, "actuator")
 
     @property
     def has_rate_limit(self) -> bool:
@@ -132,12 +80,7 @@ class ForceLimits(ArrayFieldsEq):
             ``kind``, ``max``, ``rate`` and ``initial``.
         """
         del x_delta
-        return {
-            "kind": "forces",
-            "max": list(self.max),
-            "rate": list(self.rate),
-            "initial": list(self.initial),
-        }
+        return settings(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,41 +128,7 @@ class WaterJet(ArrayFieldsEq):
     kind = "waterjet"
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "thrust_max", real("actuator.thrust_max", self.thrust_max))
-        object.__setattr__(self, "thrust_min", real("actuator.thrust_min", self.thrust_min))
-        if not self.thrust_max > self.thrust_min:
-            raise ConfigurationError(
-                f"actuator.thrust_max: must be > thrust_min = {self.thrust_min}, "
-                f"got {self.thrust_max}"
-            )
-        dmax = real("actuator.delta_max", self.delta_max, positive=True)
-        if dmax > math.pi / 2:
-            raise ConfigurationError(f"actuator.delta_max: must be <= pi/2, got {dmax}")
-        object.__setattr__(self, "delta_max", dmax)
-        object.__setattr__(self, "thrust_rate", _limit("actuator.thrust_rate", self.thrust_rate))
-        object.__setattr__(self, "delta_rate", _limit("actuator.delta_rate", self.delta_rate))
-        if self.x_delta is not None:
-            object.__setattr__(self, "x_delta", real("actuator.x_delta", self.x_delta))
-        w = real_array("actuator.weights", self.weights)
-        if w.ndim == 0:
-            w = np.full(3, float(w))
-        if w.shape != (3,):
-            raise ConfigurationError(
-                f"actuator.weights: expected a scalar or 3 values, got shape {w.shape}"
-            )
-        if np.any(w <= 0):
-            raise ConfigurationError(
-                "actuator.weights: the allocation's weights of X, Y, N must be > 0, got "
-                f"{w.tolist()}"
-            )
-        w = frozen(w)
-        object.__setattr__(self, "weights", w)
-        object.__setattr__(
-            self, "initial_thrust", real("actuator.initial_thrust", self.initial_thrust)
-        )
-        object.__setattr__(
-            self, "initial_delta", real("actuator.initial_delta", self.initial_delta)
-        )
+        check(self, "actuator", open_=("x_delta",))
 
     @property
     def has_rate_limit(self) -> bool:
@@ -253,18 +162,7 @@ class WaterJet(ArrayFieldsEq):
                 f"{name}: the water-jet's largest yaw moment x_delta |T| = {xd!r} m * "
                 f"{t_big!r} N overflows a float; use limits and a nozzle distance it can hold"
             )
-        return {
-            "kind": "waterjet",
-            "x_delta": xd,
-            "thrust_min": self.thrust_min,
-            "thrust_max": self.thrust_max,
-            "delta_max": self.delta_max,
-            "thrust_rate": self.thrust_rate,
-            "delta_rate": self.delta_rate,
-            "weights": list(self.weights),
-            "initial_thrust": self.initial_thrust,
-            "initial_delta": self.initial_delta,
-        }
+        return {**settings(self), "x_delta": xd}
 
 
 Actuator = ForceLimits | WaterJet

@@ -153,13 +153,13 @@ def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
 
 
 def _controller_params(scenario: Scenario) -> dict[str, Any]:
-    from .controllers import CONTROLLER_KINDS
+    from .controllers import Adsc, DobSmc, OpenLoop, Pid
     from .laws import CompiledLaw, is_law
     from .spec import _vessel_doc
 
     c = scenario.controller
     doc: dict[str, Any]
-    if isinstance(c, tuple(CONTROLLER_KINDS.values())):
+    if isinstance(c, DobSmc | Pid | Adsc | OpenLoop):
         # every setting, defaults included, so that a batch's columns are complete
         doc = c.to_core()
         if c.model is not None:

@@ -16,21 +16,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._validate import ArrayFieldsEq, frozen, real, real_array
+from ._settings import check, settings
+from ._validate import ArrayFieldsEq
 from .controllers import DobSmc
-from .errors import ConfigurationError
 from .vessel import get_vessel
-
-
-def _std3(name: str, value: Any) -> NDArray[np.float64]:
-    arr = real_array(name, value)
-    if arr.ndim == 0:
-        arr = np.full(3, float(arr))
-    if arr.shape != (3,):
-        raise ConfigurationError(f"{name}: expected a scalar or 3 values, got shape {arr.shape}")
-    if np.any(arr < 0):
-        raise ConfigurationError(f"{name}: standard deviations must be >= 0, got {arr.tolist()}")
-    return frozen(arr)
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,13 +57,7 @@ class SampledControl(ArrayFieldsEq):
     noise_nu: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "period", real("sampling.period", self.period, positive=True))
-        delay = real("sampling.delay", self.delay)
-        if delay < 0:
-            raise ConfigurationError(f"sampling.delay: must be >= 0, got {delay}")
-        object.__setattr__(self, "delay", delay)
-        object.__setattr__(self, "noise_eta", _std3("sampling.noise_eta", self.noise_eta))
-        object.__setattr__(self, "noise_nu", _std3("sampling.noise_nu", self.noise_nu))
+        check(self, "sampling")
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -84,12 +67,7 @@ class SampledControl(ArrayFieldsEq):
         dict
             ``period``, ``delay``, ``noise_eta`` and ``noise_nu``.
         """
-        return {
-            "period": self.period,
-            "delay": self.delay,
-            "noise_eta": list(self.noise_eta),
-            "noise_nu": list(self.noise_nu),
-        }
+        return settings(self)
 
 
 def boundary_layer_period_limit(controller: Any = None, vessel: Any = "paper") -> float:

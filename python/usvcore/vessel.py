@@ -36,7 +36,7 @@ def _shown(value: Any) -> str:
     return repr(str(value)) if isinstance(value, str) else repr(value)
 
 
-def _preset_params(name: str) -> dict[str, float]:
+def _preset_params(name: str) -> dict[str, Any]:
     """The preset's 24 parameters, as the core defines them (``rust/core/src/vessel.rs``)."""
     return dict(_core.vessel_preset(name))
 

@@ -36,37 +36,121 @@
 //! the box, so the limits hold exactly whatever the optimiser's accuracy.
 
 use crate::error::{finite, CoreError, CoreResult};
+use crate::schema::{self, spread3, Setting, Value};
 use crate::vessel::waterjet_tau;
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
-/// Per-channel force limits of a fully actuated vessel (infinite = no limit).
-#[derive(Debug, Clone, PartialEq)]
+/// Per-channel force limits of a fully actuated vessel (infinite = no limit). The schema's
+/// setting `actuator` of kind `"forces"` (Python: `usvcore.ForceLimits`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ForceLimits {
     /// `tau_max` (N, N, N m), > 0.
+    #[serde(with = "spread3")]
     pub max: Vector3<f64>,
-    /// Rate limits (N/s, N/s, N m/s), > 0.
+    /// Rate limits (N/s, N/s, N m/s), > 0; default none (infinite).
+    #[serde(with = "spread3", default = "no_limits")]
     pub rate: Vector3<f64>,
-    /// Delivered force before the first command.
+    /// Delivered force before the first command; default 0.
+    #[serde(with = "spread3", default)]
     pub initial: Vector3<f64>,
 }
 
-/// The water-jet of (7) with its limits.
-#[derive(Debug, Clone, PartialEq)]
+fn no_limits() -> Vector3<f64> {
+    Vector3::repeat(f64::INFINITY)
+}
+
+fn no_limit() -> f64 {
+    f64::INFINITY
+}
+
+fn thirty_degrees() -> f64 {
+    30f64.to_radians()
+}
+
+fn ones() -> Vector3<f64> {
+    Vector3::repeat(1.0)
+}
+
+/// The water-jet of (7) with its limits. The schema's setting `actuator` of kind `"waterjet"`
+/// (Python: `usvcore.WaterJet`, which fills `x_delta` with the vessel's when it is left open).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct WaterJet {
-    /// Nozzle-to-CG distance `x_delta` of (7) (m).
+    /// Nozzle-to-CG distance `x_delta` of (7) (m); default CyberShip II's.
+    #[serde(default = "crate::vessel::cybership2_x_delta")]
     pub x_delta: f64,
+    /// Smallest thrust (N); default 0 (no reversing bucket).
+    #[serde(default)]
     pub thrust_min: f64,
+    /// Largest thrust (N), `> thrust_min`.
     pub thrust_max: f64,
-    /// `|delta| <= delta_max` (rad), in (0, pi/2].
+    /// `|delta| <= delta_max` (rad), in (0, pi/2]; default 30 degrees.
+    #[serde(default = "thirty_degrees")]
     pub delta_max: f64,
-    /// `|T-dot| <= thrust_rate` (N/s).
+    /// `|T-dot| <= thrust_rate` (N/s); default none.
+    #[serde(default = "no_limit")]
     pub thrust_rate: f64,
-    /// `|delta-dot| <= delta_rate` (rad/s).
+    /// `|delta-dot| <= delta_rate` (rad/s); default none.
+    #[serde(default = "no_limit")]
     pub delta_rate: f64,
-    /// Least-squares weights `w` of the allocation, > 0.
+    /// Least-squares weights `w` of the allocation, > 0; default 1.
+    #[serde(with = "spread3", default = "ones")]
     pub weights: Vector3<f64>,
+    /// The thrust before the first command; default 0.
+    #[serde(default)]
     pub initial_thrust: f64,
+    /// The nozzle angle before the first command; default 0.
+    #[serde(default)]
     pub initial_delta: f64,
+}
+
+/// The checks of [`Actuator::validate`] (rate limits are checked against the sampling where a
+/// run knows it).
+impl Setting for ForceLimits {
+    fn check(&self, _what: &str) -> CoreResult<()> {
+        Actuator::Forces(self.clone()).validate(true)
+    }
+}
+
+/// The checks of [`Actuator::validate`].
+impl Setting for WaterJet {
+    fn check(&self, _what: &str) -> CoreResult<()> {
+        Actuator::WaterJet(self.clone()).validate(true)
+    }
+}
+
+/// The actuator the settings `value` (a map with its `kind`) describe, checked.
+pub fn from_settings(value: &Value) -> CoreResult<Actuator> {
+    match schema::kind(value, "actuator")? {
+        "forces" => Ok(Actuator::Forces(schema::read(
+            value,
+            "actuator",
+            Some("kind"),
+        )?)),
+        "waterjet" => Ok(Actuator::WaterJet(schema::read(
+            value,
+            "actuator",
+            Some("kind"),
+        )?)),
+        other => Err(CoreError::UnknownChoice {
+            name: "actuator".into(),
+            got: format!("'{other}'"),
+            expected: schema::choices(&["forces", "waterjet"]),
+        }),
+    }
+}
+
+/// The actuator settings `value` checked and written back whole, `kind` first.
+pub fn normalise(value: &Value) -> CoreResult<Value> {
+    let kind = schema::kind(value, "actuator")?.to_string();
+    let fields = match from_settings(value)? {
+        Actuator::Forces(f) => schema::write(&f),
+        Actuator::WaterJet(w) => schema::write(&w),
+        Actuator::Ideal => Value::Map(Vec::new()),
+    };
+    Ok(schema::with_kind(&kind, fields))
 }
 
 /// Which actuator the plant has.

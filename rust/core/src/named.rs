@@ -68,10 +68,16 @@ macro_rules! named_choices {
                     fn visit_unit<E: Error>(self) -> Result<$ty, E> {
                         Err(E::invalid_value(Unexpected::Unit, &self))
                     }
-                    fn visit_seq<A: serde::de::SeqAccess<'de>>(self, _: A) -> Result<$ty, A::Error> {
+                    fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                        self,
+                        _: A,
+                    ) -> Result<$ty, A::Error> {
                         Err(A::Error::invalid_value(Unexpected::Seq, &self))
                     }
-                    fn visit_map<A: serde::de::MapAccess<'de>>(self, _: A) -> Result<$ty, A::Error> {
+                    fn visit_map<A: serde::de::MapAccess<'de>>(
+                        self,
+                        _: A,
+                    ) -> Result<$ty, A::Error> {
                         Err(A::Error::invalid_value(Unexpected::Map, &self))
                     }
                 }

@@ -19,19 +19,34 @@
 //! reference is sampled exactly.
 
 use crate::error::{finite, CoreError, CoreResult};
+use crate::schema::{spread3, Setting};
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 
-/// Settings of the sampled-data loop.
-#[derive(Debug, Clone, PartialEq)]
+/// Settings of the sampled-data loop: the schema's setting `sampling` (Python:
+/// `usvcore.SampledControl`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Sampling {
-    /// Control period `T_c` (s).
+    /// Control period `T_c` (s), > 0.
     pub period: f64,
     /// Measurement delay `D` (s), a whole multiple of `T_c` (0: none).
+    #[serde(default)]
     pub delay: f64,
-    /// Standard deviations of the noise on `eta` (m, m, rad).
+    /// Standard deviations of the noise on `eta` (m, m, rad), >= 0; default 0.
+    #[serde(with = "spread3", default)]
     pub noise_eta: Vector3<f64>,
-    /// Standard deviations of the noise on `nu` (m/s, m/s, rad/s).
+    /// Standard deviations of the noise on `nu` (m/s, m/s, rad/s), >= 0; default 0.
+    #[serde(with = "spread3", default)]
     pub noise_nu: Vector3<f64>,
+}
+
+/// What needs no `dt`: the period > 0, the delay and the noise finite and >= 0 (that the period
+/// is a multiple of `dt` and the delay of the period, [`Sampling::schedule`] checks at a run).
+impl Setting for Sampling {
+    fn check(&self, _what: &str) -> CoreResult<()> {
+        self.check_values()
+    }
 }
 
 /// A validated schedule on a given RK4 step.
@@ -63,8 +78,8 @@ fn multiple(name: &'static str, value: f64, unit: f64, unit_name: &'static str) 
 }
 
 impl Sampling {
-    /// Validate against the RK4 step `dt`.
-    pub fn schedule(&self, dt: f64) -> CoreResult<Schedule> {
+    /// The period finite and > 0, the delay finite and >= 0, the noise finite and >= 0.
+    pub fn check_values(&self) -> CoreResult<()> {
         finite("sampling.period", self.period)?;
         if self.period <= 0.0 {
             return Err(CoreError::NotPositive {
@@ -72,25 +87,11 @@ impl Sampling {
                 value: self.period,
             });
         }
-        if self.period < dt * (1.0 - 1e-9) {
-            return Err(CoreError::PeriodBelowStep {
-                period: self.period,
-                dt,
-            });
-        }
-        let substeps = multiple("sampling.period", self.period, dt, "dt")?;
         finite("sampling.delay", self.delay)?;
         if self.delay < 0.0 {
             return Err(CoreError::Negative {
                 name: "sampling.delay".into(),
                 value: self.delay,
-            });
-        }
-        let delay_periods = multiple("sampling.delay", self.delay, self.period, "the period")?;
-        if delay_periods as usize > MAX_DELAY_PERIODS {
-            return Err(CoreError::DelayTooLong {
-                periods: delay_periods,
-                max: MAX_DELAY_PERIODS,
             });
         }
         for i in 0..3 {
@@ -105,6 +106,26 @@ impl Sampling {
                     });
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// Validate against the RK4 step `dt`.
+    pub fn schedule(&self, dt: f64) -> CoreResult<Schedule> {
+        self.check_values()?;
+        if self.period < dt * (1.0 - 1e-9) {
+            return Err(CoreError::PeriodBelowStep {
+                period: self.period,
+                dt,
+            });
+        }
+        let substeps = multiple("sampling.period", self.period, dt, "dt")?;
+        let delay_periods = multiple("sampling.delay", self.delay, self.period, "the period")?;
+        if delay_periods as usize > MAX_DELAY_PERIODS {
+            return Err(CoreError::DelayTooLong {
+                periods: delay_periods,
+                max: MAX_DELAY_PERIODS,
+            });
         }
         let noisy = self
             .noise_eta

@@ -30,6 +30,8 @@ pub trait Table: Sized {
     fn section(&self, key: &str) -> Result<Found<Self>, Self::Error>;
     /// The keys, each a string or the repr of a key that is not one.
     fn keys(&self) -> Result<Vec<Result<String, String>>, Self::Error>;
+    /// The whole table as plain data, for the settings read through [`crate::schema`].
+    fn value(&self) -> Result<crate::schema::Value, Self::Error>;
     /// The number of keys.
     fn len(&self) -> usize;
     /// Whether there is no key.
@@ -255,7 +257,6 @@ mod tests {
     enum V {
         F(f64),
         S(&'static str),
-        L(Vec<f64>),
     }
 
     #[derive(Clone, Default)]
@@ -266,7 +267,6 @@ mod tests {
         match v {
             V::F(x) => format!("{x}"),
             V::S(s) => format!("'{s}'"),
-            V::L(l) => format!("{l:?}"),
         }
     }
 
@@ -291,10 +291,7 @@ mod tests {
             }))
         }
         fn floats(&self, key: &str) -> Result<Found<Vec<f64>>, CoreError> {
-            Ok(self.found(key, |v| match v {
-                V::L(l) => Some(l.clone()),
-                _ => None,
-            }))
+            Ok(self.found(key, |_| None))
         }
         fn integer(&self, _: &str) -> Result<Found<i128>, CoreError> {
             Ok(None)
@@ -304,6 +301,11 @@ mod tests {
         }
         fn keys(&self) -> Result<Vec<Result<String, String>>, CoreError> {
             Ok(self.0.keys().cloned().map(Ok).collect())
+        }
+        fn value(&self) -> Result<crate::schema::Value, CoreError> {
+            Err(CoreError::Internal {
+                what: "the test table has no plain-data form".into(),
+            })
         }
         fn len(&self) -> usize {
             self.0.len()

@@ -2,7 +2,7 @@
 //! tables (see [`crate::settings`]): the dicts the Python layer builds in `usvcore.actuators`,
 //! `usvcore.sampling` and `usvcore.environment`. Every value is checked again where it is used.
 
-use crate::actuator::{Actuator, ForceLimits, WaterJet};
+use crate::actuator::Actuator;
 use crate::environment::{
     Current, Environment, GaussMarkov, Hull, Jonswap, WaveSpec, Wind, WindCoefficients,
 };
@@ -22,24 +22,10 @@ fn gauss_markov<T: Table>(s: &Section<'_, T>, prefix: &str) -> Result<GaussMarko
     })
 }
 
-/// The actuator from `{"kind": "forces" | "waterjet", ...}`.
+/// The actuator from `{"kind": "forces" | "waterjet", ...}`, through the schema
+/// ([`crate::actuator::from_settings`]).
 pub fn actuator<T: Table>(table: &T) -> Result<Actuator, T::Error> {
-    let s = Section::new(table, "actuator");
-    Ok(match s.get::<String>("kind")?.as_str() {
-        "forces" => Actuator::Forces(read!(s => ForceLimits { max, rate, initial })),
-        "waterjet" => Actuator::WaterJet(read!(s => WaterJet {
-            x_delta, thrust_min, thrust_max, delta_max, thrust_rate, delta_rate, weights,
-            initial_thrust, initial_delta,
-        })),
-        other => {
-            return Err(CoreError::UnknownKind {
-                what: "actuator",
-                got: other.into(),
-                expected: "'forces' or 'waterjet'",
-            }
-            .into())
-        }
-    })
+    Ok(crate::actuator::from_settings(&table.value()?)?)
 }
 
 /// A sea current (speed, direction and their random variations).
@@ -85,8 +71,7 @@ fn wind_coefficients<T: Table>(wind: &Section<'_, T>) -> Result<WindCoefficients
 
 /// Sampled-data control: period, delay and measurement noise.
 fn sampling<T: Table>(table: &T) -> Result<Sampling, T::Error> {
-    let s = Section::new(table, "sampling");
-    Ok(read!(s => Sampling { period, delay, noise_eta, noise_nu }))
+    Ok(crate::schema::read(&table.value()?, "sampling", None)?)
 }
 
 /// Wave settings (also used by the standalone wave functions).

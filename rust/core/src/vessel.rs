@@ -51,6 +51,11 @@ pub const PARAM_NAMES: [&str; 24] = [
 /// ahead of midships, so a nozzle at the transom sits 1.255/2 + 0.046 = 0.6735 m behind the CG.
 pub const CYBERSHIP2_X_DELTA: f64 = 0.6735;
 
+/// [`CYBERSHIP2_X_DELTA`], as a serde default.
+pub fn cybership2_x_delta() -> f64 {
+    CYBERSHIP2_X_DELTA
+}
+
 /// The names of the vessel presets, in [`VesselParams::preset`].
 pub const PRESETS: [&str; 2] = ["paper", "cybership2"];
 

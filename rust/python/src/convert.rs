@@ -116,6 +116,10 @@ impl Table for Dict<'_> {
         Ok(self.0.keys().into_iter().map(key).collect())
     }
 
+    fn value(&self) -> BindResult<usvcore_core::schema::Value> {
+        Ok(crate::schema::value_of(self.0.as_any())?)
+    }
+
     fn len(&self) -> usize {
         self.0.len()
     }

@@ -324,12 +324,11 @@ mod _core {
     #[pymodule_export]
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
-    use super::schema::{controller_defaults, controller_settings};
+    use super::schema::{check_setting, controller_defaults, controller_settings};
     #[pymodule_export]
     use super::{
         check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,
-        vessel_preset,
-        waterjet_tau,
+        vessel_preset, waterjet_tau,
     };
     #[pymodule_export]
     use super::{jonswap_density, wave_components, wave_elevation, wave_loads};

@@ -5,8 +5,9 @@ use crate::convert::describe;
 use crate::error::BindResult;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use usvcore_core::controller;
-use usvcore_core::schema::Value;
+use usvcore_core::sampling::Sampling;
+use usvcore_core::schema::{self, Value};
+use usvcore_core::{actuator, controller};
 
 /// `obj` as plain data: numbers, strings, lists (a tuple or a numpy array too, through
 /// `tolist`), string-keyed dicts, None; anything else is kept as its repr, which the core
@@ -21,7 +22,10 @@ pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
     if obj.is_instance_of::<PyInt>() {
         return Ok(match obj.extract::<i128>() {
             Ok(i) => Value::Int(i),
-            Err(_) => Value::Other(describe(obj)),
+            Err(_) => match obj.extract::<f64>() {
+                Ok(x) => Value::Float(x),
+                Err(_) => Value::Huge(describe(obj)),
+            },
         });
     }
     if obj.is_instance_of::<PyFloat>() {
@@ -31,10 +35,18 @@ pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
         return Ok(Value::Str(s.to_str()?.to_owned()));
     }
     if let Ok(list) = obj.cast::<PyList>() {
-        return list.iter().map(|v| value_of(&v)).collect::<PyResult<_>>().map(Value::List);
+        return list
+            .iter()
+            .map(|v| value_of(&v))
+            .collect::<PyResult<_>>()
+            .map(Value::List);
     }
     if let Ok(tuple) = obj.cast::<PyTuple>() {
-        return tuple.iter().map(|v| value_of(&v)).collect::<PyResult<_>>().map(Value::List);
+        return tuple
+            .iter()
+            .map(|v| value_of(&v))
+            .collect::<PyResult<_>>()
+            .map(Value::List);
     }
     if let Ok(dict) = obj.cast::<PyDict>() {
         let mut pairs = Vec::with_capacity(dict.len());
@@ -51,7 +63,21 @@ pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
     // is refused by the core).
     if is_numpy(obj) {
         if let Ok(plain) = obj.call_method0("tolist") {
-            return value_of(&plain);
+            if !is_numpy(&plain) {
+                return value_of(&plain);
+            }
+        }
+        // A numpy scalar that stays one (a long double): its float, unless it is beyond one.
+        if let Ok(x) = obj
+            .call_method0("__float__")
+            .and_then(|f| f.extract::<f64>())
+        {
+            let beyond = x.is_infinite() && obj.call_method0("__abs__")?.lt(f64::INFINITY)?;
+            return Ok(if beyond {
+                Value::Huge(describe(obj))
+            } else {
+                Value::Float(x)
+            });
         }
     }
     Ok(Value::Other(describe(obj)))
@@ -73,7 +99,10 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
         Value::Float(x) => PyFloat::new(py, *x).into_any(),
         Value::Str(s) => PyString::new(py, s).into_any(),
         Value::List(items) => {
-            let items = items.iter().map(|v| to_py(py, v)).collect::<PyResult<Vec<_>>>()?;
+            let items = items
+                .iter()
+                .map(|v| to_py(py, v))
+                .collect::<PyResult<Vec<_>>>()?;
             PyList::new(py, items)?.into_any()
         }
         Value::Map(pairs) => {
@@ -83,7 +112,7 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
             }
             d.into_any()
         }
-        Value::Other(repr) => PyString::new(py, repr).into_any(),
+        Value::Other(repr) | Value::Huge(repr) => PyString::new(py, repr).into_any(),
     })
 }
 
@@ -94,8 +123,27 @@ pub fn controller_settings<'py>(
     py: Python<'py>,
     settings: &Bound<'py, PyAny>,
 ) -> BindResult<Bound<'py, PyAny>> {
-    let value = controller::normalise(&value_of(settings)?)?;
-    Ok(to_py(py, &value)?)
+    check_setting(py, "controller", settings)
+}
+
+/// The setting `what` (`"controller"`, `"actuator"`, `"sampling"`) checked by the core and
+/// written back whole (every field, the defaults filled in).
+#[pyfunction]
+pub fn check_setting<'py>(
+    py: Python<'py>,
+    what: &str,
+    settings: &Bound<'py, PyAny>,
+) -> BindResult<Bound<'py, PyAny>> {
+    let value = value_of(settings)?;
+    let checked = match what {
+        "controller" => controller::normalise(&value)?,
+        "actuator" => actuator::normalise(&value)?,
+        "sampling" => schema::write(&schema::read::<Sampling>(&value, what, None)?),
+        other => {
+            return Err(crate::error::internal_err(&format!("no setting {other:?}")));
+        }
+    };
+    Ok(to_py(py, &checked)?)
 }
 
 /// The default settings of the controller `kind` (the paper's), written whole.

@@ -143,7 +143,14 @@ impl Adsc {
     /// C1 with the settings `spec`, checked.
     pub fn from_spec(spec: &AdscSpec) -> CoreResult<Self> {
         Self::new(
-            spec.a.0, spec.b.0, spec.k_v, spec.k_c1, spec.k_c2, spec.d_w, spec.tau, spec.gamma.0,
+            spec.a.0,
+            spec.b.0,
+            spec.k_v,
+            spec.k_c1,
+            spec.k_c2,
+            spec.d_w,
+            spec.tau,
+            spec.gamma.0,
         )
     }
 

@@ -76,7 +76,14 @@ impl Default for DobSmcSpec {
 
 /// A matrix's rows as Python prints a nested list.
 fn rows(m: &Matrix3<f64>) -> String {
-    let row = |i: usize| format!("[{}, {}, {}]", py_float(m[(i, 0)]), py_float(m[(i, 1)]), py_float(m[(i, 2)]));
+    let row = |i: usize| {
+        format!(
+            "[{}, {}, {}]",
+            py_float(m[(i, 0)]),
+            py_float(m[(i, 1)]),
+            py_float(m[(i, 2)])
+        )
+    };
     format!("[{}, {}, {}]", row(0), row(1), row(2))
 }
 
@@ -86,13 +93,28 @@ impl Setting for DobSmcSpec {
     fn check(&self, what: &str) -> CoreResult<()> {
         positive(format_args!("{what}.delta"), self.delta)?;
         let h = self.h.0;
-        let mut sv: Vec<f64> = h.svd(false, false).singular_values.iter().copied().collect();
+        let mut sv: Vec<f64> = h
+            .svd(false, false)
+            .singular_values
+            .iter()
+            .copied()
+            .collect();
         sv.sort_by(|a, b| b.total_cmp(a));
-        let values = format!("[{}]", sv.iter().map(|&x| py_float(x)).collect::<Vec<_>>().join(", "));
-        if !(sv[2] > 0.0) {
-            return Err(CoreError::SingularObserverGain { name: format!("{what}.h"), singular_values: values, h: rows(&h) });
+        let values = format!(
+            "[{}]",
+            sv.iter()
+                .map(|&x| py_float(x))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        if sv[2] <= 0.0 {
+            return Err(CoreError::SingularObserverGain {
+                name: format!("{what}.h"),
+                singular_values: values,
+                h: rows(&h),
+            });
         }
-        if !(sv[2] > 1e-12 * sv[0]) {
+        if sv[2] <= 1e-12 * sv[0] {
             return Err(CoreError::IllConditionedObserverGain {
                 name: format!("{what}.h"),
                 condition: sv[0] / sv[2],
@@ -146,7 +168,15 @@ impl DobSmc {
 
     /// C3 with the settings `spec` (checked by [`Setting::check`]) on `model`.
     pub fn from_spec(spec: &DobSmcSpec, model: Vessel) -> CoreResult<Self> {
-        Self::new(model, spec.k.0, spec.epsilon.0, spec.delta, spec.h.0, spec.d_hat0.0, spec.form)
+        Self::new(
+            model,
+            spec.k.0,
+            spec.epsilon.0,
+            spec.delta,
+            spec.h.0,
+            spec.d_hat0.0,
+            spec.form,
+        )
     }
 
     /// The paper's C3 on `model`: [`DobSmcSpec::default`] (`K = diag(10)`, `eps = diag(100)`,

@@ -164,14 +164,7 @@ impl ControllerSpec {
 /// How errors name a controller's settings.
 const WHAT: &str = "controller";
 
-/// `fields` with `"kind": kind` first.
-fn with_kind(kind: &str, fields: Value) -> Value {
-    let mut pairs = vec![("kind".to_string(), Value::Str(kind.into()))];
-    if let Value::Map(rest) = fields {
-        pairs.extend(rest);
-    }
-    Value::Map(pairs)
-}
+use crate::schema::with_kind;
 
 /// The readers of the built-in controllers' settings, from one list of `kind => spec type =>
 /// builder`: [`KINDS`], [`from_settings`], [`normalise`] and [`defaults`].

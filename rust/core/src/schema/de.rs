@@ -17,12 +17,26 @@ enum Segment {
 #[derive(Debug, Clone, PartialEq)]
 enum Fault {
     /// A value of the wrong type (a `TypeError` in Python).
-    Type { expected: String, got: String },
+    Type {
+        expected: String,
+        got: String,
+    },
     /// A value of the right type outside its domain, or of the wrong length.
-    Value { expected: String, got: String },
-    UnknownField { field: String, expected: String },
-    UnknownVariant { got: String, expected: String },
-    Missing { field: String },
+    Value {
+        expected: String,
+        got: String,
+    },
+    UnknownField {
+        field: String,
+        expected: String,
+    },
+    UnknownVariant {
+        got: String,
+        expected: String,
+    },
+    Missing {
+        field: String,
+    },
     Custom(String),
 }
 
@@ -79,7 +93,10 @@ impl SchemaError {
                 got,
                 expected,
             },
-            Fault::Missing { field } => CoreError::MissingKey { what: name, key: field },
+            Fault::Missing { field } => CoreError::MissingKey {
+                what: name,
+                key: field,
+            },
             Fault::Custom(detail) => CoreError::Setting { name, detail },
         }
     }
@@ -189,9 +206,19 @@ impl<'a> De<'a> {
         match self.value {
             Value::Float(x) => Ok(*x),
             Value::Int(i) => Ok(*i as f64),
+            Value::Huge(repr) => Err(huge(repr)),
             _ => Err(self.wrong("a float")),
         }
     }
+}
+
+/// A number beyond a float's range: refused (never taken as infinite, "no limit").
+fn huge(repr: &str) -> SchemaError {
+    SchemaError::new(Fault::Value {
+        expected: "a number a float can hold (at most 1.8e308 in magnitude; inf for no limit)"
+            .into(),
+        got: repr.into(),
+    })
 }
 
 macro_rules! integer {
@@ -234,6 +261,7 @@ impl<'de> de::Deserializer<'de> for De<'de> {
                 skip: self.skip,
                 key: None,
             }),
+            Value::Huge(repr) => Err(huge(repr)),
             Value::Other(repr) => Err(SchemaError::new(Fault::Type {
                 expected: "a number, a str, a list or a dict".into(),
                 got: repr.clone(),
@@ -393,9 +421,7 @@ impl<'de> MapAccess<'de> for Map<'de> {
                 continue;
             }
             self.key = Some(key);
-            return seed
-                .deserialize(key.as_str().into_deserializer())
-                .map(Some);
+            return seed.deserialize(key.as_str().into_deserializer()).map(Some);
         }
         Ok(None)
     }

@@ -178,3 +178,52 @@ impl<'de> Deserialize<'de> for Gain3 {
         d.deserialize_any(V)
     }
 }
+
+/// serde `with` module for a `Vector3<f64>` field given as a scalar or 3 floats of any value
+/// (infinite limits, say; the setting's check says which values it takes).
+pub mod spread3 {
+    use super::*;
+
+    /// Reads a scalar or exactly 3 floats.
+    struct Spread;
+
+    impl<'de> Visitor<'de> for Spread {
+        type Value = Vector3<f64>;
+
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str("a scalar or 3 values")
+        }
+
+        fn visit_f64<E: de::Error>(self, x: f64) -> Result<Vector3<f64>, E> {
+            Ok(Vector3::repeat(x))
+        }
+
+        fn visit_i64<E: de::Error>(self, x: i64) -> Result<Vector3<f64>, E> {
+            Ok(Vector3::repeat(x as f64))
+        }
+
+        fn visit_u64<E: de::Error>(self, x: u64) -> Result<Vector3<f64>, E> {
+            Ok(Vector3::repeat(x as f64))
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Vector3<f64>, A::Error> {
+            let mut out = Vec::with_capacity(3);
+            while let Some(x) = seq.next_element::<f64>()? {
+                out.push(x);
+            }
+            if out.len() == 3 {
+                Ok(Vector3::from_column_slice(&out))
+            } else {
+                Err(de::Error::invalid_length(out.len(), &self))
+            }
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vector3<f64>, D::Error> {
+        d.deserialize_any(Spread)
+    }
+
+    pub fn serialize<S: Serializer>(v: &Vector3<f64>, s: S) -> Result<S::Ok, S::Error> {
+        <[f64; 3]>::from(*v).serialize(s)
+    }
+}

@@ -18,7 +18,7 @@ mod fields;
 mod ser;
 
 pub use de::SchemaError;
-pub use fields::{Diag3, Gain3};
+pub use fields::{spread3, Diag3, Gain3};
 
 use crate::error::{CoreError, CoreResult};
 use serde::de::DeserializeOwned;
@@ -40,6 +40,8 @@ pub enum Value {
     Map(Vec<(String, Value)>),
     /// A value of no type above (a complex number, an object): its repr, for the messages.
     Other(String),
+    /// A number no float can hold (an integer or a long double beyond 1.8e308): its repr.
+    Huge(String),
 }
 
 impl Value {
@@ -72,7 +74,7 @@ impl Value {
                     .collect();
                 format!("{{{}}}", pairs.join(", "))
             }
-            Value::Other(repr) => repr.clone(),
+            Value::Other(repr) | Value::Huge(repr) => repr.clone(),
         }
     }
 
@@ -121,7 +123,7 @@ pub fn choices(names: &[&str]) -> String {
 }
 
 /// A setting of the schema: its values' types from serde, its checks and messages here.
-pub trait Setting: Serialize + DeserializeOwned + Default {
+pub trait Setting: Serialize + DeserializeOwned {
     /// Check the values' domain (finite, positive, invertible, ...); `what` names the setting
     /// in the errors (`"controller"`).
     fn check(&self, what: &str) -> CoreResult<()>;
@@ -139,6 +141,15 @@ pub fn read<T: Setting>(value: &Value, what: &str, skip: Option<&str>) -> CoreRe
 /// `setting` as plain data (a map of its fields).
 pub fn write<T: Serialize>(setting: &T) -> Value {
     ser::to_value(setting)
+}
+
+/// `fields` (a map) with `"kind": kind` first.
+pub fn with_kind(kind: &str, fields: Value) -> Value {
+    let mut pairs = vec![("kind".to_string(), Value::Str(kind.into()))];
+    if let Value::Map(rest) = fields {
+        pairs.extend(rest);
+    }
+    Value::Map(pairs)
 }
 
 /// The `"kind"` of a map, named `what.kind` in errors.

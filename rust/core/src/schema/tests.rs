@@ -5,7 +5,12 @@ use crate::controller::{self, DobSmcSpec, PidSpec};
 use crate::error::CoreError;
 
 fn map(pairs: &[(&str, Value)]) -> Value {
-    Value::Map(pairs.iter().map(|(k, v)| (k.to_string(), v.clone())).collect())
+    Value::Map(
+        pairs
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.clone()))
+            .collect(),
+    )
 }
 
 fn floats(v: &[f64]) -> Value {
@@ -24,7 +29,10 @@ fn a_scalar_gain_is_spread_and_missing_keys_take_the_paper_s_values() {
 fn every_error_names_the_setting_and_the_entry() {
     let bad = map(&[("k", floats(&[1.0, f64::NAN, 1.0]))]);
     let e = read::<DobSmcSpec>(&bad, "controller", None).unwrap_err();
-    assert_eq!(e.to_string(), "controller.k[1]: expected a finite number, got nan");
+    assert_eq!(
+        e.to_string(),
+        "controller.k[1]: expected a finite number, got nan"
+    );
     let e = read::<DobSmcSpec>(&map(&[("k", Value::Bool(false))]), "controller", None);
     assert_eq!(
         e.unwrap_err(),
@@ -46,7 +54,10 @@ fn every_error_names_the_setting_and_the_entry() {
     );
     let rows = Value::List(vec![floats(&[1.0, 0.0, 0.0]), floats(&[0.0, 1.0])]);
     let e = read::<DobSmcSpec>(&map(&[("h", rows)]), "controller", None).unwrap_err();
-    assert_eq!(e.to_string(), "controller.h[1]: expected a row of 3 values, got 2 values");
+    assert_eq!(
+        e.to_string(),
+        "controller.h[1]: expected a row of 3 values, got 2 values"
+    );
 }
 
 #[test]
