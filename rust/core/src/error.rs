@@ -70,7 +70,7 @@ pub enum CoreError {
         unit_name: &'static str,
         ratio: f64,
     },
-    /// A plant stepped for no sub-step (the step API, `plant_step.rs`).
+    /// A plant stepped for no sub-step (the step API, `simulation/plant_step.rs`).
     #[error("duration: must be at least one sub-step of dt")]
     NoSubStep,
     /// A step duration that is not positive.
@@ -101,7 +101,7 @@ pub enum CoreError {
     )]
     PlantStepTooLong { dt: f64, max: f64, max_steps: u64 },
     /// A plant time `t` (a reset's, or one a step would reach) where the spacing of doubles
-    /// is more than [`crate::plant_step::TIME_RESOLUTION`] of `dt`: the time would not advance.
+    /// is more than [`crate::simulation::plant_step::TIME_RESOLUTION`] of `dt`: the time would not advance.
     #[error(
         "{name}: at t = {} s doubles are {} s apart, more than {} dt (dt = {}), so the \
          plant's time would not advance by dt; {hint}",

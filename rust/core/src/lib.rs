@@ -13,22 +13,19 @@
 //! | [`observer`] | the disturbance observer (19)-(21) |
 //! | [`integrator`] | the one RK4, with the one-stage-ahead option |
 //! | [`trajectory`] | the paper's SET1 (45)-(47) and SET2 (48)-(50), evaluated in the core |
-//! | [`simulation`] | the one closed loop, generic over its stages; configuration, records, divergence, resumable runs |
+//! | [`simulation`] | the one closed loop, generic over its stages; configuration, records, divergence, resumable runs; the step API (the plant stepped from outside with a held force, a built-in controller one control instant at a time) |
 //! | [`metrics`] | MIAC (44), peak error, control effort, observer error |
 //! | [`batch`] | many runs across threads |
-//! | [`control_step`] | a built-in controller run one control instant at a time, its states held as sampled-data control holds them |
-//! | [`plant_step`] | the plant stepped from outside with a held force (MPC, RL), one or many |
 //! | [`actuator`] | force and rate limits, the water-jet (7) with least-squares allocation |
 //! | [`sampling`] | sampled-data control: period, zero-order hold, noise, delay |
 //! | [`environment`] | ocean current (relative velocity), wind, JONSWAP waves |
 //! | [`trig`] | `sin` and `cos` of one angle for `R(psi)` (2), inlined (fdlibm's algorithm) |
-//! | [`pool`] | recycled record buffers (no page faults for the records of repeated runs) |
+//! | [`record_buffers`] | recycled record buffers (no page faults for the records of repeated runs) |
 //! | [`settings`], [`stage_settings`] | the readers of settings tables (the vessel, the controller, the optional stages) behind the [`settings::Table`] trait a front end implements |
 //! | [`rng`] | seeded xoshiro256** for noise, gusts and wave phases |
 
 pub mod actuator;
 pub mod batch;
-pub mod control_step;
 pub mod controller;
 pub mod disturbance;
 pub mod environment;
@@ -40,9 +37,7 @@ pub mod metrics;
 mod named;
 pub mod numfmt;
 pub mod observer;
-pub mod plant_step;
-pub mod plants;
-pub mod pool;
+pub mod record_buffers;
 pub mod reference;
 pub mod rng;
 pub mod sampling;

@@ -10,7 +10,7 @@ use crate::error::{count_at_least, CoreError};
 use crate::read;
 use crate::sampling::Sampling;
 use crate::settings::{Section, Table};
-use crate::simulation::Extras;
+use crate::simulation::OptionalStages;
 
 const N_COMPONENTS: &str = "waves.n_components";
 
@@ -117,7 +117,7 @@ pub fn waves<T: Table>(table: &T) -> Result<WaveSpec, T::Error> {
 
 /// The optional stages from `{"seed", "actuator", "sampling", "current", "wind", "waves"}`
 /// (each missing or null: off; `seed` missing: 0).
-pub fn extras<T: Table>(table: &T) -> Result<Extras, T::Error> {
+pub fn extras<T: Table>(table: &T) -> Result<OptionalStages, T::Error> {
     let seed = match table.integer("seed")? {
         None => 0,
         Some(n) => n
@@ -131,7 +131,7 @@ pub fn extras<T: Table>(table: &T) -> Result<Extras, T::Error> {
         wind: s.section("wind")?.map(|w| wind(&w)).transpose()?,
         waves: s.section("waves")?.map(|w| waves(&w)).transpose()?,
     };
-    Ok(Extras {
+    Ok(OptionalStages {
         actuator: s
             .section("actuator")?
             .map(|a| actuator(&a))

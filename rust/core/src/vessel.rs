@@ -450,15 +450,15 @@ pub fn waterjet_tau(thrust: f64, delta: f64, x_delta: f64) -> Vector3<f64> {
 
 /// The plant stage of the closed loop ([`crate::simulation::stages`]): the body-frame dynamics
 /// (3) of a 3-DOF surface vessel. A new vessel model implements this.
-pub trait Plant {
-    /// `nu-dot = M^-1 (force - C(nu) nu - D(nu) nu)`: [`Plant::acceleration_given`] of
-    /// [`Plant::velocity_forces`], so that the loop handing a plant forces computed elsewhere
+pub trait VesselDynamics {
+    /// `nu-dot = M^-1 (force - C(nu) nu - D(nu) nu)`: [`VesselDynamics::acceleration_given`] of
+    /// [`VesselDynamics::velocity_forces`], so that the loop handing a plant forces computed elsewhere
     /// gets the same numbers as this by construction.
     #[inline(always)]
     fn acceleration(&self, nu: &Vector3<f64>, force: &Vector3<f64>) -> Vector3<f64> {
         self.acceleration_given(&self.velocity_forces(nu), force)
     }
-    /// `M^-1 (force - velocity_forces)`: [`Plant::acceleration`] with `(C(nu) + D(nu)) nu`
+    /// `M^-1 (force - velocity_forces)`: [`VesselDynamics::acceleration`] with `(C(nu) + D(nu)) nu`
     /// given.
     fn acceleration_given(
         &self,
@@ -477,7 +477,7 @@ pub trait Plant {
     fn mass(&self) -> &Matrix3<f64>;
 }
 
-impl Plant for Vessel {
+impl VesselDynamics for Vessel {
     #[inline(always)]
     fn acceleration_given(
         &self,

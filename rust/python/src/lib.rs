@@ -32,7 +32,7 @@ fn rows<T: numpy::Element>(
 }
 
 /// The owner of a record buffer behind numpy arrays: when the last array is collected the
-/// buffer goes back to `usvcore_core::pool` for the next run instead of to the allocator.
+/// buffer goes back to `usvcore_core::record_buffers` for the next run instead of to the allocator.
 #[pyclass(frozen, module = "usvcore._core", name = "RecordBuffer")]
 struct RecordBuffer {
     data: Vec<f64>,
@@ -40,7 +40,7 @@ struct RecordBuffer {
 
 impl Drop for RecordBuffer {
     fn drop(&mut self) {
-        usvcore_core::pool::give_back(std::mem::take(&mut self.data));
+        usvcore_core::record_buffers::give_back(std::mem::take(&mut self.data));
     }
 }
 
@@ -61,7 +61,7 @@ fn read_only<'py, D: numpy::ndarray::Dimension>(
 fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> BindResult<Bound<'_, PyAny>> {
     let n_rows = v.len().checked_div(cols); // None: 1-D
     let shape_err = |e: numpy::ndarray::ShapeError| internal_err(&e.to_string());
-    if v.capacity() * 8 < usvcore_core::pool::MIN_POOLED_BYTES {
+    if v.capacity() * 8 < usvcore_core::record_buffers::MIN_POOLED_BYTES {
         // Not worth pooling: numpy takes the Vec over.
         return match n_rows {
             None => read_only(v.into_pyarray(py)),
@@ -328,14 +328,14 @@ mod _core {
     const CHUNK_STEPS: u64 = usvcore_core::simulation::CHUNK_STEPS;
 
     #[pymodule_export]
-    const MAX_PLANT_STEPS: u64 = usvcore_core::plant_step::MAX_PLANT_STEPS;
+    const MAX_PLANT_STEPS: u64 = usvcore_core::simulation::plant_step::MAX_PLANT_STEPS;
 
     #[pymodule_export]
-    const MAX_CALL_STEPS: u64 = usvcore_core::plant_step::MAX_CALL_STEPS;
+    const MAX_CALL_STEPS: u64 = usvcore_core::simulation::plant_step::MAX_CALL_STEPS;
 
     #[pymodule_export]
-    const PLANT_CHUNK_STEPS: u64 = usvcore_core::plant_step::CHUNK_STEPS;
+    const PLANT_CHUNK_STEPS: u64 = usvcore_core::simulation::plant_step::CHUNK_STEPS;
 
     #[pymodule_export]
-    const TIME_RESOLUTION: f64 = usvcore_core::plant_step::TIME_RESOLUTION;
+    const TIME_RESOLUTION: f64 = usvcore_core::simulation::plant_step::TIME_RESOLUTION;
 }

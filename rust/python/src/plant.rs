@@ -1,6 +1,6 @@
 //! The step API for the Python layer (`usvcore.Plant`, `usvcore.PlantBatch`,
-//! `usvcore.ControlStepper`): converts arguments, delegates to `usvcore_core::plant_step` and
-//! `usvcore_core::control_step`, converts back. Stepping releases the interpreter and takes it
+//! `usvcore.ControlStepper`): converts arguments, delegates to `usvcore_core::simulation::plant_step` and
+//! `usvcore_core::simulation::control_step`, converts back. Stepping releases the interpreter and takes it
 //! back every tick (`DEFAULT_TICK`) to look for Ctrl-C, which stops the step at the end of a
 //! chunk of sub-steps and raises `KeyboardInterrupt`; panics are caught here.
 
@@ -14,10 +14,10 @@ use pyo3::types::PyDict;
 use std::time::Instant;
 use usvcore_core::actuator::Actuator;
 use usvcore_core::batch::DEFAULT_TICK;
-use usvcore_core::control_step::ControlStepper;
-use usvcore_core::plant_step::PlantStepper;
-use usvcore_core::plants::{plant_config, PlantBatch};
+use usvcore_core::simulation::control_step::ControlStepper;
 use usvcore_core::simulation::initial_state;
+use usvcore_core::simulation::plant_batch::{plant_config, PlantBatch};
+use usvcore_core::simulation::plant_step::PlantStepper;
 use usvcore_core::stage_settings;
 use usvcore_core::user_law::UserLaw;
 

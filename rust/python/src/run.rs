@@ -76,8 +76,8 @@ impl RunSettings<'_> {
         if let Some(name) = &self.integrator {
             cfg.integrator = Integrator::from_name(name)?;
         }
-        if let Some(e) = &self.extras {
-            cfg.extras = stage_settings::extras(&convert::Dict::of(e))?;
+        if let Some(e) = &self.optional_stages {
+            cfg.optional_stages = stage_settings::extras(&convert::Dict::of(e))?;
         }
         cfg.validate()?;
         Ok(cfg)

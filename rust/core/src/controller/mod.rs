@@ -95,7 +95,7 @@ pub trait Controller {
     }
     /// [`Controller::control`], and the nominal model's `(C(nu) + D(nu)) nu` at the measured
     /// `nu` if the law computed them on the way (the loop then spares the plant computing them
-    /// again when that model is the plant, [`crate::vessel::Plant::same_velocity_forces`]).
+    /// again when that model is the plant, [`crate::vessel::VesselDynamics::same_velocity_forces`]).
     /// Default: `control`, and `None`.
     #[inline(always)]
     fn control_with_forces(

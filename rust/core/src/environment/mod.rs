@@ -26,7 +26,7 @@ pub use wind::{Wind, WindCoefficients};
 
 use crate::error::CoreResult;
 use crate::rng::{Rng, Stream};
-use crate::vessel::Plant;
+use crate::vessel::VesselDynamics;
 use gauss_markov::GaussMarkovState;
 use nalgebra::{Vector2, Vector3};
 
@@ -193,7 +193,7 @@ impl EnvRuntime {
 
     /// `nu-dot` of the plant under `force` (control plus lumped disturbance) and the environment.
     #[inline]
-    pub fn acceleration<P: Plant>(
+    pub fn acceleration<P: VesselDynamics>(
         &self,
         plant: &P,
         stage: &EnvStage,
@@ -219,7 +219,7 @@ impl EnvRuntime {
 
     /// The environment's load on the hull relative to the still-water plant: wind plus waves plus
     /// the current's `(C(nu) + D(nu)) nu - (C(nu_r) + D(nu_r)) nu_r + M nu_c-dot`.
-    pub fn load<P: Plant>(
+    pub fn load<P: VesselDynamics>(
         &self,
         plant: &P,
         stage: &EnvStage,

@@ -29,8 +29,8 @@ use crate::simulation::config::{State, N_STATE};
 use crate::simulation::divergence::{divergence, Status};
 use crate::simulation::records::{ExtraRecords, Recorder, Records, Sample};
 use crate::simulation::stages::{
-    ActuatorCounts, ActuatorStage, DisturbanceStage, EnvironmentStage, Plant, SamplingStage,
-    StageForce,
+    ActuatorCounts, ActuatorStage, DisturbanceStage, EnvironmentStage, SamplingStage, StageForce,
+    VesselDynamics,
 };
 use nalgebra::Vector3;
 
@@ -63,7 +63,7 @@ pub struct StageSystem<'a, P, C, A, M, E> {
 
 impl<P, C, A, M, E> StageSystem<'_, P, C, A, M, E>
 where
-    P: Plant,
+    P: VesselDynamics,
     C: Controller,
     A: ActuatorStage,
     M: SamplingStage,
@@ -183,7 +183,7 @@ where
 /// the derivative is the yaw rate `x[5]` (the third row of `R` is `[0, 0, 1]`).
 impl<P, C, A, M, E> System<N_STATE> for StageSystem<'_, P, C, A, M, E>
 where
-    P: Plant,
+    P: VesselDynamics,
     C: Controller,
     A: ActuatorStage,
     M: SamplingStage,
@@ -318,7 +318,7 @@ where
     }
 
     /// The sampling stage, for a caller that sets what it holds between advances (the step API
-    /// of [`crate::plant_step`]).
+    /// of [`crate::simulation::plant_step`]).
     pub fn sampling_mut(&mut self) -> &mut M {
         &mut self.sampling
     }
@@ -333,7 +333,7 @@ where
     }
 
     /// Take the next chunk of stage samples and step through it.
-    pub fn advance<P: Plant, C: Controller, S: StageSamples + ?Sized>(
+    pub fn advance<P: VesselDynamics, C: Controller, S: StageSamples + ?Sized>(
         &mut self,
         set: &LoopSettings<'_>,
         plant: &P,
@@ -451,7 +451,7 @@ where
     }
 
     /// Close the run at `t_final` (or where it diverged): the last sample, and the records.
-    pub fn finish<P: Plant, C: Controller>(
+    pub fn finish<P: VesselDynamics, C: Controller>(
         mut self,
         set: &LoopSettings<'_>,
         plant: &P,
@@ -518,7 +518,7 @@ where
 
 /// Whether `controller`'s nominal model has `plant`'s velocity forces, bit for bit
 /// ([`StageSystem::shared_forces`]).
-pub fn shares_velocity_forces<P: Plant, C: Controller>(plant: &P, controller: &C) -> bool {
+pub fn shares_velocity_forces<P: VesselDynamics, C: Controller>(plant: &P, controller: &C) -> bool {
     controller
         .nominal_model()
         .is_some_and(|m| plant.same_velocity_forces(m))
@@ -597,14 +597,14 @@ mod tests {
         ];
         let none = |_: &mut RunConfig| {};
         let limits = |c: &mut RunConfig| {
-            c.extras.actuator = Actuator::Forces(ForceLimits {
+            c.optional_stages.actuator = Actuator::Forces(ForceLimits {
                 max: Vector3::repeat(60.0),
                 rate: Vector3::repeat(f64::INFINITY),
                 initial: Vector3::zeros(),
             })
         };
         let sampled = |c: &mut RunConfig| {
-            c.extras.sampling = Some(Sampling {
+            c.optional_stages.sampling = Some(Sampling {
                 period: 0.004,
                 delay: 0.0,
                 noise_eta: Vector3::zeros(),
@@ -612,7 +612,7 @@ mod tests {
             })
         };
         let current = |c: &mut RunConfig| {
-            c.extras.environment.current = Some(Current::constant(0.2, 1.0));
+            c.optional_stages.environment.current = Some(Current::constant(0.2, 1.0));
         };
         let setups: [&dyn Fn(&mut RunConfig); 4] = [&none, &limits, &sampled, &current];
         for c in &controllers {

@@ -1,6 +1,6 @@
 //! A run's configuration and its validation: the plant, disturbance, controller, time grid,
 //! initial state, records budget and divergence bound of [`RunConfig`], and the optional stages
-//! of [`Extras`] (actuator, sampled-data control, environment).
+//! of [`OptionalStages`] (actuator, sampled-data control, environment).
 
 use crate::actuator::Actuator;
 use crate::controller::{ControllerSpec, CTRL_STATES};
@@ -140,7 +140,7 @@ pub struct RunConfig {
     /// A state entry beyond this magnitude ends the run as diverged.
     pub divergence_bound: f64,
     /// Actuators, sampled-data control, environment; off by default (the paper's loop).
-    pub extras: Extras,
+    pub optional_stages: OptionalStages,
     /// The integration scheme ([`Integrator::Rk4`] by default; explicit Euler as an option).
     /// Every stage (actuators, sampled-data control, environment) works with either.
     pub integrator: Integrator,
@@ -166,7 +166,7 @@ impl RunConfig {
             record_every: 1,
             max_record_bytes: DEFAULT_MAX_RECORD_BYTES,
             divergence_bound: DEFAULT_DIVERGENCE_BOUND,
-            extras: Extras::default(),
+            optional_stages: OptionalStages::default(),
             integrator: Integrator::Rk4,
         }
     }
@@ -177,7 +177,7 @@ impl RunConfig {
     }
 
     /// Validate the settings and the memory the records need (the optional stages of
-    /// [`RunConfig::extras`] are checked by [`RunConfig::validate_extras`]).
+    /// [`RunConfig::optional_stages`] are checked by [`RunConfig::validate_optional_stages`]).
     pub fn validate(&self) -> CoreResult<()> {
         all_finite(
             "initial_state",
@@ -199,8 +199,8 @@ impl RunConfig {
 impl RunConfig {
     /// Validate the optional stages against the RK4 step and the records they add to the
     /// budget; returns the sampled-data schedule, if any.
-    pub fn validate_extras(&self) -> CoreResult<Option<Schedule>> {
-        let schedule = self.extras.validate(self.grid.dt)?;
+    pub fn validate_optional_stages(&self) -> CoreResult<Option<Schedule>> {
+        let schedule = self.optional_stages.validate(self.grid.dt)?;
         check_budget(self)?;
         Ok(schedule)
     }
@@ -268,7 +268,7 @@ pub fn disturbance_from_table(
 
 /// The optional stages of a run. The default is the paper's loop (all off).
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct Extras {
+pub struct OptionalStages {
     pub actuator: Actuator,
     /// Sampled-data control; `None` is continuous-time control.
     pub sampling: Option<Sampling>,
@@ -277,7 +277,7 @@ pub struct Extras {
     pub seed: u64,
 }
 
-impl Extras {
+impl OptionalStages {
     /// Whether the run needs this module's loops.
     pub fn is_active(&self) -> bool {
         self.actuator.is_active() || self.sampling.is_some() || self.environment.is_active()
@@ -313,7 +313,7 @@ impl Extras {
 fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
     // The paper path's budget (records and reference) was checked by `cfg.validate()`; here the
     // optional records come on top.
-    let per_sample = (VALUES_PER_SAMPLE + cfg.extras.extra_values_per_sample()) * 8;
+    let per_sample = (VALUES_PER_SAMPLE + cfg.optional_stages.extra_values_per_sample()) * 8;
     let samples = cfg.n_records();
     let bytes = samples.saturating_mul(per_sample);
     if bytes > cfg.max_record_bytes {
@@ -329,7 +329,7 @@ fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
             limit: cfg.max_record_bytes,
             suggested_record_every: suggested,
             note: BudgetNote::ExtraValues {
-                values: cfg.extras.extra_values_per_sample(),
+                values: cfg.optional_stages.extra_values_per_sample(),
             },
         });
     }

@@ -10,13 +10,16 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`config`] | [`RunConfig`], [`Extras`], validation and the memory budget |
+//! | [`config`] | [`RunConfig`], [`OptionalStages`], validation and the memory budget |
 //! | [`stages`] | the stage traits and their implementations |
 //! | [`closed_loop`] | the loop and its right-hand side |
 //! | [`records`] | [`Records`], [`ExtraRecords`], [`RunOutput`], the recorder stage |
 //! | [`divergence`] | [`Status`] and the checks that stop a diverging run |
 //! | [`run`] | [`Run`]: resumable runs, fed the reference in chunks |
 //! | [`chunks`] | the reference chunks callers hand to runs, and batch calls, checked |
+//! | [`plant_step`] | the step API: the plant stepped from outside with a held force (MPC, RL), one or many (the loop with the [`plant_step::Held`] sampling stage) |
+//! | [`plant_batch`] | the stepped plants as `usvcore.Plant` / `usvcore.PlantBatch` hold them: indices, shapes and steps checked |
+//! | [`control_step`] | a built-in controller run one control instant at a time by the [`stages::Sampled`] stage |
 //!
 //! State vector (12 entries): `[eta (3), nu (3), controller states (6)]`. With continuous-time
 //! control the controller is evaluated at every RK4 stage, so observer and PID states are
@@ -34,7 +37,10 @@
 pub mod chunks;
 pub mod closed_loop;
 pub mod config;
+pub mod control_step;
 pub mod divergence;
+pub mod plant_batch;
+pub mod plant_step;
 pub mod records;
 pub mod run;
 pub mod stages;
@@ -49,7 +55,7 @@ mod tests_stages;
 
 pub use config::{
     check_record_budget, disturbance_from_table, initial_state, n_records, stage_times,
-    stages_at_once, Extras, RunConfig, State, CHUNK_STEPS, DEFAULT_DIVERGENCE_BOUND,
+    stages_at_once, OptionalStages, RunConfig, State, CHUNK_STEPS, DEFAULT_DIVERGENCE_BOUND,
     DEFAULT_MAX_RECORD_BYTES, N_STATE, REFERENCE_BYTES_PER_STAGE, VALUES_PER_SAMPLE,
 };
 pub use divergence::Status;

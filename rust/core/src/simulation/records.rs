@@ -63,7 +63,7 @@ impl<'a> Row<'a> {
 /// A vector of `n` reserved slots, or an error instead of the allocator's abort.
 /// A recycled buffer from [`crate::pool`] when one fits.
 pub(crate) fn reserve(n: usize) -> CoreResult<Vec<f64>> {
-    if let Some(v) = crate::pool::take(n) {
+    if let Some(v) = crate::record_buffers::take(n) {
         return Ok(v);
     }
     let mut v = Vec::new();
@@ -279,7 +279,7 @@ impl Recorder for FullRecorder {
     fn new(cfg: &RunConfig, observer: bool) -> CoreResult<Self> {
         let n = usize::try_from(cfg.n_records()).unwrap_or(usize::MAX);
         let n3 = n.saturating_mul(3);
-        let e = &cfg.extras;
+        let e = &cfg.optional_stages;
         let env = e.environment.is_active();
         let waves = e.environment.waves.is_some();
         let waterjet = matches!(e.actuator, crate::actuator::Actuator::WaterJet(_));

@@ -24,13 +24,13 @@ type ContinuousLoop = ClosedLoop<StageDisturbance, Actuator, Continuous, EnvRunt
 /// Sampled-data control with the optional actuator and environment.
 type SampledLoop = ClosedLoop<StageDisturbance, Actuator, Sampled, EnvRuntime, FullRecorder>;
 
-/// Binds `$l` to the loop inside `$imp` and evaluates `$body`.
+/// Binds `$l` to the loop inside `$stage_loop` and evaluates `$body`.
 macro_rules! with_loop {
-    ($imp:expr, $l:ident => $body:expr) => {
-        match $imp {
-            Imp::Paper($l) => $body,
-            Imp::Continuous($l) => $body,
-            Imp::Sampled($l) => $body,
+    ($stage_loop:expr, $l:ident => $body:expr) => {
+        match $stage_loop {
+            StageLoop::Paper($l) => $body,
+            StageLoop::Continuous($l) => $body,
+            StageLoop::Sampled($l) => $body,
         }
     };
 }
@@ -39,7 +39,7 @@ macro_rules! with_loop {
 // The paper's loop state stays inline (no indirection on its path); the others are boxed.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
-enum Imp {
+enum StageLoop {
     Paper(PaperLoop),
     Continuous(Box<ContinuousLoop>),
     Sampled(Box<SampledLoop>),
@@ -51,7 +51,7 @@ enum Imp {
 #[derive(Debug, Clone)]
 pub struct Run {
     cfg: RunConfig,
-    imp: Imp,
+    stage_loop: StageLoop,
 }
 
 impl Run {
@@ -71,9 +71,9 @@ impl Run {
         cfg.validate()?;
         let disturbance = StageDisturbance::new(&cfg.disturbance, &cfg.grid);
         let (eta0, nu0) = (&cfg.eta0, &cfg.nu0);
-        let imp = if !cfg.extras.is_active() {
+        let stage_loop = if !cfg.optional_stages.is_active() {
             let rec = PaperRecorder::new(&cfg, observer)?;
-            Imp::Paper(ClosedLoop::new(
+            StageLoop::Paper(ClosedLoop::new(
                 eta0,
                 nu0,
                 disturbance,
@@ -83,8 +83,8 @@ impl Run {
                 rec,
             ))
         } else {
-            let schedule = cfg.validate_extras()?;
-            let e = &cfg.extras;
+            let schedule = cfg.validate_optional_stages()?;
+            let e = &cfg.optional_stages;
             let env = EnvRuntime::new(&e.environment, cfg.grid.dt, e.seed)?;
             let rec = FullRecorder::new(&cfg, observer)?;
             let actuator = e.actuator.clone();
@@ -92,7 +92,7 @@ impl Run {
                 (Some(schedule), Some(smp)) => {
                     let x0 = initial_state(eta0, nu0);
                     let sampled = Sampled::new(schedule, smp, actuator.initial(), &x0, e.seed);
-                    Imp::Sampled(Box::new(ClosedLoop::new(
+                    StageLoop::Sampled(Box::new(ClosedLoop::new(
                         eta0,
                         nu0,
                         disturbance,
@@ -102,7 +102,7 @@ impl Run {
                         rec,
                     )))
                 }
-                _ => Imp::Continuous(Box::new(ClosedLoop::new(
+                _ => StageLoop::Continuous(Box::new(ClosedLoop::new(
                     eta0,
                     nu0,
                     disturbance,
@@ -113,7 +113,7 @@ impl Run {
                 ))),
             }
         };
-        Ok(Self { cfg, imp })
+        Ok(Self { cfg, stage_loop })
     }
 
     /// The run's settings.
@@ -132,23 +132,23 @@ impl Run {
 
     /// RK4 steps taken so far.
     pub fn steps_taken(&self) -> u64 {
-        with_loop!(&self.imp, l => l.steps_taken())
+        with_loop!(&self.stage_loop, l => l.steps_taken())
     }
 
     /// Stage samples received so far (the index of the next one expected).
     pub fn stages_received(&self) -> u64 {
-        with_loop!(&self.imp, l => l.stages_received())
+        with_loop!(&self.stage_loop, l => l.stages_received())
     }
 
     /// How the run stands: `Ok` while it steps, `Diverged` once it stopped.
     pub fn status(&self) -> &Status {
-        with_loop!(&self.imp, l => l.status())
+        with_loop!(&self.stage_loop, l => l.status())
     }
 
     /// Take the next chunk of stage samples and step through it.
     pub fn advance<S: StageSamples + ?Sized>(&mut self, samples: &S) -> CoreResult<()> {
-        let Self { cfg, imp } = self;
-        with_controller!(&cfg.controller, c => Self::advance_loop(cfg, imp, c, samples))
+        let Self { cfg, stage_loop } = self;
+        with_controller!(&cfg.controller, c => Self::advance_loop(cfg, stage_loop, c, samples))
     }
 
     /// [`Run::advance`] through the stages up to `stop` (exclusive) of the paper's `path`,
@@ -183,41 +183,41 @@ impl Run {
         controller: &C,
         samples: &S,
     ) -> CoreResult<()> {
-        Self::advance_loop(&self.cfg, &mut self.imp, controller, samples)
+        Self::advance_loop(&self.cfg, &mut self.stage_loop, controller, samples)
     }
 
     fn advance_loop<C: Controller, S: StageSamples + ?Sized>(
         cfg: &RunConfig,
-        imp: &mut Imp,
+        stage_loop: &mut StageLoop,
         controller: &C,
         samples: &S,
     ) -> CoreResult<()> {
         let set = Self::settings(cfg);
         let x0 = (&cfg.eta0, &cfg.nu0);
-        with_loop!(imp, l => l.advance(&set, &cfg.plant, controller, x0, samples))
+        with_loop!(stage_loop, l => l.advance(&set, &cfg.plant, controller, x0, samples))
     }
 
     /// Close the run at `t_final` (or where it diverged) and hand over its records and indices.
     pub fn finish(self) -> CoreResult<RunOutput> {
-        let Self { cfg, imp } = self;
-        with_controller!(&cfg.controller, c => Self::finish_loop(&cfg, imp, c))
+        let Self { cfg, stage_loop } = self;
+        with_controller!(&cfg.controller, c => Self::finish_loop(&cfg, stage_loop, c))
     }
 
     /// [`Run::finish`] with the controller given to [`Run::advance_with`].
     pub fn finish_with<C: Controller>(self, controller: &C) -> CoreResult<RunOutput> {
-        Self::finish_loop(&self.cfg, self.imp, controller)
+        Self::finish_loop(&self.cfg, self.stage_loop, controller)
     }
 
     fn finish_loop<C: Controller>(
         cfg: &RunConfig,
-        imp: Imp,
+        stage_loop: StageLoop,
         controller: &C,
     ) -> CoreResult<RunOutput> {
         let set = Self::settings(cfg);
-        let done: Finished = match imp {
-            Imp::Paper(l) => l.finish(&set, &cfg.plant, controller)?,
-            Imp::Continuous(l) => l.finish(&set, &cfg.plant, controller)?,
-            Imp::Sampled(l) => l.finish(&set, &cfg.plant, controller)?,
+        let done: Finished = match stage_loop {
+            StageLoop::Paper(l) => l.finish(&set, &cfg.plant, controller)?,
+            StageLoop::Continuous(l) => l.finish(&set, &cfg.plant, controller)?,
+            StageLoop::Sampled(l) => l.finish(&set, &cfg.plant, controller)?,
         };
         let metrics = done.summary.value();
         Ok(RunOutput {

@@ -5,7 +5,7 @@
 //!
 //! | stage | trait | implementations |
 //! |---|---|---|
-//! | plant | [`Plant`] | [`crate::vessel::Vessel`] (1)-(6) |
+//! | plant | [`VesselDynamics`] | [`crate::vessel::Vessel`] (1)-(6) |
 //! | reference source | [`StageSamples`] | slices of [`crate::reference::RefSample`], [`crate::reference::RefColumns`], the paper's paths |
 //! | disturbance | [`DisturbanceStage`] | [`StageDisturbance`] (bias plus harmonics, (43)) |
 //! | controller | [`Controller`] | C3, C2, C1, open loop ([`crate::controller`]) |
@@ -27,7 +27,7 @@ use nalgebra::Vector3;
 use std::collections::VecDeque;
 
 pub use crate::reference::StageSamples;
-pub use crate::vessel::Plant;
+pub use crate::vessel::VesselDynamics;
 
 /// The disturbance stage: `d` at stage `k` of the run's time grid (stages in order).
 pub trait DisturbanceStage {
@@ -113,7 +113,7 @@ pub trait EnvironmentStage {
     /// `nu-dot` of `plant` under `force` (control plus lumped disturbance) at one stage;
     /// `plant_forces` is the still-water plant's `(C(nu) + D(nu)) nu` at `nu` when the loop
     /// already has it ([`StageForce::model_forces`]).
-    fn acceleration<P: Plant>(
+    fn acceleration<P: VesselDynamics>(
         &self,
         plant: &P,
         stage: &Self::Stage,
@@ -123,7 +123,7 @@ pub trait EnvironmentStage {
         plant_forces: Option<&Vector3<f64>>,
     ) -> Vector3<f64>;
     /// The environment's load on the hull relative to the still-water plant.
-    fn load<P: Plant>(
+    fn load<P: VesselDynamics>(
         &self,
         plant: &P,
         stage: &Self::Stage,
@@ -145,7 +145,7 @@ impl EnvironmentStage for StillWater {
         ([(); 3], 0.0)
     }
     #[inline(always)]
-    fn acceleration<P: Plant>(
+    fn acceleration<P: VesselDynamics>(
         &self,
         plant: &P,
         _: &(),
@@ -160,7 +160,13 @@ impl EnvironmentStage for StillWater {
         }
     }
     #[inline]
-    fn load<P: Plant>(&self, _: &P, _: &(), _: &Vector3<f64>, _: &Vector3<f64>) -> Vector3<f64> {
+    fn load<P: VesselDynamics>(
+        &self,
+        _: &P,
+        _: &(),
+        _: &Vector3<f64>,
+        _: &Vector3<f64>,
+    ) -> Vector3<f64> {
         Vector3::zeros()
     }
     #[inline]
@@ -180,7 +186,7 @@ impl EnvironmentStage for EnvRuntime {
         EnvRuntime::stages(self, t, h, eta, nu)
     }
     #[inline(always)]
-    fn acceleration<P: Plant>(
+    fn acceleration<P: VesselDynamics>(
         &self,
         plant: &P,
         stage: &EnvStage,
@@ -192,7 +198,7 @@ impl EnvironmentStage for EnvRuntime {
         EnvRuntime::acceleration(self, plant, stage, eta, nu, force)
     }
     #[inline]
-    fn load<P: Plant>(
+    fn load<P: VesselDynamics>(
         &self,
         plant: &P,
         stage: &EnvStage,

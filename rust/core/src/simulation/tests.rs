@@ -3,7 +3,7 @@
 use super::closed_loop::{StageIn, StageSystem};
 use super::records::Row;
 use super::stages::{
-    ActuatorStage, Continuous, EnvironmentStage, Ideal, Plant, SamplingStage, StillWater,
+    ActuatorStage, Continuous, EnvironmentStage, Ideal, SamplingStage, StillWater, VesselDynamics,
 };
 use super::*;
 use crate::controller::dobsmc::LawForm;
@@ -140,7 +140,7 @@ struct Plain<'a, S>(&'a S);
 
 impl<P, C, A, M, E> Ode<N_STATE> for Plain<'_, StageSystem<'_, P, C, A, M, E>>
 where
-    P: Plant,
+    P: VesselDynamics,
     C: Controller,
     A: ActuatorStage,
     M: SamplingStage,

@@ -324,7 +324,7 @@ fn measurement_delay_is_whole_periods_by_hand() {
         }
         commands
     };
-    cfg.extras.sampling = Some(Sampling {
+    cfg.optional_stages.sampling = Some(Sampling {
         period,
         delay: period * delay_periods as f64,
         noise_eta: Vector3::zeros(),
@@ -386,7 +386,7 @@ fn control_effort_is_that_of_the_delivered_force() {
         Vector3::zeros(),
         Vector3::zeros(),
     );
-    cfg.extras.actuator = actuator.clone();
+    cfg.optional_stages.actuator = actuator.clone();
     let far = RefSample {
         eta: Vector3::new(1000.0, 1000.0, 3.0),
         eta_dot: Vector3::zeros(),
@@ -427,7 +427,7 @@ fn control_effort_is_that_of_the_delivered_force() {
         Vector3::new(0.3, -0.2, 0.1),
         Vector3::new(0.5, 0.0, 0.0),
     );
-    cfg.extras.actuator = Actuator::Forces(ForceLimits {
+    cfg.optional_stages.actuator = Actuator::Forces(ForceLimits {
         max: Vector3::new(15.0, 18.0, 20.0),
         rate: Vector3::repeat(f64::INFINITY),
         initial: Vector3::zeros(),
@@ -486,7 +486,7 @@ fn a_vessel_spinning_in_a_current_drifts_with_it() {
         Vector3::new(x0, y0, psi0),
         rot_t(psi0, &vc) + Vector3::new(0.0, 0.0, r),
     );
-    cfg.extras.environment.current = Some(Current::constant(speed, beta));
+    cfg.optional_stages.environment.current = Some(Current::constant(speed, beta));
     cfg.record_every = 100;
     let rest = RefSample {
         eta: Vector3::zeros(),

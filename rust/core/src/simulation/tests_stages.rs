@@ -55,7 +55,7 @@ fn infinite_limits_reproduce_the_paper_path_bit_for_bit() {
         let reference = line(&base.grid);
         let a = simulate(&base, &reference).unwrap();
         let mut ext = base.clone();
-        ext.extras.actuator = Actuator::Forces(ForceLimits {
+        ext.optional_stages.actuator = Actuator::Forces(ForceLimits {
             max: Vector3::repeat(f64::INFINITY),
             rate: Vector3::repeat(f64::INFINITY),
             initial: Vector3::zeros(),
@@ -84,7 +84,7 @@ fn sampled_data_converges_to_continuous_at_first_order() {
         let mut errors = Vec::new();
         for period in [0.002, 0.001, 0.0005] {
             let mut cfg = base.clone();
-            cfg.extras.sampling = Some(Sampling {
+            cfg.optional_stages.sampling = Some(Sampling {
                 period,
                 delay: 0.0,
                 noise_eta: Vector3::zeros(),
@@ -118,12 +118,12 @@ fn force_limits_hold_in_the_records() {
         Vector3::new(200.0, 300.0, 100.0),
         0.01,
     );
-    cfg.extras.actuator = Actuator::Forces(ForceLimits {
+    cfg.optional_stages.actuator = Actuator::Forces(ForceLimits {
         max,
         rate,
         initial: Vector3::zeros(),
     });
-    cfg.extras.sampling = Some(Sampling {
+    cfg.optional_stages.sampling = Some(Sampling {
         period,
         delay: 0.02,
         noise_eta: Vector3::repeat(0.01),
@@ -151,7 +151,7 @@ fn force_limits_hold_in_the_records() {
     // Same seed, same run; another seed, another noise.
     let again = simulate(&cfg, &reference).unwrap();
     assert_eq!(again.records, out.records);
-    cfg.extras.seed = 1;
+    cfg.optional_stages.seed = 1;
     let other = simulate(&cfg, &reference).unwrap();
     assert_ne!(other.records.eta, out.records.eta);
 }
@@ -162,8 +162,8 @@ fn chunks_give_the_one_chunk_result_bit_for_bit() {
     for sampled in [false, true] {
         let c = controllers().remove(0);
         let mut cfg = config(c, 1.0);
-        cfg.extras.environment.current = Some(Current::constant(0.2, 1.0));
-        cfg.extras.environment.waves = Some(WaveSpec {
+        cfg.optional_stages.environment.current = Some(Current::constant(0.2, 1.0));
+        cfg.optional_stages.environment.waves = Some(WaveSpec {
             spectrum: Jonswap {
                 hs: 0.03,
                 tp: 1.0,
@@ -180,7 +180,7 @@ fn chunks_give_the_one_chunk_result_bit_for_bit() {
             },
         });
         if sampled {
-            cfg.extras.sampling = Some(Sampling {
+            cfg.optional_stages.sampling = Some(Sampling {
                 period: 0.005,
                 delay: 0.005,
                 noise_eta: Vector3::repeat(0.01),
@@ -234,7 +234,7 @@ fn errors_carry_their_values_as_fields() {
     }
     // Rate limits with continuous-time control: refused by the core, before the loop.
     let mut cfg = config(controllers().remove(1), 0.1);
-    cfg.extras.actuator = Actuator::Forces(ForceLimits {
+    cfg.optional_stages.actuator = Actuator::Forces(ForceLimits {
         max: Vector3::repeat(10.0),
         rate: Vector3::repeat(1.0),
         initial: Vector3::zeros(),

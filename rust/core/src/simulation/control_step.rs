@@ -1,5 +1,5 @@
 //! A built-in controller run one control instant at a time by the caller (who steps the plant
-//! with [`crate::plant_step`]): [`ControlStepper`] holds the controller's states and the
+//! with [`crate::simulation::plant_step`]): [`ControlStepper`] holds the controller's states and the
 //! actuator's output between instants exactly as the sampled-data stage
 //! ([`crate::simulation::stages::Sampled`]) holds them. At each instant `t_k`:
 //!
@@ -10,7 +10,7 @@
 //!    seen by an observer).
 //!
 //! The states start at the law's initial state for the first measurement. Holding each `tau`
-//! for `T_c` in a [`crate::plant_step::PlantStepper`] gives the loop of
+//! for `T_c` in a [`crate::simulation::plant_step::PlantStepper`] gives the loop of
 //! `simulate(..., sampling = SampledControl(T_c))` without noise or delay.
 
 use crate::actuator::{Actuator, ActuatorOutput};
@@ -170,9 +170,9 @@ mod tests {
     use super::*;
     use crate::controller::{DobSmc, OpenLoop};
     use crate::disturbance::Disturbance;
-    use crate::plant_step::{PlantConfig, PlantStepper};
     use crate::reference::TimeGrid;
     use crate::sampling::Sampling;
+    use crate::simulation::plant_step::{PlantConfig, PlantStepper};
     use crate::simulation::{simulate, RunConfig};
     use crate::vessel::{Vessel, VesselParams};
 
@@ -199,7 +199,7 @@ mod tests {
             eta0,
             nu0,
         );
-        cfg.extras.sampling = Some(Sampling {
+        cfg.optional_stages.sampling = Some(Sampling {
             period,
             delay: 0.0,
             noise_eta: Vector3::zeros(),

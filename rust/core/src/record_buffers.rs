@@ -24,7 +24,7 @@ pub const MIN_POOLED_BYTES: usize = 64 << 10;
 
 /// Buffers kept for reuse, with the bounds above.
 #[derive(Debug, Default)]
-pub struct Pool {
+pub struct BufferPool {
     buffers: Vec<Vec<f64>>,
 }
 
@@ -32,7 +32,7 @@ fn bytes(v: &Vec<f64>) -> usize {
     v.capacity() * std::mem::size_of::<f64>()
 }
 
-impl Pool {
+impl BufferPool {
     /// An empty pool.
     pub const fn new() -> Self {
         Self {
@@ -57,7 +57,7 @@ impl Pool {
         Some(v)
     }
 
-    /// Keep `v` for a later [`Pool::take`]; it is dropped instead if it is small or the pool is
+    /// Keep `v` for a later [`BufferPool::take`]; it is dropped instead if it is small or the pool is
     /// full.
     pub fn give_back(&mut self, v: Vec<f64>) {
         if bytes(&v) >= MIN_POOLED_BYTES
@@ -75,14 +75,14 @@ impl Pool {
 }
 
 /// The process's pool, shared by every run and thread.
-static POOL: Mutex<Pool> = Mutex::new(Pool::new());
+static POOL: Mutex<BufferPool> = Mutex::new(BufferPool::new());
 
-fn shared() -> std::sync::MutexGuard<'static, Pool> {
+fn shared() -> std::sync::MutexGuard<'static, BufferPool> {
     // A poisoned lock only means a thread panicked while holding it: the list is still valid.
     POOL.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// [`Pool::take`] from the process's pool.
+/// [`BufferPool::take`] from the process's pool.
 pub fn take(n: usize) -> Option<Vec<f64>> {
     if n.saturating_mul(std::mem::size_of::<f64>()) < MIN_POOLED_BYTES {
         return None; // without taking the lock
@@ -90,7 +90,7 @@ pub fn take(n: usize) -> Option<Vec<f64>> {
     shared().take(n)
 }
 
-/// [`Pool::give_back`] to the process's pool.
+/// [`BufferPool::give_back`] to the process's pool.
 pub fn give_back(v: Vec<f64>) {
     if bytes(&v) >= MIN_POOLED_BYTES {
         shared().give_back(v);
@@ -113,7 +113,7 @@ mod tests {
 
     #[test]
     fn buffers_are_reused_within_bounds() {
-        let mut pool = Pool::new();
+        let mut pool = BufferPool::new();
         let n = 100_000; // 800 kB
         let mut v = Vec::with_capacity(n);
         v.extend((0..n).map(|i| i as f64));
@@ -142,7 +142,7 @@ mod tests {
 
     #[test]
     fn the_pool_keeps_at_most_max_buffers() {
-        let mut pool = Pool::new();
+        let mut pool = BufferPool::new();
         for _ in 0..MAX_BUFFERS + 5 {
             pool.give_back(Vec::with_capacity(MIN_POOLED_BYTES / 8));
         }

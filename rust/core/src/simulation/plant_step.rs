@@ -215,16 +215,16 @@ type EnvLoop = ClosedLoop<StageDisturbance, Actuator, Held, EnvRuntime, NoRecord
 /// The loop of a stepper: still water (no indirection), or with the environment stage.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
-enum Imp {
+enum HeldLoop {
     Still(StillLoop),
     Env(Box<EnvLoop>),
 }
 
 macro_rules! with_loop {
-    ($imp:expr, $l:ident => $body:expr) => {
-        match $imp {
-            Imp::Still($l) => $body,
-            Imp::Env($l) => $body,
+    ($held_loop:expr, $l:ident => $body:expr) => {
+        match $held_loop {
+            HeldLoop::Still($l) => $body,
+            HeldLoop::Env($l) => $body,
         }
     };
 }
@@ -287,7 +287,7 @@ pub struct PlantStepper {
     nu0: Vector3<f64>,
     /// `d` shifted to start at `t0`.
     disturbance: Disturbance,
-    imp: Imp,
+    held_loop: HeldLoop,
     /// Set when the state a step ended on was not valid (the loop checks a state only at the
     /// start of the next sub-step): the plant stopped there.
     stopped: Option<Status>,
@@ -305,7 +305,7 @@ impl PlantStepper {
         cfg.validate()?;
         let grid = TimeGrid::new(cfg.dt, cfg.dt * MAX_PLANT_STEPS as f64)?;
         let disturbance = cfg.disturbance.clone();
-        let imp = Self::build(
+        let held_loop = Self::build(
             &cfg,
             &grid,
             &disturbance,
@@ -319,7 +319,7 @@ impl PlantStepper {
             eta0: Vector3::zeros(),
             nu0: Vector3::zeros(),
             disturbance,
-            imp,
+            held_loop,
             stopped: None,
         })
     }
@@ -330,17 +330,17 @@ impl PlantStepper {
         disturbance: &Disturbance,
         eta0: &Vector3<f64>,
         nu0: &Vector3<f64>,
-    ) -> CoreResult<Imp> {
+    ) -> CoreResult<HeldLoop> {
         let stage_d = StageDisturbance::new(disturbance, grid);
         let held = Held::new(cfg.actuator.initial());
         let act = cfg.actuator.clone();
         Ok(if cfg.environment.is_active() {
             let env = EnvRuntime::new(&cfg.environment, cfg.dt, cfg.seed)?;
-            Imp::Env(Box::new(ClosedLoop::new(
+            HeldLoop::Env(Box::new(ClosedLoop::new(
                 eta0, nu0, stage_d, act, held, env, NoRecords,
             )))
         } else {
-            Imp::Still(ClosedLoop::new(
+            HeldLoop::Still(ClosedLoop::new(
                 eta0, nu0, stage_d, act, held, StillWater, NoRecords,
             ))
         })
@@ -368,7 +368,7 @@ impl PlantStepper {
         for term in &mut d.terms {
             term.phase += term.omega * t0;
         }
-        self.imp = Self::build(&self.cfg, &self.grid, &d, &eta, &nu)?;
+        self.held_loop = Self::build(&self.cfg, &self.grid, &d, &eta, &nu)?;
         (self.disturbance, self.t0, self.eta0, self.nu0) = (d, t0, eta, nu);
         self.stopped = None;
         Ok(())
@@ -395,7 +395,7 @@ impl PlantStepper {
 
     /// Sub-steps taken since the last reset.
     pub fn steps_taken(&self) -> u64 {
-        with_loop!(&self.imp, l => l.steps_taken())
+        with_loop!(&self.held_loop, l => l.steps_taken())
     }
 
     /// The time now.
@@ -408,7 +408,7 @@ impl PlantStepper {
 
     /// `[eta, nu]` now (after a divergence: the state that broke the bound, at [`Self::t`]).
     pub fn state(&self) -> [f64; 6] {
-        let x = with_loop!(&self.imp, l => *l.state());
+        let x = with_loop!(&self.held_loop, l => *l.state());
         [x[0], x[1], x[2], x[3], x[4], x[5]]
     }
 
@@ -419,14 +419,14 @@ impl PlantStepper {
 
     /// The force the actuator delivers now.
     pub fn applied(&self) -> Vector3<f64> {
-        with_loop!(&self.imp, l => l.sampling().output().tau)
+        with_loop!(&self.held_loop, l => l.sampling().output().tau)
     }
 
     /// `Ok` while the plant steps, `Diverged` once it stopped.
     pub fn status(&self) -> &Status {
         match &self.stopped {
             Some(s) => s,
-            None => with_loop!(&self.imp, l => l.status()),
+            None => with_loop!(&self.held_loop, l => l.status()),
         }
     }
 
@@ -488,7 +488,7 @@ impl PlantStepper {
         };
         let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
         let mut left = n;
-        let completed = with_loop!(&mut self.imp, l => {
+        let completed = with_loop!(&mut self.held_loop, l => {
             // One hold over the whole call (a rate limit acts over all of it), then the chunks.
             l.sampling_mut().hold(*tau, period);
             loop {

@@ -5,8 +5,8 @@
 
 use crate::disturbance::Disturbance;
 use crate::error::{CoreError, CoreResult};
-use crate::plant_step::{step_many_until, PlantConfig, PlantStepper};
-use crate::simulation::{Extras, Status};
+use crate::simulation::plant_step::{step_many_until, PlantConfig, PlantStepper};
+use crate::simulation::{OptionalStages, Status};
 use crate::vessel::Vessel;
 use nalgebra::Vector3;
 
@@ -18,7 +18,7 @@ pub fn plant_config(
     disturbance: Disturbance,
     dt: f64,
     divergence_bound: f64,
-    extras: Option<Extras>,
+    extras: Option<OptionalStages>,
 ) -> CoreResult<PlantConfig> {
     let mut cfg = PlantConfig::new(vessel, disturbance, dt);
     cfg.divergence_bound = divergence_bound;
