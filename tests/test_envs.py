@@ -110,7 +110,7 @@ def test_bad_actions_and_steps_before_reset() -> None:
         env.step(np.array([0.0, np.nan, 0.0]))
     with pytest.raises(ConfigurationError, match="trajectory: expected one of"):
         PathTrackingEnv(trajectory="SET3")
-    with pytest.raises(ConfigurationError, match="control_period: must be a multiple of dt"):
+    with pytest.raises(ConfigurationError, match="control_period: must be a whole multiple of dt"):
         PathTrackingEnv(control_period=0.0105)
     with pytest.raises(ConfigurationError, match=r"options: unknown \['speed'\]"):
         env.reset(options={"speed": 2.0})

@@ -118,7 +118,7 @@ def test_a_bad_force_is_named(tau: object, message: str) -> None:
     [
         (0.0, "duration: must be > 0, got 0"),
         (-0.1, r"duration: must be > 0, got -0.1"),
-        (0.0015, r"duration: must be a multiple of dt = 0.001, got 0.0015 \(1.5"),
+        (0.0015, r"duration: must be a whole multiple of dt = 0.001, got 0.0015 \(1.5 dt\)"),
         (float("nan"), "duration: must be finite, got nan"),
     ],
 )
@@ -252,7 +252,7 @@ def test_a_batch_resets_a_subset_and_names_bad_input() -> None:
     bad[2, 1] = np.nan
     with pytest.raises(ConfigurationError, match=r"tau\[2, 1\] must be finite, got NaN"):
         batch.step(bad, 0.1)
-    with pytest.raises(ConfigurationError, match="duration: must be a multiple of dt"):
+    with pytest.raises(ConfigurationError, match="duration: must be a whole multiple of dt"):
         batch.step(np.zeros((4, 3)), 0.0105)
     with pytest.raises(ConfigurationError, match=r"vessel: expected one per vessel \(4\), got 2"):
         PlantBatch(4, vessel=["paper", "paper"])

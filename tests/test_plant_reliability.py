@@ -577,10 +577,10 @@ def test_a_step_that_would_reach_a_too_coarse_time_is_refused() -> None:
 @pytest.mark.parametrize(
     ("duration", "message"),
     [
-        (1e-300, "duration: must be a multiple of dt = 0.001, got 1e-300 (1e-297 sub-steps)"),
+        (1e-300, "duration: must be a whole multiple of dt = 0.001, got 1e-300 (1e-297 dt)"),
         (-1e300, "duration: must be > 0, got -1e300"),
         (-1e-300, "duration: must be > 0, got -1e-300"),
-        (0.0015, "duration: must be a multiple of dt = 0.001, got 0.0015 (1.5 sub-steps)"),
+        (0.0015, "duration: must be a whole multiple of dt = 0.001, got 0.0015 (1.5 dt)"),
     ],
 )
 def test_duration_messages_use_the_short_number_form(duration: float, message: str) -> None:

@@ -58,10 +58,11 @@ pub enum CoreError {
     /// A disturbance term acting on a channel other than surge, sway and yaw.
     #[error("disturbance.terms[{index}].channel: must be 0, 1 or 2, got {}", short(.channel))]
     BadChannel { index: usize, channel: f64 },
-    /// A duration that must be a whole multiple of `unit` (named `unit_name`).
+    /// A duration that must be a whole multiple of `unit` (named `unit_name`), by the one rule
+    /// of [`crate::sampling::whole_multiple`] (the control period, its delay, a step's duration).
     #[error(
         "{name}: must be a whole multiple of {unit_name} = {}, got {} ({} {unit_name})",
-        short(.unit), short(.value), short(to_micro(*.ratio))
+        short(.unit), short(.value), short(to_nano(*.ratio))
     )]
     NotMultiple {
         name: &'static str,
@@ -76,12 +77,6 @@ pub enum CoreError {
     /// A step duration that is not positive.
     #[error("duration: must be > 0, got {}", short(.duration))]
     DurationNotPositive { duration: f64 },
-    /// A step duration that is not a whole number of RK4 sub-steps.
-    #[error(
-        "duration: must be a multiple of dt = {}, got {} ({} sub-steps)",
-        short(.dt), short(.duration), short(.ratio)
-    )]
-    DurationNotMultiple { duration: f64, dt: f64, ratio: f64 },
     /// A step of more sub-steps than one call may take.
     #[error(
         "duration: {} s is {} sub-steps of dt = {}; one call takes at most {max} (hold the \
@@ -697,11 +692,13 @@ pub enum BudgetNote {
     ExtraValues { values: u64 },
 }
 
-/// `v` rounded to six decimals (a ratio that is nearly whole prints as such), unless that
-/// would lose its magnitude.
-fn to_micro(v: f64) -> f64 {
-    if v.abs() < 1e9 {
-        (v * 1e6).round() / 1e6
+/// `v` rounded to nine decimals, the digits [`crate::sampling::MULTIPLE_TOLERANCE`] looks at (a
+/// ratio off a whole number by a float's rounding prints as the ratio meant), unless that would
+/// lose its magnitude (at or above `1e9`, or rounding to 0).
+fn to_nano(v: f64) -> f64 {
+    let rounded = (v * 1e9).round() / 1e9;
+    if v.abs() < 1e9 && rounded != 0.0 {
+        rounded
     } else {
         v
     }

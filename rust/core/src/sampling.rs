@@ -47,16 +47,48 @@ pub struct Schedule {
 /// Largest measurement delay in control periods (the delay line is allocated before the loop).
 pub const MAX_DELAY_PERIODS: usize = 1 << 20;
 
-fn multiple(name: &'static str, value: f64, unit: f64, unit_name: &'static str) -> CoreResult<u64> {
+/// The rounding tolerance of "a whole multiple": `value / unit` within `1e-9` of a whole
+/// number, relative to the ratio (absolute below 1). It is the time grid's own rule (a remainder
+/// of `t_final` under `1e-9 dt` is rounding, [`crate::reference::TimeGrid`]): far above the
+/// rounding of a quotient of decimals (a few `1e-16`), and tight enough that the count it gives
+/// is the duration meant (a looser rule accepts a period `T_c` that is not `n dt`, and the Euler
+/// step of the controller states then uses a `T_c` the plant does not take).
+pub const MULTIPLE_TOLERANCE: f64 = 1e-9;
+
+/// `value` (named `name`) as a whole number of `unit` (named `unit_name`), to within
+/// [`MULTIPLE_TOLERANCE`]: the one rule for the control period and delay here and for the
+/// duration of a step of the step API ([`crate::simulation::plant_step::substeps`]). The count
+/// is returned as a float (the caller bounds it).
+pub fn whole_multiple(
+    name: &'static str,
+    value: f64,
+    unit: f64,
+    unit_name: &'static str,
+) -> CoreResult<f64> {
     let ratio = value / unit;
     let n = ratio.round();
-    if (ratio - n).abs() > 1e-6 * ratio.max(1.0) || n > (1u64 << 40) as f64 {
+    if (ratio - n).abs() > MULTIPLE_TOLERANCE * ratio.max(1.0) {
         return Err(CoreError::NotMultiple {
             name,
             value,
             unit,
             unit_name,
             ratio,
+        });
+    }
+    Ok(n)
+}
+
+/// [`whole_multiple`] as a count of at most `2^40`.
+fn multiple(name: &'static str, value: f64, unit: f64, unit_name: &'static str) -> CoreResult<u64> {
+    let n = whole_multiple(name, value, unit, unit_name)?;
+    if n > (1u64 << 40) as f64 {
+        return Err(CoreError::NotMultiple {
+            name,
+            value,
+            unit,
+            unit_name,
+            ratio: value / unit,
         });
     }
     Ok(n as u64)

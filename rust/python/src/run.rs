@@ -76,7 +76,7 @@ impl RunSettings<'_> {
         if let Some(name) = &self.integrator {
             cfg.integrator = Integrator::from_name(name)?;
         }
-        if let Some(e) = &self.optional_stages {
+        if let Some(e) = &self.extras {
             cfg.optional_stages = stage_settings::extras(&convert::Dict::of(e))?;
         }
         cfg.validate()?;

@@ -1,7 +1,7 @@
 //! A built-in controller run one control instant at a time by the caller (who steps the plant
-//! with [`crate::simulation::plant_step`]): [`ControlStepper`] holds the controller's states and the
-//! actuator's output between instants exactly as the sampled-data stage
-//! ([`crate::simulation::stages::Sampled`]) holds them. At each instant `t_k`:
+//! with [`crate::simulation::plant_step`]): [`ControlStepper`] is the sampled-data stage
+//! ([`Sampled`], its update and its hold) fed the measurement by the caller. At each instant
+//! `t_k`:
 //!
 //! 1. the law gives `tau_c` and `z-dot` from the measurement and the reference at `t_k`
 //!    (C3 (15)-(21), C2 (42), C1, open loop);
@@ -13,10 +13,13 @@
 //! for `T_c` in a [`crate::simulation::plant_step::PlantStepper`] gives the loop of
 //! `simulate(..., sampling = SampledControl(T_c))` without noise or delay.
 
-use crate::actuator::{Actuator, ActuatorOutput};
-use crate::controller::{Controller, ControllerSpec, CtrlState, Measurement, OpenLoop};
+use crate::actuator::Actuator;
+use crate::controller::{Controller, ControllerSpec, CtrlState, OpenLoop};
 use crate::error::{all_finite, finite, positive, CoreError, CoreResult};
 use crate::reference::RefSample;
+use crate::simulation::config::State;
+use crate::simulation::stages::{ActuatorCounts, Sampled, SamplingStage};
+use crate::with_controller;
 use nalgebra::Vector3;
 
 /// What one control instant gives.
@@ -40,21 +43,9 @@ const PLACEHOLDER: ControllerSpec = ControllerSpec::OpenLoop(OpenLoop {
 pub struct ControlStepper {
     spec: ControllerSpec,
     actuator: Actuator,
-    period: f64,
-    z: CtrlState,
-    act: ActuatorOutput,
+    /// The controller states and the held output, updated as sampled-data control updates them.
+    stage: Sampled,
     started: bool,
-}
-
-macro_rules! with_law {
-    ($spec:expr, $c:ident => $body:expr) => {
-        match $spec {
-            ControllerSpec::DobSmc($c) => $body,
-            ControllerSpec::Pid($c) => $body,
-            ControllerSpec::Adsc($c) => $body,
-            ControllerSpec::OpenLoop($c) => $body,
-        }
-    };
 }
 
 impl ControlStepper {
@@ -63,32 +54,29 @@ impl ControlStepper {
         positive("period", period)?;
         finite("period", period)?;
         actuator.validate(true)?;
-        let act = actuator.initial();
+        let stage = Sampled::exact(period, actuator.initial());
         Ok(Self {
             spec,
             actuator,
-            period,
-            z: CtrlState::zeros(),
-            act,
+            stage,
             started: false,
         })
     }
 
     /// Forget the states: the next update starts the controller afresh.
     pub fn reset(&mut self) {
-        self.z = CtrlState::zeros();
-        self.act = self.actuator.initial();
+        self.stage = Sampled::exact(self.period(), self.actuator.initial());
         self.started = false;
     }
 
     /// The controller's states now (zero before the first update).
     pub fn states(&self) -> &CtrlState {
-        &self.z
+        self.stage.states()
     }
 
     /// The control period.
     pub fn period(&self) -> f64 {
-        self.period
+        self.stage.period()
     }
 
     /// The update at the control instant `t` from the measurement `(eta, nu)` and the
@@ -103,7 +91,7 @@ impl ControlStepper {
         r: &RefSample,
     ) -> CoreResult<ControlUpdate> {
         let spec = std::mem::replace(&mut self.spec, PLACEHOLDER);
-        let out = with_law!(&spec, c => self.update_with(c, t, eta, nu, r));
+        let out = with_controller!(&spec, c => self.update_with(c, t, eta, nu, r));
         self.spec = spec;
         out
     }
@@ -125,19 +113,23 @@ impl ControlStepper {
         all_finite("reference.eta", r.eta.as_slice())?;
         all_finite("reference.eta_dot", r.eta_dot.as_slice())?;
         all_finite("reference.eta_ddot", r.eta_ddot.as_slice())?;
-        let m = Measurement::new(t, *eta, *nu, r);
-        let z = if self.started {
-            self.z
-        } else {
-            law.initial_state(&Measurement::new(0.0, *eta, *nu, r))
-        };
-        let out = law.control(&m, &z);
-        let applied = self.actuator.apply(&out.tau, &self.act, Some(self.period));
-        let estimate = out.d_hat;
+        let mut x = State::zeros();
+        x.fixed_rows_mut::<3>(0).copy_from(eta);
+        x.fixed_rows_mut::<3>(3).copy_from(nu);
+        // The update on a copy: an error leaves the stepper as it was.
+        let mut next = self.stage.clone();
+        if !self.started {
+            next.initialise(law, &mut x, eta, nu, r);
+        }
+        // No divergence bound: the states are checked for finiteness below, with their index.
+        let mut counts = ActuatorCounts::default();
+        next.update(law, &self.actuator, 0, t, &x, r, &mut counts, f64::INFINITY);
+        let hold = *next.hold();
+        let (tau_command, applied, d_hat) = (*hold.tau_command(), hold.output().tau, *hold.d_hat());
         for (what, value) in [
-            ("command tau", out.tau),
-            ("delivered force", applied.tau),
-            ("estimate d_hat", estimate),
+            ("command tau", tau_command),
+            ("delivered force", applied),
+            ("estimate d_hat", d_hat),
         ] {
             if value.iter().any(|v| !v.is_finite()) {
                 return Err(CoreError::ControllerOutputDiverged {
@@ -147,20 +139,19 @@ impl ControlStepper {
                 });
             }
         }
-        let z_dot = law.state_dot_applied(&out, &applied.tau);
-        let next = z + z_dot * self.period;
-        if let Some(i) = next.iter().position(|v| !v.is_finite()) {
+        let z = next.states();
+        if let Some(i) = z.iter().position(|v| !v.is_finite()) {
             return Err(CoreError::ControllerStateDiverged {
                 index: i,
-                value: next[i],
+                value: z[i],
                 time: t,
             });
         }
-        (self.z, self.act, self.started) = (next, applied, true);
+        (self.stage, self.started) = (next, true);
         Ok(ControlUpdate {
-            tau: applied.tau,
-            tau_command: out.tau,
-            d_hat: estimate,
+            tau: applied,
+            tau_command,
+            d_hat,
         })
     }
 }

@@ -5,9 +5,9 @@
 //!
 //! This is the closed loop of [`crate::simulation::closed_loop`] with one stage swapped: the
 //! sampling stage is [`Held`], whose control update takes the held force from the caller instead
-//! of from a controller (the hold of [`crate::simulation::stages::Sampled`] with the force set
-//! from outside). The recorder is [`NoRecords`] and the reference [`NoReference`] (a plant has
-//! no path to track). So holding a sequence of forces gives the states
+//! of from a controller (the hold of [`crate::simulation::stages::Sampled`], [`Hold`], with the
+//! force set from outside). The recorder is [`NoRecords`] and the reference [`NoReference`] (a
+//! plant has no path to track). So holding a sequence of forces gives the states
 //! [`crate::simulation::simulate`] gives with an [`crate::controller::OpenLoop`] over that
 //! sequence, through the same code: the same RK4 with `R(psi)` one stage ahead, the same
 //! tabulated `d(t)`, the same divergence checks, the same actuator and environment stages.
@@ -35,12 +35,14 @@ use crate::environment::{EnvRuntime, Environment};
 use crate::error::{all_finite, finite, positive, CoreError, CoreResult};
 use crate::metrics::Summary;
 use crate::reference::{RefSample, StageSamples, TimeGrid, MAX_STEPS};
+use crate::sampling::whole_multiple;
 use crate::simulation::closed_loop::{ClosedLoop, LoopSettings};
 use crate::simulation::config::{RunConfig, State, DEFAULT_DIVERGENCE_BOUND};
 use crate::simulation::divergence::{problem, state_name};
 use crate::simulation::records::{ExtraRecords, Recorder, Records, Sample};
-use crate::simulation::stages::StillWater;
-use crate::simulation::stages::{ActuatorCounts, ActuatorStage, SamplingStage, StageForce};
+use crate::simulation::stages::{
+    ActuatorCounts, ActuatorStage, Hold, SamplingStage, StageForce, StillWater,
+};
 use crate::simulation::Status;
 use crate::vessel::Vessel;
 use nalgebra::Vector3;
@@ -84,37 +86,34 @@ fn check_resolution(name: &'static str, t: f64, dt: f64, hint: &'static str) -> 
 }
 
 /// The sampling stage of a stepped plant: the force set by [`Held::hold`] goes through the
-/// actuator at the next step's update and is held until the next [`Held::hold`].
+/// actuator at the next step's update and is held until the next [`Held::hold`]. The hold is
+/// that of [`crate::simulation::stages::Sampled`] ([`Hold`]), set from outside instead of by a
+/// controller.
 #[derive(Debug, Clone)]
 pub struct Held {
-    command: Vector3<f64>,
-    period: f64,
-    pending: bool,
-    act: ActuatorOutput,
+    hold: Hold,
+    /// The force set by [`Held::hold`] and its period, until the next update delivers it.
+    pending: Option<(Vector3<f64>, f64)>,
 }
 
 impl Held {
     /// Holding the actuator's initial output until the first [`Held::hold`].
     pub fn new(initial: ActuatorOutput) -> Self {
         Self {
-            command: initial.tau,
-            period: 0.0,
-            pending: false,
-            act: initial,
+            hold: Hold::new(initial, initial.tau),
+            pending: None,
         }
     }
 
     /// Hold `command` from the next step on, for `period` seconds (the actuator's rate limits
     /// act over `period`).
     pub fn hold(&mut self, command: Vector3<f64>, period: f64) {
-        self.command = command;
-        self.period = period;
-        self.pending = true;
+        self.pending = Some((command, period));
     }
 
     /// What the actuator delivers now.
     pub fn output(&self) -> &ActuatorOutput {
-        &self.act
+        self.hold.output()
     }
 }
 
@@ -142,10 +141,10 @@ impl SamplingStage for Held {
         counts: &mut ActuatorCounts,
         _: f64,
     ) -> Option<String> {
-        if self.pending {
-            self.act = actuator.apply(&self.command, &self.act, Some(self.period));
-            self.pending = false;
-            counts.count(&self.act);
+        if let Some((command, period)) = self.pending.take() {
+            let no_estimate = Vector3::zeros();
+            self.hold
+                .set(actuator, &command, &no_estimate, period, counts);
         }
         None
     }
@@ -159,13 +158,7 @@ impl SamplingStage for Held {
         _: &Measurement<'_>,
         _: &CtrlState,
     ) -> StageForce {
-        StageForce {
-            act: self.act,
-            z_dot: CtrlState::zeros(),
-            tau_command: self.command,
-            d_hat: Vector3::zeros(),
-            model_forces: None,
-        }
+        self.hold.force()
     }
 
     #[inline]
@@ -430,7 +423,7 @@ impl PlantStepper {
         }
     }
 
-    /// Sub-steps of `dt` in `duration` (a positive multiple of `dt`, to 1e-9 of a sub-step).
+    /// Sub-steps of `dt` in `duration` (a positive whole multiple of `dt`, [`substeps`]).
     pub fn substeps(&self, duration: f64) -> CoreResult<u64> {
         substeps(self.cfg.dt, duration)
     }
@@ -527,19 +520,21 @@ impl PlantStepper {
     }
 }
 
-/// Sub-steps of `dt` in `duration`: a positive multiple of `dt` to within 1e-9 of a sub-step.
+/// Sub-steps of `dt` in `duration`: a positive whole multiple of `dt` by the rule of the control
+/// period ([`crate::sampling::whole_multiple`], to [`crate::sampling::MULTIPLE_TOLERANCE`]).
 pub fn substeps(dt: f64, duration: f64) -> CoreResult<u64> {
     finite("duration", duration)?;
     if duration <= 0.0 {
         return Err(CoreError::DurationNotPositive { duration });
     }
-    let ratio = duration / dt;
-    let n = ratio.round();
-    if (ratio - n).abs() > 1e-9 * ratio.max(1.0) || n < 1.0 {
-        return Err(CoreError::DurationNotMultiple {
-            duration,
-            dt,
-            ratio,
+    let n = whole_multiple("duration", duration, dt, "dt")?;
+    if n < 1.0 {
+        return Err(CoreError::NotMultiple {
+            name: "duration",
+            value: duration,
+            unit: dt,
+            unit_name: "dt",
+            ratio: duration / dt,
         });
     }
     if n > MAX_CALL_STEPS as f64 {

@@ -355,10 +355,76 @@ impl SamplingStage for Continuous {
     }
 }
 
+/// The zero-order hold of sampled-data control: what the actuator delivers from one update to
+/// the next, with the command and the estimate it came from. [`Sampled`] sets it from the
+/// controller; [`crate::simulation::plant_step::Held`] from the caller of the step API.
+#[derive(Debug, Clone, Copy)]
+pub struct Hold {
+    act: ActuatorOutput,
+    tau_command: Vector3<f64>,
+    d_hat: Vector3<f64>,
+}
+
+impl Hold {
+    /// Holding the actuator's `initial` output, `tau_command` its command, no estimate.
+    pub fn new(initial: ActuatorOutput, tau_command: Vector3<f64>) -> Self {
+        Self {
+            act: initial,
+            tau_command,
+            d_hat: Vector3::zeros(),
+        }
+    }
+
+    /// Deliver `tau_command` through `actuator` (its rate limits act over `period`, from the
+    /// output held now) and hold it, with the estimate `d_hat`; the update is counted.
+    #[inline]
+    pub fn set<A: ActuatorStage>(
+        &mut self,
+        actuator: &A,
+        tau_command: &Vector3<f64>,
+        d_hat: &Vector3<f64>,
+        period: f64,
+        counts: &mut ActuatorCounts,
+    ) {
+        self.act = actuator.apply(tau_command, &self.act, Some(period));
+        self.tau_command = *tau_command;
+        self.d_hat = *d_hat;
+        counts.count(&self.act);
+    }
+
+    /// What the actuator delivers.
+    pub fn output(&self) -> &ActuatorOutput {
+        &self.act
+    }
+
+    /// The command the held output came from.
+    pub fn tau_command(&self) -> &Vector3<f64> {
+        &self.tau_command
+    }
+
+    /// The estimate held with it (zero without an observer).
+    pub fn d_hat(&self) -> &Vector3<f64> {
+        &self.d_hat
+    }
+
+    /// The held output as every RK4 stage of a step sees it (no controller states in the loop
+    /// state: they are the sampling stage's own).
+    #[inline(always)]
+    pub fn force(&self) -> StageForce {
+        StageForce {
+            act: self.act,
+            z_dot: CtrlState::zeros(),
+            tau_command: self.tau_command,
+            d_hat: self.d_hat,
+            model_forces: None,
+        }
+    }
+}
+
 /// Sampled-data control ([`crate::sampling`]): every `T_c` the plant is measured (with noise,
 /// after the delay), the controller and actuator update and the controller states take an Euler
-/// step `z += T_c z-dot`; in between the actuator output is held (zero-order hold) and the
-/// plant alone is integrated (the loop state's `x[6..]` stay zero).
+/// step `z += T_c z-dot`; in between the actuator output is held ([`Hold`], zero-order hold) and
+/// the plant alone is integrated (the loop state's `x[6..]` stay zero).
 #[derive(Debug, Clone)]
 pub struct Sampled {
     schedule: Schedule,
@@ -369,9 +435,7 @@ pub struct Sampled {
     delay_line: VecDeque<(Vector3<f64>, Vector3<f64>)>,
     /// The measurement at `t = 0`, taken before the loop, used by the first update.
     first: Option<(Vector3<f64>, Vector3<f64>)>,
-    act: ActuatorOutput,
-    tau_command: Vector3<f64>,
-    d_hat: Vector3<f64>,
+    hold: Hold,
 }
 
 impl Sampled {
@@ -397,10 +461,48 @@ impl Sampled {
             rng,
             delay_line,
             first: Some(y0),
-            act: initial,
-            tau_command: Vector3::zeros(),
-            d_hat: Vector3::zeros(),
+            hold: Hold::new(initial, Vector3::zeros()),
         }
+    }
+
+    /// The stage of a controller stepped by a caller who hands it each measurement
+    /// ([`crate::simulation::control_step::ControlStepper`]): an update at every step it is
+    /// asked for, on the state it is given (no noise, no delay), `period` the Euler step of the
+    /// controller states and the span of the actuator's rate limits.
+    pub fn exact(period: f64, initial: ActuatorOutput) -> Self {
+        Self {
+            schedule: Schedule {
+                substeps: 1,
+                delay_periods: 0,
+                noisy: false,
+            },
+            sampling: Sampling {
+                period,
+                delay: 0.0,
+                noise_eta: Vector3::zeros(),
+                noise_nu: Vector3::zeros(),
+            },
+            z: CtrlState::zeros(),
+            rng: Rng::stream(0, Stream::MeasurementNoise),
+            delay_line: VecDeque::new(),
+            first: None,
+            hold: Hold::new(initial, Vector3::zeros()),
+        }
+    }
+
+    /// The controller states.
+    pub fn states(&self) -> &CtrlState {
+        &self.z
+    }
+
+    /// The control period.
+    pub fn period(&self) -> f64 {
+        self.sampling.period
+    }
+
+    /// The output held now.
+    pub fn hold(&self) -> &Hold {
+        &self.hold
     }
 }
 
@@ -457,11 +559,9 @@ impl SamplingStage for Sampled {
         let m = Measurement::new(t, eta_m, nu_m, r);
         let out = controller.control(&m, &self.z);
         let period = self.sampling.period;
-        self.act = actuator.apply(&out.tau, &self.act, Some(period));
-        self.z += controller.state_dot_applied(&out, &self.act.tau) * period;
-        self.tau_command = out.tau;
-        self.d_hat = out.d_hat;
-        counts.count(&self.act);
+        self.hold
+            .set(actuator, &out.tau, &out.d_hat, period, counts);
+        self.z += controller.state_dot_applied(&out, &self.hold.act.tau) * period;
         let z_name = |i: usize| format!("controller state z[{i}]");
         problem(self.z.as_slice(), z_name, bound, false)
     }
@@ -475,13 +575,7 @@ impl SamplingStage for Sampled {
         _: &Measurement<'_>,
         _: &CtrlState,
     ) -> StageForce {
-        StageForce {
-            act: self.act,
-            z_dot: CtrlState::zeros(),
-            tau_command: self.tau_command,
-            d_hat: self.d_hat,
-            model_forces: None,
-        }
+        self.hold.force()
     }
 
     #[inline]

@@ -63,15 +63,61 @@ fn bad_durations_and_forces_are_named() {
         p.substeps(-0.1).unwrap_err().to_string(),
         "duration: must be > 0, got -0.1"
     );
-    assert!(p
-        .substeps(0.0015)
-        .unwrap_err()
-        .to_string()
-        .starts_with("duration: must be a multiple of dt = 0.001, got 0.0015"));
+    assert_eq!(
+        p.substeps(0.0015).unwrap_err().to_string(),
+        "duration: must be a whole multiple of dt = 0.001, got 0.0015 (1.5 dt)"
+    );
     assert_eq!(p.substeps(0.1).unwrap(), 100);
     let mut p = p;
     let err = p.step(&Vector3::new(0.0, f64::NAN, 0.0), 1).unwrap_err();
     assert_eq!(err.to_string(), "tau[1] must be finite, got NaN");
+}
+
+#[test]
+fn a_duration_is_a_multiple_of_dt_by_the_rule_of_the_control_period() {
+    use crate::sampling::Sampling;
+    let p = PlantStepper::new(paper()).unwrap();
+    let period = |t: f64| Sampling {
+        period: t,
+        delay: 0.0,
+        noise_eta: Vector3::zeros(),
+        noise_nu: Vector3::zeros(),
+    };
+    // Within 1e-9 of a whole number of sub-steps (relative): both accept, with the same count.
+    for t in [0.01, 0.01 * (1.0 + 5e-10), 0.1 + 0.2, 7.0 * 1e-3] {
+        let n = p.substeps(t).unwrap();
+        assert_eq!(period(t).schedule(1e-3).unwrap().substeps, n, "{t}");
+    }
+    // Beyond it: both refuse, with the one error.
+    for t in [0.01 * (1.0 + 2e-9), 0.01 * (1.0 + 1e-7), 0.0105] {
+        let a = p.substeps(t).unwrap_err();
+        let b = period(t).schedule(1e-3).unwrap_err();
+        assert!(
+            matches!(
+                a,
+                CoreError::NotMultiple {
+                    name: "duration",
+                    ..
+                }
+            ),
+            "{a}"
+        );
+        assert!(
+            matches!(
+                b,
+                CoreError::NotMultiple {
+                    name: "sampling.period",
+                    ..
+                }
+            ),
+            "{b}"
+        );
+        let (a, b) = (a.to_string(), b.to_string());
+        assert_eq!(
+            a.strip_prefix("duration"),
+            b.strip_prefix("sampling.period")
+        );
+    }
 }
 
 #[test]
