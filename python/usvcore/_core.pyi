@@ -9,12 +9,19 @@ from typing import Any, ClassVar, final
 import numpy as np
 from numpy.typing import NDArray
 
-class UsvcoreError(ValueError): ...
+class UsvcoreError(ValueError):
+    kind: str | None
+    parameter: str | None
+    got: object
+    expected: object
+    reason: str | None
+
 class ConfigurationError(UsvcoreError): ...
 class MemoryLimitError(ConfigurationError): ...
 class LawError(UsvcoreError): ...
 
 VESSEL_PARAMS: list[str]
+ERROR_ATTRIBUTES: list[str]
 DEFAULT_MAX_RECORD_BYTES: int
 CHUNK_STEPS: int
 MAX_LAW_STATES: int
@@ -129,6 +136,7 @@ __all__ = [
     "ConfigurationError",
     "ControlStepperCore",
     "DEFAULT_MAX_RECORD_BYTES",
+    "ERROR_ATTRIBUTES",
     "Law",
     "LawError",
     "MAX_CALL_STEPS",

@@ -45,7 +45,7 @@ from .. import _core
 from .._validate import _describe, refuse_lossy
 from ..actuators import ForceLimits
 from ..disturbance import Disturbance
-from ..errors import ConfigurationError, MemoryLimitError
+from ..errors import ConfigurationError, MemoryLimitError, renamed
 from ..plant import Plant, _core_plant
 from ..simulation import DIVERGENCE_BOUND
 from ..trajectory import Arc, Line, SegmentTrajectory, Trajectory, get_trajectory
@@ -291,9 +291,8 @@ class Tracker:
         try:
             self.substeps = probe._core.substeps(float(opts.control_period))
         except ConfigurationError as exc:
-            raise ConfigurationError(
-                f"control_period: {str(exc).removeprefix('duration: ')}"
-            ) from None
+            # The core names the step's duration; here it is the task's control period.
+            raise renamed(exc, "control_period") from None
         self._core = _core.PlantBatchCore([probe._core] * n)
         self._plain = {name: self._plant(f()) for name, f in _FIXED_DISTURBANCE.items()}
         self.threads = threads if threads is not None else (os.cpu_count() or 1)

@@ -1,8 +1,13 @@
 //! The core's one error type. Every fallible entry point returns [`CoreError`]; the binding crate
 //! maps it to Python exceptions in a single `From<CoreError> for PyErr`. Each variant carries
-//! the offending values as fields (no free text): its message is built from them, here.
+//! the offending values as fields (no free text): its message is built from them, here, and
+//! its kind, parameter, value and expectation are read from them in [`fields`] (the binding
+//! sets them as the exception's attributes).
+
+mod fields;
 
 pub use crate::numfmt::{short, Short};
+pub use fields::Field;
 use thiserror::Error;
 
 /// What went wrong, with the name of the offending parameter where there is one.

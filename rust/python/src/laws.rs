@@ -13,7 +13,7 @@
 //!   complex, boolean or text array (or entry) is refused, as is a masked array; entries of an
 //!   object array (or a list numpy makes one of) go through `float()`, whose exception is kept.
 
-use crate::error::{BindResult, LawError};
+use crate::error::{law_error, BindResult};
 use numpy::ndarray::Array2;
 use numpy::{
     AllowTypeChange, IntoPyArray, PyArray1, PyArrayDescrMethods, PyArrayLike1, PyUntypedArray,
@@ -420,7 +420,7 @@ pub type RunLaw = UserLaw<PyCallback>;
 /// The law's failure as the exception to raise: a `LawError` naming the law and the time,
 /// chained to the user's exception; a `KeyboardInterrupt` (or other non-`Exception`) as it was.
 pub fn failure(law: &RunLaw, py: Python<'_>) -> Option<PyErr> {
-    let message = law.failure()?.to_string();
+    let failure = law.failure()?;
     let raised = match law {
         UserLaw::Callback(l) => l
             .callback()
@@ -433,11 +433,11 @@ pub fn failure(law: &RunLaw, py: Python<'_>) -> Option<PyErr> {
     Some(match raised {
         Some(e) if !e.is_instance_of::<PyException>(py) => e,
         Some(e) => {
-            let err = LawError::new_err(message);
+            let err = law_error(failure);
             err.set_cause(py, Some(e));
             err
         }
-        None => LawError::new_err(message),
+        None => law_error(failure),
     })
 }
 

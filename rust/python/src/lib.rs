@@ -319,6 +319,9 @@ mod _core {
     const VESSEL_PARAMS: [&str; 24] = usvcore_core::vessel::PARAM_NAMES;
 
     #[pymodule_export]
+    const ERROR_ATTRIBUTES: [&str; 5] = super::error::ATTRIBUTES;
+
+    #[pymodule_export]
     const DEFAULT_MAX_RECORD_BYTES: u64 = usvcore_core::simulation::DEFAULT_MAX_RECORD_BYTES;
 
     #[pymodule_export]
@@ -338,4 +341,10 @@ mod _core {
 
     #[pymodule_export]
     const TIME_RESOLUTION: f64 = usvcore_core::simulation::plant_step::TIME_RESOLUTION;
+
+    /// The error attributes on the exception classes (`None` until a core error sets them).
+    #[pymodule_init]
+    fn init(m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {
+        super::error::init_attributes(m.py())
+    }
 }
