@@ -116,15 +116,16 @@ impl ControlStepper {
         let mut x = State::zeros();
         x.fixed_rows_mut::<3>(0).copy_from(eta);
         x.fixed_rows_mut::<3>(3).copy_from(nu);
-        // The update on a copy: an error leaves the stepper as it was.
-        let mut next = self.stage.clone();
+        // An error puts the states and the hold back: the stepper is left as it was.
+        let saved = self.stage.saved();
+        let stage = &mut self.stage;
         if !self.started {
-            next.initialise(law, &mut x, eta, nu, r);
+            stage.initialise(law, &mut x, eta, nu, r);
         }
         // No divergence bound: the states are checked for finiteness below, with their index.
         let mut counts = ActuatorCounts::default();
-        next.update(law, &self.actuator, 0, t, &x, r, &mut counts, f64::INFINITY);
-        let hold = *next.hold();
+        stage.update(law, &self.actuator, 0, t, &x, r, &mut counts, f64::INFINITY);
+        let hold = *stage.hold();
         let (tau_command, applied, d_hat) = (*hold.tau_command(), hold.output().tau, *hold.d_hat());
         for (what, value) in [
             ("command tau", tau_command),
@@ -132,6 +133,7 @@ impl ControlStepper {
             ("estimate d_hat", d_hat),
         ] {
             if value.iter().any(|v| !v.is_finite()) {
+                stage.restore(saved);
                 return Err(CoreError::ControllerOutputDiverged {
                     what,
                     value: value.into(),
@@ -139,15 +141,16 @@ impl ControlStepper {
                 });
             }
         }
-        let z = next.states();
+        let z = *stage.states();
         if let Some(i) = z.iter().position(|v| !v.is_finite()) {
+            stage.restore(saved);
             return Err(CoreError::ControllerStateDiverged {
                 index: i,
                 value: z[i],
                 time: t,
             });
         }
-        (self.stage, self.started) = (next, true);
+        self.started = true;
         Ok(ControlUpdate {
             tau: applied,
             tau_command,

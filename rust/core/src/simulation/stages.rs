@@ -504,6 +504,17 @@ impl Sampled {
     pub fn hold(&self) -> &Hold {
         &self.hold
     }
+
+    /// What an update of a stage made by [`Sampled::exact`] changes (the controller states and
+    /// the hold), to put back with [`Sampled::restore`].
+    pub fn saved(&self) -> (CtrlState, Hold) {
+        (self.z, self.hold)
+    }
+
+    /// Back to the states and hold of [`Sampled::saved`].
+    pub fn restore(&mut self, (z, hold): (CtrlState, Hold)) {
+        (self.z, self.hold) = (z, hold);
+    }
 }
 
 /// The measurement of `[eta, nu]` of the loop state `x`, noisy if `noisy`.
@@ -554,8 +565,14 @@ impl SamplingStage for Sampled {
             Some(y0) => y0,
             None => measure(x, &self.sampling, self.schedule.noisy, &mut self.rng),
         };
-        self.delay_line.push_back(y);
-        let (eta_m, nu_m) = self.delay_line.pop_front().unwrap_or(y);
+        // Without a delay the measurement is used now (no trip through the delay line, which
+        // a `ControlStepper`'s copy of this stage would allocate at every update).
+        let (eta_m, nu_m) = if self.schedule.delay_periods == 0 {
+            y
+        } else {
+            self.delay_line.push_back(y);
+            self.delay_line.pop_front().unwrap_or(y)
+        };
         let m = Measurement::new(t, eta_m, nu_m, r);
         let out = controller.control(&m, &self.z);
         let period = self.sampling.period;
