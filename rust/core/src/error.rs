@@ -1,8 +1,13 @@
 //! The core's one error type. Every fallible entry point returns [`CoreError`]; the binding crate
 //! maps it to Python exceptions in a single `From<CoreError> for PyErr`. Each variant carries
-//! the offending values as fields (no free text): its message is built from them, here.
+//! the offending values as fields (no free text): its message is built from them, here, and
+//! its kind, parameter, value and expectation are read from them in [`fields`] (the binding
+//! sets them as the exception's attributes).
+
+mod fields;
 
 pub use crate::numfmt::{short, Short};
+pub use fields::Field;
 use thiserror::Error;
 
 /// What went wrong, with the name of the offending parameter where there is one.
@@ -58,10 +63,11 @@ pub enum CoreError {
     /// A disturbance term acting on a channel other than surge, sway and yaw.
     #[error("disturbance.terms[{index}].channel: must be 0, 1 or 2, got {}", short(.channel))]
     BadChannel { index: usize, channel: f64 },
-    /// A duration that must be a whole multiple of `unit` (named `unit_name`).
+    /// A duration that must be a whole multiple of `unit` (named `unit_name`), by the one rule
+    /// of [`crate::sampling::whole_multiple`] (the control period, its delay, a step's duration).
     #[error(
         "{name}: must be a whole multiple of {unit_name} = {}, got {} ({} {unit_name})",
-        short(.unit), short(.value), short(to_micro(*.ratio))
+        short(.unit), short(.value), short(to_nano(*.ratio))
     )]
     NotMultiple {
         name: &'static str,
@@ -70,18 +76,12 @@ pub enum CoreError {
         unit_name: &'static str,
         ratio: f64,
     },
-    /// A plant stepped for no sub-step (the step API, `plant_step.rs`).
+    /// A plant stepped for no sub-step (the step API, `simulation/plant_step.rs`).
     #[error("duration: must be at least one sub-step of dt")]
     NoSubStep,
     /// A step duration that is not positive.
     #[error("duration: must be > 0, got {}", short(.duration))]
     DurationNotPositive { duration: f64 },
-    /// A step duration that is not a whole number of RK4 sub-steps.
-    #[error(
-        "duration: must be a multiple of dt = {}, got {} ({} sub-steps)",
-        short(.dt), short(.duration), short(.ratio)
-    )]
-    DurationNotMultiple { duration: f64, dt: f64, ratio: f64 },
     /// A step of more sub-steps than one call may take.
     #[error(
         "duration: {} s is {} sub-steps of dt = {}; one call takes at most {max} (hold the \
@@ -101,7 +101,7 @@ pub enum CoreError {
     )]
     PlantStepTooLong { dt: f64, max: f64, max_steps: u64 },
     /// A plant time `t` (a reset's, or one a step would reach) where the spacing of doubles
-    /// is more than [`crate::plant_step::TIME_RESOLUTION`] of `dt`: the time would not advance.
+    /// is more than [`crate::simulation::plant_step::TIME_RESOLUTION`] of `dt`: the time would not advance.
     #[error(
         "{name}: at t = {} s doubles are {} s apart, more than {} dt (dt = {}), so the \
          plant's time would not advance by dt; {hint}",
@@ -734,11 +734,13 @@ pub enum BudgetNote {
     ExtraValues { values: u64 },
 }
 
-/// `v` rounded to six decimals (a ratio that is nearly whole prints as such), unless that
-/// would lose its magnitude.
-fn to_micro(v: f64) -> f64 {
-    if v.abs() < 1e9 {
-        (v * 1e6).round() / 1e6
+/// `v` rounded to nine decimals, the digits [`crate::sampling::MULTIPLE_TOLERANCE`] looks at (a
+/// ratio off a whole number by a float's rounding prints as the ratio meant), unless that would
+/// lose its magnitude (at or above `1e9`, or rounding to 0).
+fn to_nano(v: f64) -> f64 {
+    let rounded = (v * 1e9).round() / 1e9;
+    if v.abs() < 1e9 && rounded != 0.0 {
+        rounded
     } else {
         v
     }

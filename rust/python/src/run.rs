@@ -77,7 +77,7 @@ impl RunSettings<'_> {
             cfg.integrator = Integrator::from_name(name)?;
         }
         if let Some(e) = &self.extras {
-            cfg.extras = stage_settings::extras(&convert::Dict::of(e))?;
+            cfg.optional_stages = stage_settings::extras(&convert::Dict::of(e))?;
         }
         cfg.validate()?;
         Ok(cfg)
