@@ -140,3 +140,15 @@ def test_the_paper_s_numbers_are_written_once() -> None:
         check=False,
     ).stdout.split()
     assert [p for p in presets if "test" not in p] == ["rust/core/src/vessel.rs"], presets
+
+
+def test_a_schema_error_carries_its_fields() -> None:
+    with pytest.raises(usvcore.ConfigurationError) as info:
+        usvcore.DobSmc(k=[1.0, float("nan"), 1.0])
+    err = info.value
+    assert (err.parameter, err.expected, err.got) == ("controller.k[1]", "a finite number", "nan")
+    assert err.kind == "BadSetting"
+    with pytest.raises(TypeError) as type_info:
+        usvcore.SampledControl(period="fast")
+    assert type_info.value.parameter == "sampling.period"
+    assert type_info.value.got == "'fast'"

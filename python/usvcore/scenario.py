@@ -594,7 +594,7 @@ def _controller_from(parent: _Table) -> Controller:
     fields = dict(t.data)
     t.used.update(fields)
     model = _vessel_from(t, "model") if fields.pop("model", None) is not None else None
-    checked = _build(t.path, lambda: _core.controller_settings(fields))
+    checked = _build(t.path, lambda: _core.check_setting("controller", fields))
     cls = CONTROLLER_KINDS[checked.pop("kind")]
     if model is not None:
         checked["model"] = model

@@ -324,7 +324,7 @@ mod _core {
     #[pymodule_export]
     use super::run::{advance_many, PyRun};
     #[pymodule_export]
-    use super::schema::{check_setting, controller_defaults, controller_settings};
+    use super::schema::{check_setting, controller_defaults};
     #[pymodule_export]
     use super::{
         check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,

@@ -116,18 +116,9 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
     })
 }
 
-/// A controller's settings (`{"kind": ..., ...}`) checked by the core and written back whole:
-/// `kind` first, every field, a scalar gain spread to 3 values, H as 3 rows.
-#[pyfunction]
-pub fn controller_settings<'py>(
-    py: Python<'py>,
-    settings: &Bound<'py, PyAny>,
-) -> BindResult<Bound<'py, PyAny>> {
-    check_setting(py, "controller", settings)
-}
-
 /// The setting `what` (`"controller"`, `"actuator"`, `"sampling"`) checked by the core and
-/// written back whole (every field, the defaults filled in).
+/// written back whole (every field, the defaults filled in; a controller's or an actuator's
+/// `kind` first, a scalar gain spread to 3 values, H as 3 rows).
 #[pyfunction]
 pub fn check_setting<'py>(
     py: Python<'py>,
