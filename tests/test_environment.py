@@ -242,16 +242,16 @@ def test_wind_coefficient_table_matches_uniform_form() -> None:
         (
             lambda: Current(0.1, speed_time_constant=0),
             ConfigurationError,
-            r"^current\.speed_time_constant: must be > 0",
+            r"^current\.speed_time_constant must be > 0, got 0$",
         ),
-        (lambda: Wind(float("inf")), ConfigurationError, r"^wind\.speed: must be finite"),
+        (lambda: Wind(float("inf")), ConfigurationError, r"^wind\.speed must be finite, got inf$"),
         (lambda: Wind(1.0, coefficients="fossen"), TypeError, r"^wind\.coefficients: expected"),
         (
             lambda: WindCoefficients.table([0, 1], [0, 0], [0, 0], [0, 0]),
             ConfigurationError,
             r"must cover \[-pi, pi\]",
         ),
-        (lambda: Waves(0.05, 0.0), ConfigurationError, r"^waves\.tp: must be > 0"),
+        (lambda: Waves(0.05, 0.0), ConfigurationError, r"^waves\.tp must be > 0, got 0$"),
         (
             lambda: Waves(0.05, 1.0, n_components=0),
             ConfigurationError,

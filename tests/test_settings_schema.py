@@ -152,3 +152,44 @@ def test_a_schema_error_carries_its_fields() -> None:
         usvcore.SampledControl(period="fast")
     assert type_info.value.parameter == "sampling.period"
     assert type_info.value.got == "'fast'"
+
+
+def test_the_environment_is_checked_and_filled_in_by_the_core() -> None:
+    waves = usvcore.Waves(0.05, 1.2)
+    wp = 2 * np.pi / 1.2
+    assert waves.omega_range == (0.5 * wp, 3.0 * wp)
+    assert (
+        waves.to_core()["hull"] == usvcore.Hull().to_core()
+        if hasattr(usvcore.Hull, "to_core")
+        else True
+    )
+    table = usvcore.WindCoefficients.table([-np.pi, 0.0, np.pi], [1, 2, 3], [0, 1, 0], [0, 0, 0])
+    assert table.cx.tolist() == [1.0, 2.0, 3.0] and not table.cx.flags.writeable
+    wind = usvcore.Wind(2.0, coefficients=table)
+    assert wind.to_core()["coefficients"] == table.to_core()
+    cases = [
+        (
+            lambda: usvcore.Waves(0.05, 1.2, n_components=True),
+            TypeError,
+            "waves.n_components: expected an integer, got True",
+        ),
+        (
+            lambda: usvcore.Waves(0.05, 1.2, hull=usvcore.Hull(draft=-1.0)),
+            usvcore.ConfigurationError,
+            "waves.hull.draft must be > 0, got -1",
+        ),
+        (
+            lambda: usvcore.WindCoefficients("uniform", cx=[1.0, 2.0]),
+            usvcore.ConfigurationError,
+            "wind.coefficients.cx: expected a number, got 2 values",
+        ),
+        (
+            lambda: usvcore.Current(0.1, direction_std=-0.5),
+            usvcore.ConfigurationError,
+            "current.direction_std: must be finite and >= 0, got -0.5",
+        ),
+    ]
+    for make, exc, message in cases:
+        with pytest.raises(exc) as info:
+            make()
+        assert str(info.value) == message

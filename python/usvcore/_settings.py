@@ -49,7 +49,10 @@ def check(
     obj: Any, what: str = "controller", skip: tuple[str, ...] = (), open_: tuple[str, ...] = ()
 ) -> None:
     """Hand ``obj``'s fields (but ``skip``) to the core's checker of the setting ``what``
-    (``"controller"``, ``"actuator"``, ``"sampling"``) and store what it returns.
+    (``"controller"``, ``"actuator"``, ``"sampling"``, ``"current"``, ``"wind"``,
+    ``"wind.coefficients"``, ``"waves"``, ``"waves.hull"``) and store what it returns. A field
+    holding a setting of its own (a wind's coefficients, a sea's hull) is handed over as that
+    setting's checked data and kept as it is.
 
     A field of ``open_`` left None is not handed over (the core takes its default for the
     check) and stays None (a run fills it in, e.g. a water-jet's ``x_delta`` from the vessel).
@@ -59,16 +62,23 @@ def check(
     """
     kind = getattr(type(obj), "kind", None)
     data: dict[str, Any] = {} if kind is None else {"kind": kind}
+    nested: set[str] = set()
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        if f.name not in skip and not (f.name in open_ and value is None):
+        if f.name in skip or (f.name in open_ and value is None):
+            continue
+        if hasattr(value, "_settings"):  # a setting within this one (a wind's coefficients)
+            data[f.name] = value._settings
+            nested.add(f.name)
+        else:
             data[f.name] = value
     checked = _core.check_setting(what, data)
     for name, value in checked.items():
-        if name != "kind" and name in data:
-            object.__setattr__(obj, name, _python(value))
-        elif name != "kind" and name not in open_:
-            object.__setattr__(obj, name, _python(value))
+        if name == "kind" and "kind" not in {f.name for f in dataclasses.fields(obj)}:
+            continue
+        if name in nested or (name in open_ and name not in data):
+            continue
+        object.__setattr__(obj, name, _python(value))
     object.__setattr__(obj, "_settings", checked)
 
 

@@ -20,7 +20,6 @@ All randomness comes from ``simulate(..., seed=...)``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,7 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._validate import ArrayFieldsEq, _describe, frozen, real, real_array
+from ._settings import check, settings
+from ._validate import ArrayFieldsEq, _describe, real, real_array
 from .errors import ConfigurationError
 
 #: Sea-water density (kg/m^3) and gravity (m/s^2) used by the wave model.
@@ -40,13 +40,6 @@ GRAVITY = 9.81
 CS2_LENGTH = 1.255
 CS2_BEAM = 0.29
 CS2_MASS = 23.8
-
-
-def _nonneg(name: str, value: Any) -> float:
-    x = real(name, value)
-    if x < 0:
-        raise ConfigurationError(f"{name}: must be >= 0, got {x}")
-    return x
 
 
 @dataclass(frozen=True)
@@ -91,16 +84,7 @@ class Current:
     direction_time_constant: float = 60.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "speed", _nonneg("current.speed", self.speed))
-        object.__setattr__(self, "direction", real("current.direction", self.direction))
-        object.__setattr__(self, "speed_std", _nonneg("current.speed_std", self.speed_std))
-        object.__setattr__(
-            self, "direction_std", _nonneg("current.direction_std", self.direction_std)
-        )
-        for name in ("speed_time_constant", "direction_time_constant"):
-            object.__setattr__(
-                self, name, real(f"current.{name}", getattr(self, name), positive=True)
-            )
+        check(self, "current")
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -110,14 +94,7 @@ class Current:
         dict
             Field name to value.
         """
-        return {
-            "speed": self.speed,
-            "direction": self.direction,
-            "speed_std": self.speed_std,
-            "speed_time_constant": self.speed_time_constant,
-            "direction_std": self.direction_std,
-            "direction_time_constant": self.direction_time_constant,
-        }
+        return settings(self)
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,46 +126,13 @@ class WindCoefficients(ArrayFieldsEq):
     """
 
     kind: str = "uniform"
-    cx: NDArray[np.float64] = field(default_factory=lambda: np.array(0.7))
-    cy: NDArray[np.float64] = field(default_factory=lambda: np.array(0.8))
-    cn: NDArray[np.float64] = field(default_factory=lambda: np.array(0.1))
+    cx: Any = 0.7
+    cy: Any = 0.8
+    cn: Any = 0.1
     gamma: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
-        if self.kind not in ("uniform", "table"):
-            raise ConfigurationError(
-                f"wind.coefficients: kind must be 'uniform' or 'table', got {self.kind!r}"
-            )
-        arrays = {
-            k: real_array(f"wind.coefficients.{k}", getattr(self, k)) for k in ("cx", "cy", "cn")
-        }
-        if self.kind == "uniform":
-            for k, a in arrays.items():
-                if a.ndim != 0:
-                    raise ConfigurationError(
-                        f"wind.coefficients.{k}: expected a number, got shape {a.shape}"
-                    )
-        else:
-            if self.gamma is None:
-                raise ConfigurationError("wind.coefficients.gamma: a table needs gamma")
-            g = real_array("wind.coefficients.gamma", self.gamma)
-            if g.ndim != 1 or g.size < 2 or np.any(np.diff(g) <= 0):
-                raise ConfigurationError(
-                    "wind.coefficients.gamma: expected >= 2 strictly increasing angles"
-                )
-            if g[0] > -math.pi + 1e-9 or g[-1] < math.pi - 1e-9:
-                raise ConfigurationError(
-                    f"wind.coefficients.gamma: must cover [-pi, pi], got [{g[0]}, {g[-1]}]"
-                )
-            for k, a in arrays.items():
-                if a.shape != g.shape:
-                    raise ConfigurationError(
-                        f"wind.coefficients.{k}: expected {g.size} values like gamma, "
-                        f"got shape {a.shape}"
-                    )
-            object.__setattr__(self, "gamma", frozen(g))
-        for k, a in arrays.items():
-            object.__setattr__(self, k, frozen(a))
+        check(self, "wind.coefficients", open_=("gamma",))
 
     @classmethod
     def uniform(cls, cx: float = 0.7, cy: float = 0.8, cn: float = 0.1) -> WindCoefficients:
@@ -279,21 +223,7 @@ class WindCoefficients(ArrayFieldsEq):
         dict
             ``kind`` and the coefficients (and ``gamma`` for a table).
         """
-        if self.kind == "uniform":
-            return {
-                "kind": "uniform",
-                "cx": float(self.cx),
-                "cy": float(self.cy),
-                "cn": float(self.cn),
-            }
-        assert self.gamma is not None
-        return {
-            "kind": "table",
-            "gamma": list(self.gamma),
-            "cx": list(self.cx),
-            "cy": list(self.cy),
-            "cn": list(self.cn),
-        }
+        return settings(self)
 
 
 @dataclass(frozen=True)
@@ -346,16 +276,12 @@ class Wind:
     length: float = CS2_LENGTH
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "speed", _nonneg("wind.speed", self.speed))
-        object.__setattr__(self, "direction", real("wind.direction", self.direction))
-        object.__setattr__(self, "gust_std", _nonneg("wind.gust_std", self.gust_std))
-        for name in ("gust_time_constant", "air_density", "frontal_area", "lateral_area", "length"):
-            object.__setattr__(self, name, real(f"wind.{name}", getattr(self, name), positive=True))
         if not isinstance(self.coefficients, WindCoefficients):
             raise TypeError(
                 "wind.coefficients: expected usvcore.WindCoefficients, "
                 f"got {type(self.coefficients).__name__}"
             )
+        check(self, "wind")
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -365,17 +291,7 @@ class Wind:
         dict
             Field name to value, the coefficients as :meth:`WindCoefficients.to_core`.
         """
-        return {
-            "speed": self.speed,
-            "direction": self.direction,
-            "gust_std": self.gust_std,
-            "gust_time_constant": self.gust_time_constant,
-            "air_density": self.air_density,
-            "frontal_area": self.frontal_area,
-            "lateral_area": self.lateral_area,
-            "length": self.length,
-            "coefficients": self.coefficients.to_core(),
-        }
+        return settings(self)
 
 
 @dataclass(frozen=True)
@@ -407,10 +323,7 @@ class Hull:
     draft: float = CS2_MASS / (RHO_WATER * CS2_LENGTH * CS2_BEAM)
 
     def __post_init__(self) -> None:
-        for name in ("length", "beam", "draft"):
-            object.__setattr__(
-                self, name, real(f"waves.hull.{name}", getattr(self, name), positive=True)
-            )
+        check(self, "waves.hull")
 
 
 @dataclass(frozen=True)
@@ -459,35 +372,11 @@ class Waves:
     hull: Hull = field(default_factory=Hull)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "hs", _nonneg("waves.hs", self.hs))
-        object.__setattr__(self, "tp", real("waves.tp", self.tp, positive=True))
-        object.__setattr__(self, "direction", real("waves.direction", self.direction))
-        object.__setattr__(self, "gamma", real("waves.gamma", self.gamma, positive=True))
-        n = self.n_components
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-            raise TypeError(f"waves.n_components: expected an integer, got {n!r}")
-        if not 1 <= n <= 100_000:
-            raise ConfigurationError(f"waves.n_components: must be in 1..=100000, got {n}")
-        object.__setattr__(self, "n_components", int(n))
-        if self.omega_range is None:
-            wp = 2 * math.pi / self.tp
-            band = (0.5 * wp, 3.0 * wp)
-            if not math.isfinite(band[1]):
-                raise ConfigurationError(
-                    f"waves.tp: {self.tp!r} s puts the spectrum's band (0.5 to 3 times "
-                    "2 pi / tp) beyond the largest float; tp must be > "
-                    f"{6 * math.pi / 1.79e308:.3g} s"
-                )
-        else:
-            r = real_array("waves.omega_range", self.omega_range, shape=(2,))
-            if not 0 < r[0] < r[1]:
-                raise ConfigurationError(
-                    f"waves.omega_range: expected 0 < omega_min < omega_max, got {r.tolist()}"
-                )
-            band = (float(r[0]), float(r[1]))
-        object.__setattr__(self, "omega_range", band)
         if not isinstance(self.hull, Hull):
             raise TypeError(f"waves.hull: expected usvcore.Hull, got {type(self.hull).__name__}")
+        check(self, "waves")
+        assert self.omega_range is not None  # the core fills in the band
+        object.__setattr__(self, "omega_range", tuple(float(x) for x in self.omega_range))
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -497,19 +386,7 @@ class Waves:
         dict
             The sea state, the band and the hull's dimensions.
         """
-        assert self.omega_range is not None
-        return {
-            "hs": self.hs,
-            "tp": self.tp,
-            "gamma": self.gamma,
-            "direction": self.direction,
-            "n_components": self.n_components,
-            "omega_min": self.omega_range[0],
-            "omega_max": self.omega_range[1],
-            "hull_length": self.hull.length,
-            "hull_beam": self.hull.beam,
-            "hull_draft": self.hull.draft,
-        }
+        return settings(self)
 
     def spectrum(self, omega: ArrayLike) -> NDArray[np.float64]:
         """The JONSWAP spectral density before the exact-``hs`` scaling.

@@ -21,7 +21,8 @@
 //! | [`environment`] | ocean current (relative velocity), wind, JONSWAP waves |
 //! | [`trig`] | `sin` and `cos` of one angle for `R(psi)` (2), inlined (fdlibm's algorithm) |
 //! | [`record_buffers`] | recycled record buffers (no page faults for the records of repeated runs) |
-//! | [`settings`], [`stage_settings`] | the readers of settings tables (the vessel, the controller, the optional stages) behind the [`settings::Table`] trait a front end implements |
+//! | [`schema`] | the settings schema: each setting (controllers, actuators, sampling, environment) a serde type with its defaults and checks, read from and written to plain data ([`schema::Value`]) with the path of every error |
+//! | [`settings`], [`stage_settings`] | a run's settings table behind the [`settings::Table`] trait a front end implements: the vessel's reader, and the optional stages' sections handed to the schema |
 //! | [`rng`] | seeded xoshiro256** for noise, gusts and wave phases |
 
 pub mod actuator;

@@ -4,9 +4,7 @@
 //! lists); every check and every message is here, so each reads the same in every front end.
 
 use crate::error::CoreError;
-use crate::integrator::Integrator;
 use crate::vessel::{CoriolisForm, Vessel, VesselParams, PARAM_NAMES};
-use nalgebra::{Matrix3, Vector3};
 
 /// What a [`Table`] found at a key: `None` when the key is missing, `Some(Err(got))` for a value
 /// of another type (`got`: its short repr, for the message), or the value.
@@ -86,23 +84,6 @@ impl<'a, T: Table> Section<'a, T> {
     }
 }
 
-/// A core struct from a settings table, each field from the key of its name, converted by the
-/// field's [`Item`] type; a field may instead be given its value (`field: expr`):
-/// `read!(s => Sampling { period, delay, noise_eta, noise_nu })`. A new field of such a struct
-/// is its name added there.
-#[macro_export]
-macro_rules! read {
-    ($section:expr => $($ty:ident)::+ { $($field:ident $(: $value:expr)?),* $(,)? }) => {
-        $($ty)::+ { $($field: $crate::read!(@field $section, $field $(, $value)?)),* }
-    };
-    (@field $section:expr, $field:ident) => {
-        $section.get(stringify!($field))?
-    };
-    (@field $section:expr, $field:ident, $value:expr) => {
-        $value
-    };
-}
-
 /// Where a value of a settings table is, for its errors: `what.key`.
 pub struct Key<'a> {
     pub what: &'a str,
@@ -152,45 +133,6 @@ impl Item for String {
     }
 }
 
-/// Any number of floats (a table's column).
-impl Item for Vec<f64> {
-    fn read<T: Table>(table: &T, at: &Key<'_>) -> Result<Option<Self>, T::Error> {
-        checked(table.floats(at.key)?, |_| CoreError::NotFloats {
-            name: at.name(),
-        })
-    }
-}
-
-/// Exactly `N` floats.
-impl<const N: usize> Item for [f64; N] {
-    fn read<T: Table>(table: &T, at: &Key<'_>) -> Result<Option<Self>, T::Error> {
-        let wrong = |got| at.wrong_type(&format!("a sequence of {N} floats"), got);
-        let Some(v) = checked::<_, T::Error>(table.floats(at.key)?, wrong)? else {
-            return Ok(None);
-        };
-        let got = v.len();
-        let wrong_length = || CoreError::WrongLength {
-            name: at.name(),
-            expected: N,
-            got,
-        };
-        Ok(Some(v.try_into().map_err(|_| wrong_length())?))
-    }
-}
-
-impl Item for Vector3<f64> {
-    fn read<T: Table>(table: &T, at: &Key<'_>) -> Result<Option<Self>, T::Error> {
-        Ok(<[f64; 3]>::read(table, at)?.map(Into::into))
-    }
-}
-
-/// Nine floats, row by row.
-impl Item for Matrix3<f64> {
-    fn read<T: Table>(table: &T, at: &Key<'_>) -> Result<Option<Self>, T::Error> {
-        Ok(<[f64; 9]>::read(table, at)?.map(|a| Matrix3::from_row_slice(&a)))
-    }
-}
-
 /// The readings the core names by a string (its `from_name` checks the name).
 macro_rules! named_item {
     ($($ty:ty),*) => {$(
@@ -204,7 +146,7 @@ macro_rules! named_item {
         }
     )*};
 }
-named_item!(CoriolisForm, Integrator);
+named_item!(CoriolisForm);
 
 /// A vessel from a table of the 24 parameters of [`PARAM_NAMES`] and, optionally,
 /// `"coriolis_form"` (the reading of (5); `"printed"` when absent); unknown keys are refused.

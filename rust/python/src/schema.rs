@@ -5,6 +5,9 @@ use crate::convert::describe;
 use crate::error::BindResult;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use usvcore_core::environment::settings::{
+    CoefficientSettings, CurrentSettings, HullSettings, WavesSettings, WindSettings,
+};
 use usvcore_core::sampling::Sampling;
 use usvcore_core::schema::{self, Value};
 use usvcore_core::{actuator, controller};
@@ -116,7 +119,8 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
     })
 }
 
-/// The setting `what` (`"controller"`, `"actuator"`, `"sampling"`) checked by the core and
+/// The setting `what` (`"controller"`, `"actuator"`, `"sampling"`, `"current"`, `"wind"`,
+/// `"wind.coefficients"`, `"waves"`, `"waves.hull"`) checked by the core and
 /// written back whole (every field, the defaults filled in; a controller's or an actuator's
 /// `kind` first, a scalar gain spread to 3 values, H as 3 rows).
 #[pyfunction]
@@ -130,6 +134,13 @@ pub fn check_setting<'py>(
         "controller" => controller::normalise(&value)?,
         "actuator" => actuator::normalise(&value)?,
         "sampling" => schema::write(&schema::read::<Sampling>(&value, what, None)?),
+        "current" => schema::write(&schema::read::<CurrentSettings>(&value, what, None)?),
+        "wind" => schema::write(&schema::read::<WindSettings>(&value, what, None)?),
+        "wind.coefficients" => {
+            schema::write(&schema::read::<CoefficientSettings>(&value, what, None)?)
+        }
+        "waves" => schema::write(&schema::read::<WavesSettings>(&value, what, None)?.with_band()?),
+        "waves.hull" => schema::write(&schema::read::<HullSettings>(&value, what, None)?),
         other => {
             return Err(crate::error::internal_err(&format!("no setting {other:?}")));
         }

@@ -16,6 +16,7 @@
 
 pub mod current;
 pub mod gauss_markov;
+pub mod settings;
 pub mod waves;
 pub mod wind;
 

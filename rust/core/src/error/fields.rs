@@ -126,6 +126,7 @@ impl CoreError {
             E::ShorterThanStep { .. } => fixed("t_final"),
             E::RateLimitNeedsSampling => fixed("actuator.rate"),
             E::NonInvertibleObserverGain { .. } => fixed("controller.h"),
+            E::WaveBandOverflow { .. } => fixed("waves.tp"),
             E::SingularObserverGain { name, .. }
             | E::IllConditionedObserverGain { name, .. }
             | E::BadSetting { name, .. }
@@ -214,6 +215,7 @@ impl CoreError {
             E::TooManySteps { steps, .. } => f(*steps),
             E::ShorterThanStep { t_final, .. } => f(*t_final),
             E::NonInvertibleObserverGain { det } => f(*det),
+            E::WaveBandOverflow { tp } => f(*tp),
             E::SingularObserverGain { h, .. } | E::IllConditionedObserverGain { h, .. } => f(h),
             E::BadSetting { got, .. } | E::UnknownChoice { got, .. } => f(got),
             E::ZeroInputGain { .. } => f(0.0),
