@@ -158,11 +158,8 @@ def test_the_environment_is_checked_and_filled_in_by_the_core() -> None:
     waves = usvcore.Waves(0.05, 1.2)
     wp = 2 * np.pi / 1.2
     assert waves.omega_range == (0.5 * wp, 3.0 * wp)
-    assert (
-        waves.to_core()["hull"] == usvcore.Hull().to_core()
-        if hasattr(usvcore.Hull, "to_core")
-        else True
-    )
+    draft = 23.8 / (1025.0 * 1.255 * 0.29)
+    assert waves.to_core()["hull"] == {"length": 1.255, "beam": 0.29, "draft": draft}
     table = usvcore.WindCoefficients.table([-np.pi, 0.0, np.pi], [1, 2, 3], [0, 1, 0], [0, 0, 0])
     assert table.cx.tolist() == [1.0, 2.0, 3.0] and not table.cx.flags.writeable
     wind = usvcore.Wind(2.0, coefficients=table)
