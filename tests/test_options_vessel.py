@@ -166,9 +166,9 @@ def test_core_refuses_a_bad_reading_and_the_toml_loader_names_the_key() -> None:
     with pytest.raises(usvcore.ConfigurationError) as info:
         _core.vessel_matrices({**PAPER.to_dict(), "coriolis_form": "skew"}, [0.0, 0.0, 0.0])
     assert str(info.value) == "vessel.coriolis_form: expected 'printed' or 'symmetric', got 'skew'"
-    with pytest.raises(TypeError) as info:
+    with pytest.raises(usvcore.ConfigurationError) as info:
         _core.vessel_matrices({**PAPER.to_dict(), "coriolis_form": 2.0}, [0.0, 0.0, 0.0])
-    assert str(info.value) == "vessel.coriolis_form: expected a str, got 2.0"
+    assert str(info.value) == "vessel.coriolis_form: expected 'printed' or 'symmetric', got 2.0"
     text = usvcore.Scenario("SET1", "pid", vessel=SYMMETRIC).to_toml()
     with pytest.raises(usvcore.ConfigurationError) as info:
         usvcore.Scenario.from_toml(text.replace('"symmetric"', '"skew"'))

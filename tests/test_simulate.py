@@ -214,7 +214,7 @@ def test_singular_or_indefinite_mass_matrix():
         ConfigurationError, match=r"vessel: the mass matrix M of \(4\) must be invertible"
     ):
         usvcore.Vessel.paper().replace(m=1.0, x_udot=1.0)
-    with pytest.raises(ConfigurationError, match=r"vessel.iz: must be finite, got nan"):
+    with pytest.raises(ConfigurationError, match=r"vessel.iz must be finite, got NaN"):
         usvcore.Vessel.paper().replace(iz=float("nan"))
 
 

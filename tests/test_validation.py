@@ -179,7 +179,7 @@ def test_controller_and_vessel_constructors() -> None:
         model="paper",
     )
     _raises(CE, "controller.kp: expected a finite number, got inf", usvcore.Pid, kp=float("inf"))
-    _raises(CE, "vessel.m: must be finite, got nan", usvcore.Vessel.paper().replace, m=float("nan"))
+    _raises(CE, "vessel.m must be finite, got NaN", usvcore.Vessel.paper().replace, m=float("nan"))
     _raises(
         TypeError, "vessel.name: expected a str, got int", usvcore.Vessel.paper().replace, name=3
     )

@@ -21,8 +21,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
+from ._settings import check
 from ._validate import real, resolve, vec3
-from .errors import ConfigurationError
 
 #: The readings of C(nu) in (5) (:attr:`Vessel.coriolis_form`), the default first.
 CORIOLIS_FORMS = ("printed", "symmetric")
@@ -30,10 +30,6 @@ CORIOLIS_FORMS = ("printed", "symmetric")
 #: Nozzle-to-CG distance of both presets (m): CyberShip II is 1.255 m long, CG 0.046 m ahead of
 #: midships, nozzle at the transom: 1.255 / 2 + 0.046.
 X_DELTA_CYBERSHIP2: float = dict(_core.vessel_preset("cybership2"))["x_delta"]
-
-
-def _shown(value: Any) -> str:
-    return repr(str(value)) if isinstance(value, str) else repr(value)
 
 
 def _preset_params(name: str) -> dict[str, Any]:
@@ -123,16 +119,8 @@ class Vessel:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise TypeError(f"vessel.name: expected a str, got {type(self.name).__name__}")
-        if not isinstance(self.coriolis_form, str) or self.coriolis_form not in CORIOLIS_FORMS:
-            raise ConfigurationError(
-                "vessel.coriolis_form: expected 'printed' or 'symmetric', got "
-                f"{_shown(self.coriolis_form)}"
-            )
-        for f in dataclasses.fields(self):
-            if f.name not in ("name", "coriolis_form"):
-                object.__setattr__(self, f.name, real(f"vessel.{f.name}", getattr(self, f.name)))
-        # Let the core check M (invertible, positive-definite symmetric part).
-        _core.vessel_matrices(self.to_dict(), [0.0, 0.0, 0.0])
+        # The core checks every parameter and M (invertible, positive-definite symmetric part).
+        check(self, "vessel", skip=("name",))
 
     @classmethod
     def paper(cls) -> Vessel:

@@ -127,12 +127,12 @@ pub fn from_settings(value: &Value) -> CoreResult<Actuator> {
         "forces" => Ok(Actuator::Forces(schema::read(
             value,
             "actuator",
-            Some("kind"),
+            &["kind"],
         )?)),
         "waterjet" => Ok(Actuator::WaterJet(schema::read(
             value,
             "actuator",
-            Some("kind"),
+            &["kind"],
         )?)),
         other => Err(CoreError::UnknownChoice {
             name: "actuator".into(),

@@ -22,7 +22,7 @@
 //! | [`trig`] | `sin` and `cos` of one angle for `R(psi)` (2), inlined (fdlibm's algorithm) |
 //! | [`record_buffers`] | recycled record buffers (no page faults for the records of repeated runs) |
 //! | [`schema`] | the settings schema: each setting (controllers, actuators, sampling, environment) a serde type with its defaults and checks, read from and written to plain data ([`schema::Value`]) with the path of every error |
-//! | [`settings`], [`stage_settings`] | a run's settings table behind the [`settings::Table`] trait a front end implements: the vessel's reader, and the optional stages' sections handed to the schema |
+//! | [`stage_settings`] | a run's optional stages, each section read through the schema |
 //! | [`rng`] | seeded xoshiro256** for noise, gusts and wave phases |
 
 pub mod actuator;
@@ -43,7 +43,6 @@ pub mod reference;
 pub mod rng;
 pub mod sampling;
 pub mod schema;
-pub mod settings;
 pub mod simulation;
 pub mod stage_settings;
 pub mod trajectory;

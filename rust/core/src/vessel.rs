@@ -4,13 +4,19 @@
 //! `M nu-dot + C(nu) nu + D(nu) nu = tau + d`, state `nu = [u, v, r]` in the body frame.
 
 use crate::error::{all_finite, CoreError, CoreResult, MassProblem};
+use crate::schema::{self, Value};
 use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// Hydrodynamic and rigid-body parameters (SI units) in SNAME notation.
 ///
 /// `x_absu_u` is `X_{|u|u}`, `y_absr_v` is `Y_{|r|v}`, and so on. The linear coefficients give the
 /// paper's (6); the nonlinear ones are the CyberShip II terms of Skjetne et al. (2004).
-#[derive(Debug, Clone, Copy, PartialEq)]
+///
+/// The schema's setting `vessel` (Python: `usvcore.Vessel`): the linear terms are required, the
+/// nonlinear ones default to 0 and `x_delta` to CyberShip II's; [`from_settings`] checks them.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct VesselParams {
     pub m: f64,
     pub iz: f64,
@@ -25,17 +31,28 @@ pub struct VesselParams {
     pub y_r: f64,
     pub n_v: f64,
     pub n_r: f64,
+    #[serde(default)]
     pub x_absu_u: f64,
+    #[serde(default)]
     pub x_uuu: f64,
+    #[serde(default)]
     pub y_absv_v: f64,
+    #[serde(default)]
     pub y_absr_v: f64,
+    #[serde(default)]
     pub y_absv_r: f64,
+    #[serde(default)]
     pub y_absr_r: f64,
+    #[serde(default)]
     pub n_absv_v: f64,
+    #[serde(default)]
     pub n_absr_v: f64,
+    #[serde(default)]
     pub n_absv_r: f64,
+    #[serde(default)]
     pub n_absr_r: f64,
     /// Distance from the water-jet nozzle to the centre of gravity, `x_{delta_r}` of (7).
+    #[serde(default = "cybership2_x_delta")]
     pub x_delta: f64,
 }
 
@@ -58,6 +75,31 @@ pub fn cybership2_x_delta() -> f64 {
 
 /// The names of the vessel presets, in [`VesselParams::preset`].
 pub const PRESETS: [&str; 2] = ["paper", "cybership2"];
+
+/// The vessel the settings `value` describe (its parameters, and optionally `coriolis_form` and
+/// a `name` label), checked by [`Vessel::new`]; `what` names it in errors (`"vessel"`,
+/// `"controller model"`).
+pub fn from_settings(value: &Value, what: &str) -> CoreResult<Vessel> {
+    let params: VesselParams = schema::decode_skipping(value, what, &["coriolis_form", "name"])?;
+    let form = match value.get("coriolis_form") {
+        None => CoriolisForm::default(),
+        Some(v) => schema::decode(v, &format!("{what}.coriolis_form"))?,
+    };
+    Ok(Vessel::new(params, what)?.with_coriolis(form))
+}
+
+/// The vessel settings `value` checked and written back: the 24 parameters and `coriolis_form`.
+pub fn normalise(value: &Value, what: &str) -> CoreResult<Value> {
+    let vessel = from_settings(value, what)?;
+    let mut written = schema::write(&vessel.params);
+    if let Value::Map(pairs) = &mut written {
+        pairs.push((
+            "coriolis_form".into(),
+            Value::Str(vessel.coriolis_form().name().into()),
+        ));
+    }
+    Ok(written)
+}
 
 impl VesselParams {
     /// The preset of `name` (one of [`PRESETS`]): the one place their parameters are written

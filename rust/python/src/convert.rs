@@ -3,15 +3,13 @@
 
 use crate::error::{BindError, BindResult};
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::conversion::FromPyObjectOwned;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use pyo3::types::{PyBool, PyInt};
-use pyo3::types::{PyDict, PyDictMethods};
 use std::borrow::Cow;
 use usvcore_core::controller::ControllerSpec;
 use usvcore_core::disturbance::Disturbance;
 use usvcore_core::error::at_least;
-use usvcore_core::settings::{self, Found, Table};
 use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::Vessel;
 use usvcore_core::CoreError;
@@ -62,72 +60,10 @@ fn bad_integer(obj: &Bound<'_, PyAny>, name: &str, min: u64) -> BindError {
     CoreError::BadInteger { name, min, got }.into()
 }
 
-/// A Python dict read as a settings table: the readers of `usvcore_core::settings` and
-/// `usvcore_core::stage_settings` check it and name what is wrong; here only Python values become
-/// Rust ones.
-pub struct Dict<'py>(pub Bound<'py, PyDict>);
-
-impl<'py> Dict<'py> {
-    /// `d` as a settings table.
-    pub fn of(d: &Bound<'py, PyDict>) -> Self {
-        Self(d.clone())
-    }
-
-    /// The value at `key` as `T`, or the repr of a value that is not one.
-    fn found<T: FromPyObjectOwned<'py>>(&self, key: &str) -> BindResult<Found<T>> {
-        Ok(self
-            .0
-            .get_item(key)?
-            .map(|v| v.extract().map_err(|_| describe(&v))))
-    }
-}
-
-impl Table for Dict<'_> {
-    type Error = BindError;
-
-    fn float(&self, key: &str) -> BindResult<Found<f64>> {
-        self.found(key)
-    }
-
-    fn text(&self, key: &str) -> BindResult<Found<String>> {
-        self.found(key)
-    }
-
-    fn floats(&self, key: &str) -> BindResult<Found<Vec<f64>>> {
-        self.found(key)
-    }
-
-    fn integer(&self, key: &str) -> BindResult<Found<i128>> {
-        self.found(key)
-    }
-
-    fn section(&self, key: &str) -> BindResult<Found<Self>> {
-        Ok(match self.0.get_item(key)? {
-            Some(v) if !v.is_none() => Some(match v.cast_into::<PyDict>() {
-                Ok(d) => Ok(Self(d)),
-                Err(e) => Err(describe(&e.into_inner())),
-            }),
-            _ => None,
-        })
-    }
-
-    fn keys(&self) -> BindResult<Vec<Result<String, String>>> {
-        let key = |k: Bound<'_, PyAny>| k.extract().map_err(|_| describe(&k));
-        Ok(self.0.keys().into_iter().map(key).collect())
-    }
-
-    fn value(&self) -> BindResult<usvcore_core::schema::Value> {
-        Ok(crate::schema::value_of(self.0.as_any())?)
-    }
-
-    fn len(&self) -> usize {
-        self.0.len()
-    }
-}
-
 /// A vessel from a dict (`usvcore.Vessel.to_dict()`), named `what` in errors.
 pub fn vessel(d: &Bound<'_, PyDict>, what: &str) -> BindResult<Vessel> {
-    settings::vessel(&Dict::of(d), what)
+    let value = crate::schema::value_of(d.as_any())?;
+    Ok(usvcore_core::vessel::from_settings(&value, what)?)
 }
 
 /// A controller from `{"kind": ..., ...}`; `model` is the nominal vessel it is built on.

@@ -233,7 +233,7 @@ type Columns1<'py> = Bound<'py, PyArray1<f64>>;
 fn wave_field(waves: &Bound<'_, PyDict>, seed: &Bound<'_, PyAny>) -> BindResult<WaveField> {
     let seed = convert::count(seed, "seed", 0)?;
     Ok(WaveField::new(
-        stage_settings::waves(&convert::Dict::of(waves))?,
+        stage_settings::waves(&schema::value_of(waves.as_any())?)?,
         seed,
     )?)
 }

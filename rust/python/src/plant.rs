@@ -50,9 +50,12 @@ impl PyPlant {
     ) -> BindResult<Self> {
         let vessel = convert::vessel(vessel, "vessel")?;
         let disturbance = convert::disturbance(&disturbance_bias, &disturbance_terms)?;
-        let extras = extras
-            .map(|e| stage_settings::extras(&convert::Dict::of(e)))
-            .transpose()?;
+        let extras = match extras {
+            Some(e) => Some(stage_settings::optional_stages(&crate::schema::value_of(
+                e.as_any(),
+            )?)?),
+            None => None,
+        };
         let cfg = plant_config(vessel, disturbance, dt, divergence_bound, extras)?;
         let inner = guarded("Plant", || Ok(PlantStepper::new(cfg)?))?;
         Ok(Self { inner })
@@ -250,7 +253,9 @@ impl PyControlStepper {
         let model = convert::vessel(model, "controller model")?;
         let spec = convert::controller(controller, Some(model))?;
         let actuator = match actuator {
-            Some(a) => stage_settings::actuator(&convert::Dict::of(a))?,
+            Some(a) => {
+                usvcore_core::actuator::from_settings(&crate::schema::value_of(a.as_any())?)?
+            }
             None => Actuator::Ideal,
         };
         let inner = ControlStepper::new(spec, actuator, period)?;

@@ -44,7 +44,8 @@ pub struct RunSettings<'py> {
     record_every: Bound<'py, PyAny>,
     max_record_bytes: Bound<'py, PyAny>,
     divergence_bound: f64,
-    /// The optional stages (`usvcore_core::stage_settings::extras`); missing or `None`: none.
+    /// The optional stages (`usvcore_core::stage_settings::optional_stages`); missing or `None`:
+    /// none.
     #[pyo3(default)]
     extras: Option<Bound<'py, PyDict>>,
     /// A user's law driving the run in place of its controller (`usvcore.laws`).
@@ -77,7 +78,8 @@ impl RunSettings<'_> {
             cfg.integrator = Integrator::from_name(name)?;
         }
         if let Some(e) = &self.extras {
-            cfg.optional_stages = stage_settings::extras(&convert::Dict::of(e))?;
+            cfg.optional_stages =
+                stage_settings::optional_stages(&crate::schema::value_of(e.as_any())?)?;
         }
         cfg.validate()?;
         Ok(cfg)

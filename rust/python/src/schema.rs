@@ -10,7 +10,7 @@ use usvcore_core::environment::settings::{
 };
 use usvcore_core::sampling::Sampling;
 use usvcore_core::schema::{self, Value};
-use usvcore_core::{actuator, controller};
+use usvcore_core::{actuator, controller, vessel};
 
 /// `obj` as plain data: numbers, strings, lists (a tuple or a numpy array too, through
 /// `tolist`), string-keyed dicts, None; anything else is kept as its repr, which the core
@@ -119,7 +119,7 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
     })
 }
 
-/// The setting `what` (`"controller"`, `"actuator"`, `"sampling"`, `"current"`, `"wind"`,
+/// The setting `what` (`"vessel"`, `"controller"`, `"actuator"`, `"sampling"`, `"current"`, `"wind"`,
 /// `"wind.coefficients"`, `"waves"`, `"waves.hull"`) checked by the core and
 /// written back whole (every field, the defaults filled in; a controller's or an actuator's
 /// `kind` first, a scalar gain spread to 3 values, H as 3 rows).
@@ -133,14 +133,15 @@ pub fn check_setting<'py>(
     let checked = match what {
         "controller" => controller::normalise(&value)?,
         "actuator" => actuator::normalise(&value)?,
-        "sampling" => schema::write(&schema::read::<Sampling>(&value, what, None)?),
-        "current" => schema::write(&schema::read::<CurrentSettings>(&value, what, None)?),
-        "wind" => schema::write(&schema::read::<WindSettings>(&value, what, None)?),
+        "vessel" => vessel::normalise(&value, what)?,
+        "sampling" => schema::write(&schema::read::<Sampling>(&value, what, &[])?),
+        "current" => schema::write(&schema::read::<CurrentSettings>(&value, what, &[])?),
+        "wind" => schema::write(&schema::read::<WindSettings>(&value, what, &[])?),
         "wind.coefficients" => {
-            schema::write(&schema::read::<CoefficientSettings>(&value, what, None)?)
+            schema::write(&schema::read::<CoefficientSettings>(&value, what, &[])?)
         }
-        "waves" => schema::write(&schema::read::<WavesSettings>(&value, what, None)?.with_band()?),
-        "waves.hull" => schema::write(&schema::read::<HullSettings>(&value, what, None)?),
+        "waves" => schema::write(&schema::read::<WavesSettings>(&value, what, &[])?.with_band()?),
+        "waves.hull" => schema::write(&schema::read::<HullSettings>(&value, what, &[])?),
         other => {
             return Err(crate::error::internal_err(&format!("no setting {other:?}")));
         }

@@ -186,7 +186,7 @@ macro_rules! controller_kinds {
         pub fn from_settings(value: &Value, model: Option<Vessel>) -> CoreResult<ControllerSpec> {
             match schema::kind(value, WHAT)? {
                 $($name => {
-                    let spec: $spec = schema::read(value, WHAT, Some("kind"))?;
+                    let spec: $spec = schema::read(value, WHAT, &["kind"])?;
                     ($build)(&spec, model)
                 })*
                 other => Err(unknown(other)),
@@ -198,7 +198,7 @@ macro_rules! controller_kinds {
         pub fn normalise(value: &Value) -> CoreResult<Value> {
             let kind = schema::kind(value, WHAT)?;
             let fields = match kind {
-                $($name => schema::write(&schema::read::<$spec>(value, WHAT, Some("kind"))?),)*
+                $($name => schema::write(&schema::read::<$spec>(value, WHAT, &["kind"])?),)*
                 other => return Err(unknown(other)),
             };
             Ok(with_kind(kind, fields))

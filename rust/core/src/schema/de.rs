@@ -180,19 +180,19 @@ impl de::Error for SchemaError {
 /// `T` from `value`, passing over the key `skip` of a map.
 pub(super) fn from_value<'de, T: de::Deserialize<'de>>(
     value: &'de Value,
-    skip: Option<&'de str>,
+    skip: &'de [&'de str],
 ) -> Result<T, SchemaError> {
     T::deserialize(De { value, skip })
 }
 
 struct De<'a> {
     value: &'a Value,
-    skip: Option<&'a str>,
+    skip: &'a [&'a str],
 }
 
 impl<'a> De<'a> {
     fn of(value: &'a Value) -> Self {
-        Self { value, skip: None }
+        Self { value, skip: &[] }
     }
 
     fn wrong(&self, expected: &str) -> SchemaError {
@@ -404,7 +404,7 @@ impl<'de> SeqAccess<'de> for Seq<'de> {
 struct Map<'a> {
     pairs: &'a [(String, Value)],
     next: usize,
-    skip: Option<&'a str>,
+    skip: &'a [&'a str],
     key: Option<&'a str>,
 }
 
@@ -416,7 +416,7 @@ impl<'de> MapAccess<'de> for Map<'de> {
         seed: K,
     ) -> Result<Option<K::Value>, SchemaError> {
         while let Some((key, _)) = self.pairs.get(self.next) {
-            if Some(key.as_str()) == self.skip {
+            if self.skip.contains(&key.as_str()) {
                 self.next += 1;
                 continue;
             }

@@ -130,12 +130,26 @@ pub trait Setting: Serialize + DeserializeOwned {
 }
 
 /// The setting `T` from `value`, checked; `what` names it in the errors. Keys `T` does not
-/// have are refused, keys it has and `value` lacks take `T::default()`'s values; `skip` is a
-/// key to pass over (`"kind"`, read by the caller).
-pub fn read<T: Setting>(value: &Value, what: &str, skip: Option<&str>) -> CoreResult<T> {
+/// have are refused, keys it has and `value` lacks take their defaults; `skip` are keys to pass
+/// over (`"kind"`, read by the caller).
+pub fn read<T: Setting>(value: &Value, what: &str, skip: &[&str]) -> CoreResult<T> {
     let setting: T = de::from_value(value, skip).map_err(|e| e.at(what))?;
     setting.check(what)?;
     Ok(setting)
+}
+
+/// `T` from the map `value` but the keys `skip`, unchecked beyond its type.
+pub fn decode_skipping<T: DeserializeOwned>(
+    value: &Value,
+    what: &str,
+    skip: &[&str],
+) -> CoreResult<T> {
+    de::from_value(value, skip).map_err(|e| e.at(what))
+}
+
+/// `T` from `value`, unchecked beyond its type; `what` names it in the errors.
+pub fn decode<T: DeserializeOwned>(value: &Value, what: &str) -> CoreResult<T> {
+    de::from_value(value, &[]).map_err(|e| e.at(what))
 }
 
 /// `setting` as plain data (a map of its fields).
