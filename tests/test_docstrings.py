@@ -42,6 +42,7 @@ COVERED_MODULES = [
     "usvcore.trajectory.paper",
     "usvcore.trajectory.segments",
     "usvcore.simulation",
+    "usvcore.result",
     "usvcore.batch",
     "usvcore.scenario",
     "usvcore.resultfile",
