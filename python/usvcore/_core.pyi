@@ -89,16 +89,36 @@ class Law:
     def compiled(self) -> bool: ...
 
 @final
+class TimeGrid:
+    """A run's steps from 0 to ``t_final``, laid out once (rust/python/src/run.rs)."""
+
+    def __new__(cls, dt: float, t_final: float) -> TimeGrid: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def t_final(self) -> float: ...
+    @property
+    def n_steps(self) -> int: ...
+    @property
+    def n_stages(self) -> int: ...
+    def stage_times(
+        self, start: int, stop: int, max_bytes: int | None = None
+    ) -> NDArray[np.float64]: ...
+
+@final
 class Run:
     """One closed loop fed its reference in chunks (rust/python/src/run.rs), of the settings
-    dict ``usvcore.simulation.prepare`` builds (its keys are the fields of ``RunSettings``:
-    ``plant``, ``controller``, ``controller_model``, ``disturbance_bias``, ``disturbance_terms``,
-    ``dt``, ``t_final``, ``initial_state``, ``record_every``, ``max_record_bytes``,
-    ``divergence_bound``, optional ``integrator``, ``extras`` and ``law``)."""
+    dict ``usvcore._run.PreparedRun.settings`` builds (its keys are the fields of
+    ``RunSettings``: ``plant``, ``controller``, ``controller_model``, ``disturbance_bias``,
+    ``disturbance_terms``, ``grid`` (a TimeGrid) or ``dt`` and ``t_final``, ``initial_state``,
+    ``record_every``, ``max_record_bytes``, ``divergence_bound``, optional ``integrator``,
+    ``extras``, ``law`` and ``records``: False keeps only ``t = 0`` and the end)."""
 
     def __new__(cls, settings: dict[str, Any]) -> Run: ...
     @property
     def n_stages(self) -> int: ...
+    @property
+    def n_steps(self) -> int: ...
     @property
     def stages_received(self) -> int: ...
     @property
@@ -140,6 +160,7 @@ __all__ = [
     "PlantCore",
     "Run",
     "TIME_RESOLUTION",
+    "TimeGrid",
     "UsvcoreError",
     "VESSEL_PARAMS",
     "advance_many",

@@ -317,6 +317,9 @@ pub enum CoreError {
     /// A required key missing from a settings dict.
     #[error("{what}: missing key '{key}'")]
     MissingKey { what: String, key: String },
+    /// A run's settings that give its time grid twice: as a `TimeGrid` and as `dt`, `t_final`.
+    #[error("Run: give either 'grid' or 'dt' and 't_final', not both")]
+    GridTwice,
     /// A key that is not a parameter of the vessel.
     #[error("{what}: unknown parameter '{name}'; expected {expected}")]
     UnknownParameter {

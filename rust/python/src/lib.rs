@@ -306,7 +306,7 @@ mod _core {
     #[pymodule_export]
     use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     #[pymodule_export]
-    use super::run::{advance_many, PyRun};
+    use super::run::{advance_many, PyRun, PyTimeGrid};
     #[pymodule_export]
     use super::{
         check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,

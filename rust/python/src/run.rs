@@ -1,5 +1,8 @@
 //! Resumable runs and batches for the Python layer.
 //!
+//! - `TimeGrid`: a run's steps and stage times, laid out once (`usvcore._run.prepare` makes one
+//!   per run and hands it to the run's `Run`): the number of steps, the stage samples, the stage
+//!   times of a chunk, without `dt` crossing the boundary again.
 //! - `Run`: one closed loop fed its reference in chunks (`advance`, interpreter released), closed
 //!   by `finish`. `usvcore.simulate` drives one, so a long run never holds its whole reference.
 //! - `advance_many`: one chunk for each of many runs, spread over threads with the interpreter
@@ -8,7 +11,7 @@
 use crate::convert;
 use crate::error::{internal_err, BindError, BindResult};
 use crate::laws::{self, PyCallback, PyLaw, RunLaw};
-use numpy::PyReadonlyArray2;
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -18,14 +21,88 @@ use usvcore_core::batch::{advance_batch, BatchRun};
 use usvcore_core::integrator::Integrator;
 use usvcore_core::reference::{RefColumns, TimeGrid};
 use usvcore_core::simulation::chunks::{check_columns_finite, prepare_batch, ChunkSource};
-use usvcore_core::simulation::{initial_state, Run, RunConfig, RunOutput, Status};
+use usvcore_core::simulation::{self, initial_state, Run, RunConfig, RunOutput, Status};
 use usvcore_core::stage_settings;
 use usvcore_core::trajectory::PaperPath;
 use usvcore_core::user_law;
 use usvcore_core::{CoreError, CoreResult};
 
-/// The settings of one run: the dict `usvcore.simulation.prepare` builds, one field per key. A
-/// new run setting is one field here, read in [`RunSettings::config`], and one key there.
+/// The steps of a run from 0 to `t_final` (`usvcore_core::reference::TimeGrid`), validated once
+/// when made; immutable.
+#[pyclass(module = "usvcore._core", name = "TimeGrid", frozen)]
+pub struct PyTimeGrid {
+    grid: TimeGrid,
+}
+
+#[pymethods]
+impl PyTimeGrid {
+    /// The grid of a run of step `dt` to `t_final` (a last, shorter step ends it there).
+    #[new]
+    fn new(dt: f64, t_final: f64) -> BindResult<Self> {
+        crate::guarded("TimeGrid", || {
+            Ok(Self {
+                grid: TimeGrid::new(dt, t_final)?,
+            })
+        })
+    }
+
+    /// The RK4 step (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.grid.dt
+    }
+
+    /// The end time (s).
+    #[getter]
+    fn t_final(&self) -> f64 {
+        self.grid.t_final
+    }
+
+    /// RK4 steps of the run, `N`.
+    #[getter]
+    fn n_steps(&self) -> u64 {
+        self.grid.n_steps()
+    }
+
+    /// Stage samples the run needs, `2 N + 1`.
+    #[getter]
+    fn n_stages(&self) -> u64 {
+        self.grid.n_stages()
+    }
+
+    /// The stage times with index in `start..stop`, refused before allocating if the reference
+    /// at those times would exceed `max_bytes` (default `DEFAULT_MAX_RECORD_BYTES`).
+    #[pyo3(signature = (start, stop, max_bytes = None))]
+    fn stage_times<'py>(
+        &self,
+        py: Python<'py>,
+        start: &Bound<'py, PyAny>,
+        stop: &Bound<'py, PyAny>,
+        max_bytes: Option<&Bound<'py, PyAny>>,
+    ) -> BindResult<Bound<'py, PyArray1<f64>>> {
+        let start = convert::count(start, "start", 0)?;
+        let stop = convert::count(stop, "stop", 0)?;
+        let max_bytes = match max_bytes {
+            Some(m) => convert::count(m, "max_bytes", 0)?,
+            None => simulation::DEFAULT_MAX_RECORD_BYTES,
+        };
+        let times = simulation::stage_times(&self.grid, start, stop, max_bytes)?;
+        Ok(times.into_pyarray(py))
+    }
+
+    fn __repr__(&self) -> String {
+        let g = &self.grid;
+        format!(
+            "TimeGrid(dt={:?}, t_final={:?}, n_steps={})",
+            g.dt,
+            g.t_final,
+            g.n_steps()
+        )
+    }
+}
+
+/// The settings of one run: the dict `usvcore._run.PreparedRun.settings` builds, one field per
+/// key. A new run setting is one field here, read in [`RunSettings::config`], and one key there.
 #[derive(FromPyObject)]
 #[pyo3(from_item_all)]
 pub struct RunSettings<'py> {
@@ -36,8 +113,13 @@ pub struct RunSettings<'py> {
     disturbance_bias: Vec<f64>,
     /// `(n, 5)` rows `[channel, kind, amplitude, omega, phase]`.
     disturbance_terms: PyReadonlyArray2<'py, f64>,
-    dt: f64,
-    t_final: f64,
+    /// The run's time grid, laid out once by the caller; without it, `dt` and `t_final`.
+    #[pyo3(default)]
+    grid: Option<PyRef<'py, PyTimeGrid>>,
+    #[pyo3(default)]
+    dt: Option<f64>,
+    #[pyo3(default)]
+    t_final: Option<f64>,
     /// `[x, y, psi, u, v, r]`.
     initial_state: Vec<f64>,
     /// Python integers, converted by `convert::count` so that a bad one is named.
@@ -53,10 +135,29 @@ pub struct RunSettings<'py> {
     /// The integration scheme, `"rk4"` or `"euler"`; missing or `None`: RK4.
     #[pyo3(default)]
     integrator: Option<String>,
+    /// `False`: keep only `t = 0` and the end (`RunConfig::keep_records`); missing: `True`.
+    #[pyo3(default)]
+    records: Option<bool>,
 }
 
 impl RunSettings<'_> {
-    /// The core's configuration of the run, validated.
+    /// The run's time grid: `grid`, or the grid of `dt` and `t_final`.
+    fn grid(&self) -> BindResult<TimeGrid> {
+        let missing = |key: &str| CoreError::MissingKey {
+            what: "Run".into(),
+            key: key.into(),
+        };
+        Ok(match (&self.grid, self.dt, self.t_final) {
+            (Some(g), None, None) => g.grid,
+            (Some(_), _, _) => return Err(CoreError::GridTwice.into()),
+            (None, Some(dt), Some(t_final)) => TimeGrid::new(dt, t_final)?,
+            (None, None, _) => return Err(missing("dt").into()),
+            (None, Some(_), None) => return Err(missing("t_final").into()),
+        })
+    }
+
+    /// The core's configuration of the run, converted (the core checks it as a whole, once,
+    /// when the run is built: `Run::new`).
     fn config(&self) -> BindResult<RunConfig> {
         let record_every = convert::count(&self.record_every, "record_every", 1)?;
         let max_record_bytes = convert::count(&self.max_record_bytes, "max_record_bytes", 1)?;
@@ -68,9 +169,10 @@ impl RunSettings<'_> {
         let controller = convert::controller(&self.controller, Some(model))?;
         let disturbance = convert::disturbance(&self.disturbance_bias, &self.disturbance_terms)?;
         let (eta0, nu0) = initial_state(&self.initial_state)?;
-        let grid = TimeGrid::new(self.dt, self.t_final)?;
+        let grid = self.grid()?;
         let mut cfg = RunConfig::new(plant, disturbance, controller, grid, eta0, nu0);
         cfg.record_every = record_every;
+        cfg.keep_records = self.records.unwrap_or(true);
         cfg.max_record_bytes = max_record_bytes;
         cfg.divergence_bound = self.divergence_bound;
         if let Some(name) = &self.integrator {
@@ -79,7 +181,6 @@ impl RunSettings<'_> {
         if let Some(e) = &self.extras {
             cfg.extras = stage_settings::extras(&convert::Dict::of(e))?;
         }
-        cfg.validate()?;
         Ok(cfg)
     }
 }
@@ -171,7 +272,8 @@ pub struct PyRun {
     /// has it out (`busy`). Boxed: a run is some 4 KB, and a `Run` moved by value through the
     /// constructor's result types was copied several times (a tenth of `Run()`).
     run: Option<Box<Run>>,
-    n_stages: u64,
+    /// The run's time grid (kept when the run is closed or out in a batch call).
+    grid: TimeGrid,
     /// A user's law driving the run in place of its controller (`usvcore.laws`).
     law: Option<RunLaw>,
     /// Whether `advance_many` has the run out, on its threads.
@@ -237,7 +339,7 @@ impl PyRun {
                 .extract()
                 .map_err(|e| missing_setting(settings.py(), e))?;
             let cfg = settings.config()?;
-            let n_stages = cfg.grid.n_stages();
+            let grid = cfg.grid;
             let law = settings.law.as_deref().map(PyLaw::build).transpose()?;
             let run = match &law {
                 Some(l) => l.run(cfg),
@@ -245,7 +347,7 @@ impl PyRun {
             }?;
             Ok(Self {
                 run: Some(Box::new(run)),
-                n_stages,
+                grid,
                 law,
                 busy: false,
             })
@@ -255,7 +357,13 @@ impl PyRun {
     /// Stage samples the whole run needs, `2 N + 1`.
     #[getter]
     fn n_stages(&self) -> u64 {
-        self.n_stages
+        self.grid.n_stages()
+    }
+
+    /// RK4 steps of the whole run, `N`.
+    #[getter]
+    fn n_steps(&self) -> u64 {
+        self.grid.n_steps()
     }
 
     /// Stage samples given so far: the index of the next one.

@@ -136,6 +136,10 @@ pub struct RunConfig {
     pub nu0: Vector3<f64>,
     /// Record every `record_every`-th step (and always the final time).
     pub record_every: u64,
+    /// Whether the run keeps its records; `false`: only `t = 0` and the end are recorded,
+    /// though the budget is checked for `record_every` (a batch that wants only the indices
+    /// refuses the runs that a run with records would refuse).
+    pub keep_records: bool,
     pub max_record_bytes: u64,
     /// A state entry beyond this magnitude ends the run as diverged.
     pub divergence_bound: f64,
@@ -164,6 +168,7 @@ impl RunConfig {
             eta0,
             nu0,
             record_every: 1,
+            keep_records: true,
             max_record_bytes: DEFAULT_MAX_RECORD_BYTES,
             divergence_bound: DEFAULT_DIVERGENCE_BOUND,
             extras: Extras::default(),

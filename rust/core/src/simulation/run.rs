@@ -67,8 +67,17 @@ impl Run {
         Self::build(cfg, controller.has_observer())
     }
 
-    fn build(cfg: RunConfig, observer: bool) -> CoreResult<Self> {
+    /// The one place a run's settings are checked as a whole (the record budget included).
+    fn build(mut cfg: RunConfig, observer: bool) -> CoreResult<Self> {
         cfg.validate()?;
+        let schedule = if cfg.extras.is_active() {
+            cfg.validate_extras()?
+        } else {
+            None
+        };
+        if !cfg.keep_records {
+            cfg.record_every = u64::MAX; // records t = 0 and the end only
+        }
         let disturbance = StageDisturbance::new(&cfg.disturbance, &cfg.grid);
         let (eta0, nu0) = (&cfg.eta0, &cfg.nu0);
         let imp = if !cfg.extras.is_active() {
@@ -83,7 +92,6 @@ impl Run {
                 rec,
             ))
         } else {
-            let schedule = cfg.validate_extras()?;
             let e = &cfg.extras;
             let env = EnvRuntime::new(&e.environment, cfg.grid.dt, e.seed)?;
             let rec = FullRecorder::new(&cfg, observer)?;
