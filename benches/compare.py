@@ -43,7 +43,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import routes  # noqa: E402
 import usvcore  # noqa: E402
-from usvcore.simulation import _feed, _prepare, _sample  # noqa: E402
+from usvcore._run import feed  # noqa: E402
+from usvcore.simulation import _prepare  # noqa: E402
 
 TARGET_NUMBA = 0.5  # usvcore time / the tight numba peer's time, at most
 NUMBA_TIGHT = "numba, tight scalar peer (reference and d(t) inline, no arrays in the RHS)"
@@ -180,9 +181,9 @@ def four_way(quick: bool) -> dict[str, float]:
 
 def breakdown(quick: bool) -> None:
     prep = _prepare("SET1", "dobsmc")
-    n = prep.new_run().n_stages
+    n = prep.grid.n_stages
     repeat = 10 if quick else 30
-    ref = _sample(prep, 0, n)
+    ref = prep.sample(0, n)
 
     def fed() -> None:
         run = prep.new_run()
@@ -191,11 +192,11 @@ def breakdown(quick: bool) -> None:
 
     def native(records: bool = True) -> None:
         run = prep.new_run(records=records)
-        _feed(run, prep)
+        feed(run, prep)
         run.finish()
 
     parts = {
-        "sample": lambda: _sample(prep, 0, n),
+        "sample": lambda: prep.sample(0, n),
         "fed": fed,
         "native": native,
         "bare": lambda: native(False),

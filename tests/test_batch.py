@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 import usvcore
 from usvcore import _core
+from usvcore._run import chunks, result
 from usvcore.errors import ConfigurationError, MemoryLimitError
-from usvcore.simulation import _chunks, _prepare, _result, _sample
+from usvcore.simulation import _prepare
 from usvcore.trajectory import Arc, Line, SegmentTrajectory
 
 ARRAYS = ("t", "eta", "nu", "eta_d", "eta_d_dot", "error", "tau", "disturbance")
@@ -90,9 +91,9 @@ def test_a_run_fed_in_any_chunks_equals_one_chunk_bit_for_bit() -> None:
     outputs = []
     for chunk_steps in (1, 7, 1000, 5000, 20000):
         run = prep.new_run()
-        for start, stop in _chunks(run.n_stages, chunk_steps):
-            run.advance(*_sample(prep, start, stop))
-        outputs.append(_result(run.finish(), prep))
+        for start, stop in prep.chunks(chunk_steps):
+            run.advance(*prep.sample(start, stop))
+        outputs.append(result(run.finish(), prep))
     whole = usvcore.simulate("SET1", "dobsmc", t_final=12.3456, record_every=3)
     for res in outputs:
         for name in (*ARRAYS, "disturbance_estimate"):
@@ -101,9 +102,9 @@ def test_a_run_fed_in_any_chunks_equals_one_chunk_bit_for_bit() -> None:
 
 
 def test_chunks_cover_the_stage_grid_on_step_boundaries() -> None:
-    assert list(_chunks(21, 4)) == [(0, 9), (9, 17), (17, 21)]
-    assert list(_chunks(9, 4)) == [(0, 9)]
-    assert list(_chunks(3, 4)) == [(0, 3)]
+    assert list(chunks(21, 4)) == [(0, 9), (9, 17), (17, 21)]
+    assert list(chunks(9, 4)) == [(0, 9)]
+    assert list(chunks(3, 4)) == [(0, 3)]
 
 
 def test_diverged_runs_are_reported_not_raised() -> None:
@@ -190,12 +191,12 @@ def test_ctrl_c_stops_a_batch() -> None:
 def test_core_batch_entry_point_refuses_misuse() -> None:
     prep = _prepare("SET1", "pid", t_final=0.01)
     run = prep.new_run()
-    ref = (0, *_sample(prep, 0, 21))
+    ref = (0, *prep.sample(0, 21))
     with pytest.raises(ConfigurationError, match=r"^runs\[1\]: the same run appears twice"):
         _core.advance_many([run, run], [ref], [0, 0], threads=1)
     with pytest.raises(ConfigurationError, match=r"^which\[0\]: no reference 3$"):
         _core.advance_many([run], [ref], [3], threads=1)
-    later = (5, *_sample(prep, 5, 21))
+    later = (5, *prep.sample(5, 21))
     with pytest.raises(ConfigurationError, match=r"has 0 stage samples, its reference chunk"):
         _core.advance_many([run], [later], [0], threads=1)
     with pytest.raises(ConfigurationError, match=r"the core evaluates 'SET1' and 'SET2'"):
@@ -307,3 +308,62 @@ def test_batch_plot_names_bad_bins(bins, exc, message) -> None:
     batch = usvcore.simulate_batch([usvcore.Scenario("SET1", "pid", t_final=0.01)])
     with pytest.raises(exc, match=f"^{re.escape(message)}$"):
         batch.plot(bins=bins)
+
+
+class _CountedStart(usvcore.Trajectory):
+    """A straight line whose default initial pose counts its reads (a hook that preparing a
+    run resolves)."""
+
+    name = "counted start"
+    t_final = 0.2
+    nu0 = np.array([1.0, 0.0, 0.0])
+
+    def __init__(self) -> None:
+        self.reads = 0
+
+    @property
+    def eta0(self) -> np.ndarray:  # type: ignore[override]
+        self.reads += 1
+        return np.zeros(3)
+
+    def evaluate(self, t):
+        t = np.atleast_1d(t)
+        eta = np.column_stack([t, 0.0 * t, 0.0 * t])
+        return eta, np.tile([1.0, 0.0, 0.0], (t.size, 1)), np.zeros((t.size, 3))
+
+
+@pytest.mark.parametrize("how", ["simulate_batch", "sweep"])
+def test_each_scenario_is_prepared_once(how: str) -> None:
+    # An initial_state callable and a trajectory's initial pose are read once per scenario,
+    # whatever the batch does with the run afterwards (progress total, waves, groups).
+    calls = []
+
+    def start(eta0, nu0):
+        calls.append(1)
+        return np.zeros(1)
+
+    law = usvcore.PythonLaw(lambda t, eta, nu, ref, z: ([0.0, 0.0, 0.0], [0.0]), 1, start)
+    traj = _CountedStart()
+    scenarios = [usvcore.Scenario("SET1", law, t_final=0.05, dt=0.01 * (k + 1)) for k in range(3)]
+    scenarios += [usvcore.Scenario(traj, "pid", t_final=0.1 + 0.05 * k) for k in range(4)]
+    before = traj.reads
+    if how == "simulate_batch":
+        batch = usvcore.simulate_batch(scenarios, progress=False)
+    else:
+        batch = usvcore.sweep(scenarios, chunk_size=3, progress=False)
+    assert batch.status.tolist() == ["ok"] * 7
+    assert len(calls) == 3
+    assert traj.reads - before == 4
+
+
+def test_a_metrics_only_batch_checks_the_record_budget_as_simulate_does() -> None:
+    # The runs of a metrics-only batch keep only their end points, but a scenario whose records
+    # would not fit fails there as simulate refuses it (the budget is checked once, for the
+    # scenario's record_every, when the core builds the run).
+    s = usvcore.Scenario("SET1", "dobsmc", max_record_bytes=2_000_000)
+    with pytest.raises(MemoryLimitError) as info:
+        s.run()
+    for metrics_only in (True, False):
+        batch = usvcore.simulate_batch([s], metrics_only=metrics_only)
+        assert batch.messages == (f"scenarios[0]: {info.value}",)
+    assert "record_every: the run would record 32568 samples" in str(info.value)

@@ -417,3 +417,39 @@ def test_near_the_float_limit_only_finite_results(case) -> None:
             every.status_reason,
             every.steps,
         )
+
+
+def test_a_runs_time_grid_is_laid_out_once_and_given_to_its_run() -> None:
+    prep = _prepare("SET1", "dobsmc", t_final=1.0005)
+    grid = prep.grid
+    assert (grid.dt, grid.t_final, grid.n_steps, grid.n_stages) == (1e-3, 1.0005, 1001, 2003)
+    assert repr(grid) == "TimeGrid(dt=0.001, t_final=1.0005, n_steps=1001)"
+    np.testing.assert_array_equal(
+        grid.stage_times(5, 2003), _core.stage_times(1e-3, 1.0005, None, 5, 2003)
+    )
+    run = prep.new_run()
+    assert (run.n_steps, run.n_stages) == (1001, 2003)
+    _raises(
+        usvcore.MemoryLimitError,
+        "the run needs the reference at 4 RK4 stage times (1152 bytes with temporaries), over the "
+        "limit of 1000 bytes (max_record_bytes) whatever record_every is; use a larger dt or a "
+        "shorter t_final",
+        grid.stage_times,
+        0,
+        4,
+        1000,
+    )
+    _raises(TypeError, "start: expected an integer, got 1.5", grid.stage_times, 1.5, 3)
+    _raises(ConfigurationError, "dt must be > 0, got 0", _core.TimeGrid, 0.0, 1.0)
+    settings = prep.settings()
+    _raises(
+        ConfigurationError,
+        "Run: give either 'grid' or 'dt' and 't_final', not both",
+        _core.Run,
+        {**settings, "dt": 1e-3},
+    )
+    del settings["grid"]
+    _raises(ConfigurationError, "Run: missing key 'dt'", _core.Run, settings)
+    _raises(ConfigurationError, "Run: missing key 't_final'", _core.Run, {**settings, "dt": 1e-3})
+    raw = _core.Run({**settings, "dt": 1e-3, "t_final": 1.0005})
+    assert raw.n_stages == 2003

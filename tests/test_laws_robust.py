@@ -46,7 +46,7 @@ _CTYPES_LAW = """
 import ctypes, gc
 import numpy as np
 import usvcore
-from usvcore import _core, simulation
+from usvcore import _core, _run, simulation
 
 P = ctypes.POINTER(ctypes.c_double)
 PROTO = ctypes.CFUNCTYPE(None, ctypes.c_double, *[P] * 8)
@@ -65,14 +65,15 @@ def run_core(make_core_law):
     core_law = make_core_law()
     gc.collect()
     prep = simulation._prepare("SET1", "pid", t_final=0.2)
-    prep.core["controller"] = {"kind": "open_loop", "tau": [0.0, 0.0, 0.0]}
-    prep.core["law"] = core_law
+    settings = prep.settings()
+    settings["controller"] = {"kind": "open_loop", "tau": [0.0, 0.0, 0.0]}
+    settings["law"] = core_law
     del core_law
-    run = prep.new_run()
-    prep.core["law"] = None
+    run = _core.Run(settings)
+    settings["law"] = None
     gc.collect()
-    simulation._feed(run, prep)
-    return simulation._result(run.finish(), prep)
+    _run.feed(run, prep)
+    return _run.result(run.finish(), prep)
 """
 
 _OWNER_CASES = {

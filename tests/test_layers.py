@@ -35,6 +35,8 @@ LAYERS: dict[str, int] = {
     "sampling": 2,
     "spec": 3,
     "_resultformat": 3,
+    "result": 3,
+    "_run": 3,
     "simulation": 3,
     "identification": 3,
     "plant": 3,

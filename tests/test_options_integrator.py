@@ -172,7 +172,7 @@ def test_bad_integrator_is_refused(value, shown) -> None:
 def test_core_refuses_an_unknown_scheme() -> None:
     from usvcore.simulation import prepare
 
-    core = prepare(usvcore.Scenario("SET1", "pid", t_final=0.1)).core
+    core = prepare(usvcore.Scenario("SET1", "pid", t_final=0.1)).settings()
     with pytest.raises(usvcore.ConfigurationError) as info:
         _core.Run({**core, "integrator": "midpoint"})
     assert str(info.value) == "integrator: expected 'rk4' or 'euler', got 'midpoint'"

@@ -28,9 +28,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
+from ._run import PreparedRun, prepare, result
 from .errors import ConfigurationError, UsvcoreError
+from .result import SimulationResult
 from .scenario import Scenario
-from .simulation import SimulationResult, _chunks, _Prepared, _result, _sample, prepare
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -300,10 +301,22 @@ def _check_scenario(s: Any, i: int) -> Scenario:
     return s
 
 
-def _prepare_at(s: Scenario, i: int, metrics_only: bool) -> tuple[_Prepared, _core.Run] | str:
-    """Scenario ``i`` made into a core run, or the message of its failure (naming it)."""
+def _prepare_at(s: Scenario, i: int) -> PreparedRun | str:
+    """Scenario ``i`` prepared (once: its hooks run here), or the message of its failure
+    (naming it)."""
     try:
-        prep = prepare(s)
+        return prepare(s)
+    except UsvcoreError as exc:
+        return f"scenarios[{i}]: {exc}"
+
+
+def _start_at(
+    prep: PreparedRun | str, i: int, metrics_only: bool
+) -> tuple[PreparedRun, _core.Run] | str:
+    """A prepared scenario ``i`` made into a core run, or the message of its failure."""
+    if isinstance(prep, str):
+        return prep
+    try:
         return prep, prep.new_run(records=not metrics_only)
     except UsvcoreError as exc:
         return f"scenarios[{i}]: {exc}"
@@ -312,10 +325,10 @@ def _prepare_at(s: Scenario, i: int, metrics_only: bool) -> tuple[_Prepared, _co
 class _Group:
     """Runs that share a trajectory and time grid, and so each chunk of reference."""
 
-    def __init__(self, prep: _Prepared, members: list[int], n_stages: int) -> None:
+    def __init__(self, prep: PreparedRun, members: list[int]) -> None:
         self.prep = prep
         self.members = members
-        self.chunks: Iterator[tuple[int, int]] = _chunks(n_stages)
+        self.chunks: Iterator[tuple[int, int]] = prep.chunks()
         self.pending = next(self.chunks, None)
 
 
@@ -414,21 +427,17 @@ def _batch(
         return _empty()
     for i, s in enumerate(scenarios):
         _check_scenario(s, first_index + i)
-    # Every run is checked before anything runs (a scenario that cannot run fails alone, with
-    # its message): the runs are built and stepped WAVE at a time, so a large batch holds a
-    # bounded number of them.
-    total = 0
-    for s in scenarios:
-        try:
-            total += prepare(s).n_steps()
-        except UsvcoreError:
-            pass
+    # Every scenario is prepared once, before anything runs (a scenario that cannot run fails
+    # alone, with its message); the core runs are built and stepped WAVE at a time, so a large
+    # batch holds a bounded number of them.
+    prepared = [_prepare_at(s, first_index + i) for i, s in enumerate(scenarios)]
+    total = sum(p.n_steps for p in prepared if not isinstance(p, str))
     out = _Outcome(n, metrics_only)
     bar = _progress_bar(progress, total, n)
     try:
         for w0 in range(0, n, WAVE):
             wave = range(w0, min(n, w0 + WAVE))
-            made = [_prepare_at(scenarios[i], first_index + i, metrics_only) for i in wave]
+            made = [_start_at(prepared[i], first_index + i, metrics_only) for i in wave]
             live = [(i, m) for i, m in zip(wave, made, strict=True) if not isinstance(m, str)]
             for i, m in zip(wave, made, strict=True):
                 if isinstance(m, str):
@@ -447,7 +456,7 @@ def _batch(
 
 
 def _step(
-    preps: list[_Prepared],
+    preps: list[PreparedRun],
     runs: list[_core.Run],
     names: list[int],
     n_threads: int,
@@ -460,11 +469,11 @@ def _step(
     failures: list[str | None] = [None] * len(runs)
     groups: dict[tuple[Any, float, float], _Group] = {}
     for i, p in enumerate(preps):
-        key = (p.trajectory, p.dt, p.t_final)
+        key = (p.trajectory, p.spec.dt, p.t_final)
         if key in groups:
             groups[key].members.append(i)
         else:
-            groups[key] = _Group(p, [i], runs[i].n_stages)
+            groups[key] = _Group(p, [i])
     queue = deque(groups.values())
     while queue:
         # One call into the core: the next chunk of as many groups as the budget allows.
@@ -490,7 +499,7 @@ def _step(
                 refs.append((start, stop, path))
             else:
                 try:
-                    refs.append((start, *_sample(group.prep, start, stop)))
+                    refs.append((start, *group.prep.sample(start, stop)))
                 except UsvcoreError as exc:
                     for i in live:
                         failures[i] = f"scenarios[{names[i]}]: {exc}"
@@ -544,7 +553,7 @@ class _Outcome:
         self.messages[i] = message
 
     def set(
-        self, i: int, prep: _Prepared, run: _core.Run, failure: str | None, metrics_only: bool
+        self, i: int, prep: PreparedRun, run: _core.Run, failure: str | None, metrics_only: bool
     ) -> None:
         if failure is not None:
             self.fail(i, failure)
@@ -567,7 +576,7 @@ class _Outcome:
         updates = raw.get("actuator_updates", 0)
         self.limited[i] = raw.get("limited_updates", 0) / updates if updates else 0.0
         if self.results is not None:
-            self.results[i] = _result(raw, prep)
+            self.results[i] = result(raw, prep)
 
     def result(self, scenarios: tuple[Scenario, ...]) -> BatchResult:
         return BatchResult(

@@ -74,10 +74,13 @@ def _check_writable(path: str, option: str) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .simulation import prepare
+    from ._run import prepare, run
 
     scenario = _scenario_from_args(args)
-    prepare(scenario)  # what only a run checks (span, memory budget), before any file is written
+    # What only a run checks (the span, the memory budget), before any file is written: the
+    # core run built here is the one that runs.
+    prep = prepare(scenario)
+    core_run = prep.new_run()
     for path, option in ((args.out, "--out"), (args.save_scenario, "--save-scenario")):
         if path is not None:
             _check_writable(path, option)
@@ -89,7 +92,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                 f"--save-scenario: cannot write {args.save_scenario!r} ({exc.strerror or exc})"
             ) from None
     start = time.perf_counter()
-    res = scenario.run()
+    res = run(prep, core_run)
     elapsed = time.perf_counter() - start
     say = _printer(args)
     say(
@@ -355,13 +358,13 @@ def _check_study(settings: Any) -> None:
     so that a bad argument is refused before ``--out`` is created."""
     import numpy as np
 
+    from ._run import prepare
     from .batch import _threads
     from .robustness import _scenario, draw_case
-    from .simulation import prepare
 
     case = draw_case(settings, 0, np.random.SeedSequence(settings.seed).spawn(1)[0])
     for name in settings.controllers or ():
-        prepare(Scenario(**_scenario(settings, case, name)))
+        prepare(Scenario(**_scenario(settings, case, name))).new_run()
     _threads(settings.threads)
 
 
