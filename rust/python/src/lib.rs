@@ -322,7 +322,7 @@ mod _core {
     #[pymodule_export]
     use super::plant::{PyControlStepper, PyPlant, PyPlantBatch};
     #[pymodule_export]
-    use super::run::{advance_many, PyRun};
+    use super::run::{advance_many, PyRun, PyTimeGrid};
     #[pymodule_export]
     use super::schema::{check_setting, controller_defaults};
     #[pymodule_export]

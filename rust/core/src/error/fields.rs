@@ -152,6 +152,7 @@ impl CoreError {
                 Some(format!("runs[{run}]"))
             }
             E::RunClosed | E::RunBusy => fixed("run"),
+            E::GridTwice => fixed("grid"),
             E::PathStop { .. } => fixed("advance_path"),
             E::InitialStateLength { .. } | E::LawInitialState { .. } => fixed("initial_state"),
             E::BadSeed => fixed("seed"),
