@@ -347,7 +347,7 @@ pub enum CoreError {
     #[error(
         "waves.tp: {} s puts the spectrum's band (0.5 to 3 times 2 pi / tp) beyond the largest \
          float; tp must be > 1.05e-307 s",
-        crate::schema::py_float(*.tp)
+        crate::numfmt::py_float(*.tp)
     )]
     WaveBandOverflow { tp: f64 },
     /// A name (a controller's `kind`, a choice) that is not one of the known ones.

@@ -2,6 +2,7 @@
 //! core; nothing is unwrapped.
 
 use crate::error::{BindError, BindResult};
+pub use crate::schema::describe;
 use numpy::{PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -13,19 +14,6 @@ use usvcore_core::error::at_least;
 use usvcore_core::simulation::disturbance_from_table;
 use usvcore_core::vessel::Vessel;
 use usvcore_core::CoreError;
-
-/// A short `repr` of a Python value for messages.
-pub fn describe(obj: &Bound<'_, PyAny>) -> String {
-    let text = obj
-        .repr()
-        .map(|r| r.to_string())
-        .unwrap_or_else(|_| "<unprintable>".to_string());
-    if text.chars().count() > 80 {
-        format!("{}...", text.chars().take(77).collect::<String>())
-    } else {
-        text
-    }
-}
 
 /// A `TypeError` naming the argument, what was expected and what was given.
 pub fn type_err(name: &str, expected: &str, obj: &Bound<'_, PyAny>) -> BindError {

@@ -1,7 +1,6 @@
 //! Python values to the core's settings schema (`usvcore_core::schema::Value`) and back. Only
 //! conversion lives here: the checks and the messages are the core's.
 
-use crate::convert::describe;
 use crate::error::BindResult;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -11,6 +10,19 @@ use usvcore_core::environment::settings::{
 use usvcore_core::sampling::Sampling;
 use usvcore_core::schema::{self, Value};
 use usvcore_core::{actuator, controller, vessel};
+
+/// A short `repr` of a Python value for messages.
+pub fn describe(obj: &Bound<'_, PyAny>) -> String {
+    let text = obj
+        .repr()
+        .map(|r| r.to_string())
+        .unwrap_or_else(|_| "<unprintable>".to_string());
+    if text.chars().count() > 80 {
+        format!("{}...", text.chars().take(77).collect::<String>())
+    } else {
+        text
+    }
+}
 
 /// `obj` as plain data: numbers, strings, lists (a tuple or a numpy array too, through
 /// `tolist`), string-keyed dicts, None; anything else is kept as its repr, which the core

@@ -17,6 +17,7 @@ mod de;
 mod fields;
 mod ser;
 
+pub use crate::numfmt::py_float;
 pub use de::SchemaError;
 pub use fields::{spread3, Diag3, Gain3};
 
@@ -83,32 +84,6 @@ impl Value {
         match self {
             Value::Map(pairs) => pairs.iter().find(|(k, _)| k == key).map(|(_, v)| v),
             _ => None,
-        }
-    }
-}
-
-/// A float as Python's `repr` prints it (`1.0`, `1e-13`, `1e+16`, `nan`, `inf`).
-pub fn py_float(x: f64) -> String {
-    if x.is_nan() {
-        return "nan".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf" } else { "-inf" }.into();
-    }
-    let a = x.abs();
-    if a == 0.0 || (1e-4..1e16).contains(&a) {
-        let s = format!("{x:?}");
-        if s.contains('.') || s.contains('e') {
-            s
-        } else {
-            format!("{s}.0")
-        }
-    } else {
-        let s = format!("{x:e}");
-        match s.split_once('e') {
-            Some((m, e)) if !e.starts_with('-') => format!("{m}e+{e:0>2}"),
-            Some((m, e)) => format!("{m}e-{:0>2}", &e[1..]),
-            None => s,
         }
     }
 }
