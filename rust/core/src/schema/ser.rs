@@ -160,49 +160,28 @@ impl Items {
     }
 }
 
-impl ser::SerializeSeq for Items {
-    type Ok = Value;
-    type Error = WriteError;
-    fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), WriteError> {
-        self.push(value)
-    }
-    fn end(self) -> Done {
-        Ok(Value::List(self.0))
-    }
+/// A list's four serde traits: each pushes an element and ends in a [`Value::List`].
+macro_rules! list_traits {
+    ($($tr:ident :: $method:ident),*) => {$(
+        impl ser::$tr for Items {
+            type Ok = Value;
+            type Error = WriteError;
+            fn $method<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), WriteError> {
+                self.push(value)
+            }
+            fn end(self) -> Done {
+                Ok(Value::List(self.0))
+            }
+        }
+    )*};
 }
 
-impl ser::SerializeTuple for Items {
-    type Ok = Value;
-    type Error = WriteError;
-    fn serialize_element<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), WriteError> {
-        self.push(value)
-    }
-    fn end(self) -> Done {
-        Ok(Value::List(self.0))
-    }
-}
-
-impl ser::SerializeTupleStruct for Items {
-    type Ok = Value;
-    type Error = WriteError;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), WriteError> {
-        self.push(value)
-    }
-    fn end(self) -> Done {
-        Ok(Value::List(self.0))
-    }
-}
-
-impl ser::SerializeTupleVariant for Items {
-    type Ok = Value;
-    type Error = WriteError;
-    fn serialize_field<T: Serialize + ?Sized>(&mut self, value: &T) -> Result<(), WriteError> {
-        self.push(value)
-    }
-    fn end(self) -> Done {
-        Ok(Value::List(self.0))
-    }
-}
+list_traits!(
+    SerializeSeq::serialize_element,
+    SerializeTuple::serialize_element,
+    SerializeTupleStruct::serialize_field,
+    SerializeTupleVariant::serialize_field
+);
 
 impl ser::SerializeMap for Fields {
     type Ok = Value;
@@ -231,34 +210,25 @@ impl ser::SerializeMap for Fields {
     }
 }
 
-impl ser::SerializeStruct for Fields {
-    type Ok = Value;
-    type Error = WriteError;
-    fn serialize_field<T: Serialize + ?Sized>(
-        &mut self,
-        key: &'static str,
-        value: &T,
-    ) -> Result<(), WriteError> {
-        self.0.push((key.into(), value.serialize(ToValue)?));
-        Ok(())
-    }
-    fn end(self) -> Done {
-        Ok(Value::Map(self.0))
-    }
+/// A struct's two serde traits: each pushes a named field and ends in a [`Value::Map`].
+macro_rules! struct_traits {
+    ($($tr:ident),*) => {$(
+        impl ser::$tr for Fields {
+            type Ok = Value;
+            type Error = WriteError;
+            fn serialize_field<T: Serialize + ?Sized>(
+                &mut self,
+                key: &'static str,
+                value: &T,
+            ) -> Result<(), WriteError> {
+                self.0.push((key.into(), value.serialize(ToValue)?));
+                Ok(())
+            }
+            fn end(self) -> Done {
+                Ok(Value::Map(self.0))
+            }
+        }
+    )*};
 }
 
-impl ser::SerializeStructVariant for Fields {
-    type Ok = Value;
-    type Error = WriteError;
-    fn serialize_field<T: Serialize + ?Sized>(
-        &mut self,
-        key: &'static str,
-        value: &T,
-    ) -> Result<(), WriteError> {
-        self.0.push((key.into(), value.serialize(ToValue)?));
-        Ok(())
-    }
-    fn end(self) -> Done {
-        Ok(Value::Map(self.0))
-    }
-}
+struct_traits!(SerializeStruct, SerializeStructVariant);
