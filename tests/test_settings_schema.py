@@ -119,6 +119,9 @@ def test_scenario_tables_are_checked_by_the_core() -> None:
     )
 
 
+@pytest.mark.skipif(
+    not (ROOT / "rust").is_dir(), reason="reads the source tree (not there beside a wheel)"
+)
 def test_the_paper_s_numbers_are_written_once() -> None:
     """0.1309 and the vessel presets are defined in the core alone (tests aside)."""
     out = subprocess.run(
