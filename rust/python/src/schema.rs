@@ -28,6 +28,10 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
 /// `tolist`), string-keyed dicts, None; anything else is kept as its repr, which the core
 /// refuses with a message naming the setting.
 pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
+    // The common cases first: a float (numpy's float64 is one), a str, a list.
+    if let Ok(x) = obj.cast::<PyFloat>() {
+        return Ok(Value::Float(x.value()));
+    }
     if obj.is_none() {
         return Ok(Value::Null);
     }
@@ -42,9 +46,6 @@ pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
                 Err(_) => Value::Huge(describe(obj)),
             },
         });
-    }
-    if obj.is_instance_of::<PyFloat>() {
-        return Ok(Value::Float(obj.extract()?));
     }
     if let Ok(s) = obj.cast::<PyString>() {
         return Ok(Value::Str(s.to_str()?.to_owned()));
