@@ -74,7 +74,7 @@ def check(
             data[f.name] = value
     checked = _core.check_setting(what, data)
     for name, value in checked.items():
-        if name == "kind" and "kind" not in {f.name for f in dataclasses.fields(obj)}:
+        if name == "kind":  # handed over as it is, and named back unchanged
             continue
         if name in nested or (name in open_ and name not in data):
             continue

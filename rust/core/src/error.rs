@@ -373,13 +373,6 @@ pub enum CoreError {
         name: String,
         expected: String,
     },
-    /// A `kind` that is not one of the known ones.
-    #[error("{what}: unknown kind '{got}'; expected {expected}")]
-    UnknownKind {
-        what: &'static str,
-        got: String,
-        expected: &'static str,
-    },
     /// A string setting that is not one of its choices.
     #[error("{name}: expected {expected}, got '{got}'")]
     BadChoice {
@@ -400,15 +393,6 @@ pub enum CoreError {
     /// A disturbance term that is neither a sine nor a cosine.
     #[error("disturbance.terms[{index}].kind: must be 0 (sin) or 1 (cos), got {}", short(.value))]
     BadTermKind { index: usize, value: f64 },
-    /// A settings section that is not a dict.
-    #[error("{key}: expected a dict or None")]
-    NotADict { key: String },
-    /// A setting that is not a sequence of floats.
-    #[error("{name}: expected a sequence of floats")]
-    NotFloats { name: String },
-    /// A setting that is not an integer.
-    #[error("{name}: expected an integer")]
-    NotAnInteger { name: &'static str },
     /// An integer setting below its least value.
     #[error("{name}: must be >= {min}, got {got}")]
     IntegerBelow {

@@ -89,7 +89,6 @@ impl CoreError {
             | E::WrongLength { name, .. }
             | E::BadChoice { name, .. }
             | E::WrongShape { name, .. }
-            | E::NotFloats { name }
             | E::BadMassMatrix { name, .. } => Some(name.clone()),
             E::NotAbove { name, .. }
             | E::AboveLimit { name, .. }
@@ -97,12 +96,9 @@ impl CoreError {
             | E::NotMultiple { name, .. }
             | E::TimeTooCoarse { name, .. }
             | E::PerPlantCount { name, .. }
-            | E::NotAnInteger { name }
             | E::IntegerBelow { name, .. }
             | E::IntegerTooLarge { name } => fixed(name),
             E::MissingKey { what, .. } | E::UnknownParameter { what, .. } => Some(what.clone()),
-            E::UnknownKind { what, .. } => fixed(what),
-            E::NotADict { key } => Some(key.clone()),
             E::WaterJetOverflow { .. } => fixed("x_delta"),
             E::BadChannel { index, .. } => Some(format!("disturbance.terms[{index}].channel")),
             E::BadTermKind { index, .. } => Some(format!("disturbance.terms[{index}].kind")),
@@ -222,10 +218,9 @@ impl CoreError {
             E::ZeroInputGain { .. } => f(0.0),
             E::ZeroThreads | E::ZeroRecordEvery => f(0u64),
             E::PathStop { stop, .. } => f(*stop),
-            E::WrongType { got, .. }
-            | E::BadInteger { got, .. }
-            | E::UnknownKind { got, .. }
-            | E::BadChoice { got, .. } => f(got),
+            E::WrongType { got, .. } | E::BadInteger { got, .. } | E::BadChoice { got, .. } => {
+                f(got)
+            }
             E::UnknownParameter { name, .. } | E::UnknownPath { name } => f(name),
             E::WrongShape { got, .. } => Some(Field::Shape(got.clone())),
             E::BudgetBelowTwoSamples { limit, .. } => f(*limit),
@@ -275,7 +270,7 @@ impl CoreError {
             E::WrongType { expected, .. }
             | E::UnknownParameter { expected, .. }
             | E::WrongShape { expected, .. } => f(expected),
-            E::UnknownKind { expected, .. } | E::BadChoice { expected, .. } => f(*expected),
+            E::BadChoice { expected, .. } => f(*expected),
             E::BadSetting { expected, .. } | E::UnknownChoice { expected, .. } => f(expected),
             E::BadInteger { min, .. } => f(*min),
             E::IntegerBelow { min, .. } => f(*min),
