@@ -171,8 +171,8 @@ def test_ctrl_c_stops_a_threaded_sweep() -> None:
 
 
 BAD_ARGUMENTS = [
-    (["reproduce", "--dt", "-1"], "dt: must be > 0, got -1.0"),
-    (["reproduce", "--dt", "nan"], "dt: must be finite, got nan"),
+    (["reproduce", "--dt", "-1"], "dt must be > 0, got -1"),
+    (["reproduce", "--dt", "nan"], "dt must be finite, got NaN"),
     (
         ["robustness", "--n", "1", "--trajectory", "SET9"],
         "trajectory must be one of 'SET1', 'SET2' (case-insensitive) or a Trajectory instance, "

@@ -116,7 +116,11 @@ def test_delay_shifts_the_measurement() -> None:
             r"^sampling\.delay: must be a whole multiple",
         ),
         ({"sampling": "fast"}, TypeError, r"^sampling: expected None, a period"),
-        ({"seed": -1}, ConfigurationError, r"^seed: must be in \[0, 2\^64\)"),
+        (
+            {"seed": -1},
+            ConfigurationError,
+            r"^seed: must be an integer >= 0 \(and < 2\*\*64\), got -1$",
+        ),
     ],
 )
 def test_bad_sampling(kwargs, exc, pattern) -> None:

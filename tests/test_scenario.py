@@ -162,37 +162,37 @@ trajectory = "SET2"
         (
             GOOD.replace("dt = 0.001", "dt = 'fast'"),
             TypeError,
-            "scenario: dt: expected a number, got str 'fast'",
+            "scenario: dt: expected a float, got 'fast'",
         ),
         (
             GOOD.replace("dt = 0.001", "dt = -1.0"),
             ConfigurationError,
-            "scenario: dt: must be > 0, got -1.0",
+            "scenario: dt must be > 0, got -1",
         ),
         (
             GOOD.replace("dt = 0.001", "dt = nan"),
             ConfigurationError,
-            "scenario: dt: must be finite, got nan",
+            "scenario: dt must be finite, got NaN",
         ),
         (
             GOOD.replace("t_final = 1.0", "t_final = true"),
             TypeError,
-            "scenario: t_final: expected a number, got bool True",
+            "scenario: t_final: expected a float, got True",
         ),
         (
             GOOD + "record_every = 2.0\n",
             TypeError,
-            "scenario: record_every: expected an integer, got float 2.0",
+            "scenario: record_every: expected an integer, got 2.0",
         ),
         (
             GOOD + "initial_state = [1, 2, 'x', 4, 5, 6]\n",
             TypeError,
-            "scenario: initial_state[2]: expected numbers, got str 'x'",
+            "scenario: initial_state[2]: expected a float, got 'x'",
         ),
         (
             GOOD + "initial_state = [1, 2]\n",
             ConfigurationError,
-            "scenario: initial_state: expected shape (6,), got (2,)",
+            "scenario: initial_state: expected 6 values [x, y, psi, u, v, r], got 2",
         ),
         (
             GOOD.replace('controller = "pid"', 'controller = "lqr"'),

@@ -193,3 +193,64 @@ def test_the_environment_is_checked_and_filled_in_by_the_core() -> None:
         with pytest.raises(exc) as info:
             make()
         assert str(info.value) == message
+
+
+def test_the_run_s_own_scalars_are_the_core_s() -> None:
+    from usvcore.spec import RunSpec
+
+    spec = RunSpec("SET1", "pid", dt=1, t_final=2, record_every=np.int64(3), seed=np.uint64(7))
+    assert (spec.dt, spec.t_final, spec.record_every, spec.seed) == (1.0, 2.0, 3, 7)
+    assert type(spec.dt) is float and type(spec.record_every) is int and type(spec.seed) is int
+    assert spec.max_record_bytes == _core.DEFAULT_MAX_RECORD_BYTES
+    cases = [
+        ({"dt": 0.0}, usvcore.ConfigurationError, "dt must be > 0, got 0"),
+        (
+            {"seed": 2**64},
+            usvcore.ConfigurationError,
+            "seed: must be an integer >= 0 (and < 2**64), got 18446744073709551616",
+        ),
+        (
+            {"max_record_bytes": 2**63},
+            usvcore.ConfigurationError,
+            "max_record_bytes: expected at most 2**63 - 1 (a scenario file's largest integer), got "
+            "9223372036854775808",
+        ),
+        (
+            {"integrator": "rk45"},
+            usvcore.ConfigurationError,
+            "integrator: expected 'rk4' or 'euler', got 'rk45'",
+        ),
+        (
+            {"initial_state": [0.0] * 7},
+            usvcore.ConfigurationError,
+            "initial_state: expected 6 values [x, y, psi, u, v, r], got 7",
+        ),
+    ]
+    for kwargs, exc, message in cases:
+        with pytest.raises(exc) as info:
+            RunSpec("SET1", "pid", **kwargs)
+        assert str(info.value) == message
+        # the scenario file's key is read by the same schema: the same message
+        with pytest.raises(exc) as info:
+            usvcore.Scenario.from_dict(
+                {"usvcore_scenario": 1, "trajectory": "SET1", "controller": "pid", **kwargs}
+            )
+        assert str(info.value) == f"scenario: {message}"
+
+
+def test_a_deeply_nested_value_is_refused_not_a_crash() -> None:
+    deep: list = []
+    for _ in range(100_000):
+        deep = [deep]
+    with pytest.raises(TypeError) as info:
+        usvcore.DobSmc(k=deep)
+    inner = "[" * 15 + "a value nested more than 16 deep" + "]" * 15
+    assert str(info.value) == f"controller.k[0]: expected a float, got {inner}"
+
+
+def test_a_fixed_length_list_of_the_wrong_length_is_refused() -> None:
+    # before: a 3-value omega_range was cut to its first 2 values without a word
+    with pytest.raises(usvcore.ConfigurationError) as info:
+        usvcore.Waves(0.05, 1.2, omega_range=(0.5, 2.0, 3.0))
+    assert str(info.value) == "waves.omega_range: expected 2 values, got 3 values"
+    assert usvcore.Waves(0.05, 1.2, omega_range=(0.5, 2.0)).omega_range == (0.5, 2.0)

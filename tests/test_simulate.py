@@ -160,24 +160,28 @@ def test_vessel_matrices_from_core():
 # ---- bad input: each raises a usvcore exception (ValueError subclass) naming the parameter ----
 
 BAD = [
-    (dict(dt=0.0), ConfigurationError, r"dt: must be > 0, got 0.0"),
-    (dict(dt=-1e-3), ConfigurationError, r"dt: must be > 0, got -0.001"),
-    (dict(dt=float("nan")), ConfigurationError, r"dt: must be finite, got nan"),
-    (dict(t_final=0.0), ConfigurationError, r"t_final: must be > 0, got 0.0"),
-    (dict(t_final=float("inf")), ConfigurationError, r"t_final: must be finite, got inf"),
+    (dict(dt=0.0), ConfigurationError, r"dt must be > 0, got 0$"),
+    (dict(dt=-1e-3), ConfigurationError, r"dt must be > 0, got -0.001"),
+    (dict(dt=float("nan")), ConfigurationError, r"dt must be finite, got NaN"),
+    (dict(t_final=0.0), ConfigurationError, r"t_final must be > 0, got 0$"),
+    (dict(t_final=float("inf")), ConfigurationError, r"t_final must be finite, got inf"),
     (
         dict(initial_state=[0, 0, 0]),
         ConfigurationError,
-        r"initial_state: expected shape \(6,\), got \(3,\)",
+        r"initial_state: expected 6 values \[x, y, psi, u, v, r\], got 3",
     ),
     (
         dict(initial_state=[0, 0, np.nan, 0, 0, 0]),
         ConfigurationError,
-        r"initial_state: all values must be finite",
+        r"initial_state\[2\] must be finite, got NaN",
     ),
     (dict(vessel="titanic"), ConfigurationError, r"vessel: unknown preset 'titanic'"),
     (dict(disturbance="storm"), ConfigurationError, r"disturbance: unknown preset 'storm'"),
-    (dict(record_every=0), ConfigurationError, r"record_every: must be >= 1, got 0"),
+    (
+        dict(record_every=0),
+        ConfigurationError,
+        r"record_every: must be an integer >= 1 \(and < 2\*\*64\), got 0",
+    ),
     (
         dict(dt=1e-7, t_final=1e4),
         MemoryLimitError,
@@ -264,4 +268,4 @@ def test_cli_prints_miac_table():
         capture_output=True,
         text=True,
     )
-    assert bad.returncode == 2 and "dt: must be > 0" in bad.stderr
+    assert bad.returncode == 2 and "dt must be > 0" in bad.stderr

@@ -142,12 +142,12 @@ def _show_progress(args: argparse.Namespace) -> bool:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from ._validate import real
+    from . import _core
     from .paper._miac import CONTROLLERS, PAPER_MIAC_PRINTED, SETS, fmt
     from .paper.reproduce import reproduce  # loads matplotlib
     from .paper.reproduce_report import diverged_runs
 
-    real("dt", args.dt, positive=True)  # as reproduce() checks it, before --out is created
+    _core.check_setting("run", {"dt": args.dt})  # as reproduce() checks it, before --out is made
     _out_dir(args.out)
     start = time.perf_counter()
     rep = reproduce(args.out, dt=args.dt, fit=args.fit)

@@ -81,12 +81,13 @@ import numpy as np
 
 from . import _core
 from ._scenario_stages import stages_from
-from ._validate import _describe, positive_int, real, real_array
+from ._validate import _describe
 from .controllers import CONTROLLER_KINDS, CONTROLLER_PRESETS, Controller
 from .disturbance import Disturbance
 from .errors import ConfigurationError, UsvcoreError
 from .simulation import SimulationResult, run_spec
 from .spec import (
+    _RUN_SCALARS,
     DIVERGENCE_BOUND,
     FORMAT_VERSION,
     TRAJECTORY_PRESETS,
@@ -491,48 +492,21 @@ def _scenario_from(top: _Table) -> Scenario:
         raise ConfigurationError(
             f"usvcore_scenario: this usvcore reads format {FORMAT_VERSION}, got {version}"
         )
-    dt = top.number("dt", 1e-3)
-    t_final = top.number("t_final", None)
-    initial_state = top.array("initial_state", None)
-    record_every = top.integer("record_every", 1)
-    divergence_bound = top.number("divergence_bound", DIVERGENCE_BOUND)
-    max_record_bytes = top.integer("max_record_bytes", _core.DEFAULT_MAX_RECORD_BYTES)
-    integrator = top.string("integrator", "rk4")
+    # The run's own scalars go to the core's run settings as the file has them (RunSpec).
+    scalars = {k: top.raw(k) for k in _RUN_SCALARS if k != "seed" and top.has(k)}
+    top.used.update(_RUN_SCALARS)
     vessel = _vessel_from(top, "vessel")
     disturbance = _disturbance_from(top)
     controller = _controller_from(top)
     trajectory = _trajectory_from(top)
     stages = stages_from(top, _build)
     top.done()
-    scalar_checks: list[tuple[str, Callable[[], Any]]] = [
-        ("dt", lambda: real("dt", dt, positive=True)),
-        ("t_final", lambda: None if t_final is None else real("t_final", t_final, positive=True)),
-        (
-            "initial_state",
-            lambda: (
-                None
-                if initial_state is None
-                else real_array("initial_state", initial_state, shape=(6,))
-            ),
-        ),
-        ("record_every", lambda: positive_int("record_every", record_every)),
-        ("divergence_bound", lambda: real("divergence_bound", divergence_bound, positive=True)),
-        ("max_record_bytes", lambda: positive_int("max_record_bytes", max_record_bytes)),
-    ]
-    for key, check in scalar_checks:
-        _build(key, check)
     return Scenario(
         trajectory=trajectory,
         controller=controller,
         vessel=vessel,
         disturbance=disturbance,
-        dt=dt,
-        t_final=t_final,
-        initial_state=initial_state,
-        record_every=record_every,
-        divergence_bound=divergence_bound,
-        max_record_bytes=max_record_bytes,
-        integrator=integrator,
+        **scalars,
         **stages,
     )
 

@@ -23,11 +23,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core, _toml
-from ._validate import frozen, positive_int, real, real_array
+from ._validate import frozen, real, real_array, refuse_lossy
 from .actuators import Actuator, check_actuator
 from .controllers import CONTROLLER_PRESETS, Controller, get_controller
 from .disturbance import Disturbance, get_disturbance
-from .environment import Environment, _seed, get_environment
+from .environment import Environment, get_environment
 from .errors import ConfigurationError
 from .laws import CompiledLaw, PythonLaw
 from .sampling import SampledControl, check_sampling
@@ -129,28 +129,15 @@ class RunSpec:
         set_(self, "controller", get_controller(self.controller))
         set_(self, "vessel", get_vessel(self.vessel))
         set_(self, "disturbance", get_disturbance(self.disturbance))
-        set_(self, "dt", real("dt", self.dt, positive=True))
-        if self.t_final is not None:
-            set_(self, "t_final", real("t_final", self.t_final, positive=True))
-        set_(self, "record_every", positive_int("record_every", self.record_every))
-        set_(self, "max_record_bytes", positive_int("max_record_bytes", self.max_record_bytes))
-        set_(
-            self, "divergence_bound", real("divergence_bound", self.divergence_bound, positive=True)
-        )
-        if self.initial_state is not None:
-            set_(
-                self,
-                "initial_state",
-                frozen(real_array("initial_state", self.initial_state, shape=(6,))),
-            )
         set_(self, "actuator", check_actuator(self.actuator))
         set_(self, "sampling", check_sampling(self.sampling))
         set_(self, "environment", get_environment(self.environment))
-        set_(self, "seed", _seed(self.seed))
-        if not isinstance(self.integrator, str) or self.integrator not in INTEGRATORS:
-            raise ConfigurationError(
-                f"integrator: expected 'rk4' or 'euler', got {self.integrator!r}"
-            )
+        if self.initial_state is not None:
+            refuse_lossy("initial_state", self.initial_state)
+        run = _core.check_setting("run", {name: getattr(self, name) for name in _RUN_SCALARS})
+        for name in _RUN_SCALARS:
+            value = run[name]
+            set_(self, name, frozen(np.array(value)) if isinstance(value, list) else value)
 
     @classmethod
     def fields(cls) -> tuple[str, ...]:
@@ -237,6 +224,17 @@ class RunSpec:
 
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(RunSpec))
+#: The run's own scalars, checked by the core (``rust/core/src/simulation/run_settings.rs``).
+_RUN_SCALARS = (
+    "dt",
+    "t_final",
+    "initial_state",
+    "record_every",
+    "divergence_bound",
+    "max_record_bytes",
+    "seed",
+    "integrator",
+)
 #: usvcore's trajectories, which check their attributes when they are made.
 _OWN_TRAJECTORIES = (PaperSet1, PaperSet2, SegmentTrajectory, ArrayTrajectory)
 

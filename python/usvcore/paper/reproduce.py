@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import plots
-from .._validate import positive_int, real
+from .. import _core, plots
+from .._validate import positive_int
 from .._version import __version__
 from ..controllers import H_PAPER, Adsc, DobSmc, Pid
 from ..disturbance import Disturbance
@@ -493,7 +493,7 @@ def reproduce(
     TypeError
         ``dt`` or ``workers`` of the wrong type.
     """
-    dt = real("dt", dt, positive=True)
+    dt = _core.check_setting("run", {"dt": dt})["dt"]
     workers = positive_int("workers", workers)
     out = _out_dir(out)
     ident = identify("paper", 3.0)

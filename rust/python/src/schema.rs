@@ -9,6 +9,7 @@ use usvcore_core::environment::settings::{
 };
 use usvcore_core::sampling::Sampling;
 use usvcore_core::schema::{self, Value};
+use usvcore_core::simulation::run_settings::RunSettings;
 use usvcore_core::{actuator, controller, vessel};
 
 /// A short `repr` of a Python value for messages.
@@ -28,6 +29,20 @@ pub fn describe(obj: &Bound<'_, PyAny>) -> String {
 /// `tolist`), string-keyed dicts, None; anything else is kept as its repr, which the core
 /// refuses with a message naming the setting.
 pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
+    value_at(obj, 0)
+}
+
+/// Lists and dicts nested deeper than this are no setting's shape (a run's deepest, a
+/// path-following controller's waypoints, is 5 deep): refused without going further, so that
+/// a deeply nested value cannot exhaust the stack.
+const MAX_DEPTH: usize = 16;
+
+fn value_at(obj: &Bound<'_, PyAny>, depth: usize) -> PyResult<Value> {
+    if depth > MAX_DEPTH {
+        return Ok(Value::Other(format!(
+            "a value nested more than {MAX_DEPTH} deep"
+        )));
+    }
     // The common cases first: a float (numpy's float64 is one), a str, a list.
     if let Ok(x) = obj.cast::<PyFloat>() {
         return Ok(Value::Float(x.value()));
@@ -53,14 +68,14 @@ pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
     if let Ok(list) = obj.cast::<PyList>() {
         return list
             .iter()
-            .map(|v| value_of(&v))
+            .map(|v| value_at(&v, depth + 1))
             .collect::<PyResult<_>>()
             .map(Value::List);
     }
     if let Ok(tuple) = obj.cast::<PyTuple>() {
         return tuple
             .iter()
-            .map(|v| value_of(&v))
+            .map(|v| value_at(&v, depth + 1))
             .collect::<PyResult<_>>()
             .map(Value::List);
     }
@@ -71,7 +86,7 @@ pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
                 Ok(s) => s.to_str()?.to_owned(),
                 Err(_) => return Ok(Value::Other(describe(obj))),
             };
-            pairs.push((key, value_of(&v)?));
+            pairs.push((key, value_at(&v, depth + 1)?));
         }
         return Ok(Value::Map(pairs));
     }
@@ -80,7 +95,7 @@ pub fn value_of(obj: &Bound<'_, PyAny>) -> PyResult<Value> {
     if is_numpy(obj) {
         if let Ok(plain) = obj.call_method0("tolist") {
             if !is_numpy(&plain) {
-                return value_of(&plain);
+                return value_at(&plain, depth);
             }
         }
         // A numpy scalar that stays one (a long double): its float, unless it is beyond one.
@@ -133,7 +148,7 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
 }
 
 /// The setting `what` (`"vessel"`, `"controller"`, `"actuator"`, `"sampling"`, `"current"`, `"wind"`,
-/// `"wind.coefficients"`, `"waves"`, `"waves.hull"`) checked by the core and
+/// `"wind.coefficients"`, `"waves"`, `"waves.hull"`, `"run"`: the run's own scalars, named without a prefix) checked by the core and
 /// written back whole (every field, the defaults filled in; a controller's or an actuator's
 /// `kind` first, a scalar gain spread to 3 values, H as 3 rows).
 #[pyfunction]
@@ -155,6 +170,7 @@ pub fn check_setting<'py>(
         }
         "waves" => schema::write(&schema::read::<WavesSettings>(&value, what, &[])?.with_band()?),
         "waves.hull" => schema::write(&schema::read::<HullSettings>(&value, what, &[])?),
+        "run" => schema::write(&schema::read::<RunSettings>(&value, "", &[])?),
         other => {
             return Err(crate::error::internal_err(&format!("no setting {other:?}")));
         }

@@ -66,7 +66,9 @@ impl SchemaError {
         for segment in self.path.iter().rev() {
             match segment {
                 Segment::Key(k) => {
-                    name.push('.');
+                    if !name.is_empty() {
+                        name.push('.');
+                    }
                     name.push_str(k);
                 }
                 Segment::Index(i) => name.push_str(&format!("[{i}]")),
@@ -328,11 +330,21 @@ impl<'de> de::Deserializer<'de> for De<'de> {
         }
     }
 
+    /// A fixed-length list (`[f64; N]`): exactly `len` items (serde's visitor would read the
+    /// first `len` and leave the rest unread).
     fn deserialize_tuple<V: Visitor<'de>>(
         self,
-        _len: usize,
+        len: usize,
         visitor: V,
     ) -> Result<V::Value, SchemaError> {
+        if let Value::List(items) = self.value {
+            if items.len() != len {
+                return Err(SchemaError::new(Fault::Value {
+                    expected: format!("{len} values"),
+                    got: format!("{} values", items.len()),
+                }));
+            }
+        }
         self.deserialize_seq(visitor)
     }
 

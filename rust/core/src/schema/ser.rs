@@ -76,6 +76,12 @@ impl ser::Serializer for ToValue {
     fn serialize_u64(self, v: u64) -> Done {
         Ok(Value::Int(v.into()))
     }
+    fn serialize_i128(self, v: i128) -> Done {
+        Ok(Value::Int(v))
+    }
+    fn serialize_u128(self, v: u128) -> Done {
+        Ok(i128::try_from(v).map_or_else(|_| Value::Huge(v.to_string()), Value::Int))
+    }
     fn serialize_f32(self, v: f32) -> Done {
         Ok(Value::Float(v.into()))
     }

@@ -16,6 +16,7 @@
 //! | [`records`] | [`Records`], [`ExtraRecords`], [`RunOutput`], the recorder stage |
 //! | [`divergence`] | [`Status`] and the checks that stop a diverging run |
 //! | [`run`] | [`Run`]: resumable runs, fed the reference in chunks |
+//! | [`run_settings`] | [`run_settings::RunSettings`]: the run's own settings (dt, t_final, records, seed, ...), checked |
 //! | [`chunks`] | the reference chunks callers hand to runs, and batch calls, checked |
 //! | [`plant_step`] | the step API: the plant stepped from outside with a held force (MPC, RL), one or many (the loop with the [`plant_step::Held`] sampling stage) |
 //! | [`plant_batch`] | the stepped plants as `usvcore.Plant` / `usvcore.PlantBatch` hold them: indices, shapes and steps checked |
@@ -43,6 +44,7 @@ pub mod plant_batch;
 pub mod plant_step;
 pub mod records;
 pub mod run;
+pub mod run_settings;
 pub mod stages;
 #[cfg(test)]
 mod tests;
