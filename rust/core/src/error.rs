@@ -531,6 +531,28 @@ pub enum CoreError {
         metrics: crate::metrics::Metrics,
         status: &'static str,
     },
+    /// A waypoint equal to the one before it, `index` (a path leg of length 0).
+    #[error(
+        "{name}: equals waypoint {index}, [{}, {}] (two consecutive waypoints make a leg of \
+         length 0)",
+        short(.point[0]), short(.point[1])
+    )]
+    RepeatedWaypoint {
+        name: String,
+        index: usize,
+        point: [f64; 2],
+    },
+    /// A path's switch radius not below its shortest leg's length (as MSS `LOSchi.m` refuses).
+    #[error(
+        "{name}: must be less than the shortest leg's length, got {} >= {} (leg {leg})",
+        short(.radius), short(.length)
+    )]
+    SwitchRadiusTooLarge {
+        name: String,
+        radius: f64,
+        leg: usize,
+        length: f64,
+    },
 }
 
 /// Why a mass matrix was refused ([`CoreError::BadMassMatrix`]).

@@ -13,6 +13,7 @@
 //! | [`observer`] | the disturbance observer (19)-(21) |
 //! | [`integrator`] | the one RK4, with the one-stage-ahead option |
 //! | [`trajectory`] | the paper's SET1 (45)-(47) and SET2 (48)-(50), evaluated in the core |
+//! | [`guidance`] | path following: paths (waypoints, lines and arcs) and their geometry, LOS / ILOS / ALOS guidance, a heading reference filter |
 //! | [`simulation`] | the one closed loop, generic over its stages; configuration, records, divergence, resumable runs; the step API (the plant stepped from outside with a held force, a built-in controller one control instant at a time) |
 //! | [`metrics`] | MIAC (44), peak error, control effort, observer error |
 //! | [`batch`] | many runs across threads |
@@ -32,6 +33,7 @@ pub mod disturbance;
 pub mod environment;
 pub mod error;
 pub mod evaluate;
+pub mod guidance;
 pub mod integrator;
 pub mod kinematics;
 pub mod metrics;

@@ -89,7 +89,9 @@ impl CoreError {
             | E::WrongLength { name, .. }
             | E::BadChoice { name, .. }
             | E::WrongShape { name, .. }
-            | E::BadMassMatrix { name, .. } => Some(name.clone()),
+            | E::BadMassMatrix { name, .. }
+            | E::RepeatedWaypoint { name, .. }
+            | E::SwitchRadiusTooLarge { name, .. } => Some(name.clone()),
             E::NotAbove { name, .. }
             | E::AboveLimit { name, .. }
             | E::CountOutOfRange { name, .. }
@@ -186,6 +188,8 @@ impl CoreError {
             | E::NonFiniteReference { value, .. }
             | E::BadTermKind { value, .. }
             | E::NonFiniteTimes { value } => f(*value),
+            E::SwitchRadiusTooLarge { radius, .. } => f(*radius),
+            E::RepeatedWaypoint { point, .. } => Some(Field::Floats(point.to_vec())),
             E::CountOutOfRange { value, .. } => f(*value),
             E::BadChannel { channel, .. } => f(*channel),
             E::DurationNotPositive { duration } | E::TooManySubSteps { duration, .. } => {
@@ -281,6 +285,7 @@ impl CoreError {
                 ..
             } => f(*suggested_record_every),
             E::ReferenceTooLarge { limit, .. } => f(*limit),
+            E::SwitchRadiusTooLarge { length, .. } => f(*length),
             E::Law(failure) => match &failure.fault {
                 LawFault::WrongLength { expected, .. }
                 | LawFault::WrongArray { expected, .. }
