@@ -218,3 +218,5 @@ impl GuidanceSystem {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_laws;
