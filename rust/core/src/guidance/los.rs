@@ -43,15 +43,12 @@
 use super::PathPoint;
 use crate::error::{finite, positive, CoreError, CoreResult};
 use crate::kinematics::wrap_angle;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-/// The settings of a guidance law (`"kind"`: `"los"`, `"ilos"` or `"alos"`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(
-    tag = "kind",
-    rename_all = "lowercase",
-    expecting = "a dict with a kind"
-)]
+/// The settings of a guidance law (`"kind"`: `"los"`, `"ilos"` or `"alos"`), read by the
+/// schema (`super::read` holds their reading and defaults).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum LawSettings {
     Los(LosSettings),
     Ilos(IlosSettings),
@@ -59,45 +56,37 @@ pub enum LawSettings {
 }
 
 /// LOS: `psi_d = pi_p - atan(e / Delta)`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LosSettings {
     /// The constant part of `Delta` (m), > 0.
     pub lookahead: f64,
     /// The part growing with the speed over ground (s), >= 0. Default 0.
-    #[serde(default)]
     pub lookahead_time: f64,
 }
 
 /// ILOS: LOS on `e + kappa e_int`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct IlosSettings {
     /// The constant part of `Delta` (m), > 0.
     pub lookahead: f64,
     /// The part growing with the speed over ground (s), >= 0. Default 0.
-    #[serde(default)]
     pub lookahead_time: f64,
     /// The integral gain `kappa`, >= 0.
     pub kappa: f64,
     /// `e_int(0)` (m). Default 0.
-    #[serde(default)]
     pub e_int0: f64,
 }
 
 /// ALOS: LOS with an adaptive crab-angle estimate.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct AlosSettings {
     /// The constant part of `Delta` (m), > 0.
     pub lookahead: f64,
     /// The part growing with the speed over ground (s), >= 0. Default 0.
-    #[serde(default)]
     pub lookahead_time: f64,
     /// The adaptation gain `gamma`, >= 0.
     pub gamma: f64,
     /// `beta_hat(0)` (rad). Default 0.
-    #[serde(default)]
     pub beta_hat0: f64,
 }
 

@@ -64,6 +64,7 @@
 pub mod heading_filter;
 pub mod los;
 pub mod path;
+mod read;
 
 pub use heading_filter::{HeadingFilter, HeadingFilterSettings, HeadingRef};
 pub use los::{AlosSettings, Guidance, IlosSettings, LawKind, LawSettings, LosSettings};

@@ -41,69 +41,56 @@ use crate::error::{finite, positive, CoreError, CoreResult};
 use crate::kinematics::wrap_angle;
 use crate::schema::py_float;
 use crate::trajectory::{PaperPath, SET1_JOINTS, SET2_JOINT};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::f64::consts::PI;
 
 /// The paper's speed along SET1 and SET2 (m/s), the default of segment paths.
 pub const PAPER_SPEED: f64 = 3.0;
 
-/// The settings of a path (`"kind"`: `"waypoints"` or `"segments"`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(
-    tag = "kind",
-    rename_all = "lowercase",
-    expecting = "a dict with a kind"
-)]
+/// The settings of a path (`"kind"`: `"waypoints"` or `"segments"`), read by the schema
+/// (`super::read` holds their reading and defaults).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum PathSettings {
     Waypoints(WaypointSettings),
     Segments(SegmentSettings),
 }
 
 /// Straight legs between waypoints (MSS `LOSchi.m`'s path).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct WaypointSettings {
     /// The waypoints `[x, y]` (m), at least 2, no two consecutive ones equal.
     pub waypoints: Vec<[f64; 2]>,
     /// The desired speed (m/s), one value or one per leg, each > 0.
     pub speed: Speed,
     /// The switch radius `R` (m), `>= 0` and less than the shortest leg. Default 0.
-    #[serde(default)]
     pub switch_radius: f64,
     /// What follows the last waypoint. Default: hold.
-    #[serde(default)]
     pub after_last: AfterLast,
 }
 
 /// Line and arc segments from a start pose, or one of the paper's paths by name.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SegmentSettings {
     /// `"SET1"` or `"SET2"`: the paper's curves (45)-(50) (then no `start` nor `segments`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub name: Option<PaperName>,
     /// The start pose `[x, y, psi]` (m, m, rad).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub start: Option<[f64; 3]>,
     /// The segments, each tangent-continuous with the one before.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[serde(skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<Segment>,
     /// The desired speed (m/s), one value or one per segment, each > 0. Default: the paper's
     /// 3 m/s.
-    #[serde(default = "paper_speed")]
     pub speed: Speed,
     /// What follows the last segment. Default: hold.
-    #[serde(default)]
     pub after_last: AfterLast,
 }
 
-fn paper_speed() -> Speed {
-    Speed::One(PAPER_SPEED)
-}
-
-/// One segment of a segment path.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+/// One segment of a segment path (`"kind"`: `"line"` or `"arc"`; read by `super::read`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Segment {
     /// A straight line of `length` (m, > 0).
     Line { length: f64 },
@@ -112,9 +99,9 @@ pub enum Segment {
     Arc { radius: f64, angle: f64 },
 }
 
-/// A desired speed: one for the whole path or one per leg.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged, expecting = "a number or a list of numbers (one per leg)")]
+/// A desired speed: one for the whole path or one per leg (read by `super::read`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
 pub enum Speed {
     One(f64),
     PerLeg(Vec<f64>),

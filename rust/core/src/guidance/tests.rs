@@ -469,8 +469,7 @@ fn bad_segment_paths_and_kinds_are_refused() {
         (map(&[("speed", f(1.0))]), "path: missing key 'kind'"),
         (
             map(&[("kind", s("segments")), ("name", s("SET3"))]),
-            // (a value error inside a kind's fields names the setting, not the field)
-            "path: expected 'SET1' or 'SET2', got 'SET3'",
+            "path.name: expected 'SET1' or 'SET2', got 'SET3'",
         ),
         (
             map(&[
@@ -635,4 +634,93 @@ fn bad_guidance_settings_name_their_path() {
         with("path", waypoints(&[[0.0, 0.0]], 1.0, 0.0)),
         "controller.guidance.path.waypoints: expected at least 2 waypoints, got 1"
     );
+}
+
+#[test]
+fn type_errors_name_the_field_at_fault() {
+    let wp = points(&[[0.0, 0.0], [1.0, 1.0]]);
+    let start = Value::List(vec![f(0.0), f(0.0), f(0.0)]);
+    let waypoint_path = |extra: &[(&str, Value)]| {
+        let mut pairs = vec![("kind", s("waypoints")), ("waypoints", wp.clone())];
+        pairs.extend(extra.iter().cloned());
+        map(&pairs)
+    };
+    let one_segment = |seg: &[(&str, Value)]| {
+        map(&[
+            ("kind", s("segments")),
+            ("start", start.clone()),
+            ("segments", Value::List(vec![map(seg)])),
+        ])
+    };
+    let cases: Vec<(Value, &str)> =
+        vec![
+        (
+            map(&[("kind", s("waypoints")), ("waypoints", s("abc")), ("speed", f(1.0))]),
+            "path.waypoints: expected a list, got 'abc'",
+        ),
+        (
+            waypoint_path(&[("speed", s("fast"))]),
+            "path.speed: expected a number or a list of numbers (one per leg), got 'fast'",
+        ),
+        (
+            waypoint_path(&[("speed", Value::List(vec![f(1.0), s("a")]))]),
+            "path.speed[1]: expected a float, got 'a'",
+        ),
+        (
+            map(&[
+                ("kind", s("waypoints")),
+                ("waypoints", Value::List(vec![Value::List(vec![f(0.0), s("a")])])),
+                ("speed", f(1.0)),
+            ]),
+            "path.waypoints[0][1]: expected a float, got 'a'",
+        ),
+        (
+            map(&[
+                ("kind", s("waypoints")),
+                ("waypoints", Value::List(vec![Value::List(vec![f(0.0), f(1.0), f(2.0)])])),
+                ("speed", f(1.0)),
+            ]),
+            "path.waypoints[0]: expected a list of 2 numbers, got 3 values",
+        ),
+        (
+            waypoint_path(&[("speed", f(1.0)), ("after_last", s("loop"))]),
+            "path.after_last: expected 'hold' or 'stop', got 'loop'",
+        ),
+        (map(&[("kind", Value::Int(3))]), "path.kind: expected a str, got 3"),
+        (f(3.0), "path: expected a dict, got 3.0"),
+        (waypoint_path(&[]), "path: missing key 'speed'"),
+        (
+            waypoint_path(&[("speed", f(1.0)), ("name", s("SET1"))]),
+            "path: unknown parameter 'name'; expected waypoints, speed, switch_radius, after_last",
+        ),
+        (
+            map(&[("kind", s("segments")), ("start", Value::List(vec![f(0.0), f(0.0)]))]),
+            "path.start: expected a list of 3 numbers, got 2 values",
+        ),
+        (
+            one_segment(&[("kind", s("line")), ("len", f(1.0))]),
+            "path.segments[0]: unknown parameter 'len'; expected length",
+        ),
+        (
+            one_segment(&[("kind", s("arc")), ("radius", f(1.0))]),
+            "path.segments[0]: missing key 'angle'",
+        ),
+        (
+            one_segment(&[("kind", s("arc")), ("radius", s("x")), ("angle", f(1.0))]),
+            "path.segments[0].radius: expected a float, got 'x'",
+        ),
+        (
+            one_segment(&[("kind", s("circle"))]),
+            "path.segments[0].kind: unknown kind 'circle'; expected 'line' or 'arc'",
+        ),
+    ];
+    for (value, message) in cases {
+        assert_eq!(refused(&value), message);
+    }
+    // None is a key not given: its default.
+    let p = path(&waypoint_path(&[
+        ("speed", f(1.0)),
+        ("switch_radius", Value::Null),
+    ]));
+    assert_eq!((p.advance(0, 1.0, 0.9), p.advance(0, 2.0, 2.0)), (0, 1));
 }
