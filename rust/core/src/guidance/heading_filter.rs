@@ -1,6 +1,7 @@
 //! A second-order heading reference filter, so that a waypoint switch (a step of `psi_d`) does
 //! not step the heading command (Fossen 2021, "Handbook of Marine Craft Hydrodynamics and Motion
-//! Control", 2nd ed., ch. 12.1, reference models; a mass-spring-damper on the wrapped error):
+//! Control", 2nd ed., ch. 12, its reference models: a mass-spring-damper, here on the wrapped
+//! heading error):
 //!
 //! ```text
 //! psi_f-dot = r_f

@@ -8,7 +8,7 @@
 //! smoother, slower convergence to the path.
 //!
 //! - LOS (Fossen 2021, "Handbook of Marine Craft Hydrodynamics and Motion Control", 2nd ed.,
-//!   ch. 12.4, proportional LOS with `Kp = 1 / Delta`):
+//!   ch. 12, the proportional LOS law with `Kp = 1 / Delta`):
 //!
 //!   ```text
 //!   psi_d = pi_p - atan(e / Delta)

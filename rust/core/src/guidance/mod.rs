@@ -13,7 +13,7 @@
 //! paper's SET1 (45)-(47) and SET2 (48)-(50) by name, followed at a speed, 3 m/s by default).
 //! Each leg has a desired speed. For a point `(x, y)` and a straight leg of path angle
 //! `pi_p = atan2(y_{k+1} - y_k, x_{k+1} - x_k)` (Fossen 2021, "Handbook of Marine Craft
-//! Hydrodynamics and Motion Control", 2nd ed., ch. 12.4):
+//! Hydrodynamics and Motion Control", 2nd ed., ch. 12):
 //!
 //! ```text
 //! s =  (x - x_k) cos(pi_p) + (y - y_k) sin(pi_p)      along-track distance from p_k
@@ -170,7 +170,7 @@ impl GuidanceSystem {
 
     fn build(settings: &GuidanceSettings) -> Self {
         Self {
-            path: Path::from_settings(&settings.path, "path").expect("checked settings"),
+            path: Path::build(&settings.path),
             law: Guidance::build(&settings.law),
             heading_filter: settings.heading_filter.as_ref().map(HeadingFilter::build),
         }

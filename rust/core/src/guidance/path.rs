@@ -81,8 +81,8 @@ pub struct SegmentSettings {
     /// The segments, each tangent-continuous with the one before.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub segments: Vec<Segment>,
-    /// The desired speed (m/s), one value or one per segment, each > 0. Default: the paper's
-    /// 3 m/s.
+    /// The desired speed (m/s), one value or one per segment, each > 0 (SET1 has 4 segments,
+    /// SET2 4 half circles). Default: the paper's 3 m/s.
     pub speed: Speed,
     /// What follows the last segment. Default: hold.
     pub after_last: AfterLast,
@@ -312,7 +312,8 @@ impl Path {
         k
     }
 
-    fn build(settings: &PathSettings) -> Self {
+    /// The path of settings already checked.
+    pub(super) fn build(settings: &PathSettings) -> Self {
         match settings {
             PathSettings::Waypoints(w) => {
                 let speeds = w.speed.per_leg(w.waypoints.len() - 1);
@@ -416,10 +417,11 @@ impl Path {
 }
 
 impl Speed {
-    /// One speed per leg of `n` (checked settings).
+    /// One speed per leg of `n` (checked settings: a list of one is one value).
     fn per_leg(&self, n: usize) -> Vec<f64> {
         match self {
             Speed::One(v) => vec![*v; n],
+            Speed::PerLeg(v) if v.len() == 1 => vec![v[0]; n],
             Speed::PerLeg(v) => v.clone(),
         }
     }

@@ -386,6 +386,12 @@ fn bad_waypoint_paths_are_refused_naming_the_parameter() {
         refused(&speeds(vec![1.0, 1.0, 1.0])),
         "path.speed: expected one value or 2 values (one per leg), got 3 values"
     );
+    // A list of one is one value for every leg.
+    let p = path(&speeds(vec![0.4]));
+    assert_eq!(
+        (p.locate(0, 0.0, 0.0).speed, p.locate(1, 0.0, 0.0).speed),
+        (0.4, 0.4)
+    );
     // The radius equal to a leg's length is refused, just below it taken.
     assert!(path_from_settings(&waypoints(&two, 10f64.next_down(), 0.0)).is_ok());
 }
