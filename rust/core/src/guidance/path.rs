@@ -33,7 +33,9 @@
 //! [`Path::advance`] applies the switching rule once per step. A leg `k` of length `L_k` is
 //! left for `k + 1` when `L_k - s <= R` (the along-track distance left is at most the switch
 //! radius `R`; `R = 0` for segment paths: when `s` reaches the leg's end), as often as the rule
-//! holds in one call. Past the last leg the index is `legs()` ("finished"): the path is then
+//! holds in one call; the last leg is passed by the same rule (a waypoint path is finished
+//! within `R` of its last waypoint). Past the last leg the index is `legs()` ("finished", for
+//! good: the index never decreases): the path is then
 //! the tangent line at the last leg's end (a waypoint path's last leg extended, its bearing
 //! held), with the desired speed of the last leg (`after_last = "hold"`) or 0 (`"stop"`).
 
