@@ -7,7 +7,8 @@ their settings and are passed to :func:`usvcore.simulate` as ``actuator=``.
 - :class:`WaterJet`: the water-jet of the paper's (7), ``tau = T [cos d, -sin d, x_delta sin d]``,
   with thrust and nozzle-angle limits and rates; the command is allocated to ``(T, delta)`` by
   weighted least squares and the part a water-jet cannot produce is left as a residual
-  (``result.allocation_residual``).
+  (``result.allocation_residual``), or (``allocation="surge_yaw"``) by the exact inverse of (7)
+  on surge and yaw; an optional first-order lag (``time_constant``) follows.
 
 Rate limits act in sampled-data control (``sampling=usvcore.SampledControl(period)``): the
 actuator updates once per control period, so consecutive outputs differ by at most
@@ -85,7 +86,8 @@ class ForceLimits(ArrayFieldsEq):
 
 @dataclass(frozen=True, eq=False)
 class WaterJet(ArrayFieldsEq):
-    """The water-jet of (7) with limits, allocated by weighted least squares.
+    """The water-jet of (7) with limits, allocated by weighted least squares or by the exact
+    two-DOF inverse of (7) on surge and yaw.
 
     Parameters
     ----------
@@ -105,6 +107,19 @@ class WaterJet(ArrayFieldsEq):
         Weights ``w`` of the allocation ``min sum w_i (tau_i(T, delta) - tau_c,i)^2``; default 1.
     initial_thrust, initial_delta : float
         The water-jet's state before the first command (default 0, 0).
+    allocation : {"least_squares", "surge_yaw"}
+        How the command becomes ``(T, delta)``. ``"least_squares"`` (default): the weighted
+        least-squares fit above, on all three components. ``"surge_yaw"``: the exact inverse of
+        (7) on surge ``X`` and yaw ``N``, ``T = hypot(X, N / x_delta)``,
+        ``delta = atan2(N / x_delta, X)`` (``T < 0`` with a reversing bucket), ignoring the
+        commanded sway; the sway force ``-T sin(delta)`` the jet then makes acts on the vessel.
+        At the limits the delivered ``(T, delta)`` is the admissible pair nearest the command in
+        ``(X_err)^2 + (N_err / x_delta)^2``.
+    time_constant : float
+        Time constant ``tau_T`` (s) of a first-order lag of ``T`` and ``delta``, ``>= 0``;
+        default 0 (none). Needs sampled-data control: discretised exactly over the control
+        period ``T_c``, ``a_k = a_{k-1} + (1 - exp(-T_c / tau_T)) (a_cmd - a_{k-1})``, after the
+        rate and magnitude limits.
 
     Raises
     ------
@@ -112,7 +127,8 @@ class WaterJet(ArrayFieldsEq):
         If a value is not numeric.
     ConfigurationError
         If ``thrust_max <= thrust_min``, ``delta_max`` is not in (0, pi/2], a rate limit is
-        not > 0, or a weight is not finite and > 0.
+        not > 0, a weight is not finite and > 0, ``allocation`` is not one of its names or
+        ``time_constant`` is not finite and >= 0.
     """
 
     thrust_max: float
@@ -124,6 +140,8 @@ class WaterJet(ArrayFieldsEq):
     weights: NDArray[np.float64] = field(default_factory=lambda: np.ones(3))
     initial_thrust: float = 0.0
     initial_delta: float = 0.0
+    allocation: str = "least_squares"
+    time_constant: float = 0.0
 
     kind = "waterjet"
 

@@ -6,7 +6,8 @@
 //! - [`Actuator::WaterJet`]: the water-jet of the paper's (7),
 //!   `tau = T [cos delta, -sin delta, x_delta sin delta]`, with limits on the thrust `T`, the
 //!   nozzle angle `delta` and their rates, and the commanded `tau_c` allocated to `(T, delta)` by
-//!   weighted least squares.
+//!   weighted least squares ([`Allocation::LeastSquares`], the default) or by the exact two-DOF
+//!   inverse of (7) on surge and yaw ([`Allocation::SurgeYaw`]), and an optional first-order lag.
 //!
 //! # Discrete update
 //! With sampled-data control the actuator is updated once per control period `T_c` and its
@@ -34,6 +35,58 @@
 //! clamped to the `T` interval; the remaining one-dimensional problem in `delta` is solved by a
 //! grid scan (17 points) refined by golden-section search (40 iterations). Every candidate lies in
 //! the box, so the limits hold exactly whatever the optimiser's accuracy.
+//!
+//! # Water-jet: the exact two-DOF inverse (`allocation = "surge_yaw"`)
+//! A surge/heading law commands the two degrees of freedom the jet actuates, `X` and `N`; the
+//! sway force the jet makes with them is a consequence, not a command (`tau_c,2` is ignored).
+//! (7) gives `T cos delta = X` and `T sin delta = N / x_delta`, so with the target
+//! `p = (X, N / x_delta)` in the plane of `(f_x, f_s) = (T cos delta, T sin delta)`:
+//!
+//! ```text
+//! forward  (T >= 0): T =  hypot(X, N / x_delta),  delta = atan2( N / x_delta,  X)
+//! reversed (T <= 0): T = -hypot(X, N / x_delta),  delta = atan2(-N / x_delta, -X)
+//! ```
+//! Both satisfy (7) exactly on surge and yaw; the delivered sway force is `-T sin delta =
+//! -N / x_delta`, which acts on the plant. The delivered `(T, delta)` is, exactly, the
+//! admissible pair nearest to `p`:
+//!
+//! ```text
+//! J(T, delta) = (T cos delta - X)^2 + (T sin delta - N / x_delta)^2
+//!             = (X_delivered - X)^2 + ((N_delivered - N) / x_delta)^2
+//! ```
+//! over the box `T in [T_lo, T_hi]`, `delta in [delta_lo, delta_hi]` (the magnitude limits,
+//! intersected under sampled-data control with the rate limits around the previous output, as
+//! above). It is found in closed form, branch by branch. On the forward branch (`T >= 0`, when
+//! `T_hi >= 0`) and for any fixed `T > 0`, `J` is least where `cos(delta - phi)` is largest,
+//! `phi = atan2(N / x_delta, X)`: at `phi` if it lies in the interval, else at the end of the
+//! interval with the larger `p . (cos delta, sin delta)` (a cosine has no interior maximum on an
+//! arc that misses its peak), the same `delta` for every `T > 0`. On that `delta`, `J` is a
+//! parabola in `T` least at `T* = X cos delta + (N / x_delta) sin delta`, clamped to
+//! `[max(T_lo, 0), T_hi]`. The reversed branch (`T <= 0`, when a reversing bucket,
+//! `thrust_min < 0`, puts `T_lo < 0`) is the same with `-p` and `T` clamped to
+//! `[T_lo, min(T_hi, 0)]`. The delivered pair is the branch with the smaller `J`, the forward
+//! one on a tie. When the unconstrained solution is admissible it is delivered as written
+//! above (`hypot`, `atan2`), so a realisable `(X, N)` round-trips through (7) to rounding.
+//! `limited` is set when the delivered pair is not that solution.
+//!
+//! # Water-jet first-order lag (`time_constant`)
+//! With `tau_T = time_constant > 0` the thrust and the nozzle angle follow their allocated
+//! values through `a-dot = (a_cmd - a) / tau_T`. The allocation's output is held over a control
+//! period `T_c` (zero-order hold), so the lag is discretised exactly at the control instants:
+//!
+//! ```text
+//! a_k = a_{k-1} + (1 - exp(-T_c / tau_T)) (a_cmd,k - a_{k-1})
+//! ```
+//! for `a = T` and `a = delta`, where `a_cmd,k` is the allocation's output *after* the rate and
+//! magnitude limits (computed around the previous delivered `a_{k-1}`). That order models the
+//! jet's servo and engine following a set point the allocation has already made admissible, and
+//! keeps the limits at the output: `a_k` is a convex combination of `a_{k-1}` and `a_cmd,k`, both
+//! within the magnitude limits, and `|a_k - a_{k-1}| <= |a_cmd,k - a_{k-1}| <= rate T_c`. The
+//! delivered force is (7) of the lagged `(T, delta)`. Between control instants the output is
+//! held, like every sampled-data output; with continuous-time control there are no instants to
+//! discretise over, and [`Actuator::validate`] refuses a lag (as it refuses rate limits).
+//! `time_constant = 0` (the default) is no lag, and the output is what it was before the setting
+//! existed, bit for bit.
 
 use crate::error::{finite, CoreError, CoreResult};
 use crate::schema::{self, spread3, Setting, Value};
@@ -73,6 +126,18 @@ fn ones() -> Vector3<f64> {
     Vector3::repeat(1.0)
 }
 
+/// How a water-jet turns the commanded force into `(T, delta)` (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Allocation {
+    /// Weighted least squares on all three components of the command (the default).
+    #[default]
+    LeastSquares,
+    /// The exact two-DOF inverse of (7) on surge and yaw; the commanded sway is ignored.
+    SurgeYaw,
+}
+
+crate::named::named_choices!(Allocation, "actuator.allocation", "least_squares" => LeastSquares, "surge_yaw" => SurgeYaw);
+
 /// The water-jet of (7) with its limits. The schema's setting `actuator` of kind `"waterjet"`
 /// (Python: `usvcore.WaterJet`, which fills `x_delta` with the vessel's when it is left open).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -104,6 +169,13 @@ pub struct WaterJet {
     /// The nozzle angle before the first command; default 0.
     #[serde(default)]
     pub initial_delta: f64,
+    /// How the command is turned into `(T, delta)`; default least squares.
+    #[serde(default)]
+    pub allocation: Allocation,
+    /// Time constant `tau_T` (s) of the first-order lag of `T` and `delta`, `>= 0`; default 0
+    /// (none). Needs sampled-data control.
+    #[serde(default)]
+    pub time_constant: f64,
 }
 
 /// The checks of [`Actuator::validate`] (rate limits are checked against the sampling where a
@@ -273,10 +345,23 @@ impl Actuator {
                 }
                 finite("actuator.initial_thrust", w.initial_thrust)?;
                 finite("actuator.initial_delta", w.initial_delta)?;
+                if !(w.time_constant.is_finite() && w.time_constant >= 0.0) {
+                    return Err(CoreError::NotNonNegative {
+                        name: "actuator.time_constant".into(),
+                        value: w.time_constant,
+                    });
+                }
             }
         }
         if !sampled && self.has_rate_limit() {
             return Err(CoreError::RateLimitNeedsSampling);
+        }
+        if let Self::WaterJet(w) = self {
+            if !sampled && w.time_constant > 0.0 {
+                return Err(CoreError::LagNeedsSampling {
+                    time_constant: w.time_constant,
+                });
+            }
         }
         Ok(())
     }
@@ -322,7 +407,16 @@ impl Actuator {
                     limited,
                 }
             }
-            Self::WaterJet(w) => w.allocate(command, prev, period),
+            Self::WaterJet(w) => {
+                let out = match w.allocation {
+                    Allocation::LeastSquares => w.allocate(command, prev, period),
+                    Allocation::SurgeYaw => w.allocate_surge_yaw(command, prev, period),
+                };
+                match period {
+                    Some(h) if w.time_constant > 0.0 => w.lag(out, prev, h),
+                    _ => out,
+                }
+            }
         }
     }
 }
@@ -331,6 +425,103 @@ impl Actuator {
 const INV_PHI: f64 = 0.618_033_988_749_894_9;
 
 impl WaterJet {
+    /// The admissible intervals of `T` and `delta` after `prev` (module doc, "Discrete update").
+    #[inline]
+    fn intervals(&self, prev: &ActuatorOutput, period: Option<f64>) -> ((f64, f64), (f64, f64)) {
+        (
+            admissible(
+                self.thrust_min,
+                self.thrust_max,
+                prev.thrust,
+                self.thrust_rate,
+                period,
+            ),
+            admissible(
+                -self.delta_max,
+                self.delta_max,
+                prev.delta,
+                self.delta_rate,
+                period,
+            ),
+        )
+    }
+
+    /// The exact two-DOF inverse of (7) on `command[0]` (X) and `command[2]` (N), inside the
+    /// limits: the admissible `(T, delta)` nearest to `(X, N / x_delta)` (module doc, "the exact
+    /// two-DOF inverse"). `command[1]` is ignored.
+    pub fn allocate_surge_yaw(
+        &self,
+        command: &Vector3<f64>,
+        prev: &ActuatorOutput,
+        period: Option<f64>,
+    ) -> ActuatorOutput {
+        let xd = self.x_delta;
+        let (px, ps) = (command[0], command[2] / xd);
+        let ((t_lo, t_hi), (d_lo, d_hi)) = self.intervals(prev, period);
+        let in_delta = |d: f64| (d_lo..=d_hi).contains(&d);
+        let r = px.hypot(ps);
+        // The unconstrained solutions, forward first.
+        for (t, d) in [(r, ps.atan2(px)), (-r, (-ps).atan2(-px))] {
+            if (t_lo..=t_hi).contains(&t) && in_delta(d) {
+                return ActuatorOutput {
+                    tau: waterjet_tau(t, d, xd),
+                    thrust: t,
+                    delta: d,
+                    limited: false,
+                };
+            }
+        }
+        // One branch: `sign` +1 (T >= 0) or -1 (T <= 0), T clamped to [lo, hi].
+        let branch = |sign: f64, lo: f64, hi: f64| {
+            let (qx, qs) = (sign * px, sign * ps);
+            let phi = qs.atan2(qx);
+            let along = |d: f64| {
+                let (s, c) = d.sin_cos();
+                qx * c + qs * s
+            };
+            let d = if in_delta(phi) {
+                phi
+            } else if along(d_hi) > along(d_lo) {
+                d_hi
+            } else {
+                d_lo
+            };
+            let (s, c) = d.sin_cos();
+            let t = (px * c + ps * s).clamp(lo, hi);
+            let (ex, es) = (t * c - px, t * s - ps);
+            (t, d, ex * ex + es * es)
+        };
+        let forward = (t_hi >= 0.0).then(|| branch(1.0, t_lo.max(0.0), t_hi));
+        let reversed = (t_lo < 0.0).then(|| branch(-1.0, t_lo, t_hi.min(0.0)));
+        let (thrust, delta) = match (forward, reversed) {
+            (Some(f), Some(b)) if b.2 < f.2 => (b.0, b.1),
+            (Some(f), _) => (f.0, f.1),
+            (None, Some(b)) => (b.0, b.1),
+            (None, None) => unreachable!("thrust_max > thrust_min: one branch exists"),
+        };
+        ActuatorOutput {
+            tau: waterjet_tau(thrust, delta, xd),
+            thrust,
+            delta,
+            limited: true,
+        }
+    }
+
+    /// The first-order lag of `T` and `delta` over one control period `h` (module doc), from
+    /// the previous output `prev` towards the allocated `out`.
+    #[inline]
+    pub fn lag(&self, out: ActuatorOutput, prev: &ActuatorOutput, h: f64) -> ActuatorOutput {
+        let alpha = -(-h / self.time_constant).exp_m1(); // 1 - exp(-h / tau_T)
+        let thrust = prev.thrust + alpha * (out.thrust - prev.thrust);
+        let delta = prev.delta + alpha * (out.delta - prev.delta);
+        ActuatorOutput {
+            tau: waterjet_tau(thrust, delta, self.x_delta),
+            thrust,
+            delta,
+            limited: out.limited,
+        }
+    }
+
     /// Weighted least-squares allocation of `command` to `(T, delta)` inside the limits.
     pub fn allocate(
         &self,
@@ -447,6 +638,8 @@ mod tests {
             weights: Vector3::new(1.0, 1.0, 1.0),
             initial_thrust: 0.0,
             initial_delta: 0.0,
+            allocation: Allocation::LeastSquares,
+            time_constant: 0.0,
         }
     }
 
@@ -547,3 +740,6 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod tests_surge_yaw;

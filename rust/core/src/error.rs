@@ -205,6 +205,14 @@ pub enum CoreError {
          continuous-time control only magnitude limits apply"
     )]
     RateLimitNeedsSampling,
+    /// A water-jet first-order lag (`time_constant > 0`) with continuous-time control.
+    #[error(
+        "actuator.time_constant: a first-order lag needs sampled-data control (a control \
+         period), where it is discretised exactly over the period; with continuous-time \
+         control set time_constant = 0, got {}",
+        short(.time_constant)
+    )]
+    LagNeedsSampling { time_constant: f64 },
     /// The observer's `H` of (20) cannot be inverted.
     #[error("controller.h: H must be invertible, got det(H) = {}", short(.det))]
     NonInvertibleObserverGain { det: f64 },

@@ -121,6 +121,7 @@ impl CoreError {
             E::DelayTooLong { .. } => fixed("sampling.delay"),
             E::ShorterThanStep { .. } => fixed("t_final"),
             E::RateLimitNeedsSampling => fixed("actuator.rate"),
+            E::LagNeedsSampling { .. } => fixed("actuator.time_constant"),
             E::NonInvertibleObserverGain { .. } => fixed("controller.h"),
             E::WaveBandOverflow { .. } => fixed("waves.tp"),
             E::SingularObserverGain { name, .. }
@@ -187,6 +188,7 @@ impl CoreError {
             | E::BadTermKind { value, .. }
             | E::NonFiniteTimes { value } => f(*value),
             E::CountOutOfRange { value, .. } => f(*value),
+            E::LagNeedsSampling { time_constant } => f(*time_constant),
             E::BadChannel { channel, .. } => f(*channel),
             E::DurationNotPositive { duration } | E::TooManySubSteps { duration, .. } => {
                 f(*duration)
