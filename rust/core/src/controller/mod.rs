@@ -14,6 +14,7 @@ pub mod callback;
 pub mod dobsmc;
 pub mod open_loop;
 pub mod pid;
+pub mod surge_heading;
 
 pub use adsc::{Adsc, AdscSpec};
 pub use dobsmc::{DobSmc, DobSmcSpec};
