@@ -6,7 +6,8 @@
 //! e_u   = u - u_d,   e_psi = wrap(psi - psi_d) in (-pi, pi],   e_r = r - r_d
 //! X     = X_ff - kp_u e_u - ki_u z_u,                     z_u-dot   = e_u
 //! N     = N_ff - (kp_psi e_psi + kd_psi e_r + ki_psi z_psi), z_psi-dot = e_psi
-//! X_ff  = m11 u_d-dot + d11(nu_d) u_d,   N_ff = m33 r_d-dot + d33(nu_d) r_d,   nu_d = (u_d, 0, r_d)
+//! X_ff  = m11 u_d-dot + d11(nu_d) u_d,   N_ff = m33 r_d-dot + d33(nu_d) r_d
+//! nu_d  = (u_d, 0, r_d)
 //! ```
 //! Signs (NED, `psi` clockwise from north, `N > 0` clockwise): a heading clockwise of the
 //! desired one, `e_psi > 0`, gives `N < 0`; a speed above the desired one, `X` below `X_ff`.
@@ -29,8 +30,9 @@
 //!   sway into yaw, and the linearised sway-yaw subsystem at `v = r = 0` is open-loop unstable
 //!   (eigenvalues `+0.65`, `-1.29` at 0.5 m/s; `+1.39`, `-2.03` at 1 m/s). With those gains
 //!   the linearised loop is unstable at 1 m/s (`0.31 +- 0.35i`) and the nonlinear one settles
-//!   into a limit cycle of about 0.7 rad. Placed on the linearised sway-yaw subsystem with the
-//!   jet (states `v, r, psi, z_psi`): `kp_psi = 10`, `kd_psi = 12`, `ki_psi = 1`
+//!   into a limit cycle of about 0.75 rad amplitude. Placed on the linearised sway-yaw
+//!   subsystem with the jet (states `v, r, psi, z_psi`): `kp_psi = 10`, `kd_psi = 12`,
+//!   `ki_psi = 1`
 //!   (`ki = kp w / 10`, `w = 1`) give the eigenvalues `-4.43`, `-0.37 +- 0.22i`, `-0.091` at
 //!   0.5 m/s and `-4.77`, `-0.20 +- 0.54i`, `-0.088` at 1 m/s (damping ratio of the pair 0.85 and
 //!   0.35). A 0.5 rad step asks at most 4.8 N m, within a 20 N jet's
