@@ -175,10 +175,9 @@ impl SurgeHeadingDobSmc {
         })
     }
 
-    /// The actuated rows' `f_a = (f_u, f_N)` of the nominal model at `nu`.
+    /// The actuated rows' `f_a = (f_u, f_N)` of `f = (C(nu) + D(nu)) nu`.
     #[inline]
-    pub fn rows(&self, nu: &Vector3<f64>) -> Vector2<f64> {
-        let f = self.model.velocity_forces(nu);
+    pub fn rows(&self, f: &Vector3<f64>) -> Vector2<f64> {
         Vector2::new(f[0], f[2] - self.mu * f[1])
     }
 
@@ -227,8 +226,21 @@ impl SurgeHeadingLaw for SurgeHeadingDobSmc {
         r: &SurgeHeadingRef,
         state: &LawState,
     ) -> SurgeHeadingOutput {
+        self.control_with_forces(nu, psi, r, state).0
+    }
+
+    /// The law and the model's `(C + D) nu` it used.
+    #[inline]
+    fn control_with_forces(
+        &self,
+        nu: &Vector3<f64>,
+        psi: f64,
+        r: &SurgeHeadingRef,
+        state: &LawState,
+    ) -> (SurgeHeadingOutput, Option<Vector3<f64>>) {
         let sp = &self.spec;
-        let f = self.rows(nu);
+        let cd_nu = self.model.velocity_forces(nu);
+        let f = self.rows(&cd_nu);
         let d_hat = self.estimate(nu, state);
         let s = self.surfaces(nu, psi, r);
         let sat_u = (s[0] / sp.delta_u).clamp(-1.0, 1.0);
@@ -238,12 +250,13 @@ impl SurgeHeadingLaw for SurgeHeadingDobSmc {
         let n_e =
             self.m_r * (r.r_d_dot - sp.lambda * e_r) + f[1] - d_hat[1] - sp.epsilon_psi * sat_psi;
         let z_dot = self.l.component_mul(&(f - Vector2::new(x, n_e) - d_hat));
-        SurgeHeadingOutput {
+        let out = SurgeHeadingOutput {
             x,
             n: n_e / self.k_n,
             state_dot: LawState::new(z_dot[0], z_dot[1], 0.0),
             d_hat,
-        }
+        };
+        (out, Some(cd_nu))
     }
 
     /// `Z-dot` is linear in `tau_a`: `Z-dot(applied) = Z-dot + L (tau_a - tau_a(applied))`,

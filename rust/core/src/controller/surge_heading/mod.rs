@@ -109,6 +109,19 @@ pub trait SurgeHeadingLaw {
         reference: &SurgeHeadingRef,
         state: &LawState,
     ) -> SurgeHeadingOutput;
+    /// [`SurgeHeadingLaw::control`], and the nominal model's `(C(nu) + D(nu)) nu` at the
+    /// measured `nu` if the law computed it on the way (the loop can then spare the plant
+    /// computing it again when the model is the plant, as for C3). Default: `None`.
+    #[inline]
+    fn control_with_forces(
+        &self,
+        nu: &Vector3<f64>,
+        psi: f64,
+        reference: &SurgeHeadingRef,
+        state: &LawState,
+    ) -> (SurgeHeadingOutput, Option<Vector3<f64>>) {
+        (self.control(nu, psi, reference, state), None)
+    }
     /// The states' derivative when the plant got the body force `applied` instead of
     /// [`SurgeHeadingOutput::tau`]. Default: `out.state_dot` unchanged.
     #[inline]
@@ -186,6 +199,16 @@ impl SurgeHeadingLaw for SurgeHeading {
         state: &LawState,
     ) -> SurgeHeadingOutput {
         dispatch!(self, l => l.control(nu, psi, reference, state))
+    }
+    #[inline]
+    fn control_with_forces(
+        &self,
+        nu: &Vector3<f64>,
+        psi: f64,
+        reference: &SurgeHeadingRef,
+        state: &LawState,
+    ) -> (SurgeHeadingOutput, Option<Vector3<f64>>) {
+        dispatch!(self, l => l.control_with_forces(nu, psi, reference, state))
     }
     #[inline]
     fn state_dot_applied(&self, out: &SurgeHeadingOutput, applied: &Vector3<f64>) -> LawState {

@@ -186,6 +186,12 @@ fn dobsmc_matches_its_equations() {
             assert!((out.state_dot[0] - zx).abs() < 1e-12);
             assert!((out.state_dot[1] - zn).abs() < 1e-12);
             assert_eq!(out.state_dot[2], 0.0);
+            // The model's (C + D) nu it used, handed back bit for bit; none from the PID.
+            let (same, forces) = law.control_with_forces(&nu, psi, &r, &z);
+            assert_eq!(same, out);
+            assert_eq!(forces, Some(cs2().velocity_forces(&nu)));
+            let pid = SurgeHeadingPid::from_spec(&SurgeHeadingPidSpec::default(), &cs2());
+            assert_eq!(pid.control_with_forces(&nu, psi, &r, &z).1, None);
             // With the force it asked for, the applied-force correction is nil.
             let dz = law.state_dot_applied(&out, &out.tau(jet)) - out.state_dot;
             assert!(dz.norm() < 1e-12, "{dz}");
@@ -429,6 +435,34 @@ fn bad_gains_are_refused_by_name() {
             .to_string(),
         "controller.law: unknown kind 'lqr'; expected 'pid' or 'dobsmc'"
     );
+    // A good setting builds the law its spec gives (the enum dispatches to it).
+    let value = Value::Map(vec![
+        ("kind".into(), Value::Str("dobsmc".into())),
+        ("lambda".into(), Value::Float(0.7)),
+    ]);
+    let spec = SurgeHeadingDobSmcSpec {
+        lambda: 0.7,
+        ..Default::default()
+    };
+    let direct = SurgeHeadingDobSmc::from_spec(&spec, cs2(), Some(XD)).unwrap();
+    let law = from_settings(&value, "controller.law", &cs2(), Some(XD)).unwrap();
+    assert_eq!(law, SurgeHeading::DobSmc(direct.clone()));
+    let (nu, psi, r, z) = states()[0];
+    assert_eq!(
+        law.control(&nu, psi, &r, &z),
+        direct.control(&nu, psi, &r, &z)
+    );
+    assert_eq!((law.states(), law.has_observer()), (2, true));
+    let value = Value::Map(vec![("kind".into(), Value::Str("pid".into()))]);
+    let law = from_settings(&value, "controller.law", &cs2(), None).unwrap();
+    assert_eq!(
+        law,
+        SurgeHeading::Pid(SurgeHeadingPid::from_spec(
+            &SurgeHeadingPidSpec::default(),
+            &cs2()
+        ))
+    );
+    assert_eq!((law.states(), law.has_observer()), (2, false));
     // The defaults pass their own checks, and the written form reads back the same.
     SurgeHeadingPidSpec::default().check("c").unwrap();
     SurgeHeadingDobSmcSpec::default().check("c").unwrap();
