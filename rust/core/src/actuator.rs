@@ -448,7 +448,9 @@ impl WaterJet {
 
     /// The exact two-DOF inverse of (7) on `command[0]` (X) and `command[2]` (N), inside the
     /// limits: the admissible `(T, delta)` nearest to `(X, N / x_delta)` (module doc, "the exact
-    /// two-DOF inverse"). `command[1]` is ignored.
+    /// two-DOF inverse"). `command[1]` is ignored. Out of line: [`Actuator::apply`], inlined
+    /// in the loop, stays the size it was for the other allocations.
+    #[inline(never)]
     pub fn allocate_surge_yaw(
         &self,
         command: &Vector3<f64>,
@@ -508,8 +510,8 @@ impl WaterJet {
     }
 
     /// The first-order lag of `T` and `delta` over one control period `h` (module doc), from
-    /// the previous output `prev` towards the allocated `out`.
-    #[inline]
+    /// the previous output `prev` towards the allocated `out` (out of line, as above).
+    #[inline(never)]
     pub fn lag(&self, out: ActuatorOutput, prev: &ActuatorOutput, h: f64) -> ActuatorOutput {
         let alpha = -(-h / self.time_constant).exp_m1(); // 1 - exp(-h / tau_T)
         let thrust = prev.thrust + alpha * (out.thrust - prev.thrust);

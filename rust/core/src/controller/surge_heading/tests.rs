@@ -252,9 +252,32 @@ fn run(
     nu0: Vector3<f64>,
     dist: Vector3<f64>,
     t_end: f64,
+    each: impl FnMut(f64, &Vector3<f64>, &Vector3<f64>, &SurgeHeadingOutput),
+) {
+    run_through(law, None, r, eta0, nu0, dist, t_end, each);
+}
+
+/// [`run`] with the law's force through `jet` (continuous-time: magnitude limits), the plant
+/// getting what the jet delivers and the law's states driven by it
+/// ([`SurgeHeadingLaw::state_dot_applied`]).
+#[allow(clippy::too_many_arguments)]
+fn run_through(
+    law: &dyn SurgeHeadingLaw,
+    jet: Option<&crate::actuator::WaterJet>,
+    r: &SurgeHeadingRef,
+    eta0: Vector3<f64>,
+    nu0: Vector3<f64>,
+    dist: Vector3<f64>,
+    t_end: f64,
     mut each: impl FnMut(f64, &Vector3<f64>, &Vector3<f64>, &SurgeHeadingOutput),
 ) {
     let model = cs2();
+    let idle = crate::actuator::ActuatorOutput {
+        tau: Vector3::zeros(),
+        thrust: 0.0,
+        delta: 0.0,
+        limited: false,
+    };
     let dt = 0.01;
     type S = nalgebra::SVector<f64, 9>;
     let rhs = |x: &S| -> S {
@@ -262,12 +285,19 @@ fn run(
         let nu = Vector3::new(x[3], x[4], x[5]);
         let z = LawState::new(x[6], x[7], x[8]);
         let out = law.control(&nu, eta[2], r, &z);
+        let (tau, z_dot) = match jet {
+            None => (out.tau(Some(XD)), out.state_dot),
+            Some(j) => {
+                let tau = j.allocate_surge_yaw(&out.tau(Some(XD)), &idle, None).tau;
+                (tau, law.state_dot_applied(&out, &tau))
+            }
+        };
         let eta_dot = Rotation::new(eta[2]).apply(&nu);
-        let acc = model.acceleration(&nu, &(out.tau(Some(XD)) + dist));
+        let acc = model.acceleration(&nu, &(tau + dist));
         let mut d = S::zeros();
         d.fixed_rows_mut::<3>(0).copy_from(&eta_dot);
         d.fixed_rows_mut::<3>(3).copy_from(&acc);
-        d.fixed_rows_mut::<3>(6).copy_from(&out.state_dot);
+        d.fixed_rows_mut::<3>(6).copy_from(&z_dot);
         d
     };
     let mut x = S::zeros();
@@ -317,6 +347,76 @@ fn observer_estimates_constant_surge_and_yaw_disturbances() {
             },
         );
         assert!((last.unwrap() - d_a).norm() < 1e-9);
+    }
+}
+
+#[test]
+fn observer_through_a_limited_jet_is_driven_by_the_delivered_force() {
+    // A 12 N jet, 30 degrees: a 90-degree turn at 1 m/s from 0.3 m/s saturates the thrust and
+    // the angle for seconds. Driven by the force the plant got (its sway too), the observer
+    // does not take the saturation for a disturbance: its error is (25) exactly,
+    // d-tilde_i(t) = d_a,i exp(-l_i t) from d-hat(0) = 0, through the saturation.
+    let jet = crate::actuator::WaterJet {
+        x_delta: XD,
+        thrust_min: 0.0,
+        thrust_max: 12.0,
+        delta_max: 30f64.to_radians(),
+        thrust_rate: f64::INFINITY,
+        delta_rate: f64::INFINITY,
+        weights: Vector3::repeat(1.0),
+        initial_thrust: 0.0,
+        initial_delta: 0.0,
+        allocation: crate::actuator::Allocation::SurgeYaw,
+        time_constant: 0.0,
+    };
+    let law =
+        SurgeHeadingDobSmc::from_spec(&SurgeHeadingDobSmcSpec::default(), cs2(), Some(XD)).unwrap();
+    let r = SurgeHeadingRef {
+        u_d: 1.0,
+        psi_d: PI / 2.0,
+        ..Default::default()
+    };
+    let dist = Vector3::new(-1.0, 0.2, 0.3);
+    let d_a = Vector2::new(dist[0], dist[2] - (1.0948 / 33.8) * dist[1]);
+    let (mut saturated, mut worst_late) = (0usize, 0.0f64);
+    run_through(
+        &law,
+        Some(&jet),
+        &r,
+        Vector3::zeros(),
+        Vector3::new(0.3, 0.0, 0.0),
+        dist,
+        80.0,
+        |t, eta, nu, out| {
+            let delivered = jet.allocate_surge_yaw(&out.tau(Some(XD)), &law_idle(), None);
+            saturated += usize::from(delivered.limited);
+            let tilde = d_a - out.d_hat;
+            for i in 0..2 {
+                let analytic = d_a[i] * (-law.l[i] * t).exp();
+                assert!(
+                    (tilde[i] - analytic).abs() < 1e-9,
+                    "{t}: {tilde} {analytic}"
+                );
+            }
+            if t >= 60.0 {
+                worst_late = worst_late.max((out.d_hat - d_a).norm());
+                assert!((nu[0] - 1.0).abs() < 1e-6 && (eta[2] - PI / 2.0).abs() < 1e-6);
+            }
+        },
+    );
+    assert!(
+        saturated > 100,
+        "the jet saturated for {saturated} steps only"
+    );
+    assert!(worst_late < 1e-6, "{worst_late}");
+}
+
+fn law_idle() -> crate::actuator::ActuatorOutput {
+    crate::actuator::ActuatorOutput {
+        tau: Vector3::zeros(),
+        thrust: 0.0,
+        delta: 0.0,
+        limited: false,
     }
 }
 
