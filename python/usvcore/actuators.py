@@ -12,8 +12,9 @@ their settings and are passed to :func:`usvcore.simulate` as ``actuator=``.
 
 Rate limits act in sampled-data control (``sampling=usvcore.SampledControl(period)``): the
 actuator updates once per control period, so consecutive outputs differ by at most
-``rate * period``. With continuous-time control only magnitude limits apply, and a finite rate
-raises :class:`usvcore.ConfigurationError`.
+``rate * period``; so does a water-jet's lag, discretised exactly over the period. With
+continuous-time control only magnitude limits apply, and a finite rate or a lag raises
+:class:`usvcore.ConfigurationError`.
 """
 
 from __future__ import annotations
