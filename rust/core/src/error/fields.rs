@@ -123,6 +123,7 @@ impl CoreError {
             E::DelayTooLong { .. } => fixed("sampling.delay"),
             E::ShorterThanStep { .. } => fixed("t_final"),
             E::RateLimitNeedsSampling => fixed("actuator.rate"),
+            E::LagNeedsSampling { .. } => fixed("actuator.time_constant"),
             E::NonInvertibleObserverGain { .. } => fixed("controller.h"),
             E::WaveBandOverflow { .. } => fixed("waves.tp"),
             E::SingularObserverGain { name, .. }
@@ -191,6 +192,7 @@ impl CoreError {
             E::SwitchRadiusTooLarge { radius, .. } => f(*radius),
             E::RepeatedWaypoint { point, .. } => Some(Field::Floats(point.to_vec())),
             E::CountOutOfRange { value, .. } => f(*value),
+            E::LagNeedsSampling { time_constant } => f(*time_constant),
             E::BadChannel { channel, .. } => f(*channel),
             E::DurationNotPositive { duration } | E::TooManySubSteps { duration, .. } => {
                 f(*duration)
