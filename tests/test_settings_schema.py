@@ -27,7 +27,7 @@ def test_the_python_classes_are_the_core_s_kinds() -> None:
     with pytest.raises(usvcore.ConfigurationError) as info:
         _core.controller_defaults("lqr")
     assert str(info.value) == (
-        "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc' or 'open_loop'"
+        "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc', 'open_loop' or 'path_following'"
     )
 
 

@@ -321,7 +321,7 @@ CORE_CASES = [
     (
         {"controller": {"kind": "lqr"}},
         CE,
-        "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc' or 'open_loop'",
+        "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc', 'open_loop' or 'path_following'",
     ),
     (
         {"controller": {**usvcore.DobSmc().to_core(), "h": [0.0] * 9}},

@@ -28,6 +28,18 @@ from .errors import ConfigurationError, DesignError, DivergenceError, MemoryLimi
 from .identification import Identification, identify
 from .laws import LAW_SIGNATURE, CompiledLaw, LawError, PythonLaw
 from .linear import LinearModel, linearize
+from .path_following import (
+    Alos,
+    HeadingFilter,
+    Ilos,
+    Los,
+    PathFollowing,
+    SegmentPath,
+    SurgeHeadingDobSmc,
+    SurgeHeadingPid,
+    WaypointPath,
+)
+from .path_metrics import PathMetrics, path_metrics
 from .plant import ControlStepper, Plant, PlantBatch
 from .resultfile import load_result, save_result
 from .sampling import SampledControl
@@ -73,6 +85,7 @@ __all__ = [
     "LawError",
     "PythonLaw",
     "Adsc",
+    "Alos",
     "Arc",
     "BatchResult",
     "Certificate",
@@ -86,23 +99,32 @@ __all__ = [
     "DobSmc",
     "Environment",
     "ForceLimits",
+    "HeadingFilter",
     "Hull",
     "Identification",
+    "Ilos",
     "Line",
     "LinearModel",
+    "Los",
     "MemoryLimitError",
     "OpenLoop",
+    "PathFollowing",
+    "PathMetrics",
     "Pid",
     "Plant",
     "PlantBatch",
     "SampledControl",
     "Scenario",
+    "SegmentPath",
     "SegmentTrajectory",
     "SimulationResult",
+    "SurgeHeadingDobSmc",
+    "SurgeHeadingPid",
     "Trajectory",
     "UsvcoreError",
     "Vessel",
     "WaterJet",
+    "WaypointPath",
     "Waves",
     "Wind",
     "WindCoefficients",
@@ -118,6 +140,7 @@ __all__ = [
     "load_scenario",
     "save_result",
     "observer_gain",
+    "path_metrics",
     "perturb",
     "random_plant",
     "simulate",

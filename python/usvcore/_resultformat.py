@@ -29,6 +29,7 @@ STAGE_ARRAYS: dict[str, tuple[int, ...]] = {
     "environment_load": (3,),
     "wave_elevation": (),
     "waterjet": (2,),
+    "path": (4,),
 }
 #: The run's indices, three values each (``observer_error`` absent without an observer).
 METRICS = ("miac", "peak_error", "control_effort")

@@ -28,6 +28,7 @@ from ._validate import _describe
 from .controllers import DobSmc
 from .errors import ConfigurationError, MemoryLimitError, UsvcoreError
 from .laws import CompiledLaw, PythonLaw
+from .path_following import PathFollowing
 from .result import SimulationResult
 from .spec import RunSpec
 from .trajectory import ArrayTrajectory, Trajectory
@@ -80,7 +81,7 @@ class PreparedRun:
         recorded (the budget is checked for ``record_every`` all the same)."""
         spec = self.spec
         plant, ctrl, dist = spec.vessel, spec.controller, spec.disturbance
-        model = ctrl.model if isinstance(ctrl, DobSmc) else None
+        model = ctrl.model if isinstance(ctrl, DobSmc | PathFollowing) else None
         core: dict[str, Any] = {
             "plant": plant.to_dict(),
             "controller": ctrl.to_core(),
@@ -288,6 +289,7 @@ def result(raw: dict[str, Any], prep: PreparedRun) -> SimulationResult:
         environment_load=raw.get("environment_load"),
         wave_elevation=raw.get("wave_elevation"),
         waterjet=raw.get("waterjet"),
+        path=raw.get("path"),
         actuator_updates=int(raw.get("actuator_updates", 0)),
         limited_updates=int(raw.get("limited_updates", 0)),
     )

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from ._settings import check, default, defaults, settings
 from ._validate import resolve
 from .laws import CompiledLaw, PythonLaw
+from .path_following import PathFollowing
 from .vessel import Vessel
 
 #: The paper's observer gain: H = H_PAPER I (Matlab's feasp answer to the LMI (31), gamma = 0.1 I;
@@ -260,15 +261,16 @@ class OpenLoop:
         return settings(self)
 
 
-Controller = DobSmc | Pid | Adsc | OpenLoop | PythonLaw | CompiledLaw
+Controller = DobSmc | Pid | Adsc | OpenLoop | PathFollowing | PythonLaw | CompiledLaw
 
 #: The built-in controllers by the ``kind`` of their settings (the core's
 #: ``controller::KINDS``; ``tests/test_settings_schema.py`` checks the two agree).
-CONTROLLER_KINDS: dict[str, type[DobSmc | Pid | Adsc | OpenLoop]] = {
+CONTROLLER_KINDS: dict[str, type[DobSmc | Pid | Adsc | OpenLoop | PathFollowing]] = {
     "dobsmc": DobSmc,
     "pid": Pid,
     "adsc": Adsc,
     "open_loop": OpenLoop,
+    "path_following": PathFollowing,
 }
 #: The kinds a scenario file may name alone (their default gains are the paper's).
 CONTROLLER_PRESETS = ("dobsmc", "pid", "adsc")
@@ -322,7 +324,7 @@ def get_controller(spec: str | Controller) -> Controller:
     controller: Controller = resolve(
         spec,
         param="controller",
-        kinds=(DobSmc, Pid, Adsc, OpenLoop, PythonLaw, CompiledLaw),
+        kinds=(DobSmc, Pid, Adsc, OpenLoop, PathFollowing, PythonLaw, CompiledLaw),
         lookup=_named,
         names=_NAMES,
         noun="name",

@@ -104,6 +104,7 @@ def result_columns(res: SimulationResult) -> dict[str, NDArray[Any]]:
     if res.wave_elevation is not None:
         out["wave_elevation"] = res.wave_elevation
     _split(out, ("jet_thrust", "jet_angle"), res.waterjet)
+    _split(out, ("cross_track_error", "along_track", "leg", "psi_los"), res.path)
     return out
 
 

@@ -93,6 +93,11 @@ class SimulationResult:
         Wave elevation at the body origin (m), or None.
     waterjet : (n, 2) or None
         Water-jet ``[thrust (N), nozzle angle (rad)]``, or None.
+    path : (n, 4) or None
+        A path follower's ``[e, s, leg, psi_d]`` (:class:`usvcore.PathFollowing`): the signed
+        cross-track error (m, > 0 to starboard of the path), the along-track distance from the
+        path's start (m), the leg index (the number of legs once the path is finished) and the
+        guidance's desired heading (rad); None for other controllers.
     actuator_updates, limited_updates : int
         Actuator updates, and those with a limit active.
 
@@ -132,6 +137,7 @@ class SimulationResult:
     environment_load: NDArray[np.float64] | None = None
     wave_elevation: NDArray[np.float64] | None = None
     waterjet: NDArray[np.float64] | None = None
+    path: NDArray[np.float64] | None = None
     actuator_updates: int = 0
     limited_updates: int = 0
 
@@ -144,6 +150,26 @@ class SimulationResult:
     def __reduce__(self) -> tuple[Any, ...]:
         # Rebuild through __init__, so that unpickled arrays are read-only again.
         return (type(self), tuple(getattr(self, f.name) for f in dataclasses.fields(self)))
+
+    def path_metrics(self, *, transient: float = 20.0, allow_diverged: bool = False) -> Any:
+        """The cross-track figures of a path-following run (:func:`usvcore.path_metrics`):
+        RMS and largest ``|e|`` after ``transient`` seconds, the integral of ``|e|``, the time
+        the path was finished and the control effort.
+
+        Parameters
+        ----------
+        transient : float
+            Seconds left out of the RMS and largest cross-track errors (the approach).
+        allow_diverged : bool
+            For a diverged run, the figures of its valid part.
+
+        Returns
+        -------
+        usvcore.path_metrics.PathMetrics
+        """
+        from .path_metrics import path_metrics
+
+        return path_metrics(self, transient=transient, allow_diverged=allow_diverged)
 
     def miac(self, *, allow_diverged: bool = False) -> dict[str, float]:
         """MIAC (44) of x, y and psi: ``1/(t_f - t_0) * integral |e| dt``, by the trapezoidal
@@ -430,6 +456,7 @@ _ARRAY_FIELDS = (
     "environment_load",
     "wave_elevation",
     "waterjet",
+    "path",
 )
 
 

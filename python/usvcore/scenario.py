@@ -85,6 +85,7 @@ from ._validate import _describe
 from .controllers import CONTROLLER_KINDS, CONTROLLER_PRESETS, Controller
 from .disturbance import Disturbance
 from .errors import ConfigurationError, UsvcoreError
+from .path_following import PathFollowing
 from .simulation import SimulationResult, run_spec
 from .spec import (
     _RUN_SCALARS,
@@ -570,12 +571,17 @@ def _controller_from(parent: _Table) -> Controller:
     model = _vessel_from(t, "model") if fields.pop("model", None) is not None else None
     checked = _build(t.path, lambda: _core.check_setting("controller", fields))
     cls = CONTROLLER_KINDS[checked.pop("kind")]
+    if cls is PathFollowing:  # nested settings: built from the core's checked data
+        return _build(t.path, lambda: PathFollowing.from_settings(checked, model))
     if model is not None:
         checked["model"] = model
     return _build(t.path, lambda: cls(**checked))
 
 
-def _trajectory_from(parent: _Table) -> Trajectory:
+def _trajectory_from(parent: _Table) -> Trajectory | None:
+    if parent.data.get("trajectory") == "path":  # a path follower's: the path is the reference
+        parent.used.add("trajectory")
+        return None
     preset = _preset(parent, "trajectory", TRAJECTORY_PRESETS)
     if preset is not None:
         return preset()

@@ -30,6 +30,7 @@ from .disturbance import Disturbance, get_disturbance
 from .environment import Environment, get_environment
 from .errors import ConfigurationError
 from .laws import CompiledLaw, PythonLaw
+from .path_following import PathFollowing, PathReference
 from .sampling import SampledControl, check_sampling
 from .trajectory import (
     ArrayTrajectory,
@@ -64,8 +65,10 @@ class RunSpec:
 
     Parameters
     ----------
-    trajectory : "SET1", "SET2" or Trajectory
-        The reference (45)-(50) or any :class:`usvcore.Trajectory`.
+    trajectory : "SET1", "SET2", Trajectory or None
+        The reference (45)-(50) or any :class:`usvcore.Trajectory`; None for a
+        :class:`usvcore.PathFollowing` controller (the path is the reference:
+        :class:`usvcore.path_following.PathReference`).
     controller : "dobsmc" (C3), "pid" (C2), "adsc" (C1) or a controller object
     vessel : "paper", "cybership2" or Vessel
         The simulated plant. The controller's nominal model is ``controller.model`` if set,
@@ -125,8 +128,10 @@ class RunSpec:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "trajectory", _checked_trajectory(get_trajectory(self.trajectory)))
         set_(self, "controller", get_controller(self.controller))
+        if self.trajectory is None and isinstance(self.controller, PathFollowing):
+            set_(self, "trajectory", self.controller.reference())  # the path is the reference
+        set_(self, "trajectory", _checked_trajectory(get_trajectory(self.trajectory)))
         set_(self, "vessel", get_vessel(self.vessel))
         set_(self, "disturbance", get_disturbance(self.disturbance))
         set_(self, "actuator", check_actuator(self.actuator))
@@ -301,7 +306,7 @@ def _controller_doc(c: Controller) -> Any:
             "scenario: its function is code, not data; keep the Scenario in Python (it "
             "pickles) or use a built-in controller"
         )
-    doc: dict[str, Any] = c.to_core()
+    doc: dict[str, Any] = _without_none(c.to_core())
     if c.model is not None:
         doc["model"] = _vessel_doc(c.model)
     elif c.kind in CONTROLLER_PRESETS and _canonical(doc) == _canonical(type(c)().to_core()):
@@ -309,7 +314,19 @@ def _controller_doc(c: Controller) -> Any:
     return doc
 
 
+def _without_none(doc: Any) -> Any:
+    """A settings table without its None entries (TOML has no None; the core reads a missing
+    optional setting as None)."""
+    if isinstance(doc, dict):
+        return {k: _without_none(v) for k, v in doc.items() if v is not None}
+    if isinstance(doc, list):
+        return [_without_none(v) for v in doc]
+    return doc
+
+
 def _trajectory_doc(t: Trajectory) -> Any:
+    if isinstance(t, PathReference):
+        return "path"
     if isinstance(t, (PaperSet1, PaperSet2)):
         preset = "SET1" if isinstance(t, PaperSet1) else "SET2"
         if t == TRAJECTORY_PRESETS[preset]():

@@ -30,6 +30,10 @@ pub enum PaperPath {
     /// (48)-(50): a figure eight, clockwise about `(0, -15)` then counter-clockwise about
     /// `(0, 15)`; 3 m/s, radius 15 m, yaw rate 0.2 rad/s, `psi_d` from 0 to `-2 pi` and back.
     Set2,
+    /// No reference: `eta_d = 0` at every time, for a run whose controller reads none (a path
+    /// follower, [`crate::controller::PathFollowing`], whose records take the path's closest
+    /// point instead). Named `"STILL"`.
+    Still,
 }
 
 impl PaperPath {
@@ -38,6 +42,7 @@ impl PaperPath {
         match name {
             "SET1" => Some(Self::Set1),
             "SET2" => Some(Self::Set2),
+            "STILL" => Some(Self::Still),
             _ => None,
         }
     }
@@ -67,6 +72,7 @@ impl PaperPath {
         match self {
             Self::Set1 => set1(t),
             Self::Set2 => set2(t),
+            Self::Still => RefSample::default(),
         }
     }
 }

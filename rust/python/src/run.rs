@@ -237,6 +237,7 @@ pub fn output<'py>(
             ("environment_load", x.environment_load, 3),
             ("wave_elevation", x.wave_elevation, 0),
             ("waterjet", x.waterjet, 2),
+            ("path", x.path, 4),
         ];
         for (i, (name, v, cols)) in columns.into_iter().enumerate() {
             if i >= 8 && v.is_empty() {

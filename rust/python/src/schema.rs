@@ -10,7 +10,7 @@ use usvcore_core::environment::settings::{
 use usvcore_core::sampling::Sampling;
 use usvcore_core::schema::{self, Value};
 use usvcore_core::simulation::run_settings::RunSettings;
-use usvcore_core::{actuator, controller, vessel};
+use usvcore_core::{actuator, controller, guidance, vessel};
 
 /// A short `repr` of a Python value for messages.
 pub fn describe(obj: &Bound<'_, PyAny>) -> String {
@@ -148,7 +148,9 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
 }
 
 /// The setting `what` (`"vessel"`, `"controller"`, `"actuator"`, `"sampling"`, `"current"`, `"wind"`,
-/// `"wind.coefficients"`, `"waves"`, `"waves.hull"`, `"run"`: the run's own scalars, named without a prefix) checked by the core and
+/// `"wind.coefficients"`, `"waves"`, `"waves.hull"`, `"run"`: the run's own scalars, named
+/// without a prefix; a path follower's `"path"`, `"guidance"`, `"heading_filter"` and `"law"`)
+/// checked by the core and
 /// written back whole (every field, the defaults filled in; a controller's or an actuator's
 /// `kind` first, a scalar gain spread to 3 values, H as 3 rows).
 #[pyfunction]
@@ -171,6 +173,14 @@ pub fn check_setting<'py>(
         "waves" => schema::write(&schema::read::<WavesSettings>(&value, what, &[])?.with_band()?),
         "waves.hull" => schema::write(&schema::read::<HullSettings>(&value, what, &[])?),
         "run" => schema::write(&schema::read::<RunSettings>(&value, "", &[])?),
+        "path" => schema::write(&schema::read::<guidance::PathSettings>(&value, what, &[])?),
+        "guidance" => schema::write(&schema::read::<guidance::LawSettings>(&value, what, &[])?),
+        "heading_filter" => schema::write(&schema::read::<guidance::HeadingFilterSettings>(
+            &value,
+            what,
+            &[],
+        )?),
+        "law" => controller::path_following::normalise_law(&value, what)?,
         other => {
             return Err(crate::error::internal_err(&format!("no setting {other:?}")));
         }

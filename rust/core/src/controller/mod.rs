@@ -13,12 +13,14 @@ pub mod adsc;
 pub mod callback;
 pub mod dobsmc;
 pub mod open_loop;
+pub mod path_following;
 pub mod pid;
 pub mod surge_heading;
 
 pub use adsc::{Adsc, AdscSpec};
 pub use dobsmc::{DobSmc, DobSmcSpec};
 pub use open_loop::{OpenLoop, OpenLoopSpec};
+pub use path_following::{PathFollowing, PathFollowingSpec};
 pub use pid::{Pid, PidSpec};
 
 use crate::error::{CoreError, CoreResult};
@@ -85,6 +87,10 @@ pub struct ControlOutput {
 
 /// A continuous-time tracking controller.
 pub trait Controller {
+    /// Whether the law follows a path: it has a discrete state ([`Controller::discrete_update`])
+    /// and the path quantities of [`Controller::path_record`] (false: neither is called, and
+    /// the loop compiles them away).
+    const PATH: bool = false;
     /// Whether [`ControlOutput::d_hat`] is meaningful.
     fn has_observer(&self) -> bool;
     /// Internal state at `t = 0` for the initial measurement.
@@ -115,6 +121,23 @@ pub trait Controller {
         let _ = applied;
         out.state_dot
     }
+    /// The law's discrete update at the start of a step (continuous-time control) or at a
+    /// control instant (sampled-data), on its states `state` (a path follower's leg). Only
+    /// called when [`Controller::PATH`]. Default: none.
+    #[inline(always)]
+    fn discrete_update(&self, m: &Measurement<'_>, state: &mut CtrlState) {
+        let _ = (m, state);
+    }
+    /// A path follower's `[e, s, leg, psi_d]` at `m` with states `state` (cross-track error,
+    /// along-track distance from the path's start, leg index, desired heading), recorded with
+    /// each sample, and the reference its records and indices take: the path's closest point
+    /// with the desired heading, `eta_d = (x_p, y_p, psi_d)`, moving along the path at the
+    /// path's speed (`eta_d-dot = (U_d cos pi_p, U_d sin pi_p, r_ref)`). Only called when
+    /// [`Controller::PATH`]. Default: zeros.
+    fn path_record(&self, m: &Measurement<'_>, state: &CtrlState) -> ([f64; 4], RefSample) {
+        let _ = (m, state);
+        ([0.0; 4], RefSample::default())
+    }
 }
 
 /// The controllers the core knows, for dispatch at the top of a run (built once per run, so the
@@ -126,6 +149,7 @@ pub enum ControllerSpec {
     Pid(Pid),
     Adsc(Adsc),
     OpenLoop(OpenLoop),
+    PathFollowing(PathFollowing),
 }
 
 /// Binds `$c` to the concrete controller inside `$spec` and evaluates `$body` (the one place
@@ -138,6 +162,7 @@ macro_rules! with_controller {
             $crate::controller::ControllerSpec::Pid($c) => $body,
             $crate::controller::ControllerSpec::Adsc($c) => $body,
             $crate::controller::ControllerSpec::OpenLoop($c) => $body,
+            $crate::controller::ControllerSpec::PathFollowing($c) => $body,
         }
     };
 }
@@ -154,6 +179,26 @@ impl ControllerSpec {
             let z0 = c.initial_state(m);
             (z0, c.control(m, state.unwrap_or(&z0)))
         })
+    }
+
+    /// The controller for a run whose actuator is `actuator`: a path follower's command gets
+    /// the sway force a water-jet makes with its yaw moment (the others are unchanged).
+    pub fn for_actuator(&self, actuator: &crate::actuator::Actuator) -> CoreResult<Self> {
+        match self {
+            Self::PathFollowing(pf) => {
+                let x_delta = match actuator {
+                    crate::actuator::Actuator::WaterJet(jet) => Some(jet.x_delta),
+                    _ => None,
+                };
+                Ok(Self::PathFollowing(pf.for_jet(x_delta)?))
+            }
+            other => Ok(other.clone()),
+        }
+    }
+
+    /// Whether the controller follows a path (its records have the path's columns).
+    pub fn follows_path(&self) -> bool {
+        matches!(self, Self::PathFollowing(_))
     }
 
     /// The nominal model the controller was built with, if any.
@@ -224,5 +269,9 @@ controller_kinds! {
     "adsc" => AdscSpec => |s: &AdscSpec, _: Option<Vessel>| Ok(ControllerSpec::Adsc(Adsc::from_spec(s)?)),
     "open_loop" => OpenLoopSpec => |s: &OpenLoopSpec, _: Option<Vessel>| {
         Ok(ControllerSpec::OpenLoop(OpenLoop::new(s.tau.0)?))
+    },
+    "path_following" => PathFollowingSpec => |s: &PathFollowingSpec, model: Option<Vessel>| {
+        let model = model.ok_or(CoreError::NoModel)?;
+        Ok(ControllerSpec::PathFollowing(PathFollowing::from_spec(s, model)?))
     },
 }

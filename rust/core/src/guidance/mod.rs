@@ -92,6 +92,26 @@ pub struct GuidanceSettings {
     pub heading_filter: Option<HeadingFilterSettings>,
 }
 
+impl GuidanceSettings {
+    /// An example: one 100 m leg north at 1 m/s, LOS with a 10 m lookahead, no filter (what a
+    /// path follower's settings show before a path is given; not a default a run takes).
+    pub fn example() -> Self {
+        Self {
+            path: PathSettings::Waypoints(WaypointSettings {
+                waypoints: vec![[0.0, 0.0], [100.0, 0.0]],
+                speed: Speed::One(1.0),
+                switch_radius: 0.0,
+                after_last: AfterLast::Hold,
+            }),
+            law: LawSettings::Los(LosSettings {
+                lookahead: 10.0,
+                lookahead_time: 0.0,
+            }),
+            heading_filter: None,
+        }
+    }
+}
+
 impl Setting for GuidanceSettings {
     fn check(&self, what: &str) -> CoreResult<()> {
         self.path.check_named(&format!("{what}.path"))?;

@@ -16,6 +16,7 @@
 mod de;
 mod fields;
 mod ser;
+mod value_serde;
 
 pub use crate::numfmt::py_float;
 pub use de::SchemaError;

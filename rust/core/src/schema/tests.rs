@@ -65,7 +65,7 @@ fn the_kind_is_read_first_and_unknown_kinds_are_listed() {
     let e = controller::normalise(&map(&[("kind", Value::Str("lqr".into()))])).unwrap_err();
     assert_eq!(
         e.to_string(),
-        "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc' or 'open_loop'"
+        "controller: unknown kind 'lqr'; expected 'dobsmc', 'pid', 'adsc', 'open_loop' or 'path_following'"
     );
     let e = controller::normalise(&map(&[])).unwrap_err();
     assert_eq!(e.to_string(), "controller: missing key 'kind'");

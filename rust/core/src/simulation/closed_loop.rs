@@ -125,17 +125,29 @@ where
         }
         let eta = Vector3::new(x[0], x[1], x[2]);
         let nu = Vector3::new(x[3], x[4], x[5]);
+        let (path, path_reference) = if C::PATH {
+            let m = Measurement::with_rotation(t, eta, nu, &input.reference, rot);
+            self.controller
+                .path_record(&m, &self.sampling.law_states(x))
+        } else {
+            ([0.0; 4], RefSample::default())
+        };
         let sample = Sample {
             t,
             eta,
             nu,
-            reference: &input.reference,
+            reference: if C::PATH {
+                &path_reference
+            } else {
+                &input.reference
+            },
             act: &force.act,
             tau_command: force.tau_command,
             d: input.d,
             d_hat: force.d_hat,
             env_load: self.env.load(self.plant, &input.env, &eta, &nu),
             zeta,
+            path,
         };
         match recorder.keep(summary, &sample, record) {
             Some(reason) => Err(reason),
@@ -371,6 +383,12 @@ where
         while k + 1 < samples.len() {
             let t = grid.step_start(step);
             let h = grid.step_len(step);
+            if C::PATH {
+                let eta = Vector3::new(x[0], x[1], x[2]);
+                let nu = Vector3::new(x[3], x[4], x[5]);
+                let m = Measurement::with_rotation(t, eta, nu, &start.0, rot);
+                self.sampling.discrete_update(controller, &mut x, &m);
+            }
             if let Some(reason) = self.sampling.update(
                 controller,
                 &self.actuator,

@@ -318,7 +318,8 @@ impl OptionalStages {
 fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
     // The paper path's budget (records and reference) was checked by `cfg.validate()`; here the
     // optional records come on top.
-    let per_sample = (VALUES_PER_SAMPLE + cfg.optional_stages.extra_values_per_sample()) * 8;
+    let path = if cfg.controller.follows_path() { 4 } else { 0 };
+    let per_sample = (VALUES_PER_SAMPLE + cfg.optional_stages.extra_values_per_sample() + path) * 8;
     let samples = cfg.n_records();
     let bytes = samples.saturating_mul(per_sample);
     if bytes > cfg.max_record_bytes {

@@ -170,6 +170,7 @@ impl RunOutput {
                     &x.environment_load,
                     &x.wave_elevation,
                     &x.waterjet,
+                    &x.path,
                 ]
                 .iter()
                 .all(|v| crate::error::slice_is_finite(v))
@@ -188,6 +189,10 @@ pub struct ExtraRecords {
     pub wave_elevation: Vec<f64>,
     /// Water-jet `[thrust, delta]` `(samples, 2)`, for a water-jet.
     pub waterjet: Vec<f64>,
+    /// A path follower's `[e, s, leg, psi_d]` `(samples, 4)`: signed cross-track error (m),
+    /// along-track distance from the path's start (m), leg index (the number of legs once the
+    /// path is finished) and the guidance's desired heading (rad).
+    pub path: Vec<f64>,
     /// Actuator updates (RK4 steps in continuous time, control periods in sampled data).
     pub actuator_updates: u64,
     /// Updates in which a magnitude or rate limit was active.
@@ -213,6 +218,9 @@ pub struct Sample<'a> {
     pub env_load: Vector3<f64>,
     /// Wave elevation at the body origin (zero without waves).
     pub zeta: f64,
+    /// A path follower's `[e, s, leg, psi_d]` ([`crate::controller::Controller::path_record`];
+    /// zeros for other controllers).
+    pub path: [f64; 4],
 }
 
 /// The recorder stage: what the loop keeps of each step.
@@ -273,6 +281,7 @@ pub struct FullRecorder {
     env: bool,
     waves: bool,
     waterjet: bool,
+    path: bool,
 }
 
 impl Recorder for FullRecorder {
@@ -283,12 +292,14 @@ impl Recorder for FullRecorder {
         let env = e.environment.is_active();
         let waves = e.environment.waves.is_some();
         let waterjet = matches!(e.actuator, crate::actuator::Actuator::WaterJet(_));
+        let path = cfg.controller.follows_path();
         let records = Records::with_capacity(n, observer)?;
         let extra = ExtraRecords {
             tau_command: reserve(n3)?,
             environment_load: reserve(if env { n3 } else { 0 })?,
             wave_elevation: reserve(if waves { n } else { 0 })?,
             waterjet: reserve(if waterjet { 2 * n } else { 0 })?,
+            path: reserve(if path { 4 * n } else { 0 })?,
             actuator_updates: 0,
             limited_updates: 0,
         };
@@ -299,6 +310,7 @@ impl Recorder for FullRecorder {
             env,
             waves,
             waterjet,
+            path,
         })
     }
 
@@ -312,6 +324,7 @@ impl Recorder for FullRecorder {
             ("environment_load", s.env_load.as_slice()),
             ("wave_elevation", std::slice::from_ref(&s.zeta)),
             ("waterjet", &[s.act.thrust, s.act.delta]),
+            ("path", &s.path),
         ];
         let extras_fine = extras.iter().fold(finite3(&s.d), |ok, (_, v)| {
             ok & v.iter().fold(true, |a, x| a & x.is_finite())
@@ -332,6 +345,9 @@ impl Recorder for FullRecorder {
             }
             if self.waterjet {
                 x.waterjet.extend_from_slice(&[s.act.thrust, s.act.delta]);
+            }
+            if self.path {
+                x.path.extend_from_slice(&s.path);
             }
         }
         None

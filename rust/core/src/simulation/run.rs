@@ -70,7 +70,9 @@ impl Run {
     /// The one place a run's settings are checked as a whole (the record budget included).
     fn build(mut cfg: RunConfig, observer: bool) -> CoreResult<Self> {
         cfg.validate()?;
-        let schedule = if cfg.optional_stages.is_active() {
+        cfg.controller = cfg.controller.for_actuator(&cfg.optional_stages.actuator)?;
+        let full = cfg.optional_stages.is_active() || cfg.controller.follows_path();
+        let schedule = if full {
             cfg.validate_optional_stages()?
         } else {
             None
@@ -80,7 +82,7 @@ impl Run {
         }
         let disturbance = StageDisturbance::new(&cfg.disturbance, &cfg.grid);
         let (eta0, nu0) = (&cfg.eta0, &cfg.nu0);
-        let stage_loop = if !cfg.optional_stages.is_active() {
+        let stage_loop = if !full {
             let rec = PaperRecorder::new(&cfg, observer)?;
             StageLoop::Paper(ClosedLoop::new(
                 eta0,

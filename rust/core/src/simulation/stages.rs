@@ -287,6 +287,20 @@ pub trait SamplingStage {
 
     /// Count the actuator update of the first stage of a step, if this stage updates per step.
     fn count_step(&self, force: &StageForce, counts: &mut ActuatorCounts);
+
+    /// The controller's discrete update at the start of a step (a path follower's leg), on the
+    /// states this stage keeps in the loop state. Default (the sampling stages that update the
+    /// controller at their control instants): none.
+    #[inline(always)]
+    fn discrete_update<C: Controller>(&self, controller: &C, x: &mut State, m: &Measurement<'_>) {
+        let _ = (controller, x, m);
+    }
+
+    /// The controller's states at the loop state `x` (`x[6..]`, or the stage's own).
+    #[inline(always)]
+    fn law_states(&self, x: &State) -> CtrlState {
+        CtrlState::from_fn(|i, _| x[6 + i])
+    }
 }
 
 /// Continuous-time control (the paper's): the controller and its observer are evaluated at every
@@ -352,6 +366,14 @@ impl SamplingStage for Continuous {
     #[inline]
     fn count_step(&self, force: &StageForce, counts: &mut ActuatorCounts) {
         counts.count(&force.act);
+    }
+
+    #[inline]
+    fn discrete_update<C: Controller>(&self, controller: &C, x: &mut State, m: &Measurement<'_>) {
+        let mut z = self.law_states(x);
+        controller.discrete_update(m, &mut z);
+        x.fixed_rows_mut::<{ crate::controller::CTRL_STATES }>(6)
+            .copy_from(&z);
     }
 }
 
@@ -574,6 +596,9 @@ impl SamplingStage for Sampled {
             self.delay_line.pop_front().unwrap_or(y)
         };
         let m = Measurement::new(t, eta_m, nu_m, r);
+        if C::PATH {
+            controller.discrete_update(&m, &mut self.z);
+        }
         let out = controller.control(&m, &self.z);
         let period = self.sampling.period;
         self.hold
@@ -597,4 +622,8 @@ impl SamplingStage for Sampled {
 
     #[inline]
     fn count_step(&self, _: &StageForce, _: &mut ActuatorCounts) {}
+
+    fn law_states(&self, _: &State) -> CtrlState {
+        self.z
+    }
 }

@@ -20,10 +20,10 @@
 //! # The law, (15)-(18) on `nu_a = (u, r)`
 //! ```text
 //! s_u   = u - u_d                                   (first order, speed)
-//! s_psi = e_r + lambda e_psi,  e_psi = wrap(psi - psi_d),  e_r = r - r_d   (second order)
+//! s_psi = e_r + k e_psi,  e_psi = wrap(psi - psi_d),  e_r = r - r_d   (second order)
 //! sat_i = clamp(s_i / Delta_i, -1, 1)                                      (18)
 //! X     = m11 u_d-dot + f_u - d-hat_X - eps_u sat_u
-//! N_e   = m_r (r_d-dot - lambda e_r) + f_N - d-hat_N - eps_psi sat_psi,   N = N_e / k_N
+//! N_e   = m_r (r_d-dot - k e_r) + f_N - d-hat_N - eps_psi sat_psi,   N = N_e / k_N
 //! ```
 //! so that `m11 s_u-dot = -eps_u sat_u + d-tilde_X` and
 //! `m_r s_psi-dot = -eps_psi sat_psi + d-tilde_N`, the 2-DOF form of (35) (the `C s` term of
@@ -43,7 +43,7 @@
 //! # Defaults (CyberShip II, `m11 = 25.8`, `m_r = 2.7245`)
 //! Inside the boundary layers the surfaces decay at `eps / (Delta m)`: surge
 //! `5 / (0.2 * 25.8) = 0.97 /s`, heading `2 / (0.4 * 2.7245) = 1.84 /s`, and on the surface
-//! `e_psi` at `lambda = 1 /s`. The observer: `1 / (0.04 * 25.8) = 0.97 /s` and
+//! `e_psi` at `k = 1 /s`. The observer: `1 / (0.04 * 25.8) = 0.97 /s` and
 //! `1 / (0.2 * 2.7245) = 1.84 /s`, as fast as the loops. `eps_u = 5 N` and `eps_psi = 2 N m`
 //! bound the estimation errors the reaching condition covers, and the force asked
 //! (within a 20 N jet's 6.7 N m).
@@ -63,8 +63,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SurgeHeadingDobSmcSpec {
-    /// `lambda` of the heading surface (1/s), `> 0`.
-    pub lambda: f64,
+    /// `k` of the heading surface `s_psi = e_r + k e_psi` (1/s; the paper's K of (15) on the
+    /// heading), `> 0`.
+    pub k: f64,
     /// Switching gain of the speed surface (N), `> 0`.
     pub epsilon_u: f64,
     /// Switching gain of the heading surface (N m), `> 0`.
@@ -87,7 +88,7 @@ pub struct SurgeHeadingDobSmcSpec {
 impl Default for SurgeHeadingDobSmcSpec {
     fn default() -> Self {
         Self {
-            lambda: 1.0,
+            k: 1.0,
             epsilon_u: 5.0,
             epsilon_psi: 2.0,
             delta_u: 0.2,
@@ -103,7 +104,7 @@ impl Default for SurgeHeadingDobSmcSpec {
 impl Setting for SurgeHeadingDobSmcSpec {
     /// Every gain finite and `> 0`; the initial estimates finite.
     fn check(&self, what: &str) -> CoreResult<()> {
-        positive(format_args!("{what}.lambda"), self.lambda)?;
+        positive(format_args!("{what}.k"), self.k)?;
         positive(format_args!("{what}.epsilon_u"), self.epsilon_u)?;
         positive(format_args!("{what}.epsilon_psi"), self.epsilon_psi)?;
         positive(format_args!("{what}.delta_u"), self.delta_u)?;
@@ -197,7 +198,7 @@ impl SurgeHeadingDobSmc {
     #[inline]
     pub fn surfaces(&self, nu: &Vector3<f64>, psi: f64, r: &SurgeHeadingRef) -> Vector2<f64> {
         let e_psi = wrap_angle(psi - r.psi_d);
-        Vector2::new(nu[0] - r.u_d, (nu[2] - r.r_d) + self.spec.lambda * e_psi)
+        Vector2::new(nu[0] - r.u_d, (nu[2] - r.r_d) + self.spec.k * e_psi)
     }
 }
 
@@ -247,8 +248,7 @@ impl SurgeHeadingLaw for SurgeHeadingDobSmc {
         let sat_psi = (s[1] / sp.delta_psi).clamp(-1.0, 1.0);
         let e_r = nu[2] - r.r_d;
         let x = self.m11 * r.u_d_dot + f[0] - d_hat[0] - sp.epsilon_u * sat_u;
-        let n_e =
-            self.m_r * (r.r_d_dot - sp.lambda * e_r) + f[1] - d_hat[1] - sp.epsilon_psi * sat_psi;
+        let n_e = self.m_r * (r.r_d_dot - sp.k * e_r) + f[1] - d_hat[1] - sp.epsilon_psi * sat_psi;
         let z_dot = self.l.component_mul(&(f - Vector2::new(x, n_e) - d_hat));
         let out = SurgeHeadingOutput {
             x,

@@ -451,7 +451,7 @@ fn both_laws_track_a_step_in_speed_and_heading() {
     let smc =
         SurgeHeadingDobSmc::from_spec(&SurgeHeadingDobSmcSpec::default(), cs2(), Some(XD)).unwrap();
     // To 1e-3 in u and psi: the PID in 29.8 s (its slow integral pole, -0.09 /s linearised),
-    // the DOB-SMC in 7.0 s (e_psi at lambda = 1 /s once on the surface).
+    // the DOB-SMC in 7.0 s (e_psi at k = 1 /s once on the surface).
     let (t_pid, t_smc) = (settling(&pid, 120.0), settling(&smc, 120.0));
     assert!(t_pid < 32.0 && t_pid > 27.0, "PID settles in {t_pid} s");
     assert!(t_smc < 7.5 && t_smc > 6.5, "DOB-SMC settles in {t_smc} s");
@@ -490,10 +490,7 @@ fn bad_gains_are_refused_by_name() {
             .unwrap_err()
             .to_string()
     };
-    assert_eq!(
-        read_smc("lambda", 0.0),
-        "controller.law.lambda must be > 0, got 0"
-    );
+    assert_eq!(read_smc("k", 0.0), "controller.law.k must be > 0, got 0");
     assert_eq!(
         read_smc("epsilon_psi", -2.0),
         "controller.law.epsilon_psi must be > 0, got -2"
@@ -538,10 +535,10 @@ fn bad_gains_are_refused_by_name() {
     // A good setting builds the law its spec gives (the enum dispatches to it).
     let value = Value::Map(vec![
         ("kind".into(), Value::Str("dobsmc".into())),
-        ("lambda".into(), Value::Float(0.7)),
+        ("k".into(), Value::Float(0.7)),
     ]);
     let spec = SurgeHeadingDobSmcSpec {
-        lambda: 0.7,
+        k: 0.7,
         ..Default::default()
     };
     let direct = SurgeHeadingDobSmc::from_spec(&spec, cs2(), Some(XD)).unwrap();

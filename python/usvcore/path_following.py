@@ -1,0 +1,609 @@
+"""Path following for an underactuated vessel: paths, line-of-sight guidance and a surge/heading
+law, run by the core (``rust/core/src/guidance/``, ``rust/core/src/controller/path_following.rs``
+and ``controller/surge_heading/``). The guide page ``docs/path_following.md`` has the equations.
+
+- Paths: :class:`WaypointPath` (straight legs, a switch radius) and :class:`SegmentPath` (lines
+  and arcs, or the paper's SET1 and SET2 curves followed at a speed).
+- Guidance: :class:`Los`, :class:`Ilos` (Borhaug, Pavlov and Pettersen 2008), :class:`Alos`
+  (Fossen 2023), with an optional :class:`HeadingFilter`.
+- Surge/heading laws on the two actuated degrees of freedom: :class:`SurgeHeadingPid` (a PID
+  autopilot with a PI speed loop) and :class:`SurgeHeadingDobSmc` (the paper's (15)-(21) on the
+  surge and yaw rows).
+- :class:`PathFollowing`: the controller that combines them, given to :func:`usvcore.simulate`
+  with ``trajectory=None`` (the path is the reference).
+
+Conventions (Fossen's): NED, ``x`` north, ``y`` east, ``psi`` from north, clockwise positive; the
+path angle ``pi_p``, the along-track distance ``s`` and the signed cross-track error
+``e = -(x - x_k) sin pi_p + (y - y_k) cos pi_p`` (> 0 to starboard of the path).
+
+Every class hands its fields to the core's checker at construction (the messages name the
+parameter); their values are the core's (defaults filled in, numbers as floats).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import _core
+from ._settings import check, settings
+from ._validate import frozen
+from .trajectory import Arc, Line, PaperSet1, PaperSet2
+from .trajectory._base import EvaluateResult, Trajectory
+from .vessel import Vessel
+
+
+def _store(obj: Any, checked: dict[str, Any], skip: tuple[str, ...] = ()) -> None:
+    for name, value in checked.items():
+        if name == "kind" or name in skip:
+            continue
+        if isinstance(value, list):
+            value = frozen(np.array(value, dtype=np.float64))
+        object.__setattr__(obj, name, value)
+    object.__setattr__(obj, "_settings", checked)
+
+
+# ---- paths ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class WaypointPath:
+    """Straight legs between waypoints (the path of MSS ``LOSchi.m``).
+
+    On leg ``k`` (from waypoint ``k`` to ``k + 1``, length ``L_k``) the vessel switches to the next
+    leg when the along-track distance left, ``L_k - s``, is at most ``switch_radius``.
+
+    Parameters
+    ----------
+    waypoints : (n, 2)
+        ``[x, y]`` of each waypoint (m), ``n >= 2``, no two consecutive ones equal.
+    speed : float or (n - 1,)
+        The desired speed (m/s), one for all legs or one per leg, each > 0.
+    switch_radius : float
+        ``R`` (m), ``>= 0`` and less than the shortest leg (as MSS refuses). Default 0.
+    after_last : {"hold", "stop"}
+        After the last waypoint: keep following the last leg's line at its speed (``"hold"``),
+        or at speed 0 (``"stop"``).
+
+    Raises
+    ------
+    ConfigurationError
+        A bad value, named (``path.switch_radius: must be less than the shortest leg's length,
+        ...``).
+    TypeError
+        A value of the wrong type.
+    """
+
+    waypoints: NDArray[np.float64]
+    speed: float | NDArray[np.float64] = 1.0
+    switch_radius: float = 0.0
+    after_last: Literal["hold", "stop"] = "hold"
+
+    kind = "waypoints"
+
+    def __post_init__(self) -> None:
+        check(self, "path")
+
+    @property
+    def legs(self) -> int:
+        """The number of legs."""
+        return len(self.waypoints) - 1
+
+    @property
+    def length(self) -> float:
+        """The length of the legs together (m)."""
+        return float(np.sum(np.hypot(*np.diff(self.waypoints, axis=0).T)))
+
+    @property
+    def start(self) -> NDArray[np.float64]:
+        """``[x, y, psi]`` at the first waypoint, heading along the first leg."""
+        (x0, y0), (x1, y1) = self.waypoints[0], self.waypoints[1]
+        return np.array([x0, y0, math.atan2(y1 - y0, x1 - x0)])
+
+    def speeds(self) -> NDArray[np.float64]:
+        """The desired speed of each leg (m/s)."""
+        return np.broadcast_to(np.asarray(self.speed, dtype=np.float64), (self.legs,)).copy()
+
+    def points(self, n: int = 200) -> NDArray[np.float64]:
+        """The path as ``(m, 2)`` points (the waypoints: the legs are straight)."""
+        del n
+        return np.array(self.waypoints)
+
+    def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them (``kind`` and every field)."""
+        return settings(self)
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self.to_core() == other.to_core()  # type: ignore[attr-defined]
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _segment_data(segment: Any) -> dict[str, Any]:
+    if isinstance(segment, Line):
+        return {"kind": "line", "length": segment.length}
+    if isinstance(segment, Arc):
+        return {"kind": "arc", "radius": segment.radius, "angle": segment.angle}
+    return segment  # the core names what is wrong with it
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentPath:
+    """Line and arc segments from a start pose (the geometry of :class:`usvcore.SegmentTrajectory`,
+    followed at a speed), or the paper's SET1 / SET2 curves by name (:meth:`paper`).
+
+    Parameters
+    ----------
+    segments : sequence of Line or Arc
+        Each tangent-continuous with the one before; an arc's ``angle > 0`` turns the heading up
+        (clockwise in NED, to starboard), at most pi per arc.
+    start : (3,)
+        ``[x, y, psi]`` where the first segment starts.
+    speed : float or sequence
+        The desired speed (m/s), one or one per segment; default 3 (the paper's).
+    after_last : {"hold", "stop"}
+        After the last segment: its tangent line at its speed, or at speed 0.
+    name : {"SET1", "SET2"}, optional
+        The paper's curve (45)-(47) or (48)-(50) instead of ``segments`` and ``start``.
+
+    Raises
+    ------
+    ConfigurationError, TypeError
+        A bad value, named (``path.segments[0].radius must be > 0, got 0``).
+    """
+
+    segments: tuple[Line | Arc, ...] = ()
+    start: NDArray[np.float64] | None = None
+    speed: float | NDArray[np.float64] = 3.0
+    after_last: Literal["hold", "stop"] = "hold"
+    name: Literal["SET1", "SET2"] | None = None
+
+    kind = "segments"
+
+    def __post_init__(self) -> None:
+        data: dict[str, Any] = {"kind": self.kind, "speed": self.speed}
+        data["after_last"] = self.after_last
+        if self.name is not None:
+            data["name"] = self.name
+        if self.start is not None:
+            data["start"] = self.start
+        if self.name is None or self.segments:
+            segments = self.segments
+            if not isinstance(segments, (list, tuple)):
+                raise TypeError(
+                    f"path.segments: expected a sequence of Line and Arc, got "
+                    f"{type(segments).__name__}"
+                )
+            data["segments"] = [_segment_data(s) for s in segments]
+            object.__setattr__(self, "segments", tuple(segments))
+        checked = _core.check_setting("path", data)
+        _store(self, checked, skip=("segments",))
+
+    @classmethod
+    def paper(cls, name: Literal["SET1", "SET2"], speed: float = 3.0) -> SegmentPath:
+        """The paper's curve ``name`` followed at ``speed`` (m/s)."""
+        return cls(name=name, speed=speed)
+
+    def _trajectory(self) -> Trajectory:
+        if self.name == "SET1":
+            return PaperSet1()
+        if self.name == "SET2":
+            return PaperSet2()
+        from .trajectory import SegmentTrajectory
+
+        return SegmentTrajectory(segments=list(self.segments), start=self.start, speed=1.0)
+
+    @property
+    def length(self) -> float:
+        """The length of the curve (m)."""
+        if self.name is not None:
+            return 3.0 * self._trajectory().t_final  # the paper's curves at 3 m/s
+        return float(
+            sum(s.length if isinstance(s, Line) else s.radius * abs(s.angle) for s in self.segments)
+        )
+
+    @property
+    def legs(self) -> int:
+        """The number of segments the core follows (SET1: 4, SET2: 4 half circles)."""
+        if self.name is not None:
+            return 4
+        return len(self.segments)
+
+    @property
+    def start_pose(self) -> NDArray[np.float64]:
+        """``[x, y, psi]`` where the path starts."""
+        if self.name is not None:
+            return np.asarray(self._trajectory().evaluate(0.0)[0], dtype=np.float64)
+        assert self.start is not None
+        return np.array(self.start)
+
+    def speeds(self) -> NDArray[np.float64]:
+        """The desired speed: one value, or one per segment (m/s)."""
+        return np.atleast_1d(np.asarray(self.speed, dtype=np.float64)).copy()
+
+    def points(self, n: int = 400) -> NDArray[np.float64]:
+        """``n`` points ``[x, y]`` along the curve."""
+        traj = self._trajectory()
+        t = np.linspace(0.0, traj.t_final, n)
+        return np.asarray(traj.evaluate(t)[0], dtype=np.float64)[:, :2]
+
+    def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them (``kind`` and every field)."""
+        return settings(self)
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self.to_core() == other.to_core()  # type: ignore[attr-defined]
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+Path = WaypointPath | SegmentPath
+
+
+def get_path(spec: Any) -> Path:
+    """A path: a :class:`WaypointPath` or :class:`SegmentPath`, ``"SET1"`` / ``"SET2"`` (the
+    paper's curves at 3 m/s), or an ``(n, 2)`` array of waypoints (at 1 m/s)."""
+    if isinstance(spec, (WaypointPath, SegmentPath)):
+        return spec
+    if isinstance(spec, str):
+        if spec.upper() in ("SET1", "SET2"):
+            return SegmentPath.paper(spec.upper())  # type: ignore[arg-type]
+        raise _core_error_unknown_path(spec)
+    if isinstance(spec, (list, tuple, np.ndarray)):
+        return WaypointPath(np.asarray(spec))
+    raise TypeError(
+        f"path: expected a WaypointPath, a SegmentPath, 'SET1', 'SET2' or waypoints, got "
+        f"{type(spec).__name__}"
+    )
+
+
+def _core_error_unknown_path(name: str) -> Exception:
+    from .errors import ConfigurationError
+
+    return ConfigurationError(
+        f"path: unknown path {name!r}; expected 'SET1', 'SET2', a WaypointPath or a SegmentPath"
+    )
+
+
+# ---- guidance -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Los:
+    """Line-of-sight guidance: ``psi_d = pi_p - atan(e / Delta)`` (Fossen 2021, ch. 12).
+
+    In a current across the path it settles at an offset: ``e = Delta tan(beta)`` for the crab
+    angle ``beta`` (``sin beta = V_c / U``); :class:`Ilos` and :class:`Alos` remove it.
+
+    Parameters
+    ----------
+    lookahead : float
+        The constant part of ``Delta`` (m), > 0. MSS uses 2.5 to 10 ship lengths.
+    lookahead_time : float
+        ``Delta = lookahead + lookahead_time U`` with ``U`` the speed over ground (s), >= 0.
+    """
+
+    lookahead: float
+    lookahead_time: float = 0.0
+
+    kind = "los"
+
+    def __post_init__(self) -> None:
+        check(self, "guidance")
+
+
+@dataclass(frozen=True)
+class Ilos:
+    """Integral LOS (Borhaug, Pavlov and Pettersen 2008):
+    ``psi_d = pi_p - atan((e + kappa e_int) / Delta)``,
+    ``e_int-dot = Delta e / (Delta^2 + (e + kappa e_int)^2)``.
+
+    Parameters
+    ----------
+    lookahead, lookahead_time : float
+        As :class:`Los`.
+    kappa : float
+        The integral gain, >= 0 (0: LOS).
+    e_int0 : float
+        ``e_int(0)`` (m).
+    """
+
+    lookahead: float
+    kappa: float
+    lookahead_time: float = 0.0
+    e_int0: float = 0.0
+
+    kind = "ilos"
+
+    def __post_init__(self) -> None:
+        check(self, "guidance")
+
+
+@dataclass(frozen=True)
+class Alos:
+    """Adaptive LOS (Fossen 2023): ``psi_d = pi_p - beta_hat - atan(e / Delta)``,
+    ``beta_hat-dot = gamma Delta e / sqrt(Delta^2 + e^2)``: ``beta_hat`` estimates the crab
+    angle.
+
+    Parameters
+    ----------
+    lookahead, lookahead_time : float
+        As :class:`Los`.
+    gamma : float
+        The adaptation gain (1/(m s)), >= 0 (0: LOS).
+    beta_hat0 : float
+        ``beta_hat(0)`` (rad).
+    """
+
+    lookahead: float
+    gamma: float
+    lookahead_time: float = 0.0
+    beta_hat0: float = 0.0
+
+    kind = "alos"
+
+    def __post_init__(self) -> None:
+        check(self, "guidance")
+
+
+Guidance = Los | Ilos | Alos
+
+
+@dataclass(frozen=True)
+class HeadingFilter:
+    """A second-order reference filter on the guidance's heading, so that a waypoint switch does
+    not step the heading command: ``psi_f'' = wn^2 wrap(psi_d - psi_f) - 2 zeta wn psi_f'``; the
+    heading law tracks ``psi_f`` with ``r_d = psi_f'`` and ``r_d-dot = psi_f''``.
+
+    Parameters
+    ----------
+    natural_frequency : float
+        ``wn`` (rad/s), > 0.
+    damping : float
+        ``zeta``, > 0; default 1 (critically damped).
+    """
+
+    natural_frequency: float
+    damping: float = 1.0
+
+    def __post_init__(self) -> None:
+        check(self, "heading_filter")
+
+
+# ---- surge/heading laws ---------------------------------------------------------------------
+
+
+def _law_default(kind: str, name: str) -> Any:
+    value = _core.check_setting("law", {"kind": kind})[name]
+    return dataclasses.field(default=value)
+
+
+@dataclass(frozen=True)
+class SurgeHeadingPid:
+    """A PID heading autopilot with a PI surge-speed loop (``controller/surge_heading/pid.rs``):
+    ``X = X_ff - kp_u e_u - ki_u int e_u``, ``N = N_ff - (kp_psi e_psi + kd_psi e_r + ki_psi int
+    e_psi)`` with ``e_psi = wrap(psi - psi_d)``, ``e_r = r - r_d``, ``e_u = u - u_d`` and the
+    model feed-forward ``X_ff = m11 u_d' + d11 u_d``, ``N_ff = m33 r_d' + d33 r_d``. Defaults
+    placed on CyberShip II's linearised sway-yaw model with the jet's sway force
+    (``docs/surge_heading.md``).
+
+    Parameters
+    ----------
+    kp_u : float
+        Surge proportional gain (N s/m), > 0.
+    ki_u : float
+        Surge integral gain (N/m), >= 0.
+    kp_psi : float
+        Heading proportional gain (N m/rad), > 0.
+    kd_psi : float
+        Yaw-rate gain (N m s/rad), >= 0.
+    ki_psi : float
+        Heading integral gain (N m/(rad s)), >= 0.
+    feedforward : bool
+        Whether to add the model feed-forward.
+    """
+
+    kp_u: float = _law_default("pid", "kp_u")
+    ki_u: float = _law_default("pid", "ki_u")
+    kp_psi: float = _law_default("pid", "kp_psi")
+    kd_psi: float = _law_default("pid", "kd_psi")
+    ki_psi: float = _law_default("pid", "ki_psi")
+    feedforward: bool = _law_default("pid", "feedforward")
+
+    kind = "pid"
+
+    def __post_init__(self) -> None:
+        check(self, "law")
+
+
+@dataclass(frozen=True)
+class SurgeHeadingDobSmc:
+    """The paper's DOB-SMC (15)-(21) on the surge and yaw rows
+    (``controller/surge_heading/dobsmc.rs``; derivation in ``docs/surge_heading.md``): the
+    surfaces ``s_u = u - u_d`` and ``s_psi = e_r + k e_psi``, the saturation (18) and the
+    nonlinear disturbance observer on the two actuated rows (the sway acceleration eliminated
+    through the rows of ``M^-1``).
+
+    Parameters
+    ----------
+    k : float
+        ``K`` of (15) on the heading (1/s), > 0.
+    epsilon_u, epsilon_psi : float
+        Switching gains of (17) (N, N m), > 0.
+    delta_u, delta_psi : float
+        Boundary layers of (18) (m/s, rad/s), > 0.
+    h_u, h_psi : float
+        The observer gain ``H = diag(h_u, h_psi)`` of (20)-(21), > 0.
+    d_hat0_u, d_hat0_psi : float
+        The initial estimates (N, N m).
+    """
+
+    k: float = _law_default("dobsmc", "k")
+    epsilon_u: float = _law_default("dobsmc", "epsilon_u")
+    epsilon_psi: float = _law_default("dobsmc", "epsilon_psi")
+    delta_u: float = _law_default("dobsmc", "delta_u")
+    delta_psi: float = _law_default("dobsmc", "delta_psi")
+    h_u: float = _law_default("dobsmc", "h_u")
+    h_psi: float = _law_default("dobsmc", "h_psi")
+    d_hat0_u: float = _law_default("dobsmc", "d_hat0_u")
+    d_hat0_psi: float = _law_default("dobsmc", "d_hat0_psi")
+
+    kind = "dobsmc"
+
+    def __post_init__(self) -> None:
+        check(self, "law")
+
+
+SurgeHeadingLaw = SurgeHeadingPid | SurgeHeadingDobSmc
+
+_GUIDANCE = {"los": Los, "ilos": Ilos, "alos": Alos}
+_LAWS = {"pid": SurgeHeadingPid, "dobsmc": SurgeHeadingDobSmc}
+
+
+# ---- the controller -------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class PathFollowing:
+    """Path following on the two actuated degrees of freedom: ``guidance`` steers toward
+    ``path``, ``law`` commands the surge force ``X`` and yaw moment ``N``.
+
+    The command is ``(X, Y, N)`` with ``Y = -N / x_delta`` when the run's actuator is a
+    :class:`usvcore.WaterJet` (the sway force the jet makes with ``N``, (7); give the jet
+    ``allocation="surge_yaw"`` for the exact two-DOF inverse and its limits) and ``Y = 0``
+    otherwise (a vessel actuated in surge and yaw alone). Run it with ``trajectory=None``:
+    ``usvcore.simulate(None, PathFollowing(...), vessel="cybership2", ...)``. The result's
+    ``path`` holds ``[e, s, leg, psi_d]``, its ``eta_d`` the path's closest point with ``psi_d``
+    (so ``error``, :meth:`~usvcore.SimulationResult.miac` and the plots measure the distance to
+    the path), and :func:`usvcore.path_metrics` the cross-track figures.
+
+    Parameters
+    ----------
+    path : WaypointPath, SegmentPath, "SET1", "SET2" or (n, 2) waypoints
+    guidance : Los, Ilos or Alos
+    heading_filter : HeadingFilter, optional
+    law : SurgeHeadingPid or SurgeHeadingDobSmc
+        Default: :class:`SurgeHeadingPid` with its defaults.
+    model : Vessel, optional
+        The nominal model of the law (the feed-forward, the observer); default: the simulated
+        vessel.
+
+    Raises
+    ------
+    ConfigurationError, TypeError
+        A bad setting, named (``controller.guidance.lookahead must be > 0, got 0``).
+    """
+
+    path: Path
+    guidance: Guidance
+    heading_filter: HeadingFilter | None = None
+    law: SurgeHeadingLaw = dataclasses.field(default_factory=SurgeHeadingPid)
+    model: Vessel | None = None
+
+    kind = "path_following"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "path", get_path(self.path))
+        kinds = {
+            "guidance": (Los, Ilos, Alos),
+            "law": (SurgeHeadingPid, SurgeHeadingDobSmc),
+            "heading_filter": (HeadingFilter, type(None)),
+            "model": (Vessel, type(None)),
+        }
+        for name, allowed in kinds.items():
+            value = getattr(self, name)
+            if not isinstance(value, allowed):
+                names = " or ".join(t.__name__ for t in allowed if t is not type(None))
+                raise TypeError(f"controller.{name}: expected {names}, got {type(value).__name__}")
+        check(self, skip=("model",))
+
+    @classmethod
+    def from_settings(cls, data: dict[str, Any], model: Vessel | None = None) -> PathFollowing:
+        """The controller of its core settings (a scenario file's table), checked by the core."""
+        checked = _core.check_setting("controller", {"kind": cls.kind, **data})
+        path_data = dict(checked["path"])
+        if path_data.pop("kind") == "waypoints":
+            path: Path = WaypointPath(**path_data)
+        else:
+            segments = [
+                Line(s["length"]) if s["kind"] == "line" else Arc(s["radius"], s["angle"])
+                for s in path_data.pop("segments", [])
+            ]
+            path = SegmentPath(segments=tuple(segments), **path_data)
+        g = dict(checked["guidance"])
+        guidance = _GUIDANCE[g.pop("kind")](**g)
+        lw = dict(checked["law"])
+        law = _LAWS[lw.pop("kind")](**lw)
+        hf = checked["heading_filter"]
+        heading_filter = None if hf is None else HeadingFilter(**hf)
+        return cls(path, guidance, heading_filter, law, model)
+
+    def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them (``kind``, the path, guidance, filter and law)."""
+        return settings(self)
+
+    def reference(self) -> PathReference:
+        """The run's reference: none to track (the path is followed), starting on the path."""
+        return PathReference(self.path)
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self.to_core() == other.to_core() and self.model == other.model  # type: ignore[attr-defined]
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+class PathReference(Trajectory):
+    """The reference of a path-following run: nothing to track in time (the core's ``"STILL"``:
+    the records take the path's closest point), the vessel starting at the path's start,
+    heading along it at its first speed, and ``t_final`` the time to cover the path at its
+    slowest speed plus a quarter.
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        start = path.start if isinstance(path, WaypointPath) else path.start_pose
+        self.name = "path"
+        self.eta0 = frozen(np.asarray(start, dtype=np.float64))
+        self.nu0 = frozen(np.array([float(path.speeds()[0]), 0.0, 0.0]))
+        self.t_final = 1.25 * path.length / float(np.min(path.speeds()))
+
+    def evaluate(self, t: Any) -> EvaluateResult:
+        t = self._as_time_array(t)
+        zeros = np.zeros(t.shape + (3,))
+        return zeros, zeros.copy(), zeros.copy()
+
+    @property
+    def _core_path(self) -> str | None:
+        return "STILL"
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self.path == other.path  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        # Every path's reference is the same "STILL" one (a batch groups runs by reference).
+        return hash((PathReference, "STILL"))
+
+    def __repr__(self) -> str:
+        return f"PathReference({self.path!r})"
+
+
+__all__ = [
+    "Alos",
+    "HeadingFilter",
+    "Ilos",
+    "Los",
+    "PathFollowing",
+    "PathReference",
+    "SegmentPath",
+    "SurgeHeadingDobSmc",
+    "SurgeHeadingPid",
+    "WaypointPath",
+    "get_path",
+]
