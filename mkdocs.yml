@@ -23,6 +23,8 @@ nav:
   - Custom trajectories: custom_trajectories.md
   - Guides:
       - Beyond the paper: beyond_the_paper.md
+      - Path following (underactuated): path_following.md
+      - Surge and heading laws: surge_heading.md
       - Your own control law: user_laws.md
       - Observer design and certificates: observer_design.md
       - Reliability: reliability.md
@@ -33,6 +35,7 @@ nav:
       - Simulation: api/simulation.md
       - Vessel, disturbance, environment: api/models.md
       - Controllers, actuators, sampling: api/control.md
+      - Path following: api/path_following.md
       - Trajectories: api/trajectory.md
       - Linear models, identification, design: api/design.md
       - Robustness and sweeps: api/robustness.md

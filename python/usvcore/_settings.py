@@ -36,6 +36,23 @@ def _python(value: Any) -> Any:
     return value
 
 
+@functools.cache
+def _stage_defaults(what: str, required: tuple[tuple[str, Any], ...]) -> dict[str, Any]:
+    out: dict[str, Any] = _core.check_setting(what, dict(required))
+    return out
+
+
+def stage_default(what: str, name: str, **required: Any) -> Any:
+    """A stage setting's dataclass field whose default is the core's: the setting ``what``
+    (``"wind"``, ``"waves.hull"``, ...) checked with only its ``required`` fields, its ``name``
+    read back (the defaults live in the core alone: ``environment/settings.rs``)."""
+    value = _stage_defaults(what, tuple(sorted(required.items())))[name]
+    if isinstance(value, list):
+        factory: Callable[[], Any] = functools.partial(_python, value)
+        return dataclasses.field(default_factory=factory)
+    return dataclasses.field(default=value)
+
+
 def default(kind: str, name: str) -> Any:
     """A dataclass field whose default is the core's (a fresh read-only array, or a scalar)."""
     value = defaults(kind)[name]

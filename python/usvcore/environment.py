@@ -28,18 +28,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _core
-from ._settings import check, settings
+from ._settings import check, settings, stage_default
 from ._validate import ArrayFieldsEq, _describe, real, real_array
 from .errors import ConfigurationError
-
-#: Sea-water density (kg/m^3) and gravity (m/s^2) used by the wave model.
-RHO_WATER = 1025.0
-GRAVITY = 9.81
-
-#: CyberShip II main dimensions (m) and the paper's mass (kg).
-CS2_LENGTH = 1.255
-CS2_BEAM = 0.29
-CS2_MASS = 23.8
 
 
 @dataclass(frozen=True)
@@ -77,11 +68,11 @@ class Current:
     """
 
     speed: float
-    direction: float = 0.0
-    speed_std: float = 0.0
-    speed_time_constant: float = 60.0
-    direction_std: float = 0.0
-    direction_time_constant: float = 60.0
+    direction: float = stage_default("current", "direction", speed=0.0)
+    speed_std: float = stage_default("current", "speed_std", speed=0.0)
+    speed_time_constant: float = stage_default("current", "speed_time_constant", speed=0.0)
+    direction_std: float = stage_default("current", "direction_std", speed=0.0)
+    direction_time_constant: float = stage_default("current", "direction_time_constant", speed=0.0)
 
     def __post_init__(self) -> None:
         check(self, "current")
@@ -126,16 +117,18 @@ class WindCoefficients(ArrayFieldsEq):
     """
 
     kind: str = "uniform"
-    cx: Any = 0.7
-    cy: Any = 0.8
-    cn: Any = 0.1
+    cx: Any = stage_default("wind.coefficients", "cx", kind="uniform")
+    cy: Any = stage_default("wind.coefficients", "cy", kind="uniform")
+    cn: Any = stage_default("wind.coefficients", "cn", kind="uniform")
     gamma: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         check(self, "wind.coefficients", open_=("gamma",))
 
     @classmethod
-    def uniform(cls, cx: float = 0.7, cy: float = 0.8, cn: float = 0.1) -> WindCoefficients:
+    def uniform(
+        cls, cx: float | None = None, cy: float | None = None, cn: float | None = None
+    ) -> WindCoefficients:
         """Fossen's uniform-flow coefficients.
 
         Fossen gives ``c_x`` 0.50-0.90, ``c_y`` 0.70-0.95, ``c_n`` 0.05-0.20; the defaults are
@@ -143,8 +136,9 @@ class WindCoefficients(ArrayFieldsEq):
 
         Parameters
         ----------
-        cx, cy, cn : float
-            ``C_X = -cx cos(gamma)``, ``C_Y = cy sin(gamma)``, ``C_N = cn sin(2 gamma)``.
+        cx, cy, cn : float, optional
+            ``C_X = -cx cos(gamma)``, ``C_Y = cy sin(gamma)``, ``C_N = cn sin(2 gamma)``;
+            default (None) the core's mid-range values, 0.7, 0.8 and 0.1.
 
         Returns
         -------
@@ -158,7 +152,8 @@ class WindCoefficients(ArrayFieldsEq):
         ConfigurationError
             If a value is not finite.
         """
-        return cls("uniform", np.array(cx), np.array(cy), np.array(cn))
+        given = {k: np.array(v) for k, v in (("cx", cx), ("cy", cy), ("cn", cn)) if v is not None}
+        return cls("uniform", **given)
 
     @classmethod
     def table(
@@ -266,14 +261,14 @@ class Wind:
     """
 
     speed: float
-    direction: float = 0.0
-    gust_std: float = 0.0
-    gust_time_constant: float = 2.0
+    direction: float = stage_default("wind", "direction", speed=0.0)
+    gust_std: float = stage_default("wind", "gust_std", speed=0.0)
+    gust_time_constant: float = stage_default("wind", "gust_time_constant", speed=0.0)
     coefficients: WindCoefficients = field(default_factory=WindCoefficients.uniform)
-    air_density: float = 1.226
-    frontal_area: float = 0.029
-    lateral_area: float = 0.126
-    length: float = CS2_LENGTH
+    air_density: float = stage_default("wind", "air_density", speed=0.0)
+    frontal_area: float = stage_default("wind", "frontal_area", speed=0.0)
+    lateral_area: float = stage_default("wind", "lateral_area", speed=0.0)
+    length: float = stage_default("wind", "length", speed=0.0)
 
     def __post_init__(self) -> None:
         if not isinstance(self.coefficients, WindCoefficients):
@@ -318,9 +313,9 @@ class Hull:
         If a value is not finite and positive.
     """
 
-    length: float = CS2_LENGTH
-    beam: float = CS2_BEAM
-    draft: float = CS2_MASS / (RHO_WATER * CS2_LENGTH * CS2_BEAM)
+    length: float = stage_default("waves.hull", "length")
+    beam: float = stage_default("waves.hull", "beam")
+    draft: float = stage_default("waves.hull", "draft")
 
     def __post_init__(self) -> None:
         check(self, "waves.hull")
@@ -365,9 +360,9 @@ class Waves:
 
     hs: float
     tp: float
-    direction: float = 0.0
-    gamma: float = 3.3
-    n_components: int = 32
+    direction: float = stage_default("waves", "direction", hs=1.0, tp=1.0)
+    gamma: float = stage_default("waves", "gamma", hs=1.0, tp=1.0)
+    n_components: int = stage_default("waves", "n_components", hs=1.0, tp=1.0)
     omega_range: tuple[float, float] | None = None
     hull: Hull = field(default_factory=Hull)
 

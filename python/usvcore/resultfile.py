@@ -196,7 +196,10 @@ def _check_against(
         raise f.error(
             "eta", f"the first sample does not match the scenario's initial state {x0.tolist()}"
         )
-    observer = scenario.controller.kind == "dobsmc"
+    ctrl = scenario.controller
+    observer = ctrl.kind == "dobsmc" or (
+        ctrl.kind == "path_following" and ctrl.law.kind == "dobsmc"  # the 2-DOF observer
+    )
     is_user_law = scenario.controller.kind == "law"  # a law's d-hat is recorded if it gives one
     if (
         not is_user_law and has_d_hat != observer and (n or has_d_hat)
@@ -206,7 +209,7 @@ def _check_against(
             f"{'missing' if observer else 'present'} for a {scenario.controller.kind!r} controller",
         )
     if status == "ok":
-        want = (_core.n_stages(scenario.dt, tf) - 1) // 2
+        want = _core.TimeGrid(scenario.dt, tf).n_steps
         if steps != want:
             raise f.error("steps", f"the scenario's run takes {want} steps, got {steps}")
         k = scenario.record_every

@@ -14,8 +14,7 @@ use std::fmt;
 pub const CS2_LENGTH: f64 = 1.255;
 /// CyberShip II's beam (m).
 pub const CS2_BEAM: f64 = 0.29;
-/// Sea-water density of the wave model (kg/m^3).
-pub const RHO_WATER: f64 = 1025.0;
+pub use super::waves::RHO_WATER;
 /// The paper's mass (kg): the default hull's draft is that of a box of this mass.
 const CS2_MASS: f64 = 23.8;
 
