@@ -307,7 +307,8 @@ impl Controller for PathFollowing {
     }
 
     fn path_record(&self, m: &Measurement<'_>, z: &CtrlState) -> ([f64; 4], RefSample) {
-        let (g, _, _, _) = self.evaluate(m, z);
+        let (g_state, _, leg) = Self::split(z);
+        let (g, _) = self.guidance.evaluate(leg, &m.eta, &m.nu, &g_state);
         let p = &g.point;
         let (s, c) = p.pi_p.sin_cos();
         // The closest point: the normal of the path at it is (-sin pi_p, cos pi_p), along

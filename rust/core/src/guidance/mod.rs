@@ -222,7 +222,12 @@ impl GuidanceSystem {
         z: &[f64; GUIDANCE_STATES],
     ) -> (GuidanceOutput, [f64; GUIDANCE_STATES]) {
         let point = self.path.locate(leg, eta[0], eta[1]);
-        let sog = nu[0].hypot(nu[1]);
+        // The speed over ground only where Delta grows with it (hypot is costly at every stage).
+        let sog = if self.law.lookahead_time == 0.0 {
+            0.0
+        } else {
+            nu[0].hypot(nu[1])
+        };
         let (psi_d, law_dot) = self.law.heading(&point, sog, z[0]);
         let (reference, filter_dot) =
             heading_filter::reference(self.heading_filter.as_ref(), psi_d, [z[1], z[2]]);

@@ -19,6 +19,9 @@ use crate::with_controller;
 /// The paper's loop: ideal actuator, continuous-time control, still water, the paper's records.
 /// Every stage but the disturbance is zero-sized.
 type PaperLoop = ClosedLoop<StageDisturbance, Ideal, Continuous, StillWater, PaperRecorder>;
+/// A path follower's loop without optional stages: the paper's zero-sized stages, with the
+/// recorder of the path's columns.
+type PathLoop = ClosedLoop<StageDisturbance, Ideal, Continuous, StillWater, FullRecorder>;
 /// Continuous-time control with the optional actuator and environment.
 type ContinuousLoop = ClosedLoop<StageDisturbance, Actuator, Continuous, EnvRuntime, FullRecorder>;
 /// Sampled-data control with the optional actuator and environment.
@@ -29,6 +32,7 @@ macro_rules! with_loop {
     ($stage_loop:expr, $l:ident => $body:expr) => {
         match $stage_loop {
             StageLoop::Paper($l) => $body,
+            StageLoop::Path($l) => $body,
             StageLoop::Continuous($l) => $body,
             StageLoop::Sampled($l) => $body,
         }
@@ -41,6 +45,7 @@ macro_rules! with_loop {
 #[derive(Debug, Clone)]
 enum StageLoop {
     Paper(PaperLoop),
+    Path(Box<PathLoop>),
     Continuous(Box<ContinuousLoop>),
     Sampled(Box<SampledLoop>),
 }
@@ -82,7 +87,18 @@ impl Run {
         }
         let disturbance = StageDisturbance::new(&cfg.disturbance, &cfg.grid);
         let (eta0, nu0) = (&cfg.eta0, &cfg.nu0);
-        let stage_loop = if !full {
+        let stage_loop = if !cfg.optional_stages.is_active() && full {
+            let rec = FullRecorder::new(&cfg, observer)?;
+            StageLoop::Path(Box::new(ClosedLoop::new(
+                eta0,
+                nu0,
+                disturbance,
+                Ideal,
+                Continuous,
+                StillWater,
+                rec,
+            )))
+        } else if !full {
             let rec = PaperRecorder::new(&cfg, observer)?;
             StageLoop::Paper(ClosedLoop::new(
                 eta0,
@@ -226,6 +242,7 @@ impl Run {
         let set = Self::settings(cfg);
         let done: Finished = match stage_loop {
             StageLoop::Paper(l) => l.finish(&set, &cfg.plant, controller)?,
+            StageLoop::Path(l) => l.finish(&set, &cfg.plant, controller)?,
             StageLoop::Continuous(l) => l.finish(&set, &cfg.plant, controller)?,
             StageLoop::Sampled(l) => l.finish(&set, &cfg.plant, controller)?,
         };
