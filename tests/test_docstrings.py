@@ -71,6 +71,8 @@ COVERED_MODULES = [
     "usvcore.envs._tracking",
     "usvcore.envs.path_tracking",
     "usvcore.envs.vector",
+    "usvcore.path_following",
+    "usvcore.path_metrics",
 ]
 
 _HEADER = re.compile(r"^-{3,}$")

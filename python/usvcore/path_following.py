@@ -106,16 +106,39 @@ class WaypointPath:
         return np.array([x0, y0, math.atan2(y1 - y0, x1 - x0)])
 
     def speeds(self) -> NDArray[np.float64]:
-        """The desired speed of each leg (m/s)."""
+        """The desired speed of each leg.
+
+        Returns
+        -------
+        ndarray, shape (legs,)
+            One speed per leg (m/s).
+        """
         return np.broadcast_to(np.asarray(self.speed, dtype=np.float64), (self.legs,)).copy()
 
     def points(self, n: int = 200) -> NDArray[np.float64]:
-        """The path as ``(m, 2)`` points (the waypoints: the legs are straight)."""
+        """The path as points to draw.
+
+        Parameters
+        ----------
+        n : int
+            Unused (the legs are straight: the waypoints draw them).
+
+        Returns
+        -------
+        ndarray, shape (m, 2)
+            The waypoints ``[x, y]``.
+        """
         del n
         return np.array(self.waypoints)
 
     def to_core(self) -> dict[str, Any]:
-        """The settings as the core takes them (``kind`` and every field)."""
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind`` and every field.
+        """
         return settings(self)
 
     def __eq__(self, other: object) -> bool:
@@ -186,7 +209,19 @@ class SegmentPath:
 
     @classmethod
     def paper(cls, name: Literal["SET1", "SET2"], speed: float = 3.0) -> SegmentPath:
-        """The paper's curve ``name`` followed at ``speed`` (m/s)."""
+        """The paper's curve ``name`` followed at ``speed``.
+
+        Parameters
+        ----------
+        name : {"SET1", "SET2"}
+            The curve, (45)-(47) or (48)-(50).
+        speed : float
+            The desired speed (m/s), > 0.
+
+        Returns
+        -------
+        SegmentPath
+        """
         return cls(name=name, speed=speed)
 
     def _trajectory(self) -> Trajectory:
@@ -223,17 +258,40 @@ class SegmentPath:
         return np.array(self.start)
 
     def speeds(self) -> NDArray[np.float64]:
-        """The desired speed: one value, or one per segment (m/s)."""
+        """The desired speed.
+
+        Returns
+        -------
+        ndarray
+            One value, or one per segment (m/s).
+        """
         return np.atleast_1d(np.asarray(self.speed, dtype=np.float64)).copy()
 
     def points(self, n: int = 400) -> NDArray[np.float64]:
-        """``n`` points ``[x, y]`` along the curve."""
+        """Points along the curve, to draw it.
+
+        Parameters
+        ----------
+        n : int
+            How many.
+
+        Returns
+        -------
+        ndarray, shape (n, 2)
+            ``[x, y]`` evenly spaced in the curve's parameter.
+        """
         traj = self._trajectory()
         t = np.linspace(0.0, traj.t_final, n)
         return np.asarray(traj.evaluate(t)[0], dtype=np.float64)[:, :2]
 
     def to_core(self) -> dict[str, Any]:
-        """The settings as the core takes them (``kind`` and every field)."""
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind`` and every field.
+        """
         return settings(self)
 
     def __eq__(self, other: object) -> bool:
@@ -246,8 +304,25 @@ Path = WaypointPath | SegmentPath
 
 
 def get_path(spec: Any) -> Path:
-    """A path: a :class:`WaypointPath` or :class:`SegmentPath`, ``"SET1"`` / ``"SET2"`` (the
-    paper's curves at 3 m/s), or an ``(n, 2)`` array of waypoints (at 1 m/s)."""
+    """The path ``spec`` names.
+
+    Parameters
+    ----------
+    spec : WaypointPath, SegmentPath, str or array_like
+        A path, ``"SET1"`` / ``"SET2"`` (the paper's curves at 3 m/s), or an ``(n, 2)`` array
+        of waypoints (at 1 m/s).
+
+    Returns
+    -------
+    WaypointPath or SegmentPath
+
+    Raises
+    ------
+    ConfigurationError
+        An unknown path name, or bad waypoints (named).
+    TypeError
+        ``spec`` is none of these.
+    """
     if isinstance(spec, (WaypointPath, SegmentPath)):
         return spec
     if isinstance(spec, str):
@@ -524,7 +599,25 @@ class PathFollowing:
 
     @classmethod
     def from_settings(cls, data: dict[str, Any], model: Vessel | None = None) -> PathFollowing:
-        """The controller of its core settings (a scenario file's table), checked by the core."""
+        """The controller of its core settings, checked by the core.
+
+        Parameters
+        ----------
+        data : dict
+            The settings without ``kind`` (a scenario file's table): ``path``, ``guidance``,
+            ``heading_filter``, ``law``.
+        model : Vessel, optional
+            The law's nominal model (default: the simulated vessel).
+
+        Returns
+        -------
+        PathFollowing
+
+        Raises
+        ------
+        ConfigurationError
+            A bad setting, named.
+        """
         checked = _core.check_setting("controller", {"kind": cls.kind, **data})
         path_data = dict(checked["path"])
         if path_data.pop("kind") == "waypoints":
@@ -544,11 +637,22 @@ class PathFollowing:
         return cls(path, guidance, heading_filter, law, model)
 
     def to_core(self) -> dict[str, Any]:
-        """The settings as the core takes them (``kind``, the path, guidance, filter and law)."""
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind``, the path, the guidance, the heading filter and the law.
+        """
         return settings(self)
 
     def reference(self) -> PathReference:
-        """The run's reference: none to track (the path is followed), starting on the path."""
+        """The run's reference: none to track (the path is followed), starting on the path.
+
+        Returns
+        -------
+        PathReference
+        """
         return PathReference(self.path)
 
     def __eq__(self, other: object) -> bool:
@@ -564,6 +668,11 @@ class PathReference(Trajectory):
     the records take the path's closest point), the vessel starting at the path's start,
     heading along it at its first speed, and ``t_final`` the time to cover the path at its
     slowest speed plus a quarter.
+
+    Parameters
+    ----------
+    path : WaypointPath or SegmentPath
+        The path followed.
     """
 
     def __init__(self, path: Path) -> None:
@@ -575,6 +684,25 @@ class PathReference(Trajectory):
         self.t_final = 1.25 * path.length / float(np.min(path.speeds()))
 
     def evaluate(self, t: Any) -> EvaluateResult:
+        """Nothing to track: zeros (the core's records take the path's closest point).
+
+        Parameters
+        ----------
+        t : float or array_like
+            Time(s) (s).
+
+        Returns
+        -------
+        tuple of ndarray
+            ``(eta_d, eta_d_dot, eta_d_ddot)``, each zeros of shape ``t.shape + (3,)``.
+
+        Raises
+        ------
+        TypeError
+            If ``t`` is not numeric.
+        ConfigurationError
+            If ``t`` is not finite.
+        """
         t = self._as_time_array(t)
         zeros = np.zeros(t.shape + (3,))
         return zeros, zeros.copy(), zeros.copy()

@@ -27,7 +27,23 @@ from .errors import ConfigurationError
 
 @dataclass(frozen=True)
 class PathMetrics:
-    """The figures of one path-following run (module doc for their definitions)."""
+    """The figures of one path-following run (module doc for their definitions).
+
+    Parameters
+    ----------
+    transient : float
+        ``t_T`` (s).
+    rms_cross_track : float
+        RMS of ``e`` over ``[t_T, t_f]`` (m).
+    max_cross_track : float
+        Largest ``|e|`` over ``[t_T, t_f]`` (m).
+    iae_cross_track : float
+        Integral of ``|e|`` over the run (m s).
+    finish_time : float or None
+        When the leg index reached the number of legs (s), or None.
+    effort_x, effort_n : float
+        Mean ``|X|`` (N) and ``|N|`` (N m).
+    """
 
     transient: float
     rms_cross_track: float
@@ -38,7 +54,13 @@ class PathMetrics:
     effort_n: float
 
     def to_dict(self) -> dict[str, Any]:
-        """The figures as a dict (``finish_time`` None when the path was not finished)."""
+        """The figures as a dict.
+
+        Returns
+        -------
+        dict
+            The fields by name (``finish_time`` None when the path was not finished).
+        """
         return dict(self.__dict__)
 
 
@@ -72,7 +94,7 @@ def path_metrics(
     ConfigurationError
         The run has no path records (its controller does not follow a path), or ``transient``
         is negative, not finite or not shorter than the run.
-    usvcore.DivergenceError
+    DivergenceError
         The run diverged and ``allow_diverged`` is False.
     """
     if res.path is None:
