@@ -237,6 +237,34 @@ def test_the_sign_of_e_on_both_sides_of_a_leg() -> None:
         assert res.path[0, 3] == pytest.approx(math.pi / 4 - math.atan(e / 5.0), abs=1e-12)
 
 
+@pytest.mark.parametrize(("turn", "radius"), [(1.0, 4.0), (1.0, 6.0), (-1.0, 4.0), (-1.0, 6.0)])
+def test_the_geometry_on_an_arc(turn, radius) -> None:
+    # 10 m north from the origin, then a quarter circle of R = 5 to starboard (turn = +1, centre
+    # (10, 5)) or to port (-1, centre (10, -5)). A point at radius rho, 45 degrees round: e =
+    # sigma (R - rho) (inside a starboard turn is to starboard), s = 10 + R pi/4, pi_p = sigma
+    # pi/4; the leg is the arc (the line's end is passed at the start).
+    path = usvcore.SegmentPath(
+        segments=(usvcore.Line(10.0), usvcore.Arc(5.0, turn * math.pi / 2)),
+        start=np.zeros(3),
+        speed=1.0,
+    )
+    phi = math.pi / 4
+    x, y = 10.0 + radius * math.sin(phi), turn * (5.0 - radius * math.cos(phi))
+    res = usvcore.simulate(
+        None, usvcore.PathFollowing(path, usvcore.Los(5.0)), vessel="cybership2",
+        disturbance="none", dt=0.01, t_final=0.02, initial_state=np.array([x, y, 0, 0, 0, 0.0]),
+    )  # fmt: skip
+    e, s, leg, psi_d = res.path[0]
+    assert leg == 1.0
+    assert e == pytest.approx(turn * (5.0 - radius), abs=1e-12)
+    assert s == pytest.approx(10.0 + 5.0 * phi, abs=1e-12)
+    assert psi_d == pytest.approx(turn * phi - math.atan(e / 5.0), abs=1e-12)
+    # The closest point recorded as the reference: on the circle, at 45 degrees.
+    np.testing.assert_allclose(
+        res.eta_d[0, :2], [10.0 + 5.0 * math.sin(phi), turn * 5.0 * (1 - math.cos(phi))], atol=1e-12
+    )
+
+
 def test_a_path_that_doubles_back_never_returns_to_an_earlier_leg() -> None:
     # A -> B -> A: every point of AB is on two legs; the leg is the loop's state.
     ctl = usvcore.PathFollowing(
