@@ -218,7 +218,8 @@ class SegmentPath:
     def start_pose(self) -> NDArray[np.float64]:
         """``[x, y, psi]`` where the path starts."""
         if self.name is not None:
-            return np.asarray(self._trajectory().evaluate(0.0)[0], dtype=np.float64)
+            # evaluate(0.0) gives (1, 3) rows: the pose is its one row
+            return np.asarray(self._trajectory().evaluate(0.0)[0], dtype=np.float64).reshape(3)
         assert self.start is not None
         return np.array(self.start)
 
