@@ -380,7 +380,9 @@ class SimulationResult:
             Where to draw; default a new pyplot figure.
         kind : {"all", "path", "errors", "tau", "disturbance"}
             The path against the reference in the plane, the errors, the control, ``d``
-            against ``d-hat``, or all of them (``d-hat`` only with an observer).
+            against ``d-hat``, or all of them (``d-hat`` only with an observer). For a
+            :class:`usvcore.PathFollowing` run, ``"path"`` draws the path, its waypoints and
+            the track (:func:`usvcore.plots.plot_path_following`).
 
         Returns
         -------
