@@ -62,6 +62,7 @@ LAYERS: dict[str, int] = {
     "convergence": 5,
     "paper": 5,
     "envs": 5,
+    "pathfollow": 5,
     "cli": 6,
     "__main__": 6,
     "__init__": 7,

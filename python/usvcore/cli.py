@@ -6,6 +6,8 @@
 Exit status: 0 ok, 2 bad input, 3 the run diverged.
 ``usvcore robustness --n 1000 --out DIR`` runs the Monte Carlo robustness study
 (:mod:`usvcore.paper.robustness`) and writes its report to DIR.
+``usvcore pathfollow --out DIR`` runs the path-following study (:mod:`usvcore.pathfollow`) and
+writes its report to DIR.
 ``usvcore --version`` prints the version. Every command takes ``-q``/``--quiet`` (nothing on
 stdout and no progress bar; files are still written, errors still go to stderr). Progress bars
 are drawn only when stderr is a terminal, unless ``--progress`` asks for one.
@@ -254,7 +256,55 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.set_defaults(func=_cmd_reproduce)
     _add_robustness(sub, quiet)
+    _add_pathfollow(sub, quiet)
     return p
+
+
+def _add_pathfollow(
+    sub: argparse._SubParsersAction[argparse.ArgumentParser], quiet: argparse.ArgumentParser
+) -> None:
+    r = sub.add_parser(
+        "pathfollow",
+        parents=[quiet],
+        help="path following on CyberShip II: LOS/ILOS/ALOS x PID/DOB-SMC under a current, "
+        "wind and waves; report.md, results.json and figures in --out",
+    )
+    r.add_argument("--out", default="pathfollow", help="output directory (default ./pathfollow)")
+    r.add_argument(
+        "--quick", action="store_true", help="a reduced set: 4 cases on the lawn-mower path"
+    )
+    r.add_argument("--dt", type=float, default=0.01, help="RK4 step in seconds (default 0.01)")
+    r.add_argument(
+        "--threads", type=_ascii_int, default=None, help="worker threads (default: all cores)"
+    )
+    r.set_defaults(func=_cmd_pathfollow)
+
+
+def _cmd_pathfollow(args: argparse.Namespace) -> int:
+    from .batch import _threads
+    from .pathfollow import check, fmt, run, settings_for
+
+    # What the run would refuse, before --out is made.
+    settings = settings_for(quick=args.quick, dt=args.dt, threads=args.threads)
+    _threads(args.threads)
+    check(settings)
+    _out_dir(args.out)
+    study = run(args.out, settings=settings)
+    say = _printer(args)
+    say("| path | guidance | law | status | RMS e (m) | integral abs(e) (m s) |")
+    say("|---|---|---|---|---|---|")
+    for r in study.cases:
+        m = r["metrics"] or {}
+        say(
+            f"| {r['path']} | {r['guidance']} | {r['law']} | {r['status']} | "
+            f"{fmt(m.get('rms_cross_track'))} | {fmt(m.get('iae_cross_track'))} |"
+        )
+    say(f"best under the current: {study.findings['best']}")
+    say(
+        f"\n{len(study.cases) + len(study.sensitivity)} runs and {len(study.files) - 2} figures "
+        f"in {study.seconds:.2f} s; report: {Path(args.out) / 'report.md'}"
+    )
+    return 0
 
 
 def _add_robustness(
