@@ -48,9 +48,7 @@ def _trapezoid(y: np.ndarray, t: np.ndarray) -> float:
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
 
 
-def path_metrics(
-    res: Any, *, transient: float = 20.0, allow_diverged: bool = False
-) -> PathMetrics:
+def path_metrics(res: Any, *, transient: float = 20.0, allow_diverged: bool = False) -> PathMetrics:
     """The cross-track figures of a path-following run.
 
     Parameters

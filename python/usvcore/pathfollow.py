@@ -655,7 +655,7 @@ def _report(study: Study) -> str:
         f"- RK4 step dt = {s.dt:g} s (records every {RECORD_PERIOD:g} s); metrics of "
         f"`path_metrics` after a transient of {s.transient:g} s (RMS and largest |e|; the "
         "integral of |e| is over the whole run), the mean |e| over the last 10 s (on the held "
-        "last line), the time to finish the path (None: not finished), and the control "
+        "last line), the time to finish the path (n/a: not finished), and the control "
         "effort (the mean |X| and |N| over every step).",
         "",
         "## Metrics per case",
