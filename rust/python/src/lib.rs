@@ -4,6 +4,7 @@
 
 mod convert;
 mod error;
+mod guidance;
 mod laws;
 mod plant;
 mod run;
@@ -317,6 +318,8 @@ fn jonswap_density<'py>(
 mod _core {
     #[pymodule_export]
     use super::error::{ConfigurationError, LawError, MemoryLimitError, UsvcoreError};
+    #[pymodule_export]
+    use super::guidance::PyPathBatch;
     #[pymodule_export]
     use super::laws::PyLaw;
     #[pymodule_export]
