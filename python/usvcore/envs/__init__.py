@@ -1,6 +1,8 @@
 """Gymnasium 1.x environments of usvcore (``pip install 'usvcore[gym]'``).
 
-Importing this package registers ``"usvcore/PathTracking-v0"``:
+Importing this package registers ``"usvcore/PathTracking-v0"`` and
+``"usvcore/PathFollowing-v0"`` (:mod:`usvcore.envs.path_following`, its vector env in
+:mod:`usvcore.envs.vector_following`):
 
 >>> import gymnasium as gym
 >>> import usvcore.envs
@@ -21,11 +23,15 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the installation
     raise ImportError("usvcore.envs needs gymnasium 1.x: pip install 'usvcore[gym]'") from exc
 
+from ._following import FollowingOptions
 from ._options import EpisodeError, TaskOptions
+from .path_following import PathFollowingEnv
 from .path_tracking import PathTrackingEnv
 from .vector import PathTrackingVectorEnv
+from .vector_following import PathFollowingVectorEnv
 
 ENV_ID = "usvcore/PathTracking-v0"
+FOLLOWING_ENV_ID = "usvcore/PathFollowing-v0"
 
 if ENV_ID not in gymnasium.registry:
     gymnasium.register(
@@ -34,4 +40,21 @@ if ENV_ID not in gymnasium.registry:
         vector_entry_point="usvcore.envs.vector:PathTrackingVectorEnv",
     )
 
-__all__ = ["ENV_ID", "EpisodeError", "PathTrackingEnv", "PathTrackingVectorEnv", "TaskOptions"]
+if FOLLOWING_ENV_ID not in gymnasium.registry:
+    gymnasium.register(
+        id=FOLLOWING_ENV_ID,
+        entry_point="usvcore.envs.path_following:PathFollowingEnv",
+        vector_entry_point="usvcore.envs.vector_following:PathFollowingVectorEnv",
+    )
+
+__all__ = [
+    "ENV_ID",
+    "FOLLOWING_ENV_ID",
+    "EpisodeError",
+    "FollowingOptions",
+    "PathFollowingEnv",
+    "PathFollowingVectorEnv",
+    "PathTrackingEnv",
+    "PathTrackingVectorEnv",
+    "TaskOptions",
+]
