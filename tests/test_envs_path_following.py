@@ -465,3 +465,25 @@ def test_render_draws_the_path_track_and_vessel() -> None:
     frames = venv.render()
     assert len(frames) == 2 and frames[0].shape == (480, 480, 3)
     assert PathFollowingVectorEnv(1).render() is None
+
+
+def test_a_vessel_that_diverges_ends_at_its_last_valid_state() -> None:
+    """A jet of 1e12 N throws the vessel past the divergence bound 1e8 in one step: the step
+    terminates with the observation, reward and state of the start (all finite)."""
+    env = PathFollowingEnv(jet=usvcore.WaterJet(thrust_max=1e12), current=None)
+    obs0, info0 = env.reset(seed=0)
+    obs, r, te, tr, info = env.step(np.array([1.0, 1.0], dtype=np.float32))
+    assert te and not tr and info["status"] == "diverged"
+    assert info["status_reason"].endswith("exceeded the divergence bound 1e8")
+    np.testing.assert_array_equal(info["state"], info0["state"])
+    assert info["t"] == 0.0 and np.isfinite(r)
+    # The jet's effort of T = 1e12 N at 30 degrees; no progress, e unchanged.
+    assert r == pytest.approx(-0.05 * info0["e"] ** 2 - 0.01 * 2.0, rel=1e-12)
+    np.testing.assert_array_equal(obs[:10], obs0[:10])
+    # In a vector env, the others go on.
+    venv = PathFollowingVectorEnv(2, jet=usvcore.WaterJet(thrust_max=1e12), current=None)
+    venv.reset(seed=0)
+    _, _, te, _, infos = venv.step(np.array([[1.0, 1.0], [-1.0, 0.0]], dtype=np.float32))
+    assert te.tolist() == [True, False]
+    assert infos["status"].tolist() == ["diverged", "ok"]
+    assert infos["t"].tolist() == [0.0, pytest.approx(0.1)]
