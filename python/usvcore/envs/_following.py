@@ -530,6 +530,8 @@ class Follower:
         self._paths = _core.PathBatchCore([start.to_core()] * n)
         self.episodes: list[Episode | None] = [None] * n
         self.legs = np.zeros(n, dtype=np.int64)
+        #: ``(n,)`` the environments reset but not yet located on their new paths.
+        self._pending = np.zeros(n, dtype=bool)
         self.lengths = self._paths.lengths()
         self.geometry = self._paths.locate(np.zeros((n, 2)), self.legs, advance=False)
         self.prev_action = np.zeros((n, ACTION_SIZE))
@@ -571,16 +573,11 @@ class Follower:
         self._core.replace(i, plant)
         self._core.reset(i, ep.state0.tolist(), 0.0)
         self.episodes[i] = ep
-        self.lengths[i] = self._paths.lengths()[i]
         self.limits[i] = ep.time_limit
         self.states[i] = ep.state0
         self.times[i] = 0.0
         self.legs[i] = 0
-        # The leg at the start: the switching rule applied at the initial position.
-        geo = self._paths.locate(self.states[:, :2], self.legs, advance=True)
-        for key, value in self.geometry.items():
-            value[i] = geo[key][i]
-        self.legs[i] = geo["leg"][i]
+        self._pending[i] = True
         self.prev_action[i] = 0.0
         self.jet[i] = 0.0
         self.tau[i] = 0.0
@@ -591,8 +588,23 @@ class Follower:
         self.diverged[i] = False
         self.interrupted[i] = False
 
+    def refresh(self) -> None:
+        """Locate the environments reset since the last call on their paths (one core call for
+        all of them): the leg at the start is the switching rule applied at the initial
+        position."""
+        if not self._pending.any():
+            return
+        pending = self._pending
+        geo = self._paths.locate(self.states[:, :2], self.legs, advance=True)
+        for key, value in self.geometry.items():
+            value[pending] = geo[key][pending]
+        self.legs[pending] = geo["leg"][pending]
+        self.lengths[pending] = self._paths.lengths()[pending]
+        self._pending = np.zeros(self.n, dtype=bool)
+
     def observe(self) -> NDArray[np.float32]:
         """``(n, 12)`` float32: the observations of the module's table, now."""
+        self.refresh()
         return observe(self.states, self.geometry, self.lengths, self.prev_action)
 
     def check_actions(self, actions: Any, shape: tuple[int, ...]) -> NDArray[np.float64]:
@@ -617,6 +629,7 @@ class Follower:
         period: the observations, rewards, terminations and truncations after it (the module's
         rules; the inactive environments keep their state, with reward 0 and both flags false).
         """
+        self.refresh()
         thrust, delta, tau = jet_force(action, self.opts.jet, self.x_delta)
         try:
             self._core.step(tau, self.substeps, self.threads, active.tolist())

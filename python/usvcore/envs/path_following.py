@@ -40,6 +40,7 @@ def path_points(path: Any) -> NDArray[np.float64]:
 
 def info_of(task: Follower, i: int) -> dict[str, Any]:
     """``info`` of environment ``i`` (the scalar environment's)."""
+    task.refresh()
     geo = task.geometry
     info: dict[str, Any] = {
         "t": float(task.times[i]),
@@ -195,6 +196,7 @@ class PathFollowingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
 
 def draw_one(task: Follower, i: int, track: NDArray[np.float64], draw: Any) -> NDArray[np.uint8]:
     """Environment ``i``'s image: its path, ``track`` and the path's closest point now."""
+    task.refresh()
     ep = task.episodes[i]
     points = None if ep is None else path_points(ep.path)
     geo = task.geometry

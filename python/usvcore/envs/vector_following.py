@@ -185,6 +185,7 @@ class PathFollowingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32],
     def _infos(self) -> dict[str, Any]:
         task = self._task
         every = np.ones(self.num_envs, dtype=bool)
+        task.refresh()
         geo = task.geometry
         return {
             "t": task.times.copy(),
