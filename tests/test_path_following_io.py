@@ -354,12 +354,6 @@ def test_a_result_file_keeps_the_path_records(tmp_path) -> None:
     assert back.path_metrics(transient=5.0) == res.path_metrics(transient=5.0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ConfigurationError,
-    reason="resultfile._check_against expects no disturbance_estimate unless the controller's "
-    "kind is 'dobsmc'; a path follower with the DOB-SMC law records one",
-)
 def test_a_result_file_of_a_dobsmc_path_follower_loads(tmp_path) -> None:
     res = _scenario(usvcore.SurgeHeadingDobSmc()).run()
     assert res.disturbance_estimate is not None

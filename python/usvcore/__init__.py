@@ -56,6 +56,7 @@ _LAZY = {
     "design": ("usvcore.design", None),
     "frames": ("usvcore.frames", None),
     "paper": ("usvcore.paper", None),
+    "pathfollow": ("usvcore.pathfollow", None),
     "plots": ("usvcore.plots", None),
     "stability": ("usvcore.stability", None),
     "tables": ("usvcore.tables", None),

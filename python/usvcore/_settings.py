@@ -42,7 +42,7 @@ def _stage_defaults(what: str, required: tuple[tuple[str, Any], ...]) -> dict[st
     return out
 
 
-def stage_default(what: str, name: str, **required: Any) -> Any:
+def stage_default(what: str, name: str, /, **required: Any) -> Any:
     """A stage setting's dataclass field whose default is the core's: the setting ``what``
     (``"wind"``, ``"waves.hull"``, ...) checked with only its ``required`` fields, its ``name``
     read back (the defaults live in the core alone: ``environment/settings.rs``)."""

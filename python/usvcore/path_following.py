@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
-from ._settings import check, settings
+from ._settings import check, settings, stage_default
 from ._validate import frozen
 from .trajectory import Arc, Line, PaperSet1, PaperSet2
 from .trajectory._base import EvaluateResult, Trajectory
@@ -80,7 +80,9 @@ class WaypointPath:
     """
 
     waypoints: NDArray[np.float64]
-    speed: float | NDArray[np.float64] = 1.0
+    speed: float | NDArray[np.float64] = stage_default(
+        "path", "speed", kind="waypoints", waypoints=((0.0, 0.0), (1.0, 0.0))
+    )
     switch_radius: float = 0.0
     after_last: Literal["hold", "stop"] = "hold"
 
@@ -182,7 +184,9 @@ class SegmentPath:
 
     segments: tuple[Line | Arc, ...] = ()
     start: NDArray[np.float64] | None = None
-    speed: float | NDArray[np.float64] = 3.0
+    speed: float | NDArray[np.float64] = stage_default(
+        "path", "speed", kind="segments", name="SET1"
+    )
     after_last: Literal["hold", "stop"] = "hold"
     name: Literal["SET1", "SET2"] | None = None
 

@@ -35,7 +35,7 @@ from ._run import prepare
 from ._version import __version__
 from .actuators import WaterJet
 from .batch import simulate_batch
-from .environment import CS2_LENGTH, Current, Environment, Waves, Wind
+from .environment import Current, Environment, Hull, Waves, Wind
 from .errors import ConfigurationError
 from .path_following import (
     Alos,
@@ -52,6 +52,9 @@ from .path_metrics import path_metrics
 from .sampling import SampledControl
 from .scenario import Scenario
 from .vessel import Vessel, get_vessel
+
+#: CyberShip II's length overall (m): the core's default hull length.
+CS2_LENGTH: float = Hull().length
 
 #: The lawn-mower survey pattern (m): three 40 m survey lines along x (north), 10 m apart.
 LAWNMOWER = ((0.0, 0.0), (40.0, 0.0), (40.0, 10.0), (0.0, 10.0), (0.0, 20.0), (40.0, 20.0))

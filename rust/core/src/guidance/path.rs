@@ -48,6 +48,8 @@ use std::f64::consts::PI;
 
 /// The paper's speed along SET1 and SET2 (m/s), the default of segment paths.
 pub const PAPER_SPEED: f64 = 3.0;
+/// The default speed of a waypoint path (m/s): CyberShip II's real-scale speed.
+pub const WAYPOINT_SPEED: f64 = 1.0;
 
 /// The settings of a path (`"kind"`: `"waypoints"` or `"segments"`), read by the schema
 /// (`super::read` holds their reading and defaults).
@@ -63,7 +65,7 @@ pub enum PathSettings {
 pub struct WaypointSettings {
     /// The waypoints `[x, y]` (m), at least 2, no two consecutive ones equal.
     pub waypoints: Vec<[f64; 2]>,
-    /// The desired speed (m/s), one value or one per leg, each > 0.
+    /// The desired speed (m/s), one value or one per leg, each > 0. Default [`WAYPOINT_SPEED`].
     pub speed: Speed,
     /// The switch radius `R` (m), `>= 0` and less than the shortest leg. Default 0.
     pub switch_radius: f64,

@@ -9,7 +9,7 @@
 use super::los::{AlosSettings, IlosSettings, LawSettings, LosSettings};
 use super::path::{
     AfterLast, PaperName, PathSettings, Segment, SegmentSettings, Speed, WaypointSettings,
-    PAPER_SPEED,
+    PAPER_SPEED, WAYPOINT_SPEED,
 };
 use serde::de::{self, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -118,7 +118,7 @@ impl<'de> Deserialize<'de> for PathSettings {
                         .into_iter()
                         .map(|p| p.0)
                         .collect(),
-                    speed: need(raw.speed, "speed")?,
+                    speed: raw.speed.unwrap_or(Speed::One(WAYPOINT_SPEED)),
                     switch_radius: raw.switch_radius.unwrap_or(0.0),
                     after_last: raw.after_last.unwrap_or_default(),
                 }))

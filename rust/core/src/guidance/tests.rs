@@ -57,6 +57,19 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 // ---- geometry of straight legs ----
 
 #[test]
+fn a_waypoint_path_without_a_speed_takes_the_default() {
+    let value = map(&[
+        ("kind", s("waypoints")),
+        ("waypoints", points(&[[0.0, 0.0], [5.0, 0.0]])),
+    ]);
+    let p = path(&value);
+    assert_eq!(
+        p.locate(0, 1.0, 0.0).speed,
+        crate::guidance::path::WAYPOINT_SPEED
+    );
+}
+
+#[test]
 fn cross_track_sign_and_along_track_for_legs_north_east_and_south_west() {
     let h = std::f64::consts::FRAC_1_SQRT_2;
     // (leg end from the origin, point, s, e): e > 0 to starboard.
@@ -694,7 +707,10 @@ fn type_errors_name_the_field_at_fault() {
         ),
         (map(&[("kind", Value::Int(3))]), "path.kind: expected a str, got 3"),
         (f(3.0), "path: expected a dict, got 3.0"),
-        (waypoint_path(&[]), "path: missing key 'speed'"),
+        (
+            map(&[("kind", s("waypoints"))]),
+            "path: missing key 'waypoints'",
+        ),
         (
             waypoint_path(&[("speed", f(1.0)), ("name", s("SET1"))]),
             "path: unknown parameter 'name'; expected waypoints, speed, switch_radius, after_last",
