@@ -72,6 +72,8 @@ COVERED_MODULES = [
     "usvcore.envs.path_tracking",
     "usvcore.envs.vector",
     "usvcore.path_following",
+    "usvcore.surge_heading",
+    "usvcore.path_plots",
     "usvcore.path_metrics",
 ]
 

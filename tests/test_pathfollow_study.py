@@ -324,7 +324,9 @@ def test_study_figures_hold_every_case(quick, monkeypatch: pytest.MonkeyPatch) -
     todo = pathfollow.cases(study.settings)
     results = [c.scenario.run() for c in todo]
     drawn = []
-    monkeypatch.setattr(plots, "_save", lambda fig, path: drawn.append(fig) or path)
+    from usvcore import path_plots  # where the path figures are drawn and saved
+
+    monkeypatch.setattr(path_plots, "_save", lambda fig, path: drawn.append(fig) or path)
     runs = {(c.guidance, c.law): r for c, r in zip(todo, results, strict=True)}
     plots.path_tracks(runs, "t", Path("x.png"))
     plots.cross_track(runs, "t", Path("y.png"))

@@ -65,6 +65,7 @@ from ._resultformat import (
 from ._validate import frozen
 from .errors import ConfigurationError
 from .laws import is_law
+from .path_following import PathFollowing
 from .scenario import Scenario
 from .simulation import SimulationResult
 
@@ -198,7 +199,7 @@ def _check_against(
         )
     ctrl = scenario.controller
     observer = ctrl.kind == "dobsmc" or (
-        ctrl.kind == "path_following" and ctrl.law.kind == "dobsmc"  # the 2-DOF observer
+        isinstance(ctrl, PathFollowing) and ctrl.law.kind == "dobsmc"  # the 2-DOF observer
     )
     is_user_law = scenario.controller.kind == "law"  # a law's d-hat is recorded if it gives one
     if (

@@ -503,7 +503,7 @@ def _scenario_from(top: _Table) -> Scenario:
     stages = stages_from(top, _build)
     top.done()
     return Scenario(
-        trajectory=trajectory,
+        trajectory=trajectory,  # type: ignore[arg-type]  # None: a path follower's (RunSpec)
         controller=controller,
         vessel=vessel,
         disturbance=disturbance,

@@ -309,7 +309,11 @@ def _controller_doc(c: Controller) -> Any:
     doc: dict[str, Any] = _without_none(c.to_core())
     if c.model is not None:
         doc["model"] = _vessel_doc(c.model)
-    elif c.kind in CONTROLLER_PRESETS and _canonical(doc) == _canonical(type(c)().to_core()):
+    elif (
+        c.kind in CONTROLLER_PRESETS
+        and not isinstance(c, PathFollowing)  # no preset: it needs its path
+        and _canonical(doc) == _canonical(type(c)().to_core())
+    ):
         return c.kind
     return doc
 

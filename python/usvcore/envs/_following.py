@@ -86,6 +86,7 @@ from ..errors import ConfigurationError, renamed
 from ..path_following import SegmentPath, WaypointPath
 from ..plant import Plant, _core_plant
 from ..simulation import DIVERGENCE_BOUND
+from ..trajectory import Line
 from ..vessel import Vessel, get_vessel
 from ._options import FLOAT32_MAX, MAX_CALL_STEPS, MAX_PLANT_STEPS, _count, _short
 from ._tracking import STATE_NAMES, _action_array, _problem, wrap
@@ -375,7 +376,7 @@ def nominal_duration(path: WaypointPath | SegmentPath) -> float:
         return path.length / float(speeds[0])
     if path.name is not None:  # the paper's curves: 4 legs of the named path
         return path.length / float(np.mean(speeds))
-    lengths = [s.length if hasattr(s, "length") else s.radius * abs(s.angle) for s in path.segments]
+    lengths = [s.length if isinstance(s, Line) else s.radius * abs(s.angle) for s in path.segments]
     return float(np.sum(np.array(lengths) / speeds))
 
 

@@ -462,9 +462,15 @@ impl WaterJet {
         let ((t_lo, t_hi), (d_lo, d_hi)) = self.intervals(prev, period);
         let in_delta = |d: f64| (d_lo..=d_hi).contains(&d);
         let r = px.hypot(ps);
-        // The unconstrained solutions, forward first.
-        for (t, d) in [(r, ps.atan2(px)), (-r, (-ps).atan2(-px))] {
-            if (t_lo..=t_hi).contains(&t) && in_delta(d) {
+        // The unconstrained solutions, forward first (each angle computed only if its thrust
+        // is allowed: atan2 is the costliest operation here).
+        for sign in [1.0, -1.0] {
+            let t = sign * r;
+            if !(t_lo..=t_hi).contains(&t) {
+                continue;
+            }
+            let d = (sign * ps).atan2(sign * px);
+            if in_delta(d) {
                 return ActuatorOutput {
                     tau: waterjet_tau(t, d, xd),
                     thrust: t,

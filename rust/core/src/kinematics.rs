@@ -75,6 +75,27 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// `a` wrapped to (-pi, pi] without `fmod`: `a - 2 pi k` for the whole number of turns `k`
+/// (rounded), corrected by one turn at the ends. For the path-following code, whose headings
+/// (the vessel's, unwrapped over many turns) leave the range at most stages; it agrees with
+/// [`wrap_angle`] to a few ulps of `a` (its subtraction of `2 pi k` rounds once more), and is
+/// exact for `a` in range.
+#[inline(always)]
+pub fn wrap_turns(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a;
+    }
+    let r = a - TAU * (a / TAU).round();
+    if r > PI {
+        r - TAU
+    } else if r <= -PI {
+        r + TAU
+    } else {
+        r
+    }
+}
+
 /// `eta - eta_d` with the heading component wrapped to (-pi, pi].
 #[inline]
 pub fn pose_error(eta: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
@@ -87,6 +108,26 @@ pub fn pose_error(eta: &Vector3<f64>, eta_d: &Vector3<f64>) -> Vector3<f64> {
 mod tests {
     use super::*;
     use std::f64::consts::PI;
+
+    #[test]
+    fn wrap_turns_agrees_with_wrap_angle_and_stays_in_range() {
+        let mut worst = 0.0f64;
+        for i in -20_000..=20_000 {
+            let a = i as f64 * 0.0123 + 1e-7 * (i % 7) as f64; // up to +-246 rad, ~39 turns
+            let (fast, exact) = (wrap_turns(a), wrap_angle(a));
+            assert!(fast > -PI && fast <= PI, "a = {a}: {fast}");
+            // a few ulps of |a|: the subtraction of 2 pi k rounds once more than fmod
+            let d = (fast - exact).abs();
+            let gap = d.min((d - 2.0 * PI).abs()); // the same angle across +-pi counts as equal
+            worst = worst.max(gap / (a.abs().max(1.0) * f64::EPSILON));
+        }
+        assert!(worst <= 8.0, "{worst} ulps of |a|");
+        for a in [PI, -PI + 1e-15, 0.3, -3.1] {
+            assert_eq!(wrap_turns(a), a); // in range: unchanged
+        }
+        assert_eq!(wrap_turns(-PI), PI);
+        assert_eq!(wrap_turns(3.0 * PI), PI);
+    }
 
     #[test]
     fn rotation_is_orthogonal_with_unit_determinant() {

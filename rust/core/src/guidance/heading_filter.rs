@@ -17,7 +17,7 @@
 //! wn t) e^(-wn t))`, `r_f(t) = a wn^2 t e^(-wn t)`.
 
 use crate::error::{positive, CoreResult};
-use crate::kinematics::wrap_angle;
+use crate::kinematics::wrap_turns;
 use serde::{Deserialize, Serialize};
 
 /// The filter's settings.
@@ -88,7 +88,7 @@ impl HeadingFilter {
     pub fn evaluate(&self, psi_d: f64, state: [f64; 2]) -> (HeadingRef, [f64; 2]) {
         let [psi_f, r_f] = state;
         let wn = self.natural_frequency;
-        let r_dot = wn * wn * wrap_angle(psi_d - psi_f) - 2.0 * self.damping * wn * r_f;
+        let r_dot = wn * wn * wrap_turns(psi_d - psi_f) - 2.0 * self.damping * wn * r_f;
         (
             HeadingRef {
                 psi: psi_f,

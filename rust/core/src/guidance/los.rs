@@ -42,7 +42,7 @@
 
 use super::PathPoint;
 use crate::error::{finite, positive, CoreError, CoreResult};
-use crate::kinematics::wrap_angle;
+use crate::kinematics::wrap_turns;
 use serde::Serialize;
 
 /// The settings of a guidance law (`"kind"`: `"los"`, `"ilos"` or `"alos"`), read by the
@@ -186,14 +186,14 @@ impl Guidance {
         let delta = self.delta(speed_over_ground);
         let e = pp.e;
         match self.kind {
-            LawKind::Los => (wrap_angle(pp.pi_p - (e / delta).atan()), 0.0),
+            LawKind::Los => (wrap_turns(pp.pi_p - (e / delta).atan()), 0.0),
             LawKind::Ilos { kappa } => {
                 let z = e + kappa * state;
-                let psi_d = wrap_angle(pp.pi_p - (z / delta).atan());
+                let psi_d = wrap_turns(pp.pi_p - (z / delta).atan());
                 (psi_d, delta * e / (delta * delta + z * z))
             }
             LawKind::Alos { gamma } => {
-                let psi_d = wrap_angle(pp.pi_p - state - (e / delta).atan());
+                let psi_d = wrap_turns(pp.pi_p - state - (e / delta).atan());
                 (psi_d, gamma * delta * e / delta.hypot(e))
             }
         }

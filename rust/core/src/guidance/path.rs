@@ -40,7 +40,7 @@
 //! held), with the desired speed of the last leg (`after_last = "hold"`) or 0 (`"stop"`).
 
 use crate::error::{finite, positive, CoreError, CoreResult};
-use crate::kinematics::wrap_angle;
+use crate::kinematics::wrap_turns;
 use crate::schema::py_float;
 use crate::trajectory::{PaperPath, SET1_JOINTS, SET2_JOINT};
 use serde::Serialize;
@@ -198,9 +198,9 @@ impl Arc {
         } else {
             let psi = (self.sigma * dx).atan2(-self.sigma * dy);
             let mid = 0.5 * self.sweep;
-            mid + wrap_angle(self.sigma * (psi - self.psi0) - mid)
+            mid + wrap_turns(self.sigma * (psi - self.psi0) - mid)
         };
-        let pi_p = wrap_angle(self.psi0 + self.sigma * phi);
+        let pi_p = wrap_turns(self.psi0 + self.sigma * phi);
         let e = self.sigma * (self.radius - rho);
         (pi_p, self.radius * phi, e, self.sigma / self.radius)
     }
@@ -367,7 +367,7 @@ impl Path {
                             let line = Line {
                                 x0: x,
                                 y0: y,
-                                pi_p: wrap_angle(psi),
+                                pi_p: wrap_turns(psi),
                                 cos,
                                 sin,
                             };
@@ -405,7 +405,7 @@ impl Path {
                 let tail = Line {
                     x0: x,
                     y0: y,
-                    pi_p: wrap_angle(psi),
+                    pi_p: wrap_turns(psi),
                     cos,
                     sin,
                 };

@@ -52,7 +52,7 @@ use super::{
     check_jet, sway_per_yaw, LawState, SurgeHeadingLaw, SurgeHeadingOutput, SurgeHeadingRef,
 };
 use crate::error::{finite, positive, CoreError, CoreResult};
-use crate::kinematics::wrap_angle;
+use crate::kinematics::wrap_turns;
 use crate::schema::Setting;
 use crate::vessel::Vessel;
 use nalgebra::{Vector2, Vector3};
@@ -197,7 +197,7 @@ impl SurgeHeadingDobSmc {
     /// The sliding variables `(s_u, s_psi)`.
     #[inline]
     pub fn surfaces(&self, nu: &Vector3<f64>, psi: f64, r: &SurgeHeadingRef) -> Vector2<f64> {
-        let e_psi = wrap_angle(psi - r.psi_d);
+        let e_psi = wrap_turns(psi - r.psi_d);
         Vector2::new(nu[0] - r.u_d, (nu[2] - r.r_d) + self.spec.k * e_psi)
     }
 }

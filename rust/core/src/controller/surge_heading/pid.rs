@@ -40,7 +40,7 @@
 
 use super::{non_negative, LawState, SurgeHeadingLaw, SurgeHeadingOutput, SurgeHeadingRef};
 use crate::error::{positive, CoreResult};
-use crate::kinematics::wrap_angle;
+use crate::kinematics::wrap_turns;
 use crate::schema::Setting;
 use crate::vessel::Vessel;
 use nalgebra::{Vector2, Vector3};
@@ -153,7 +153,7 @@ impl SurgeHeadingLaw for SurgeHeadingPid {
         state: &LawState,
     ) -> SurgeHeadingOutput {
         let e_u = nu[0] - r.u_d;
-        let e_psi = wrap_angle(psi - r.psi_d);
+        let e_psi = wrap_turns(psi - r.psi_d);
         let e_r = nu[2] - r.r_d;
         let (x_ff, n_ff) = self.feedforward(r);
         let x = x_ff - self.kp_u * e_u - self.ki_u * state[0];
