@@ -254,3 +254,18 @@ def test_a_fixed_length_list_of_the_wrong_length_is_refused() -> None:
         usvcore.Waves(0.05, 1.2, omega_range=(0.5, 2.0, 3.0))
     assert str(info.value) == "waves.omega_range: expected 2 values, got 3 values"
     assert usvcore.Waves(0.05, 1.2, omega_range=(0.5, 2.0)).omega_range == (0.5, 2.0)
+
+
+def test_a_plant_s_step_is_the_run_setting_s() -> None:
+    for kwargs, exc, message in [
+        ({"dt": 0.0}, usvcore.ConfigurationError, "dt must be > 0, got 0"),
+        ({"dt": "1"}, TypeError, "dt: expected a float, got '1'"),
+        (
+            {"divergence_bound": -1.0},
+            usvcore.ConfigurationError,
+            "divergence_bound must be > 0, got -1",
+        ),
+    ]:
+        with pytest.raises(exc) as info:
+            usvcore.Plant(**kwargs)
+        assert str(info.value) == message

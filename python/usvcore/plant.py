@@ -83,12 +83,14 @@ def _core_plant(
         "actuator": None if act is None else act.to_core(plant.x_delta),
         **(env.to_core() if env is not None else {}),
     }
+    # dt and the bound are the run settings' (the core's schema checks and names them).
+    run = _core.check_setting("run", {"dt": dt, "divergence_bound": divergence_bound})
     core = _core.PlantCore(
         vessel=plant.to_dict(),
         disturbance_bias=dist.bias.tolist(),
         disturbance_terms=np.ascontiguousarray(dist.terms),
-        dt=real("dt", dt, positive=True),
-        divergence_bound=real("divergence_bound", divergence_bound, positive=True),
+        dt=run["dt"],
+        divergence_bound=run["divergence_bound"],
         extras=extras,
     )
     return core, plant, dist, env, act
