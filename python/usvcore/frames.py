@@ -154,13 +154,13 @@ def _flatten(prefix: str, value: Any, out: dict[str, Any]) -> None:
 
 
 def _controller_params(scenario: Scenario) -> dict[str, Any]:
-    from .controllers import Adsc, DobSmc, OpenLoop, Pid
+    from .controllers import Adsc, DobSmc, OpenLoop, PathFollowing, Pid
     from .laws import CompiledLaw, is_law
     from .spec import _vessel_doc
 
     c = scenario.controller
     doc: dict[str, Any]
-    if isinstance(c, DobSmc | Pid | Adsc | OpenLoop):
+    if isinstance(c, DobSmc | Pid | Adsc | OpenLoop | PathFollowing):
         # every setting, defaults included, so that a batch's columns are complete
         doc = c.to_core()
         if c.model is not None:
@@ -249,7 +249,10 @@ def batch_columns(batch: BatchResult) -> dict[str, NDArray[Any]]:
         as another controller's gain, is NaN or None there), then ``status``, ``message``,
         ``steps``, ``last_valid_time``, ``miac_x, miac_y, miac_psi``, ``peak_error_x, ...``,
         ``control_effort_X, control_effort_Y, control_effort_N``, ``observer_error_X, ...``
-        and ``limited_fraction``.
+        and ``limited_fraction``; for a batch with path followers whose records were kept
+        (``metrics_only=False``), also their :func:`usvcore.path_metrics` (transient 20 s):
+        ``rms_cross_track``, ``max_cross_track``, ``iae_cross_track`` and ``finish_time``
+        (NaN for the other runs, a failed one and an unfinished path's ``finish_time``).
     """
     rows = [scenario_row(s) for s in batch.scenarios]
     names: dict[str, None] = {}
@@ -271,6 +274,26 @@ def batch_columns(batch: BatchResult) -> dict[str, NDArray[Any]]:
             out[f"{metric}_{c}"] = values[:, j]
     assert batch.limited_fraction is not None
     out["limited_fraction"] = np.asarray(batch.limited_fraction)
+    out.update(_path_columns(batch))
+    return out
+
+
+#: The path-following figures in a batch's columns (:func:`usvcore.path_metrics`).
+PATH_METRICS = ("rms_cross_track", "max_cross_track", "iae_cross_track", "finish_time")
+
+
+def _path_columns(batch: BatchResult) -> dict[str, NDArray[Any]]:
+    results = batch.results
+    if results is None or not any(r is not None and r.path is not None for r in results):
+        return {}
+    out = {name: np.full(len(results), np.nan) for name in PATH_METRICS}
+    for i, r in enumerate(results):
+        if r is None or r.path is None or r.status != "ok" or r.t[-1] <= 20.0:
+            continue
+        m = r.path_metrics(transient=20.0)
+        for name in PATH_METRICS:
+            value = getattr(m, name)
+            out[name][i] = np.nan if value is None else value
     return out
 
 

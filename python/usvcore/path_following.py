@@ -52,6 +52,45 @@ def _store(obj: Any, checked: dict[str, Any], skip: tuple[str, ...] = ()) -> Non
 # ---- paths ----------------------------------------------------------------------------------
 
 
+def locate(path: Any, x: Any, y: Any, leg: Any = 0, *, advance: bool = True) -> dict[str, Any]:
+    """Where the points ``(x, y)`` are relative to ``path``: the core's geometry, the one a run
+    follows (``rust/core/src/guidance/path.rs``).
+
+    Parameters
+    ----------
+    path : WaypointPath or SegmentPath
+    x, y : float or array_like
+        Positions (m), NED (broadcast together).
+    leg : int or array_like
+        The leg each point is on (0 = the first); with ``advance``, the switching rule
+        ``L_k - s <= R`` is applied first from it (as a run does at each step start).
+    advance : bool
+        Apply the switching rule before locating.
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``e`` (the signed cross-track error, > 0 to starboard), ``s`` (along the leg), ``s_total``
+        (from the path's start), ``pi_p`` (the path angle), ``curvature``, ``speed`` (desired),
+        ``leg`` and ``finished`` (past the path's end), each of the points' shape.
+
+    Raises
+    ------
+    ConfigurationError
+        A position not finite, a leg outside ``0 ..= legs``.
+    """
+    xs, ys, legs = np.broadcast_arrays(
+        np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64), np.asarray(leg)
+    )
+    shape = xs.shape
+    n = max(xs.size, 1)
+    core = _core.PathBatchCore([path.to_core()] * n)
+    positions = np.ascontiguousarray(np.stack([xs.ravel(), ys.ravel()], axis=1).reshape(n, 2))
+    out = core.locate(positions, np.ascontiguousarray(legs.ravel(), dtype=np.int64), advance)
+    keys = ("e", "s", "s_total", "pi_p", "curvature", "speed", "leg", "finished")
+    return {k: np.asarray(out[k]).reshape(shape) for k in keys}
+
+
 @dataclass(frozen=True, eq=False)
 class WaypointPath:
     """Straight legs between waypoints (the path of MSS ``LOSchi.m``).
@@ -133,6 +172,25 @@ class WaypointPath:
         """
         del n
         return np.array(self.waypoints)
+
+    def locate(self, x: Any, y: Any, leg: Any = 0, *, advance: bool = True) -> dict[str, Any]:
+        """:func:`usvcore.path_following.locate` on this path.
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Positions (m).
+        leg : int or array_like
+            The leg (segment) each point is on.
+        advance : bool
+            Apply the switching rule first.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``e``, ``s``, ``s_total``, ``pi_p``, ``curvature``, ``speed``, ``leg``, ``finished``.
+        """
+        return locate(self, x, y, leg, advance=advance)
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -290,6 +348,25 @@ class SegmentPath:
         traj = self._trajectory()
         t = np.linspace(0.0, traj.t_final, n)
         return np.asarray(traj.evaluate(t)[0], dtype=np.float64)[:, :2]
+
+    def locate(self, x: Any, y: Any, leg: Any = 0, *, advance: bool = True) -> dict[str, Any]:
+        """:func:`usvcore.path_following.locate` on this path.
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Positions (m).
+        leg : int or array_like
+            The leg (segment) each point is on.
+        advance : bool
+            Apply the switching rule first.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``e``, ``s``, ``s_total``, ``pi_p``, ``curvature``, ``speed``, ``leg``, ``finished``.
+        """
+        return locate(self, x, y, leg, advance=advance)
 
     def to_core(self) -> dict[str, Any]:
         """The settings as the core takes them.
@@ -655,4 +732,5 @@ __all__ = [
     "SurgeHeadingPid",
     "WaypointPath",
     "get_path",
+    "locate",
 ]
