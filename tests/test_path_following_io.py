@@ -179,7 +179,7 @@ BAD = [
     (
         lambda: usvcore.PathFollowing(PATH, LOS, law="pid"),  # type: ignore[arg-type]
         TypeError,
-        "controller.law: expected SurgeHeadingPid or SurgeHeadingDobSmc, got str",
+        "controller.law: expected SurgeHeadingPid or SurgeHeadingDobSmc or PythonLaw or CompiledLaw, got str",
     ),
     (
         lambda: usvcore.PathFollowing(PATH, LOS, heading_filter=1.0),  # type: ignore[arg-type]

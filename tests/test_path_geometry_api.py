@@ -42,3 +42,47 @@ def test_a_batch_of_path_followers_has_their_figures_as_columns() -> None:
     assert cols["controller.guidance.lookahead"][0] == 5.0
     # without the records, no path columns (they are computed from the records)
     assert "rms_cross_track" not in usvcore.simulate_batch([follow]).to_dict()
+
+
+def test_a_user_law_under_guidance_is_the_built_in_law_when_it_computes_the_same() -> None:
+    """The PID of SurgeHeadingPid (no feed-forward) as a PythonLaw, from the reference the
+    guidance hands a user's law: the same run as the built-in law, to rounding."""
+    g = usvcore.SurgeHeadingPid(feedforward=False)
+
+    def pid(t, eta, nu, ref, z):
+        u_d = math.hypot(ref[1][0], ref[1][1])  # the path's speed along its tangent
+        e_psi = (eta[2] - ref[0][2] + math.pi) % (2 * math.pi) - math.pi
+        e_u, e_r = nu[0] - u_d, nu[2] - ref[1][2]
+        x = -g.kp_u * e_u - g.ki_u * z[0]
+        n = -(g.kp_psi * e_psi + g.kd_psi * e_r + g.ki_psi * z[1])
+        return np.array([x, 0.0, n]), np.array([e_u, e_psi])
+
+    path = WaypointPath([[0, 0], [30, 0], [30, 20]], speed=0.8, switch_radius=2.0)
+    kw = dict(
+        vessel="cybership2",
+        disturbance="none",
+        t_final=60.0,
+        dt=0.01,
+        environment=usvcore.Current(0.1, 1.0),
+    )
+    mine = usvcore.simulate(
+        None, PathFollowing(path, Los(4.0), law=usvcore.PythonLaw(pid, n_states=2)), **kw
+    )
+    built_in = usvcore.simulate(None, PathFollowing(path, Los(4.0), law=g), **kw)
+    assert mine.status == built_in.status == "ok"
+    np.testing.assert_allclose(mine.eta, built_in.eta, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(mine.path[:, 2], built_in.path[:, 2])  # the same switches
+    assert built_in.path[-1, 2] == 2.0  # the path was finished
+
+
+def test_a_user_law_under_guidance_has_at_most_two_states() -> None:
+    law = usvcore.PythonLaw(lambda t, eta, nu, ref, z: (np.zeros(3), np.zeros(3)), n_states=3)
+    pf = PathFollowing(WaypointPath([[0, 0], [10, 0]]), Los(5.0), law=law)
+    with pytest.raises(usvcore.ConfigurationError) as info:
+        usvcore.simulate(None, pf, vessel="cybership2", t_final=1.0)
+    assert str(info.value) == (
+        "controller.law: a law under guidance has at most 2 states (the guidance and the leg "
+        "take the other 4), got 3"
+    )
+    with pytest.raises(usvcore.ConfigurationError, match="cannot be written to a TOML"):
+        Scenario(None, pf, vessel="cybership2").to_toml()

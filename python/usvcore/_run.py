@@ -223,6 +223,8 @@ def prepare(spec: RunSpec) -> PreparedRun:
     law = None
     if isinstance(ctrl, PythonLaw | CompiledLaw):  # a user law runs in the controller's place
         law = ctrl.core_law(x0)  # an initial_state that raises: LawError
+    elif isinstance(ctrl, PathFollowing) and isinstance(ctrl.law, PythonLaw | CompiledLaw):
+        law = ctrl.law.core_law(x0)  # the surge/heading law under the guidance
     return PreparedRun(spec, tf, x0, grid, law)
 
 

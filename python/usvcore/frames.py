@@ -165,6 +165,9 @@ def _controller_params(scenario: Scenario) -> dict[str, Any]:
         doc = c.to_core()
         if c.model is not None:
             doc["model"] = _vessel_doc(c.model)
+        law: Any = getattr(c, "law", None)
+        if law is not None and is_law(law):  # a path follower's own law, described as data
+            doc["law"] = {"name": law.name, "type": type(law).__name__, "n_states": law.n_states}
     elif is_law(c):
         # a user law: what describes it as data (its code does not go into a table)
         doc = {"name": c.name, "type": type(c).__name__, "n_states": c.n_states}

@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from . import _core
 from ._settings import check, settings, stage_default
 from ._validate import frozen
+from .laws import CompiledLaw, PythonLaw, is_law
 from .surge_heading import SurgeHeadingDobSmc, SurgeHeadingLaw, SurgeHeadingPid
 from .trajectory import Arc, Line, PaperSet1, PaperSet2
 from .trajectory._base import EvaluateResult, Trajectory
@@ -560,8 +561,12 @@ class PathFollowing:
     path : WaypointPath, SegmentPath, "SET1", "SET2" or (n, 2) waypoints
     guidance : Los, Ilos or Alos
     heading_filter : HeadingFilter, optional
-    law : SurgeHeadingPid or SurgeHeadingDobSmc
-        Default: :class:`SurgeHeadingPid` with its defaults.
+    law : SurgeHeadingPid, SurgeHeadingDobSmc, PythonLaw or CompiledLaw
+        Default: :class:`SurgeHeadingPid` with its defaults. A user's law (at most 2 states)
+        is called with the guidance's reference: ``eta_d = (x_p, y_p, psi_ref)`` (the path's
+        closest point and the heading reference), ``eta_d-dot = (U_d cos pi_p, U_d sin pi_p,
+        r_ref)``, ``eta_d-ddot = (0, 0, r_ref-dot)``, and returns the whole ``tau`` (with a
+        water-jet, the sway the jet makes, ``-N / x_delta``, is the law's to give).
     model : Vessel, optional
         The nominal model of the law (the feed-forward, the observer); default: the simulated
         vessel.
@@ -584,7 +589,7 @@ class PathFollowing:
         object.__setattr__(self, "path", get_path(self.path))
         kinds = {
             "guidance": (Los, Ilos, Alos),
-            "law": (SurgeHeadingPid, SurgeHeadingDobSmc),
+            "law": (SurgeHeadingPid, SurgeHeadingDobSmc, PythonLaw, CompiledLaw),
             "heading_filter": (HeadingFilter, type(None)),
             "model": (Vessel, type(None)),
         }
@@ -593,7 +598,10 @@ class PathFollowing:
             if not isinstance(value, allowed):
                 names = " or ".join(t.__name__ for t in allowed if t is not type(None))
                 raise TypeError(f"controller.{name}: expected {names}, got {type(value).__name__}")
-        check(self, skip=("model",))
+        if is_law(self.law):  # a user's law: the core's default law stands in for its data
+            check(self, skip=("model", "law"), open_=("law",))
+        else:
+            check(self, skip=("model",))
 
     @classmethod
     def from_settings(cls, data: dict[str, Any], model: Vessel | None = None) -> PathFollowing:

@@ -306,6 +306,12 @@ def _controller_doc(c: Controller) -> Any:
             "scenario: its function is code, not data; keep the Scenario in Python (it "
             "pickles) or use a built-in controller"
         )
+    if isinstance(c, PathFollowing) and isinstance(c.law, PythonLaw | CompiledLaw):
+        raise ConfigurationError(
+            f"controller.law: a {type(c.law).__name__} ({c.law.name!r}) cannot be written to a "
+            "TOML scenario: its function is code, not data; keep the Scenario in Python (it "
+            "pickles) or use a built-in law"
+        )
     doc: dict[str, Any] = _without_none(c.to_core())
     if c.model is not None:
         doc["model"] = _vessel_doc(c.model)

@@ -213,6 +213,13 @@ pub enum CoreError {
         short(.time_constant)
     )]
     LagNeedsSampling { time_constant: f64 },
+    /// A user's law under a path follower's guidance with more states than the guidance leaves.
+    #[error(
+        "controller.law: a law under guidance has at most {max} states (the guidance and the leg \
+         take the other {}), got {got}",
+        crate::controller::CTRL_STATES - .max
+    )]
+    GuidedLawStates { got: usize, max: usize },
     /// The observer's `H` of (20) cannot be inverted.
     #[error("controller.h: H must be invertible, got det(H) = {}", short(.det))]
     NonInvertibleObserverGain { det: f64 },

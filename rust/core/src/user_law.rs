@@ -5,6 +5,8 @@
 //! as [`CoreError::Law`] (every run the binding makes goes through them).
 
 use crate::controller::callback::{CFnLaw, CallbackLaw, LawCallback, LawFailure};
+use crate::controller::path_following::{Guided, PathFollowing, GUIDED_LAW_STATES};
+use crate::controller::ControllerSpec;
 use crate::error::{CoreError, CoreResult};
 use crate::reference::StageSamples;
 use crate::simulation::{Run, RunConfig, RunOutput, Status};
@@ -27,9 +29,46 @@ macro_rules! with_law {
     };
 }
 
+/// The path follower a run's law runs under, if its controller is one (the law is then its
+/// surge/heading law, [`Guided`]).
+fn follower(run: &Run) -> Option<PathFollowing> {
+    match &run.config().controller {
+        ControllerSpec::PathFollowing(pf) => Some(pf.clone()),
+        _ => None,
+    }
+}
+
+/// `$body` with `$c` the law `$l`, or the law under the path follower `$pf` if there is one.
+macro_rules! guided {
+    ($pf:expr, $l:expr, $c:ident => $body:expr) => {
+        match $pf {
+            Some(follower) => {
+                let $c = &Guided { follower, law: $l };
+                $body
+            }
+            None => {
+                let $c = $l;
+                $body
+            }
+        }
+    };
+}
+
 impl<P: LawCallback> UserLaw<P> {
-    /// A run of `cfg` driven by this law.
+    /// A run of `cfg` driven by this law (under the guidance of `cfg`'s path follower, if it
+    /// has one: the law's states are then at most [`GUIDED_LAW_STATES`]).
     pub fn run(&self, cfg: RunConfig) -> CoreResult<Run> {
+        let n_states = with_law!(self, l => l.n_states());
+        if let ControllerSpec::PathFollowing(pf) = &cfg.controller {
+            if n_states > GUIDED_LAW_STATES {
+                return Err(CoreError::GuidedLawStates {
+                    got: n_states,
+                    max: GUIDED_LAW_STATES,
+                });
+            }
+            let pf = pf.clone();
+            return with_law!(self, l => Run::new_with(cfg, &Guided { follower: &pf, law: l }));
+        }
         with_law!(self, l => Run::new_with(cfg, l))
     }
 
@@ -64,7 +103,8 @@ pub fn advance<P: LawCallback, S: StageSamples + ?Sized>(
 ) -> CoreResult<()> {
     match law {
         Some(l) => {
-            with_law!(l, c => run.advance_with(c, samples))?;
+            let pf = follower(run);
+            with_law!(l, c => guided!(pf.as_ref(), c, g => run.advance_with(g, samples)))?;
             l.check()
         }
         None => run.advance(samples),
@@ -95,7 +135,8 @@ pub fn advance_path<P: LawCallback>(
 pub fn finish<P: LawCallback>(run: Run, law: Option<&UserLaw<P>>) -> CoreResult<RunOutput> {
     let out = match law {
         Some(l) => {
-            let out = with_law!(l, c => run.finish_with(c))?;
+            let pf = follower(&run);
+            let out = with_law!(l, c => guided!(pf.as_ref(), c, g => run.finish_with(g)))?;
             l.check().map(|()| out)?
         }
         None => run.finish()?,

@@ -269,6 +269,11 @@ impl<F: LawCallback> CallbackLaw<F> {
         })
     }
 
+    /// The number of the law's states.
+    pub fn n_states(&self) -> usize {
+        self.n_states
+    }
+
     /// The first failure of the law, if it failed (the run stopped there).
     pub fn failure(&self) -> Option<LawFailure> {
         let slot = self.failure.lock().unwrap_or_else(|e| e.into_inner());

@@ -321,3 +321,114 @@ impl Controller for PathFollowing {
         ([p.e, p.s_total, z[LEG], g.psi_d], reference)
     }
 }
+
+/// The most states a user's law under guidance may have: the guidance takes three of the
+/// controller's six, and the leg one.
+pub const GUIDED_LAW_STATES: usize = 2;
+
+/// A user's law (`L`, a [`super::callback::CallbackLaw`]) as the surge/heading law under a path
+/// follower's guidance: the law sees, as its reference, the path's closest point with the
+/// heading reference, `eta_d = (x_p, y_p, psi_ref)`, `eta_d-dot = (U_d cos pi_p, U_d sin pi_p,
+/// r_ref)`, `eta_d-ddot = (0, 0, r_ref-dot)` (`U_d` the path's speed; `psi_ref`, `r_ref`,
+/// `r_ref-dot` the heading filter's, or `(psi_d, 0, 0)` without one), and returns the whole
+/// `tau` (its sway force is the law's: with a water-jet, `-N / x_delta` is what the jet makes).
+/// Its states (at most [`GUIDED_LAW_STATES`]) are the controller's `z[3..5]`.
+pub struct Guided<'a, L> {
+    pub follower: &'a PathFollowing,
+    pub law: &'a L,
+}
+
+impl<L> Guided<'_, L> {
+    fn law_measurement<'r>(
+        &self,
+        m: &Measurement<'_>,
+        z: &CtrlState,
+        reference: &'r mut RefSample,
+    ) -> (Measurement<'r>, CtrlState, [f64; GUIDANCE_STATES]) {
+        let (g_state, _, leg) = PathFollowing::split(z);
+        let (g, g_dot) = self
+            .follower
+            .guidance
+            .evaluate(leg, &m.eta, &m.nu, &g_state);
+        let p = &g.point;
+        let (s, c) = p.pi_p.sin_cos();
+        *reference = RefSample {
+            eta: Vector3::new(m.eta[0] + p.e * s, m.eta[1] - p.e * c, g.reference.psi),
+            eta_dot: Vector3::new(p.speed * c, p.speed * s, g.reference.r),
+            eta_ddot: Vector3::new(0.0, 0.0, g.reference.r_dot),
+        };
+        let law_z = CtrlState::from_fn(|i, _| if i < GUIDED_LAW_STATES { z[3 + i] } else { 0.0 });
+        (
+            Measurement::with_rotation(m.t, m.eta, m.nu, reference, m.rot),
+            law_z,
+            g_dot,
+        )
+    }
+}
+
+impl<L: Controller> Controller for Guided<'_, L> {
+    const PATH: bool = true;
+
+    fn has_observer(&self) -> bool {
+        self.law.has_observer()
+    }
+
+    fn initial_state(&self, m: &Measurement<'_>) -> CtrlState {
+        let g = self.follower.guidance.initial_state(m.eta[2]);
+        let leg = self.follower.guidance.advance(0, &m.eta);
+        let mut z = CtrlState::from_column_slice(&[g[0], g[1], g[2], 0.0, 0.0, leg as f64]);
+        let mut reference = RefSample::default();
+        let (lm, _, _) = self.law_measurement(m, &z, &mut reference);
+        let law_z = self.law.initial_state(&lm);
+        z[3] = law_z[0];
+        z[4] = law_z[1];
+        z
+    }
+
+    #[inline]
+    fn control(&self, m: &Measurement<'_>, z: &CtrlState) -> ControlOutput {
+        let mut reference = RefSample::default();
+        let (lm, law_z, g_dot) = self.law_measurement(m, z, &mut reference);
+        let out = self.law.control(&lm, &law_z);
+        let mut state_dot = CtrlState::zeros();
+        state_dot[0] = g_dot[0];
+        state_dot[1] = g_dot[1];
+        state_dot[2] = g_dot[2];
+        state_dot[3] = out.state_dot[0];
+        state_dot[4] = out.state_dot[1];
+        ControlOutput {
+            tau: out.tau,
+            state_dot,
+            d_hat: out.d_hat,
+        }
+    }
+
+    #[inline]
+    fn state_dot_applied(&self, out: &ControlOutput, applied: &Vector3<f64>) -> CtrlState {
+        let inner = ControlOutput {
+            tau: out.tau,
+            state_dot: CtrlState::from_fn(|i, _| {
+                if i < GUIDED_LAW_STATES {
+                    out.state_dot[3 + i]
+                } else {
+                    0.0
+                }
+            }),
+            d_hat: out.d_hat,
+        };
+        let dot = self.law.state_dot_applied(&inner, applied);
+        let mut z_dot = out.state_dot;
+        z_dot[3] = dot[0];
+        z_dot[4] = dot[1];
+        z_dot
+    }
+
+    #[inline]
+    fn discrete_update(&self, m: &Measurement<'_>, z: &mut CtrlState) {
+        self.follower.discrete_update(m, z);
+    }
+
+    fn path_record(&self, m: &Measurement<'_>, z: &CtrlState) -> ([f64; 4], RefSample) {
+        self.follower.path_record(m, z)
+    }
+}

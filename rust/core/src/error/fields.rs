@@ -124,6 +124,7 @@ impl CoreError {
             E::ShorterThanStep { .. } => fixed("t_final"),
             E::RateLimitNeedsSampling => fixed("actuator.rate"),
             E::LagNeedsSampling { .. } => fixed("actuator.time_constant"),
+            E::GuidedLawStates { .. } => fixed("controller.law"),
             E::NonInvertibleObserverGain { .. } => fixed("controller.h"),
             E::WaveBandOverflow { .. } => fixed("waves.tp"),
             E::SingularObserverGain { name, .. }
@@ -193,6 +194,7 @@ impl CoreError {
             E::RepeatedWaypoint { point, .. } => Some(Field::Floats(point.to_vec())),
             E::CountOutOfRange { value, .. } => f(*value),
             E::LagNeedsSampling { time_constant } => f(*time_constant),
+            E::GuidedLawStates { got, .. } => f(*got),
             E::BadChannel { channel, .. } => f(*channel),
             E::DurationNotPositive { duration } | E::TooManySubSteps { duration, .. } => {
                 f(*duration)
