@@ -92,8 +92,47 @@ def locate(path: Any, x: Any, y: Any, leg: Any = 0, *, advance: bool = True) -> 
     return {k: np.asarray(out[k]).reshape(shape) for k in keys}
 
 
+class _PathMethods:
+    """What both kinds of path do with their settings: locate points, write the settings,
+    compare."""
+
+    def locate(self, x: Any, y: Any, leg: Any = 0, *, advance: bool = True) -> dict[str, Any]:
+        """:func:`usvcore.path_following.locate` on this path.
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Positions (m).
+        leg : int or array_like
+            The leg (segment) each point is on.
+        advance : bool
+            Apply the switching rule first.
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``e``, ``s``, ``s_total``, ``pi_p``, ``curvature``, ``speed``, ``leg``, ``finished``.
+        """
+        return locate(self, x, y, leg, advance=advance)
+
+    def to_core(self) -> dict[str, Any]:
+        """The settings as the core takes them.
+
+        Returns
+        -------
+        dict
+            ``kind`` and every field.
+        """
+        return settings(self)
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self.to_core() == other.to_core()  # type: ignore[attr-defined]
+
+    __hash__ = None  # type: ignore[assignment]
+
+
 @dataclass(frozen=True, eq=False)
-class WaypointPath:
+class WaypointPath(_PathMethods):
     """Straight legs between waypoints (the path of MSS ``LOSchi.m``).
 
     On leg ``k`` (from waypoint ``k`` to ``k + 1``, length ``L_k``) the vessel switches to the next
@@ -174,40 +213,6 @@ class WaypointPath:
         del n
         return np.array(self.waypoints)
 
-    def locate(self, x: Any, y: Any, leg: Any = 0, *, advance: bool = True) -> dict[str, Any]:
-        """:func:`usvcore.path_following.locate` on this path.
-
-        Parameters
-        ----------
-        x, y : float or array_like
-            Positions (m).
-        leg : int or array_like
-            The leg (segment) each point is on.
-        advance : bool
-            Apply the switching rule first.
-
-        Returns
-        -------
-        dict of str to ndarray
-            ``e``, ``s``, ``s_total``, ``pi_p``, ``curvature``, ``speed``, ``leg``, ``finished``.
-        """
-        return locate(self, x, y, leg, advance=advance)
-
-    def to_core(self) -> dict[str, Any]:
-        """The settings as the core takes them.
-
-        Returns
-        -------
-        dict
-            ``kind`` and every field.
-        """
-        return settings(self)
-
-    def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and self.to_core() == other.to_core()  # type: ignore[attr-defined]
-
-    __hash__ = None  # type: ignore[assignment]
-
 
 def _segment_data(segment: Any) -> dict[str, Any]:
     if isinstance(segment, Line):
@@ -218,7 +223,7 @@ def _segment_data(segment: Any) -> dict[str, Any]:
 
 
 @dataclass(frozen=True, eq=False)
-class SegmentPath:
+class SegmentPath(_PathMethods):
     """Line and arc segments from a start pose (the geometry of :class:`usvcore.SegmentTrajectory`,
     followed at a speed), or the paper's SET1 / SET2 curves by name (:meth:`paper`).
 
@@ -349,40 +354,6 @@ class SegmentPath:
         traj = self._trajectory()
         t = np.linspace(0.0, traj.t_final, n)
         return np.asarray(traj.evaluate(t)[0], dtype=np.float64)[:, :2]
-
-    def locate(self, x: Any, y: Any, leg: Any = 0, *, advance: bool = True) -> dict[str, Any]:
-        """:func:`usvcore.path_following.locate` on this path.
-
-        Parameters
-        ----------
-        x, y : float or array_like
-            Positions (m).
-        leg : int or array_like
-            The leg (segment) each point is on.
-        advance : bool
-            Apply the switching rule first.
-
-        Returns
-        -------
-        dict of str to ndarray
-            ``e``, ``s``, ``s_total``, ``pi_p``, ``curvature``, ``speed``, ``leg``, ``finished``.
-        """
-        return locate(self, x, y, leg, advance=advance)
-
-    def to_core(self) -> dict[str, Any]:
-        """The settings as the core takes them.
-
-        Returns
-        -------
-        dict
-            ``kind`` and every field.
-        """
-        return settings(self)
-
-    def __eq__(self, other: object) -> bool:
-        return type(other) is type(self) and self.to_core() == other.to_core()  # type: ignore[attr-defined]
-
-    __hash__ = None  # type: ignore[assignment]
 
 
 Path = WaypointPath | SegmentPath
