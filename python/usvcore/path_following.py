@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
-from ._settings import check, settings, stage_default
+from ._settings import _python, check, settings, stage_default
 from ._validate import frozen
 from .laws import CompiledLaw, PythonLaw, is_law
 from .surge_heading import SurgeHeadingDobSmc, SurgeHeadingLaw, SurgeHeadingPid
@@ -44,9 +44,7 @@ def _store(obj: Any, checked: dict[str, Any], skip: tuple[str, ...] = ()) -> Non
     for name, value in checked.items():
         if name == "kind" or name in skip:
             continue
-        if isinstance(value, list):
-            value = frozen(np.array(value, dtype=np.float64))
-        object.__setattr__(obj, name, value)
+        object.__setattr__(obj, name, _python(value))
     object.__setattr__(obj, "_settings", checked)
 
 

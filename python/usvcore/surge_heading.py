@@ -6,17 +6,9 @@ hands its fields to the core's checker at construction.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
-from typing import Any
 
-from . import _core
-from ._settings import check
-
-
-def _law_default(kind: str, name: str) -> Any:
-    value = _core.check_setting("law", {"kind": kind})[name]
-    return dataclasses.field(default=value)
+from ._settings import check, stage_default
 
 
 @dataclass(frozen=True)
@@ -44,12 +36,12 @@ class SurgeHeadingPid:
         Whether to add the model feed-forward.
     """
 
-    kp_u: float = _law_default("pid", "kp_u")
-    ki_u: float = _law_default("pid", "ki_u")
-    kp_psi: float = _law_default("pid", "kp_psi")
-    kd_psi: float = _law_default("pid", "kd_psi")
-    ki_psi: float = _law_default("pid", "ki_psi")
-    feedforward: bool = _law_default("pid", "feedforward")
+    kp_u: float = stage_default("law", "kp_u", kind="pid")
+    ki_u: float = stage_default("law", "ki_u", kind="pid")
+    kp_psi: float = stage_default("law", "kp_psi", kind="pid")
+    kd_psi: float = stage_default("law", "kd_psi", kind="pid")
+    ki_psi: float = stage_default("law", "ki_psi", kind="pid")
+    feedforward: bool = stage_default("law", "feedforward", kind="pid")
 
     kind = "pid"
 
@@ -79,15 +71,15 @@ class SurgeHeadingDobSmc:
         The initial estimates (N, N m).
     """
 
-    k: float = _law_default("dobsmc", "k")
-    epsilon_u: float = _law_default("dobsmc", "epsilon_u")
-    epsilon_psi: float = _law_default("dobsmc", "epsilon_psi")
-    delta_u: float = _law_default("dobsmc", "delta_u")
-    delta_psi: float = _law_default("dobsmc", "delta_psi")
-    h_u: float = _law_default("dobsmc", "h_u")
-    h_psi: float = _law_default("dobsmc", "h_psi")
-    d_hat0_u: float = _law_default("dobsmc", "d_hat0_u")
-    d_hat0_psi: float = _law_default("dobsmc", "d_hat0_psi")
+    k: float = stage_default("law", "k", kind="dobsmc")
+    epsilon_u: float = stage_default("law", "epsilon_u", kind="dobsmc")
+    epsilon_psi: float = stage_default("law", "epsilon_psi", kind="dobsmc")
+    delta_u: float = stage_default("law", "delta_u", kind="dobsmc")
+    delta_psi: float = stage_default("law", "delta_psi", kind="dobsmc")
+    h_u: float = stage_default("law", "h_u", kind="dobsmc")
+    h_psi: float = stage_default("law", "h_psi", kind="dobsmc")
+    d_hat0_u: float = stage_default("law", "d_hat0_u", kind="dobsmc")
+    d_hat0_psi: float = stage_default("law", "d_hat0_psi", kind="dobsmc")
 
     kind = "dobsmc"
 

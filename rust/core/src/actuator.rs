@@ -380,6 +380,14 @@ impl Actuator {
         }
     }
 
+    /// The water-jet's `x_delta`, if the actuator is one.
+    pub fn jet_x_delta(&self) -> Option<f64> {
+        match self {
+            Self::WaterJet(jet) => Some(jet.x_delta),
+            _ => None,
+        }
+    }
+
     /// Deliver `command` given the previous output; `period` is the control period (rate limits
     /// apply) or `None` (continuous-time control: magnitude limits only).
     #[inline]

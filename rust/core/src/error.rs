@@ -216,10 +216,13 @@ pub enum CoreError {
     /// A user's law under a path follower's guidance with more states than the guidance leaves.
     #[error(
         "controller.law: a law under guidance has at most {max} states (the guidance and the leg \
-         take the other {}), got {got}",
-        crate::controller::CTRL_STATES - .max
+         take the other {taken}), got {got}"
     )]
-    GuidedLawStates { got: usize, max: usize },
+    GuidedLawStates {
+        got: usize,
+        max: usize,
+        taken: usize,
+    },
     /// The observer's `H` of (20) cannot be inverted.
     #[error("controller.h: H must be invertible, got det(H) = {}", short(.det))]
     NonInvertibleObserverGain { det: f64 },

@@ -64,6 +64,7 @@ impl<P: LawCallback> UserLaw<P> {
                 return Err(CoreError::GuidedLawStates {
                     got: n_states,
                     max: GUIDED_LAW_STATES,
+                    taken: crate::controller::CTRL_STATES - GUIDED_LAW_STATES,
                 });
             }
             let pf = pf.clone();

@@ -181,17 +181,12 @@ impl ControllerSpec {
         })
     }
 
-    /// The controller for a run whose actuator is `actuator`: a path follower's command gets
-    /// the sway force a water-jet makes with its yaw moment (the others are unchanged).
-    pub fn for_actuator(&self, actuator: &crate::actuator::Actuator) -> CoreResult<Self> {
+    /// The controller for a run whose actuator is a water-jet at `jet_x_delta` (`None`: no
+    /// jet): a path follower's command gets the sway force the jet makes with its yaw moment
+    /// (the others are unchanged).
+    pub fn for_jet(&self, jet_x_delta: Option<f64>) -> CoreResult<Self> {
         match self {
-            Self::PathFollowing(pf) => {
-                let x_delta = match actuator {
-                    crate::actuator::Actuator::WaterJet(jet) => Some(jet.x_delta),
-                    _ => None,
-                };
-                Ok(Self::PathFollowing(pf.for_jet(x_delta)?))
-            }
+            Self::PathFollowing(pf) => Ok(Self::PathFollowing(pf.for_jet(jet_x_delta)?)),
             other => Ok(other.clone()),
         }
     }

@@ -75,7 +75,9 @@ impl Run {
     /// The one place a run's settings are checked as a whole (the record budget included).
     fn build(mut cfg: RunConfig, observer: bool) -> CoreResult<Self> {
         cfg.validate()?;
-        cfg.controller = cfg.controller.for_actuator(&cfg.optional_stages.actuator)?;
+        cfg.controller = cfg
+            .controller
+            .for_jet(cfg.optional_stages.actuator.jet_x_delta())?;
         let full = cfg.optional_stages.is_active() || cfg.controller.follows_path();
         let schedule = if full {
             cfg.validate_optional_stages()?
