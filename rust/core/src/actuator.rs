@@ -90,6 +90,7 @@
 
 use crate::error::{finite, CoreError, CoreResult};
 use crate::schema::{self, spread3, Setting, Value};
+use crate::trig;
 use crate::vessel::waterjet_tau;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -469,18 +470,21 @@ impl WaterJet {
         let (px, ps) = (command[0], command[2] / xd);
         let ((t_lo, t_hi), (d_lo, d_hi)) = self.intervals(prev, period);
         let in_delta = |d: f64| (d_lo..=d_hi).contains(&d);
-        let r = px.hypot(ps);
+        // sqrt, not hypot: a force squared does not overflow before the run's divergence bound.
+        let r = (px * px + ps * ps).sqrt();
         // The unconstrained solutions, forward first (each angle computed only if its thrust
-        // is allowed: atan2 is the costliest operation here).
+        // is allowed: atan2 is the costliest operation here). There `T cos(delta) = X` and
+        // `T sin(delta) = N / x_delta`, so (7) gives back the command's X and N and the sway
+        // force `-N / x_delta` without a sin_cos.
         for sign in [1.0, -1.0] {
             let t = sign * r;
             if !(t_lo..=t_hi).contains(&t) {
                 continue;
             }
-            let d = (sign * ps).atan2(sign * px);
+            let d = trig::atan2(sign * ps, sign * px);
             if in_delta(d) {
                 return ActuatorOutput {
-                    tau: waterjet_tau(t, d, xd),
+                    tau: Vector3::new(command[0], -ps, command[2]),
                     thrust: t,
                     delta: d,
                     limited: false,
@@ -490,9 +494,9 @@ impl WaterJet {
         // One branch: `sign` +1 (T >= 0) or -1 (T <= 0), T clamped to [lo, hi].
         let branch = |sign: f64, lo: f64, hi: f64| {
             let (qx, qs) = (sign * px, sign * ps);
-            let phi = qs.atan2(qx);
+            let phi = trig::atan2(qs, qx);
             let along = |d: f64| {
-                let (s, c) = d.sin_cos();
+                let (s, c) = trig::sin_cos(d);
                 qx * c + qs * s
             };
             let d = if in_delta(phi) {
@@ -502,7 +506,7 @@ impl WaterJet {
             } else {
                 d_lo
             };
-            let (s, c) = d.sin_cos();
+            let (s, c) = trig::sin_cos(d);
             let t = (px * c + ps * s).clamp(lo, hi);
             let (ex, es) = (t * c - px, t * s - ps);
             (t, d, ex * ex + es * es)

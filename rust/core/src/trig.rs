@@ -1,4 +1,5 @@
-//! `sin` and `cos` of one angle together, for the rotation `R(psi)` of (2) at every RK4 stage.
+//! `sin` and `cos` of one angle together, for the rotation `R(psi)` of (2) at every RK4 stage,
+//! and `atan` and `atan2`, for the path follower's line-of-sight guidance and closest points.
 //!
 //! The loop needs `(sin psi, cos psi)` once per stage. [`sin_cos`] is the classic fdlibm
 //! algorithm (FreeBSD `e_rem_pio2.c`, `k_sin.c`, `k_cos.c`; Sun Microsystems 1993, freely
@@ -22,6 +23,12 @@
 //! Arguments with `|x| >= 2^19 pi/2` (about 8.2e5 rad), and non-finite ones, go to the standard
 //! library's `sin_cos` unchanged. Tests find the result within 1 ulp of glibc's on dense and
 //! random sets of arguments, the doubles next to multiples of `pi/2` included.
+//!
+//! [`atan`] and [`atan2`] are fdlibm's `s_atan.c` and `e_atan2.c` in the same way (inlined, the
+//! polynomial by Estrin's scheme): the path follower's guidance `psi_d = pi_p - atan(e / Delta)`
+//! and, on an arc, the closest point's angle `atan2` are on the same chain at every stage. Tests
+//! find them within 1 ulp (`atan`) and 2 ulp (`atan2`) of glibc's; zeros, infinities and NaN go
+//! to the standard library.
 
 use std::f64::consts::{FRAC_2_PI, FRAC_PI_2};
 
@@ -134,6 +141,140 @@ fn sin_cos_rare(x: f64) -> (f64, f64) {
     } else {
         x.sin_cos()
     }
+}
+
+// ---- atan and atan2 -------------------------------------------------------------------------
+//
+// fdlibm's `s_atan.c` and `e_atan2.c` (Sun Microsystems 1993, freely redistributable): the
+// argument reduced to `|t| <= 7/16` by one of four identities around 1/2, 1, 3/2 and infinity,
+// `atan(a) = atan(c) + atan((a - c) / (1 + a c))`, then an odd minimax polynomial of degree 23
+// in `t`, within 1 ulp. The polynomial is split in two in `t^4` (as fdlibm does) and each half
+// evaluated by Estrin's scheme, so that its dependency chain is short (the path follower waits on
+// `atan(e / Delta)` at every RK4 stage, and on an arc on `atan2` for the closest point).
+
+/// `atan(c)` for the reduction points `c` = 1/2, 1, 3/2 and infinity, as a high part...
+const ATAN_HI: [f64; 4] = [
+    f64::from_bits(0x3FDDAC67_0561BB4F),
+    f64::from_bits(0x3FE921FB_54442D18),
+    f64::from_bits(0x3FEF730B_D281F69B),
+    f64::from_bits(0x3FF921FB_54442D18),
+];
+/// ... and its low part.
+const ATAN_LO: [f64; 4] = [
+    f64::from_bits(0x3C7A2B7F_222F65E2),
+    f64::from_bits(0x3C81A626_33145C07),
+    f64::from_bits(0x3C700788_7AF0CBBD),
+    f64::from_bits(0x3C91A626_33145C07),
+];
+const AT: [f64; 11] = [
+    f64::from_bits(0x3FD55555_5555550D),
+    f64::from_bits(0xBFC99999_9998EBC4),
+    f64::from_bits(0x3FC24924_920083FF),
+    f64::from_bits(0xBFBC71C6_FE231671),
+    f64::from_bits(0x3FB745CD_C54C206E),
+    f64::from_bits(0xBFB3B0F2_AF749A6D),
+    f64::from_bits(0x3FB10D66_A0D03D51),
+    f64::from_bits(0xBFADDE2D_52DEFD9A),
+    f64::from_bits(0x3FA97B4B_24760DEB),
+    f64::from_bits(0xBFA2B444_2C6A6C2F),
+    f64::from_bits(0x3F90AD3A_E322DA11),
+];
+/// `pi - ATAN_HI[3] * 2`, the low part of `pi`.
+const PI_LO: f64 = f64::from_bits(0x3CA1A626_33145C07);
+/// Below this `atan x = x` in double precision.
+const ATAN_TINY: f64 = 1.0 / 134_217_728.0; // 2^-27
+/// At and beyond this `atan x` rounds to `pi/2`.
+const ATAN_HUGE: f64 = f64::from_bits(0x44100000_00000000); // 2^66
+
+/// `t - t^3 p(t^2)`, the kernel of [`atan`] for `|t| <= 7/16`: fdlibm's polynomial, its even and
+/// odd halves in `w = t^4` by Estrin's scheme.
+#[inline(always)]
+fn atan_kernel(t: f64) -> f64 {
+    let z = t * t;
+    let w = z * z;
+    let w2 = w * w;
+    let w4 = w2 * w2;
+    let s1 = z * ((AT[0] + w * AT[2]) + w2 * (AT[4] + w * AT[6]) + w4 * (AT[8] + w * AT[10]));
+    let s2 = w * ((AT[1] + w * AT[3]) + w2 * (AT[5] + w * AT[7]) + w4 * AT[9]);
+    t * (s1 + s2)
+}
+
+/// `atan x` in `[-pi/2, pi/2]`, within 1 ulp (fdlibm's algorithm; NaN gives NaN).
+#[inline(always)]
+pub fn atan(x: f64) -> f64 {
+    let a = x.abs();
+    if a < 0.4375 {
+        if a < ATAN_TINY {
+            return x;
+        }
+        return x - atan_kernel(x);
+    }
+    if a >= ATAN_HUGE || a.is_nan() {
+        return atan_rare(x);
+    }
+    let (id, t) = if a < 1.1875 {
+        if a < 0.6875 {
+            (0, (2.0 * a - 1.0) / (2.0 + a))
+        } else {
+            (1, (a - 1.0) / (a + 1.0))
+        }
+    } else if a < 2.4375 {
+        (2, (a - 1.5) / (1.0 + 1.5 * a))
+    } else {
+        (3, -1.0 / a)
+    };
+    let z = ATAN_HI[id] - ((atan_kernel(t) - ATAN_LO[id]) - t);
+    z.copysign(x)
+}
+
+/// [`atan`] of NaN and of `|x| >= 2^66`.
+#[cold]
+#[inline(never)]
+fn atan_rare(x: f64) -> f64 {
+    if x.is_nan() {
+        x
+    } else {
+        (ATAN_HI[3] + ATAN_LO[3]).copysign(x)
+    }
+}
+
+/// `atan2(y, x)`, the angle of the point `(x, y)` in `(-pi, pi]`, within 2 ulp (fdlibm's
+/// algorithm: `atan(|y / x|)` placed in the quadrant of `(x, y)`). Zeros, infinities and NaN go
+/// to the standard library's `atan2` (IEEE 754's special cases), as do `x = 1`'s.
+#[inline(always)]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    // One test for the ordinary case: both finite and nonzero.
+    let ordinary = ax > 0.0 && ay > 0.0 && ax < f64::INFINITY && ay < f64::INFINITY;
+    if !ordinary {
+        return atan2_rare(y, x);
+    }
+    let k = exponent(y) - exponent(x);
+    let z = if k > 60 {
+        // |y / x| > 2^60: the angle is pi/2 to the last bit.
+        ATAN_HI[3] + 0.5 * PI_LO
+    } else if x < 0.0 && k < -60 {
+        // |y| << |x|, x < 0: pi - tiny, below.
+        0.0
+    } else {
+        atan(ay / ax)
+    };
+    if k > 60 {
+        return z.copysign(y);
+    }
+    match (x < 0.0, y < 0.0) {
+        (false, false) => z,
+        (false, true) => -z,
+        (true, false) => std::f64::consts::PI - (z - PI_LO),
+        (true, true) => (z - PI_LO) - std::f64::consts::PI,
+    }
+}
+
+/// [`atan2`] of zeros, infinities and NaN: the standard library's.
+#[cold]
+#[inline(never)]
+fn atan2_rare(y: f64, x: f64) -> f64 {
+    y.atan2(x)
 }
 
 #[cfg(test)]
@@ -261,5 +402,129 @@ mod tests {
             let n = (shifted - ROUND) as i64;
             assert_eq!(shifted.to_bits() & 3, (n & 3) as u64, "x = {x}, n = {n}");
         }
+    }
+    /// Largest ulp distance of `f` from `g` over `xs`, and where.
+    fn worst_of(
+        xs: impl Iterator<Item = f64>,
+        f: impl Fn(f64) -> f64,
+        g: impl Fn(f64) -> f64,
+    ) -> (u64, f64) {
+        let (mut w, mut at) = (0, 0.0);
+        for x in xs {
+            let u = ulps(f(x), g(x));
+            if u > w {
+                (w, at) = (u, x);
+            }
+        }
+        (w, at)
+    }
+
+    #[test]
+    fn atan_within_one_ulp_of_libm_on_a_dense_grid_and_across_its_breakpoints() {
+        // Every 1e-5 over [-20, 20] (the e / Delta a path follower sees), and the doubles next to
+        // the reduction's breakpoints 7/16, 11/16, 19/16, 39/16 and 2^-27.
+        let grid = (-2_000_000..=2_000_000).map(|i| i as f64 * 1e-5);
+        let edges = [0.4375, 0.6875, 1.1875, 2.4375, ATAN_TINY]
+            .into_iter()
+            .flat_map(|c: f64| {
+                let (mut lo, mut hi) = (c, c);
+                let mut v = vec![c, -c];
+                for _ in 0..64 {
+                    lo = lo.next_down();
+                    hi = hi.next_up();
+                    v.extend([lo, hi, -lo, -hi]);
+                }
+                v
+            });
+        let (w, x) = worst_of(grid.chain(edges), atan, f64::atan);
+        assert!(w <= 1, "atan {w} ulp at x = {x}");
+    }
+
+    #[test]
+    fn atan_within_one_ulp_of_libm_on_random_arguments_of_every_scale() {
+        let mut rng = Rng::new(13);
+        let xs = (0..2_000_000).map(move |_| {
+            let scale = 10f64.powf(rng.uniform() * 44.0 - 22.0); // 1e-22 .. 1e22
+            (2.0 * rng.uniform() - 1.0) * scale
+        });
+        let (w, x) = worst_of(xs, atan, f64::atan);
+        assert!(w <= 1, "atan {w} ulp at x = {x}");
+    }
+
+    #[test]
+    fn atan_special_values() {
+        assert_eq!(atan(0.0).to_bits(), 0f64.to_bits());
+        assert_eq!(atan(-0.0).to_bits(), (-0f64).to_bits());
+        assert_eq!(atan(1e-300), 1e-300);
+        assert_eq!(atan(1.0), std::f64::consts::FRAC_PI_4);
+        assert_eq!(atan(f64::INFINITY), FRAC_PI_2);
+        assert_eq!(atan(f64::NEG_INFINITY), -FRAC_PI_2);
+        assert_eq!(atan(ATAN_HUGE), FRAC_PI_2);
+        assert_eq!(atan(-1e300), -FRAC_PI_2);
+        assert!(atan(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn atan2_within_two_ulp_of_libm_in_every_quadrant_and_scale() {
+        let mut rng = Rng::new(17);
+        let (mut w, mut at) = (0, (0.0, 0.0));
+        for _ in 0..2_000_000 {
+            let mut pick = || {
+                let scale = 10f64.powf(rng.uniform() * 40.0 - 20.0); // 1e-20 .. 1e20
+                (2.0 * rng.uniform() - 1.0) * scale
+            };
+            let (y, x) = (pick(), pick());
+            let u = ulps(atan2(y, x), y.atan2(x));
+            if u > w {
+                (w, at) = (u, (y, x));
+            }
+        }
+        assert!(w <= 2, "atan2 {w} ulp at (y, x) = {at:?}");
+        // The unit circle, every 1e-5 rad: the closest-point angles of an arc.
+        let (mut w, mut at) = (0, 0.0);
+        for i in -314_160..=314_160 {
+            let a = i as f64 * 1e-5;
+            let (s, c) = a.sin_cos();
+            let u = ulps(atan2(s, c), s.atan2(c));
+            if u > w {
+                (w, at) = (u, a);
+            }
+        }
+        assert!(w <= 2, "atan2 {w} ulp on the unit circle at angle {at}");
+    }
+
+    #[test]
+    fn atan2_special_values_are_the_standard_librarys() {
+        let vals = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            1e-310,
+            -1e-310,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for y in vals {
+            for x in vals {
+                let (a, b) = (atan2(y, x), y.atan2(x));
+                assert!(
+                    a.to_bits() == b.to_bits() || ulps(a, b) <= 2 || (a.is_nan() && b.is_nan()),
+                    "atan2({y}, {x}) = {a}, std {b}"
+                );
+            }
+        }
+        // The axes exactly, and the far ends of the exponent-difference shortcuts.
+        assert_eq!(atan2(1.0, 0.0), FRAC_PI_2);
+        assert_eq!(atan2(0.0, -1.0), PI);
+        assert_eq!(atan2(-0.0, -1.0), -PI);
+        assert_eq!(atan2(1e200, 1e-200), FRAC_PI_2);
+        assert_eq!(atan2(-1e200, -1e-200), -FRAC_PI_2);
+        assert_eq!(atan2(1e-200, -1e200), PI);
+        assert_eq!(atan2(-1e-200, -1e200), -PI);
+        assert_eq!(atan2(1e-200, 1e200), 1e-200f64.atan2(1e200));
     }
 }

@@ -444,7 +444,7 @@ impl Vessel {
     }
 
     /// `(C(nu) + D(nu)) nu`, the velocity-dependent forces of (3).
-    #[inline]
+    #[inline(always)]
     pub fn velocity_forces(&self, nu: &Vector3<f64>) -> Vector3<f64> {
         self.coriolis_times(nu, nu) + self.damping_forces(nu)
     }

@@ -238,6 +238,7 @@ impl PathFollowing {
         (g, g_dot, out, forces)
     }
 
+    #[inline(always)]
     fn output(&self, g_dot: &[f64; GUIDANCE_STATES], out: &SurgeHeadingOutput) -> ControlOutput {
         let mut state_dot = CtrlState::zeros();
         state_dot[0] = g_dot[0];
@@ -267,7 +268,7 @@ impl Controller for PathFollowing {
         CtrlState::from_column_slice(&[g[0], g[1], g[2], l[0], l[1], leg as f64])
     }
 
-    #[inline]
+    #[inline(always)]
     fn control(&self, m: &Measurement<'_>, z: &CtrlState) -> ControlOutput {
         self.control_with_forces(m, z).0
     }
@@ -276,7 +277,7 @@ impl Controller for PathFollowing {
         Some(&self.model)
     }
 
-    #[inline]
+    #[inline(always)]
     fn control_with_forces(
         &self,
         m: &Measurement<'_>,
@@ -310,7 +311,7 @@ impl Controller for PathFollowing {
         let (g_state, _, leg) = Self::split(z);
         let (g, _) = self.guidance.evaluate(leg, &m.eta, &m.nu, &g_state);
         let p = &g.point;
-        let (s, c) = p.pi_p.sin_cos();
+        let (s, c) = crate::trig::sin_cos(p.pi_p);
         // The closest point: the normal of the path at it is (-sin pi_p, cos pi_p), along
         // which e is measured.
         let reference = RefSample {
@@ -351,7 +352,7 @@ impl<L> Guided<'_, L> {
             .guidance
             .evaluate(leg, &m.eta, &m.nu, &g_state);
         let p = &g.point;
-        let (s, c) = p.pi_p.sin_cos();
+        let (s, c) = crate::trig::sin_cos(p.pi_p);
         *reference = RefSample {
             eta: Vector3::new(m.eta[0] + p.e * s, m.eta[1] - p.e * c, g.reference.psi),
             eta_dot: Vector3::new(p.speed * c, p.speed * s, g.reference.r),

@@ -84,7 +84,7 @@ impl HeadingFilter {
 
     /// The reference and the state's derivative `[psi_f-dot, r_f-dot]` for the command `psi_d`
     /// and the state `[psi_f, r_f]`.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, psi_d: f64, state: [f64; 2]) -> (HeadingRef, [f64; 2]) {
         let [psi_f, r_f] = state;
         let wn = self.natural_frequency;
@@ -101,7 +101,7 @@ impl HeadingFilter {
 }
 
 /// The reference with or without a filter: without, `(psi_d, 0, 0)` and a zero derivative.
-#[inline]
+#[inline(always)]
 pub fn reference(
     filter: Option<&HeadingFilter>,
     psi_d: f64,

@@ -43,6 +43,7 @@
 use super::PathPoint;
 use crate::error::{finite, positive, CoreError, CoreResult};
 use crate::kinematics::wrap_turns;
+use crate::trig;
 use serde::Serialize;
 
 /// The settings of a guidance law (`"kind"`: `"los"`, `"ilos"` or `"alos"`), read by the
@@ -181,20 +182,20 @@ impl Guidance {
 
     /// `(psi_d, state-dot)` at the path point `pp`, the speed over ground `hypot(u, v)` and the
     /// law's state (`e_int` for ILOS, `beta_hat` for ALOS, unused by LOS, whose derivative is 0).
-    #[inline]
+    #[inline(always)]
     pub fn heading(&self, pp: &PathPoint, speed_over_ground: f64, state: f64) -> (f64, f64) {
         let delta = self.delta(speed_over_ground);
         let e = pp.e;
         match self.kind {
-            LawKind::Los => (wrap_turns(pp.pi_p - (e / delta).atan()), 0.0),
+            LawKind::Los => (wrap_turns(pp.pi_p - trig::atan(e / delta)), 0.0),
             LawKind::Ilos { kappa } => {
                 let z = e + kappa * state;
-                let psi_d = wrap_turns(pp.pi_p - (z / delta).atan());
+                let psi_d = wrap_turns(pp.pi_p - trig::atan(z / delta));
                 (psi_d, delta * e / (delta * delta + z * z))
             }
             LawKind::Alos { gamma } => {
-                let psi_d = wrap_turns(pp.pi_p - state - (e / delta).atan());
-                (psi_d, gamma * delta * e / delta.hypot(e))
+                let psi_d = wrap_turns(pp.pi_p - state - trig::atan(e / delta));
+                (psi_d, gamma * delta * e / (delta * delta + e * e).sqrt())
             }
         }
     }

@@ -213,7 +213,7 @@ impl GuidanceSystem {
 
     /// The guidance at the pose `eta`, the velocity `nu` (body frame, over ground) and the
     /// states `z`, on leg `leg`: its output and the states' derivatives (every RK4 stage).
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(
         &self,
         leg: usize,
@@ -222,11 +222,11 @@ impl GuidanceSystem {
         z: &[f64; GUIDANCE_STATES],
     ) -> (GuidanceOutput, [f64; GUIDANCE_STATES]) {
         let point = self.path.locate(leg, eta[0], eta[1]);
-        // The speed over ground only where Delta grows with it (hypot is costly at every stage).
+        // The speed over ground only where Delta grows with it (a sqrt at every stage).
         let sog = if self.law.lookahead_time == 0.0 {
             0.0
         } else {
-            nu[0].hypot(nu[1])
+            (nu[0] * nu[0] + nu[1] * nu[1]).sqrt()
         };
         let (psi_d, law_dot) = self.law.heading(&point, sog, z[0]);
         let (reference, filter_dot) =

@@ -43,6 +43,7 @@ use crate::error::{finite, positive, CoreError, CoreResult};
 use crate::kinematics::wrap_turns;
 use crate::schema::py_float;
 use crate::trajectory::{PaperPath, SET1_JOINTS, SET2_JOINT};
+use crate::trig;
 use serde::Serialize;
 use std::f64::consts::PI;
 
@@ -165,7 +166,7 @@ struct Line {
 
 impl Line {
     /// `(pi_p, s, e, curvature)` of `(x, y)`.
-    #[inline]
+    #[inline(always)]
     fn project(&self, x: f64, y: f64) -> (f64, f64, f64, f64) {
         let (dx, dy) = (x - self.x0, y - self.y0);
         let s = dx * self.cos + dy * self.sin;
@@ -189,14 +190,16 @@ struct Arc {
 }
 
 impl Arc {
-    #[inline]
+    #[inline(always)]
     fn project(&self, x: f64, y: f64) -> (f64, f64, f64, f64) {
         let (dx, dy) = (x - self.cx, y - self.cy);
-        let rho = dx.hypot(dy);
+        // sqrt, not hypot: distances on a path neither overflow nor underflow when squared,
+        // and libm's hypot (careful about both) is several times slower.
+        let rho = (dx * dx + dy * dy).sqrt();
         let phi = if rho <= 1e-12 * self.radius {
             0.0
         } else {
-            let psi = (self.sigma * dx).atan2(-self.sigma * dy);
+            let psi = trig::atan2(self.sigma * dx, -self.sigma * dy);
             let mid = 0.5 * self.sweep;
             mid + wrap_turns(self.sigma * (psi - self.psi0) - mid)
         };
@@ -222,7 +225,7 @@ struct Leg {
 }
 
 impl Leg {
-    #[inline]
+    #[inline(always)]
     fn project(&self, x: f64, y: f64) -> (f64, f64, f64, f64) {
         match &self.shape {
             Shape::Line(l) => l.project(x, y),
@@ -263,7 +266,7 @@ impl Path {
 
     /// Where `(x, y)` is relative to leg `leg` (`leg >= legs()`: the line after the last leg,
     /// `finished`). Pure: evaluated at every RK4 stage on the leg held for the step.
-    #[inline]
+    #[inline(always)]
     pub fn locate(&self, leg: usize, x: f64, y: f64) -> PathPoint {
         let n = self.legs.len();
         if leg < n {

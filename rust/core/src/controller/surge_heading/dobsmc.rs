@@ -195,7 +195,7 @@ impl SurgeHeadingDobSmc {
     }
 
     /// The sliding variables `(s_u, s_psi)`.
-    #[inline]
+    #[inline(always)]
     pub fn surfaces(&self, nu: &Vector3<f64>, psi: f64, r: &SurgeHeadingRef) -> Vector2<f64> {
         let e_psi = wrap_turns(psi - r.psi_d);
         Vector2::new(nu[0] - r.u_d, (nu[2] - r.r_d) + self.spec.k * e_psi)
@@ -231,7 +231,7 @@ impl SurgeHeadingLaw for SurgeHeadingDobSmc {
     }
 
     /// The law and the model's `(C + D) nu` it used.
-    #[inline]
+    #[inline(always)]
     fn control_with_forces(
         &self,
         nu: &Vector3<f64>,

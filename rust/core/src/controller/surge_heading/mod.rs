@@ -190,7 +190,7 @@ impl SurgeHeadingLaw for SurgeHeading {
     fn initial_state(&self, nu: &Vector3<f64>) -> LawState {
         dispatch!(self, l => l.initial_state(nu))
     }
-    #[inline]
+    #[inline(always)]
     fn control(
         &self,
         nu: &Vector3<f64>,
@@ -200,7 +200,7 @@ impl SurgeHeadingLaw for SurgeHeading {
     ) -> SurgeHeadingOutput {
         dispatch!(self, l => l.control(nu, psi, reference, state))
     }
-    #[inline]
+    #[inline(always)]
     fn control_with_forces(
         &self,
         nu: &Vector3<f64>,
@@ -210,7 +210,7 @@ impl SurgeHeadingLaw for SurgeHeading {
     ) -> (SurgeHeadingOutput, Option<Vector3<f64>>) {
         dispatch!(self, l => l.control_with_forces(nu, psi, reference, state))
     }
-    #[inline]
+    #[inline(always)]
     fn state_dot_applied(&self, out: &SurgeHeadingOutput, applied: &Vector3<f64>) -> LawState {
         dispatch!(self, l => l.state_dot_applied(out, applied))
     }

@@ -116,7 +116,7 @@ impl SurgeHeadingPid {
     }
 
     /// `(X_ff, N_ff)` of the module doc (zero without feed-forward).
-    #[inline]
+    #[inline(always)]
     pub fn feedforward(&self, r: &SurgeHeadingRef) -> (f64, f64) {
         match &self.feedforward {
             None => (0.0, 0.0),
@@ -144,7 +144,7 @@ impl SurgeHeadingLaw for SurgeHeadingPid {
         LawState::zeros()
     }
 
-    #[inline]
+    #[inline(always)]
     fn control(
         &self,
         nu: &Vector3<f64>,
