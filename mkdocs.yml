@@ -35,6 +35,7 @@ nav:
       - Simulation: api/simulation.md
       - Vessel, disturbance, environment: api/models.md
       - Controllers, actuators, sampling: api/control.md
+      - User control laws: api/laws.md
       - Path following: api/path_following.md
       - Trajectories: api/trajectory.md
       - Linear models, identification, design: api/design.md

@@ -63,6 +63,9 @@ _LAZY = {
     "certify": ("usvcore.stability", "certify"),
     "Certificate": ("usvcore.stability", "Certificate"),
     "observer_gain": ("usvcore.design", "observer_gain"),
+    # The environments' error; usvcore.envs needs gymnasium (the gym extra), so it is not in
+    # __all__ (`from usvcore import *` must work without it).
+    "EpisodeError": ("usvcore.envs", "EpisodeError"),
 }
 
 

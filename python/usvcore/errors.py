@@ -7,10 +7,10 @@ Every usvcore error derives from :class:`UsvcoreError`, itself a :class:`ValueEr
 - :class:`MemoryLimitError`: a run whose records would not fit; the message says what would.
 - :class:`DesignError`: the observer-gain design (LMI (29)-(31)) failed, and why.
 - :class:`DivergenceError`: a quantity asked of a diverged run (its MIAC) does not exist.
+- :class:`LawError`: a user's control law (:class:`usvcore.PythonLaw`, ...) failed in a run.
 
-The first three (and :class:`usvcore.LawError`) are declared once in the Rust binding
-(``usvcore._core``) so that core errors map to them directly; an argument of the wrong type is
-a :class:`TypeError`.
+The first three and :class:`LawError` are declared once in the compiled core so that core
+errors map to them directly; an argument of the wrong type is a :class:`TypeError`.
 
 Fields of an error
 ------------------
@@ -48,7 +48,7 @@ from __future__ import annotations
 
 from typing import TypeVar
 
-from ._core import ERROR_ATTRIBUTES, ConfigurationError, MemoryLimitError, UsvcoreError
+from ._core import ERROR_ATTRIBUTES, ConfigurationError, LawError, MemoryLimitError, UsvcoreError
 
 #: The fields every usvcore exception carries as attributes (see the module docs).
 ATTRIBUTES: tuple[str, ...] = tuple(ERROR_ATTRIBUTES)
@@ -105,6 +105,7 @@ __all__ = [
     "ConfigurationError",
     "DesignError",
     "DivergenceError",
+    "LawError",
     "MemoryLimitError",
     "UsvcoreError",
     "renamed",

@@ -12,8 +12,9 @@ Importing this package registers ``"usvcore/PathTracking-v0"`` and
 
 The scalar environment is :class:`PathTrackingEnv`; the vector one,
 :class:`PathTrackingVectorEnv`, steps all its vessels in one core call. The task (observation,
-reward, termination, options) is documented in :mod:`usvcore.envs._tracking` and
-:class:`TaskOptions`.
+reward, termination, options) is documented in the API reference ("Plant stepping, Gymnasium")
+and in :class:`TaskOptions` and :class:`FollowingOptions`. A ``step`` before ``reset`` or after
+the end of an episode raises :class:`EpisodeError`.
 """
 
 from __future__ import annotations
@@ -29,6 +30,9 @@ from .path_following import PathFollowingEnv
 from .path_tracking import PathTrackingEnv
 from .vector import PathTrackingVectorEnv
 from .vector_following import PathFollowingVectorEnv
+
+# Shown as usvcore.envs.EpisodeError in tracebacks, where users import it from.
+EpisodeError.__module__ = __name__
 
 ENV_ID = "usvcore/PathTracking-v0"
 FOLLOWING_ENV_ID = "usvcore/PathFollowing-v0"

@@ -1,8 +1,7 @@
 """The path-following task of ``usvcore/PathFollowing-v0``, shared by the scalar and the vector
 environment: episodes (path, current, initial state) drawn from each environment's own random
 generator, ``n`` plants stepped through one :class:`usvcore.PlantBatch` call and ``n`` paths
-located through one core call (``usvcore._core.PathBatchCore``, over
-``usvcore_core::guidance::Path``) per step.
+located through one core call per step.
 
 The scalar environment is this with ``n = 1``; the vector environment with ``n = num_envs``.
 Both draw an environment's episode from its own generator in the same order (path, current,

@@ -24,7 +24,7 @@ Reward after holding ``tau`` for one control period, with weights ``(w_p, w_psi,
 ``-(w_p |e_xy|^2 + w_psi e_psi^2 + w_tau sum((tau / tau_max)^2))``.
 
 Observations and rewards are always finite (``docs/reliability.md``): :class:`TaskOptions`
-(:mod:`usvcore.envs._options`) refuses the options that could make them overflow, and a vessel
+refuses the options that could make them overflow, and a vessel
 that diverges ends its episode at its last valid state (:class:`Tracker`). Before anything is
 allocated, :func:`check_budget` refuses references that would not fit in ``max_record_bytes``
 (:class:`usvcore.MemoryLimitError`) and :func:`check_steps` episodes a plant could not finish.

@@ -2,7 +2,7 @@
 a Gymnasium 1.x environment.
 
 The task (action, observation, reward, termination, options) is documented in
-:mod:`usvcore.envs._following` and :class:`usvcore.envs.FollowingOptions`. An action is
+the API reference's Gymnasium page and :class:`usvcore.envs.FollowingOptions`. An action is
 ``[a_T, a_delta]`` in ``[-1, 1]^2`` (float32): the jet's thrust and nozzle angle scaled to
 their ranges, held for the control period; the force on the plant is (7).
 ``info``: ``t`` (s), ``state`` ``[eta, nu]``, ``leg``, ``e`` (m), ``s_total`` (m), ``thrust``

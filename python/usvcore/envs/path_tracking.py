@@ -1,6 +1,6 @@
 """``usvcore/PathTracking-v0``: one vessel tracking a path, a Gymnasium 1.x environment.
 
-The task (observation, reward, options) is documented in :mod:`usvcore.envs._tracking`. An
+The task (observation, reward, options) is documented in the API reference's Gymnasium page. An
 action is the body-frame force ``tau = [X, Y, N]`` (a Box within the actuator's limits, float32;
 values outside are saturated by the actuator), held for the control period.
 ``terminated``: the vessel diverged or its position error passed ``error_bound``;
@@ -237,7 +237,7 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         -------
         observation : (12,) float32
         reward : float
-            See :mod:`usvcore.envs._tracking`.
+            See the task in the API reference's Gymnasium page.
         terminated : bool
             The vessel diverged (``info["status"] == "diverged"``, and
             ``info["status_reason"]`` says why; the observation, reward and ``info`` are then

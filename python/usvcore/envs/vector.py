@@ -41,7 +41,7 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
     num_envs : int
         Number of environments, >= 1 (a Python or numpy integer); as many as fit in the
         memory budget ``max_record_bytes`` (about 16 KB per environment plus its reference:
-        :func:`usvcore.envs._options.check_budget`).
+        a larger ``num_envs`` is refused with :class:`usvcore.MemoryLimitError`).
     threads : int, optional
         Worker threads of the core's step, >= 1; default ``os.cpu_count()``.
     render_mode : None or "rgb_array"

@@ -1,6 +1,6 @@
 """The vector environment of ``usvcore/PathFollowing-v0``: ``num_envs`` vessels stepped in one
 core call per :meth:`PathFollowingVectorEnv.step` (across threads, the interpreter released)
-and their paths located in one more (``usvcore._core.PathBatchCore``).
+and their paths located in one more.
 
 ``gymnasium.make_vec("usvcore/PathFollowing-v0", num_envs=N,
 vectorization_mode="vector_entry_point")`` returns it. Autoreset is Gymnasium 1.x's default,
