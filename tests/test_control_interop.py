@@ -65,11 +65,13 @@ def test_lqr_on_the_surge_model_stabilises(lin) -> None:
 
 def test_bad_which_and_missing_control(lin, monkeypatch) -> None:
     with pytest.raises(
-        ValueError, match=r"^to_statespace: which must be 'paper', 'exact' or 'body', got 'nu'$"
+        ValueError,
+        match=r"^to_statespace: which must be 'paper', 'exact', 'body', 'body_with_heading' or "
+        r"'body_with_pose', got 'nu'$",
     ):
         lin.to_statespace("nu")
     monkeypatch.setitem(sys.modules, "control", None)
-    with pytest.raises(ImportError, match=r"pip install 'usvcore\[control\]'"):
+    with pytest.raises(ImportError, match=r"pip install control$"):
         lin.to_statespace()
 
 

@@ -185,6 +185,9 @@ def test_a_tiny_u0_is_still_blamed_on_u0() -> None:
 
 @pytest.mark.parametrize("which", ["nu", 5, ["paper"]])
 def test_statespace_of_an_unknown_which_is_a_configuration_error(which) -> None:
-    message = f"to_statespace: which must be 'paper', 'exact' or 'body', got {which!r}"
+    message = (
+        "to_statespace: which must be 'paper', 'exact', 'body', 'body_with_heading' or "
+        f"'body_with_pose', got {which!r}"
+    )
     with pytest.raises(usvcore.ConfigurationError, match=f"^{re.escape(message)}$"):
         usvcore.linearize().to_statespace(which)

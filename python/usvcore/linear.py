@@ -46,6 +46,14 @@ For the paper's vessel and CyberShip II at 3 m/s the exact sway-yaw pair is unst
 eigenvalue of ``A_exact`` near +5 s^-1): the straight run is directionally unstable, which the
 decoupled first-order models (9)-(11), stable by construction, do not show.
 
+The paper's model takes the water-jet's ``[T, delta_r]``; :class:`usvcore.Plant` takes the body
+force ``[X, Y, N]``. A controller for the plant is designed on one of the body-force models,
+named in :data:`MODELS` and given by :meth:`LinearModel.matrices` and
+:meth:`LinearModel.to_statespace`: ``"body"`` (``A_nu``, ``B_nu``, states ``u, v, r``),
+``"body_with_heading"`` (``psi`` added) and ``"body_with_pose"`` (states
+``x_e, y_e, psi, u, v, r``: the pose relative to the straight line (8) is run along, in the
+plant's order, for path tracking). ``examples/lqr_on_plant.py`` designs an LQR on the last.
+
 ``x_delta`` (nozzle to centre of gravity, not given by the paper) defaults to the vessel's,
 0.6735 m for both presets: CyberShip II is 1.255 m long with its centre of gravity 0.046 m
 ahead of midships, and a water-jet nozzle sits at the transom, 1.255 / 2 + 0.046 m behind it.
@@ -54,8 +62,10 @@ ahead of midships, and a water-jet nozzle sits at the transom, 1.255 / 2 + 0.046
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from decimal import Decimal
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -73,6 +83,24 @@ T0_RTOL = 1e-6
 #: State and input names of (12), in order.
 STATES = ("u", "beta", "psi", "r")
 INPUTS = ("T", "delta_r")
+
+#: The inputs of the body-force models: the force ``tau = [X, Y, N]`` :class:`usvcore.Plant`
+#: takes (deviations from the equilibrium force ``[T0, 0, 0]``).
+BODY_INPUTS = ("X", "Y", "N")
+
+#: The models :meth:`LinearModel.to_statespace` and :meth:`LinearModel.matrices` give, by
+#: name: ``(state names, input names)``, in order. ``"paper"`` and ``"exact"`` take the
+#: water-jet's ``[T, delta_r]``; the three ``"body..."`` models take :class:`usvcore.Plant`'s
+#: ``[X, Y, N]``.
+MODELS: Mapping[str, tuple[tuple[str, ...], tuple[str, ...]]] = MappingProxyType(
+    {
+        "paper": (STATES, INPUTS),
+        "exact": (STATES, INPUTS),
+        "body": (("u", "v", "r"), BODY_INPUTS),
+        "body_with_heading": (("psi", "u", "v", "r"), BODY_INPUTS),
+        "body_with_pose": (("x_e", "y_e", "psi", "u", "v", "r"), BODY_INPUTS),
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -98,6 +126,11 @@ class LinearModel:
         The Jacobian of (1), (3), (7) at (8), same coordinates.
     A_nu, B_nu : (3, 3)
         The body-frame Jacobian: ``d nu-dot = A_nu d nu + B_nu d tau`` (``B_nu = M^-1``).
+
+    Notes
+    -----
+    :meth:`matrices` and :meth:`to_statespace` give these and the body-force models with the
+    heading or the pose by name (:data:`MODELS`).
     """
 
     u0: float
@@ -133,17 +166,88 @@ class LinearModel:
             "K_beta": self.K_beta,
         }
 
-    def to_statespace(self, which: str = "paper") -> Any:
-        """The model as a python-control system, for Bode plots, step responses, margins, LQR.
+    def matrices(self, which: str = "paper") -> tuple[FloatArray, FloatArray]:
+        """The state and input matrices ``(A, B)`` of one of the linear models, by name.
+
+        All are deviations from the equilibrium (8), ``x-dot = A x + B delta``; the names of
+        their states and inputs are :data:`MODELS` ``[which]``.
 
         Parameters
         ----------
-        which : {"paper", "exact", "body"}
-            ``"paper"``: (12) with (13)-(14), ``x-dot = A x + B delta``, states
-            ``u, beta, psi, r`` and inputs ``T, delta_r``; ``"exact"``: the Jacobian
-            ``A_exact``, ``B_exact`` in the same coordinates; ``"body"``: the body-frame
-            ``d nu-dot = A_nu d nu + B_nu d tau``, states ``u, v, r`` and inputs ``X, Y, N``.
-            The outputs are the states (``C = I``, ``D = 0``), named as they are.
+        which : {"paper", "exact", "body", "body_with_heading", "body_with_pose"}
+            Water-jet inputs ``[T, delta_r]``, states ``[u, beta, psi, r]``:
+
+            - ``"paper"``: (12) with (13)-(14), :attr:`A`, :attr:`B` (the default);
+            - ``"exact"``: the Jacobian :attr:`A_exact`, :attr:`B_exact`.
+
+            Body-force inputs ``[X, Y, N]``, the force :class:`usvcore.Plant` takes
+            (deviations from ``[T0, 0, 0]``):
+
+            - ``"body"``: :attr:`A_nu`, :attr:`B_nu`, states ``[u, v, r]``;
+            - ``"body_with_heading"``: states ``[psi, u, v, r]``, ``"body"`` with
+              ``psi-dot = r`` added (for a heading or yaw-rate design);
+            - ``"body_with_pose"``: states ``[x_e, y_e, psi, u, v, r]``, the pose relative to
+              the straight run (8) along a line at heading ``psi0``: ``x_e`` along the line
+              (minus ``u0 t``), ``y_e`` across it (positive on the side the body's ``y`` axis
+              points to at ``psi = psi0``), ``psi`` the heading minus ``psi0``. The kinematics
+              (1) linearised at (8) add ``x_e-dot = u``, ``y_e-dot = u0 psi + v`` and
+              ``psi-dot = r``. In :class:`usvcore.Plant`'s order ``[x, y, psi, u, v, r]``, so
+              a state feedback on it is a tracking law in the line's frame.
+
+        Returns
+        -------
+        A, B : ndarray
+            ``(n, n)`` and ``(n, m)``, read-only; ``n`` states, ``m`` inputs as named in
+            :data:`MODELS`.
+
+        Raises
+        ------
+        ConfigurationError
+            ``which`` is not one of the names above.
+        """
+        return self._model("matrices", which)
+
+    def _model(self, caller: str, which: Any) -> tuple[FloatArray, FloatArray]:
+        if not isinstance(which, str) or which not in MODELS:
+            *first, last = (repr(name) for name in MODELS)
+            raise ConfigurationError(
+                f"{caller}: which must be {', '.join(first)} or {last}, got {which!r}"
+            )
+        if which == "paper":
+            return self.A, self.B
+        if which == "exact":
+            return self.A_exact, self.B_exact
+        if which == "body":
+            return self.A_nu, self.B_nu
+        k = 1 if which == "body_with_heading" else 3  # pose states ahead of nu
+        a = np.zeros((k + 3, k + 3))
+        b = np.zeros((k + 3, 3))
+        a[k:, k:] = self.A_nu
+        b[k:] = self.B_nu
+        a[k - 1, k + 2] = 1.0  # psi-dot = r
+        if which == "body_with_pose":
+            a[0, 3] = 1.0  # x_e-dot = u
+            a[1, 2] = self.u0  # y_e-dot = u0 psi + v
+            a[1, 4] = 1.0
+        return frozen(a), frozen(b)
+
+    def to_statespace(self, which: str = "paper") -> Any:
+        """The model as a python-control system, for Bode plots, step responses, margins, LQR.
+
+        The default is the paper's (12), whose inputs are the water-jet's ``[T, delta_r]``; a
+        controller for :class:`usvcore.Plant`, which takes the body force ``[X, Y, N]``, is
+        designed on one of the ``"body..."`` models (``"body_with_pose"`` for path tracking).
+        The system's ``state_labels``, ``input_labels`` and ``output_labels`` name the
+        variables.
+
+        Parameters
+        ----------
+        which : {"paper", "exact", "body", "body_with_heading", "body_with_pose"}
+            The model, as in :meth:`matrices`: ``"paper"`` (12)-(14) and ``"exact"`` (its
+            Jacobian) have states ``u, beta, psi, r`` and inputs ``T, delta_r``; ``"body"``
+            (states ``u, v, r``), ``"body_with_heading"`` (``psi, u, v, r``) and
+            ``"body_with_pose"`` (``x_e, y_e, psi, u, v, r``) have inputs ``X, Y, N``. The
+            outputs are the states (``C = I``, ``D = 0``), named as they are.
 
         Returns
         -------
@@ -156,27 +260,19 @@ class LinearModel:
         Raises
         ------
         ConfigurationError
-            An unknown ``which`` (a ValueError, as before).
+            An unknown ``which`` (a ValueError).
         ImportError
-            python-control is not installed (``pip install 'usvcore[control]'``).
+            python-control is not installed (``pip install control``).
         """
-        systems = {
-            "paper": (self.A, self.B, STATES, INPUTS),
-            "exact": (self.A_exact, self.B_exact, STATES, INPUTS),
-            "body": (self.A_nu, self.B_nu, ("u", "v", "r"), ("X", "Y", "N")),
-        }
-        if not isinstance(which, str) or which not in systems:
-            raise ConfigurationError(
-                f"to_statespace: which must be 'paper', 'exact' or 'body', got {which!r}"
-            )
+        a, b = self._model("to_statespace", which)
         try:
             import control
         except ImportError as exc:
             raise ImportError(
                 "to_statespace needs python-control, an optional dependency of usvcore: "
-                "pip install 'usvcore[control]' (or pip install control)"
+                "pip install control"
             ) from exc
-        a, b, states, inputs = systems[which]
+        states, inputs = MODELS[which]
         n = a.shape[0]
         return control.ss(
             np.array(a),
@@ -458,4 +554,13 @@ def first_order(a_nu: Any, b_nu: Any, u0: float, T0: float, x_delta: float) -> d
     }
 
 
-__all__ = ["INPUTS", "STATES", "LinearModel", "equilibrium_thrust", "first_order", "linearize"]
+__all__ = [
+    "BODY_INPUTS",
+    "INPUTS",
+    "MODELS",
+    "STATES",
+    "LinearModel",
+    "equilibrium_thrust",
+    "first_order",
+    "linearize",
+]
