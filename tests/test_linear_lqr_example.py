@@ -113,3 +113,12 @@ def test_the_shortened_example_keeps_the_errors_bounded_and_prints_its_numbers(
     lqr_miac, c3_miac = table[0][1:4], table[2][1:4]
     assert all(1.0 < a / b < 10.0 for a, b in zip(lqr_miac, c3_miac, strict=True))
     assert re.fullmatch(r"\(\d+\.\d s for the three runs\)", lines[-1])
+
+
+def test_the_guide_quotes_the_full_examples_table(example, capsys) -> None:
+    """docs/linear_design.md shows the table the full example prints, digit for digit."""
+    guide = (EXAMPLE.parents[1] / "docs" / "linear_design.md").read_text(encoding="utf-8")
+    quoted = guide.split("<!-- lqr-table -->\n```text\n", 1)[1].split("\n```", 1)[0]
+    table = example.main()
+    capsys.readouterr()
+    assert str(table) == quoted
