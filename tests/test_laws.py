@@ -265,8 +265,15 @@ def test_a_plain_function_as_controller_says_what_to_wrap_it_in() -> None:
 
 def test_without_numba_compiled_law_names_the_extra(monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "numba", None)
-    with pytest.raises(ImportError, match=r"pip install 'usvcore\[jit\]'"):
+    with pytest.raises(ImportError) as info:
         usvcore.CompiledLaw(_f)
+    assert str(info.value) == (
+        "CompiledLaw: compiling a Python function needs numba, which could not be imported: "
+        "pip install numba (the jit extra: pip install '.[jit]' from a checkout of usvcore); "
+        "or pass a C function (a ctypes function object or its address)"
+    )
+    assert usvcore.laws.JIT_EXTRA in str(info.value)
+    assert "usvcore[jit]" not in str(info.value)  # no such package on an index
 
 
 # --- batches, sweeps, scenarios and files --------------------------------------------------

@@ -53,7 +53,8 @@ refused as ``params`` and ``initial_state`` (:class:`ConfigurationError`); an
 ``"failed"``.
 
 Neither kind of law can be written to a TOML scenario; a result file records the law's name.
-numba is optional (``pip install 'usvcore[jit]'``).
+numba is optional: ``pip install numba`` (or, from a checkout of usvcore, ``pip install
+'.[jit]'``, its ``jit`` extra).
 """
 
 from __future__ import annotations
@@ -77,8 +78,8 @@ MAX_STATES: int = _core.MAX_LAW_STATES
 
 LawError = _core.LawError
 
-#: The extra that brings numba.
-JIT_EXTRA = "pip install 'usvcore[jit]'"
+#: How to install numba: from a package index, or as the ``jit`` extra of a checkout of usvcore.
+JIT_EXTRA = "pip install numba (the jit extra: pip install '.[jit]' from a checkout of usvcore)"
 
 # Placeholder controller of a run driven by a law: the core runs the law in its place.
 _PLACEHOLDER = {"kind": "open_loop", "tau": [0.0, 0.0, 0.0]}
@@ -258,8 +259,8 @@ def _numba() -> Any:
         return importlib.import_module("numba")
     except ImportError:
         raise ImportError(
-            f"CompiledLaw: compiling a Python function needs numba; install it with {JIT_EXTRA} "
-            "(or pass a numba cfunc or a C function address)"
+            "CompiledLaw: compiling a Python function needs numba, which could not be imported: "
+            f"{JIT_EXTRA}; or pass a C function (a ctypes function object or its address)"
         ) from None
 
 
