@@ -26,6 +26,7 @@ from .disturbance import Disturbance, get_disturbance
 from .environment import Current, Environment, Hull, Waves, Wind, WindCoefficients
 from .errors import ConfigurationError, DesignError, DivergenceError, MemoryLimitError, UsvcoreError
 from .identification import Identification, identify
+from .law_params import LawParams
 from .laws import LAW_SIGNATURE, CompiledLaw, LawError, PythonLaw
 from .linear import LinearModel, linearize
 from .path_following import (
@@ -148,4 +149,5 @@ __all__ = [
     "simulate_batch",
     "sweep",
     "waterjet_tau",
+    "LawParams",
 ]

@@ -55,6 +55,10 @@ refused as ``params`` and ``initial_state`` (:class:`ConfigurationError`); an
 Neither kind of law can be written to a TOML scenario; a result file records the law's name.
 numba is optional: ``pip install numba`` (or, from a checkout of usvcore, ``pip install
 '.[jit]'``, its ``jit`` extra).
+
+A law's ``params`` may be given by name with :class:`usvcore.LawParams`: named blocks (the
+vessel's matrices, the gains) packed into one array, with offsets that a numba law uses as
+compile-time constants instead of hand-counted indices.
 """
 
 from __future__ import annotations
@@ -69,6 +73,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .errors import ConfigurationError
+from .law_params import LawParams, _unreal
 
 #: The numba signature of a compiled law (``numba.cfunc(LAW_SIGNATURE)``).
 LAW_SIGNATURE = "void(float64, " + ", ".join(["CPointer(float64)"] * 8) + ")"
@@ -102,31 +107,6 @@ def _n_states(value: Any, name: str) -> int:
             f"n_states: law {name!r}: expected 0 to {MAX_STATES} states (the core's cap), got {n}"
         )
     return n
-
-
-_KIND_NAMES = {"b": "boolean", "c": "complex", "U": "text", "S": "text", "M": "date/time"}
-
-
-def _unreal(value: Any) -> str | None:
-    """What makes ``value`` not real numbers that numpy would convert with a loss (a complex,
-    boolean or text value, a masked array), or ``None``: the check of a Python law's outputs,
-    for the law's parameters."""
-    if isinstance(value, np.ma.MaskedArray):
-        return "a masked array (its mask would be lost)"
-    items = value if isinstance(value, list | tuple) else ()
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError):
-        return None  # not an array at all: said by the conversion
-    if arr.dtype.kind == "O":
-        items = arr.ravel().tolist()
-    elif arr.dtype.kind not in "fiu":
-        kind = _KIND_NAMES.get(arr.dtype.kind, "non-numeric")
-        return f"a {kind} array (dtype {arr.dtype}), refused, not converted"
-    for i, x in enumerate(items):
-        if isinstance(x, bool | np.bool_ | complex | np.complexfloating | str | bytes):
-            return f"entry {i} is of type {type(x).__name__}, refused, not converted"
-    return None
 
 
 def _state(value: Any, n: int, name: str, what: str) -> NDArray[np.float64]:
@@ -291,13 +271,24 @@ class CompiledLaw(_Law):
         and on Linux outside every executable mapping of the process).
     n_states : int
         Number of the law's own states, 0 to :data:`MAX_STATES`.
-    params : array of floats
+    params : array of floats or LawParams
         Passed as ``params`` at every call: one compiled function serves a sweep over gains. The
-        law sees ``len(params)`` entries followed by one NaN (a valid pointer when empty).
+        law sees ``len(params)`` entries followed by one NaN (a valid pointer when empty). A
+        :class:`usvcore.LawParams` (named blocks) is passed as its packed array, and kept as
+        :attr:`layout`.
     initial_state : array (n_states,) or callable ``(eta0, nu0) -> array``, optional
         The states at ``t = 0``; zeros by default.
     name : str, optional
         Default: the function's name.
+
+    Attributes
+    ----------
+    params : ndarray of float64, read-only
+        The packed params the function receives.
+    layout : LawParams or None
+        The named blocks ``params`` was given as (their values are :attr:`params`), or
+        ``None`` for a plain array. :meth:`with_params` keeps it: params of another layout
+        are refused.
 
     Notes
     -----
@@ -354,6 +345,7 @@ class CompiledLaw(_Law):
         self.name = _law_name(name, default)
         _check_address(address, self.name, checked)
         self.address = address
+        self.layout: LawParams | None = params if isinstance(params, LawParams) else None
         self.params = _params(params, self.name)
         self._init_states(n_states, initial_state)
 
@@ -367,12 +359,35 @@ class CompiledLaw(_Law):
                 f"{LAW_SIGNATURE} (usvcore.LAW_SIGNATURE)"
             )
 
-    def with_params(self, params: ArrayLike) -> CompiledLaw:
+    def with_params(self, params: ArrayLike | LawParams) -> CompiledLaw:
         """The same compiled function with other ``params`` (no compilation, no new check of
-        the function); the copy keeps the function's owner alive as this law does."""
+        the function); the copy keeps the function's owner alive as this law does.
+
+        Parameters
+        ----------
+        params : array of floats or LawParams
+            The new params. For a law made with a :class:`usvcore.LawParams`, they must have
+            its layout: a ``LawParams`` with the same names, offsets and shapes
+            (:meth:`LawParams.replace` makes one), or a plain array of as many floats (read in
+            that layout).
+
+        Returns
+        -------
+        CompiledLaw
+            The copy, with :attr:`params` (and :attr:`layout`) replaced.
+
+        Raises
+        ------
+        ConfigurationError
+            If ``params`` is not finite floats, or not of the law's layout.
+        """
         new = object.__new__(CompiledLaw)
         new.__dict__.update(self.__dict__)
         new.params = _params(params, self.name)
+        if self.layout is not None:
+            new.layout = _same_layout(self.layout, params, new.params, self.name)
+        elif isinstance(params, LawParams):
+            new.layout = params
         return new
 
     def core_law(self, x0: ArrayLike) -> _core.Law:
@@ -398,7 +413,7 @@ class CompiledLaw(_Law):
                 _by_name(self.pyfunc, self._cfunc),
                 LAW_SIGNATURE,
                 self.n_states,
-                self.params,
+                self.params if self.layout is None else self.layout,
                 self.initial_state,
                 self.name,
             ),
@@ -421,8 +436,42 @@ def _compile(numba: Any, fn: Any, name: str) -> Any:
         ) from exc
 
 
+def _same_layout(
+    layout: LawParams, params: Any, packed: NDArray[np.float64], name: str
+) -> LawParams:
+    """The params of a law made with ``layout``: ``params`` if it is a :class:`LawParams` of
+    the same layout, ``layout`` holding ``packed`` for a plain array of its size; otherwise
+    a :class:`ConfigurationError` saying what differs."""
+    if isinstance(params, LawParams):
+        if params.layout == layout.layout:
+            return params
+        mine, theirs = layout.layout, params.layout
+        for a, b in zip(mine, theirs, strict=False):
+            if a != b:
+                differ = (
+                    f"block {a[0]!r} at {a[1]} of shape {a[2]}, got block {b[0]!r} at {b[1]} "
+                    f"of shape {b[2]}"
+                )
+                break
+        else:
+            differ = f"{len(mine)} blocks, got {len(theirs)}"
+        raise ConfigurationError(
+            f"params: law {name!r} was made with params of another layout: expected {differ} "
+            "(LawParams.replace keeps the layout)"
+        )
+    if packed.size != layout.size:
+        raise ConfigurationError(
+            f"params: law {name!r} was made with a LawParams of {layout.size} floats, got "
+            f"{packed.size}"
+        )
+    return layout.with_array(packed)
+
+
 def _params(params: Any, name: str) -> NDArray[np.float64]:
-    """``params`` as a read-only 1-D array of finite floats."""
+    """``params`` as a read-only 1-D array of finite floats (a :class:`LawParams`: its packed
+    array)."""
+    if isinstance(params, LawParams):
+        return params.array
     unreal = _unreal(params)
     if unreal is not None:
         raise ConfigurationError(f"params: law {name!r}: not floats: {unreal}")

@@ -201,6 +201,34 @@ class Vessel:
         """
         return _core.vessel_matrices(self.to_dict(), [0.0, 0.0, 0.0])[0]
 
+    def inverse_mass_matrix(self) -> NDArray[np.float64]:
+        """The inverse ``M^-1`` of the mass matrix (4) (M is invertible: the vessel checks it).
+
+        Returns
+        -------
+        ndarray, shape (3, 3)
+            ``numpy.linalg.inv(self.mass_matrix())``.
+        """
+        return np.asarray(np.linalg.inv(self.mass_matrix()), dtype=np.float64)
+
+    def coriolis_coefficients(self) -> NDArray[np.float64]:
+        """The three numbers of C(nu) in (5), in the reading :attr:`coriolis_form`.
+
+        ``C(nu) = [[0, 0, -a], [0, 0, b], [a, -b, 0]]`` with ``b = m11 u`` and
+        ``a = m22 v + c23 r``; ``c23`` is ``m23`` (``"printed"``) or ``(m23 + m32)/2``
+        (``"symmetric"``). A compiled law that takes these three (in its ``params``, e.g.
+        through :class:`usvcore.LawParams`) computes C as the plant does, in either reading.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            ``[m11, m22, c23]``, read off :meth:`coriolis` at unit velocities.
+        """
+        m11 = self.coriolis([1.0, 0.0, 0.0])[1, 2]
+        m22 = self.coriolis([0.0, 1.0, 0.0])[2, 0]
+        c23 = self.coriolis([0.0, 0.0, 1.0])[2, 0]
+        return np.array([m11, m22, c23])
+
     def coriolis(self, nu: ArrayLike) -> NDArray[np.float64]:
         """The Coriolis and centripetal matrix C(nu) of (5), in the reading :attr:`coriolis_form`.
 
