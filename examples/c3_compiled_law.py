@@ -13,7 +13,11 @@ Equations (exact form of (17), as the built-in law; ``e`` with the heading wrapp
     d-hat = Z + H^-1 nu,  Z-dot = H^-1 M^-1 ((C + D) nu - tau - d-hat)                  (19)-(21)
 
 The law's three states are the observer's ``Z``; all model numbers and gains travel in
-``params`` (one compiled function serves any vessel with linear damping and any gains).
+``params`` (one compiled function serves any vessel with linear damping and any gains). The
+params are built by name with ``usvcore.LawParams`` from the vessel's public matrices
+(``Vessel.mass_matrix``, ``inverse_mass_matrix``, ``damping``, ``coriolis_coefficients``) and
+the gains of a ``usvcore.DobSmc``; the law reads them at the offsets the builder gives, which
+numba compiles in as constants.
 """
 
 from __future__ import annotations
@@ -25,9 +29,33 @@ import numpy as np
 import usvcore
 from numba import carray, cfunc
 
-# Layout of params: M (9, row-major), M^-1 (9), D (9, linear damping), K (3), eps (3),
-# Delta (1), H^-1 (9).
-N_PARAMS = 43
+
+def c3_params(
+    vessel: str | usvcore.Vessel = "paper", c3: usvcore.DobSmc | None = None
+) -> usvcore.LawParams:
+    """The params of :func:`c3_cfunc` for ``c3`` (default: the paper's gains) on ``vessel``
+    (its nominal model ``c3.model`` if it has one; linear damping: its D at nu = 0)."""
+    c3 = usvcore.DobSmc() if c3 is None else c3
+    v = usvcore.get_vessel(vessel) if c3.model is None else c3.model
+    return usvcore.LawParams(
+        M=v.mass_matrix(),  # (3, 3), row-major
+        M_inv=v.inverse_mass_matrix(),
+        D=v.damping(),
+        K=c3.k,
+        eps=c3.epsilon,
+        Delta=c3.delta,
+        H_inv=np.linalg.inv(c3.h),
+        C=v.coriolis_coefficients(),  # m11, m22, c23 of C(nu) (5), in the vessel's reading
+    )
+
+
+# The offsets of the blocks: the same for every vessel and gains (3 x 3 matrices, 3-vectors
+# and a scalar). Module-level ints, so numba compiles them in as constants.
+_LAYOUT = c3_params()
+M, M_INV, D = _LAYOUT.offset("M"), _LAYOUT.offset("M_inv"), _LAYOUT.offset("D")
+K, EPS, DELTA = _LAYOUT.offset("K"), _LAYOUT.offset("eps"), _LAYOUT.offset("Delta")
+H_INV, C = _LAYOUT.offset("H_inv"), _LAYOUT.offset("C")
+N_PARAMS = _LAYOUT.size
 
 
 @cfunc(usvcore.LAW_SIGNATURE, nopython=True, error_model="numpy")
@@ -53,76 +81,54 @@ def c3_cfunc(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):  # noqa: ARG001
     if not (e2 > -math.pi and e2 <= math.pi):
         e2 = math.pi - (math.pi - e2) % (2.0 * math.pi)
     # s = K e + e-dot (15); sat (18)
-    s0 = p[27] * e0 + (rn0 - ref[3])
-    s1 = p[28] * e1 + (rn1 - ref[4])
-    s2 = p[29] * e2 + (rn2 - ref[5])
-    inv_delta = 1.0 / p[33]  # one division (off the chain: it needs only params), three products
+    s0 = p[K] * e0 + (rn0 - ref[3])
+    s1 = p[K + 1] * e1 + (rn1 - ref[4])
+    s2 = p[K + 2] * e2 + (rn2 - ref[5])
+    inv_delta = 1.0 / p[DELTA]  # one division (off the chain: it needs only params), three products
     q0 = min(max(s0 * inv_delta, -1.0), 1.0)
     q1 = min(max(s1 * inv_delta, -1.0), 1.0)
     q2 = min(max(s2 * inv_delta, -1.0), 1.0)
-    # C(nu) (5): with a = m22 v + m23 r, b = m11 u, C x = [-a x3, b x3, a x1 - b x2]
-    a = p[4] * v + p[5] * r
-    b = p[0] * u
+    # C(nu) (5): with a = m22 v + c23 r, b = m11 u, C x = [-a x3, b x3, a x1 - b x2]
+    a = p[C + 1] * v + p[C + 2] * r
+    b = p[C] * u
     # (C + D) nu
-    f0 = -a * r + (p[18] * u + p[19] * v + p[20] * r)
-    f1 = b * r + (p[21] * u + p[22] * v + p[23] * r)
-    f2 = (a * u - b * v) + (p[24] * u + p[25] * v + p[26] * r)
+    f0 = -a * r + (p[D] * u + p[D + 1] * v + p[D + 2] * r)
+    f1 = b * r + (p[D + 3] * u + p[D + 4] * v + p[D + 5] * r)
+    f2 = (a * u - b * v) + (p[D + 6] * u + p[D + 7] * v + p[D + 8] * r)
     # M^-1 (eps sat(s) + C s)
-    w0 = p[30] * q0 + (-a * s2)
-    w1 = p[31] * q1 + b * s2
-    w2 = p[32] * q2 + (a * s0 - b * s1)
-    mw0 = p[9] * w0 + p[10] * w1 + p[11] * w2
-    mw1 = p[12] * w0 + p[13] * w1 + p[14] * w2
-    mw2 = p[15] * w0 + p[16] * w1 + p[17] * w2
+    w0 = p[EPS] * q0 + (-a * s2)
+    w1 = p[EPS + 1] * q1 + b * s2
+    w2 = p[EPS + 2] * q2 + (a * s0 - b * s1)
+    mw0 = p[M_INV] * w0 + p[M_INV + 1] * w1 + p[M_INV + 2] * w2
+    mw1 = p[M_INV + 3] * w0 + p[M_INV + 4] * w1 + p[M_INV + 5] * w2
+    mw2 = p[M_INV + 6] * w0 + p[M_INV + 7] * w1 + p[M_INV + 8] * w2
     # d-hat = Z + H^-1 nu (20)
-    dh0 = z[0] + (p[34] * u + p[35] * v + p[36] * r)
-    dh1 = z[1] + (p[37] * u + p[38] * v + p[39] * r)
-    dh2 = z[2] + (p[40] * u + p[41] * v + p[42] * r)
+    dh0 = z[0] + (p[H_INV] * u + p[H_INV + 1] * v + p[H_INV + 2] * r)
+    dh1 = z[1] + (p[H_INV + 3] * u + p[H_INV + 4] * v + p[H_INV + 5] * r)
+    dh2 = z[2] + (p[H_INV + 6] * u + p[H_INV + 7] * v + p[H_INV + 8] * r)
     # inner = K eta_d-dot + eta_d-ddot - R-dot nu - M^-1(...) - K R nu, R-dot nu = r [-rn1, rn0, 0]
-    i0 = p[27] * ref[3] + ref[6] - (-r * rn1) - mw0 - p[27] * rn0
-    i1 = p[28] * ref[4] + ref[7] - (r * rn0) - mw1 - p[28] * rn1
-    i2 = p[29] * ref[5] + ref[8] - 0.0 - mw2 - p[29] * rn2
+    i0 = p[K] * ref[3] + ref[6] - (-r * rn1) - mw0 - p[K] * rn0
+    i1 = p[K + 1] * ref[4] + ref[7] - (r * rn0) - mw1 - p[K + 1] * rn1
+    i2 = p[K + 2] * ref[5] + ref[8] - 0.0 - mw2 - p[K + 2] * rn2
     # R^T inner, then tau = M (.) + (C + D) nu - d-hat (17)
     b0 = c * i0 + s_ * i1
     b1 = -s_ * i0 + c * i1
     b2 = i2
-    t0 = (p[0] * b0 + p[1] * b1 + p[2] * b2) + f0 - dh0
-    t1 = (p[3] * b0 + p[4] * b1 + p[5] * b2) + f1 - dh1
-    t2 = (p[6] * b0 + p[7] * b1 + p[8] * b2) + f2 - dh2
+    t0 = (p[M] * b0 + p[M + 1] * b1 + p[M + 2] * b2) + f0 - dh0
+    t1 = (p[M + 3] * b0 + p[M + 4] * b1 + p[M + 5] * b2) + f1 - dh1
+    t2 = (p[M + 6] * b0 + p[M + 7] * b1 + p[M + 8] * b2) + f2 - dh2
     tau[0], tau[1], tau[2] = t0, t1, t2
     # Z-dot = L ((C + D) nu - tau - d-hat), L = H^-1 M^-1 (21)
     g0 = f0 - t0 - dh0
     g1 = f1 - t1 - dh1
     g2 = f2 - t2 - dh2
-    h0 = p[9] * g0 + p[10] * g1 + p[11] * g2
-    h1 = p[12] * g0 + p[13] * g1 + p[14] * g2
-    h2 = p[15] * g0 + p[16] * g1 + p[17] * g2
-    z_dot[0] = p[34] * h0 + p[35] * h1 + p[36] * h2
-    z_dot[1] = p[37] * h0 + p[38] * h1 + p[39] * h2
-    z_dot[2] = p[40] * h0 + p[41] * h1 + p[42] * h2
+    h0 = p[M_INV] * g0 + p[M_INV + 1] * g1 + p[M_INV + 2] * g2
+    h1 = p[M_INV + 3] * g0 + p[M_INV + 4] * g1 + p[M_INV + 5] * g2
+    h2 = p[M_INV + 6] * g0 + p[M_INV + 7] * g1 + p[M_INV + 8] * g2
+    z_dot[0] = p[H_INV] * h0 + p[H_INV + 1] * h1 + p[H_INV + 2] * h2
+    z_dot[1] = p[H_INV + 3] * h0 + p[H_INV + 4] * h1 + p[H_INV + 5] * h2
+    z_dot[2] = p[H_INV + 6] * h0 + p[H_INV + 7] * h1 + p[H_INV + 8] * h2
     d_hat[0], d_hat[1], d_hat[2] = dh0, dh1, dh2
-
-
-def c3_params(
-    vessel: str | usvcore.Vessel = "paper", c3: usvcore.DobSmc | None = None
-) -> np.ndarray:
-    """The params of :func:`c3_cfunc` for ``c3`` (default: the paper's gains) on ``vessel``
-    (linear damping: its D at nu = 0)."""
-    c3 = usvcore.DobSmc() if c3 is None else c3
-    v = usvcore.get_vessel(vessel) if c3.model is None else c3.model
-    mass, _, damping = usvcore._core.vessel_matrices(v.to_dict(), [0.0, 0.0, 0.0])
-    h_inv = np.linalg.inv(c3.h)
-    return np.concatenate(
-        [
-            mass.ravel(),
-            np.linalg.inv(mass).ravel(),
-            damping.ravel(),
-            c3.k,
-            c3.epsilon,
-            [c3.delta],
-            h_inv.ravel(),
-        ]
-    )
 
 
 def c3_law(

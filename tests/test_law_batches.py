@@ -186,11 +186,11 @@ def test_load_result_checks_the_law_against_the_file(files) -> None:
         f"{held} with params[0] = {float(cc.params[0])!r}, got a law with params[0] = "
         f"{float(other.params[0])!r}",
     )
-    _refused(
-        files["compiled"],
-        cc.with_params(cc.params[:5]),
-        f"{held} with {cc.params.size} params, got a law with 5",
+    # (with_params refuses params of another size for a law made with a LawParams)
+    shorter = usvcore.CompiledLaw(
+        cc._cfunc, n_states=3, params=cc.params[:5], initial_state=cc.initial_state, name=cc.name
     )
+    _refused(files["compiled"], shorter, f"{held} with {cc.params.size} params, got a law with 5")
 
 
 def test_load_result_refuses_a_law_for_a_built_in_run_and_a_non_law(files) -> None:
