@@ -6,16 +6,16 @@ A numba ``cfunc`` reads module-level ints as compile-time constants, so a law in
 params by the offsets the builder computed instead of counting them by hand::
 
     P = usvcore.LawParams(M=vessel.mass_matrix(), K=c3.k, Delta=c3.delta)
-    M, K, DELTA = P.offset("M"), P.offset("K"), P.offset("Delta")     # 0, 9, 12
+    M, K, DELTA, N = P.offset("M"), P.offset("K"), P.offset("Delta"), P.size   # 0, 9, 12, 13
 
     @numba.cfunc(usvcore.LAW_SIGNATURE)
     def law(t, eta_, nu_, ref_, z_, p_, tau_, z_dot_, d_hat_):
-        p = numba.carray(p_, P.size)
+        p = numba.carray(p_, N)
         m12 = p[M + 1 * 3 + 2]          # M[1, 2]: matrices are packed row-major
         ...
 
-    usvcore.CompiledLaw(law, params=P)
-    law.with_params(P.replace(K=[8.0, 8.0, 8.0]))   # other values, the same offsets
+    c = usvcore.CompiledLaw(law, params=P)
+    c.with_params(P.replace(K=[8.0, 8.0, 8.0]))     # other values, the same offsets
 
 Blocks are packed in the order they are declared, each in row-major (C) order; a scalar takes
 one entry. The values are checked as a law's ``params`` are: real finite numbers (complex,
