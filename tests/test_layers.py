@@ -32,6 +32,7 @@ LAYERS: dict[str, int] = {
     "linear": 1,
     "uncertainty": 1,
     "laws": 1,
+    "law_params": 1,
     "controllers": 2,
     "path_following": 2,
     "surge_heading": 2,
