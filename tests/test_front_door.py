@@ -175,8 +175,7 @@ BAD_ARGUMENTS = [
     (["reproduce", "--dt", "nan"], "dt must be finite, got NaN"),
     (
         ["robustness", "--n", "1", "--trajectory", "SET9"],
-        "trajectory must be one of 'SET1', 'SET2' (case-insensitive) or a Trajectory instance, "
-        "got 'SET9'",
+        "--trajectory: unknown trajectory 'SET9'; expected one of SET1, SET2 (case-insensitive)",
     ),
     (["robustness", "--n", "1", "--threads", "0"], "threads: must be >= 1, got 0"),
     (

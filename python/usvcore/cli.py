@@ -2,7 +2,8 @@
 
 ``usvcore simulate SET1 --controller dobsmc`` runs one closed loop and prints its MIAC table;
 ``usvcore simulate --scenario FILE [--out RESULT.npz]`` runs the scenario of a TOML file;
-``usvcore reproduce [--out DIR]`` reproduces the paper's comparison (Tables 2, 3, Figs. 3-8).
+``usvcore reproduce [--out DIR]`` runs the paper's comparison with its settings (Tables 2, 3,
+Figs. 3-8 beside the paper's).
 Exit status: 0 ok, 2 bad input, 3 the run diverged.
 ``usvcore robustness --n 1000 --out DIR`` runs the Monte Carlo robustness study
 (:mod:`usvcore.paper.robustness`) and writes its report to DIR.
@@ -46,14 +47,43 @@ def _scenario_from_args(args: argparse.Namespace) -> Scenario:
         raise ConfigurationError("simulate: give a TRAJECTORY (SET1 or SET2) or --scenario FILE")
     # Names resolved here, in the order Scenario resolves them (so the same error comes first).
     return Scenario(
-        trajectory=get_trajectory(args.trajectory),
-        controller=get_controller(args.controller or "dobsmc"),
-        vessel=get_vessel(args.vessel or "paper"),
-        disturbance=get_disturbance(args.disturbance or "paper"),
+        trajectory=_by_name("TRAJECTORY", args.trajectory),
+        controller=_by_name("--controller", args.controller or "dobsmc"),
+        vessel=_by_name("--vessel", args.vessel or "paper"),
+        disturbance=_by_name("--disturbance", args.disturbance or "paper"),
         dt=1e-3 if args.dt is None else args.dt,
         t_final=args.t_final,
         record_every=1 if args.record_every is None else args.record_every,
     )
+
+
+def _cli_names() -> dict[str, tuple[str, Any, list[str]]]:
+    """For each option that takes a name: what it names, its resolver and the names a shell
+    user can type (those the resolver knows)."""
+    from . import controllers, disturbance, trajectory, vessel
+
+    traj = ("trajectory", get_trajectory, sorted(trajectory._NAMED))
+    return {
+        "TRAJECTORY": traj,
+        "--trajectory": traj,
+        "--controller": ("controller", get_controller, sorted(controllers._NAMES)),
+        "--vessel": ("vessel", get_vessel, sorted(vessel._PRESETS)),
+        "--disturbance": ("disturbance", get_disturbance, sorted(disturbance._PRESETS)),
+    }
+
+
+def _by_name(option: str, name: str) -> Any:
+    """What ``name`` names for ``option``; an unknown name is refused in the command line's
+    words (the names a shell user can type), not in the Python API's (which also takes
+    objects)."""
+    what, resolver, names = _cli_names()[option]
+    try:
+        return resolver(name)
+    except ConfigurationError:
+        raise ConfigurationError(
+            f"{option}: unknown {what} {name!r}; expected one of {', '.join(names)} "
+            "(case-insensitive)"
+        ) from None
 
 
 def _check_writable(path: str, option: str) -> None:
@@ -192,12 +222,35 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+#: What ``usvcore --help`` prints above the commands (plain text: a terminal renders no markup).
+DESCRIPTION = (
+    "Simulate and control unmanned surface vessels: the closed loops of the DOB-SMC paper\n"
+    "(C1, C2, C3 on SET1 and SET2), its comparison, a Monte Carlo robustness study and a\n"
+    "path-following study."
+)
+
+#: What ``usvcore --help`` prints below the commands.
+EPILOG = """examples:
+  usvcore simulate SET1 --controller dobsmc     one closed loop and its MIAC table
+  usvcore simulate --scenario run.toml          the run described by a TOML scenario file
+  usvcore reproduce --out reproduction          the paper's comparison: report.md and figures
+  usvcore robustness --n 1000 --out robustness  the Monte Carlo robustness study
+  usvcore pathfollow --out pathfollow           the path-following study
+
+Every command takes -q/--quiet (nothing on stdout and no progress bar; files are still
+written, errors still go to stderr). 'usvcore COMMAND --help' lists a command's options.
+
+exit status: 0 ok, 2 bad input, 3 the run diverged, 130 interrupted (Ctrl-C)."""
+
 _RUN_OPTIONS = ("controller", "vessel", "disturbance", "dt", "t_final", "record_every")
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="usvcore", description=__doc__.splitlines()[0] if __doc__ else None
+        prog="usvcore",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--version", action="version", version=f"usvcore {__version__}")
     quiet = argparse.ArgumentParser(add_help=False)
@@ -209,16 +262,23 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser(
-        "simulate", parents=[quiet], help="run one closed loop and print its MIAC table"
+        "simulate",
+        parents=[quiet],
+        help="run one closed loop and print its MIAC table",
+        description="Run one closed loop (a trajectory, a controller, a vessel and a "
+        "disturbance, or the run of a TOML scenario file) and print its MIAC table. Exit "
+        "status 3 when the run diverged.",
     )
     s.add_argument("trajectory", nargs="?", default=None, help="SET1 or SET2 (or use --scenario)")
     s.add_argument(
         "--scenario",
         metavar="FILE",
         default=None,
-        help="run the scenario in this TOML file (see usvcore.scenario)",
+        help="run the scenario in this TOML file (as --save-scenario writes it)",
     )
-    s.add_argument("--controller", default=None, help="dobsmc (C3, default), pid (C2) or adsc (C1)")
+    s.add_argument(
+        "--controller", default=None, help="dobsmc or c3 (default), pid or c2, adsc or c1"
+    )
     s.add_argument("--vessel", default=None, help="paper (default) or cybership2")
     s.add_argument("--disturbance", default=None, help="paper (default) or none")
     s.add_argument("--dt", type=float, default=None, help="RK4 step in seconds (default 1e-3)")
@@ -244,7 +304,12 @@ def build_parser() -> argparse.ArgumentParser:
     r = sub.add_parser(
         "reproduce",
         parents=[quiet],
-        help="reproduce the paper's comparison: report.md, results.json and Figs. 3-8 in --out",
+        help="run the paper's comparison with its settings: report.md, results.json and "
+        "Figs. 3-8 in --out",
+        description="Run C1, C2 and C3 on SET1 and SET2 with the paper's settings and write "
+        "report.md (Tables 2 and 3 beside the paper's, where and why the numbers differ, and "
+        "which reading of the paper's open settings comes closest), results.json and the "
+        "figures to --out.",
     )
     r.add_argument("--out", default="reproduction", help="output directory (default: reproduction)")
     r.add_argument("--dt", type=float, default=1e-3, help="RK4 step in seconds (default 1e-3)")
@@ -268,6 +333,9 @@ def _add_pathfollow(
         parents=[quiet],
         help="path following on CyberShip II: LOS/ILOS/ALOS x PID/DOB-SMC under a current, "
         "wind and waves; report.md, results.json and figures in --out",
+        description="Path following on CyberShip II: LOS, ILOS and ALOS guidance with the "
+        "surge/heading PID and DOB-SMC under a current, wind and waves; writes report.md, "
+        "results.json and the figures to --out.",
     )
     r.add_argument("--out", default="pathfollow", help="output directory (default ./pathfollow)")
     r.add_argument(
@@ -314,6 +382,9 @@ def _add_robustness(
         "robustness",
         parents=[quiet],
         help="Monte Carlo over model uncertainty, sea state and noise for C1, C2, C3",
+        description="A Monte Carlo study of C1, C2 and C3: each case draws a plant, a sea "
+        "state and a measurement-noise level shared by the controllers; writes report.md, "
+        "cases.csv, results.json and the figures to --out.",
     )
     r.add_argument("--n", type=_ascii_int, default=1000, help="number of cases (default 1000)")
     r.add_argument("--out", default="robustness", help="output directory (default ./robustness)")
@@ -325,7 +396,12 @@ def _add_robustness(
     r.add_argument(
         "--paper-disturbance", action="store_true", help="add the lumped disturbance (43) too"
     )
-    r.add_argument("--control-period", type=float, default=2e-3, help="T_c in s (default 0.002)")
+    r.add_argument(
+        "--control-period",
+        type=float,
+        default=2e-3,
+        help="control period T_c in s, a whole multiple of the 1 ms step (default 0.002)",
+    )
     r.add_argument(
         "--rate-limits",
         type=float,
@@ -373,6 +449,7 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     from .paper.robustness import StudySettings, run_study
     from .paper.robustness_report import write_report
 
+    _by_name("--trajectory", args.trajectory)  # in the command line's words
     settings = StudySettings(
         n=args.n,
         seed=args.seed,
