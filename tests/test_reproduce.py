@@ -171,3 +171,13 @@ def test_report_is_a_function_of_results_json(report, results) -> None:
     from usvcore.paper.reproduce import render_report
 
     assert render_report(results, results["figures"]) == report
+
+
+def test_report_speaks_to_a_user(report) -> None:
+    """No development history, unrendered markup or source-tree paths in report.md."""
+    from _words import development_words
+
+    assert development_words(report) == []
+    # The reconstruction of C1 is named by its public class, not by a source file.
+    assert "**reconstruction** (`usvcore.Adsc`)" in report
+    assert "ships with usvcore (`usvcore/paper/data/fit.json`, " in report

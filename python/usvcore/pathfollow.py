@@ -404,13 +404,17 @@ def _report(study: Study) -> str:
     drag = surge_drag(vessel, s.speed)
     n = len(study.cases)
     root = math.sqrt(FROUDE_SCALE)
+    table_runs = (
+        f" and {len(study.sensitivity)} runs of the lookahead table" if study.sensitivity else ""
+    )
     L = [
         "# Path following on CyberShip II: LOS / ILOS / ALOS x PID / DOB-SMC",
         "",
         f"usvcore {__version__}, `usvcore pathfollow`"
         + (" (quick: a reduced set)" if s.quick else "")
-        + f". {n} cases, and {len(study.sensitivity)} of the lookahead table, in one "
-        "`simulate_batch`.",
+        + f". {n} cases"
+        + table_runs
+        + ", run together in one `usvcore.simulate_batch`.",
         "",
         "## What was run",
         "",
@@ -435,10 +439,13 @@ def _report(study: Study) -> str:
         f"{s.delta_rate:g} rad/s, which need sampled-data control: control period "
         f"{s.control_period:g} s.",
         f"- Guidance: lookahead Delta = {s.lookahead_lengths:g} L = {s.lookahead:.4g} m, the "
-        "short end of the 2.5 to 10 ship lengths MSS uses: the paths' tightest features (the "
+        "short end of the 2.5 to 10 ship lengths that Fossen's Marine Systems Simulator (MSS) "
+        "uses: the paths' tightest features (the "
         "10 m lane change, SET1's arcs, SET2's 15 m circles) are a few lookaheads long, a "
         "longer Delta cuts them, and LOS's offset under a current, Delta tan(beta), grows "
-        "with it (the lookahead table below). Heading filter wn = "
+        "with it"
+        + (" (the lookahead table below)" if study.sensitivity else "")
+        + ". Heading filter wn = "
         f"{s.filter_frequency:g} rad/s, zeta = 1. ILOS kappa = U/4 = {s.kappa:.4g} m/s and ALOS "
         f"gamma = U/(4 Delta^2) = {s.gamma:.4g} 1/(m s): both put a critically damped double "
         "pole at U/(2 Delta) on the linearised cross-track loop (e' = -(U/Delta) e - U beta~ "
@@ -446,7 +453,7 @@ def _report(study: Study) -> str:
         "uses kappa = gamma = 0.001 with Delta = 5 L, far slower: its integral would not act "
         "within these paths' legs.",
         "- Laws: `SurgeHeadingPid()` and `SurgeHeadingDobSmc()` with their CyberShip II "
-        "defaults (docs/surge_heading.md).",
+        'defaults (derived in the guide "Surge and heading laws" of the documentation).',
         f"- RK4 step dt = {s.dt:g} s (records every {RECORD_PERIOD:g} s); metrics of "
         f"`path_metrics` after a transient of {s.transient:g} s (RMS and largest |e|; the "
         "integral of |e| is over the whole run), the mean |e| over the last 10 s (on the held "
@@ -526,7 +533,7 @@ def _report(study: Study) -> str:
                 else "Here the law matters as much as the guidance: "
             )
             + "both laws track the heading the guidance asks for, and the cross-track error "
-            "under a current is the guidance's business (docs/surge_heading.md, section 6): "
+            'under a current is the guidance\'s business ("Surge and heading laws", section 6): '
             "the DOB-SMC's observer estimates the surge force and yaw moment disturbing the "
             "actuated rows, not the sway drift that makes the crab angle."
         )

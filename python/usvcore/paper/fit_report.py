@@ -28,8 +28,8 @@ def render_section(fit: dict[str, Any]) -> list[str]:
     if srch["source"] == "committed":
         origin = (
             f"The search below was computed by `usvcore reproduce --fit` at commit {commit} "
-            f"(`python/usvcore/paper/{DATA_FILE}`, {srch['runs']} runs); `usvcore reproduce --fit` "
-            "runs it again."
+            f"and ships with usvcore (`usvcore/paper/{DATA_FILE}`, {srch['runs']} runs); "
+            "`usvcore reproduce --fit` runs it again."
         )
     else:
         origin = f"The search below was run by this command ({srch['runs']} runs, commit {commit})."
@@ -139,8 +139,9 @@ def _verdict(c: str, f: dict[str, Any]) -> str:
     if limit is not None and period is not None and period > limit:
         text += (
             f" Its control period is {fmt(period / limit)} times the largest one at which C3's "
-            f"boundary layer stays stable ({fmt(limit)} s, `boundary_layer_period_limit`): in "
-            "this reading the sampled loop chatters inside the layer."
+            f"boundary layer stays stable ({fmt(limit)} s, "
+            "`usvcore.sampling.boundary_layer_period_limit`): in this reading the sampled loop "
+            "chatters inside the layer."
         )
     if best < 1.1:
         return text + " This reading reproduces the tables to within 10 %."

@@ -213,7 +213,7 @@ def _report_open_settings(res: dict[str, Any]) -> list[str]:
         f"{fmt(st['hull_length'])} m long, its centre of gravity {fmt(st['x_g'])} m ahead of "
         "midships, the nozzle at the transom.",
         "- C1: the controller of [11] is not public in a form for this problem; usvcore runs a "
-        "**reconstruction** (`rust/core/src/controller/adsc.rs`): per axis an identified model "
+        "**reconstruction** (`usvcore.Adsc`): per axis an identified model "
         "ν̇ᵢ = −aᵢνᵢ + bᵢτᵢ + wᵢ, virtual velocity α = Rᵀ(η̇_d − k_c1 z1), dynamic-surface filter, "
         "z2 = ν − α_f, τᵢ = (α̇_f,ᵢ + âᵢνᵢ − k_v z2ᵢ − k_c2 (Rᵀz1)ᵢ − d_w "
         f"tanh(z2ᵢ/{fmt(c1s['robust_width'])}))/bᵢ, "
@@ -288,15 +288,17 @@ def _report_c3(res: dict[str, Any]) -> list[str]:
         f"MIAC by {fmt(d1['SET1']['x'])} (SET1) and {fmt(d1['SET2']['x'])} (SET2). A wider "
         "boundary layer moves C3 towards the paper's magnitude, but not all six entries together: "
         f"the closest Δ of the table, {fmt(acc['delta_best'])}, still leaves an entry "
-        f"{fmt(acc['delta_best_worst_factor'])} times off the paper's (we did not tune Δ).",
+        f"{fmt(acc['delta_best_worst_factor'])} times off the paper's (the search at the end "
+        "of this report tunes Δ with the other open settings).",
         "- dt: x_e and y_e are converged (at most "
         f"{fmt(_times(100, acc['dt_fine_rel_change_xy']))} % change from dt = {fmt(st['dt'])} to "
         f"{fmt(DTS[-1])} s). The boundary layer's fastest rate, the largest |λ| of εM⁻¹/Δ, "
         f"is {fmt(acc['boundary_layer_rate'])} 1/s, which puts RK4's stability limit at "
         f"dt ≈ {fmt(acc['rk4_dt_limit'])} s: at dt = {fmt(DTS[0])} s the yaw loop chatters and "
         f"ψ_e's MIAC grows {fmt(acc['dt_coarse_psi_over_base']['SET1'])} times (SET1). A "
-        "coarse fixed-step or sampled-data simulation would inflate ψ_e this way; we did not "
-        "simulate a zero-order-hold controller.",
+        "coarse fixed-step or sampled-data simulation would inflate ψ_e this way; these runs "
+        "are continuous-time (the search at the end of this report tries zero-order-hold "
+        "control).",
         "- The observer's error decays as d̃' = −Ld̃ with L = H⁻¹M⁻¹ (25); its slowest mode has "
         "time constant "
         f"{fmt(acc['observer_slowest_time_constant'])} s, so its initial error d̃(0) = d(0) "

@@ -15,7 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from .robustness import CHANNELS, EFFORT_CHANNELS, LABELS, PERCENTILES, StudyResult
+from .robustness import (
+    CHANNELS,
+    EFFORT_CHANNELS,
+    LABELS,
+    PERCENTILES,
+    StudyResult,
+    StudySettings,
+)
 
 
 def _fmt(v: float) -> str:
@@ -127,11 +134,17 @@ def report_markdown(study: StudyResult) -> str:
     quantities = list(study.cases[0].values) if study.cases else []
     if any(drivers.values()):
         crit = 1.96 / math.sqrt(max(s.n - 1, 1))
+        # |rho| <= 1: with few cases no value passes the 5 % threshold, and the report says so.
+        significance = (
+            f"|rho| > {crit:.2f} is significant at 5 % for {s.n} cases"
+            if crit < 1
+            else f"with {s.n} cases no correlation is significant at 5 %"
+        )
         lines += [
             "## What drives the spread",
             "",
             "Spearman rank correlation of each drawn quantity with MIAC x + y, MIAC psi and the "
-            f"total effort (|rho| > {crit:.2f} is significant at 5 % for {s.n} cases; `*_ratio` "
+            f"total effort ({significance}; `*_ratio` "
             "is plant / nominal; directions, being circular, are left out).",
             "",
             "| quantity | "
@@ -168,11 +181,51 @@ def report_markdown(study: StudyResult) -> str:
         "",
         "![Control effort per channel](effort.png)",
         "",
-        "Reproduce: `usvcore robustness --n "
-        f"{s.n} --seed {s.seed}` (cases.csv lists every draw and every run).",
+        _reproduce_line(s),
         "",
     ]
     return "\n".join(lines)
+
+
+#: The settings the command line sets, by option (the others keep their defaults there).
+_CLI_OPTIONS = ("n", "seed", "trajectory", "paper_disturbance", "control_period", "rate_limits")
+
+
+def _exact(v: float) -> str:
+    """``v`` short where that is exact (2000, 0.004), else every digit (the command must run
+    the same study)."""
+    short = f"{v:g}"
+    return short if float(short) == v else repr(float(v))
+
+
+def _reproduce_line(s: StudySettings) -> str:
+    """How to run the same study again: the command with every setting that differs from its
+    default, or the Python call when a setting has no command-line option."""
+    default = StudySettings()
+    args = [f"--n {s.n}", f"--seed {s.seed}"]
+    if s.trajectory != default.trajectory:
+        args.append(f"--trajectory {s.trajectory}")
+    if s.paper_disturbance:
+        args.append("--paper-disturbance")
+    if s.control_period != default.control_period:
+        args.append(f"--control-period {_exact(s.control_period)}")
+    if s.rate_limits is not None:
+        args.append("--rate-limits " + " ".join(_exact(v) for v in s.rate_limits))
+    other = [
+        f.name
+        for f in dataclasses.fields(s)
+        if f.name not in (*_CLI_OPTIONS, "threads")
+        and getattr(s, f.name) != getattr(default, f.name)
+    ]
+    line = f"Reproduce: `usvcore robustness {' '.join(args)}`"
+    if other:
+        return (
+            f"Reproduce: `usvcore.paper.robustness.run_study(StudySettings(...))` with the "
+            f"settings of results.json (`settings`); {', '.join(other)} "
+            f"{'has' if len(other) == 1 else 'have'} no command-line option (cases.csv lists "
+            "every draw and every run)."
+        )
+    return line + " (cases.csv lists every draw and every run)."
 
 
 def _plots(study: StudyResult, out: Path) -> None:
