@@ -1,12 +1,15 @@
-"""The reports of ``usvcore robustness`` and ``usvcore pathfollow`` speak to a user: no
-development history or unrendered markup, and the command they print to reproduce a study
-runs that same study."""
+"""The reports of ``usvcore robustness`` and ``usvcore pathfollow``, the docs pages and the
+README speak to a user: no development history or unrendered markup, and the command a report
+prints to reproduce a study runs that same study."""
 
 from __future__ import annotations
 
 import csv
+import re
 import shlex
+from pathlib import Path
 
+import pytest
 from _words import development_words
 from usvcore.cli import main
 from usvcore.paper.robustness import StudySettings, run_study
@@ -79,3 +82,36 @@ def test_pathfollow_report_speaks_to_a_user(tmp_path) -> None:
     )
     # The quick set has no lookahead table, so the report points to none.
     assert "lookahead table" not in text
+
+
+#: The pages written for users (the API reference is checked by its own tests; architecture.md
+#: and user_laws.md are about the source tree and its private layers).
+ROOT = Path(__file__).resolve().parents[1]
+USER_PAGES = sorted(
+    p for p in (ROOT / "docs").glob("*.md") if p.name not in ("architecture.md", "user_laws.md")
+)
+HISTORY = re.compile(
+    r"\bissues? \d|\bthe issue\b|\bsessions?\b(?!=\")|\bas before\b|\bpreviously\b"
+    r"|\bno longer\b|\bthis (?:2-core )?machine\b|usvcore\._",
+    re.IGNORECASE,
+)
+
+
+@pytest.mark.parametrize("page", USER_PAGES, ids=lambda p: p.name)
+def test_docs_pages_have_no_development_history_or_private_modules(page) -> None:
+    text = page.read_text(encoding="utf-8")
+    assert [m.group(0) for m in HISTORY.finditer(text)] == []
+
+
+def test_the_history_check_catches_what_it_should() -> None:
+    for text in ("as the issue asks", "reconstructed in issue 4", "a session", "on this machine"):
+        assert HISTORY.search(text), text
+    assert not HISTORY.search('```python exec="on" session="start"')
+
+
+def test_readme_words_have_no_development_history() -> None:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    # The layout table names the binding's module; nothing else in the README is private.
+    text = text.replace("| pyo3 bindings (`usvcore._core`) |", "")
+    assert [m.group(0) for m in HISTORY.finditer(text)] == []
+    assert "reproduces the paper's comparison" not in text
