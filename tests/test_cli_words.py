@@ -71,12 +71,25 @@ def test_every_command_has_a_description() -> None:
             "(case-insensitive)",
         ),
         (
+            ["robustness", "--n", "1", "--rate-limits", "1", "-2", "1", "--out", "/nonexistent/x"],
+            "--rate-limits: Y must be > 0, got -2",
+        ),
+        (
+            ["robustness", "--n", "1", "--control-period", "0.0015", "--out", "/nonexistent/x"],
+            "--control-period: must be a whole multiple of dt = 0.001, got 0.0015 (1.5 dt)",
+        ),
+        (
+            ["pathfollow", "--quick", "--dt", "0.07", "--out", "/nonexistent/x"],
+            "--dt: must divide the study's control period of 0.05 s into a whole number of "
+            "steps, got 0.07",
+        ),
+        (
             ["simulate", "SET9"],
             "TRAJECTORY: unknown trajectory 'SET9'; expected one of SET1, SET2 (case-insensitive)",
         ),
     ],
 )
-def test_an_unknown_name_is_refused_in_the_shell_users_words(argv, message, capsys) -> None:
+def test_a_bad_option_is_refused_in_the_shell_users_words(argv, message, capsys) -> None:
     assert main(argv) == 2
     assert capsys.readouterr().err == f"usvcore: error: {message}\n"
 

@@ -180,11 +180,11 @@ BAD_ARGUMENTS = [
     (["robustness", "--n", "1", "--threads", "0"], "threads: must be >= 1, got 0"),
     (
         ["robustness", "--n", "1", "--control-period", "-1"],
-        "sampling.period must be > 0, got -1",
+        "--control-period: must be > 0, got -1",
     ),
     (
         ["robustness", "--n", "1", "--rate-limits", "-1", "1", "1"],
-        "actuator.rate[0] must be > 0, got -1",
+        "--rate-limits: X must be > 0, got -1",
     ),
     (["robustness", "--n", "0"], "n: expected an integer >= 1, got 0"),
 ]

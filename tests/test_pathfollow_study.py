@@ -219,8 +219,8 @@ def test_cli_pathfollow(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert main(["pathfollow", "--quick", "--dt", "0.03", "--out", str(bad)]) == 2
     err = capsys.readouterr().err
     assert err == (
-        "usvcore: error: sampling.period: must be a whole multiple of dt = 0.03, got 0.05 "
-        "(1.666666667 dt)\n"
+        "usvcore: error: --dt: must divide the study's control period of 0.05 s into a whole "
+        "number of steps, got 0.03\n"
     )
     assert not bad.exists()
     afile = tmp_path / "file"

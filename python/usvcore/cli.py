@@ -355,7 +355,16 @@ def _cmd_pathfollow(args: argparse.Namespace) -> int:
     # What the run would refuse, before --out is made.
     settings = settings_for(quick=args.quick, dt=args.dt, threads=args.threads)
     _threads(args.threads)
-    check(settings)
+    try:
+        check(settings)
+    except ConfigurationError as exc:
+        if not str(exc).startswith("sampling.period"):
+            raise
+        # The control period is the study's own; what the user gave is the step.
+        raise ConfigurationError(
+            f"--dt: must divide the study's control period of {settings.control_period:g} s "
+            f"into a whole number of steps, got {args.dt:g}"
+        ) from None
     _out_dir(args.out)
     study = run(args.out, settings=settings)
     say = _printer(args)
@@ -459,7 +468,10 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
         rate_limits=None if args.rate_limits is None else tuple(args.rate_limits),
         threads=args.threads,
     )
-    _check_study(settings)
+    try:
+        _check_study(settings)
+    except ConfigurationError as exc:
+        raise _as_option(exc) from None
     _out_dir(args.out)
     study = run_study(settings, progress=_show_progress(args))
     out = write_report(study, args.out)
@@ -472,6 +484,26 @@ def _cmd_robustness(args: argparse.Namespace) -> int:
     if study.missing:
         say(f"not in this build: {', '.join(study.missing)}")
     return 0
+
+
+#: The settings of the robustness study that its options set, as the core's messages name them.
+_STUDY_SETTINGS = {"sampling.period": "--control-period", "actuator.rate": "--rate-limits"}
+
+
+def _as_option(exc: ConfigurationError) -> ConfigurationError:
+    """A message that names a setting (``sampling.period must be > 0, got -1``) as naming the
+    option that sets it (``--control-period: must be > 0, got -1``); others unchanged."""
+    text = str(exc)
+    for setting, option in _STUDY_SETTINGS.items():
+        if not text.startswith(setting):
+            continue
+        rest = text[len(setting) :]
+        label = ""
+        if rest[:1] == "[" and rest[2:3] == "]" and rest[1:2] in "012":
+            label = "XYN"[int(rest[1])] + " "  # the metavars of --rate-limits
+            rest = rest[3:]
+        return ConfigurationError(f"{option}: {label}{rest.lstrip(': ')}")
+    return exc
 
 
 def _check_study(settings: Any) -> None:
