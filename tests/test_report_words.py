@@ -115,3 +115,25 @@ def test_readme_words_have_no_development_history() -> None:
     text = text.replace("| pyo3 bindings (`usvcore._core`) |", "")
     assert [m.group(0) for m in HISTORY.finditer(text)] == []
     assert "reproduces the paper's comparison" not in text
+
+
+def test_diverged_note_explains_only_what_diverged() -> None:
+    """C3's RK4 limit is given when a C3 run diverged, not when only C1's did."""
+    from usvcore.paper.reproduce_report import _diverged_note
+
+    res = {
+        "status": {"SET1/C1": "diverged", "SET1/C3": "ok", "SET2/C1": "diverged"},
+        "settings": {"dt": 0.05},
+        "account": {"rk4_dt_limit": 0.005066},
+    }
+    assert _diverged_note(res) == [
+        "",
+        "**Diverged at dt = 0.05 s:** SET1/C1, SET2/C1: these runs did not reach t_final, so "
+        "their MIAC and the numbers derived from it are n/a.",
+    ]
+    res["status"]["SET1/C3"] = "diverged"
+    assert _diverged_note(res)[1].endswith(
+        "are n/a (RK4's stability limit for C3's boundary layer is dt ≈ 0.005066 s)."
+    )
+    res["status"] = dict.fromkeys(res["status"], "ok")
+    assert _diverged_note(res) == []

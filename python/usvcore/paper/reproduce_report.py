@@ -156,12 +156,17 @@ def _diverged_note(res: dict[str, Any]) -> list[str]:
     bad = diverged_runs(res)
     if not bad:
         return []
+    # RK4's limit for C3's boundary layer explains a diverged C3 run, not another controller's.
+    limit = (
+        f" (RK4's stability limit for C3's boundary layer is dt ≈ "
+        f"{fmt(res['account']['rk4_dt_limit'])} s)"
+        if any(k.endswith("/C3") for k in bad)
+        else ""
+    )
     return [
         "",
         f"**Diverged at dt = {fmt(res['settings']['dt'])} s:** {', '.join(bad)}: these runs did "
-        "not reach t_final, so their MIAC and the numbers derived from it are n/a (RK4's "
-        f"stability limit for C3's boundary layer is dt ≈ {fmt(res['account']['rk4_dt_limit'])} "
-        "s).",
+        f"not reach t_final, so their MIAC and the numbers derived from it are n/a{limit}.",
     ]
 
 
