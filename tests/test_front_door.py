@@ -175,17 +175,16 @@ BAD_ARGUMENTS = [
     (["reproduce", "--dt", "nan"], "dt must be finite, got NaN"),
     (
         ["robustness", "--n", "1", "--trajectory", "SET9"],
-        "trajectory must be one of 'SET1', 'SET2' (case-insensitive) or a Trajectory instance, "
-        "got 'SET9'",
+        "--trajectory: unknown trajectory 'SET9'; expected one of SET1, SET2 (case-insensitive)",
     ),
     (["robustness", "--n", "1", "--threads", "0"], "threads: must be >= 1, got 0"),
     (
         ["robustness", "--n", "1", "--control-period", "-1"],
-        "sampling.period must be > 0, got -1",
+        "--control-period: must be > 0, got -1",
     ),
     (
         ["robustness", "--n", "1", "--rate-limits", "-1", "1", "1"],
-        "actuator.rate[0] must be > 0, got -1",
+        "--rate-limits: X must be > 0, got -1",
     ),
     (["robustness", "--n", "0"], "n: expected an integer >= 1, got 0"),
 ]
