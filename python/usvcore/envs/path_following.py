@@ -9,6 +9,10 @@ their ranges, held for the control period; the force on the plant is (7).
 (N) and ``delta`` (rad) of the last step, ``tau`` (its force (7)), ``time_limit`` (s),
 ``status`` (``"ok"``, ``"finished"``, ``"left_corridor"`` or ``"diverged"``) and, once the
 vessel diverged, ``status_reason``.
+
+``render_mode="rgb_array"`` draws the plane as the figures of :mod:`usvcore.plots` and
+``PathTracking-v0`` do: ``x`` (north) horizontal, ``y`` (east) vertical, equal scale (NED
+headings are clockwise from north, so a turn to starboard draws counterclockwise).
 """
 
 from __future__ import annotations
@@ -65,7 +69,8 @@ class PathFollowingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     Parameters
     ----------
     render_mode : None or "rgb_array"
-        ``"rgb_array"`` draws the path, the vessel's track, its closest point and the vessel.
+        ``"rgb_array"`` draws the path, the vessel's track, its closest point and the vessel
+        (``x`` horizontal, ``y`` vertical).
     **options
         The fields of :class:`usvcore.envs.FollowingOptions` (``path``, ``jet``, ``current``,
         ``control_period``, ``dt``, ``reward_weights``, ``corridor``, ...).
