@@ -8,8 +8,10 @@
   step; ``benches/numpy_envs.py``);
 - a TUD_RL-like numpy env: one Euler step per action.
 
-All on SET1 under the disturbance (43), control period 0.1 s, the same seeded random actions
-within the force limits (episodes that end are reset, as autoreset does). The routes are timed
+All on SET1 under the disturbance (43), control period 0.1 s, the same seeded random forces
+within the force limits: usvcore's envs take them as their default normalised actions
+(``a`` in ``[-1, 1]``, the force ``a * force_limits``), the numpy envs as the forces
+``a * force_limits`` (episodes that end are reset, as autoreset does). The routes are timed
 in interleaved rounds; the table gives the median of the rounds. Then the accuracy: the states
 of each plant integration over 10 s and 32.5 s of one action sequence against RK4 at dt = 0.1 ms.
 
@@ -23,7 +25,6 @@ import os
 import statistics
 import sys
 import time
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -41,8 +42,14 @@ LIMITS = np.array([200.0, 200.0, 150.0])
 
 
 def actions(n_steps: int, n_envs: int, seed: int) -> np.ndarray:
+    """Normalised actions in ``[-1, 1]`` ``(n_steps, n_envs, 3)`` (usvcore's envs)."""
     rng = np.random.default_rng(seed)
-    return rng.uniform(-LIMITS, LIMITS, size=(n_steps, n_envs, 3)).astype(np.float32)
+    return rng.uniform(-1.0, 1.0, size=(n_steps, n_envs, 3)).astype(np.float32)
+
+
+def forces(n_steps: int, n_envs: int, seed: int) -> np.ndarray:
+    """The forces of :func:`actions` (the numpy envs take forces)."""
+    return (actions(n_steps, n_envs, seed) * LIMITS.astype(np.float32)).astype(np.float32)
 
 
 def time_vector(env: gym.vector.VectorEnv, acts: np.ndarray) -> float:
@@ -135,8 +142,6 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args()
-    warnings.filterwarnings("ignore", message=".*symmetric and normalized")
-
     vec = gym.make_vec(ID, num_envs=N, vectorization_mode="vector_entry_point")
     vec1 = gym.make_vec(ID, num_envs=N, vectorization_mode="vector_entry_point", threads=1)
     sync = gym.make_vec(ID, num_envs=N, vectorization_mode="sync")
@@ -147,10 +152,10 @@ def main() -> None:
         "usvcore vector env, one thread": lambda r: time_vector(vec1, actions(20, N, r)),
         "SyncVectorEnv over usvcore's scalar env": lambda r: time_vector(sync, actions(4, N, r)),
         "numpy RK4 env, dt = 1 ms (same accuracy)": lambda r: time_scalar(
-            rk4, actions(40, 1, r)[:, 0]
+            rk4, forces(40, 1, r)[:, 0]
         ),
         "numpy Euler env, one step an action (TUD_RL-like)": lambda r: time_scalar(
-            euler, actions(3000, 1, r)[:, 0]
+            euler, forces(3000, 1, r)[:, 0]
         ),
     }
     for f in routes.values():  # warm-up (imports, first allocations)

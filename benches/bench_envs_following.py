@@ -1,8 +1,8 @@
 """Env-steps per second of ``usvcore/PathFollowing-v0`` against ``usvcore/PathTracking-v0`` (issue
 24's target: the path-following vector env at N = 256 at least as fast as the tracking one), both
-vector entry points, N = 256, seeded random actions in [-1, 1] / within the force limits,
-interleaved rounds, medians. Each env at its defaults, and PathFollowing-v0 at PathTracking-v0's
-dt = 1 ms (with and without its random current).
+vector entry points, N = 256, seeded random actions in [-1, 1] (both envs' default, normalised
+action spaces), interleaved rounds, medians. Each env at its defaults, and PathFollowing-v0 at
+PathTracking-v0's dt = 1 ms (with and without its random current).
 
     pip install '.[gym]' && python benches/bench_envs_following.py [--rounds 5] [--steps 200]
 """
@@ -35,14 +35,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=200)
     args = ap.parse_args()
     rng = np.random.default_rng(1)
-    limits = np.array([200.0, 200.0, 150.0])
     tracking = gym.make_vec(
         "usvcore/PathTracking-v0", num_envs=N, vectorization_mode="vector_entry_point"
     )
     routes = {
         "PathTracking-v0 (defaults, dt = 1 ms)": (
             tracking,
-            rng.uniform(-limits, limits, (args.steps, N, 3)),
+            rng.uniform(-1.0, 1.0, (args.steps, N, 3)),
         ),
     }
     for name, kw in (

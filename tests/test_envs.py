@@ -16,12 +16,13 @@ from usvcore.envs import EpisodeError, PathTrackingEnv, PathTrackingVectorEnv  #
 
 ID = "usvcore/PathTracking-v0"
 
-# The issue asks for an action Box of tau within the actuator's limits; gymnasium's checker
-# recommends a normalised one (a recommendation, not an API rule).
+# Gymnasium's checker recommends a normalised action space; the raw forces
+# (action_space="force") are a Box within the actuator's limits, which it warns about.
 NORMALISED = ".*symmetric and normalized space"
 
 
 def test_check_env_passes_for_every_trajectory_and_render_mode() -> None:
+    """Without a warning (pyproject makes warnings errors) with the default action space."""
     from gymnasium.utils.env_checker import check_env
 
     for kw in (
@@ -29,9 +30,10 @@ def test_check_env_passes_for_every_trajectory_and_render_mode() -> None:
         {"trajectory": "SET2", "disturbance": "none"},
         {"trajectory": "random", "disturbance": "random", "render_mode": "rgb_array"},
     ):
-        with warnings.catch_warnings():
-            warnings.filterwarnings("ignore", message=NORMALISED)
-            check_env(gym.make(ID, **kw).unwrapped)
+        check_env(gym.make(ID, **kw).unwrapped, skip_render_check=False)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=NORMALISED)
+        check_env(gym.make(ID, action_space="force").unwrapped)
 
 
 def _body(psi: float, v: np.ndarray) -> np.ndarray:
@@ -43,7 +45,11 @@ def test_observation_and_reward_against_their_definitions() -> None:
     w = (2.0, 3.0, 0.5)
     lim = np.array([100.0, 80.0, 50.0])
     env = PathTrackingEnv(
-        trajectory="SET2", initial_offset=(2.0, 2.0, 0.5), reward_weights=w, force_limits=lim
+        trajectory="SET2",
+        initial_offset=(2.0, 2.0, 0.5),
+        reward_weights=w,
+        force_limits=lim,
+        action_space="force",
     )
     obs, info = env.reset(seed=4)
     traj = usvcore.get_trajectory("SET2")
@@ -180,7 +186,7 @@ def test_seeds_reproduce_episodes_exactly() -> None:
         obs = [env.reset(seed=seed)[0]]
         rng = np.random.default_rng(3)
         for _ in range(30):
-            obs.append(env.step(rng.uniform(-100, 100, 3).astype(np.float32))[0])
+            obs.append(env.step(rng.uniform(-0.5, 0.5, 3).astype(np.float32))[0])
         return np.array(obs)
 
     a, b, c = episode(5), episode(5), episode(6)

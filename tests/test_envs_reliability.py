@@ -339,7 +339,6 @@ def test_check_env_passes_with_the_checked_options(kw: dict[str, Any]) -> None:
     from gymnasium.utils.env_checker import check_env
 
     with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", message=".*symmetric and normalized space")
         warnings.filterwarnings("ignore", message=".*is not within the observation space")
         check_env(gym.make(ID, **kw).unwrapped)
 

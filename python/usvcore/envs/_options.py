@@ -26,6 +26,8 @@ from ..vessel import Vessel, get_vessel
 OBS_SIZE = 12
 TRAJECTORIES = ("SET1", "SET2", "random")
 DISTURBANCES = ("paper", "none", "random")
+#: The action spaces: ``[-1, 1]^3`` scaled by ``action_scale``, or the force itself.
+ACTION_SPACES = ("normalized", "force")
 
 
 class EpisodeError(UsvcoreError):
@@ -137,7 +139,8 @@ class TaskOptions:
     dt : float
         RK4 sub-step of the plant (s): a larger one is faster and less accurate.
     force_limits : (3,)
-        ``|tau_i| <= force_limits[i]`` (N, N, N m): the action space and the actuator. Each in
+        ``|tau_i| <= force_limits[i]`` (N, N, N m): the actuator's limits (and the bounds of
+        the action space with ``action_space="force"``). Each in
         ``[1.1754944e-38, 3.4028235e38]``, the normal float32 range (the action space is
         float32).
     reward_weights : (3,)
@@ -162,6 +165,16 @@ class TaskOptions:
         :func:`usvcore.simulate`'s: the environment refuses, when it is made, options whose
         references (at their longest: a random path of ``random_segments`` segments of 78.5 m
         at the low speed) would not fit, with :class:`usvcore.MemoryLimitError`.
+    action_space : "normalized" or "force"
+        ``"normalized"`` (the default): an action ``a`` is in ``[-1, 1]^3`` (float32; values
+        outside are clipped) and the force asked for is ``tau = a * action_scale``.
+        ``"force"``: an action is the force ``tau = [X, Y, N]`` itself, in a Box of
+        ``+-force_limits``.
+    action_scale : (3,), optional
+        The force of an action of 1 per degree of freedom (N, N, N m), 3 finite values > 0,
+        with ``action_space="normalized"`` only; default ``force_limits`` (an action of
+        ``[1, 0, -0.5]`` asks for ``[X_max, 0, -N_max / 2]``). A scale above the limits
+        reaches them before 1 (the actuator saturates the force), one below them never does.
 
     Raises
     ------
@@ -171,7 +184,9 @@ class TaskOptions:
         or outside the float32 range; ``reward_weights`` not 3 finite values >= 0 or over
         their limits; ``initial_offset`` not 3 finite values in ``[0, 1e7]``;
         ``random_segments`` or ``max_record_bytes`` < 1; ``random_speed`` not
-        ``0 < low <= high <= 1e8``; an unknown vessel preset. (That ``control_period`` is a
+        ``0 < low <= high <= 1e8``; an unknown vessel preset; an ``action_space`` other
+        than ``"normalized"`` or ``"force"``; ``action_scale`` not 3 finite values > 0, or
+        given with ``action_space="force"``. (That ``control_period`` is a
         multiple of ``dt`` is checked by the environment.)
     TypeError
         A number option (``control_period``, ``dt``, ``error_bound``) that is not a number
@@ -192,6 +207,8 @@ class TaskOptions:
     random_segments: int = 4
     random_speed: tuple[float, float] = (1.5, 3.0)
     max_record_bytes: int = _core.DEFAULT_MAX_RECORD_BYTES
+    action_space: str = "normalized"
+    action_scale: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
@@ -255,6 +272,29 @@ class TaskOptions:
         put("random_speed", (lo, hi))
         put("max_record_bytes", positive_int("max_record_bytes", self.max_record_bytes))
         get_vessel(self.vessel)
+        put("action_space", _choice("action_space", self.action_space, ACTION_SPACES))
+        if self.action_scale is not None:
+            if self.action_space == "force":
+                raise ConfigurationError(
+                    "action_scale: applies to action_space='normalized' only (with "
+                    f"action_space='force' an action is the force itself), got "
+                    f"{_describe(self.action_scale)}"
+                )
+            scale = _reals("action_scale", self.action_scale, 3, "3 finite values > 0")
+            if np.any(scale <= 0):
+                raise ConfigurationError(
+                    "action_scale: expected 3 finite values > 0, got "
+                    f"{_describe(self.action_scale)}"
+                )
+            put("action_scale", tuple(float(v) for v in scale))
+
+    @property
+    def force_scale(self) -> tuple[float, float, float] | None:
+        """The force of an action of 1 (N, N, N m): ``action_scale``, or ``force_limits``
+        when it is not given; None with ``action_space="force"``."""
+        if self.action_space == "force":
+            return None
+        return self.action_scale if self.action_scale is not None else self.force_limits
 
 
 #: Bytes an environment holds whatever its reference: its plant, generator, episode and

@@ -19,6 +19,11 @@ index  value
 9-11   ``R^T eta_d-ddot``: the reference acceleration in the body frame
 ====== ===================================================================
 
+Action: with ``action_space="normalized"`` (the default) ``a`` in ``[-1, 1]^3`` (values
+outside are clipped), the force asked for ``tau = a * action_scale`` (default
+``action_scale = force_limits``: an action of 1 is the actuator's limit); with
+``action_space="force"``, ``tau = a``. The actuator saturates ``tau`` at ``force_limits``.
+
 Reward after holding ``tau`` for one control period, with weights ``(w_p, w_psi, w_tau)``
 (option ``reward_weights``) and the actuator limits ``tau_max``:
 ``-(w_p |e_xy|^2 + w_psi e_psi^2 + w_tau sum((tau / tau_max)^2))``.
@@ -286,6 +291,9 @@ class Tracker:
         self.vessel = get_vessel(opts.vessel)
         self.limits = np.asarray(opts.force_limits, dtype=np.float64)
         self.weights = np.asarray(opts.reward_weights, dtype=np.float64)
+        scale = opts.force_scale
+        #: ``(3,)`` the force of an action of 1, or None when an action is the force.
+        self.scale = None if scale is None else np.asarray(scale, dtype=np.float64)
         self.actuator = ForceLimits(max=self.limits)
         probe = Plant(self.vessel, "none", opts.dt, actuator=self.actuator, seed=0)
         try:
@@ -314,6 +322,9 @@ class Tracker:
         self.diverged = np.zeros(n, dtype=bool)
         #: ``(n,)`` whether a step of this episode was interrupted (KeyboardInterrupt).
         self.interrupted = np.zeros(n, dtype=bool)
+        #: ``(n, 3)`` the force each vessel held over its last step, as the actuator
+        #: delivered it (saturated at ``force_limits``); zero after a reset.
+        self.tau = np.zeros((n, 3))
 
     def _plant(self, dist: Disturbance) -> _core.PlantCore:
         return _core_plant(
@@ -394,6 +405,7 @@ class Tracker:
         self.reasons[i] = ""
         self.diverged[i] = False
         self.interrupted[i] = False
+        self.tau[i] = 0.0
 
     def references(self) -> NDArray[np.float64]:
         """``(n, 9)``: each environment's reference at its present control instant.
@@ -421,7 +433,7 @@ class Tracker:
         Parameters
         ----------
         actions : array_like
-            The forces ``[X, Y, N]`` asked for.
+            The actions (of the task's ``action_space``).
         shape : tuple of int
             ``(3,)`` (one environment) or ``(n, 3)``.
 
@@ -450,6 +462,24 @@ class Tracker:
             where = ", ".join(str(int(v)) for v in bad[0])
             raise ConfigurationError(f"action[{where}] must be finite, got {a[tuple(bad[0])]}")
         return a
+
+    def forces(self, actions: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The forces ``tau`` asked for by checked ``actions`` (:meth:`check_actions`).
+
+        Parameters
+        ----------
+        actions : (..., 3)
+            Actions of the task's ``action_space``.
+
+        Returns
+        -------
+        ndarray, same shape
+            ``clip(actions, -1, 1) * action_scale`` (``"normalized"``), or ``actions``
+            themselves (``"force"``).
+        """
+        if self.scale is None:
+            return actions
+        return np.asarray(np.clip(actions, -1.0, 1.0) * self.scale)
 
     def step(
         self, tau: NDArray[np.float64], active: NDArray[np.bool_]
@@ -506,6 +536,7 @@ class Tracker:
         ref = self.references()
         obs, e = observe(state, ref)
         applied = np.clip(tau, -self.limits, self.limits)
+        self.tau[active] = applied[active]
         effort = np.sum((applied / self.limits) ** 2, axis=1)
         w = self.weights
         e2 = e[:, 0] ** 2 + e[:, 1] ** 2

@@ -1,13 +1,22 @@
 """``usvcore/PathTracking-v0``: one vessel tracking a path, a Gymnasium 1.x environment.
 
 The task (observation, reward, options) is documented in :mod:`usvcore.envs._tracking`. An
-action is the body-frame force ``tau = [X, Y, N]`` (a Box within the actuator's limits, float32;
-values outside are saturated by the actuator), held for the control period.
+action asks for the body-frame force ``tau = [X, Y, N]``, held for the control period. By
+default it is normalised: ``a`` in ``[-1, 1]^3`` (a float32 Box; values outside are clipped)
+and ``tau = a * action_scale``, the scale per degree of freedom in N, N, N m, by default the
+actuator's ``force_limits`` (``(200, 200, 150)``: an action of ``[1, 0, -0.5]`` asks for
+``[200, 0, -75]``). With ``action_space="force"`` an action is the force itself (a Box within
+``+-force_limits``). Either way the actuator saturates the force at ``force_limits``.
 ``terminated``: the vessel diverged or its position error passed ``error_bound``;
 ``truncated``: the trajectory's end. ``info``: ``t`` (s), ``state`` ``[eta, nu]``,
-``reference`` (``[eta_d, eta_d-dot, eta_d-ddot]`` at ``t``), ``status`` (``"ok"`` or
-``"diverged"``) and, once the vessel diverged, ``status_reason`` (e.g.
-``|x| = 2.437e21 exceeded the divergence bound 1e8``).
+``reference`` (``[eta_d, eta_d-dot, eta_d-ddot]`` at ``t``), ``tau`` (the force held over the
+last step, saturated; zero after a reset), ``status`` (``"ok"`` or ``"diverged"``) and, once
+the vessel diverged, ``status_reason`` (e.g. ``|x| = 2.437e21 exceeded the divergence bound
+1e8``).
+
+``render_mode="rgb_array"`` draws the plane as the figures of :mod:`usvcore.plots` do:
+``x`` (north) horizontal, ``y`` (east) vertical, equal scale (NED headings are clockwise from
+north, so a turn to starboard draws counterclockwise).
 
 Observations and rewards are always finite: the options that could make them overflow (float32
 for the observation, float64 for the reward) are refused by :class:`TaskOptions`, and a vessel
@@ -67,17 +76,21 @@ def spaces_of(opts: TaskOptions) -> tuple[spaces.Box, spaces.Box]:
     Parameters
     ----------
     opts : TaskOptions
-        ``force_limits`` bounds the action space.
+        ``action_space`` (and, with ``"force"``, ``force_limits``) bounds the action space.
 
     Returns
     -------
     action : gymnasium.spaces.Box
-        ``(3,)`` float32 within ``+-force_limits``.
+        ``(3,)`` float32 in ``[-1, 1]`` (``action_space="normalized"``) or within
+        ``+-force_limits`` (``"force"``).
     observation : gymnasium.spaces.Box
         ``(12,)`` float32, any finite value.
     """
-    lim = np.asarray(opts.force_limits, dtype=np.float32)
-    action = spaces.Box(-lim, lim, shape=(3,), dtype=np.float32)
+    if opts.action_space == "force":
+        lim = np.asarray(opts.force_limits, dtype=np.float32)
+        action = spaces.Box(-lim, lim, shape=(3,), dtype=np.float32)
+    else:
+        action = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
     # Any finite float32 (the states are finite: a plant past its divergence bound stops).
     big = np.finfo(np.float32).max
     observation = spaces.Box(-big, big, shape=(OBS_SIZE,), dtype=np.float32)
@@ -135,10 +148,12 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     Parameters
     ----------
     render_mode : None or "rgb_array"
-        ``"rgb_array"`` draws the path, the vessel's track and the vessel.
+        ``"rgb_array"`` draws the path, the vessel's track and the vessel (``x`` horizontal,
+        ``y`` vertical).
     **options
         The fields of :class:`usvcore.envs.TaskOptions` (``trajectory``, ``disturbance``,
-        ``control_period``, ``dt``, ``force_limits``, ``reward_weights``, ...).
+        ``control_period``, ``dt``, ``force_limits``, ``reward_weights``, ``action_space``,
+        ``action_scale``, ...).
 
     Raises
     ------
@@ -187,7 +202,8 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         observation : (12,) float32
             The first observation.
         info : dict
-            ``t`` (s), ``state`` ``[eta, nu]``, ``reference`` at ``t`` and ``status``.
+            ``t`` (s), ``state`` ``[eta, nu]``, ``reference`` at ``t``, ``tau`` (zero) and
+            ``status``.
 
         Raises
         ------
@@ -217,6 +233,7 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
             "t": float(task.times[0]),
             "state": task.states[0].copy(),
             "reference": task.references()[0],
+            "tau": task.tau[0].copy(),
             "status": task.status[0],
         }
         if task.reasons[0]:
@@ -226,12 +243,14 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
     def step(
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        """Hold the force ``action`` for one control period.
+        """Hold the force ``action`` asks for over one control period.
 
         Parameters
         ----------
         action : (3,)
-            ``[X (N), Y (N), N (N m)]``; values beyond ``force_limits`` are saturated.
+            ``a`` in ``[-1, 1]`` (clipped), the force ``a * action_scale``; with
+            ``action_space="force"``, ``[X (N), Y (N), N (N m)]``. The actuator saturates the
+            force at ``force_limits``.
 
         Returns
         -------
@@ -245,8 +264,8 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
         truncated : bool
             The trajectory's end.
         info : dict
-            ``t``, ``state``, ``reference``, ``status`` and, after a divergence,
-            ``status_reason``.
+            ``t``, ``state``, ``reference``, ``tau`` (the force held, saturated), ``status``
+            and, after a divergence, ``status_reason``.
 
         Raises
         ------
@@ -274,7 +293,7 @@ class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
                 "step: the episode has ended (terminated or truncated); call reset() before "
                 "stepping again"
             )
-        tau = self._task.check_actions(action, (3,))
+        tau = self._task.forces(self._task.check_actions(action, (3,)))
         obs, reward, terminated, truncated, state = self._task.step(
             tau[None, :], np.ones(1, dtype=bool)
         )

@@ -12,6 +12,11 @@ A vessel that diverges ends its episode as in the scalar environment (``terminat
 observation and reward of its last valid state, ``infos["status"][i] == "diverged"`` and
 ``infos["status_reason"][i]`` saying why); the other vessels go on. Observations and rewards are
 always finite.
+
+Actions are those of the scalar environment, one row per environment: by default normalised
+(``[-1, 1]``, the force ``a * action_scale``), with ``action_space="force"`` the forces
+themselves. :meth:`PathTrackingVectorEnv.render` draws ``x`` (north) horizontal and ``y``
+(east) vertical, as the figures of :mod:`usvcore.plots`.
 """
 
 from __future__ import annotations
@@ -139,8 +144,8 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         -------
         observations : (num_envs, 12) float32
         infos : dict
-            ``t``, ``state``, ``status`` and ``status_reason`` of every environment (with
-            Gymnasium's ``_t``, ``_state``, ... masks).
+            ``t``, ``state``, ``tau``, ``status`` and ``status_reason`` of every environment
+            (with Gymnasium's ``_t``, ``_state``, ... masks).
 
         Raises
         ------
@@ -229,6 +234,8 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
             "_t": every,
             "state": task.states.copy(),
             "_state": every,
+            "tau": task.tau.copy(),
+            "_tau": every,
             "status": task.status.copy(),
             "_status": every,
             "status_reason": task.reasons.copy(),
@@ -250,7 +257,9 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         Parameters
         ----------
         actions : (num_envs, 3)
-            Forces ``[X, Y, N]``; values beyond ``force_limits`` are saturated.
+            Normalised actions in ``[-1, 1]`` (clipped; the forces ``a * action_scale``) or,
+            with ``action_space="force"``, forces ``[X, Y, N]``; the actuator saturates the
+            forces at ``force_limits``.
 
         Returns
         -------
@@ -259,9 +268,10 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
             0 for the environments reset by this step.
         terminations, truncations : (num_envs,) bool
         infos : dict
-            ``t``, ``state``, ``status`` and ``status_reason`` of every environment (a
-            vessel that diverged: ``terminated``, ``status`` ``"diverged"``, and the
-            observation, reward, ``t`` and ``state`` of its last valid state).
+            ``t``, ``state``, ``tau`` (the force held, saturated), ``status`` and
+            ``status_reason`` of every environment (a vessel that diverged: ``terminated``,
+            ``status`` ``"diverged"``, and the observation, reward, ``t`` and ``state`` of its
+            last valid state).
 
         Raises
         ------
@@ -279,7 +289,7 @@ class PathTrackingVectorEnv(VectorEnv[NDArray[np.float32], NDArray[np.float32], 
         """
         if not np.all(self._task.started):
             raise EpisodeError("step: call reset() before the first step()")
-        tau = self._task.check_actions(actions, (self.num_envs, 3))
+        tau = self._task.forces(self._task.check_actions(actions, (self.num_envs, 3)))
         again = self._autoreset.copy()
         for i in np.flatnonzero(again):
             self._task.reset(int(i), self._rngs[i])

@@ -8,6 +8,11 @@ next-step: the step after an environment terminates or truncates resets it (its 
 ignored) and returns its first observation with reward 0 and both flags false. Environment
 ``i`` is seeded ``seed + i`` (as ``SyncVectorEnv`` seeds its environments), so it follows the
 same episode as a scalar ``PathFollowingEnv`` reset with ``seed + i``.
+
+Actions are those of the scalar environment, one row per environment: ``[a_T, a_delta]`` in
+``[-1, 1]`` (the normalised default of ``PathTracking-v0`` too). :meth:`PathFollowingVectorEnv.
+render` draws ``x`` (north) horizontal and ``y`` (east) vertical, as the figures of
+:mod:`usvcore.plots`.
 """
 
 from __future__ import annotations
