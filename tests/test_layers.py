@@ -24,6 +24,7 @@ LAYERS: dict[str, int] = {
     "plots": 0,
     "_plot_base": 0,
     "path_plots": 0,
+    "animation": 0,
     "vessel": 1,
     "disturbance": 1,
     "environment": 1,
