@@ -254,6 +254,75 @@ class BatchResult:
         text = ", ".join(f"{k} {v}" for k, v in counts.items() if v)
         return f"BatchResult({len(self)} runs: {text or 'none'})"
 
+    def animate(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        fps: float = 10.0,
+        speed: float | None = None,
+        every: int | None = None,
+        frames: int | None = None,
+        dpi: float = 80.0,
+        figsize: tuple[float, float] = (6.0, 5.0),
+        hull_length: float | None = None,
+        cmap: str | None = None,
+    ) -> Any:
+        """An animation of the batch's runs together, one hull, track and force arrow per run
+        in its own colour (:func:`usvcore.animation.animate_batch`); failed runs are left out.
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            The file to write: ``.gif`` (Pillow) or ``.mp4`` (ffmpeg). None: the
+            :class:`matplotlib.animation.FuncAnimation` is returned instead.
+        fps : float
+            Frames per second of the file.
+        speed : float, optional
+            Simulated seconds per second of the file.
+        every : int, optional
+            A frame every ``every`` recorded samples (of the longest run).
+        frames : int, optional
+            The number of frames; at most one of ``speed``, ``every`` and ``frames`` (default
+            60 frames).
+        dpi : float
+            Pixels per inch of the frames.
+        figsize : (float, float)
+            Width and height (inches).
+        hull_length : float, optional
+            The drawn hull length (m); default 4 % of the plane shown (plus 2 m).
+        cmap : str, optional
+            A matplotlib colormap for the runs' colours; default ``"tab10"`` for up to ten
+            runs, ``"viridis"`` beyond.
+
+        Returns
+        -------
+        pathlib.Path or matplotlib.animation.FuncAnimation
+            The file written, or the animation when ``path`` is None.
+
+        Raises
+        ------
+        ConfigurationError
+            The batch kept no records (``simulate_batch(..., metrics_only=True)``) or every
+            run failed, an unknown suffix or colormap, a writer that is not available, or an
+            option out of range.
+        TypeError
+            An option of the wrong type.
+        """
+        from .animation import animate_batch
+
+        return animate_batch(
+            self,
+            path,
+            fps=fps,
+            speed=speed,
+            every=every,
+            frames=frames,
+            dpi=dpi,
+            figsize=figsize,
+            hull_length=hull_length,
+            cmap=cmap,
+        )
+
 
 def _empty() -> BatchResult:
     nan3 = np.zeros((0, 3))

@@ -399,6 +399,71 @@ class SimulationResult:
 
         return plot_result(self, ax=ax, kind=kind)
 
+    def animate(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        fps: float = 10.0,
+        speed: float | None = None,
+        every: int | None = None,
+        frames: int | None = None,
+        dpi: float = 80.0,
+        figsize: tuple[float, float] = (6.0, 5.0),
+        hull_length: float | None = None,
+    ) -> Any:
+        """An animation of the run: the hull moving along the reference (or a path-following
+        run's path and waypoints), the track so far, the force arrow and the time
+        (:func:`usvcore.animation.animate`).
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            The file to write: ``.gif`` (Pillow) or ``.mp4`` (ffmpeg, where matplotlib finds
+            it). None: the :class:`matplotlib.animation.FuncAnimation` is returned instead
+            (to show in a notebook or a window).
+        fps : float
+            Frames per second of the file.
+        speed : float, optional
+            Simulated seconds per second of the file.
+        every : int, optional
+            A frame every ``every`` recorded samples.
+        frames : int, optional
+            The number of frames, evenly spaced in time. At most one of ``speed``, ``every``
+            and ``frames``; with none, 60 frames (:data:`usvcore.animation.DEFAULT_FRAMES`).
+        dpi : float
+            Pixels per inch of the frames.
+        figsize : (float, float)
+            Width and height (inches).
+        hull_length : float, optional
+            The drawn hull length (m); default 4 % of the plane shown (plus 2 m).
+
+        Returns
+        -------
+        pathlib.Path or matplotlib.animation.FuncAnimation
+            The file written, or the animation when ``path`` is None.
+
+        Raises
+        ------
+        ConfigurationError
+            An unknown suffix, a writer that is not available, an option out of range, or
+            more than one of ``speed``, ``every`` and ``frames``.
+        TypeError
+            An option of the wrong type.
+        """
+        from .animation import animate
+
+        return animate(
+            self,
+            path,
+            fps=fps,
+            speed=speed,
+            every=every,
+            frames=frames,
+            dpi=dpi,
+            figsize=figsize,
+            hull_length=hull_length,
+        )
+
     def to_dict(self) -> dict[str, NDArray[Any]]:
         """The records as named columns, one entry per sample
         (:func:`usvcore.frames.result_columns`).
