@@ -11,15 +11,19 @@ horizontal; ``y``, east, vertical; equal scale, as :mod:`usvcore.plots`):
   draws, at the recorded pose ``(x, y, psi)``;
 - the force arrow: the planar part ``(X, Y)`` of the control ``tau`` (body frame), rotated into
   the earth frame, with its scale in the caption (the yaw moment ``N`` is not drawn);
-- the time (and, for one run, ``tau``).
+- the time.
 
 A batch draws all its recorded runs at once, one colour each.
 
 Frames are recorded samples: the one at or before each frame's time (no interpolation), so a
 frame shows a pose the run had. By default a run becomes :data:`DEFAULT_FRAMES` frames; give
 ``speed`` (simulated seconds per second of the file), ``every`` (every how many recorded
-samples) or ``frames`` instead. The artists are made once and updated per frame (blitting in
-a notebook or a window).
+samples) or ``frames`` instead.
+
+The scene is drawn off-screen: its static part (axes, reference, path, legend) once, and each
+frame restores it and draws the moving artists, made once and updated, on it (blitting). A
+file gets these frames; without a path, the returned ``FuncAnimation`` shows them as an image,
+so that a frame costs its moving parts only, in a notebook as in a file.
 
 Writers: ``.gif`` through Pillow (installed with matplotlib), ``.mp4`` through ffmpeg, where
 matplotlib finds it (``matplotlib.animation.writers.is_available("ffmpeg")``). No other
@@ -543,13 +547,7 @@ class _Scene:
         self.arrows.set_UVC(uv[:, 0], uv[:, 1])
         pts = np.array(now).reshape(-1, 2)
         self.now.set_data(pts[:, 0], pts[:, 1])
-        if self.single:
-            tau = self.runs[0].tau[samples[0]]
-            self.text.set_text(
-                f"t = {t:8.2f} s\nX = {tau[0]:8.3g} N\nY = {tau[1]:8.3g} N\nN = {tau[2]:8.3g} N m"
-            )
-        else:
-            self.text.set_text(f"t = {t:8.2f} s")
+        self.text.set_text(f"t = {t:8.2f} s")
         return self.artists()
 
 
