@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -58,7 +58,8 @@ BatchResult = Any
 #: Frames of an animation when neither ``speed``, ``every`` nor ``frames`` is given.
 DEFAULT_FRAMES = 60
 
-#: The most frames an animation may have (each is drawn and kept in memory by the GIF writer).
+#: The most frames an animation may have (a GIF's frames are kept in memory until it is
+#: written, a byte a pixel).
 MAX_FRAMES = 10_000
 
 #: The file suffixes written, and matplotlib's writer for each.
@@ -365,7 +366,7 @@ def _animate(
         return np.array(canvas.buffer_rgba())
 
     if target is not None and target[1] == "pillow":
-        return _write_gif(target[0], [frame(k) for k in range(len(times))], fps)
+        return _write_gif(target[0], frame, len(times), fps)
     first = frame(0)
     h, w = first.shape[:2]
     # (A hair over w, h pixels: the figure's size in pixels is truncated to whole pixels.)
@@ -388,19 +389,25 @@ def _animate(
     return out
 
 
-def _write_gif(out: Path, frames: list[NDArray[np.uint8]], fps: float) -> Path:
-    """The frames as a looping GIF, through Pillow: one palette for all of them (that of the
-    first and the last frame, which has the whole tracks), so that colours do not flicker."""
+def _write_gif(
+    out: Path, frame: Callable[[int], NDArray[np.uint8]], count: int, fps: float
+) -> Path:
+    """``count`` frames as a looping GIF, through Pillow: one palette for all of them (that of
+    the first and the last frame, which has the whole tracks), so that colours do not flicker.
+    Each frame is reduced to the palette (a byte a pixel) as it is drawn."""
     from PIL import Image
 
-    rgb = [Image.fromarray(f[:, :, :3]) for f in frames]
-    both = np.concatenate([frames[0][:, :, :3], frames[-1][:, :, :3]], axis=1)
-    palette = Image.fromarray(both).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-    images = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in rgb]
-    images[0].save(
+    ends = np.concatenate([frame(0)[:, :, :3], frame(count - 1)[:, :, :3]], axis=1)
+    palette = Image.fromarray(ends).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+
+    def indexed(k: int) -> Image.Image:
+        rgb = Image.fromarray(np.ascontiguousarray(frame(k)[:, :, :3]))
+        return rgb.quantize(palette=palette, dither=Image.Dither.NONE)
+
+    indexed(0).save(
         out,
         save_all=True,
-        append_images=images[1:],
+        append_images=(indexed(k) for k in range(1, count)),
         duration=max(int(round(1000.0 / fps)), 10),
         loop=0,
     )
