@@ -26,6 +26,8 @@ nav:
       - Path following (underactuated): path_following.md
       - Surge and heading laws: surge_heading.md
       - Your own control law: user_laws.md
+      - Linear design (LQR on the plant): linear_design.md
+      - Watching a run (animations): animation.md
       - Observer design and certificates: observer_design.md
       - Reliability: reliability.md
       - Architecture: architecture.md

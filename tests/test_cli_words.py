@@ -98,7 +98,10 @@ def test_the_python_api_keeps_its_own_message() -> None:
     """The API also takes controller objects, and says so."""
     import usvcore
 
-    with pytest.raises(usvcore.ConfigurationError, match="or a DobSmc/Pid/Adsc/OpenLoop instance"):
+    with pytest.raises(
+        usvcore.ConfigurationError,
+        match="or a DobSmc, Pid, Adsc, OpenLoop, PathFollowing, PythonLaw or CompiledLaw instance",
+    ):
         usvcore.get_controller("foo")
 
 

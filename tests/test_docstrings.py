@@ -30,6 +30,9 @@ import pytest
 
 COVERED_MODULES = [
     "usvcore.vessel",
+    "usvcore.animation",
+    "usvcore.law_params",
+    "usvcore.envs",
     "usvcore.disturbance",
     "usvcore.environment",
     "usvcore.actuators",

@@ -146,9 +146,13 @@ def test_batch_rows_with_stages_and_sorting() -> None:
 
 def test_without_pandas_the_message_says_how_to_get_it(c3, monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
-    with pytest.raises(ImportError, match=r"pip install 'usvcore\[pandas\]'") as info:
+    with pytest.raises(ImportError) as info:
         c3.to_dataframe()
-    assert str(info.value).startswith("SimulationResult.to_dataframe needs pandas")
+    assert str(info.value) == (
+        "SimulationResult.to_dataframe needs pandas, an optional dependency of usvcore: "
+        "pip install pandas (the pandas extra: pip install '.[pandas]' from a checkout); "
+        "SimulationResult.to_dict gives the same columns as numpy arrays"
+    )
     assert "SimulationResult.to_dict gives the same columns" in str(info.value)
     with pytest.raises(ImportError, match=r"^BatchResult.to_dataframe needs pandas"):
         usvcore.simulate_batch([usvcore.Scenario("SET1", "pid", t_final=0.1)]).to_dataframe()

@@ -95,7 +95,7 @@ def test_simulate_rejects_bad_names() -> None:
     _raises(
         CE,
         "controller: unknown name 'lqr'; expected one of ['adsc', 'c1', 'c2', 'c3', 'dobsmc', "
-        "'pid'] or a DobSmc/Pid/Adsc/OpenLoop instance",
+        "'pid'] or a DobSmc, Pid, Adsc, OpenLoop, PathFollowing, PythonLaw or CompiledLaw instance",
         usvcore.simulate,
         "SET1",
         "lqr",
@@ -199,13 +199,13 @@ def test_controller_and_vessel_constructors() -> None:
 def test_disturbance_constructors() -> None:
     _raises(
         CE,
-        "disturbance.terms[0].channel: must be 0, 1 or 2, got 3.0",
+        "disturbance.terms[0].channel: must be 0, 1 or 2, got 3",
         usvcore.Disturbance,
         terms=[[3, 0, 1, 1, 0]],
     )
     _raises(
         CE,
-        "disturbance.terms: expected shape (n, 5), got (1, 4)",
+        "disturbance.terms[0]: expected 5 values, got 4 values",
         usvcore.Disturbance,
         terms=[[0, 0, 1, 1]],
     )

@@ -243,7 +243,7 @@ class BatchResult:
         Raises
         ------
         ImportError
-            pandas is not installed (``pip install 'usvcore[pandas]'``).
+            pandas is not installed (``pip install pandas``).
         """
         from .frames import batch_frame
 

@@ -328,7 +328,7 @@ def get_controller(spec: str | Controller) -> Controller:
         lookup=_named,
         names=_NAMES,
         noun="name",
-        instance="a DobSmc/Pid/Adsc/OpenLoop instance",
+        instance="a DobSmc, Pid, Adsc, OpenLoop, PathFollowing, PythonLaw or CompiledLaw instance",
         type_hint="a name or a usvcore controller object",
     )
     return controller

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _core
 from ._validate import frozen, real_array, resolve, vec3
 from .errors import ConfigurationError
 
@@ -53,21 +54,11 @@ class Disturbance:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
             raise TypeError(f"disturbance.name: expected a str, got {type(self.name).__name__}")
-        object.__setattr__(self, "bias", frozen(vec3("disturbance.bias", self.bias)))
-        terms = real_array("disturbance.terms", self.terms)
-        if terms.size == 0:
-            terms = np.zeros((0, 5))
-        if terms.ndim != 2 or terms.shape[1] != 5:
-            raise ConfigurationError(f"disturbance.terms: expected shape (n, 5), got {terms.shape}")
-        for i, row in enumerate(terms):
-            if row[0] not in (0.0, 1.0, 2.0):
-                raise ConfigurationError(
-                    f"disturbance.terms[{i}].channel: must be 0, 1 or 2, got {row[0]}"
-                )
-            if row[1] not in (0.0, 1.0):
-                raise ConfigurationError(
-                    f"disturbance.terms[{i}].kind: must be 0 (sin) or 1 (cos), got {row[1]}"
-                )
+        # The core holds the checks (finite values, channel 0/1/2, kind 0/1, 5 values a row):
+        # rust/core/src/disturbance.rs, DisturbanceSettings.
+        checked = _core.check_setting("disturbance", {"bias": self.bias, "terms": self.terms})
+        object.__setattr__(self, "bias", frozen(np.array(checked["bias"], dtype=np.float64)))
+        terms = np.array(checked["terms"], dtype=np.float64).reshape(-1, 5)
         object.__setattr__(self, "terms", frozen(terms))
 
     @classmethod

@@ -8,7 +8,7 @@
   dotted column names, and its indices).
 
 ``SimulationResult.to_dict`` / ``to_dataframe`` and ``BatchResult.to_dict`` / ``to_dataframe``
-call these. pandas is optional (``pip install 'usvcore[pandas]'``); the dicts need only numpy,
+call these. pandas is optional (``pip install pandas``); the dicts need only numpy,
 and ``pandas.DataFrame(result.to_dict())`` equals ``result.to_dataframe()``.
 """
 
@@ -59,7 +59,7 @@ def require_pandas(what: str) -> Any:
     except ImportError as exc:
         raise ImportError(
             f"{what} needs pandas, an optional dependency of usvcore: "
-            "pip install 'usvcore[pandas]' (or pip install pandas); "
+            "pip install pandas (the pandas extra: pip install '.[pandas]' from a checkout); "
             f"{what.replace('to_dataframe', 'to_dict')} gives the same columns as numpy arrays"
         ) from exc
     return pandas

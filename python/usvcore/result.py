@@ -490,7 +490,7 @@ class SimulationResult:
         Raises
         ------
         ImportError
-            pandas is not installed (``pip install 'usvcore[pandas]'``).
+            pandas is not installed (``pip install pandas``).
         """
         from .frames import result_frame
 

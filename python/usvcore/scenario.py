@@ -70,7 +70,6 @@ Every key is checked: an unknown key, a missing one or a value of the wrong type
 from __future__ import annotations
 
 import dataclasses
-import functools
 import os
 import sys
 from collections.abc import Callable, Mapping
@@ -526,24 +525,40 @@ def _preset(parent: _Table, name: str, presets: Mapping[str, Any], default: Any 
     return None
 
 
+def fields_from(t: _Table, cls: type, **given: Any) -> Any:
+    """The dataclass ``cls`` from its table ``t``, derived from its fields (the writer is
+    ``spec.fields_doc``): each field its constructor takes is read as the file has it (numbers
+    as floats, nested lists of numbers as arrays), a field the table leaves out takes the
+    class's default, a required one left out is named, and an unknown key is refused. The
+    constructor checks the values (the core's checks, for a vessel or a disturbance) and its
+    errors get the table's key. ``given`` are fields already read (a trajectory's segments).
+    """
+    kwargs: dict[str, Any] = dict(given)
+    for f in dataclasses.fields(cls):
+        if not f.init or f.name in given:
+            continue
+        required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        if not t.has(f.name):
+            if required:
+                t.raw(f.name)  # "missing key"
+            continue
+        value = t.raw(f.name)
+        if isinstance(value, list):
+            value = t.array(f.name)
+        elif isinstance(value, int | float) and not isinstance(value, bool):
+            value = t.number(f.name)
+        kwargs[f.name] = value
+    t.used.update(f.name for f in dataclasses.fields(cls) if f.init)  # the keys it expects
+    t.done()
+    return _build(t.path, lambda: cls(**kwargs))
+
+
 def _vessel_from(parent: _Table, name: str) -> Vessel:
     preset = _preset(parent, name, VESSEL_PRESETS, "paper")
     if preset is not None:
         return preset()
-    t = parent.table(name)
-    fields = {f.name: f for f in dataclasses.fields(Vessel)}
-    kwargs: dict[str, Any] = {"name": t.string("name", "custom")}
-    if t.has("coriolis_form"):
-        kwargs["coriolis_form"] = t.string("coriolis_form")
-    for field in fields:
-        if field in ("name", "coriolis_form"):
-            continue
-        required = fields[field].default is dataclasses.MISSING
-        value = t.number(field) if required else t.number(field, None)
-        if value is not None:
-            kwargs[field] = value
-    t.done()
-    return _build(t.path, lambda: Vessel(**kwargs))
+    vessel: Vessel = fields_from(parent.table(name), Vessel)
+    return vessel
 
 
 def _disturbance_from(parent: _Table) -> Disturbance:
@@ -551,12 +566,8 @@ def _disturbance_from(parent: _Table) -> Disturbance:
     preset = _preset(parent, "disturbance", presets, "paper")
     if preset is not None:
         return preset()
-    t = parent.table("disturbance")
-    name = t.string("name", "custom")
-    bias = t.array("bias", np.zeros(3))
-    terms = t.array("terms", np.zeros((0, 5)))
-    t.done()
-    return _build(t.path, lambda: Disturbance(bias=bias, terms=terms, name=name))
+    disturbance: Disturbance = fields_from(parent.table("disturbance"), Disturbance)
+    return disturbance
 
 
 def _controller_from(parent: _Table) -> Controller:
@@ -591,41 +602,18 @@ def _trajectory_from(parent: _Table) -> Trajectory | None:
         which = t.string("preset")
         if which not in TRAJECTORY_PRESETS:
             raise ConfigurationError(f"{t.key('preset')}: expected 'SET1' or 'SET2', got {which!r}")
-        cls = TRAJECTORY_PRESETS[which]
-        kwargs: dict[str, Any] = {
-            "name": t.string("name", which),
-            "eta0": t.array("eta0", None),
-            "nu0": t.array("nu0", None),
-        }
-        t.done()
-        return _build(t.path, lambda: cls(**kwargs))
+        return fields_from(t, TRAJECTORY_PRESETS[which], name=t.string("name", which))
     if kind == "segments":
-        segments = _segments_from(t)
-        kwargs = {
-            "start": t.array("start"),
-            "speed": t.number("speed"),
-            "t0": t.number("t0", 0.0),
-            "name": t.string("name", "segments"),
-            "eta0": t.array("eta0", None),
-            "nu0": t.array("nu0", None),
-        }
-        t.done()
-        return _build(t.path, lambda: SegmentTrajectory(segments=segments, **kwargs))
+        return fields_from(t, SegmentTrajectory, segments=_segments_from(t))
     if kind == "arrays":
-        kwargs = {
-            "t": t.array("t"),
-            "eta_d": t.array("eta_d"),
-            "eta_d_dot": t.array("eta_d_dot", None),
-            "eta_d_ddot": t.array("eta_d_ddot", None),
-            "name": t.string("name", "arrays"),
-            "eta0": t.array("eta0", None),
-            "nu0": t.array("nu0", None),
-        }
-        t.done()
-        return _build(t.path, lambda: ArrayTrajectory(**kwargs))
+        return fields_from(t, ArrayTrajectory)
     raise ConfigurationError(
         f"{t.key('kind')}: expected 'preset', 'segments' or 'arrays', got {kind!r}"
     )
+
+
+#: A segment's ``type`` in a scenario file.
+SEGMENT_TYPES: dict[str, type] = {"line": Line, "arc": Arc}
 
 
 def _segments_from(t: _Table) -> list[Line | Arc]:
@@ -639,16 +627,9 @@ def _segments_from(t: _Table) -> list[Line | Arc]:
     for i, item in enumerate(raw):
         s = _Table(item, f"{key}[{i}]")
         kind = s.string("type")
-        if kind == "line":
-            length = s.number("length")
-            s.done()
-            out.append(_build(s.path, functools.partial(Line, length)))
-        elif kind == "arc":
-            radius, angle = s.number("radius"), s.number("angle")
-            s.done()
-            out.append(_build(s.path, functools.partial(Arc, radius, angle)))
-        else:
+        if kind not in SEGMENT_TYPES:
             raise ConfigurationError(f"{s.key('type')}: expected 'line' or 'arc', got {kind!r}")
+        out.append(fields_from(s, SEGMENT_TYPES[kind]))
     return out
 
 

@@ -33,6 +33,7 @@ from .laws import CompiledLaw, PythonLaw
 from .path_following import PathFollowing, PathReference
 from .sampling import SampledControl, check_sampling
 from .trajectory import (
+    Arc,
     ArrayTrajectory,
     Line,
     PaperSet1,
@@ -295,7 +296,32 @@ def _disturbance_doc(d: Disturbance) -> Any:
         p = make()
         if d.name == name and np.array_equal(d.bias, p.bias) and np.array_equal(d.terms, p.terms):
             return name
-    return {"name": d.name, "bias": _floats(d.bias), "terms": _floats(d.terms)}
+    return fields_doc(d)
+
+
+def _plain(value: Any) -> Any:
+    """A dataclass field's value as a scenario file holds it: arrays and tuples of numbers as
+    (nested) lists of floats, numpy scalars as Python's, a segment as its table."""
+    if isinstance(value, np.ndarray):
+        return np.asarray(value, dtype=np.float64).tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, (Line, Arc)):
+        return fields_doc(value, type=type(value).__name__.lower())
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def fields_doc(obj: Any, **head: Any) -> dict[str, Any]:
+    """The scenario-file table of the dataclass ``obj``, derived from its fields: ``head`` first
+    (a ``kind`` or ``type``), then every field its constructor takes, as plain data (the reader,
+    ``scenario.fields_from``, hands them back to the constructor by the same names)."""
+    doc = dict(head)
+    for f in dataclasses.fields(obj):
+        if f.init:
+            doc[f.name] = _plain(getattr(obj, f.name))
+    return doc
 
 
 def _controller_doc(c: Controller) -> Any:
@@ -334,6 +360,10 @@ def _without_none(doc: Any) -> Any:
     return doc
 
 
+#: The ``kind`` a trajectory class has in a scenario file.
+TRAJECTORY_KINDS: dict[str, type] = {"segments": SegmentTrajectory, "arrays": ArrayTrajectory}
+
+
 def _trajectory_doc(t: Trajectory) -> Any:
     if isinstance(t, PathReference):
         return "path"
@@ -341,44 +371,13 @@ def _trajectory_doc(t: Trajectory) -> Any:
         preset = "SET1" if isinstance(t, PaperSet1) else "SET2"
         if t == TRAJECTORY_PRESETS[preset]():
             return preset
-        return {
-            "kind": "preset",
-            "preset": preset,
-            "name": t.name,
-            "eta0": _floats(t.eta0),
-            "nu0": _floats(t.nu0),
-        }
-    if isinstance(t, SegmentTrajectory):
-        segments = [
-            {"type": "line", "length": s.length}
-            if isinstance(s, Line)
-            else {"type": "arc", "radius": s.radius, "angle": s.angle}
-            for s in t.segments
-        ]
-        return {
-            "kind": "segments",
-            "name": t.name,
-            "start": _floats(t.start),
-            "speed": t.speed,
-            "t0": t.t0,
-            "eta0": _floats(t.eta0),
-            "nu0": _floats(t.nu0),
-            "segments": segments,
-        }
-    if isinstance(t, ArrayTrajectory):
-        doc: dict[str, Any] = {
-            "kind": "arrays",
-            "name": t.name,
-            "t": _floats(t.t),
-            "eta_d": _floats(t.eta_d),
-        }
-        if t.eta_d_dot is not None:
-            doc["eta_d_dot"] = _floats(t.eta_d_dot)
-        if t.eta_d_ddot is not None:
-            doc["eta_d_ddot"] = _floats(t.eta_d_ddot)
-        doc["eta0"] = _floats(t.eta0)
-        doc["nu0"] = _floats(t.nu0)
-        return doc
+        return fields_doc(t, kind="preset", preset=preset)
+    for kind, cls in TRAJECTORY_KINDS.items():
+        if type(t) is cls:
+            doc = fields_doc(t, kind=kind)
+            # Optional arrays left out are derived again on reading (ArrayTrajectory's
+            # derivatives by finite differences): None is not written.
+            return {k: v for k, v in doc.items() if v is not None}
     raise ConfigurationError(
         f"trajectory: a {type(t).__name__} cannot be written to a scenario file; use SET1, SET2, "
         "a SegmentTrajectory or an ArrayTrajectory"

@@ -145,7 +145,7 @@ class Table(Sequence[tuple[Any, ...]]):
         Raises
         ------
         ImportError
-            pandas is not installed (``pip install 'usvcore[pandas]'``).
+            pandas is not installed (``pip install pandas``).
         """
         from .frames import require_pandas
 

@@ -1,4 +1,5 @@
-"""Gymnasium 1.x environments of usvcore (``pip install 'usvcore[gym]'``).
+"""Gymnasium 1.x environments of usvcore (they need gymnasium: ``pip install gymnasium``, or
+the ``gym`` extra, ``pip install '.[gym]'`` from a checkout of usvcore).
 
 Importing this package registers ``"usvcore/PathTracking-v0"`` and
 ``"usvcore/PathFollowing-v0"`` (:mod:`usvcore.envs.path_following`, its vector env in
@@ -22,7 +23,10 @@ from __future__ import annotations
 try:
     import gymnasium
 except ImportError as exc:  # pragma: no cover - depends on the installation
-    raise ImportError("usvcore.envs needs gymnasium 1.x: pip install 'usvcore[gym]'") from exc
+    raise ImportError(
+        "usvcore.envs needs gymnasium 1.x: pip install 'gymnasium>=1.1,<2' "
+        "(the gym extra: pip install '.[gym]' from a checkout of usvcore)"
+    ) from exc
 
 from ._following import FollowingOptions
 from ._options import EpisodeError, TaskOptions

@@ -8,8 +8,62 @@
 
 use crate::error::{finite, CoreError, CoreResult};
 use crate::reference::TimeGrid;
+use crate::schema::Setting;
 use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+
+/// A disturbance's settings, as `usvcore.Disturbance` and scenario files give them: the bias of
+/// (43) and the terms' rows `[channel, kind, amplitude, omega, phase]` (channel 0 surge, 1 sway,
+/// 2 yaw; kind 0 `a sin(w t + p)`, 1 `a cos(w t + p)`). [`Setting::check`] holds their only
+/// checks (finite numbers, the channel and the kind), through [`DisturbanceSettings::build`].
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DisturbanceSettings {
+    pub bias: [f64; 3],
+    pub terms: Vec<[f64; 5]>,
+}
+
+impl DisturbanceSettings {
+    /// The disturbance these settings describe, checked (errors name `disturbance.<field>`).
+    pub fn build(&self) -> CoreResult<Disturbance> {
+        let term = |(index, row): (usize, &[f64; 5])| {
+            let channel = row[0];
+            if !(channel == 0.0 || channel == 1.0 || channel == 2.0) {
+                return Err(CoreError::BadChannel { index, channel });
+            }
+            let kind = match row[1] {
+                0.0 => Harmonic::Sin,
+                1.0 => Harmonic::Cos,
+                value => return Err(CoreError::BadTermKind { index, value }),
+            };
+            Ok(Term {
+                channel: channel as usize,
+                kind,
+                amplitude: row[2],
+                omega: row[3],
+                phase: row[4],
+            })
+        };
+        let d = Disturbance {
+            bias: Vector3::from(self.bias),
+            terms: self
+                .terms
+                .iter()
+                .enumerate()
+                .map(term)
+                .collect::<CoreResult<_>>()?,
+        };
+        d.validate()?;
+        Ok(d)
+    }
+}
+
+impl Setting for DisturbanceSettings {
+    fn check(&self, _what: &str) -> CoreResult<()> {
+        self.build().map(|_| ())
+    }
+}
 
 /// Whether a harmonic term is a sine or a cosine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -4,6 +4,7 @@
 use crate::error::BindResult;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use usvcore_core::disturbance::DisturbanceSettings;
 use usvcore_core::environment::settings::{
     CoefficientSettings, CurrentSettings, HullSettings, WavesSettings, WindSettings,
 };
@@ -147,7 +148,7 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
     })
 }
 
-/// The setting `what` (`"vessel"`, `"controller"`, `"actuator"`, `"sampling"`, `"current"`, `"wind"`,
+/// The setting `what` (`"vessel"`, `"disturbance"`, `"controller"`, `"actuator"`, `"sampling"`, `"current"`, `"wind"`,
 /// `"wind.coefficients"`, `"waves"`, `"waves.hull"`, `"run"`: the run's own scalars, named
 /// without a prefix; a path follower's `"path"`, `"guidance"`, `"heading_filter"` and `"law"`)
 /// checked by the core and
@@ -164,6 +165,7 @@ pub fn check_setting<'py>(
         "controller" => controller::normalise(&value)?,
         "actuator" => actuator::normalise(&value)?,
         "vessel" => vessel::normalise(&value, what)?,
+        "disturbance" => schema::write(&schema::read::<DisturbanceSettings>(&value, what, &[])?),
         "sampling" => schema::write(&schema::read::<Sampling>(&value, what, &[])?),
         "current" => schema::write(&schema::read::<CurrentSettings>(&value, what, &[])?),
         "wind" => schema::write(&schema::read::<WindSettings>(&value, what, &[])?),

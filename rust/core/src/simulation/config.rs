@@ -4,7 +4,7 @@
 
 use crate::actuator::Actuator;
 use crate::controller::{ControllerSpec, CTRL_STATES};
-use crate::disturbance::{Disturbance, Harmonic, Term};
+use crate::disturbance::{Disturbance, DisturbanceSettings};
 use crate::environment::Environment;
 use crate::error::{all_finite, positive, BudgetNote, CoreError, CoreResult};
 use crate::integrator::Integrator;
@@ -241,34 +241,15 @@ pub fn disturbance_from_table(
             got: shape.to_vec(),
         });
     }
-    let term = |(index, row): (usize, &[f64])| {
-        let channel = row[0];
-        if !(channel == 0.0 || channel == 1.0 || channel == 2.0) {
-            return Err(CoreError::BadChannel { index, channel });
-        }
-        let kind = match row[1] {
-            0.0 => Harmonic::Sin,
-            1.0 => Harmonic::Cos,
-            value => return Err(CoreError::BadTermKind { index, value }),
-        };
-        Ok(Term {
-            channel: channel as usize,
-            kind,
-            amplitude: row[2],
-            omega: row[3],
-            phase: row[4],
-        })
-    };
-    let d = Disturbance {
-        bias: Vector3::new(bias_x, bias_y, bias_n),
-        terms: terms
-            .chunks_exact(5)
-            .enumerate()
-            .map(term)
-            .collect::<CoreResult<_>>()?,
-    };
-    d.validate()?;
-    Ok(d)
+    let rows = terms
+        .chunks_exact(5)
+        .map(|r| [r[0], r[1], r[2], r[3], r[4]])
+        .collect();
+    DisturbanceSettings {
+        bias: [bias_x, bias_y, bias_n],
+        terms: rows,
+    }
+    .build()
 }
 
 /// The optional stages of a run. The default is the paper's loop (all off).
