@@ -8,6 +8,7 @@ import math
 import pickle
 import re
 import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -350,7 +351,9 @@ def test_each_scenario_is_prepared_once(how: str) -> None:
     if how == "simulate_batch":
         batch = usvcore.simulate_batch(scenarios, progress=False)
     else:
-        batch = usvcore.sweep(scenarios, chunk_size=3, progress=False)
+        # In this process (Python laws would go to worker processes), so the calls count here.
+        with ThreadPoolExecutor(1) as pool:
+            batch = usvcore.sweep(scenarios, chunk_size=3, progress=False, executor=pool)
     assert batch.status.tolist() == ["ok"] * 7
     assert len(calls) == 3
     assert traj.reads - before == 4

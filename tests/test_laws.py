@@ -297,7 +297,9 @@ def test_a_raising_law_fails_only_its_own_run_in_a_batch() -> None:
         base.replace(controller=usvcore.PythonLaw(bad)),
         base.replace(controller=c2_law()),
     ]
-    batch = usvcore.simulate_batch(scenarios, threads=2, metrics_only=False)
+    # Two Python laws on two threads take turns at the interpreter: said by a warning.
+    with pytest.warns(usvcore.PythonLawSerialWarning, match=r"^simulate_batch: 2 runs use"):
+        batch = usvcore.simulate_batch(scenarios, threads=2, metrics_only=False)
     assert list(batch.status) == ["ok", "failed", "ok"]
     assert batch.messages[1].startswith(
         "scenarios[1]: law \"bad\" raised ValueError('no') at t = 0.50"

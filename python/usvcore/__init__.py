@@ -24,7 +24,14 @@ from .batch import BatchResult, simulate_batch
 from .controllers import Adsc, DobSmc, OpenLoop, Pid, get_controller
 from .disturbance import Disturbance, get_disturbance
 from .environment import Current, Environment, Hull, Waves, Wind, WindCoefficients
-from .errors import ConfigurationError, DesignError, DivergenceError, MemoryLimitError, UsvcoreError
+from .errors import (
+    ConfigurationError,
+    DesignError,
+    DivergenceError,
+    MemoryLimitError,
+    PythonLawSerialWarning,
+    UsvcoreError,
+)
 from .identification import Identification, identify
 from .laws import LAW_SIGNATURE, CompiledLaw, LawError, PythonLaw
 from .linear import LinearModel, linearize
@@ -148,4 +155,5 @@ __all__ = [
     "simulate_batch",
     "sweep",
     "waterjet_tau",
+    "PythonLawSerialWarning",
 ]

@@ -8,6 +8,15 @@ and every chunk is stepped for all its runs by the core's threads with the inter
 the results equal :func:`usvcore.simulate` run one by one, bit for bit, for any number of
 threads.
 
+Runs of a :class:`usvcore.PythonLaw` are the exception to the parallelism: the law is called with
+the interpreter held, so such runs on several threads take turns at it (one at a time in effect,
+and slower than on one thread: the threads wait on each other at every call). By default
+(``threads=None``) a batch steps its Python-law runs on one thread, apart from its other runs,
+which use every core; ``threads`` > 1 asked for two or more Python-law runs steps them on that
+many threads as asked, with a :class:`usvcore.PythonLawSerialWarning`. A
+:class:`usvcore.CompiledLaw` releases the interpreter and runs on every thread;
+:func:`usvcore.sweep` runs Python laws on worker processes.
+
 Array convention: ``A[i, j]`` is scenario ``i``, channel ``j`` (x, y, psi for errors; X, Y, N
 for the control).
 """
@@ -19,6 +28,7 @@ import math
 import os
 import sys
 import threading
+import warnings
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -29,7 +39,9 @@ from numpy.typing import NDArray
 
 from . import _core
 from ._run import PreparedRun, prepare, result
-from .errors import ConfigurationError, UsvcoreError
+from .errors import ConfigurationError, PythonLawSerialWarning, UsvcoreError
+from .laws import PythonLaw
+from .path_following import PathFollowing
 from .result import SimulationResult
 from .scenario import Scenario
 
@@ -43,6 +55,10 @@ REFERENCE_BUDGET = 64 << 20
 
 #: Batches of at least this many RK4 steps show a progress bar by default (on a terminal).
 PROGRESS_MIN_STEPS = 5_000_000
+
+#: ... and so do batches of at least this many steps of :class:`usvcore.PythonLaw` runs (a few
+#: seconds at the tens of microseconds a Python law's step takes).
+PROGRESS_MIN_LAW_STEPS = 100_000
 
 #: Runs built and stepped together: a batch holds at most this many core runs (about 10 kB each
 #: without records) at once, however many scenarios it has.
@@ -352,14 +368,43 @@ def _monitor(bar: Any, base: int, cancel: threading.Event | None) -> Callable[[i
     return monitor
 
 
-def _progress_bar(show: bool | None, total: int, n_runs: int) -> Any:
+def _progress_bar(
+    show: bool | None, total: int, n_runs: int, law_steps: int = 0, n_laws: int = 0
+) -> Any:
     if show is None:
-        show = total >= PROGRESS_MIN_STEPS and sys.stderr.isatty()
+        long = total >= PROGRESS_MIN_STEPS or law_steps >= PROGRESS_MIN_LAW_STEPS
+        show = long and sys.stderr.isatty()
     if not show:
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, unit="step", unit_scale=True, desc=f"simulate_batch ({n_runs} runs)")
+    desc = f"simulate_batch ({n_runs} runs)"
+    if n_laws:
+        desc = f"simulate_batch ({n_runs} runs; {n_laws} of Python laws, one at a time)"
+    return tqdm(total=total, unit="step", unit_scale=True, desc=desc)
+
+
+def _python_law_of(scenario: Scenario) -> PythonLaw | None:
+    """The :class:`usvcore.PythonLaw` that ``scenario`` runs, as its controller or as the law
+    under a :class:`usvcore.PathFollowing` guidance, or None."""
+    controller = scenario.controller
+    law = controller.law if isinstance(controller, PathFollowing) else controller
+    return law if isinstance(law, PythonLaw) else None
+
+
+def _is_python_law_run(scenario: Scenario) -> bool:
+    """Whether ``scenario`` runs a :class:`usvcore.PythonLaw` (called with the interpreter held:
+    such runs take turns on the threads of one process)."""
+    return _python_law_of(scenario) is not None
+
+
+def _serial_warning(where: str, n_laws: int, asked: str, advice: str) -> str:
+    """The text of the :class:`usvcore.PythonLawSerialWarning` of ``where`` (``"simulate_batch"``,
+    ``"sweep"``) for ``n_laws`` runs of Python laws on ``asked`` (``"threads=2"``, ...)."""
+    return (
+        f"{where}: {n_laws} runs use a PythonLaw, which is called with the Python interpreter "
+        f"held, so on {asked} they run one at a time, and slower than on one thread; {advice}"
+    )
 
 
 def simulate_batch(
@@ -377,15 +422,16 @@ def simulate_batch(
         Each the arguments of one :func:`usvcore.simulate` call (``Scenario.replace`` makes
         variations of one).
     threads : int, optional
-        Worker threads; default: the cores this process may use. The results do not depend on
-        it.
+        Worker threads; default: the cores this process may use, and one thread for the runs of
+        :class:`usvcore.PythonLaw` (see Notes). The results do not depend on it.
     metrics_only : bool
         Keep only the indices (the runs record nothing but their end points). With False,
         ``results`` holds each run's :class:`SimulationResult`, as :func:`usvcore.simulate`
         returns it.
     progress : bool, optional
         Show a tqdm bar (in RK4 steps); default: for batches of at least
-        :data:`PROGRESS_MIN_STEPS` steps on a terminal.
+        :data:`PROGRESS_MIN_STEPS` steps, or :data:`PROGRESS_MIN_LAW_STEPS` steps of Python-law
+        runs, on a terminal. Its text says how many runs are of Python laws.
 
     Returns
     -------
@@ -405,8 +451,25 @@ def simulate_batch(
         ``threads``.
     KeyboardInterrupt
         Ctrl-C: the runs being stepped finish their chunk, the rest stop, nothing is returned.
+
+    Warns
+    -----
+    PythonLawSerialWarning
+        ``threads`` > 1 is asked for a batch with two or more runs of Python laws.
+
+    Notes
+    -----
+    A :class:`usvcore.PythonLaw` is called with the Python interpreter held, so runs of Python
+    laws do not run in parallel on threads: they take turns, one at a time, and on several
+    threads they are slower than on one (the threads wait on each other at every call; on 2
+    cores, 4 runs of the C2 law of ``examples/c2_python_law.py`` take about 3.5 times as long on
+    2 threads as on 1). The default ``threads=None`` therefore steps them on one thread, apart
+    from the batch's other runs; an explicit ``threads`` > 1 steps them on that many threads
+    as asked, with a :class:`usvcore.PythonLawSerialWarning`. To run Python laws in parallel,
+    use :func:`usvcore.sweep` (it runs them on worker processes) or write the law as a
+    :class:`usvcore.CompiledLaw`, which releases the interpreter and runs on every thread.
     """
-    return _batch(tuple(scenarios), threads, metrics_only, progress, first_index=0)
+    return _batch(tuple(scenarios), threads, metrics_only, progress, first_index=0, stacklevel=3)
 
 
 def _batch(
@@ -417,23 +480,45 @@ def _batch(
     *,
     first_index: int,
     cancel: threading.Event | None = None,
+    stacklevel: int | None = None,
 ) -> BatchResult:
     """:func:`simulate_batch`; error messages number scenarios from ``first_index`` (a chunk of
     a sweep names its scenarios by their place in the whole sweep); setting ``cancel`` stops it
-    with KeyboardInterrupt within a tick of the core."""
+    with KeyboardInterrupt within a tick of the core. ``stacklevel``: where the
+    PythonLawSerialWarning points (None: it is not given, the caller said it)."""
     n_threads = _threads(threads)
     n = len(scenarios)
     if not n:
         return _empty()
     for i, s in enumerate(scenarios):
         _check_scenario(s, first_index + i)
+    is_law = [_is_python_law_run(s) for s in scenarios]
+    n_laws = sum(is_law)
+    if stacklevel is not None and threads is not None and n_threads > 1 and n_laws > 1:
+        warnings.warn(
+            _serial_warning(
+                "simulate_batch",
+                n_laws,
+                f"threads={n_threads}",
+                "leave threads at its default to step them on one thread (the other runs on "
+                "every core), run them on processes with usvcore.sweep, or write the law as a "
+                "CompiledLaw",
+            ),
+            PythonLawSerialWarning,
+            stacklevel=stacklevel,
+        )
+    # By default, the runs of Python laws are stepped on one thread, apart from the others.
+    law_threads = 1 if threads is None else n_threads
     # Every scenario is prepared once, before anything runs (a scenario that cannot run fails
     # alone, with its message); the core runs are built and stepped WAVE at a time, so a large
     # batch holds a bounded number of them.
     prepared = [_prepare_at(s, first_index + i) for i, s in enumerate(scenarios)]
     total = sum(p.n_steps for p in prepared if not isinstance(p, str))
+    law_steps = sum(
+        p.n_steps for p, law in zip(prepared, is_law, strict=True) if law and not isinstance(p, str)
+    )
     out = _Outcome(n, metrics_only)
-    bar = _progress_bar(progress, total, n)
+    bar = _progress_bar(progress, total, n, law_steps, n_laws)
     try:
         for w0 in range(0, n, WAVE):
             wave = range(w0, min(n, w0 + WAVE))
@@ -442,13 +527,21 @@ def _batch(
             for i, m in zip(wave, made, strict=True):
                 if isinstance(m, str):
                     out.fail(i, m)
-            preps = [m[0] for _, m in live]
-            runs = [m[1] for _, m in live]
-            names = [first_index + i for i, _ in live]
-            failures = _step(preps, runs, names, n_threads, bar, cancel)
-            for k, (i, _) in enumerate(live):
-                out.set(i, preps[k], runs[k], failures[k], metrics_only)
-            del preps, runs, made, live
+            # The other runs on every thread, then the Python laws' on law_threads.
+            for part, part_threads in (
+                ([(i, m) for i, m in live if not is_law[i]], n_threads),
+                ([(i, m) for i, m in live if is_law[i]], law_threads),
+            ):
+                if not part:
+                    continue
+                preps = [m[0] for _, m in part]
+                runs = [m[1] for _, m in part]
+                names = [first_index + i for i, _ in part]
+                failures = _step(preps, runs, names, part_threads, bar, cancel)
+                for k, (i, _) in enumerate(part):
+                    out.set(i, preps[k], runs[k], failures[k], metrics_only)
+                del preps, runs, part
+            del made, live
     finally:
         if bar is not None:
             bar.close()

@@ -8,6 +8,9 @@ Every usvcore error derives from :class:`UsvcoreError`, itself a :class:`ValueEr
 - :class:`DesignError`: the observer-gain design (LMI (29)-(31)) failed, and why.
 - :class:`DivergenceError`: a quantity asked of a diverged run (its MIAC) does not exist.
 
+One warning: :class:`PythonLawSerialWarning` (a :class:`UserWarning`), when runs of Python laws
+are asked to go in parallel on threads, where they take turns at the interpreter.
+
 The first three (and :class:`usvcore.LawError`) are declared once in the Rust binding
 (``usvcore._core``) so that core errors map to them directly; an argument of the wrong type is
 a :class:`TypeError`.
@@ -100,6 +103,23 @@ def renamed(err: _E, parameter: str) -> _E:
     return new
 
 
+class PythonLawSerialWarning(UserWarning):
+    """Runs of :class:`usvcore.PythonLaw` asked to go in parallel on threads of one process.
+
+    A Python law is called with the interpreter held, so runs of Python laws on several
+    threads take turns at it: they run one at a time in effect, and slower than on one thread
+    (the threads wait on each other at every call). Raised by :func:`usvcore.simulate_batch`
+    and :func:`usvcore.sweep` when ``threads`` > 1 (or a thread pool of more than one worker)
+    is asked for a batch of two or more runs of Python laws, and by :func:`usvcore.sweep` when
+    it cannot start worker processes for them. A :class:`usvcore.CompiledLaw` releases the
+    interpreter and runs on every thread.
+
+    To run Python laws in parallel, use :func:`usvcore.sweep` (its default runs them on worker
+    processes), or write the law as a :class:`usvcore.CompiledLaw`. To silence it, pass
+    ``threads=1`` (or filter it with :func:`warnings.filterwarnings`).
+    """
+
+
 __all__ = [
     "ATTRIBUTES",
     "ConfigurationError",
@@ -108,4 +128,5 @@ __all__ = [
     "MemoryLimitError",
     "UsvcoreError",
     "renamed",
+    "PythonLawSerialWarning",
 ]
