@@ -267,9 +267,9 @@ def test_a_script_without_the_guard_runs_python_laws_here_and_says_why(tmp_path)
         "sweep",
         4,
         "threads of this process",
-        f"worker processes cannot run them here: the script {script} calls sweep outside "
-        '`if __name__ == "__main__":` (each worker would run the script again), so they run on '
-        "one thread of this process. Put the script's work under that guard to run them on 2 "
+        f"worker processes cannot run them here: the script {script} calls sweep outside an "
+        'if __name__ == "__main__": block (each worker would run the script again), so they run '
+        "on one thread of this process. Put the script's work under that guard to run them on 2 "
         "processes",
     )
     line = body.splitlines().index("res = usvcore.sweep(scenarios(), progress=False)") + 1

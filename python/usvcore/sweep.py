@@ -82,7 +82,8 @@ MAX_DEFAULT_CHUNK = 1000
 
 #: Without an executor, a sweep whose Python-law runs take at least this many RK4 steps in all
 #: runs them on worker processes (a few seconds of work at the tens of microseconds a Python
-#: law's step takes; each spawned worker takes about a second to start and import usvcore).
+#: law's step takes; each spawned worker takes a few tenths of a second to start and import
+#: numpy and usvcore, more on a busy machine).
 PROCESS_MIN_LAW_STEPS = 100_000
 
 
@@ -264,10 +265,10 @@ def sweep(
     laws on threads of one process take turns, one at a time. Without an executor, a sweep of
     two or more such runs, of at least :data:`PROCESS_MIN_LAW_STEPS` RK4 steps in all, on more
     than one core, runs on a :class:`~concurrent.futures.ProcessPoolExecutor` (``spawn``, one
-    worker per core, each starting in about a second): the results are the same bit for bit.
-    Each law must pickle (its function defined at module level in a file), and a script must
-    call the sweep under ``if __name__ == "__main__":``. A :class:`usvcore.CompiledLaw` runs on
-    threads like the built-in controllers.
+    worker per core, each starting in a few tenths of a second: it imports numpy and usvcore);
+    the results are the same bit for bit. Each law must pickle (its function defined at module
+    level in a file), and a script must call the sweep under ``if __name__ == "__main__":``. A
+    :class:`usvcore.CompiledLaw` runs on threads like the built-in controllers.
     """
     items = list(scenarios)
     for i, s in enumerate(items):
@@ -309,9 +310,9 @@ def sweep(
                     n_laws,
                     "threads of this process",
                     f"worker processes cannot run them here: the script {script} calls sweep "
-                    'outside `if __name__ == "__main__":` (each worker would run the script '
-                    "again), so they run on one thread of this process. Put the script's work "
-                    f"under that guard to run them on {pool} processes",
+                    'outside an if __name__ == "__main__": block (each worker would run the '
+                    "script again), so they run on one thread of this process. Put the script's "
+                    f"work under that guard to run them on {pool} processes",
                 ),
                 PythonLawSerialWarning,
                 stacklevel=2,
