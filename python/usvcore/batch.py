@@ -462,7 +462,7 @@ def simulate_batch(
     A :class:`usvcore.PythonLaw` is called with the Python interpreter held, so runs of Python
     laws do not run in parallel on threads: they take turns, one at a time, and on several
     threads they are slower than on one (the threads wait on each other at every call; on 2
-    cores, 4 runs of the C2 law of ``examples/c2_python_law.py`` take about 3.5 times as long on
+    cores, 4 runs of the C2 law of ``examples/c2_python_law.py`` take 2.5 to 3.5 times as long on
     2 threads as on 1). The default ``threads=None`` therefore steps them on one thread, apart
     from the batch's other runs; an explicit ``threads`` > 1 steps them on that many threads
     as asked, with a :class:`usvcore.PythonLawSerialWarning`. To run Python laws in parallel,
