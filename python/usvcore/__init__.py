@@ -24,7 +24,14 @@ from .batch import BatchResult, simulate_batch
 from .controllers import Adsc, DobSmc, OpenLoop, Pid, get_controller
 from .disturbance import Disturbance, get_disturbance
 from .environment import Current, Environment, Hull, Waves, Wind, WindCoefficients
-from .errors import ConfigurationError, DesignError, DivergenceError, MemoryLimitError, UsvcoreError
+from .errors import (
+    ConfigurationError,
+    DesignError,
+    DivergenceError,
+    MemoryLimitError,
+    PythonLawSerialWarning,
+    UsvcoreError,
+)
 from .identification import Identification, identify
 from .law_params import LawParams
 from .laws import LAW_SIGNATURE, CompiledLaw, LawError, PythonLaw
@@ -153,4 +160,5 @@ __all__ = [
     "sweep",
     "waterjet_tau",
     "LawParams",
+    "PythonLawSerialWarning",
 ]
