@@ -4,6 +4,7 @@ In one process, interleaved, by medians (and minima) of repeated timings, in wal
 process's CPU time: a ``PathFollowing`` run on the ``cybership2`` vessel (SET1's curve followed at
 0.75 m/s, LOS guidance with the heading filter), dt = 1 ms, 60 s, with the PID and the DOB-SMC
 surge/heading law, each without an actuator and with the water-jet (``allocation="surge_yaw"``),
+and the PID on straight legs only (a lawn-mower waypoint survey),
 against the built-in C3 ``dobsmc`` on the same vessel, SET1 with ``t_final = 60``, the same dt.
 Every run records every step. The ratio is per RK4 step (both runs take 60 000 steps).
 
@@ -34,9 +35,15 @@ def c3() -> usvcore.SimulationResult:
     return usvcore.simulate("SET1", "dobsmc", vessel="cybership2", dt=DT, t_final=T_FINAL)
 
 
-def path_following(law: Any, jet: bool) -> Callable[[], usvcore.SimulationResult]:
+#: Straight legs only: a lawn-mower survey of 40 m legs 8 m apart (the common waypoint case).
+LAWN_MOWER = usvcore.WaypointPath(
+    [[0, 0], [40, 0], [40, 8], [0, 8], [0, 16], [40, 16]], speed=0.75, switch_radius=3.0
+)
+
+
+def path_following(law: Any, jet: bool, path: Any = None) -> Callable[[], usvcore.SimulationResult]:
     ctrl = usvcore.PathFollowing(
-        usvcore.SegmentPath.paper("SET1", speed=0.75),
+        usvcore.SegmentPath.paper("SET1", speed=0.75) if path is None else path,
         usvcore.Los(3.1375),
         usvcore.HeadingFilter(1.0),
         law,
@@ -69,6 +76,9 @@ def main() -> None:
         )
         for jet in (False, True)
     }
+    cases["PID, straight legs (lawn-mower)"] = path_following(
+        usvcore.SurgeHeadingPid(), False, LAWN_MOWER
+    )
     c3()  # warm up
     for f in cases.values():
         f()

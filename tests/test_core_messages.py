@@ -134,36 +134,33 @@ def test_no_internal_error_near_the_float_limit() -> None:
 
 
 def test_negative_integers_name_the_parameter() -> None:
+    grid = _core.TimeGrid(1e-3, 1.0)
     _raises(
         ConfigurationError,
         "start: must be an integer >= 0 (and < 2**64), got -1",
-        _core.stage_times,
-        1e-3,
-        1.0,
-        1 << 20,
+        grid.stage_times,
         -1,
         5,
+        1 << 20,
     )
     _raises(
         ConfigurationError,
         "stop: must be an integer >= 0 (and < 2**64), got -5",
-        _core.stage_times,
-        1e-3,
-        1.0,
-        1 << 20,
+        grid.stage_times,
         0,
         -5,
+        1 << 20,
     )
     _raises(
         ConfigurationError,
         "max_bytes: must be an integer >= 0 (and < 2**64), got -1",
-        _core.stage_times,
-        1e-3,
-        1.0,
+        grid.stage_times,
+        0,
+        5,
         -1,
     )
-    _raises(TypeError, "start: expected an integer, got 1.5", _core.stage_times, 1e-3, 1.0, 8, 1.5)
-    assert _core.stage_times(1e-3, 1.0, None, None, 3).tolist() == [0.0, 0.0005, 0.001]
+    _raises(TypeError, "start: expected an integer, got 1.5", grid.stage_times, 1.5, 5, 8)
+    assert grid.stage_times(0, 3).tolist() == [0.0, 0.0005, 0.001]
     run = _prepare("SET1", "dobsmc", t_final=1.0).new_run()
     _raises(
         ConfigurationError,
@@ -424,9 +421,16 @@ def test_a_runs_time_grid_is_laid_out_once_and_given_to_its_run() -> None:
     grid = prep.grid
     assert (grid.dt, grid.t_final, grid.n_steps, grid.n_stages) == (1e-3, 1.0005, 1001, 2003)
     assert repr(grid) == "TimeGrid(dt=0.001, t_final=1.0005, n_steps=1001)"
-    np.testing.assert_array_equal(
-        grid.stage_times(5, 2003), _core.stage_times(1e-3, 1.0005, None, 5, 2003)
-    )
+    # Written from the grid's definition: step starts i dt (the last at t_final), midpoints
+    # halfway, the same operations as the core's.
+    starts = [i * 1e-3 for i in range(1001)] + [1.0005]
+    expected = [
+        starts[k // 2]
+        if k % 2 == 0
+        else starts[k // 2] + 0.5 * (starts[k // 2 + 1] - starts[k // 2])
+        for k in range(5, 2003)
+    ]
+    np.testing.assert_array_equal(grid.stage_times(5, 2003), expected)
     run = prep.new_run()
     assert (run.n_steps, run.n_stages) == (1001, 2003)
     _raises(

@@ -25,7 +25,7 @@ def test_the_attributes_are_one_set_named_by_the_core() -> None:
 
 def test_a_bad_dt_names_dt_and_its_value() -> None:
     with pytest.raises(ConfigurationError) as info:
-        _core.n_stages(-1.0, 1.0)
+        _core.TimeGrid(-1.0, 1.0)
     err = info.value
     assert str(err) == "dt must be > 0, got -1"
     assert _fields(err) == ("NotPositive", "dt", -1.0, None, "must be > 0, got -1")
@@ -46,7 +46,7 @@ def test_a_period_not_a_multiple_of_dt_gives_both() -> None:
 
 def test_a_wrong_type_is_a_type_error_with_the_fields() -> None:
     with pytest.raises(TypeError) as info:
-        _core.stage_times(1e-3, 1.0, 8, 1.5)
+        _core.TimeGrid(1e-3, 1.0).stage_times(1.5, 5, 8)
     err = info.value
     assert not isinstance(err, UsvcoreError)
     assert str(err) == "start: expected an integer, got 1.5"
@@ -73,16 +73,17 @@ def test_a_shape_is_a_tuple() -> None:
 
 
 def test_a_records_budget_gives_the_record_every_that_fits() -> None:
+    budget = {"t_final": 30.0, "max_record_bytes": 3 * 10**6}
     with pytest.raises(MemoryLimitError) as info:
-        _core.check_record_budget(1e-3, 100.0, 1, 10**5)
+        usvcore.simulate("SET1", "pid", **budget)
     err = info.value
-    assert (err.kind, err.parameter, err.got, err.expected) == (
-        "TooLarge",
-        "record_every",
-        None,
-        201,
-    )
-    assert "use record_every >= 201" in err.reason
+    assert (err.kind, err.parameter, err.got) == ("TooLarge", "record_every", None)
+    assert f"use record_every >= {err.expected}" in err.reason
+    # The record_every it names is the smallest that fits.
+    res = usvcore.simulate("SET1", "pid", record_every=err.expected, **budget)
+    assert res.status == "ok"
+    with pytest.raises(MemoryLimitError):
+        usvcore.simulate("SET1", "pid", record_every=err.expected - 1, **budget)
 
 
 def test_a_law_failure_names_the_output_at_fault() -> None:
@@ -136,7 +137,7 @@ def test_a_plant_duration_error_and_its_renamed_form() -> None:
     # A message with " " after its parameter keeps it; one without the parameter in front is
     # prefixed whole.
     with pytest.raises(ConfigurationError) as info:
-        _core.n_stages(-1.0, 1.0)
+        _core.TimeGrid(-1.0, 1.0)
     assert str(renamed(info.value, "step")) == "step must be > 0, got -1"
     assert str(renamed(ConfigurationError("oops"), "x")) == "x: oops"
 

@@ -257,7 +257,8 @@ def test_scenario_loader_with_arbitrary_documents(changes) -> None:
     if scenario is None:
         return
     assert Scenario.from_toml(scenario.to_toml()) == scenario
-    steps = _call(_core.n_stages, scenario.dt, scenario.t_final or scenario.trajectory.t_final)
+    grid = _call(_core.TimeGrid, scenario.dt, scenario.t_final or scenario.trajectory.t_final)
+    steps = None if grid is None else grid.n_stages
     if steps is not None and steps < 20_000:
         res = _call(scenario.replace(max_record_bytes=1 << 22).run)
         if res is not None:

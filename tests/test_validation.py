@@ -390,21 +390,12 @@ def test_core_small_entry_points() -> None:
         "the run needs the reference at 20000000001 RK4 stage times (5760000000288 bytes "
         "with temporaries), over the limit of 4294967296 bytes (max_record_bytes) whatever "
         "record_every is; use a larger dt or a shorter t_final",
-        _core.stage_times,
-        1e-9,
-        10.0,
+        _core.TimeGrid(1e-9, 10.0).stage_times,
+        0,
+        20_000_000_001,
     )
     _raises(CE, "nu: expected 3 values, got 2", _core.vessel_matrices, PAPER, [0.0, 0.0])
     _raises(CE, "nu[2] must be finite, got NaN", _core.vessel_matrices, PAPER, [0.0, 0.0, np.nan])
     _raises(CE, "delta must be finite, got NaN", _core.waterjet_tau, 1.0, np.nan, 0.5)
-    _raises(
-        CE,
-        "record_every: must be an integer >= 1 (and < 2**64), got 0",
-        _core.check_record_budget,
-        1e-3,
-        1.0,
-        0,
-        100,
-    )
     with pytest.raises(TypeError):
-        _core.n_stages("a", 1.0)
+        _core.TimeGrid("a", 1.0)

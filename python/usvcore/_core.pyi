@@ -31,20 +31,9 @@ MAX_CALL_STEPS: int
 PLANT_CHUNK_STEPS: int
 TIME_RESOLUTION: float
 
-def stage_times(
-    dt: float,
-    t_final: float,
-    max_bytes: int | None = None,
-    start: int | None = None,
-    stop: int | None = None,
-) -> NDArray[np.float64]: ...
-def n_stages(dt: float, t_final: float) -> int: ...
 def paper_path(
     name: str, t: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
-def check_record_budget(
-    dt: float, t_final: float, record_every: int, max_record_bytes: int
-) -> None: ...
 def vessel_matrices(
     vessel: dict[str, Any], nu: list[float] | tuple[float, float, float]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
@@ -178,14 +167,11 @@ __all__ = [
     "UsvcoreError",
     "VESSEL_PARAMS",
     "advance_many",
-    "check_record_budget",
     "check_setting",
     "controller_defaults",
     "controller_output",
     "jonswap_density",
-    "n_stages",
     "paper_path",
-    "stage_times",
     "vessel_matrices",
     "vessel_preset",
     "wave_components",

@@ -18,8 +18,6 @@ use pyo3::types::PyDict;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use usvcore_core::environment::{Jonswap, WaveField};
 use usvcore_core::evaluate;
-use usvcore_core::reference::TimeGrid;
-use usvcore_core::simulation;
 use usvcore_core::stage_settings;
 
 /// `v` as a `(len / cols, cols)` array; numpy takes the Vec over.
@@ -88,57 +86,6 @@ fn record_array(py: Python<'_>, v: Vec<f64>, cols: usize) -> BindResult<Bound<'_
 /// Run `f`; a panic becomes a usvcore error instead of reaching Python as `PanicException`.
 pub(crate) fn guarded<T>(what: &str, f: impl FnOnce() -> BindResult<T>) -> BindResult<T> {
     catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| Err(internal_err(what)))
-}
-
-/// Stage times `t_0, t_0 + h/2, t_1, ...` of a run (see `usvcore_core::reference`), those with
-/// index in `start..stop` (default: all); refused before allocating if the reference at those
-/// times would exceed `max_bytes` (default `DEFAULT_MAX_RECORD_BYTES`). The integers are
-/// checked here, so a negative one is a usvcore error naming it.
-#[pyfunction]
-#[pyo3(signature = (dt, t_final, max_bytes = None, start = None, stop = None))]
-fn stage_times<'py>(
-    py: Python<'py>,
-    dt: f64,
-    t_final: f64,
-    max_bytes: Option<&Bound<'py, PyAny>>,
-    start: Option<&Bound<'py, PyAny>>,
-    stop: Option<&Bound<'py, PyAny>>,
-) -> BindResult<Bound<'py, PyArray1<f64>>> {
-    guarded("stage_times", || {
-        let int = |v: Option<&Bound<'py, PyAny>>, name: &str, default: u64| {
-            v.map_or(Ok(default), |v| convert::count(v, name, 0))
-        };
-        let max_bytes = int(max_bytes, "max_bytes", simulation::DEFAULT_MAX_RECORD_BYTES)?;
-        let start = int(start, "start", 0)?;
-        let stop = stop.map(|s| convert::count(s, "stop", 0)).transpose()?;
-        let grid = TimeGrid::new(dt, t_final)?;
-        let stop = stop.unwrap_or(grid.n_stages());
-        let times = simulation::stage_times(&grid, start, stop, max_bytes)?;
-        Ok(times.into_pyarray(py))
-    })
-}
-
-/// Number of RK4 stage samples a run needs, checked before anything is allocated.
-#[pyfunction]
-fn n_stages(dt: f64, t_final: f64) -> BindResult<u64> {
-    guarded("n_stages", || Ok(TimeGrid::new(dt, t_final)?.n_stages()))
-}
-
-/// Refuse, before anything is allocated, a run whose records or reference would not fit.
-#[pyfunction]
-fn check_record_budget(
-    dt: f64,
-    t_final: f64,
-    record_every: &Bound<'_, PyAny>,
-    max_record_bytes: &Bound<'_, PyAny>,
-) -> BindResult<()> {
-    guarded("check_record_budget", || {
-        let record_every = convert::count(record_every, "record_every", 1)?;
-        let limit = convert::count(max_record_bytes, "max_record_bytes", 1)?;
-        let grid = TimeGrid::new(dt, t_final)?;
-        simulation::check_record_budget(&grid, record_every, limit)?;
-        Ok(())
-    })
 }
 
 /// Three 2-D arrays (the matrices of a vessel, the three parts of a reference).
@@ -329,10 +276,7 @@ mod _core {
     #[pymodule_export]
     use super::schema::{check_setting, controller_defaults};
     #[pymodule_export]
-    use super::{
-        check_record_budget, controller_output, n_stages, paper_path, stage_times, vessel_matrices,
-        vessel_preset, waterjet_tau,
-    };
+    use super::{controller_output, paper_path, vessel_matrices, vessel_preset, waterjet_tau};
     #[pymodule_export]
     use super::{jonswap_density, wave_components, wave_elevation, wave_loads};
 

@@ -307,11 +307,12 @@ impl Controller for PathFollowing {
         z[LEG] = self.guidance.advance(z[LEG] as usize, &m.eta) as f64;
     }
 
+    #[inline(always)]
     fn path_record(&self, m: &Measurement<'_>, z: &CtrlState) -> ([f64; 4], RefSample) {
         let (g_state, _, leg) = Self::split(z);
         let (g, _) = self.guidance.evaluate(leg, &m.eta, &m.nu, &g_state);
         let p = &g.point;
-        let (s, c) = crate::trig::sin_cos(p.pi_p);
+        let (c, s) = p.tangent;
         // The closest point: the normal of the path at it is (-sin pi_p, cos pi_p), along
         // which e is measured.
         let reference = RefSample {
@@ -319,7 +320,9 @@ impl Controller for PathFollowing {
             eta_dot: Vector3::new(p.speed * c, p.speed * s, g.reference.r),
             eta_ddot: Vector3::zeros(),
         };
-        ([p.e, p.s_total, z[LEG], g.psi_d], reference)
+        // The along-track distance, once per step (the stages do not need it).
+        let along = self.guidance.path.locate(leg, m.eta[0], m.eta[1]).s_total;
+        ([p.e, along, z[LEG], g.psi_d], reference)
     }
 }
 
@@ -352,7 +355,7 @@ impl<L> Guided<'_, L> {
             .guidance
             .evaluate(leg, &m.eta, &m.nu, &g_state);
         let p = &g.point;
-        let (s, c) = crate::trig::sin_cos(p.pi_p);
+        let (c, s) = p.tangent;
         *reference = RefSample {
             eta: Vector3::new(m.eta[0] + p.e * s, m.eta[1] - p.e * c, g.reference.psi),
             eta_dot: Vector3::new(p.speed * c, p.speed * s, g.reference.r),
@@ -429,6 +432,7 @@ impl<L: Controller> Controller for Guided<'_, L> {
         self.follower.discrete_update(m, z);
     }
 
+    #[inline(always)]
     fn path_record(&self, m: &Measurement<'_>, z: &CtrlState) -> ([f64; 4], RefSample) {
         self.follower.path_record(m, z)
     }

@@ -40,7 +40,7 @@
 //! `psi_d` is wrapped to (-pi, pi]. The state's derivative is the law's: the loop integrates it
 //! with the plant (continuous-time control) or over the control period (sampled-data control).
 
-use super::PathPoint;
+use super::{PathPoint, StagePoint};
 use crate::error::{finite, positive, CoreError, CoreResult};
 use crate::kinematics::wrap_turns;
 use crate::trig;
@@ -184,17 +184,35 @@ impl Guidance {
     /// law's state (`e_int` for ILOS, `beta_hat` for ALOS, unused by LOS, whose derivative is 0).
     #[inline(always)]
     pub fn heading(&self, pp: &PathPoint, speed_over_ground: f64, state: f64) -> (f64, f64) {
+        self.heading_at(&StagePoint::from(pp), speed_over_ground, state)
+    }
+
+    /// [`Guidance::heading`] at a stage's path point `p`. The line-of-sight angle
+    /// `pi_p - atan(z / Delta)` (`z = e`, or `e + kappa e_int` for ILOS) is the angle of the
+    /// vector `Delta t - z n` from the vessel to the line-of-sight point, `t = (cos pi_p,
+    /// sin pi_p)` the path's tangent and `n = (-sin pi_p, cos pi_p)` its normal (the side of
+    /// positive `e`): on a line it is computed as `pi_p - atan(z / Delta)`, on an arc (no `pi_p`)
+    /// as `atan2(Delta t_y - z t_x, Delta t_x + z t_y)`, one `atan2` in place of the closest
+    /// point's `atan2` and the law's `atan`. The two agree to rounding.
+    #[inline(always)]
+    pub fn heading_at(&self, p: &StagePoint, speed_over_ground: f64, state: f64) -> (f64, f64) {
         let delta = self.delta(speed_over_ground);
-        let e = pp.e;
+        let e = p.e;
+        let los = |z: f64| match p.pi_p {
+            Some(pi_p) => pi_p - trig::atan(z / delta),
+            None => {
+                let (tx, ty) = p.tangent;
+                trig::atan2(delta * ty - z * tx, delta * tx + z * ty)
+            }
+        };
         match self.kind {
-            LawKind::Los => (wrap_turns(pp.pi_p - trig::atan(e / delta)), 0.0),
+            LawKind::Los => (wrap_turns(los(e)), 0.0),
             LawKind::Ilos { kappa } => {
                 let z = e + kappa * state;
-                let psi_d = wrap_turns(pp.pi_p - trig::atan(z / delta));
-                (psi_d, delta * e / (delta * delta + z * z))
+                (wrap_turns(los(z)), delta * e / (delta * delta + z * z))
             }
             LawKind::Alos { gamma } => {
-                let psi_d = wrap_turns(pp.pi_p - state - trig::atan(e / delta));
+                let psi_d = wrap_turns(los(e) - state);
                 (psi_d, gamma * delta * e / (delta * delta + e * e).sqrt())
             }
         }

@@ -70,7 +70,7 @@ pub use heading_filter::{HeadingFilter, HeadingFilterSettings, HeadingRef};
 pub use los::{AlosSettings, Guidance, IlosSettings, LawKind, LawSettings, LosSettings};
 pub use path::{
     AfterLast, PaperName, Path, PathPoint, PathSettings, Segment, SegmentSettings, Speed,
-    WaypointSettings,
+    StagePoint, WaypointSettings,
 };
 
 use crate::error::CoreResult;
@@ -165,8 +165,9 @@ pub fn normalise(value: &Value, what: &str) -> CoreResult<Value> {
 /// What the guidance gives at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GuidanceOutput {
-    /// Where the vessel is relative to the path (on the leg held for the step).
-    pub point: PathPoint,
+    /// Where the vessel is relative to the path (on the leg held for the step): what a stage
+    /// needs ([`Path::locate`] gives the along-track distance and `pi_p` too).
+    pub point: StagePoint,
     /// The law's desired heading `psi_d` (rad, wrapped to (-pi, pi]).
     pub psi_d: f64,
     /// The heading reference for the heading controller (filtered `psi_d`, or `psi_d`).
@@ -221,14 +222,14 @@ impl GuidanceSystem {
         nu: &Vector3<f64>,
         z: &[f64; GUIDANCE_STATES],
     ) -> (GuidanceOutput, [f64; GUIDANCE_STATES]) {
-        let point = self.path.locate(leg, eta[0], eta[1]);
+        let point = self.path.locate_stage(leg, eta[0], eta[1]);
         // The speed over ground only where Delta grows with it (a sqrt at every stage).
         let sog = if self.law.lookahead_time == 0.0 {
             0.0
         } else {
             (nu[0] * nu[0] + nu[1] * nu[1]).sqrt()
         };
-        let (psi_d, law_dot) = self.law.heading(&point, sog, z[0]);
+        let (psi_d, law_dot) = self.law.heading_at(&point, sog, z[0]);
         let (reference, filter_dot) =
             heading_filter::reference(self.heading_filter.as_ref(), psi_d, [z[1], z[2]]);
         (

@@ -154,6 +154,35 @@ pub struct PathPoint {
     pub finished: bool,
 }
 
+/// What the guidance needs of the path at every RK4 stage: the cross-track error, the path's
+/// direction at the closest point as a unit tangent `(cos pi_p, sin pi_p)`, and the desired
+/// speed. On a line `pi_p` is a constant and comes too; on an arc it is not computed (the along
+/// track angle costs an `atan2` on the chain of dependent stages, and the line-of-sight angle
+/// is taken from the tangent instead, [`crate::guidance::Guidance::heading_at`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StagePoint {
+    /// Signed cross-track error (m), > 0 to starboard of the path.
+    pub e: f64,
+    /// `(cos pi_p, sin pi_p)`.
+    pub tangent: (f64, f64),
+    /// `pi_p` on a line, `None` on an arc.
+    pub pi_p: Option<f64>,
+    /// Desired speed (m/s).
+    pub speed: f64,
+}
+
+impl From<&PathPoint> for StagePoint {
+    fn from(p: &PathPoint) -> Self {
+        let (s, c) = trig::sin_cos(p.pi_p);
+        Self {
+            e: p.e,
+            tangent: (c, s),
+            pi_p: Some(p.pi_p),
+            speed: p.speed,
+        }
+    }
+}
+
 /// A straight leg.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Line {
@@ -172,6 +201,13 @@ impl Line {
         let s = dx * self.cos + dy * self.sin;
         let e = -dx * self.sin + dy * self.cos;
         (self.pi_p, s, e, 0.0)
+    }
+
+    /// `(e, tangent, Some(pi_p))` of `(x, y)` ([`StagePoint`]).
+    #[inline(always)]
+    fn stage(&self, x: f64, y: f64) -> (f64, (f64, f64), Option<f64>) {
+        let e = -(x - self.x0) * self.sin + (y - self.y0) * self.cos;
+        (e, (self.cos, self.sin), Some(self.pi_p))
     }
 }
 
@@ -207,6 +243,22 @@ impl Arc {
         let e = self.sigma * (self.radius - rho);
         (pi_p, self.radius * phi, e, self.sigma / self.radius)
     }
+
+    /// `(e, tangent, None)` of `(x, y)` ([`StagePoint`]): the tangent of the circle at the
+    /// closest point, `sigma (-dy, dx) / rho` (the direction [`Arc::project`]'s `atan2` gives
+    /// the angle of), with no `atan2`. At the centre, the start's tangent, as there.
+    #[inline(always)]
+    fn stage(&self, x: f64, y: f64) -> (f64, (f64, f64), Option<f64>) {
+        let (dx, dy) = (x - self.cx, y - self.cy);
+        let rho = (dx * dx + dy * dy).sqrt();
+        let e = self.sigma * (self.radius - rho);
+        if rho <= 1e-12 * self.radius {
+            let (s, c) = trig::sin_cos(self.psi0);
+            return (e, (c, s), Some(wrap_turns(self.psi0)));
+        }
+        let k = self.sigma / rho;
+        (e, (-k * dy, k * dx), None)
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -230,6 +282,14 @@ impl Leg {
         match &self.shape {
             Shape::Line(l) => l.project(x, y),
             Shape::Arc(a) => a.project(x, y),
+        }
+    }
+
+    #[inline(always)]
+    fn stage(&self, x: f64, y: f64) -> (f64, (f64, f64), Option<f64>) {
+        match &self.shape {
+            Shape::Line(l) => l.stage(x, y),
+            Shape::Arc(a) => a.stage(x, y),
         }
     }
 }
@@ -299,6 +359,36 @@ impl Path {
                 },
                 finished: true,
             }
+        }
+    }
+
+    /// [`Path::locate`]'s cross-track error, tangent and speed at `(x, y)` on leg `leg`: what the
+    /// guidance needs at every RK4 stage ([`StagePoint`]).
+    #[inline(always)]
+    pub fn locate_stage(&self, leg: usize, x: f64, y: f64) -> StagePoint {
+        let n = self.legs.len();
+        let (g, speed) = if leg < n {
+            (&self.legs[leg], self.legs[leg].speed)
+        } else {
+            let last = &self.legs[n - 1];
+            let (e, tangent, pi_p) = self.tail.stage(x, y);
+            let speed = match self.after_last {
+                AfterLast::Hold => last.speed,
+                AfterLast::Stop => 0.0,
+            };
+            return StagePoint {
+                e,
+                tangent,
+                pi_p,
+                speed,
+            };
+        };
+        let (e, tangent, pi_p) = g.stage(x, y);
+        StagePoint {
+            e,
+            tangent,
+            pi_p,
+            speed,
         }
     }
 

@@ -746,3 +746,51 @@ fn type_errors_name_the_field_at_fault() {
     ]));
     assert_eq!((p.advance(0, 1.0, 0.9), p.advance(0, 2.0, 2.0)), (0, 1));
 }
+
+/// A stage's point on an arc (no `pi_p`, the tangent instead) and each law's heading from it
+/// agree with the full point's (`pi_p` by `atan2`, then `pi_p - atan(z / Delta)`), on both
+/// turning directions and on every side of the circle, inside and outside it.
+#[test]
+fn a_stage_on_an_arc_gives_the_laws_the_same_heading_without_its_angle() {
+    let laws = [
+        map(&[("kind", s("los")), ("lookahead", f(3.0))]),
+        map(&[
+            ("kind", s("ilos")),
+            ("lookahead", f(3.0)),
+            ("kappa", f(0.4)),
+        ]),
+        map(&[
+            ("kind", s("alos")),
+            ("lookahead", f(3.0)),
+            ("gamma", f(0.01)),
+        ]),
+    ];
+    for angle in [FRAC_PI_2, -FRAC_PI_2, 3.0, -3.0] {
+        let p = arc_path(angle);
+        for i in 0..72 {
+            let a = i as f64 * 5f64.to_radians() + 0.01;
+            for r in [0.5, 7.0, 10.0, 13.5, 40.0] {
+                let sign = angle.signum();
+                let (x, y) = (r * a.cos(), sign * 10.0 + r * a.sin());
+                let full = p.locate(0, x, y);
+                let stage = p.locate_stage(0, x, y);
+                assert_eq!(stage.pi_p, None);
+                assert_eq!((stage.e, stage.speed), (full.e, full.speed));
+                let (c, sn) = stage.tangent;
+                assert!(close(c, full.pi_p.cos(), 1e-15) && close(sn, full.pi_p.sin(), 1e-15));
+                for value in &laws {
+                    let settings: crate::guidance::LawSettings =
+                        schema::read(value, "law", &[]).unwrap();
+                    let g = crate::guidance::Guidance::from_settings(&settings, "law").unwrap();
+                    for state in [0.0, 0.3, -2.0] {
+                        let (a1, d1) = g.heading(&full, 0.0, state);
+                        let (a2, d2) = g.heading_at(&stage, 0.0, state);
+                        let diff = crate::kinematics::wrap_turns(a1 - a2).abs();
+                        assert!(diff < 1e-14, "{value:?} at ({x}, {y}): {a1} vs {a2}");
+                        assert!(close(d1, d2, 1e-15));
+                    }
+                }
+            }
+        }
+    }
+}

@@ -318,7 +318,11 @@ fn the_guidance_system_composes_path_law_and_filter() {
     // By hand: e = 1, pi_p = 0; psi_d = -0.03 - atan(1/6); beta_hat-dot = 0.05 * 6 / sqrt(37).
     let psi_d = -0.03 - (1.0f64 / 6.0).atan();
     assert!((out.psi_d - psi_d).abs() < 1e-15);
-    assert_eq!((out.point.e, out.point.s, out.point.speed), (1.0, 5.0, 0.8));
+    assert_eq!(
+        (out.point.e, out.point.speed, out.point.pi_p),
+        (1.0, 0.8, Some(0.0))
+    );
+    assert_eq!(g.path.locate(0, 5.0, 1.0).s, 5.0);
     assert!((dot[0] - 0.3 / 37f64.sqrt()).abs() < 1e-15);
     let r_dot = 0.16 * (psi_d - 0.2) - 2.0 * 0.9 * 0.4 * 0.01;
     assert_eq!((out.reference.psi, out.reference.r), (0.2, 0.01));

@@ -326,6 +326,7 @@ fn check_budget(cfg: &RunConfig) -> CoreResult<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::disturbance::Harmonic;
 
     #[test]
     fn disturbance_table_rows_become_terms_and_bad_rows_are_named() {
