@@ -5,7 +5,10 @@ interleaved, by medians (and minima) of repeated timings, in wall time and in th
 2. a PythonLaw run (C2, examples/c2_python_law.py) vs the same number of plain Python calls of
    its ``fn`` (a loop over prepared inputs: what the law costs without the core);
 3. a batch of CompiledLaw runs on 2 threads vs 1 thread (``simulate_batch``), beside the same
-   batch of the built-in law (what 2 threads give on the machine at that moment).
+   batch of the built-in law (what 2 threads give on the machine at that moment);
+4. a law that writes zeros, as a numba ``cfunc`` vs as a C function of the same signature
+   compiled here by the system's C compiler (``$CC`` or ``cc``; skipped without one), each run on
+   SET1: what numba's entry point costs over a plain C call inside a run.
 
     python benches/laws.py [--repeats N]
 """
@@ -25,6 +28,44 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 
 from c2_python_law import c2_law  # noqa: E402
 from c3_compiled_law import c3_law  # noqa: E402
+
+ZERO_C = """
+void zero_law(double t, const double *eta, const double *nu, const double *ref,
+              const double *z, const double *p, double *tau, double *z_dot, double *d_hat) {
+    tau[0] = 0.0; tau[1] = 0.0; tau[2] = 0.0;
+}
+"""
+
+
+def zero_laws() -> tuple[usvcore.CompiledLaw, usvcore.CompiledLaw] | None:
+    """The zero law as a numba cfunc and as a C function (None without a C compiler)."""
+    import ctypes
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+
+    from numba import cfunc
+
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    lib_dir = Path(tempfile.mkdtemp(prefix="usvcore-zero-law-"))
+    (lib_dir / "zero.c").write_text(ZERO_C)
+    lib_path = lib_dir / "libzero.so"
+    subprocess.run(
+        [cc, "-O2", "-shared", "-fPIC", "-o", str(lib_path), str(lib_dir / "zero.c")], check=True
+    )
+    c_fn = ctypes.CDLL(str(lib_path)).zero_law
+
+    @cfunc(usvcore.LAW_SIGNATURE, nopython=True, error_model="numpy")
+    def zero_nb(t, eta, nu, ref, z, p, tau, z_dot, d_hat):  # noqa: ARG001
+        tau[0] = 0.0
+        tau[1] = 0.0
+        tau[2] = 0.0
+
+    c_law = usvcore.CompiledLaw(c_fn, n_states=0, name="zero (C)")
+    return usvcore.CompiledLaw(zero_nb, n_states=0, name="zero (numba)"), c_law
 
 
 def timed(f) -> tuple[float, float]:
@@ -114,6 +155,21 @@ def main() -> None:
         "1 thread",
         "2 threads",
     )
+    zeros = zero_laws()
+    if zeros is None:
+        print("4. zero law: skipped (no C compiler: set CC)")
+    else:
+        nb, c = zeros
+        usvcore.simulate("SET1", nb, t_final=1.0)
+        usvcore.simulate("SET1", c, t_final=1.0)
+        ratio(
+            "4. zero law on SET1",
+            lambda: usvcore.simulate("SET1", nb),
+            lambda: usvcore.simulate("SET1", c),
+            n,
+            "numba cfunc",
+            "C function",
+        )
     # The same batch with the built-in law: what 2 threads give on the machine right now.
     builtin = [s.replace(controller=usvcore.DobSmc(k=8.0 + i)) for i, s in enumerate(scenarios)]
     ratio(

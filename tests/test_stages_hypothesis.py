@@ -156,8 +156,9 @@ extras = st.fixed_dictionaries(
 
 PLANT = usvcore.Vessel.paper().to_dict()
 T_FINAL, DT = 0.1, 0.01
+GRID = _core.TimeGrid(DT, T_FINAL)
 REFERENCE = np.ascontiguousarray(
-    np.hstack(usvcore.get_trajectory("SET2").evaluate(_core.stage_times(DT, T_FINAL)))
+    np.hstack(usvcore.get_trajectory("SET2").evaluate(GRID.stage_times(0, GRID.n_stages)))
 )
 
 
