@@ -509,18 +509,20 @@ impl WaterJet {
             let (s, c) = trig::sin_cos(d);
             let t = (px * c + ps * s).clamp(lo, hi);
             let (ex, es) = (t * c - px, t * s - ps);
-            (t, d, ex * ex + es * es)
+            // (7) at (t, d), from the sin_cos just taken.
+            let tau = Vector3::new(t * c, -t * s, xd * t * s);
+            (t, d, ex * ex + es * es, tau)
         };
         let forward = (t_hi >= 0.0).then(|| branch(1.0, t_lo.max(0.0), t_hi));
         let reversed = (t_lo < 0.0).then(|| branch(-1.0, t_lo, t_hi.min(0.0)));
-        let (thrust, delta) = match (forward, reversed) {
-            (Some(f), Some(b)) if b.2 < f.2 => (b.0, b.1),
-            (Some(f), _) => (f.0, f.1),
-            (None, Some(b)) => (b.0, b.1),
+        let (thrust, delta, tau) = match (forward, reversed) {
+            (Some(f), Some(b)) if b.2 < f.2 => (b.0, b.1, b.3),
+            (Some(f), _) => (f.0, f.1, f.3),
+            (None, Some(b)) => (b.0, b.1, b.3),
             (None, None) => unreachable!("thrust_max > thrust_min: one branch exists"),
         };
         ActuatorOutput {
-            tau: waterjet_tau(thrust, delta, xd),
+            tau,
             thrust,
             delta,
             limited: true,

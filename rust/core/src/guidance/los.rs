@@ -143,6 +143,19 @@ impl LawSettings {
     }
 }
 
+/// The line-of-sight angle `pi_p - atan(z / Delta)` at the stage's point `p` (see
+/// [`Guidance::heading_at`]), not wrapped.
+#[inline(always)]
+fn line_of_sight(p: &StagePoint, z: f64, delta: f64) -> f64 {
+    match p.pi_p {
+        Some(pi_p) => pi_p - trig::atan(z / delta),
+        None => {
+            let (tx, ty) = p.tangent;
+            trig::atan2(delta * ty - z * tx, delta * tx + z * ty)
+        }
+    }
+}
+
 impl Guidance {
     /// The law `settings` describe, checked (`what` names them in the errors).
     pub fn from_settings(settings: &LawSettings, what: &str) -> CoreResult<Self> {
@@ -198,21 +211,15 @@ impl Guidance {
     pub fn heading_at(&self, p: &StagePoint, speed_over_ground: f64, state: f64) -> (f64, f64) {
         let delta = self.delta(speed_over_ground);
         let e = p.e;
-        let los = |z: f64| match p.pi_p {
-            Some(pi_p) => pi_p - trig::atan(z / delta),
-            None => {
-                let (tx, ty) = p.tangent;
-                trig::atan2(delta * ty - z * tx, delta * tx + z * ty)
-            }
-        };
         match self.kind {
-            LawKind::Los => (wrap_turns(los(e)), 0.0),
+            LawKind::Los => (wrap_turns(line_of_sight(p, e, delta)), 0.0),
             LawKind::Ilos { kappa } => {
                 let z = e + kappa * state;
-                (wrap_turns(los(z)), delta * e / (delta * delta + z * z))
+                let psi_d = wrap_turns(line_of_sight(p, z, delta));
+                (psi_d, delta * e / (delta * delta + z * z))
             }
             LawKind::Alos { gamma } => {
-                let psi_d = wrap_turns(los(e) - state);
+                let psi_d = wrap_turns(line_of_sight(p, e, delta) - state);
                 (psi_d, gamma * delta * e / (delta * delta + e * e).sqrt())
             }
         }
