@@ -341,3 +341,28 @@ def test_sampled_control_switches_at_control_instants_and_still_follows() -> Non
         environment=usvcore.Current(0.1, math.pi / 2),
     )  # fmt: skip
     assert np.max(np.hypot(*(res.eta[:, :2] - cont.eta[:, :2]).T)) < 0.02
+
+
+def test_a_trajectory_in_time_is_refused_and_initial_state_starts_elsewhere() -> None:
+    pf = usvcore.PathFollowing(
+        usvcore.WaypointPath([[0, 0], [100, 0]], speed=1.0), usvcore.Los(10.0)
+    )
+    for trajectory, got in (("SET1", "'SET1'"), (usvcore.get_trajectory("SET2"), "a PaperSet2")):
+        with pytest.raises(usvcore.ConfigurationError) as info:
+            usvcore.simulate(trajectory, pf, t_final=1.0)
+        assert str(info.value) == (
+            "trajectory: a PathFollowing controller follows its path, not a trajectory in time "
+            f"(got {got}); pass trajectory=None (the vessel starts on the path), and "
+            "initial_state=[x, y, psi, u, v, r] to start elsewhere"
+        )
+    # Started 5 m to port of the leg (e = -5), heading along it: the records begin there.
+    res = usvcore.simulate(
+        None,
+        pf,
+        vessel="cybership2",
+        disturbance="none",
+        t_final=1.0,
+        initial_state=[0.0, -5.0, 0.0, 1.0, 0.0, 0.0],
+    )
+    assert res.eta[0].tolist() == [0.0, -5.0, 0.0]
+    assert res.path[0, 0] == -5.0  # e = -(x - x_k) sin(pi_p) + (y - y_k) cos(pi_p)

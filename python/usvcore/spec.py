@@ -130,8 +130,16 @@ class RunSpec:
     def __post_init__(self) -> None:
         set_ = object.__setattr__
         set_(self, "controller", get_controller(self.controller))
-        if self.trajectory is None and isinstance(self.controller, PathFollowing):
-            set_(self, "trajectory", self.controller.reference())  # the path is the reference
+        if isinstance(self.controller, PathFollowing):
+            if self.trajectory is None:
+                set_(self, "trajectory", self.controller.reference())  # the path is the reference
+            elif not isinstance(self.trajectory, PathReference):
+                raise ConfigurationError(
+                    "trajectory: a PathFollowing controller follows its path, not a trajectory "
+                    f"in time (got {_describe_trajectory(self.trajectory)}); pass "
+                    "trajectory=None (the vessel starts on the path), and initial_state="
+                    "[x, y, psi, u, v, r] to start elsewhere"
+                )
         set_(self, "trajectory", _checked_trajectory(get_trajectory(self.trajectory)))
         set_(self, "vessel", get_vessel(self.vessel))
         set_(self, "disturbance", get_disturbance(self.disturbance))
@@ -263,6 +271,11 @@ def _checked_trajectory(traj: Trajectory) -> Trajectory:
 
 
 # -- writing ----------------------------------------------------------------------------------
+
+
+def _describe_trajectory(t: Any) -> str:
+    """A trajectory as an error names it: a preset name as given, else its class."""
+    return repr(t) if isinstance(t, str) else f"a {type(t).__name__}"
 
 
 def _floats(a: ArrayLike) -> Any:
