@@ -86,16 +86,22 @@ def _pairs(blocks: Any, named: Mapping[str, Any], what: str) -> list[tuple[str, 
     return items
 
 
+def real_floats(value: Any, prefix: str) -> NDArray[np.float64]:
+    """``value`` as a new float64 array, or a ConfigurationError ``"<prefix> not floats: ..."``
+    when it is not real numbers (the one conversion of a law's params and of a block)."""
+    unreal = _unreal(value)
+    if unreal is not None:
+        raise ConfigurationError(f"{prefix} not floats: {unreal}")
+    try:
+        return np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ConfigurationError(f"{prefix} not floats: {exc}") from None
+
+
 def _block(name: str, value: Any, what: str, empty: bool = False) -> NDArray[np.float64]:
     """One block's values as a read-only float64 array of its own shape (refused if empty,
     unless ``empty``)."""
-    unreal = _unreal(value)
-    if unreal is not None:
-        raise ConfigurationError(f"{what}: block {name!r} is not floats: {unreal}")
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(f"{what}: block {name!r} is not floats: {exc}") from None
+    arr = real_floats(value, f"{what}: block {name!r} is")
     if arr.size == 0 and not empty:
         raise ConfigurationError(f"{what}: block {name!r} is empty (shape {arr.shape})")
     if not np.all(np.isfinite(arr)):
@@ -317,13 +323,7 @@ class LawParams:
             If ``array`` is not :attr:`size` real finite floats.
         """
         what = "LawParams.with_array"
-        unreal = _unreal(array)
-        if unreal is not None:
-            raise ConfigurationError(f"{what}: not floats: {unreal}")
-        try:
-            flat = np.array(array, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ConfigurationError(f"{what}: not floats: {exc}") from None
+        flat = real_floats(array, f"{what}:")
         if flat.shape != (self.size,):
             raise ConfigurationError(
                 f"{what}: expected {self.size} floats (shape ({self.size},)), got shape "

@@ -73,7 +73,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _core
 from .errors import ConfigurationError
-from .law_params import LawParams, _unreal
+from .law_params import LawParams, _unreal, real_floats
 
 #: The numba signature of a compiled law (``numba.cfunc(LAW_SIGNATURE)``).
 LAW_SIGNATURE = "void(float64, " + ", ".join(["CPointer(float64)"] * 8) + ")"
@@ -472,13 +472,7 @@ def _params(params: Any, name: str) -> NDArray[np.float64]:
     array)."""
     if isinstance(params, LawParams):
         return params.array
-    unreal = _unreal(params)
-    if unreal is not None:
-        raise ConfigurationError(f"params: law {name!r}: not floats: {unreal}")
-    try:
-        p = np.asarray(params, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ConfigurationError(f"params: law {name!r}: not floats: {exc}") from None
+    p = real_floats(params, f"params: law {name!r}:")
     if p.ndim != 1:
         raise ConfigurationError(f"params: law {name!r}: expected a 1-D array, got shape {p.shape}")
     if not np.all(np.isfinite(p)):
