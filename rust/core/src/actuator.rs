@@ -495,34 +495,39 @@ impl WaterJet {
         let branch = |sign: f64, lo: f64, hi: f64| {
             let (qx, qs) = (sign * px, sign * ps);
             let phi = trig::atan2(qs, qx);
-            let along = |d: f64| {
-                let (s, c) = trig::sin_cos(d);
-                qx * c + qs * s
-            };
-            let d = if in_delta(phi) {
-                phi
-            } else if along(d_hi) > along(d_lo) {
-                d_hi
+            // (sin d, cos d) of the angle taken: at phi they are the direction of q itself
+            // (|q| = r), at a limit the limit's; one sin_cos per limit at most.
+            let (d, (s, c)) = if in_delta(phi) {
+                let unit = if r > 0.0 {
+                    (qs / r, qx / r)
+                } else {
+                    (0.0, 1.0)
+                };
+                (phi, unit)
             } else {
-                d_lo
+                let (hi_sc, lo_sc) = (trig::sin_cos(d_hi), trig::sin_cos(d_lo));
+                let along = |(s, c): (f64, f64)| qx * c + qs * s;
+                if along(hi_sc) > along(lo_sc) {
+                    (d_hi, hi_sc)
+                } else {
+                    (d_lo, lo_sc)
+                }
             };
-            let (s, c) = trig::sin_cos(d);
             let t = (px * c + ps * s).clamp(lo, hi);
             let (ex, es) = (t * c - px, t * s - ps);
-            // (7) at (t, d), from the sin_cos just taken.
-            let tau = Vector3::new(t * c, -t * s, xd * t * s);
-            (t, d, ex * ex + es * es, tau)
+            (t, d, ex * ex + es * es)
         };
         let forward = (t_hi >= 0.0).then(|| branch(1.0, t_lo.max(0.0), t_hi));
         let reversed = (t_lo < 0.0).then(|| branch(-1.0, t_lo, t_hi.min(0.0)));
-        let (thrust, delta, tau) = match (forward, reversed) {
-            (Some(f), Some(b)) if b.2 < f.2 => (b.0, b.1, b.3),
-            (Some(f), _) => (f.0, f.1, f.3),
-            (None, Some(b)) => (b.0, b.1, b.3),
+        let (thrust, delta) = match (forward, reversed) {
+            (Some(f), Some(b)) if b.2 < f.2 => (b.0, b.1),
+            (Some(f), _) => (f.0, f.1),
+            (None, Some(b)) => (b.0, b.1),
             (None, None) => unreachable!("thrust_max > thrust_min: one branch exists"),
         };
         ActuatorOutput {
-            tau,
+            // (7) itself, so that the delivered force is exactly (7) of the recorded T, delta.
+            tau: waterjet_tau(thrust, delta, xd),
             thrust,
             delta,
             limited: true,
