@@ -58,7 +58,9 @@ def _centroid(mask: np.ndarray) -> np.ndarray:
 
 
 def test_gif_frames_follow_the_run(c3, tmp_path) -> None:
-    out = c3.animate(tmp_path / "run.gif", frames=12, dpi=50, figsize=(6.0, 5.0), fps=5)
+    out = c3.animate(
+        tmp_path / "run.gif", frames=12, dpi=50, figsize=(6.0, 5.0), fps=5, hull_length=5.0
+    )
     assert out == tmp_path / "run.gif"
     with Image.open(out) as im:
         assert (im.n_frames, im.size, im.info["duration"]) == (12, (300, 250), 200)
