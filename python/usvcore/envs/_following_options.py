@@ -4,7 +4,6 @@ episode's options change (:func:`path_options`); the task itself is in :mod:`._f
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -19,7 +18,7 @@ from ..environment import Current
 from ..errors import ConfigurationError
 from ..path_following import SegmentPath, WaypointPath
 from ..vessel import Vessel, get_vessel
-from ._options import _short
+from ._options import _short, with_episode_options
 
 OBS_SIZE = 12
 ACTION_SIZE = 2
@@ -245,17 +244,4 @@ def path_options(opts: FollowingOptions, options: Mapping[str, Any] | None) -> F
     ConfigurationError
         An unknown option, or a value :class:`FollowingOptions` refuses.
     """
-    if options is None:
-        return opts
-    if not isinstance(options, Mapping):
-        raise TypeError(f"options: expected a dict or None, got {_describe(options)}")
-    if not options:
-        return opts
-    unknown = [k for k in options if k not in EPISODE_OPTIONS]
-    if unknown:
-        try:
-            unknown = sorted(unknown)
-        except TypeError:
-            pass
-        raise ConfigurationError(f"options: unknown {unknown}; reset takes {list(EPISODE_OPTIONS)}")
-    return dataclasses.replace(opts, **options)
+    return with_episode_options(opts, options, EPISODE_OPTIONS)

@@ -9,7 +9,9 @@ NaN or inf (``docs/reliability.md``).
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -424,3 +426,47 @@ def check_budget(n: int, opts: TaskOptions, render: bool = False, name: str = "n
             f"({_count(per_env)} each, a reference of {_count(rows)} control instants), over "
             f"the limit of {limit} bytes (max_record_bytes); use {name} <= {fits}"
         )
+
+
+def with_episode_options(
+    opts: Any, options: Mapping[str, Any] | None, allowed: Sequence[str]
+) -> Any:
+    """The options dataclass ``opts`` with ``reset``'s ``options`` (names of ``allowed``) for one
+    episode: ``opts`` itself when ``options`` is empty or None, else a copy checked by the
+    dataclass. The one reader of both environments' reset options.
+
+    Parameters
+    ----------
+    opts : TaskOptions or FollowingOptions
+        The environment's options.
+    options : dict or None
+        ``reset``'s options.
+    allowed : sequence of str
+        The fields an episode may change.
+
+    Returns
+    -------
+    TaskOptions or FollowingOptions
+        ``opts``, or its checked copy.
+
+    Raises
+    ------
+    TypeError
+        ``options`` not a dict, or a value the dataclass refuses as a TypeError.
+    ConfigurationError
+        An option not in ``allowed``, or a value the dataclass refuses.
+    """
+    if options is None:
+        return opts
+    if not isinstance(options, Mapping):
+        raise TypeError(f"options: expected a dict or None, got {_describe(options)}")
+    if not options:
+        return opts
+    unknown = [k for k in options if k not in allowed]
+    if unknown:
+        try:
+            unknown = sorted(unknown)
+        except TypeError:  # keys of several types
+            pass
+        raise ConfigurationError(f"options: unknown {unknown}; reset takes {list(allowed)}")
+    return dataclasses.replace(opts, **options)

@@ -26,7 +26,6 @@ that diverges (its state not finite or beyond the divergence bound 1e8) ends its
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import gymnasium as gym
@@ -36,7 +35,7 @@ from numpy.typing import NDArray
 
 from .._validate import _describe
 from ..errors import ConfigurationError
-from ._options import OBS_SIZE, EpisodeError, TaskOptions
+from ._options import OBS_SIZE, EpisodeError, TaskOptions, with_episode_options
 from ._tracking import Tracker
 
 
@@ -124,22 +123,7 @@ def episode_options(opts: TaskOptions, options: dict[str, Any] | None) -> TaskOp
         An option other than :data:`EPISODE_OPTIONS`, or a value :class:`TaskOptions`
         refuses.
     """
-    if options is None:
-        return opts
-    if not isinstance(options, Mapping):
-        raise TypeError(f"options: expected a dict or None, got {_describe(options)}")
-    if not options:
-        return opts
-    unknown = [k for k in options if k not in EPISODE_OPTIONS]
-    if unknown:
-        try:
-            unknown = sorted(unknown)
-        except TypeError:  # keys of several types
-            pass
-        raise ConfigurationError(f"options: unknown {unknown}; reset takes {list(EPISODE_OPTIONS)}")
-    import dataclasses
-
-    return dataclasses.replace(opts, **options)
+    return with_episode_options(opts, options, EPISODE_OPTIONS)
 
 
 class PathTrackingEnv(gym.Env[NDArray[Any], NDArray[Any]]):
