@@ -250,18 +250,16 @@ pub fn atan2(y: f64, x: f64) -> f64 {
         return atan2_rare(y, x);
     }
     let k = exponent(y) - exponent(x);
-    let z = if k > 60 {
+    if k > 60 {
         // |y / x| > 2^60: the angle is pi/2 to the last bit.
-        ATAN_HI[3] + 0.5 * PI_LO
-    } else if x < 0.0 && k < -60 {
-        // |y| << |x|, x < 0: pi - tiny, below.
+        return (ATAN_HI[3] + 0.5 * PI_LO).copysign(y);
+    }
+    // |y| << |x| with x < 0: pi - tiny, below.
+    let z = if x < 0.0 && k < -60 {
         0.0
     } else {
         atan(ay / ax)
     };
-    if k > 60 {
-        return z.copysign(y);
-    }
     match (x < 0.0, y < 0.0) {
         (false, false) => z,
         (false, true) => -z,
