@@ -142,6 +142,7 @@ def advance_many(
     *,
     threads: int,
     progress: Callable[[int], object] | None = None,
+    lanes: bool = True,
 ) -> list[str | None]: ...
 
 __all__ = [

@@ -482,6 +482,7 @@ def simulate_batch(
     threads: int | None = None,
     metrics_only: bool = True,
     progress: bool | None = None,
+    lanes: bool = True,
 ) -> BatchResult:
     """Run many scenarios in the core across threads, with the interpreter released.
 
@@ -538,7 +539,17 @@ def simulate_batch(
     use :func:`usvcore.sweep` (it runs them on worker processes) or write the law as a
     :class:`usvcore.CompiledLaw`, which releases the interpreter and runs on every thread.
     """
-    return _batch(tuple(scenarios), threads, metrics_only, progress, first_index=0, stacklevel=3)
+    if not isinstance(lanes, bool):
+        raise TypeError(f"lanes: expected True or False, got {type(lanes).__name__}")
+    return _batch(
+        tuple(scenarios),
+        threads,
+        metrics_only,
+        progress,
+        first_index=0,
+        stacklevel=3,
+        lanes=lanes,
+    )
 
 
 def _batch(
@@ -550,11 +561,13 @@ def _batch(
     first_index: int,
     cancel: threading.Event | None = None,
     stacklevel: int | None = None,
+    lanes: bool = True,
 ) -> BatchResult:
     """:func:`simulate_batch`; error messages number scenarios from ``first_index`` (a chunk of
     a sweep names its scenarios by their place in the whole sweep); setting ``cancel`` stops it
     with KeyboardInterrupt within a tick of the core. ``stacklevel``: where the
-    PythonLawSerialWarning points (None: it is not given, the caller said it)."""
+    PythonLawSerialWarning points (None: it is not given, the caller said it); ``lanes`` as for
+    :func:`simulate_batch`."""
     n_threads = _threads(threads)
     n = len(scenarios)
     if not n:
@@ -606,7 +619,7 @@ def _batch(
                 preps = [m[0] for _, m in part]
                 runs = [m[1] for _, m in part]
                 names = [first_index + i for i, _ in part]
-                failures = _step(preps, runs, names, part_threads, bar, cancel)
+                failures = _step(preps, runs, names, part_threads, bar, cancel, lanes)
                 for k, (i, _) in enumerate(part):
                     out.set(i, preps[k], runs[k], failures[k], metrics_only)
                 del preps, runs, part
@@ -624,6 +637,7 @@ def _step(
     n_threads: int,
     bar: Any,
     cancel: threading.Event | None = None,
+    lanes: bool = True,
 ) -> list[str | None]:
     """Step every run to its end; the failure message of each run (naming it as
     ``scenarios[names[i]]``), or None. A reference that cannot be sampled fails the runs that
@@ -682,6 +696,7 @@ def _step(
             which,
             threads=n_threads,
             progress=_monitor(bar, base, cancel),
+            lanes=lanes,
         )
         for i, failure in zip(members, outcome, strict=True):
             if failure is not None:

@@ -21,7 +21,8 @@
 
 use crate::controller::callback::LawCallback;
 use crate::error::{CoreError, CoreResult};
-use crate::reference::RefSample;
+use crate::reference::{RefSample, StageSamples};
+use crate::simulation::lanes::{self, LaneKey, LaneRun};
 use crate::simulation::chunks::Chunk;
 use crate::simulation::{simulate, Run, RunConfig, RunOutput};
 use crate::user_law::{self, UserLaw};
@@ -138,15 +139,23 @@ pub struct BatchRun<'a, P> {
 /// calling thread every [`DEFAULT_TICK`] with the steps taken so far in this call, and may stop
 /// the batch by returning `false` (runs not yet started are left as they were). Returns the
 /// steps taken.
+///
+/// Runs of the paper's loop with C3 that share a [`LaneKey`] are stepped in groups of
+/// [`lanes::width`], one run per SIMD lane ([`crate::simulation::lanes`]; the same bits); a
+/// group is one item for the threads, and a panic in it is the failure of each of its runs.
+/// With `in_lanes` false every run is stepped alone.
 pub fn advance_batch<P: LawCallback + Send>(
     items: &mut [BatchRun<'_, P>],
     threads: usize,
     what: &str,
+    in_lanes: bool,
     mut monitor: impl FnMut(u64) -> bool,
 ) -> u64 {
     let steps = AtomicU64::new(0);
     let cancel = AtomicBool::new(false);
-    let work = |item: &mut BatchRun<'_, P>| {
+    let width = if in_lanes { lanes::width() } else { 1 };
+    let mut work = group_for_lanes(items, width);
+    let step_one = |item: &mut BatchRun<'_, P>| {
         let before = item.run.steps_taken();
         let (run, law, samples) = (&mut item.run, item.law.as_ref(), item.samples);
         item.failure = match catch_unwind(AssertUnwindSafe(|| user_law::advance(run, law, samples)))
@@ -156,9 +165,116 @@ pub fn advance_batch<P: LawCallback + Send>(
         };
         steps.fetch_add(item.run.steps_taken() - before, Ordering::Relaxed);
     };
+    let step_work = |w: &mut Work<'_, '_, P>| match w {
+        Work::One(item) => step_one(item),
+        Work::Lanes(group) => {
+            let before: u64 = group.iter().map(|it| it.run.steps_taken()).sum();
+            if catch_unwind(AssertUnwindSafe(|| step_lanes(group))).is_err() {
+                for item in group.iter_mut() {
+                    item.failure = Some(CoreError::Internal { what: what.into() });
+                }
+            }
+            let after: u64 = group.iter().map(|it| it.run.steps_taken()).sum();
+            steps.fetch_add(after - before, Ordering::Relaxed);
+        }
+    };
     let monitor = || monitor(steps.load(Ordering::Relaxed));
-    for_each_parallel(items, threads, &cancel, DEFAULT_TICK, work, monitor);
+    for_each_parallel(&mut work, threads, &cancel, DEFAULT_TICK, step_work, monitor);
     steps.into_inner()
+}
+
+/// One item for the threads of [`advance_batch`]: a run alone, or a group stepped in lanes.
+enum Work<'r, 'a, P> {
+    One(&'r mut BatchRun<'a, P>),
+    Lanes(Vec<&'r mut BatchRun<'a, P>>),
+}
+
+/// `items` as work for the threads: runs without a user law that share a [`LaneKey`] in groups
+/// of `width` (runs that share their reference next to each other, so that a group reads one
+/// sample for all), the rest alone, in the order of `items` otherwise.
+fn group_for_lanes<'r, 'a, P>(items: &'r mut [BatchRun<'a, P>], width: usize) -> Vec<Work<'r, 'a, P>> {
+    let mut work = Vec::with_capacity(items.len());
+    let mut keyed: Vec<(LaneKey, usize, &'r mut BatchRun<'a, P>)> = Vec::new();
+    for item in items.iter_mut() {
+        let key = (item.law.is_none() && width > 1)
+            .then(|| item.run.lane_key(item.samples.len()))
+            .flatten();
+        match key {
+            Some(k) => {
+                let at = std::ptr::from_ref(item.samples).addr();
+                keyed.push((k, at, item));
+            }
+            None => work.push(Work::One(item)),
+        }
+    }
+    // Equal keys next to each other, first-seen order kept between keys.
+    let mut order: Vec<LaneKey> = Vec::new();
+    for (k, _, _) in &keyed {
+        if !order.contains(k) {
+            order.push(*k);
+        }
+    }
+    keyed.sort_by_key(|(k, at, _)| (order.iter().position(|o| o == k), *at));
+    let mut group: Vec<&'r mut BatchRun<'a, P>> = Vec::with_capacity(width);
+    let mut last: Option<LaneKey> = None;
+    for (k, _, item) in keyed {
+        if last != Some(k) || group.len() == width {
+            flush(&mut group, &mut work);
+        }
+        last = Some(k);
+        group.push(item);
+    }
+    flush(&mut group, &mut work);
+    work
+}
+
+/// A group as work: in lanes if it has two runs or more.
+fn flush<'r, 'a, P>(group: &mut Vec<&'r mut BatchRun<'a, P>>, work: &mut Vec<Work<'r, 'a, P>>) {
+    match group.len() {
+        0 => {}
+        1 => work.push(Work::One(group.pop().unwrap_or_else(|| unreachable!()))),
+        _ => work.push(Work::Lanes(std::mem::take(group))),
+    }
+}
+
+/// Step a group of runs with one [`LaneKey`] through their chunks in lanes. A first chunk's
+/// first step (which sets the controller's initial state) is taken by each run alone.
+fn step_lanes<P: LawCallback>(group: &mut [&mut BatchRun<'_, P>]) {
+    let len = group[0].samples.len();
+    let mut first = 0;
+    if group[0].run.stages_received() == 0 {
+        first = 3.min(len);
+        for item in group.iter_mut() {
+            let head = Window {
+                inner: item.samples,
+                first: 0,
+                len: first,
+            };
+            item.failure = item.run.advance(&head).err();
+        }
+    }
+    let mut runs: Vec<LaneRun<'_>> = group
+        .iter_mut()
+        .filter(|item| item.failure.is_none())
+        .filter_map(|item| item.run.lane_run(item.samples))
+        .collect();
+    lanes::advance_lanes(&mut runs, first, len - first);
+}
+
+/// Samples `first..first + len` of a chunk.
+struct Window<'a, S: ?Sized> {
+    inner: &'a S,
+    first: usize,
+    len: usize,
+}
+
+impl<S: StageSamples + ?Sized> StageSamples for Window<'_, S> {
+    fn len(&self) -> usize {
+        self.len
+    }
+    fn get(&self, k: usize) -> RefSample {
+        self.inner.get(self.first + k)
+    }
 }
 
 /// Run every `(config, reference)` pair (reference on the full stage grid) on `threads` threads;

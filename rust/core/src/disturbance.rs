@@ -236,6 +236,12 @@ impl StageDisturbance {
         }
     }
 
+    /// Whether `other` gives the same `d` at every stage (the same disturbance on the same
+    /// grid), whatever block each has computed last.
+    pub fn same_values(&self, other: &Self) -> bool {
+        self.disturbance == other.disturbance && self.grid == other.grid
+    }
+
     /// `d` at stage `k` of the grid.
     #[inline]
     pub fn at(&mut self, k: u64) -> Vector3<f64> {

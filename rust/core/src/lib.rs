@@ -44,6 +44,7 @@ pub mod record_buffers;
 pub mod reference;
 pub mod rng;
 pub mod sampling;
+pub mod simd;
 pub mod schema;
 pub mod simulation;
 pub mod stage_settings;

@@ -30,6 +30,7 @@
 //! find them within 1 ulp (`atan`) and 2 ulp (`atan2`) of glibc's; zeros, infinities and NaN go
 //! to the standard library.
 
+use crate::simd::{F64s, Real};
 use std::f64::consts::{FRAC_2_PI, FRAC_PI_2};
 
 // The constants are fdlibm's, given by their bit patterns as its sources print them.
@@ -67,25 +68,30 @@ const C6: f64 = f64::from_bits(0xBDA8FAE9_BE8838D4);
 /// polynomial, `y0 + y0^3 (S1 + z r(z)) + y1 (1 - z/2)` with `z = y0^2`, with `r` by Estrin's
 /// scheme and the small terms summed before `y0` is added (a shorter dependency chain than
 /// Horner's rule: the loop waits on this at every stage).
+///
+/// Written over [`Real`], so that [`sin_cos`] and [`sin_cos_lanes`] evaluate the same
+/// expression, term for term.
 #[inline(always)]
-fn kernel_sin(y0: f64, y1: f64) -> f64 {
+fn kernel_sin<T: Real>(y0: T, y1: T) -> T {
+    let c = T::splat;
     let z = y0 * y0;
     let w = z * z;
     let v = z * y0;
-    let r = (S2 + z * S3) + w * (S4 + z * S5) + (w * w) * S6;
-    let tail = (v * S1 + (z * v) * r) + (y1 - (0.5 * z) * y1);
+    let r = (c(S2) + z * c(S3)) + w * (c(S4) + z * c(S5)) + (w * w) * c(S6);
+    let tail = (v * c(S1) + (z * v) * r) + (y1 - (c(0.5) * z) * y1);
     y0 + tail
 }
 
 /// `cos(y0 + y1)` for `|y0 + y1| <~ pi/4` (fdlibm `k_cos`, its polynomial by Estrin's scheme).
 #[inline(always)]
-fn kernel_cos(y0: f64, y1: f64) -> f64 {
+fn kernel_cos<T: Real>(y0: T, y1: T) -> T {
+    let c = T::splat;
     let z = y0 * y0;
     let w = z * z;
-    let r = z * ((C1 + z * C2) + w * (C3 + z * C4)) + (w * w) * (z * (C5 + z * C6));
-    let hz = 0.5 * z;
-    let w = 1.0 - hz;
-    w + (((1.0 - w) - hz) + (z * r - y0 * y1))
+    let r = z * ((c(C1) + z * c(C2)) + w * (c(C3) + z * c(C4))) + (w * w) * (z * (c(C5) + z * c(C6)));
+    let hz = c(0.5) * z;
+    let w = c(1.0) - hz;
+    w + (((c(1.0) - w) - hz) + (z * r - y0 * y1))
 }
 
 /// Exponent field of `x`.
@@ -129,6 +135,73 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         2 => (-s, -c),
         _ => (-c, s),
     }
+}
+
+/// [`sin_cos`] of every lane of `x`, bit for bit (`N` runs' headings at once,
+/// [`crate::simulation::lanes`]).
+///
+/// The lanes take [`sin_cos`]'s path together: the reduction's first round, its second round
+/// where a lane needs it (next to a multiple of `pi/2`: computed for every lane, kept in those),
+/// the kernels (the same generic code) and the quadrant's swap and signs as bit operations
+/// (`-s` is `s` with its sign bit flipped, here and in the scalar `match`). If any lane holds a
+/// rare argument (tiny, huge or not finite), every lane is computed by [`sin_cos`] itself.
+#[inline(always)]
+pub fn sin_cos_lanes<const N: usize>(x: F64s<N>) -> (F64s<N>, F64s<N>) {
+    let c = F64s::<N>::splat;
+    let usual = x.all(|v| (TINY..REDUCTION_LIMIT).contains(&v.abs()));
+    let shifted = x * c(FRAC_2_PI) + c(ROUND);
+    let f = shifted - c(ROUND);
+    let r = x - f * c(PIO2_1);
+    let w = f * c(PIO2_1T);
+    let mut y0 = r - w;
+    if !usual {
+        return scalar_lanes(x);
+    }
+    let mut second = [false; N];
+    for (i, b) in second.iter_mut().enumerate() {
+        *b = exponent(x.0[i]) - exponent(y0.0[i]) > 16;
+    }
+    let (mut r, mut w) = (r, w);
+    if second.iter().any(|&b| b) {
+        // The second round in every lane, kept in the lanes that take it.
+        let t = r;
+        let w2 = f * c(PIO2_2);
+        let r2 = t - w2;
+        let w2 = f * c(PIO2_2T) - ((t - r2) - w2);
+        let y2 = r2 - w2;
+        for i in 0..N {
+            if second[i] {
+                (r.0[i], w.0[i], y0.0[i]) = (r2.0[i], w2.0[i], y2.0[i]);
+            }
+        }
+    }
+    let y1 = (r - y0) - w;
+    let (s, co) = (kernel_sin(y0, y1), kernel_cos(y0, y1));
+    // Quadrant n mod 4: odd swaps sin and cos; sin is negated for 2 and 3, cos for 1 and 2.
+    let mut sin = F64s([0.0; N]);
+    let mut cos = F64s([0.0; N]);
+    for i in 0..N {
+        let q = shifted.0[i].to_bits() & 3;
+        let (a, b) = if q & 1 == 0 {
+            (s.0[i], co.0[i])
+        } else {
+            (co.0[i], s.0[i])
+        };
+        sin.0[i] = f64::from_bits(a.to_bits() ^ ((q & 2) << 62));
+        cos.0[i] = f64::from_bits(b.to_bits() ^ (((q + 1) & 2) << 62));
+    }
+    (sin, cos)
+}
+
+/// [`sin_cos`] lane by lane: the path of [`sin_cos_lanes`] for rare arguments.
+#[cold]
+#[inline(never)]
+fn scalar_lanes<const N: usize>(x: F64s<N>) -> (F64s<N>, F64s<N>) {
+    let pairs: [(f64, f64); N] = std::array::from_fn(|i| sin_cos(x.0[i]));
+    (
+        F64s::from_fn(|i| pairs[i].0),
+        F64s::from_fn(|i| pairs[i].1),
+    )
 }
 
 /// [`sin_cos`] of NaN and of `|x| >= REDUCTION_LIMIT` (the standard library's), and of
@@ -293,6 +366,35 @@ mod tests {
             }
         };
         key(a).abs_diff(key(b))
+    }
+
+    /// The lanes give the scalar bits in every lane, whatever the other lanes hold: dense
+    /// headings, every quadrant, the doubles next to multiples of pi/2 (the second round),
+    /// rare arguments (tiny, huge, NaN, infinite) mixed in with usual ones.
+    #[test]
+    fn lanes_are_the_scalar_sin_cos_bit_for_bit() {
+        let mut rng = Rng::new(11);
+        let mut xs: Vec<f64> = (-40_000..40_000).map(|i| f64::from(i) * 3.1e-4).collect();
+        for k in [1.0, 2.0, 3.0, -1.0, 7.0, 1e4] {
+            let m = k * FRAC_PI_2;
+            xs.extend([m, m.next_up(), m.next_down(), m + 1e-12, m - 3e-9]);
+        }
+        xs.extend([0.0, -0.0, 1e-300, -1e-9, 1e6, -9e5, f64::NAN, f64::INFINITY, 1e300]);
+        xs.extend((0..20_000).map(|_| (rng.uniform() - 0.5) * 40.0));
+        let check = |lanes: [f64; 4]| {
+            let (s, c) = sin_cos_lanes(F64s(lanes));
+            for (i, &x) in lanes.iter().enumerate() {
+                let (s0, c0) = sin_cos(x);
+                assert_eq!(s.0[i].to_bits(), s0.to_bits(), "sin {x:e} in {lanes:?}");
+                assert_eq!(c.0[i].to_bits(), c0.to_bits(), "cos {x:e} in {lanes:?}");
+            }
+        };
+        for w in xs.windows(4) {
+            check([w[0], w[1], w[2], w[3]]);
+        }
+        let (s, c) = sin_cos_lanes(F64s([0.3, -2.0]));
+        assert_eq!((s.0[1], c.0[1]), sin_cos(-2.0));
+        assert_eq!((s.0[0], c.0[0]), sin_cos(0.3));
     }
 
     /// Largest ulp distance from the standard library's `sin_cos` over `xs`, as (sin, cos).

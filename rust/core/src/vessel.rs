@@ -368,6 +368,12 @@ impl Vessel {
         self
     }
 
+    /// The coefficient of `r` in `a` of (5) ([`Vessel::coriolis`]).
+    #[inline]
+    pub(crate) fn c23(&self) -> f64 {
+        self.c23
+    }
+
     /// The reading of (5) the vessel's C(nu) uses.
     pub fn coriolis_form(&self) -> CoriolisForm {
         self.coriolis_form

@@ -493,14 +493,16 @@ enum Flat<'a> {
 /// or `(first_stage, stop, path)` with `path` "SET1" or "SET2" (evaluated by the core on the
 /// grid of the runs that use it, which must share it); runs may share one. The core checks the
 /// call as a whole first (`usvcore_core::simulation::chunks::prepare_batch`). `progress(steps)`
-/// is called every tick with the steps taken so far in this call. Ctrl-C stops the batch (runs
+/// is called every tick with the steps taken so far in this call; with `lanes` (the default)
+/// runs of the paper's loop with C3 are stepped several at once in SIMD lanes, bit for bit as
+/// alone (`usvcore_core::simulation::lanes`). Ctrl-C stops the batch (runs
 /// being stepped finish their chunk) and raises. Returns, per run, `None` or the message of its
 /// failure (a core error or panic; that run is closed).
 ///
 /// While the runs are out on the threads their objects are not borrowed: `progress` may read
 /// them, and gets a usvcore error saying they are busy.
 #[pyfunction]
-#[pyo3(signature = (runs, references, which, *, threads, progress = None))]
+#[pyo3(signature = (runs, references, which, *, threads, progress = None, lanes = true))]
 pub fn advance_many<'py>(
     py: Python<'py>,
     runs: Vec<Bound<'py, PyRun>>,
@@ -508,6 +510,7 @@ pub fn advance_many<'py>(
     which: Vec<Bound<'py, PyAny>>,
     threads: &Bound<'py, PyAny>,
     progress: Option<Py<PyAny>>,
+    lanes: bool,
 ) -> BindResult<Vec<Option<String>>> {
     let threads = convert::index(threads, "threads", 0)?;
     let which = which
@@ -580,7 +583,7 @@ pub fn advance_many<'py>(
             outcome.map_err(|e| interrupt = Some(e)).is_ok()
         })
     };
-    py.detach(|| advance_batch(&mut items, threads, "advance_many", monitor));
+    py.detach(|| advance_batch(&mut items, threads, "advance_many", lanes, monitor));
 
     let mut failures = Vec::with_capacity(items.len());
     for (r, item) in runs.iter().zip(items) {

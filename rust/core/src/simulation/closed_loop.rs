@@ -248,6 +248,28 @@ pub struct ClosedLoop<D, A, M, E, R> {
     counts: ActuatorCounts,
 }
 
+/// A loop's state between two steps, borrowed field by field ([`ClosedLoop::parts`]).
+pub(crate) struct LoopParts<'a, D, R> {
+    pub x: &'a mut State,
+    pub step: &'a mut u64,
+    pub stages: &'a mut u64,
+    pub start: &'a mut (RefSample, Vector3<f64>),
+    pub disturbance: &'a mut D,
+    pub recorder: &'a mut R,
+    pub summary: &'a mut Summary,
+    pub status: &'a mut Status,
+    pub counts: &'a mut ActuatorCounts,
+}
+
+/// The status of a run that stops at the start `t` of step `step` for `reason`.
+pub(crate) fn stopped_at(grid: &TimeGrid, step: u64, t: f64, reason: String) -> Status {
+    Status::Diverged {
+        time: t,
+        reason,
+        last_valid: step.checked_sub(1).map(|j| grid.step_start(j)),
+    }
+}
+
 /// What a finished loop hands over.
 pub struct Finished {
     pub records: Records,
@@ -337,10 +359,22 @@ where
 
     /// The status of a run that stops at the start `t` of step `step`.
     fn diverged(grid: &TimeGrid, step: u64, t: f64, reason: String) -> Status {
-        Status::Diverged {
-            time: t,
-            reason,
-            last_valid: step.checked_sub(1).map(|j| grid.step_start(j)),
+        stopped_at(grid, step, t, reason)
+    }
+
+    /// What the lanes of [`crate::simulation::lanes`] read and write of a loop between two
+    /// steps: they step it as [`ClosedLoop::advance`] does, several loops at once.
+    pub(crate) fn parts(&mut self) -> LoopParts<'_, D, R> {
+        LoopParts {
+            x: &mut self.x,
+            step: &mut self.step,
+            stages: &mut self.stages,
+            start: &mut self.start,
+            disturbance: &mut self.disturbance,
+            recorder: &mut self.recorder,
+            summary: &mut self.summary,
+            status: &mut self.status,
+            counts: &mut self.counts,
         }
     }
 

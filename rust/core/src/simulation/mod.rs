@@ -16,6 +16,7 @@
 //! | [`records`] | [`Records`], [`ExtraRecords`], [`RunOutput`], the recorder stage |
 //! | [`divergence`] | [`Status`] and the checks that stop a diverging run |
 //! | [`run`] | [`Run`]: resumable runs, fed the reference in chunks |
+//! | [`lanes`] | several runs of the paper's loop stepped at once, one per SIMD lane (batches) |
 //! | [`run_settings`] | [`run_settings::RunSettings`]: the run's own settings (dt, t_final, records, seed, ...), checked |
 //! | [`chunks`] | the reference chunks callers hand to runs, and batch calls, checked |
 //! | [`plant_step`] | the step API: the plant stepped from outside with a held force (MPC, RL), one or many (the loop with the [`plant_step::Held`] sampling stage) |
@@ -40,6 +41,7 @@ pub mod closed_loop;
 pub mod config;
 pub mod control_step;
 pub mod divergence;
+pub mod lanes;
 pub mod plant_batch;
 pub mod plant_step;
 pub mod records;
@@ -50,6 +52,8 @@ pub mod stages;
 mod tests;
 #[cfg(test)]
 mod tests_chunks;
+#[cfg(test)]
+mod tests_lanes;
 #[cfg(test)]
 mod tests_options;
 #[cfg(test)]

@@ -3,7 +3,9 @@
 //! combinations the loop is compiled for.
 
 use crate::actuator::Actuator;
-use crate::controller::Controller;
+use crate::controller::{Controller, ControllerSpec};
+use crate::simulation::chunks::Chunk;
+use crate::simulation::lanes::{LaneKey, LaneRun};
 use crate::disturbance::StageDisturbance;
 use crate::environment::EnvRuntime;
 use crate::error::{CoreError, CoreResult};
@@ -145,6 +147,30 @@ impl Run {
     }
 
     /// The run's settings.
+    /// The group key of this run for a chunk of `chunk_len` samples, if lanes can step it
+    /// there ([`crate::simulation::lanes`]): the paper's loop with C3.
+    pub(crate) fn lane_key(&self, chunk_len: usize) -> Option<LaneKey> {
+        match (&self.stage_loop, &self.cfg.controller) {
+            (StageLoop::Paper(l), ControllerSpec::DobSmc(c)) if *l.status() == Status::Ok => {
+                LaneKey::of(&self.cfg, c, l.steps_taken(), l.stages_received(), chunk_len)
+            }
+            _ => None,
+        }
+    }
+
+    /// This run as the lanes step it (a run with a [`Run::lane_key`]).
+    pub(crate) fn lane_run<'a>(&'a mut self, samples: &'a Chunk<'a>) -> Option<LaneRun<'a>> {
+        match (&mut self.stage_loop, &self.cfg.controller) {
+            (StageLoop::Paper(l), ControllerSpec::DobSmc(controller)) => Some(LaneRun {
+                cfg: &self.cfg,
+                controller,
+                parts: l.parts(),
+                samples,
+            }),
+            _ => None,
+        }
+    }
+
     pub fn config(&self) -> &RunConfig {
         &self.cfg
     }
