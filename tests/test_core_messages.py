@@ -249,11 +249,12 @@ def test_advance_many_arguments_are_named() -> None:
     assert [r.finish()["status"] for r in runs] == ["ok", "ok"]
 
 
-def test_progress_callback_reading_a_run_of_its_batch() -> None:
-    # 2 runs of 100 s on one thread: about 0.1 s, so the callback runs several times (every
-    # tick) while the runs are out on the worker thread.
+@pytest.mark.parametrize(("n_runs", "lanes"), [(2, False), (8, True)])
+def test_progress_callback_reading_a_run_of_its_batch(n_runs: int, lanes: bool) -> None:
+    # Runs of 100 s on one thread: the callback runs between the work items (a run alone, or a
+    # group of runs in lanes: 8 runs are at least two groups), while the runs are out.
     prep = _prepare("SET1", "dobsmc", t_final=100.0)
-    runs = [prep.new_run(), prep.new_run()]
+    runs = [prep.new_run() for _ in range(n_runs)]
     n = runs[0].n_stages
     seen: list[str] = []
 
@@ -263,16 +264,16 @@ def test_progress_callback_reading_a_run_of_its_batch() -> None:
         except usvcore.UsvcoreError as exc:
             seen.append(str(exc))
 
-    assert _core.advance_many(runs, [(0, n, "SET1")], [0, 0], threads=1, progress=progress) == [
-        None,
-        None,
-    ]
+    out = _core.advance_many(
+        runs, [(0, n, "SET1")], [0] * n_runs, threads=1, progress=progress, lanes=lanes
+    )
+    assert out == [None] * n_runs
     assert seen, "the callback never ran"
     assert set(seen) == {
         "run: this run is being advanced by advance_many (a progress callback cannot use it); "
         "use it after the call returns"
     }
-    assert [r.steps_taken for r in runs] == [100_000, 100_000]
+    assert [r.steps_taken for r in runs] == [100_000] * n_runs
     serial = usvcore.simulate("SET1", "dobsmc", t_final=100.0)
     out = runs[1].finish()
     assert out["miac"] == tuple(serial.miac().values())

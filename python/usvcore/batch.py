@@ -502,6 +502,12 @@ def simulate_batch(
         Show a tqdm bar (in RK4 steps); default: for batches of at least
         :data:`PROGRESS_MIN_STEPS` steps, or :data:`PROGRESS_MIN_LAW_STEPS` steps of Python-law
         runs, on a terminal. Its text says how many runs are of Python laws.
+    lanes : bool
+        Step runs of the paper's configuration (:class:`usvcore.DobSmc` in its exact form with a
+        diagonal observer gain, on the plant alone: no actuator, sampling or environment stage,
+        RK4) several per core at once, one per SIMD lane: 4 where the processor has AVX2, else
+        2. The results are the same bits either way; False steps every run alone (to compare).
+        See the guide's page on batches.
 
     Returns
     -------

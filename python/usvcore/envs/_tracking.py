@@ -147,6 +147,14 @@ def random_disturbance(rng: np.random.Generator) -> Disturbance:
 _FIXED_DISTURBANCE = {"paper": Disturbance.paper, "none": Disturbance.none}
 
 
+@functools.lru_cache(maxsize=None)
+def _fixed_disturbance(name: str) -> Disturbance:
+    """The preset disturbance ``name``, built once: it is immutable, and building it (checked
+    by the core) at every reset was a third of a vector env's step time when episodes end
+    often."""
+    return _FIXED_DISTURBANCE[name]()
+
+
 @functools.lru_cache(maxsize=32)
 def _control_reference(name: str, substeps: int, dt: float) -> NDArray[np.float64]:
     """The reference rows of a named trajectory at its control instants (read-only)."""
@@ -191,7 +199,7 @@ def draw_episode(rng: np.random.Generator, opts: TaskOptions, substeps: int) -> 
     if opts.disturbance == "random":
         dist = random_disturbance(rng)
     else:
-        dist = _FIXED_DISTURBANCE[opts.disturbance]()
+        dist = _fixed_disturbance(opts.disturbance)
     half = np.asarray(
         default_offset if opts.initial_offset is None else opts.initial_offset, dtype=np.float64
     )

@@ -22,8 +22,8 @@
 use crate::controller::callback::LawCallback;
 use crate::error::{CoreError, CoreResult};
 use crate::reference::{RefSample, StageSamples};
-use crate::simulation::lanes::{self, LaneKey, LaneRun};
 use crate::simulation::chunks::Chunk;
+use crate::simulation::lanes::{self, LaneKey, LaneRun};
 use crate::simulation::{simulate, Run, RunConfig, RunOutput};
 use crate::user_law::{self, UserLaw};
 use rayon::prelude::*;
@@ -179,7 +179,14 @@ pub fn advance_batch<P: LawCallback + Send>(
         }
     };
     let monitor = || monitor(steps.load(Ordering::Relaxed));
-    for_each_parallel(&mut work, threads, &cancel, DEFAULT_TICK, step_work, monitor);
+    for_each_parallel(
+        &mut work,
+        threads,
+        &cancel,
+        DEFAULT_TICK,
+        step_work,
+        monitor,
+    );
     steps.into_inner()
 }
 
@@ -192,7 +199,10 @@ enum Work<'r, 'a, P> {
 /// `items` as work for the threads: runs without a user law that share a [`LaneKey`] in groups
 /// of `width` (runs that share their reference next to each other, so that a group reads one
 /// sample for all), the rest alone, in the order of `items` otherwise.
-fn group_for_lanes<'r, 'a, P>(items: &'r mut [BatchRun<'a, P>], width: usize) -> Vec<Work<'r, 'a, P>> {
+fn group_for_lanes<'r, 'a, P>(
+    items: &'r mut [BatchRun<'a, P>],
+    width: usize,
+) -> Vec<Work<'r, 'a, P>> {
     let mut work = Vec::with_capacity(items.len());
     let mut keyed: Vec<(LaneKey, usize, &'r mut BatchRun<'a, P>)> = Vec::new();
     for item in items.iter_mut() {

@@ -133,7 +133,10 @@ mod tests {
             assert_eq!((-a).0[i].to_bits(), (-x).to_bits());
             assert_eq!(a.abs().0[i].to_bits(), x.abs().to_bits());
         }
-        assert_eq!(F64s([-3.0, 0.5, f64::NAN]).clamp(-1.0, 1.0).0[..2], [-1.0, 0.5]);
+        assert_eq!(
+            F64s([-3.0, 0.5, f64::NAN]).clamp(-1.0, 1.0).0[..2],
+            [-1.0, 0.5]
+        );
         assert!(F64s([-3.0, 0.5, f64::NAN]).clamp(-1.0, 1.0).0[2].is_nan());
         assert!(a.any(f64::is_infinite) && !a.all(f64::is_finite));
         assert!(b.all(f64::is_finite) && !b.any(f64::is_nan));

@@ -88,7 +88,8 @@ fn kernel_cos<T: Real>(y0: T, y1: T) -> T {
     let c = T::splat;
     let z = y0 * y0;
     let w = z * z;
-    let r = z * ((c(C1) + z * c(C2)) + w * (c(C3) + z * c(C4))) + (w * w) * (z * (c(C5) + z * c(C6)));
+    let r =
+        z * ((c(C1) + z * c(C2)) + w * (c(C3) + z * c(C4))) + (w * w) * (z * (c(C5) + z * c(C6)));
     let hz = c(0.5) * z;
     let w = c(1.0) - hz;
     w + (((c(1.0) - w) - hz) + (z * r - y0 * y1))
@@ -146,6 +147,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// (`-s` is `s` with its sign bit flipped, here and in the scalar `match`). If any lane holds a
 /// rare argument (tiny, huge or not finite), every lane is computed by [`sin_cos`] itself.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // the lane index reads several arrays
 pub fn sin_cos_lanes<const N: usize>(x: F64s<N>) -> (F64s<N>, F64s<N>) {
     let c = F64s::<N>::splat;
     let usual = x.all(|v| (TINY..REDUCTION_LIMIT).contains(&v.abs()));
@@ -198,10 +200,7 @@ pub fn sin_cos_lanes<const N: usize>(x: F64s<N>) -> (F64s<N>, F64s<N>) {
 #[inline(never)]
 fn scalar_lanes<const N: usize>(x: F64s<N>) -> (F64s<N>, F64s<N>) {
     let pairs: [(f64, f64); N] = std::array::from_fn(|i| sin_cos(x.0[i]));
-    (
-        F64s::from_fn(|i| pairs[i].0),
-        F64s::from_fn(|i| pairs[i].1),
-    )
+    (F64s::from_fn(|i| pairs[i].0), F64s::from_fn(|i| pairs[i].1))
 }
 
 /// [`sin_cos`] of NaN and of `|x| >= REDUCTION_LIMIT` (the standard library's), and of
@@ -379,7 +378,17 @@ mod tests {
             let m = k * FRAC_PI_2;
             xs.extend([m, m.next_up(), m.next_down(), m + 1e-12, m - 3e-9]);
         }
-        xs.extend([0.0, -0.0, 1e-300, -1e-9, 1e6, -9e5, f64::NAN, f64::INFINITY, 1e300]);
+        xs.extend([
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-9,
+            1e6,
+            -9e5,
+            f64::NAN,
+            f64::INFINITY,
+            1e300,
+        ]);
         xs.extend((0..20_000).map(|_| (rng.uniform() - 0.5) * 40.0));
         let check = |lanes: [f64; 4]| {
             let (s, c) = sin_cos_lanes(F64s(lanes));

@@ -174,8 +174,10 @@ impl PyPlantBatch {
 
     /// Hold row `i` of `tau` (`(n, 3)`) on plant `i` for `substeps` sub-steps, on `threads`
     /// threads with the interpreter released; with `active`, only the plants flagged. Ctrl-C
-    /// stops every plant at the end of its present chunk and raises `KeyboardInterrupt`.
-    #[pyo3(signature = (tau, substeps, threads, active=None))]
+    /// stops every plant at the end of its present chunk and raises `KeyboardInterrupt`. With
+    /// `lanes` (the default) plants in still water are stepped several at once in SIMD lanes,
+    /// bit for bit as alone (`usvcore_core::simulation::lanes`).
+    #[pyo3(signature = (tau, substeps, threads, active=None, lanes=true))]
     fn step(
         &mut self,
         py: Python<'_>,
@@ -183,6 +185,7 @@ impl PyPlantBatch {
         substeps: u64,
         threads: usize,
         active: Option<Vec<bool>>,
+        lanes: bool,
     ) -> BindResult<()> {
         let (values, shape) = (convert::contiguous(&tau), tau.shape());
         let inner = &mut self.inner;
@@ -194,7 +197,7 @@ impl PyPlantBatch {
         py.detach(|| {
             guarded("PlantBatch.step", || {
                 let active = active.as_deref();
-                Ok(inner.step_until(&values, shape, substeps, threads, active, monitor)?)
+                Ok(inner.step_until(&values, shape, substeps, threads, active, lanes, monitor)?)
             })
         })?;
         interrupt.map_or(Ok(()), |e| Err(e.into()))

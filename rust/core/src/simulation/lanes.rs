@@ -29,11 +29,15 @@
 //! become non-finite) leaves its group at that step with the status it would have alone; the
 //! others go on.
 
+// Loops over lane or state indices read several arrays at that index (states and their
+// derivatives, lanes of different quantities): an index reads more plainly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
+
 use crate::controller::DobSmc;
 use crate::disturbance::StageDisturbance;
 use crate::reference::{RefSample, StageSamples, TimeGrid};
-use crate::simulation::chunks::Chunk;
 use crate::simd::{F64s, Real};
+use crate::simulation::chunks::Chunk;
 use crate::simulation::closed_loop::{stopped_at, LoopParts};
 use crate::simulation::config::{RunConfig, State};
 use crate::simulation::divergence::{divergence, Status};
@@ -82,7 +86,13 @@ pub struct LaneKey {
 
 impl LaneKey {
     /// The key of a run that lanes can step through a chunk of `chunk_len` samples, or None.
-    pub(crate) fn of(cfg: &RunConfig, c: &DobSmc, steps: u64, stages: u64, chunk_len: usize) -> Option<Self> {
+    pub(crate) fn of(
+        cfg: &RunConfig,
+        c: &DobSmc,
+        steps: u64,
+        stages: u64,
+        chunk_len: usize,
+    ) -> Option<Self> {
         let grid = &cfg.grid;
         let received = stages + chunk_len as u64;
         let whole_chunk = chunk_len > 0 && received <= grid.n_stages() && received % 2 == 1;
@@ -354,14 +364,17 @@ fn stage<const N: usize>(
     let k_term = p.k.mul(r_nu);
     let m_inv_terms = model.mass_inv.times(&p.eps.mul(sat).add(c_s));
     let rdot_nu = V3([-nu.0[2] * r_nu.0[1], nu.0[2] * r_nu.0[0], L::splat(0.0)]);
-    let inner = p
-        .k
-        .mul(r.eta_dot)
-        .add(r.eta_ddot)
-        .sub(rdot_nu)
-        .sub(m_inv_terms)
-        .sub(k_term);
-    let tau = model.mass.times(&rotate_back(rot, &inner)).add(cd_nu).sub(d_hat);
+    let inner =
+        p.k.mul(r.eta_dot)
+            .add(r.eta_ddot)
+            .sub(rdot_nu)
+            .sub(m_inv_terms)
+            .sub(k_term);
+    let tau = model
+        .mass
+        .times(&rotate_back(rot, &inner))
+        .add(cd_nu)
+        .sub(d_hat);
     let z_dot = p.l.times(&cd_nu.sub(tau).sub(d_hat));
     // The plant: StillWater::acceleration.
     let vf = if p.shared_forces {
@@ -387,7 +400,11 @@ fn stage<const N: usize>(
 
 /// `x + k a`, state by state.
 #[inline(always)]
-fn axpy<const N: usize>(x: &[L<N>; LANE_STATES], k: &[L<N>; LANE_STATES], a: L<N>) -> [L<N>; LANE_STATES] {
+fn axpy<const N: usize>(
+    x: &[L<N>; LANE_STATES],
+    k: &[L<N>; LANE_STATES],
+    a: L<N>,
+) -> [L<N>; LANE_STATES] {
     let mut out = *x;
     for j in 0..LANE_STATES {
         out[j] = x[j] + k[j] * a;
@@ -471,8 +488,12 @@ fn advance_group<const N: usize>(runs: &mut [LaneRun<'_>; N], first: usize, len:
         std::array::from_fn(|i| runs[i].controller),
         shared,
     );
-    let same_reference = runs.iter().all(|r| std::ptr::addr_eq(r.samples, runs[0].samples));
-    let same_d = runs.iter().all(|r| r.parts.disturbance.same_values(runs[0].parts.disturbance));
+    let same_reference = runs
+        .iter()
+        .all(|r| std::ptr::addr_eq(r.samples, runs[0].samples));
+    let same_d = runs
+        .iter()
+        .all(|r| r.parts.disturbance.same_values(runs[0].parts.disturbance));
     let mut alive = [true; N];
     for (i, r) in runs.iter_mut().enumerate() {
         // As `ClosedLoop::advance`: the samples are received whether or not the run steps.
@@ -483,8 +504,7 @@ fn advance_group<const N: usize>(runs: &mut [LaneRun<'_>; N], first: usize, len:
         return;
     }
     let mut step = *runs[0].parts.step;
-    let mut x: [L<N>; LANE_STATES] =
-        std::array::from_fn(|j| L::from_fn(|i| runs[i].parts.x[j]));
+    let mut x: [L<N>; LANE_STATES] = std::array::from_fn(|j| L::from_fn(|i| runs[i].parts.x[j]));
     let mut start_ref: [RefSample; N] = std::array::from_fn(|i| runs[i].parts.start.0);
     let mut start_d = V3::gather(std::array::from_fn(|i| runs[i].parts.start.1));
     let mut rot = sin_cos_lanes(x[2]);
@@ -530,7 +550,10 @@ fn advance_group<const N: usize>(runs: &mut [LaneRun<'_>; N], first: usize, len:
                 }
                 kept
             } else {
-                let (xi, dxi) = (full_state(&x, i, r.parts.x), full_state(&k1, i, &State::zeros()));
+                let (xi, dxi) = (
+                    full_state(&x, i, r.parts.x),
+                    full_state(&k1, i, &State::zeros()),
+                );
                 Some(divergence(&xi, &dxi, bound).unwrap_or_else(|| {
                     unreachable!("a lane found out of bound passes the scalar check")
                 }))
@@ -625,6 +648,195 @@ pub(crate) fn advance_lanes(runs: &mut [LaneRun<'_>], first: usize, len: usize) 
             advance_group::<2>(group, first, len);
         } else if let Ok(one) = <&mut [LaneRun<'_>; 1]>::try_from(pair) {
             advance_group::<1>(one, first, len);
+        }
+    }
+}
+
+// ---- Stepped plants (the step API's batches) ----------------------------------------------
+
+/// A stepped plant of a group ([`crate::simulation::plant_step::step_many`]): still water, the
+/// force its actuator delivers held over the call.
+pub(crate) struct PlantLane<'a> {
+    pub vessel: &'a Vessel,
+    pub grid: &'a TimeGrid,
+    pub divergence_bound: f64,
+    pub parts: LoopParts<'a, StageDisturbance, crate::simulation::plant_step::NoRecords>,
+    /// The held force `tau` the actuator delivers.
+    pub tau: Vector3<f64>,
+}
+
+/// One RK4 stage of a stepped plant in lanes: `StageSystem::stage` with the `Held` sampling
+/// stage in still water, `[R(psi) nu, M^-1 (tau + d - (C + D) nu)]` ((1), (3)).
+#[inline(always)]
+fn plant_stage<const N: usize>(
+    v: &VesselLanes<N>,
+    x: &[L<N>; 6],
+    tau: &V3<N>,
+    d: &V3<N>,
+    rot: RotLanes<N>,
+) -> [L<N>; 6] {
+    let nu = V3([x[3], x[4], x[5]]);
+    let nu_dot = v.mass_inv.times(&tau.add(*d).sub(v.velocity_forces(&nu)));
+    let eta_dot = rotate(rot, &nu);
+    [
+        eta_dot.0[0],
+        eta_dot.0[1],
+        eta_dot.0[2],
+        nu_dot.0[0],
+        nu_dot.0[1],
+        nu_dot.0[2],
+    ]
+}
+
+/// Step the `N` plants of a group `m` sub-steps each, as `ClosedLoop::advance` steps each
+/// through a chunk of `m` steps (`2 m` samples of no reference); each plant at its own step,
+/// under its own `d`. A plant that diverges stops there with its status; the others go on.
+/// Every plant must be running, with its first step of the call taken, and all of them on
+/// vessels of one damping form.
+#[inline(always)]
+fn advance_plants_group<const N: usize>(plants: &mut [PlantLane<'_>; N], m: u64) {
+    let v = VesselLanes::<N>::gather(std::array::from_fn(|i| plants[i].vessel));
+    let tau = V3::gather(std::array::from_fn(|i| plants[i].tau));
+    let mut alive = [true; N];
+    let mut step = [0u64; N];
+    for (i, p) in plants.iter_mut().enumerate() {
+        *p.parts.stages += 2 * m;
+        alive[i] = *p.parts.status == Status::Ok;
+        step[i] = *p.parts.step;
+    }
+    let mut x: [L<N>; 6] = [L::splat(0.0); 6];
+    for (j, xj) in x.iter_mut().enumerate() {
+        *xj = L::from_fn(|i| plants[i].parts.x[j]);
+    }
+    let mut start_d = V3::gather(std::array::from_fn(|i| plants[i].parts.start.1));
+    let mut rot = sin_cos_lanes(x[2]);
+    let two = L::splat(2.0);
+    for _ in 0..m {
+        let h = L::from_fn(|i| plants[i].grid.step_len(step[i]));
+        let half = L::splat(0.5) * h;
+        let rot2 = sin_cos_lanes(x[2] + x[5] * half);
+        let k1 = plant_stage(&v, &x, &tau, &start_d, rot);
+        let mut fine = [true; N];
+        for j in 0..6 {
+            for (i, f) in fine.iter_mut().enumerate() {
+                *f &= (x[j].0[i].abs() <= plants[i].divergence_bound) & k1[j].0[i].is_finite();
+            }
+        }
+        let mut stopped = false;
+        for (i, p) in plants.iter_mut().enumerate() {
+            if alive[i] && !fine[i] {
+                let mut xi = State::zeros();
+                let mut dxi = State::zeros();
+                for j in 0..6 {
+                    xi[j] = x[j].0[i];
+                    dxi[j] = k1[j].0[i];
+                }
+                let bound = p.divergence_bound;
+                let reason = divergence(&xi, &dxi, bound).unwrap_or_else(|| {
+                    unreachable!("a lane found out of bound passes the scalar check")
+                });
+                for j in 0..6 {
+                    p.parts.x[j] = x[j].0[i];
+                }
+                *p.parts.step = step[i];
+                p.parts.start.1 = start_d.lane(i);
+                let t = p.grid.step_start(step[i]);
+                *p.parts.status = stopped_at(p.grid, step[i], t, reason);
+                alive[i] = false;
+                stopped = true;
+            }
+        }
+        if stopped {
+            let Some(live) = alive.iter().position(|&a| a) else {
+                return;
+            };
+            // A stopped lane takes a running lane's numbers (never read again).
+            for i in (0..N).filter(|&i| !alive[i]) {
+                for xj in x.iter_mut() {
+                    xj.0[i] = xj.0[live];
+                }
+                for c in 0..3 {
+                    start_d.0[c].0[i] = start_d.0[c].0[live];
+                }
+                rot.0 .0[i] = rot.0 .0[live];
+                rot.1 .0[i] = rot.1 .0[live];
+            }
+        }
+        // `d` of each running plant at its own stages; a stopped lane takes a running one's.
+        let mut mid = [Vector3::zeros(); N];
+        let mut end = [Vector3::zeros(); N];
+        for (i, p) in plants.iter_mut().enumerate() {
+            if alive[i] {
+                mid[i] = p.parts.disturbance.at(2 * step[i] + 1);
+                end[i] = p.parts.disturbance.at(2 * step[i] + 2);
+            }
+        }
+        if let Some(live) = alive.iter().position(|&a| a) {
+            for i in (0..N).filter(|&i| !alive[i]) {
+                (mid[i], end[i]) = (mid[live], end[live]);
+            }
+        }
+        let mid_d = V3::gather(mid);
+        let end_d = V3::gather(end);
+        let x2: [L<N>; 6] = std::array::from_fn(|j| x[j] + k1[j] * half);
+        let rot3 = sin_cos_lanes(x[2] + x2[5] * half);
+        let k2 = plant_stage(&v, &x2, &tau, &mid_d, rot2);
+        let x3: [L<N>; 6] = std::array::from_fn(|j| x[j] + k2[j] * half);
+        let rot4 = sin_cos_lanes(x[2] + x3[5] * h);
+        let k3 = plant_stage(&v, &x3, &tau, &mid_d, rot3);
+        let x4: [L<N>; 6] = std::array::from_fn(|j| x[j] + k3[j] * h);
+        let b = h / L::splat(6.0);
+        let rot_next = sin_cos_lanes(x[2] + (k1[2] + (k2[2] + k3[2]) * two + x4[5]) * b);
+        let k4 = plant_stage(&v, &x4, &tau, &end_d, rot4);
+        for j in 0..6 {
+            x[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * two + k4[j]) * b;
+        }
+        rot = rot_next;
+        start_d = end_d;
+        for (i, s) in step.iter_mut().enumerate() {
+            *s += u64::from(alive[i]);
+        }
+        #[cfg(test)]
+        GROUP_STEPS.fetch_add(N as u64 - 1, std::sync::atomic::Ordering::Relaxed);
+    }
+    for (i, p) in plants.iter_mut().enumerate() {
+        if alive[i] {
+            for j in 0..6 {
+                p.parts.x[j] = x[j].0[i];
+            }
+            *p.parts.step = step[i];
+            p.parts.start.1 = start_d.lane(i);
+        }
+    }
+}
+
+/// [`advance_plants_group`] at 4 lanes, compiled for AVX2.
+///
+/// # Safety
+/// The processor must have AVX2 ([`width`] checks it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn advance_plants_avx2(plants: &mut [PlantLane<'_>; 4], m: u64) {
+    advance_plants_group::<4>(plants, m);
+}
+
+/// Step the plants of a group (at most [`MAX_LANES`], on vessels of one damping form) `m`
+/// sub-steps each ([`advance_plants_group`]): 4 at a time where [`width`] is 4, else 2 at a
+/// time (and a last one alone).
+pub(crate) fn advance_plants(plants: &mut [PlantLane<'_>], m: u64) {
+    #[cfg(target_arch = "x86_64")]
+    if let Ok(group) = <&mut [PlantLane<'_>; 4]>::try_from(&mut *plants) {
+        if width() == 4 {
+            // SAFETY: width() is 4 only where the processor has AVX2.
+            unsafe { advance_plants_avx2(group, m) };
+            return;
+        }
+    }
+    for pair in plants.chunks_mut(2) {
+        if let Ok(group) = <&mut [PlantLane<'_>; 2]>::try_from(&mut *pair) {
+            advance_plants_group::<2>(group, m);
+        } else if let Ok(one) = <&mut [PlantLane<'_>; 1]>::try_from(pair) {
+            advance_plants_group::<1>(one, m);
         }
     }
 }

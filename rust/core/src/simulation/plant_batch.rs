@@ -105,12 +105,14 @@ impl PlantBatch {
         threads: usize,
         active: Option<&[bool]>,
     ) -> CoreResult<()> {
-        self.step_until(tau, shape, substeps, threads, active, || true)
+        self.step_until(tau, shape, substeps, threads, active, true, || true)
             .map(|_| ())
     }
 
-    /// [`PlantBatch::step`] with a `monitor` asked every tick whether to go on
-    /// ([`step_many_until`]); returns whether the call completed.
+    /// [`PlantBatch::step`] with a `monitor` asked every tick whether to go on, and the plants
+    /// in still water stepped in lanes if `in_lanes` ([`step_many_until`]); returns whether the
+    /// call completed.
+    #[allow(clippy::too_many_arguments)]
     pub fn step_until(
         &mut self,
         tau: &[f64],
@@ -118,6 +120,7 @@ impl PlantBatch {
         substeps: u64,
         threads: usize,
         active: Option<&[bool]>,
+        in_lanes: bool,
         monitor: impl FnMut() -> bool,
     ) -> CoreResult<bool> {
         let n = self.plants.len();
@@ -129,7 +132,15 @@ impl PlantBatch {
             });
         }
         let taus: Vec<Vector3<f64>> = tau.chunks_exact(3).map(Vector3::from_row_slice).collect();
-        step_many_until(&mut self.plants, &taus, substeps, threads, active, monitor)
+        step_many_until(
+            &mut self.plants,
+            &taus,
+            substeps,
+            threads,
+            active,
+            in_lanes,
+            monitor,
+        )
     }
 
     /// The states `[eta, nu]`, row after row (`(n, 6)`).

@@ -39,6 +39,7 @@ use crate::sampling::whole_multiple;
 use crate::simulation::closed_loop::{ClosedLoop, LoopSettings};
 use crate::simulation::config::{RunConfig, State, DEFAULT_DIVERGENCE_BOUND};
 use crate::simulation::divergence::{problem, state_name};
+use crate::simulation::lanes::{self, PlantLane};
 use crate::simulation::records::{ExtraRecords, Recorder, Records, Sample};
 use crate::simulation::stages::{
     ActuatorCounts, ActuatorStage, Hold, SamplingStage, StageForce, StillWater,
@@ -446,6 +447,33 @@ impl PlantStepper {
         n: u64,
         stop: &mut dyn FnMut() -> bool,
     ) -> CoreResult<bool> {
+        self.check_step(tau, n)?;
+        let period = n as f64 * self.cfg.dt;
+        let set = Self::settings(&self.grid, self.cfg.divergence_bound);
+        let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
+        let mut left = n;
+        let completed = with_loop!(&mut self.held_loop, l => {
+            // One hold over the whole call (a rate limit acts over all of it), then the chunks.
+            l.sampling_mut().hold(*tau, period);
+            loop {
+                let m = left.min(CHUNK_STEPS);
+                let samples = 2 * m as usize + usize::from(l.stages_received() == 0);
+                l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))?;
+                left -= m;
+                if left == 0 || l.status() != &Status::Ok {
+                    break true;
+                }
+                if stop() {
+                    break false;
+                }
+            }
+        });
+        self.check_end();
+        Ok(completed)
+    }
+
+    /// What [`PlantStepper::step_until`] checks before it steps (an error changes nothing).
+    fn check_step(&self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
         all_finite("tau", tau.as_slice())?;
         if n == 0 {
             return Err(CoreError::NoSubStep);
@@ -471,34 +499,56 @@ impl PlantStepper {
             t_end,
             self.cfg.dt,
             "reset the plant to an earlier t",
-        )?;
-        let period = n as f64 * self.cfg.dt;
-        let set = LoopSettings {
-            grid: &self.grid,
+        )
+    }
+
+    /// The loop settings of every step of a plant on `grid` with `divergence_bound`.
+    fn settings(grid: &TimeGrid, divergence_bound: f64) -> LoopSettings<'_> {
+        LoopSettings {
+            grid,
             record_every: u64::MAX,
-            divergence_bound: self.cfg.divergence_bound,
+            divergence_bound,
             integrator: crate::integrator::Integrator::Rk4,
-        };
+        }
+    }
+
+    /// The start of a step of `n` sub-steps holding `tau`, as [`PlantStepper::step_until`]
+    /// begins it: the checks, the hold, and its first sub-step (a chunk of one step).
+    fn first_substep(&mut self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
+        self.check_step(tau, n)?;
+        let period = n as f64 * self.cfg.dt;
+        let set = Self::settings(&self.grid, self.cfg.divergence_bound);
         let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
-        let mut left = n;
-        let completed = with_loop!(&mut self.held_loop, l => {
-            // One hold over the whole call (a rate limit acts over all of it), then the chunks.
+        with_loop!(&mut self.held_loop, l => {
             l.sampling_mut().hold(*tau, period);
-            loop {
-                let m = left.min(CHUNK_STEPS);
-                let samples = 2 * m as usize + usize::from(l.stages_received() == 0);
-                l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))?;
-                left -= m;
-                if left == 0 || l.status() != &Status::Ok {
-                    break true;
-                }
-                if stop() {
-                    break false;
-                }
+            let samples = 2 + usize::from(l.stages_received() == 0);
+            l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))
+        })
+    }
+
+    /// Whether lanes can step this plant ([`crate::simulation::lanes`]): still water.
+    fn lane_ready(&self) -> bool {
+        matches!(self.held_loop, HeldLoop::Still(_))
+    }
+
+    /// This plant as a lane steps it, if it is running in still water.
+    fn lane(&mut self) -> Option<PlantLane<'_>> {
+        if self.stopped.is_some() {
+            return None;
+        }
+        match &mut self.held_loop {
+            HeldLoop::Still(l) if *l.status() == Status::Ok => {
+                let tau = l.sampling().output().tau;
+                Some(PlantLane {
+                    vessel: &self.cfg.vessel,
+                    grid: &self.grid,
+                    divergence_bound: self.cfg.divergence_bound,
+                    parts: l.parts(),
+                    tau,
+                })
             }
-        });
-        self.check_end();
-        Ok(completed)
+            _ => None,
+        }
     }
 
     /// Stop the plant as diverged if the state a step ended on is not finite or beyond the
@@ -562,19 +612,22 @@ pub fn step_many(
     threads: usize,
     active: Option<&[bool]>,
 ) -> CoreResult<()> {
-    step_many_until(plants, taus, n, threads, active, || true).map(|_| ())
+    step_many_until(plants, taus, n, threads, active, true, || true).map(|_| ())
 }
 
 /// [`step_many`], calling `monitor` on the calling thread every [`DEFAULT_TICK`] or so while
 /// the plants step; once it returns `false` every plant stops at the end of its present chunk
 /// of [`CHUNK_STEPS`] sub-steps ([`PlantStepper::step_until`]; plants not started yet are not
-/// stepped). Returns whether the call completed.
+/// stepped). With `in_lanes`, plants in still water are stepped several at once, one per SIMD
+/// lane ([`crate::simulation::lanes`]; the same bits). Returns whether the call completed.
+#[allow(clippy::too_many_arguments)]
 pub fn step_many_until(
     plants: &mut [PlantStepper],
     taus: &[Vector3<f64>],
     n: u64,
     threads: usize,
     active: Option<&[bool]>,
+    in_lanes: bool,
     mut monitor: impl FnMut() -> bool,
 ) -> CoreResult<bool> {
     /// RK4 sub-steps below which one thread does the whole call (threads cost tens of
@@ -616,7 +669,7 @@ pub fn step_many_until(
             });
         }
     }
-    let mut items: Vec<(&mut PlantStepper, Vector3<f64>, CoreResult<()>)> = plants
+    let mut items: Vec<Item<'_>> = plants
         .iter_mut()
         .zip(taus)
         .enumerate()
@@ -625,6 +678,7 @@ pub fn step_many_until(
         .collect();
     let work = n.saturating_mul(items.len() as u64);
     let threads = if work < PARALLEL_WORK { 1 } else { threads };
+    let mut work = group_plants(&mut items, n, in_lanes);
     let cancel = AtomicBool::new(false);
     if threads <= 1 {
         // The monitor between chunks, once a tick has passed, on this (the calling) thread.
@@ -638,21 +692,106 @@ pub fn step_many_until(
             }
             cancel.load(Ordering::Relaxed)
         };
-        for item in &mut items {
+        for w in &mut work {
             if stop() {
                 break;
             }
-            item.2 = item.0.step_until(&item.1, n, &mut stop).map(|_| ());
+            w.step(n, &mut stop);
         }
     } else {
-        let step = |item: &mut (&mut PlantStepper, Vector3<f64>, CoreResult<()>)| {
+        let step = |w: &mut PlantWork<'_, '_>| {
             let mut stop = || cancel.load(Ordering::Relaxed);
-            item.2 = item.0.step_until(&item.1, n, &mut stop).map(|_| ());
+            w.step(n, &mut stop);
         };
-        for_each_parallel(&mut items, threads, &cancel, DEFAULT_TICK, step, monitor);
+        for_each_parallel(&mut work, threads, &cancel, DEFAULT_TICK, step, monitor);
     }
+    drop(work);
     items.into_iter().try_for_each(|(_, _, r)| r)?;
     Ok(!cancel.load(Ordering::Relaxed))
+}
+
+/// A plant of a [`step_many`] call, its force, and how its step went.
+type Item<'p> = (&'p mut PlantStepper, Vector3<f64>, CoreResult<()>);
+
+/// One item for the threads of [`step_many`]: a plant alone, or a group stepped in lanes.
+enum PlantWork<'r, 'p> {
+    One(&'r mut Item<'p>),
+    Lanes(Vec<&'r mut Item<'p>>),
+}
+
+impl PlantWork<'_, '_> {
+    /// Step the work's plants `n` sub-steps, asking `stop` between chunks.
+    fn step(&mut self, n: u64, stop: &mut dyn FnMut() -> bool) {
+        match self {
+            Self::One(item) => item.2 = item.0.step_until(&item.1, n, stop).map(|_| ()),
+            Self::Lanes(group) => step_in_lanes(group, n, stop),
+        }
+    }
+}
+
+/// The plants as work: those in still water in groups of [`lanes::width`] (plants on vessels of
+/// one damping form together), the others alone. Steps of one sub-step, or `in_lanes` false:
+/// every plant alone.
+fn group_plants<'r, 'p>(
+    items: &'r mut [Item<'p>],
+    n: u64,
+    in_lanes: bool,
+) -> Vec<PlantWork<'r, 'p>> {
+    let width = if in_lanes && n > 1 { lanes::width() } else { 1 };
+    let mut work = Vec::with_capacity(items.len());
+    let mut groups: [Vec<&'r mut Item<'p>>; 2] = [Vec::new(), Vec::new()];
+    for item in items.iter_mut() {
+        if width > 1 && item.0.lane_ready() {
+            let g = &mut groups[usize::from(item.0.cfg.vessel.linear_damping)];
+            g.push(item);
+            if g.len() == width {
+                work.push(PlantWork::Lanes(std::mem::take(g)));
+            }
+        } else {
+            work.push(PlantWork::One(item));
+        }
+    }
+    for mut g in groups {
+        match g.len() {
+            0 => {}
+            1 => work.push(PlantWork::One(g.pop().unwrap_or_else(|| unreachable!()))),
+            _ => work.push(PlantWork::Lanes(g)),
+        }
+    }
+    work
+}
+
+/// [`PlantStepper::step_until`] for every plant of `group`, the sub-steps after the first in
+/// lanes ([`lanes::advance_plants`]; the same bits): the chunks of [`CHUNK_STEPS`] sub-steps
+/// end where they end for a plant alone, and `stop` is asked between them.
+fn step_in_lanes(group: &mut [&mut Item<'_>], n: u64, stop: &mut dyn FnMut() -> bool) {
+    for item in group.iter_mut() {
+        item.2 = item.0.first_substep(&item.1, n);
+    }
+    let mut left = n - 1;
+    let mut m = n.min(CHUNK_STEPS) - 1;
+    loop {
+        let mut running: Vec<PlantLane<'_>> = group
+            .iter_mut()
+            .filter(|item| item.2.is_ok())
+            .filter_map(|item| item.0.lane())
+            .collect();
+        if running.is_empty() {
+            break;
+        }
+        lanes::advance_plants(&mut running, m);
+        drop(running);
+        left -= m;
+        if left == 0 || stop() {
+            break;
+        }
+        m = left.min(CHUNK_STEPS);
+    }
+    for item in group.iter_mut() {
+        if item.2.is_ok() {
+            item.0.check_end();
+        }
+    }
 }
 
 #[cfg(test)]

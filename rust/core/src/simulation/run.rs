@@ -4,15 +4,15 @@
 
 use crate::actuator::Actuator;
 use crate::controller::{Controller, ControllerSpec};
-use crate::simulation::chunks::Chunk;
-use crate::simulation::lanes::{LaneKey, LaneRun};
 use crate::disturbance::StageDisturbance;
 use crate::environment::EnvRuntime;
 use crate::error::{CoreError, CoreResult};
 use crate::reference::StageSamples;
+use crate::simulation::chunks::Chunk;
 use crate::simulation::closed_loop::{initial_state, ClosedLoop, Finished, LoopSettings};
 use crate::simulation::config::RunConfig;
 use crate::simulation::divergence::Status;
+use crate::simulation::lanes::{LaneKey, LaneRun};
 use crate::simulation::records::{FullRecorder, PaperRecorder, Recorder, RunOutput};
 use crate::simulation::stages::{Continuous, Ideal, Sampled, StillWater};
 use crate::trajectory::{PaperPath, PathSamples};
@@ -152,7 +152,13 @@ impl Run {
     pub(crate) fn lane_key(&self, chunk_len: usize) -> Option<LaneKey> {
         match (&self.stage_loop, &self.cfg.controller) {
             (StageLoop::Paper(l), ControllerSpec::DobSmc(c)) if *l.status() == Status::Ok => {
-                LaneKey::of(&self.cfg, c, l.steps_taken(), l.stages_received(), chunk_len)
+                LaneKey::of(
+                    &self.cfg,
+                    c,
+                    l.steps_taken(),
+                    l.stages_received(),
+                    chunk_len,
+                )
             }
             _ => None,
         }
