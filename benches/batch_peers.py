@@ -11,8 +11,9 @@ of x, y, psi per run. The runs of a batch differ: each has its own initial pose 
 entry in [8, 12]), drawn from a seeded rng; all share SET1, ``dt`` and ``t_final``.
 
 The figure of merit is run-steps per core-second: ``n_runs * n_steps / cpu_seconds``, with
-``time.process_time()`` (all threads of this process) around each call, so a route that keeps
-two cores busy is charged for both. The wall-time figure, ``n_runs * n_steps / wall_seconds /
+``time.process_time()`` (all threads of this process) around each call and ``SETTLE`` (50 ms)
+after it, so a route that keeps two cores busy is charged for both, and threads that spin after
+their work are charged to their route. The wall-time figure, ``n_runs * n_steps / wall_seconds /
 cores``, divides by the cores the route is given (``--threads`` for usvcore, numba and JAX, 1
 for numpy). Every route is timed in several interleaved rounds (usvcore, a peer, usvcore, the
 next peer, ...: the machine is shared and its load drifts); the table gives medians, and the
@@ -25,36 +26,43 @@ The routes
 - ``numpy``: the state as a structure of arrays (shape ``(9, n_runs)``), one Python loop over
   steps, numpy operations across all runs at every RK4 stage; one core.
 - ``numba prange``: each run's loop as scalar code inside ``numba.njit(parallel=True)`` with
-  ``prange`` over runs (float64, no fastmath), ``numba.set_num_threads(T)``.
+  ``prange`` over runs (float64, no fastmath), ``numba.set_num_threads(T)``, two ways: reading
+  the reference and d(t) sampled once for the batch, and evaluating SET1 and d(t) itself at each
+  stage of each run (as the single-run tight peer of ``routes.py`` does; usvcore's batch shares
+  one sampled reference among its runs, and each of its runs evaluates d(t), by angle addition
+  on the grid); the difference is what sharing them across runs is worth to a numba loop.
 - ``JAX``: ``jax.jit`` of ``jax.vmap`` (over runs) of a ``jax.lax.scan`` over steps, float64
   (``jax_enable_x64``), XLA's default CPU threading. Optional: skipped, with a line saying how
   to install it (``pip install 'jax[cpu]'``), when ``import jax`` fails.
 
 The peers share no code with usvcore's core: the model numbers come from usvcore's preset
 objects through ``benches/routes.py`` (``paper_set1``, ``tight_params``), SET1 is its numpy
-:class:`routes.NumpySet1`. The reference and d(t), the same for every run, are sampled once per
-call on the stage grid (vectorised numpy), inside the timed work.
+:class:`routes.NumpySet1` (or, in the second numba loop, (45)-(47) written out in scalars).
+Where a peer shares the reference and d(t) across runs, they are sampled once per call on the
+stage grid (vectorised numpy), inside the timed work.
 
 Checked before timed
 --------------------
 Each peer's MIAC (every run, x, y, psi) is compared with ``simulate_batch``'s of the same runs;
 a peer whose largest relative difference exceeds ``RTOL`` (1e-9) is reported as failing and is
-not timed. The numba and numpy peers agree to about 1e-12, JAX to about 1e-12 as well.
+not timed. Measured: every peer agrees to 2e-13 or better over 5 s and to 1e-12 over the
+whole of SET1 (numpy, both numba loops and JAX alike), at N = 64 to 1,024.
 
 How to run
 ----------
 From the repository root, with the ``bench`` extra (numba) installed::
 
-    python benches/batch_peers.py                    # N = 256, t_final = 5 s: about 1.5 minutes
-    python benches/batch_peers.py --runs 64 256 1024 # three sizes: about 4 minutes
-    python benches/batch_peers.py --quick            # N = 64, t_final = 2 s, 2 rounds
-    python benches/batch_peers.py --t-final 32.566   # the whole of SET1 (numpy then takes long)
+    python benches/batch_peers.py                    # N = 256, the whole of SET1: about 3 min
+    python benches/batch_peers.py --runs 64 256 1024 # three sizes: about 12 min on 2 cores
+    python benches/batch_peers.py --t-final 5        # 5,000 steps: about 1 min
+    python benches/batch_peers.py --quick            # N = 64, t_final = 2 s, 2 rounds: 30 s
     python benches/batch_peers.py --json peers.json  # the numbers, also as JSON
 
-``t_final`` defaults to 5 s (5,000 steps, the first straight leg of SET1) so that the numpy
-peer, which pays the interpreter for every stage, keeps the whole bench to minutes; the other
-routes' rates barely depend on it. Compile times (numba, JAX) are excluded from the timings and
-printed.
+``t_final`` defaults to SET1's whole 32.57 s (32,567 steps, its lines and both turns: on the
+straight lines SET1 costs no sine or cosine, so a shorter horizon flatters the loops that
+evaluate it per run); the default run takes about 3 minutes on 2 cores, mostly the numpy peer
+(about 20 s a call at N = 256), hence 3 rounds. The first call of each peer (numba and JAX
+compile there; it is also the agreement check) is not timed; its time is printed.
 """
 
 from __future__ import annotations
@@ -80,7 +88,6 @@ from routes import FloatArray, Setup  # noqa: E402
 
 #: Largest relative MIAC difference (any run, any channel) of a peer against usvcore.
 RTOL = 1e-9
-T_FINAL = 5.0
 SEED = 2024
 JAX_INSTALL = "pip install 'jax[cpu]'"
 
@@ -102,9 +109,12 @@ class Batch:
         return int(routes.grid(self.s.dt, self.s.t_final)[0].size - 1)
 
 
-def make_batch(n_runs: int, t_final: float = T_FINAL, seed: int = SEED) -> Batch:
-    """``n_runs`` runs of C3 on SET1 with pose offsets and gains from ``default_rng(seed)``."""
-    s = dataclasses.replace(routes.paper_set1(), t_final=float(t_final))
+def make_batch(n_runs: int, t_final: float | None = None, seed: int = SEED) -> Batch:
+    """``n_runs`` runs of C3 on SET1 with pose offsets and gains from ``default_rng(seed)``, to
+    ``t_final`` (None: the whole of SET1)."""
+    s = routes.paper_set1()
+    if t_final is not None:
+        s = dataclasses.replace(s, t_final=float(t_final))
     rng = np.random.default_rng(seed)
     offset = rng.uniform(-1.0, 1.0, (n_runs, 3)) * np.array([1.0, 1.0, 0.1])
     k = rng.uniform(8.0, 12.0, (n_runs, 3))
@@ -612,11 +622,20 @@ def rel_diff(miac: FloatArray, ref: FloatArray) -> float:
     return float(np.max(np.abs(miac / ref - 1.0)))
 
 
+#: Seconds of sleep after each timed call, inside its CPU-time window: worker threads that spin
+#: after their work (numba's OpenMP layer spins for several ms) are charged to the route that
+#: ran them, not to the next one. Not part of the wall time.
+SETTLE = 0.05
+
+
 def measured(fn: Callable[[], object]) -> tuple[float, float]:
-    """CPU seconds (this process, every thread) and wall seconds of one call."""
+    """CPU seconds (this process, every thread, until ``SETTLE`` after the call returns) and
+    wall seconds of one call."""
     c0, w0 = time.process_time(), time.perf_counter()
     fn()
-    return time.process_time() - c0, time.perf_counter() - w0
+    wall = time.perf_counter() - w0
+    time.sleep(SETTLE)
+    return time.process_time() - c0, wall
 
 
 @dataclass
@@ -629,10 +648,10 @@ class Route:
     cpu: list[float] = dataclasses.field(default_factory=list)
     wall: list[float] = dataclasses.field(default_factory=list)
     ratios: list[float] = dataclasses.field(default_factory=list)  # usvcore cpu / its cpu
-    compile_s: float = 0.0
+    first_call_s: float = 0.0
 
 
-def bench_size(n_runs: int, t_final: float, threads: int, rounds: int, seed: int) -> dict:
+def bench_size(n_runs: int, t_final: float | None, threads: int, rounds: int, seed: int) -> dict:
     b = make_batch(n_runs, t_final, seed)
     scen = scenarios(b)
     run_steps = b.n_runs * b.n_steps
@@ -672,7 +691,7 @@ def bench_size(n_runs: int, t_final: float, threads: int, rounds: int, seed: int
             continue
         t0 = time.perf_counter()
         miac = p.call()  # compiles numba / JAX; the agreement check
-        p.compile_s = time.perf_counter() - t0
+        p.first_call_s = time.perf_counter() - t0
         p.miac_diff = rel_diff(miac, ref)
         if not p.miac_diff <= RTOL:
             p.status = "failing"
@@ -701,7 +720,7 @@ def bench_size(n_runs: int, t_final: float, threads: int, rounds: int, seed: int
             "run_steps_per_cpu_s": run_steps / float(np.median(r.cpu)),
             "run_steps_per_wall_s_per_core": run_steps / float(np.median(r.wall)) / r.cores,
             "usvcore_ratio": float(np.median(r.ratios)) if r.ratios else 1.0,
-            "compile_s": r.compile_s,
+            "first_call_s": r.first_call_s,
             "samples": len(r.cpu),
         }
 
@@ -720,7 +739,7 @@ def bench_size(n_runs: int, t_final: float, threads: int, rounds: int, seed: int
 def print_table(out: dict) -> None:
     print(
         f"\n### Batch of {out['n_runs']} runs x {out['n_steps']} steps "
-        f"(t_final = {out['t_final']} s, threads = {out['threads']}, {out['rounds']} rounds)\n"
+        f"(t_final = {out['t_final']:.6g} s, threads = {out['threads']}, {out['rounds']} rounds)\n"
     )
     print(
         "| route | run-steps / core-s (CPU) | run-steps / s / core (wall) | "
@@ -737,24 +756,31 @@ def print_table(out: dict) -> None:
             f"| {r['name']} | {r['run_steps_per_cpu_s'] / 1e6:.3g} M | "
             f"{r['run_steps_per_wall_s_per_core'] / 1e6:.3g} M | {ratio} | {diff} |"
         )
-    compiles = [f"{r['name']} {r['compile_s']:.1f} s" for r in out["routes"] if r.get("compile_s")]
+    compiles = [
+        f"{r['name']} {r['first_call_s']:.1f} s" for r in out["routes"] if r.get("first_call_s")
+    ]
     if compiles:
-        print(f"\nFirst call (compile and check, not timed): {'; '.join(compiles)}")
+        print(
+            f"\nFirst call (compiles where not compiled yet, and the agreement check; not timed): {'; '.join(compiles)}"
+        )
 
 
 def main(argv: list[str] | None = None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description="simulate_batch against batch loops vectorised over runs (numpy, numba "
+        "prange, JAX), each checked against its MIAC before it is timed"
+    )
     p.add_argument("--runs", type=int, nargs="+", default=[256], help="batch sizes (256)")
-    p.add_argument("--t-final", type=float, default=None, help=f"end time, s ({T_FINAL})")
+    p.add_argument("--t-final", type=float, default=None, help="end time, s (SET1's, 32.566)")
     p.add_argument("--threads", type=int, default=None, help="threads (the process's cores)")
-    p.add_argument("--rounds", type=int, default=None, help="interleaved rounds (5)")
+    p.add_argument("--rounds", type=int, default=None, help="interleaved rounds (3)")
     p.add_argument("--seed", type=int, default=SEED)
     p.add_argument("--quick", action="store_true", help="N = 64, t_final = 2 s, 2 rounds")
     p.add_argument("--json", type=Path, default=None, help="write the numbers here")
     args = p.parse_args(argv)
     threads = args.threads or usvcore.batch.default_threads()
-    t_final = args.t_final if args.t_final is not None else (2.0 if args.quick else T_FINAL)
-    rounds = args.rounds or (2 if args.quick else 5)
+    t_final = args.t_final if args.t_final is not None else (2.0 if args.quick else None)
+    rounds = args.rounds or (2 if args.quick else 3)
     sizes = [64] if args.quick and args.runs == [256] else args.runs
     versions = {}
     for mod in ("numpy", "numba", "jax"):
@@ -769,6 +795,13 @@ def main(argv: list[str] | None = None) -> None:
     print(f"- MIAC agreement required before timing: relative difference <= {RTOL:.0e}")
     results = [bench_size(n, t_final, threads, rounds, args.seed) for n in sizes]
     end_load = os.getloadavg()[0]
+    if "numba" in sys.modules:
+        try:
+            versions["numba threading layer"] = sys.modules["numba"].threading_layer()
+        except ValueError:  # no parallel kernel ran
+            pass
+        else:
+            print(f"\nnumba threading layer: {versions['numba threading layer']}")
     print(f"\nload average (1 min) at the end: {end_load:.2f}")
     if args.json is not None:
         doc = {
