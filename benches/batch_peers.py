@@ -53,7 +53,7 @@ How to run
 From the repository root, with the ``bench`` extra (numba) installed::
 
     python benches/batch_peers.py                    # N = 256, the whole of SET1: about 3 min
-    python benches/batch_peers.py --runs 64 256 1024 # three sizes: about 12 min on 2 cores
+    python benches/batch_peers.py --runs 64 256 1024 # three sizes: about 13 min on 2 cores
     python benches/batch_peers.py --t-final 5        # 5,000 steps: about 1 min
     python benches/batch_peers.py --quick            # N = 64, t_final = 2 s, 2 rounds: 30 s
     python benches/batch_peers.py --json peers.json  # the numbers, also as JSON
@@ -647,7 +647,8 @@ class Route:
     status: str = "ok"  # "ok", "failing" (MIAC disagrees: not timed), or a skip reason
     cpu: list[float] = dataclasses.field(default_factory=list)
     wall: list[float] = dataclasses.field(default_factory=list)
-    ratios: list[float] = dataclasses.field(default_factory=list)  # usvcore cpu / its cpu
+    # its CPU time / that of the usvcore call just before it (= usvcore's rate / its rate)
+    ratios: list[float] = dataclasses.field(default_factory=list)
     first_call_s: float = 0.0
 
 
@@ -748,7 +749,8 @@ def print_table(out: dict) -> None:
     print("|---|---|---|---|---|")
     for r in out["routes"]:
         if "run_steps_per_cpu_s" not in r:
-            print(f"| {r['name']} | {r['status']} | | | {r['miac_rel_diff']:.1e} |")
+            diff = f"{r['miac_rel_diff']:.1e}" if r["status"] == "failing" else ""
+            print(f"| {r['name']} | {r['status']} | | | {diff} |")
             continue
         diff = "(reference)" if r["name"].startswith("usvcore") else f"{r['miac_rel_diff']:.1e}"
         ratio = "1" if r["name"].startswith("usvcore") else f"{r['usvcore_ratio']:.2f}"
