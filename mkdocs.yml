@@ -23,6 +23,7 @@ nav:
   - Custom trajectories: custom_trajectories.md
   - Guides:
       - Beyond the paper: beyond_the_paper.md
+      - Batches and lanes: batches.md
       - Path following (underactuated): path_following.md
       - Surge and heading laws: surge_heading.md
       - Your own control law: user_laws.md

@@ -147,7 +147,7 @@ def random_disturbance(rng: np.random.Generator) -> Disturbance:
 _FIXED_DISTURBANCE = {"paper": Disturbance.paper, "none": Disturbance.none}
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _fixed_disturbance(name: str) -> Disturbance:
     """The preset disturbance ``name``, built once: it is immutable, and building it (checked
     by the core) at every reset was a third of a vector env's step time when episodes end

@@ -263,7 +263,7 @@ fn step_lanes<P: LawCallback>(group: &mut [&mut BatchRun<'_, P>]) {
             item.failure = item.run.advance(&head).err();
         }
     }
-    let mut runs: Vec<LaneRun<'_>> = group
+    let mut runs: Vec<LaneRun<'_, _>> = group
         .iter_mut()
         .filter(|item| item.failure.is_none())
         .filter_map(|item| item.run.lane_run(item.samples))

@@ -37,7 +37,6 @@ use crate::controller::DobSmc;
 use crate::disturbance::StageDisturbance;
 use crate::reference::{RefSample, StageSamples, TimeGrid};
 use crate::simd::{F64s, Real};
-use crate::simulation::chunks::Chunk;
 use crate::simulation::closed_loop::{stopped_at, LoopParts};
 use crate::simulation::config::{RunConfig, State};
 use crate::simulation::divergence::{divergence, Status};
@@ -58,8 +57,22 @@ pub(crate) static GROUP_STEPS: std::sync::atomic::AtomicU64 = std::sync::atomic:
 /// The most runs one group steps at once.
 pub const MAX_LANES: usize = 4;
 
-/// Runs per group on this processor: 4 with AVX2, else 2.
+/// Runs per group on this processor: 4 with AVX2, else 2; the environment variable
+/// `USVCORE_LANES` (read once) can ask for fewer: `2`, or `1` (no lanes: every run alone).
 pub fn width() -> usize {
+    static WIDTH: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *WIDTH.get_or_init(|| {
+        let most = most_lanes();
+        match std::env::var("USVCORE_LANES").as_deref() {
+            Ok("1") => 1,
+            Ok("2") => 2.min(most),
+            _ => most,
+        }
+    })
+}
+
+/// The widest group this processor steps: 4 with AVX2, else 2.
+fn most_lanes() -> usize {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
@@ -413,11 +426,11 @@ fn axpy<const N: usize>(
 }
 
 /// The runs of one group, as the batch hands them over.
-pub(crate) struct LaneRun<'a> {
+pub(crate) struct LaneRun<'a, S> {
     pub cfg: &'a RunConfig,
     pub controller: &'a DobSmc,
     pub parts: LoopParts<'a, StageDisturbance, PaperRecorder>,
-    pub samples: &'a Chunk<'a>,
+    pub samples: &'a S,
 }
 
 /// A run's loop state as a full [`State`] (C3's states past `Z` are zero).
@@ -431,7 +444,11 @@ fn full_state<const N: usize>(x: &[L<N>; LANE_STATES], i: usize, rest: &State) -
 
 /// The reference sample `k` of every run's chunk (read once if they share it).
 #[inline(always)]
-fn sample<const N: usize>(runs: &[LaneRun<'_>; N], shared: bool, k: usize) -> [RefSample; N] {
+fn sample<S: StageSamples, const N: usize>(
+    runs: &[LaneRun<'_, S>; N],
+    shared: bool,
+    k: usize,
+) -> [RefSample; N] {
     if shared {
         [runs[0].samples.get(k); N]
     } else {
@@ -445,7 +462,7 @@ fn sample<const N: usize>(runs: &[LaneRun<'_>; N], shared: bool, k: usize) -> [R
 
 /// `d` at stage `stage` of every run (evaluated once if they share it).
 #[inline(always)]
-fn d_at<const N: usize>(runs: &mut [LaneRun<'_>; N], shared: bool, stage: u64) -> V3<N> {
+fn d_at<S, const N: usize>(runs: &mut [LaneRun<'_, S>; N], shared: bool, stage: u64) -> V3<N> {
     if shared {
         let d = runs[0].parts.disturbance.at(stage);
         V3([L::splat(d[0]), L::splat(d[1]), L::splat(d[2])])
@@ -460,8 +477,8 @@ fn d_at<const N: usize>(runs: &mut [LaneRun<'_>; N], shared: bool, stage: u64) -
 
 /// Lane `i`'s state and the start of its next step, written back into its loop.
 #[inline(always)]
-fn write_back<const N: usize>(
-    r: &mut LaneRun<'_>,
+fn write_back<S, const N: usize>(
+    r: &mut LaneRun<'_, S>,
     x: &[L<N>; LANE_STATES],
     i: usize,
     step: u64,
@@ -478,7 +495,11 @@ fn write_back<const N: usize>(
 /// (their first step's start is already taken: a later chunk, or the first chunk after its
 /// first step). Every run must be at the same step with the same [`LaneKey`].
 #[inline(always)]
-fn advance_group<const N: usize>(runs: &mut [LaneRun<'_>; N], first: usize, len: usize) {
+fn advance_group<S: StageSamples, const N: usize>(
+    runs: &mut [LaneRun<'_, S>; N],
+    first: usize,
+    len: usize,
+) {
     let cfg = runs[0].cfg;
     let grid: &TimeGrid = &cfg.grid;
     let (record_every, bound) = (cfg.record_every, cfg.divergence_bound);
@@ -490,7 +511,7 @@ fn advance_group<const N: usize>(runs: &mut [LaneRun<'_>; N], first: usize, len:
     );
     let same_reference = runs
         .iter()
-        .all(|r| std::ptr::addr_eq(r.samples, runs[0].samples));
+        .all(|r| std::ptr::eq(r.samples, runs[0].samples));
     let same_d = runs
         .iter()
         .all(|r| r.parts.disturbance.same_values(runs[0].parts.disturbance));
@@ -627,27 +648,35 @@ fn advance_group<const N: usize>(runs: &mut [LaneRun<'_>; N], first: usize, len:
 /// The processor must have AVX2 ([`width`] checks it).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn advance_group_avx2(runs: &mut [LaneRun<'_>; 4], first: usize, len: usize) {
-    advance_group::<4>(runs, first, len);
+unsafe fn advance_group_avx2<S: StageSamples>(
+    runs: &mut [LaneRun<'_, S>; 4],
+    first: usize,
+    len: usize,
+) {
+    advance_group::<S, 4>(runs, first, len);
 }
 
 /// Step the runs of a group (at most [`MAX_LANES`], all with the same [`LaneKey`]) through
 /// their chunks from sample `first` on (see [`advance_group`]): 4 at a time where [`width`] is 4,
 /// else 2 at a time (and a last one alone).
-pub(crate) fn advance_lanes(runs: &mut [LaneRun<'_>], first: usize, len: usize) {
+pub(crate) fn advance_lanes<S: StageSamples>(
+    runs: &mut [LaneRun<'_, S>],
+    first: usize,
+    len: usize,
+) {
     #[cfg(target_arch = "x86_64")]
-    if let Ok(group) = <&mut [LaneRun<'_>; 4]>::try_from(&mut *runs) {
+    if let Ok(group) = <&mut [LaneRun<'_, S>; 4]>::try_from(&mut *runs) {
         if width() == 4 {
-            // SAFETY: width() is 4 only where the processor has AVX2.
+            // SAFETY: width() is 4 only where the processor has AVX2 (most_lanes).
             unsafe { advance_group_avx2(group, first, len) };
             return;
         }
     }
     for pair in runs.chunks_mut(2) {
-        if let Ok(group) = <&mut [LaneRun<'_>; 2]>::try_from(&mut *pair) {
-            advance_group::<2>(group, first, len);
-        } else if let Ok(one) = <&mut [LaneRun<'_>; 1]>::try_from(pair) {
-            advance_group::<1>(one, first, len);
+        if let Ok(group) = <&mut [LaneRun<'_, S>; 2]>::try_from(&mut *pair) {
+            advance_group::<S, 2>(group, first, len);
+        } else if let Ok(one) = <&mut [LaneRun<'_, S>; 1]>::try_from(pair) {
+            advance_group::<S, 1>(one, first, len);
         }
     }
 }
@@ -656,11 +685,11 @@ pub(crate) fn advance_lanes(runs: &mut [LaneRun<'_>], first: usize, len: usize) 
 
 /// A stepped plant of a group ([`crate::simulation::plant_step::step_many`]): still water, the
 /// force its actuator delivers held over the call.
-pub(crate) struct PlantLane<'a> {
+pub(crate) struct PlantLane<'a, R> {
     pub vessel: &'a Vessel,
     pub grid: &'a TimeGrid,
     pub divergence_bound: f64,
-    pub parts: LoopParts<'a, StageDisturbance, crate::simulation::plant_step::NoRecords>,
+    pub parts: LoopParts<'a, StageDisturbance, R>,
     /// The held force `tau` the actuator delivers.
     pub tau: Vector3<f64>,
 }
@@ -694,7 +723,7 @@ fn plant_stage<const N: usize>(
 /// Every plant must be running, with its first step of the call taken, and all of them on
 /// vessels of one damping form.
 #[inline(always)]
-fn advance_plants_group<const N: usize>(plants: &mut [PlantLane<'_>; N], m: u64) {
+fn advance_plants_group<R, const N: usize>(plants: &mut [PlantLane<'_, R>; N], m: u64) {
     let v = VesselLanes::<N>::gather(std::array::from_fn(|i| plants[i].vessel));
     let tau = V3::gather(std::array::from_fn(|i| plants[i].tau));
     let mut alive = [true; N];
@@ -816,27 +845,27 @@ fn advance_plants_group<const N: usize>(plants: &mut [PlantLane<'_>; N], m: u64)
 /// The processor must have AVX2 ([`width`] checks it).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn advance_plants_avx2(plants: &mut [PlantLane<'_>; 4], m: u64) {
-    advance_plants_group::<4>(plants, m);
+unsafe fn advance_plants_avx2<R>(plants: &mut [PlantLane<'_, R>; 4], m: u64) {
+    advance_plants_group::<R, 4>(plants, m);
 }
 
 /// Step the plants of a group (at most [`MAX_LANES`], on vessels of one damping form) `m`
 /// sub-steps each ([`advance_plants_group`]): 4 at a time where [`width`] is 4, else 2 at a
 /// time (and a last one alone).
-pub(crate) fn advance_plants(plants: &mut [PlantLane<'_>], m: u64) {
+pub(crate) fn advance_plants<R>(plants: &mut [PlantLane<'_, R>], m: u64) {
     #[cfg(target_arch = "x86_64")]
-    if let Ok(group) = <&mut [PlantLane<'_>; 4]>::try_from(&mut *plants) {
+    if let Ok(group) = <&mut [PlantLane<'_, R>; 4]>::try_from(&mut *plants) {
         if width() == 4 {
-            // SAFETY: width() is 4 only where the processor has AVX2.
+            // SAFETY: width() is 4 only where the processor has AVX2 (most_lanes).
             unsafe { advance_plants_avx2(group, m) };
             return;
         }
     }
     for pair in plants.chunks_mut(2) {
-        if let Ok(group) = <&mut [PlantLane<'_>; 2]>::try_from(&mut *pair) {
-            advance_plants_group::<2>(group, m);
-        } else if let Ok(one) = <&mut [PlantLane<'_>; 1]>::try_from(pair) {
-            advance_plants_group::<1>(one, m);
+        if let Ok(group) = <&mut [PlantLane<'_, R>; 2]>::try_from(&mut *pair) {
+            advance_plants_group::<R, 2>(group, m);
+        } else if let Ok(one) = <&mut [PlantLane<'_, R>; 1]>::try_from(pair) {
+            advance_plants_group::<R, 1>(one, m);
         }
     }
 }

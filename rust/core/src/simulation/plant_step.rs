@@ -532,7 +532,7 @@ impl PlantStepper {
     }
 
     /// This plant as a lane steps it, if it is running in still water.
-    fn lane(&mut self) -> Option<PlantLane<'_>> {
+    fn lane(&mut self) -> Option<PlantLane<'_, NoRecords>> {
         if self.stopped.is_some() {
             return None;
         }
@@ -771,7 +771,7 @@ fn step_in_lanes(group: &mut [&mut Item<'_>], n: u64, stop: &mut dyn FnMut() -> 
     let mut left = n - 1;
     let mut m = n.min(CHUNK_STEPS) - 1;
     loop {
-        let mut running: Vec<PlantLane<'_>> = group
+        let mut running: Vec<PlantLane<'_, NoRecords>> = group
             .iter_mut()
             .filter(|item| item.2.is_ok())
             .filter_map(|item| item.0.lane())

@@ -8,7 +8,6 @@ use crate::disturbance::StageDisturbance;
 use crate::environment::EnvRuntime;
 use crate::error::{CoreError, CoreResult};
 use crate::reference::StageSamples;
-use crate::simulation::chunks::Chunk;
 use crate::simulation::closed_loop::{initial_state, ClosedLoop, Finished, LoopSettings};
 use crate::simulation::config::RunConfig;
 use crate::simulation::divergence::Status;
@@ -165,7 +164,10 @@ impl Run {
     }
 
     /// This run as the lanes step it (a run with a [`Run::lane_key`]).
-    pub(crate) fn lane_run<'a>(&'a mut self, samples: &'a Chunk<'a>) -> Option<LaneRun<'a>> {
+    pub(crate) fn lane_run<'a, S: StageSamples>(
+        &'a mut self,
+        samples: &'a S,
+    ) -> Option<LaneRun<'a, S>> {
         match (&mut self.stage_loop, &self.cfg.controller) {
             (StageLoop::Paper(l), ControllerSpec::DobSmc(controller)) => Some(LaneRun {
                 cfg: &self.cfg,
