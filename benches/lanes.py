@@ -225,7 +225,7 @@ def main() -> None:
                 )
         if "base" in rate:
             print(f"\nlanes on / baseline: **{rate['on'] / rate['base']:.2f}**")
-        print(f"target: at least {TARGET_BATCH} (lanes on / lanes off)")
+        print(f"target: at least {TARGET_BATCH} against the build before lanes (on / baseline)")
 
     env_off = env_once(a.envs, a.env_steps, False)
     env_on = env_once(a.envs, a.env_steps, True)
