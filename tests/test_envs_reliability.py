@@ -141,26 +141,35 @@ def test_memory_limit_error_is_a_value_error_and_the_suggestion_fits() -> None:
 
 
 def test_the_budget_estimate_is_above_what_the_environments_take() -> None:
-    """The estimate (ENV_BYTES + rows * ROW_BYTES on SET1) against the resident memory that
-    2000 environments add, in a fresh process."""
+    """The estimate (ENV_BYTES + rows * ROW_BYTES on SET1) against the resident memory each
+    environment adds: the slope between 1000 and 3000 environments, each in a fresh process, so
+    that what the first reset and step allocate once (a few MB: numpy's and gymnasium's caches,
+    which vary between their releases) does not count as the environments'. The estimate is an
+    upper bound, and a close one (within 15%)."""
     code = textwrap.dedent(
         """
+        import sys
         import numpy as np
         from usvcore.envs import PathTrackingVectorEnv
         def rss():
             return int(open("/proc/self/statm").read().split()[1]) * 4096
+        n = int(sys.argv[1])
         r0 = rss()
-        v = PathTrackingVectorEnv(2000, disturbance="random")
+        v = PathTrackingVectorEnv(n, disturbance="random")
         v.reset(seed=0)
-        v.step(np.zeros((2000, 3)))
-        print((rss() - r0) / 2000)
+        v.step(np.zeros((n, 3)))
+        print(rss() - r0)
         """
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr
-    per_env = float(proc.stdout)
+    added = {}
+    for n in (1000, 3000):
+        args = [sys.executable, "-c", code, str(n)]
+        proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        added[n] = int(proc.stdout)
+    per_env = (added[3000] - added[1000]) / 2000
     estimate = _options.ENV_BYTES + 326 * _options.ROW_BYTES
-    assert per_env < estimate
+    assert 0.85 * estimate < per_env < estimate, (per_env, estimate)
 
 
 # --------------------------------------------------------------------------------------------

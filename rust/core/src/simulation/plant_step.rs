@@ -679,6 +679,10 @@ pub fn step_many_until(
     let work = n.saturating_mul(items.len() as u64);
     let threads = if work < PARALLEL_WORK { 1 } else { threads };
     let mut work = group_plants(&mut items, n, in_lanes);
+    // One piece of work (a group of plants in lanes, say) is stepped on this thread, whatever
+    // `threads` says: the threads' path would ask the monitor only between pieces, and so never
+    // during it (Ctrl-C would wait for the whole step).
+    let threads = threads.min(work.len());
     let cancel = AtomicBool::new(false);
     if threads <= 1 {
         // The monitor between chunks, once a tick has passed, on this (the calling) thread.
