@@ -8,6 +8,8 @@ Run from the repository root (after ``pip install '.[bench,gym]'``)::
                                                  # holding a ``usvcore`` package: an unpacked
                                                  # wheel of an earlier commit)
     python benches/lanes.py --count              # instructions per run-step (needs valgrind)
+    python benches/lanes.py --mix                # their mix in the AVX2 group loop (valgrind,
+                                                 # objdump)
 
 What it times, in interleaved rounds (lanes off, lanes on, baseline; again), medians of CPU time:
 
@@ -29,6 +31,12 @@ build's rounds, and gives the ratios of this build with lanes against it.
 
 ``--count`` runs a short batch (16 SET1 runs of 5 s) under callgrind with lanes off and on and
 prints the instructions per run-step of the core's batch call (``advance_batch``, inclusive).
+
+``--mix`` runs the same batch with lanes under callgrind with ``--dump-instr=yes``, weighs each
+instruction of the AVX2 group loop (``advance_group_avx2``, its own instructions, not those of
+the functions it calls) by the times it ran, and classes them by their ``objdump`` mnemonic and
+operands: packed arithmetic, vector instructions with a stack operand (spills and reloads),
+other vector moves, integer work and branches, scalar arithmetic. Per run-step.
 """
 
 from __future__ import annotations
@@ -180,6 +188,107 @@ def count_instructions() -> None:
         os.remove(out)
 
 
+def _callgrind_costs(path: str, function: str) -> dict[int, int]:
+    """Instructions executed at each address of ``function``'s own code, from a callgrind file
+    written with ``--dump-instr=yes`` (positions ``instr line``)."""
+    lines = Path(path).read_text().splitlines()
+    ids = {
+        m.group(1)
+        for x in lines
+        if (m := re.match(r"c?fn=\((\d+)\) (.*)", x)) and function in m.group(2)
+    }
+    costs: dict[int, int] = {}
+    addr, mine, after_call = 0, False, False
+    for x in lines:
+        if x.startswith("fn="):
+            m = re.match(r"fn=\((\d+)\)", x)
+            mine = m is not None and m.group(1) in ids
+            continue
+        if x.startswith("calls="):
+            after_call = True
+            continue
+        if not x or x[0] not in "+-*0123456789":
+            continue
+        parts = x.split()
+        a = parts[0]
+        if a.startswith("0x"):
+            addr = int(a, 16)
+        elif a[0] in "+-":
+            addr += int(a)
+        cost = int(parts[2]) if len(parts) > 2 else 0
+        if after_call:  # the cost of the call it follows, inclusive: not this function's own
+            after_call = False
+            continue
+        if mine:
+            costs[addr] = costs.get(addr, 0) + cost
+    return costs
+
+
+def _disassembly(library: str, function: str) -> dict[int, tuple[str, str]]:
+    """``address: (mnemonic, operands)`` of ``function`` in ``library``, by ``objdump -d``."""
+    out = subprocess.run(
+        ["objdump", "-d", "--no-show-raw-insn", library], capture_output=True, text=True, check=True
+    ).stdout
+    code: dict[int, tuple[str, str]] = {}
+    inside = False
+    for x in out.splitlines():
+        if x.endswith(">:"):
+            inside = function in x
+            continue
+        m = re.match(r"\s+([0-9a-f]+):\s+(\S+)\s*(.*)", x)
+        if inside and m:
+            code[int(m.group(1), 16)] = (m.group(2), m.group(3))
+    return code
+
+
+def _kind(op: str, args: str) -> str:
+    vector = "%ymm" in args or "%xmm" in args
+    if vector and "(%rsp)" in args:
+        return "vector, with a stack operand (spills, reloads, lane values staged)"
+    moves = ("vmov", "vbroadcast", "vblend", "vinsert", "vextract", "vunpck", "vperm", "vshuf")
+    if vector and op.startswith(moves):
+        return "vector moves, broadcasts, blends, inserts, extracts"
+    if "%ymm" in args:
+        return "4-wide (ymm) arithmetic and logic"
+    if vector and op.endswith("sd"):
+        return "scalar double arithmetic"
+    if vector:
+        return "other xmm (2-wide, compares, conversions)"
+    if op.startswith("j") or op in ("call", "ret"):
+        return "branches and calls"
+    return "integer work (moves, lea, arithmetic, compares)"
+
+
+def instruction_mix() -> None:
+    """The mix of the AVX2 group loop's own instructions per run-step (callgrind, objdump)."""
+    from usvcore import _core
+
+    function = "advance_group_avx2"
+    runs, steps = 16, 16 * 5000
+    out = f"/tmp/usvcore-mix-{os.getpid()}.cg"
+    code = (
+        f"import sys; sys.path.insert(0, {str(BENCHES)!r}); import lanes as bench; "
+        f"bench.batch_once(bench.scenarios({runs}, 5.0, False), True)"
+    )
+    cmd = ["valgrind", "--tool=callgrind", "--dump-instr=yes", f"--callgrind-out-file={out}"]
+    subprocess.run([*cmd, sys.executable, "-c", code], capture_output=True, check=True)
+    costs = _callgrind_costs(out, function)
+    os.remove(out)
+    disassembly = _disassembly(str(_core.__file__), function)
+    if not costs or not disassembly:
+        raise SystemExit(f"{function} not found (a build without AVX2 lanes?)")
+    kinds: dict[str, int] = {}
+    for addr, cost in costs.items():
+        op, args = disassembly.get(addr, ("?", ""))
+        kinds[_kind(op, args)] = kinds.get(_kind(op, args), 0) + cost
+    total = sum(kinds.values())
+    print(f"{function}: {total / steps:,.0f} instructions of its own per run-step\n")
+    print("| kind | per run-step | share |")
+    print("|---|---|---|")
+    for kind, cost in sorted(kinds.items(), key=lambda kv: -kv[1]):
+        print(f"| {kind} | {cost / steps:,.0f} | {100 * cost / total:.0f}% |")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("--runs", type=int, default=256)
@@ -189,9 +298,13 @@ def main() -> None:
     p.add_argument("--quick", action="store_true")
     p.add_argument("--baseline", metavar="DIR")
     p.add_argument("--count", action="store_true")
+    p.add_argument("--mix", action="store_true")
     a = p.parse_args()
     if a.count:
         count_instructions()
+        return
+    if a.mix:
+        instruction_mix()
         return
     rounds, t_final = (3, 8.0) if a.quick else (a.rounds, 0.0)
     print(f"load {os.getloadavg()[0]:.2f}; {a.runs} runs; {rounds} rounds")
