@@ -8,7 +8,12 @@ interleaved, by medians (and minima) of repeated timings, in wall time and in th
    batch of the built-in law (what 2 threads give on the machine at that moment);
 4. a law that writes zeros, as a numba ``cfunc`` vs as a C function of the same signature
    compiled here by the system's C compiler (``$CC`` or ``cc``; skipped without one), each run on
-   SET1: what numba's entry point costs over a plain C call inside a run.
+   SET1: what numba's entry point costs over a plain C call inside a run;
+5. the C3 of ratio 1 written in C (``benches/c3_law.c``, the same operations in the same order,
+   ``cc -O2``; skipped without a C compiler) against the built-in ``dobsmc``, and the numba
+   cfunc against it: what the call of a law written with full 3 x 3 matrices costs whatever
+   compiles it, and what numba's code costs over a C compiler's. Both runs must give the
+   built-in's trajectory bit for bit before they are timed.
 
     python benches/laws.py [--repeats N]
 """
@@ -66,6 +71,37 @@ def zero_laws() -> tuple[usvcore.CompiledLaw, usvcore.CompiledLaw] | None:
 
     c_law = usvcore.CompiledLaw(c_fn, n_states=0, name="zero (C)")
     return usvcore.CompiledLaw(zero_nb, n_states=0, name="zero (numba)"), c_law
+
+
+def c3_in_c() -> usvcore.CompiledLaw | None:
+    """``benches/c3_law.c`` compiled here as a CompiledLaw with the params of ``c3_law()``
+    (None without a C compiler)."""
+    import ctypes
+    import os
+    import shutil
+    import subprocess
+    import tempfile
+
+    from c3_compiled_law import _LAYOUT, ObserverStart, c3_params
+
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    offsets = [
+        f"-D{macro}={_LAYOUT.offset(name)}"
+        for macro, name in (("M", "M"), ("M_INV", "M_inv"), ("D", "D"), ("K", "K"))
+        + (("EPS", "eps"), ("DELTA", "Delta"), ("H_INV", "H_inv"), ("C", "C"))
+    ]
+    lib_path = Path(tempfile.mkdtemp(prefix="usvcore-c3-law-")) / "libc3.so"
+    source = Path(__file__).resolve().parent / "c3_law.c"
+    flags = ["-O2", "-ffp-contract=off", "-shared", "-fPIC", *offsets]
+    subprocess.run([cc, *flags, "-o", str(lib_path), str(source), "-lm"], check=True)
+    c3 = usvcore.DobSmc()
+    start = ObserverStart(tuple(c3.d_hat0), tuple(np.linalg.inv(c3.h).ravel()))
+    fn = ctypes.CDLL(str(lib_path)).c3_law
+    return usvcore.CompiledLaw(
+        fn, n_states=3, params=c3_params(), initial_state=start, name="c3 (C)"
+    )
 
 
 def timed(f) -> tuple[float, float]:
@@ -166,6 +202,31 @@ def main() -> None:
             "4. zero law on SET1",
             lambda: usvcore.simulate("SET1", nb),
             lambda: usvcore.simulate("SET1", c),
+            n,
+            "numba cfunc",
+            "C function",
+        )
+    c_law = c3_in_c()
+    if c_law is None:
+        print("5. C3 in C: skipped (no C compiler: set CC)")
+    else:
+        builtin_eta = usvcore.simulate("SET1", "dobsmc").eta
+        for who in (c_law, law):
+            eta = usvcore.simulate("SET1", who).eta
+            if not np.array_equal(eta, builtin_eta):
+                raise SystemExit(f"5. {who.name}: not the built-in's trajectory")
+        ratio(
+            "5. C3 on SET1, written in C",
+            lambda: usvcore.simulate("SET1", c_law),
+            lambda: usvcore.simulate("SET1", "dobsmc"),
+            n,
+            "C function",
+            "built-in dobsmc",
+        )
+        ratio(
+            "5. C3 on SET1, numba against C",
+            lambda: usvcore.simulate("SET1", law),
+            lambda: usvcore.simulate("SET1", c_law),
             n,
             "numba cfunc",
             "C function",
