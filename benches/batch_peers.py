@@ -70,7 +70,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import os
 import sys
 import time
@@ -230,57 +229,13 @@ def _build_numba(inline: bool) -> Callable[..., None]:
     from the arrays sampled once for the batch."""
     import numba
 
-    @numba.njit(inline="always")
-    def set1(t):
-        """SET1 (45)-(47) at t: eta_d, eta_d-dot, eta_d-ddot as nine scalars."""
-        t1 = 10.0
-        t2 = 10.0 + 2.0 * math.pi
-        t3 = 10.0 + 4.0 * math.pi
-        w = 0.25
-        if t <= t1:
-            return 30.0, 3.0 * t, 0.5 * math.pi, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0
-        if t <= t2:
-            a = w * (t - t1)
-            ca = math.cos(a)
-            sa = math.sin(a)
-            return (
-                18.0 + 12.0 * ca,
-                30.0 + 12.0 * sa,
-                0.5 * math.pi + a,
-                -3.0 * sa,
-                3.0 * ca,
-                w,
-                -0.75 * ca,
-                -0.75 * sa,
-                0.0,
-            )
-        if t <= t3:
-            a = w * (t - t2)
-            ca = math.cos(a)
-            sa = math.sin(a)
-            return (
-                18.0 - 12.0 * sa,
-                54.0 - 12.0 * ca,
-                math.pi - a,
-                -3.0 * ca,
-                3.0 * sa,
-                -w,
-                0.75 * sa,
-                0.75 * ca,
-                0.0,
-            )
-        return 6.0, 54.0 + 3.0 * (t - t3), 0.5 * math.pi, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0
+    set1, disturbance, closed_loop = routes.numba_c3_pieces()
 
     @numba.njit(inline="always")
     def inputs_inline(i, t, ref, dist, p):
         """The reference and d(t) of stage ``i`` (time ``t``), computed here."""
-        (s0a, s0w, s0p, c0a, c0w, c0p) = p[41:47]
-        (s1a, s1w, s1p, c1a, c1w, c1p) = p[47:53]
-        (s2a, s2w, s2p, c2a, c2w, c2p) = p[53:59]
         r = set1(t)
-        d0 = p[38] + s0a * math.sin(s0w * t + s0p) + c0a * math.cos(c0w * t + c0p)
-        d1 = p[39] + s1a * math.sin(s1w * t + s1p) + c1a * math.cos(c1w * t + c1p)
-        d2 = p[40] + s2a * math.sin(s2w * t + s2p) + c2a * math.cos(c2w * t + c2p)
+        d0, d1, d2 = disturbance(t, p)
         return r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], d0, d1, d2
 
     @numba.njit(inline="always")
@@ -305,71 +260,12 @@ def _build_numba(inline: bool) -> Callable[..., None]:
 
     @numba.njit(inline="always")
     def rhs(i, t, ref, dist, x0, x1, x2, x3, x4, x5, z0, z1, z2, k0, k1, k2, p):
-        """Plant (1)-(3), C3 (15)-(18) exact form, observer (19)-(21), at stage ``i``."""
-        (m00, m11, m12, m21, m22) = p[0:5]
-        (a00, a01, a02, a10, a11, a12, a20, a21, a22) = p[5:14]  # M^-1
-        (d00, d11, d12, d21, d22) = p[14:19]  # linear damping D
-        (e0, e1, e2, idelta, hi0, hi1, hi2) = p[22:29]  # epsilon, 1/Delta, H^-1 diagonal
-        (l00, l01, l02, l10, l11, l12, l20, l21, l22) = p[29:38]  # L = H^-1 M^-1
-        rx, ry, rpsi, rxd, ryd, rpsid, rxdd, rydd, rpsidd, dd0, dd1, dd2 = inputs(
-            i, t, ref, dist, p
-        )
-        u, v, r = x3, x4, x5
-        c = math.cos(x2)
-        sn = math.sin(x2)
-        xd = c * u - sn * v
-        yd = sn * u + c * v
-        er0 = x0 - rx
-        er1 = x1 - ry
-        er2 = math.pi - (math.pi - (x2 - rpsi)) % (2.0 * math.pi)
-        s0 = k0 * er0 + xd - rxd
-        s1 = k1 * er1 + yd - ryd
-        s2 = k2 * er2 + r - rpsid
-        q0 = min(max(s0 * idelta, -1.0), 1.0) * e0
-        q1 = min(max(s1 * idelta, -1.0), 1.0) * e1
-        q2 = min(max(s2 * idelta, -1.0), 1.0) * e2
-        ca = m11 * v + m12 * r
-        cb = m00 * u
-        f0 = -ca * r + d00 * u
-        f1 = cb * r + d11 * v + d12 * r
-        f2 = ca * u - cb * v + d21 * v + d22 * r
-        g0 = q0 - ca * s2
-        g1 = q1 + cb * s2
-        g2 = q2 + ca * s0 - cb * s1
-        me0 = a00 * g0 + a01 * g1 + a02 * g2
-        me1 = a10 * g0 + a11 * g1 + a12 * g2
-        me2 = a20 * g0 + a21 * g1 + a22 * g2
-        dh0 = z0 + hi0 * u
-        dh1 = z1 + hi1 * v
-        dh2 = z2 + hi2 * r
-        i0 = k0 * rxd + rxdd - r * (-sn * u - c * v) - me0 - k0 * xd
-        i1 = k1 * ryd + rydd - r * (c * u - sn * v) - me1 - k1 * yd
-        i2 = k2 * rpsid + rpsidd - me2 - k2 * r
-        w0 = c * i0 + sn * i1
-        w1 = -sn * i0 + c * i1
-        tau0 = m00 * w0 + f0 - dh0
-        tau1 = m11 * w1 + m12 * i2 + f1 - dh1
-        tau2 = m21 * w1 + m22 * i2 + f2 - dh2
-        n0 = tau0 + dd0 - f0
-        n1 = tau1 + dd1 - f1
-        n2 = tau2 + dd2 - f2
-        o0 = f0 - tau0 - dh0
-        o1 = f1 - tau1 - dh1
-        o2 = f2 - tau2 - dh2
-        return (
-            xd,
-            yd,
-            r,
-            a00 * n0 + a01 * n1 + a02 * n2,
-            a10 * n0 + a11 * n1 + a12 * n2,
-            a20 * n0 + a21 * n1 + a22 * n2,
-            l00 * o0 + l01 * o1 + l02 * o2,
-            l10 * o0 + l11 * o1 + l12 * o2,
-            l20 * o0 + l21 * o1 + l22 * o2,
-            abs(er0),
-            abs(er1),
-            abs(er2),
-        )
+        """Plant (1)-(3), C3 (15)-(18) exact form, observer (19)-(21), at stage ``i``: the
+        state's derivative and the absolute errors."""
+        w = inputs(i, t, ref, dist, p)
+        o = closed_loop(x0, x1, x2, x3, x4, x5, z0, z1, z2, k0, k1, k2, w, p)
+        e0, e1, e2 = abs(o[9]), abs(o[10]), abs(o[11])
+        return o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8], e0, e1, e2
 
     @numba.njit(parallel=True)
     def batch(starts, ref, dist, x_init, kk, p, miac):

@@ -25,7 +25,9 @@ own ``SET1.evaluate`` now calls the core, and a route using it would no longer b
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import usvcore
@@ -477,7 +479,19 @@ def _build_numba():  # one scalar kernel, written out on purpose
 _numba_tight = None
 
 
-def _build_numba_tight():  # the best a numba user would write: no arrays in the right-hand side
+_numba_c3: tuple[Callable[..., Any], Callable[..., Any], Callable[..., Any]] | None = None
+
+
+def numba_c3_pieces() -> tuple[Callable[..., Any], Callable[..., Any], Callable[..., Any]]:
+    """The numba functions the scalar peers share (this file's tight single-run loop and the
+    batch loops of ``batch_peers.py``), compiled where they are inlined: ``set1(t)``, SET1
+    (45)-(47) as nine scalars; ``disturbance(t, p)``, d(t) of (43) from the params of
+    :func:`tight_params`; ``closed_loop(x0, ..., z2, k0, k1, k2, w, p)`` (``w``: SET1's nine values and d's three), the plant
+    (1)-(3), C3 (15)-(18) in its exact form and the observer (19)-(21), returning the state's
+    derivative (9), the error (3), tau (3), d (3) and d-hat (3)."""
+    global _numba_c3
+    if _numba_c3 is not None:
+        return _numba_c3
     import numba
 
     @numba.njit(cache=False, inline="always")
@@ -522,18 +536,38 @@ def _build_numba_tight():  # the best a numba user would write: no arrays in the
         return 6.0, 54.0 + 3.0 * (t - t3), 0.5 * math.pi, 0.0, 3.0, 0.0, 0.0, 0.0, 0.0
 
     @numba.njit(cache=False, inline="always")
-    def rhs(t, x0, x1, x2, x3, x4, x5, z0, z1, z2, p):
-        """Plant (1)-(3), C3 (15)-(18) exact form, observer (19)-(21), d(t) of (43)."""
-        (m00, m11, m12, m21, m22) = p[0:5]
-        (a00, a01, a02, a10, a11, a12, a20, a21, a22) = p[5:14]  # M^-1
-        (d00, d11, d12, d21, d22) = p[14:19]  # linear damping D
-        (k0, k1, k2, e0, e1, e2, idelta, hi0, hi1, hi2) = p[19:29]  # H^-1 diagonal
-        (l00, l01, l02, l10, l11, l12, l20, l21, l22) = p[29:38]  # L = H^-1 M^-1
+    def disturbance(t, p):
+        """d(t) of (43): a bias and a sine and a cosine per channel, from ``p[38:59]``."""
         (b0, b1, b2) = p[38:41]
         (s0a, s0w, s0p, c0a, c0w, c0p) = p[41:47]
         (s1a, s1w, s1p, c1a, c1w, c1p) = p[47:53]
         (s2a, s2w, s2p, c2a, c2w, c2p) = p[53:59]
-        rx, ry, rpsi, rxd, ryd, rpsid, rxdd, rydd, rpsidd = set1(t)
+        dd0 = b0 + s0a * math.sin(s0w * t + s0p) + c0a * math.cos(c0w * t + c0p)
+        dd1 = b1 + s1a * math.sin(s1w * t + s1p) + c1a * math.cos(c1w * t + c1p)
+        dd2 = b2 + s2a * math.sin(s2w * t + s2p) + c2a * math.cos(c2w * t + c2p)
+        return dd0, dd1, dd2
+
+    @numba.njit(cache=False, inline="always")
+    def closed_loop(x0, x1, x2, x3, x4, x5, z0, z1, z2, k0, k1, k2, w, p):
+        """Plant (1)-(3), C3 (15)-(18) exact form, observer (19)-(21); ``w`` the twelve inputs:
+        SET1's nine values, then the disturbance's three."""
+        (m00, m11, m12, m21, m22) = p[0:5]
+        (a00, a01, a02, a10, a11, a12, a20, a21, a22) = p[5:14]  # M^-1
+        (d00, d11, d12, d21, d22) = p[14:19]  # linear damping D
+        (e0, e1, e2, idelta, hi0, hi1, hi2) = p[22:29]  # epsilon, 1/Delta, H^-1 diagonal
+        (l00, l01, l02, l10, l11, l12, l20, l21, l22) = p[29:38]  # L = H^-1 M^-1
+        rx, ry, rpsi, rxd, ryd, rpsid, rxdd, rydd, rpsidd = (
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            w[4],
+            w[5],
+            w[6],
+            w[7],
+            w[8],
+        )
+        dd0, dd1, dd2 = w[9], w[10], w[11]
         u, v, r = x3, x4, x5
         c = math.cos(x2)
         sn = math.sin(x2)
@@ -570,9 +604,6 @@ def _build_numba_tight():  # the best a numba user would write: no arrays in the
         tau0 = m00 * w0 + f0 - dh0
         tau1 = m11 * w1 + m12 * i2 + f1 - dh1
         tau2 = m21 * w1 + m22 * i2 + f2 - dh2
-        dd0 = b0 + s0a * math.sin(s0w * t + s0p) + c0a * math.cos(c0w * t + c0p)
-        dd1 = b1 + s1a * math.sin(s1w * t + s1p) + c1a * math.cos(c1w * t + c1p)
-        dd2 = b2 + s2a * math.sin(s2w * t + s2p) + c2a * math.cos(c2w * t + c2p)
         n0 = tau0 + dd0 - f0
         n1 = tau1 + dd1 - f1
         n2 = tau2 + dd2 - f2
@@ -602,6 +633,24 @@ def _build_numba_tight():  # the best a numba user would write: no arrays in the
             dh1,
             dh2,
         )
+
+    _numba_c3 = (set1, disturbance, closed_loop)
+    return _numba_c3
+
+
+def _build_numba_tight():  # the best a numba user would write: no arrays in the right-hand side
+    import numba
+
+    set1, disturbance, closed_loop = numba_c3_pieces()
+
+    @numba.njit(cache=False, inline="always")
+    def rhs(t, x0, x1, x2, x3, x4, x5, z0, z1, z2, p):
+        """Plant (1)-(3), C3 (15)-(18) exact form, observer (19)-(21), d(t) of (43)."""
+        k0, k1, k2 = p[19:22]
+        r = set1(t)
+        d0, d1, d2 = disturbance(t, p)
+        w = (r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8], d0, d1, d2)
+        return closed_loop(x0, x1, x2, x3, x4, x5, z0, z1, z2, k0, k1, k2, w, p)
 
     @numba.njit(cache=False)
     def loop(dt, t_final, x, p, rec):

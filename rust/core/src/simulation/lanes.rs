@@ -433,6 +433,29 @@ pub(crate) struct LaneRun<'a, S> {
     pub samples: &'a S,
 }
 
+/// After lanes stop: each stopped lane takes a running lane's state, disturbance sample and
+/// `R(psi)` from here on, so that its values stay ordinary (they are never read again).
+/// Returns the running lane copied, or `None` when no lane runs.
+fn refill_stopped<const N: usize>(
+    alive: &[bool; N],
+    x: &mut [L<N>],
+    start_d: &mut V3<N>,
+    rot: &mut RotLanes<N>,
+) -> Option<usize> {
+    let live = alive.iter().position(|&a| a)?;
+    for i in (0..N).filter(|&i| !alive[i]) {
+        for xj in x.iter_mut() {
+            xj.0[i] = xj.0[live];
+        }
+        for c in 0..3 {
+            start_d.0[c].0[i] = start_d.0[c].0[live];
+        }
+        rot.0 .0[i] = rot.0 .0[live];
+        rot.1 .0[i] = rot.1 .0[live];
+    }
+    Some(live)
+}
+
 /// A run's loop state as a full [`State`] (C3's states past `Z` are zero).
 fn full_state<const N: usize>(x: &[L<N>; LANE_STATES], i: usize, rest: &State) -> State {
     let mut s = *rest;
@@ -587,21 +610,11 @@ fn advance_group<S: StageSamples, const N: usize>(
             }
         }
         if stopped {
-            // A stopped lane takes a running lane's numbers from here on, so that its values
-            // stay ordinary (it is never read again).
-            let Some(live) = alive.iter().position(|&a| a) else {
+            let Some(live) = refill_stopped(&alive, &mut x, &mut start_d, &mut rot) else {
                 return;
             };
             for i in (0..N).filter(|&i| !alive[i]) {
-                for xj in x.iter_mut() {
-                    xj.0[i] = xj.0[live];
-                }
-                for c in 0..3 {
-                    start_d.0[c].0[i] = start_d.0[c].0[live];
-                }
                 start_ref[i] = start_ref[live];
-                rot.0 .0[i] = rot.0 .0[live];
-                rot.1 .0[i] = rot.1 .0[live];
             }
             continue;
         }
@@ -775,21 +788,8 @@ fn advance_plants_group<R, const N: usize>(plants: &mut [PlantLane<'_, R>; N], m
                 stopped = true;
             }
         }
-        if stopped {
-            let Some(live) = alive.iter().position(|&a| a) else {
-                return;
-            };
-            // A stopped lane takes a running lane's numbers (never read again).
-            for i in (0..N).filter(|&i| !alive[i]) {
-                for xj in x.iter_mut() {
-                    xj.0[i] = xj.0[live];
-                }
-                for c in 0..3 {
-                    start_d.0[c].0[i] = start_d.0[c].0[live];
-                }
-                rot.0 .0[i] = rot.0 .0[live];
-                rot.1 .0[i] = rot.1 .0[live];
-            }
+        if stopped && refill_stopped(&alive, &mut x, &mut start_d, &mut rot).is_none() {
+            return;
         }
         // `d` of each running plant at its own stages; a stopped lane takes a running one's.
         let mut mid = [Vector3::zeros(); N];
