@@ -77,3 +77,68 @@ def test_lanes_must_be_a_bool() -> None:
     s = usvcore.Scenario("SET1", "dobsmc", t_final=0.1)
     with pytest.raises(TypeError, match=r"^lanes: expected True or False, got int$"):
         usvcore.simulate_batch([s], lanes=1)  # type: ignore[arg-type]
+
+
+def _plants(actuator: object) -> usvcore.PlantBatch:
+    """Nine plants that differ in what a lane carries (vessel, disturbance, reset time, start),
+    the same actuator for all."""
+    vessels = ["paper", "cybership2", usvcore.Vessel.paper().replace(m=30.0)] * 3
+    dists = ["paper", "none", "paper"] * 3
+    b = usvcore.PlantBatch(9, vessels, dists, actuator=actuator, seed=4, threads=2)
+    rng = np.random.default_rng(9)
+    b.reset(rng.uniform(-1.0, 1.0, (9, 3)), rng.uniform(-0.2, 0.4, (9, 3)), t=0.01 * np.arange(9))
+    return b
+
+
+@pytest.mark.parametrize(
+    "actuator",
+    [None, usvcore.ForceLimits(max=[20.0, 20.0, 5.0])],
+    ids=["no actuator", "force limits"],
+)
+def test_plants_in_lanes_are_each_plant_alone_bit_for_bit(actuator: object) -> None:
+    lanes, alone = _plants(actuator), _plants(actuator)
+    rng = np.random.default_rng(2)
+    for n in (1, 7, usvcore.plant.CHUNK_STEPS + 3, 40):  # sub-steps per call
+        tau = rng.uniform(-30.0, 30.0, (9, 3))
+        lanes._core.step(tau, n, 2)
+        alone._core.step(tau, n, 1, lanes=False)
+        assert np.array_equal(lanes.state.view(np.uint64), alone.state.view(np.uint64)), n
+        assert np.array_equal(lanes.t, alone.t), n
+    assert not np.array_equal(lanes.state[0], lanes.state[1])  # the plants differ
+
+
+class _Alone:
+    """A plant batch's core whose ``step`` steps every plant alone (``lanes=False``)."""
+
+    def __init__(self, core: object) -> None:
+        self._core = core
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._core, name)
+
+    def step(self, *args: object, **kwargs: object) -> None:
+        self._core.step(*args, lanes=False, **kwargs)  # type: ignore[attr-defined]
+
+
+def test_the_vector_env_in_lanes_gives_what_it_gives_alone() -> None:
+    gym = pytest.importorskip("gymnasium")
+    import usvcore.envs  # noqa: F401  (registers the envs)
+
+    out = []
+    for alone in (False, True):
+        env = gym.make_vec(
+            "usvcore/PathTracking-v0", num_envs=8, vectorization_mode="vector_entry_point"
+        )
+        if alone:
+            task = env.unwrapped._task  # type: ignore[attr-defined]
+            task._core = _Alone(task._core)
+        obs, _ = env.reset(seed=3)
+        rows = [obs]
+        rng = np.random.default_rng(1)
+        for _ in range(30):
+            obs, reward, terminated, truncated, _ = env.step(rng.uniform(-1, 1, (8, 3)))
+            rows += [obs, reward, terminated, truncated]
+        env.close()
+        out.append(rows)
+    for a, b in zip(*out, strict=True):
+        assert np.array_equal(np.asarray(a), np.asarray(b))
