@@ -100,7 +100,7 @@ def indices(b: object) -> np.ndarray:
     )
 
 
-class _NoLanes:
+class NoLanes:
     """A plant batch's core object whose ``step`` steps every plant alone."""
 
     def __init__(self, core: object) -> None:
@@ -124,7 +124,7 @@ def env_once(n_envs: int, n_steps: int, lanes: bool | None) -> tuple[float, np.n
     )
     if lanes is False:
         tracker = env.unwrapped._task  # type: ignore[attr-defined]
-        tracker._core = _NoLanes(tracker._core)
+        tracker._core = NoLanes(tracker._core)
     acts = actions(n_steps, n_envs, seed=7)
     env.reset(seed=3)
     digest = np.zeros(2)
@@ -279,8 +279,8 @@ def instruction_mix() -> None:
         raise SystemExit(f"{function} not found (a build without AVX2 lanes?)")
     kinds: dict[str, int] = {}
     for addr, cost in costs.items():
-        op, args = disassembly.get(addr, ("?", ""))
-        kinds[_kind(op, args)] = kinds.get(_kind(op, args), 0) + cost
+        kind = _kind(*disassembly.get(addr, ("?", "")))
+        kinds[kind] = kinds.get(kind, 0) + cost
     total = sum(kinds.values())
     print(f"{function}: {total / steps:,.0f} instructions of its own per run-step\n")
     print("| kind | per run-step | share |")

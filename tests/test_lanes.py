@@ -3,9 +3,15 @@ the bits of the same runs simulated alone."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 import usvcore
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
+from lanes import NoLanes  # noqa: E402  (steps a plant batch's plants alone)
 
 FIELDS = ("t", "eta", "nu", "eta_d", "error", "tau", "disturbance_estimate")
 
@@ -107,19 +113,6 @@ def test_plants_in_lanes_are_each_plant_alone_bit_for_bit(actuator: object) -> N
     assert not np.array_equal(lanes.state[0], lanes.state[1])  # the plants differ
 
 
-class _Alone:
-    """A plant batch's core whose ``step`` steps every plant alone (``lanes=False``)."""
-
-    def __init__(self, core: object) -> None:
-        self._core = core
-
-    def __getattr__(self, name: str) -> object:
-        return getattr(self._core, name)
-
-    def step(self, *args: object, **kwargs: object) -> None:
-        self._core.step(*args, lanes=False, **kwargs)  # type: ignore[attr-defined]
-
-
 def test_the_vector_env_in_lanes_gives_what_it_gives_alone() -> None:
     gym = pytest.importorskip("gymnasium")
     import usvcore.envs  # noqa: F401  (registers the envs)
@@ -131,7 +124,7 @@ def test_the_vector_env_in_lanes_gives_what_it_gives_alone() -> None:
         )
         if alone:
             task = env.unwrapped._task  # type: ignore[attr-defined]
-            task._core = _Alone(task._core)
+            task._core = NoLanes(task._core)
         obs, _ = env.reset(seed=3)
         rows = [obs]
         rng = np.random.default_rng(1)
