@@ -550,6 +550,8 @@ fn advance_group<S: StageSamples, const N: usize>(
     let mut step = *runs[0].parts.step;
     let mut x: [L<N>; LANE_STATES] = std::array::from_fn(|j| L::from_fn(|i| runs[i].parts.x[j]));
     let mut start_ref: [RefSample; N] = std::array::from_fn(|i| runs[i].parts.start.0);
+    // The same samples in lanes: the previous step's end, carried over (gathered once).
+    let mut start_lanes = RefLanes::gather(&start_ref);
     let mut start_d = V3::gather(std::array::from_fn(|i| runs[i].parts.start.1));
     let mut rot = sin_cos_lanes(x[2]);
     let idle = Ideal.initial();
@@ -558,7 +560,7 @@ fn advance_group<S: StageSamples, const N: usize>(
         let t = grid.step_start(step);
         let h = grid.step_len(step);
         let rot2 = sin_cos_lanes(x[2] + x[5] * L::splat(0.5 * h));
-        let (k1, force) = stage(&p, &x, &RefLanes::gather(&start_ref), &start_d, rot);
+        let (k1, force) = stage(&p, &x, &start_lanes, &start_d, rot);
         // The divergence check of `first_stage`: every lane at once, the message lane by lane.
         let mut fine = [true; N];
         for j in 0..LANE_STATES {
@@ -616,6 +618,7 @@ fn advance_group<S: StageSamples, const N: usize>(
             for i in (0..N).filter(|&i| !alive[i]) {
                 start_ref[i] = start_ref[live];
             }
+            start_lanes = RefLanes::gather(&start_ref);
             continue;
         }
         // rk4_step_from_k1, the stage inputs at the midpoint and the end.
@@ -642,6 +645,7 @@ fn advance_group<S: StageSamples, const N: usize>(
         }
         rot = rot_next;
         start_ref = end_samples;
+        start_lanes = end_ref;
         start_d = end_d;
         step += 1;
         k += 2;
