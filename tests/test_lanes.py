@@ -3,15 +3,9 @@ the bits of the same runs simulated alone."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 import usvcore
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
-from lanes import NoLanes  # noqa: E402  (steps a plant batch's plants alone)
 
 FIELDS = ("t", "eta", "nu", "eta_d", "error", "tau", "disturbance_estimate")
 
@@ -111,6 +105,21 @@ def test_plants_in_lanes_are_each_plant_alone_bit_for_bit(actuator: object) -> N
         assert np.array_equal(lanes.state.view(np.uint64), alone.state.view(np.uint64)), n
         assert np.array_equal(lanes.t, alone.t), n
     assert not np.array_equal(lanes.state[0], lanes.state[1])  # the plants differ
+
+
+class NoLanes:
+    """A plant batch's core whose ``step`` steps every plant alone (``lanes=False``). The same
+    as ``benches/lanes.py``'s, written here because the tests also run against an installed
+    wheel, without ``benches/`` beside them."""
+
+    def __init__(self, core: object) -> None:
+        self._core = core
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._core, name)
+
+    def step(self, *args: object, **kwargs: object) -> None:
+        self._core.step(*args, lanes=False, **kwargs)  # type: ignore[attr-defined]
 
 
 def test_the_vector_env_in_lanes_gives_what_it_gives_alone() -> None:
