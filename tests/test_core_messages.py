@@ -251,9 +251,11 @@ def test_advance_many_arguments_are_named() -> None:
 
 @pytest.mark.parametrize(("n_runs", "lanes"), [(2, False), (8, True)])
 def test_progress_callback_reading_a_run_of_its_batch(n_runs: int, lanes: bool) -> None:
-    # Runs of 100 s on one thread: the callback runs between the work items (a run alone, or a
-    # group of runs in lanes: 8 runs are at least two groups), while the runs are out.
-    prep = _prepare("SET1", "dobsmc", t_final=100.0)
+    # Runs of 500 s on one thread: the callback runs between the work items (a run alone, or a
+    # group of runs in lanes: 8 runs are at least two groups) once a tick (20 ms) has passed,
+    # while the runs are out. An item must outlast the tick on the fastest machine: a 100 s run
+    # alone took 17 ms on a Zen 5 (CI once saw no call); a 500 s run takes about 5 ticks.
+    prep = _prepare("SET1", "dobsmc", t_final=500.0)
     runs = [prep.new_run() for _ in range(n_runs)]
     n = runs[0].n_stages
     seen: list[str] = []
@@ -273,8 +275,8 @@ def test_progress_callback_reading_a_run_of_its_batch(n_runs: int, lanes: bool) 
         "run: this run is being advanced by advance_many (a progress callback cannot use it); "
         "use it after the call returns"
     }
-    assert [r.steps_taken for r in runs] == [100_000] * n_runs
-    serial = usvcore.simulate("SET1", "dobsmc", t_final=100.0)
+    assert [r.steps_taken for r in runs] == [500_000] * n_runs
+    serial = usvcore.simulate("SET1", "dobsmc", t_final=500.0)
     out = runs[1].finish()
     assert out["miac"] == tuple(serial.miac().values())
     np.testing.assert_array_equal(out["eta"], serial.eta)

@@ -157,8 +157,9 @@ def test_default_sweep_runs_on_threads_of_this_process() -> None:
 
 
 def test_ctrl_c_stops_a_threaded_sweep() -> None:
-    # 300 SET1 runs take seconds on threads; Ctrl-C (here: interrupt_main) arrives after 0.2 s.
-    sc = [usvcore.Scenario("SET1", "dobsmc", record_every=1000)] * 300
+    # 300 SET1 runs of 300 s (90 M run-steps) take seconds even in lanes on 2 threads (full
+    # length ones took 0.29 s on a Zen 5); Ctrl-C (here: interrupt_main) arrives after 0.2 s.
+    sc = [usvcore.Scenario("SET1", "dobsmc", t_final=300.0, record_every=1000)] * 300
     timer = threading.Timer(0.2, _thread.interrupt_main)
     timer.start()
     try:
