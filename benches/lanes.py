@@ -100,19 +100,6 @@ def indices(b: object) -> np.ndarray:
     )
 
 
-class NoLanes:
-    """A plant batch's core object whose ``step`` steps every plant alone."""
-
-    def __init__(self, core: object) -> None:
-        self._core = core
-
-    def __getattr__(self, name: str) -> object:
-        return getattr(self._core, name)
-
-    def step(self, *args: object, **kwargs: object) -> None:
-        self._core.step(*args, lanes=False, **kwargs)  # type: ignore[attr-defined]
-
-
 def env_once(n_envs: int, n_steps: int, lanes: bool | None) -> tuple[float, np.ndarray]:
     """CPU seconds of ``n_steps`` steps of the vector env, and a digest of what it returned."""
     import gymnasium as gym
@@ -123,8 +110,7 @@ def env_once(n_envs: int, n_steps: int, lanes: bool | None) -> tuple[float, np.n
         "usvcore/PathTracking-v0", num_envs=n_envs, vectorization_mode="vector_entry_point"
     )
     if lanes is False:
-        tracker = env.unwrapped._task  # type: ignore[attr-defined]
-        tracker._core = NoLanes(tracker._core)
+        env.unwrapped._task.lanes = False  # type: ignore[attr-defined]
     acts = actions(n_steps, n_envs, seed=7)
     env.reset(seed=3)
     digest = np.zeros(2)

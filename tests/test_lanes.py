@@ -107,21 +107,6 @@ def test_plants_in_lanes_are_each_plant_alone_bit_for_bit(actuator: object) -> N
     assert not np.array_equal(lanes.state[0], lanes.state[1])  # the plants differ
 
 
-class NoLanes:
-    """A plant batch's core whose ``step`` steps every plant alone (``lanes=False``). The same
-    as ``benches/lanes.py``'s, written here because the tests also run against an installed
-    wheel, without ``benches/`` beside them."""
-
-    def __init__(self, core: object) -> None:
-        self._core = core
-
-    def __getattr__(self, name: str) -> object:
-        return getattr(self._core, name)
-
-    def step(self, *args: object, **kwargs: object) -> None:
-        self._core.step(*args, lanes=False, **kwargs)  # type: ignore[attr-defined]
-
-
 def test_the_vector_env_in_lanes_gives_what_it_gives_alone() -> None:
     gym = pytest.importorskip("gymnasium")
     import usvcore.envs  # noqa: F401  (registers the envs)
@@ -131,9 +116,7 @@ def test_the_vector_env_in_lanes_gives_what_it_gives_alone() -> None:
         env = gym.make_vec(
             "usvcore/PathTracking-v0", num_envs=8, vectorization_mode="vector_entry_point"
         )
-        if alone:
-            task = env.unwrapped._task  # type: ignore[attr-defined]
-            task._core = NoLanes(task._core)
+        env.unwrapped._task.lanes = not alone  # type: ignore[attr-defined]
         obs, _ = env.reset(seed=3)
         rows = [obs]
         rng = np.random.default_rng(1)

@@ -312,6 +312,9 @@ class Tracker:
         self._core = _core.PlantBatchCore([probe._core] * n)
         self._plain = {name: self._plant(f()) for name, f in _FIXED_DISTURBANCE.items()}
         self.threads = threads if threads is not None else (os.cpu_count() or 1)
+        #: Whether still-water plants are stepped several at once in SIMD lanes (the same bits
+        #: as alone; False steps each alone, to compare: see the guide's page on batches).
+        self.lanes = True
         self.episodes: list[Episode | None] = [None] * n
         #: Each environment's reference rows, padded with its last row: ``(n, K_max + 1, 9)``.
         self._refs = np.zeros((n, 1, 9))
@@ -523,7 +526,9 @@ class Tracker:
             the active environments are done (:attr:`interrupted`) until they are reset.
         """
         try:
-            self._core.step(np.ascontiguousarray(tau), self.substeps, self.threads, active.tolist())
+            self._core.step(
+                np.ascontiguousarray(tau), self.substeps, self.threads, active.tolist(), self.lanes
+            )
         except KeyboardInterrupt:
             # Ctrl-C stops the plants part-way through the period: their episodes cannot go on.
             self.done |= active

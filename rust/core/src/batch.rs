@@ -28,6 +28,7 @@ use crate::simulation::{simulate, Run, RunConfig, RunOutput};
 use crate::user_law::{self, UserLaw};
 use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -165,7 +166,7 @@ pub fn advance_batch<P: LawCallback + Send>(
         };
         steps.fetch_add(item.run.steps_taken() - before, Ordering::Relaxed);
     };
-    let step_work = |w: &mut Work<'_, '_, P>| match w {
+    let step_work = |w: &mut Work<&mut BatchRun<'_, P>>| match w {
         Work::One(item) => step_one(item),
         Work::Lanes(group) => {
             let before: u64 = group.iter().map(|it| it.run.steps_taken()).sum();
@@ -190,10 +191,23 @@ pub fn advance_batch<P: LawCallback + Send>(
     steps.into_inner()
 }
 
-/// One item for the threads of [`advance_batch`]: a run alone, or a group stepped in lanes.
-enum Work<'r, 'a, P> {
-    One(&'r mut BatchRun<'a, P>),
-    Lanes(Vec<&'r mut BatchRun<'a, P>>),
+/// One item for the threads of a batch ([`advance_batch`], the step API's
+/// [`crate::simulation::plant_step::step_many`]): a run or plant alone, or a group stepped in
+/// lanes.
+pub(crate) enum Work<T> {
+    One(T),
+    Lanes(Vec<T>),
+}
+
+impl<T> Work<T> {
+    /// `group` as work: in lanes if it has two members or more, none if it is empty.
+    pub(crate) fn of_group(mut group: Vec<T>) -> Option<Self> {
+        match group.len() {
+            0 => None,
+            1 => group.pop().map(Self::One),
+            _ => Some(Self::Lanes(group)),
+        }
+    }
 }
 
 /// `items` as work for the threads: runs without a user law that share a [`LaneKey`] in groups
@@ -202,7 +216,7 @@ enum Work<'r, 'a, P> {
 fn group_for_lanes<'r, 'a, P>(
     items: &'r mut [BatchRun<'a, P>],
     width: usize,
-) -> Vec<Work<'r, 'a, P>> {
+) -> Vec<Work<&'r mut BatchRun<'a, P>>> {
     let mut work = Vec::with_capacity(items.len());
     let mut keyed: Vec<(LaneKey, usize, &'r mut BatchRun<'a, P>)> = Vec::new();
     for item in items.iter_mut() {
@@ -217,34 +231,25 @@ fn group_for_lanes<'r, 'a, P>(
             None => work.push(Work::One(item)),
         }
     }
-    // Equal keys next to each other, first-seen order kept between keys.
-    let mut order: Vec<LaneKey> = Vec::new();
+    // Equal keys next to each other, first-seen order kept between keys (a map: a batch of
+    // thousands of runs may have as many keys).
+    let mut rank: HashMap<LaneKey, usize> = HashMap::new();
     for (k, _, _) in &keyed {
-        if !order.contains(k) {
-            order.push(*k);
-        }
+        let next = rank.len();
+        rank.entry(*k).or_insert(next);
     }
-    keyed.sort_by_key(|(k, at, _)| (order.iter().position(|o| o == k), *at));
-    let mut group: Vec<&'r mut BatchRun<'a, P>> = Vec::with_capacity(width);
+    keyed.sort_by_key(|(k, at, _)| (rank[k], *at));
+    let mut group = Vec::with_capacity(width);
     let mut last: Option<LaneKey> = None;
     for (k, _, item) in keyed {
         if last != Some(k) || group.len() == width {
-            flush(&mut group, &mut work);
+            work.extend(Work::of_group(std::mem::take(&mut group)));
         }
         last = Some(k);
         group.push(item);
     }
-    flush(&mut group, &mut work);
+    work.extend(Work::of_group(group));
     work
-}
-
-/// A group as work: in lanes if it has two runs or more.
-fn flush<'r, 'a, P>(group: &mut Vec<&'r mut BatchRun<'a, P>>, work: &mut Vec<Work<'r, 'a, P>>) {
-    match group.len() {
-        0 => {}
-        1 => work.push(Work::One(group.pop().unwrap_or_else(|| unreachable!()))),
-        _ => work.push(Work::Lanes(std::mem::take(group))),
-    }
 }
 
 /// Step a group of runs with one [`LaneKey`] through their chunks in lanes. A first chunk's
@@ -255,12 +260,14 @@ fn step_lanes<P: LawCallback>(group: &mut [&mut BatchRun<'_, P>]) {
     if group[0].run.stages_received() == 0 {
         first = 3.min(len);
         for item in group.iter_mut() {
-            let head = Window {
-                inner: item.samples,
-                first: 0,
-                len: first,
-            };
-            item.failure = item.run.advance(&head).err();
+            let head: [RefSample; 3] = std::array::from_fn(|k| {
+                if k < first {
+                    item.samples.get(k)
+                } else {
+                    RefSample::default()
+                }
+            });
+            item.failure = item.run.advance(&head[..first]).err();
         }
     }
     let mut runs: Vec<LaneRun<'_, _>> = group
@@ -269,22 +276,6 @@ fn step_lanes<P: LawCallback>(group: &mut [&mut BatchRun<'_, P>]) {
         .filter_map(|item| item.run.lane_run(item.samples))
         .collect();
     lanes::advance_lanes(&mut runs, first, len - first);
-}
-
-/// Samples `first..first + len` of a chunk.
-struct Window<'a, S: ?Sized> {
-    inner: &'a S,
-    first: usize,
-    len: usize,
-}
-
-impl<S: StageSamples + ?Sized> StageSamples for Window<'_, S> {
-    fn len(&self) -> usize {
-        self.len
-    }
-    fn get(&self, k: usize) -> RefSample {
-        self.inner.get(self.first + k)
-    }
 }
 
 /// Run every `(config, reference)` pair (reference on the full stage grid) on `threads` threads;

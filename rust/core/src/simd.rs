@@ -77,14 +77,8 @@ impl<const N: usize> F64s<N> {
         self.map(|x| x.clamp(lo, hi))
     }
 
-    /// Whether `pred` holds in any lane (every lane is tested: no early exit, so the test
+    /// Whether `pred` holds in every lane (every lane is tested: no early exit, so the test
     /// vectorises).
-    #[inline(always)]
-    pub fn any(self, pred: impl Fn(f64) -> bool) -> bool {
-        self.0.iter().fold(false, |acc, &x| acc | pred(x))
-    }
-
-    /// Whether `pred` holds in every lane (every lane is tested).
     #[inline(always)]
     pub fn all(self, pred: impl Fn(f64) -> bool) -> bool {
         self.0.iter().fold(true, |acc, &x| acc & pred(x))
@@ -138,7 +132,7 @@ mod tests {
             [-1.0, 0.5]
         );
         assert!(F64s([-3.0, 0.5, f64::NAN]).clamp(-1.0, 1.0).0[2].is_nan());
-        assert!(a.any(f64::is_infinite) && !a.all(f64::is_finite));
-        assert!(b.all(f64::is_finite) && !b.any(f64::is_nan));
+        assert!(!a.all(f64::is_finite) && !a.all(|x| !x.is_infinite()));
+        assert!(b.all(f64::is_finite) && b.all(|x| !x.is_nan()));
     }
 }

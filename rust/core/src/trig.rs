@@ -150,15 +150,14 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 #[allow(clippy::needless_range_loop)] // the lane index reads several arrays
 pub fn sin_cos_lanes<const N: usize>(x: F64s<N>) -> (F64s<N>, F64s<N>) {
     let c = F64s::<N>::splat;
-    let usual = x.all(|v| (TINY..REDUCTION_LIMIT).contains(&v.abs()));
+    if !x.all(|v| (TINY..REDUCTION_LIMIT).contains(&v.abs())) {
+        return scalar_lanes(x);
+    }
     let shifted = x * c(FRAC_2_PI) + c(ROUND);
     let f = shifted - c(ROUND);
     let r = x - f * c(PIO2_1);
     let w = f * c(PIO2_1T);
     let mut y0 = r - w;
-    if !usual {
-        return scalar_lanes(x);
-    }
     let mut second = [false; N];
     for (i, b) in second.iter_mut().enumerate() {
         *b = exponent(x.0[i]) - exponent(y0.0[i]) > 16;

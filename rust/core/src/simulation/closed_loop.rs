@@ -357,11 +357,6 @@ where
         &mut self.sampling
     }
 
-    /// The status of a run that stops at the start `t` of step `step`.
-    fn diverged(grid: &TimeGrid, step: u64, t: f64, reason: String) -> Status {
-        stopped_at(grid, step, t, reason)
-    }
-
     /// What the lanes of [`crate::simulation::lanes`] read and write of a loop between two
     /// steps: they step it as [`ClosedLoop::advance`] does, several loops at once.
     pub(crate) fn parts(&mut self) -> LoopParts<'_, D, R> {
@@ -433,7 +428,7 @@ where
                 &mut self.counts,
                 set.divergence_bound,
             ) {
-                self.status = Self::diverged(grid, step, t, reason);
+                self.status = stopped_at(grid, step, t, reason);
                 break;
             }
             let eta = Vector3::new(x[0], x[1], x[2]);
@@ -468,7 +463,7 @@ where
             let (k1, force) = match kept {
                 Ok(stage) => stage,
                 Err(reason) => {
-                    self.status = Self::diverged(grid, step, t, reason);
+                    self.status = stopped_at(grid, step, t, reason);
                     break;
                 }
             };
@@ -551,7 +546,7 @@ where
                 &mut self.summary,
             );
             if let Err(reason) = kept {
-                self.status = Self::diverged(grid, n, t_end, reason);
+                self.status = stopped_at(grid, n, t_end, reason);
             }
         }
         let (records, extras) = self

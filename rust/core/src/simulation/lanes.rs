@@ -368,7 +368,7 @@ fn stage<const N: usize>(
     let r_nu = rotate(rot, &nu);
     let e = eta.sub(r.eta);
     let e = V3([e.0[0], e.0[1], wrap(e.0[2])]);
-    let e_dot = rotate(rot, &nu).sub(r.eta_dot);
+    let e_dot = r_nu.sub(r.eta_dot);
     let s = p.k.mul(e).add(e_dot);
     let sat = V3(s.0.map(|si| (si * p.inv_delta).clamp(-1.0, 1.0)));
     let cd_nu = model.velocity_forces(&nu);
@@ -396,11 +396,11 @@ fn stage<const N: usize>(
         p.plant.velocity_forces(&nu)
     };
     let nu_dot = p.plant.mass_inv.times(&tau.add(*d).sub(vf));
-    let eta_dot = rotate(rot, &nu);
+    // (1): eta-dot is R(psi) nu, the product C3 formed above.
     let dx = [
-        eta_dot.0[0],
-        eta_dot.0[1],
-        eta_dot.0[2],
+        r_nu.0[0],
+        r_nu.0[1],
+        r_nu.0[2],
         nu_dot.0[0],
         nu_dot.0[1],
         nu_dot.0[2],
@@ -456,10 +456,11 @@ fn refill_stopped<const N: usize>(
     Some(live)
 }
 
-/// A run's loop state as a full [`State`] (C3's states past `Z` are zero).
-fn full_state<const N: usize>(x: &[L<N>; LANE_STATES], i: usize, rest: &State) -> State {
+/// Lane `i` of the first `S` entries of a [`State`], the others taken from `rest` (C3's states
+/// past `Z`, or a plant's controller states: zero).
+fn full_state<const N: usize, const S: usize>(x: &[L<N>; S], i: usize, rest: &State) -> State {
     let mut s = *rest;
-    for j in 0..LANE_STATES {
+    for j in 0..S {
         s[j] = x[j].0[i];
     }
     s
@@ -750,10 +751,7 @@ fn advance_plants_group<R, const N: usize>(plants: &mut [PlantLane<'_, R>; N], m
         alive[i] = *p.parts.status == Status::Ok;
         step[i] = *p.parts.step;
     }
-    let mut x: [L<N>; 6] = [L::splat(0.0); 6];
-    for (j, xj) in x.iter_mut().enumerate() {
-        *xj = L::from_fn(|i| plants[i].parts.x[j]);
-    }
+    let mut x: [L<N>; 6] = std::array::from_fn(|j| L::from_fn(|i| plants[i].parts.x[j]));
     let mut start_d = V3::gather(std::array::from_fn(|i| plants[i].parts.start.1));
     let mut rot = sin_cos_lanes(x[2]);
     let two = L::splat(2.0);
@@ -771,21 +769,15 @@ fn advance_plants_group<R, const N: usize>(plants: &mut [PlantLane<'_, R>; N], m
         let mut stopped = false;
         for (i, p) in plants.iter_mut().enumerate() {
             if alive[i] && !fine[i] {
-                let mut xi = State::zeros();
-                let mut dxi = State::zeros();
-                for j in 0..6 {
-                    xi[j] = x[j].0[i];
-                    dxi[j] = k1[j].0[i];
-                }
+                let (xi, dxi) = (
+                    full_state(&x, i, &State::zeros()),
+                    full_state(&k1, i, &State::zeros()),
+                );
                 let bound = p.divergence_bound;
                 let reason = divergence(&xi, &dxi, bound).unwrap_or_else(|| {
                     unreachable!("a lane found out of bound passes the scalar check")
                 });
-                for j in 0..6 {
-                    p.parts.x[j] = x[j].0[i];
-                }
-                *p.parts.step = step[i];
-                p.parts.start.1 = start_d.lane(i);
+                write_plant_back(p, &x, &start_d, i, step[i]);
                 let t = p.grid.step_start(step[i]);
                 *p.parts.status = stopped_at(p.grid, step[i], t, reason);
                 alive[i] = false;
@@ -834,13 +826,25 @@ fn advance_plants_group<R, const N: usize>(plants: &mut [PlantLane<'_, R>; N], m
     }
     for (i, p) in plants.iter_mut().enumerate() {
         if alive[i] {
-            for j in 0..6 {
-                p.parts.x[j] = x[j].0[i];
-            }
-            *p.parts.step = step[i];
-            p.parts.start.1 = start_d.lane(i);
+            write_plant_back(p, &x, &start_d, i, step[i]);
         }
     }
+}
+
+/// Lane `i`'s state, step and start sample of `d`, written back into its plant's loop.
+#[inline(always)]
+fn write_plant_back<R, const N: usize>(
+    p: &mut PlantLane<'_, R>,
+    x: &[L<N>; 6],
+    start_d: &V3<N>,
+    i: usize,
+    step: u64,
+) {
+    for j in 0..6 {
+        p.parts.x[j] = x[j].0[i];
+    }
+    *p.parts.step = step;
+    p.parts.start.1 = start_d.lane(i);
 }
 
 /// [`advance_plants_group`] at 4 lanes, compiled for AVX2.

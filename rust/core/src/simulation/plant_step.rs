@@ -28,7 +28,7 @@
 //! binding): a stopped call leaves the plant at the end of its last chunk, at that time.
 
 use crate::actuator::{Actuator, ActuatorOutput};
-use crate::batch::{for_each_parallel, DEFAULT_TICK};
+use crate::batch::{for_each_parallel, Work, DEFAULT_TICK};
 use crate::controller::{Controller, CtrlState, Measurement, OpenLoop};
 use crate::disturbance::{Disturbance, StageDisturbance};
 use crate::environment::{EnvRuntime, Environment};
@@ -447,32 +447,49 @@ impl PlantStepper {
         n: u64,
         stop: &mut dyn FnMut() -> bool,
     ) -> CoreResult<bool> {
-        self.check_step(tau, n)?;
-        let period = n as f64 * self.cfg.dt;
-        let set = Self::settings(&self.grid, self.cfg.divergence_bound);
-        let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
+        // One hold over the whole call (a rate limit acts over all of it), then the chunks.
+        self.hold(tau, n)?;
         let mut left = n;
-        let completed = with_loop!(&mut self.held_loop, l => {
-            // One hold over the whole call (a rate limit acts over all of it), then the chunks.
-            l.sampling_mut().hold(*tau, period);
-            loop {
-                let m = left.min(CHUNK_STEPS);
-                let samples = 2 * m as usize + usize::from(l.stages_received() == 0);
-                l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))?;
-                left -= m;
-                if left == 0 || l.status() != &Status::Ok {
-                    break true;
-                }
-                if stop() {
-                    break false;
-                }
+        let completed = loop {
+            let m = left.min(CHUNK_STEPS);
+            self.advance_held(m)?;
+            left -= m;
+            if left == 0 || self.status() != &Status::Ok {
+                break true;
             }
-        });
+            if stop() {
+                break false;
+            }
+        };
         self.check_end();
         Ok(completed)
     }
 
-    /// What [`PlantStepper::step_until`] checks before it steps (an error changes nothing).
+    /// The start of a step of `n` sub-steps holding `tau`: the checks (an error changes
+    /// nothing), then the hold of `tau` over the step's period through the actuator stage.
+    fn hold(&mut self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
+        self.check_step(tau, n)?;
+        let period = n as f64 * self.cfg.dt;
+        with_loop!(&mut self.held_loop, l => l.sampling_mut().hold(*tau, period));
+        Ok(())
+    }
+
+    /// The next `m` sub-steps of the held force (one chunk of the loop).
+    fn advance_held(&mut self, m: u64) -> CoreResult<()> {
+        let set = LoopSettings {
+            grid: &self.grid,
+            record_every: u64::MAX,
+            divergence_bound: self.cfg.divergence_bound,
+            integrator: crate::integrator::Integrator::Rk4,
+        };
+        let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
+        with_loop!(&mut self.held_loop, l => {
+            let samples = 2 * m as usize + usize::from(l.stages_received() == 0);
+            l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))
+        })
+    }
+
+    /// What a step checks before it holds a force (an error changes nothing).
     fn check_step(&self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
         all_finite("tau", tau.as_slice())?;
         if n == 0 {
@@ -502,28 +519,11 @@ impl PlantStepper {
         )
     }
 
-    /// The loop settings of every step of a plant on `grid` with `divergence_bound`.
-    fn settings(grid: &TimeGrid, divergence_bound: f64) -> LoopSettings<'_> {
-        LoopSettings {
-            grid,
-            record_every: u64::MAX,
-            divergence_bound,
-            integrator: crate::integrator::Integrator::Rk4,
-        }
-    }
-
     /// The start of a step of `n` sub-steps holding `tau`, as [`PlantStepper::step_until`]
     /// begins it: the checks, the hold, and its first sub-step (a chunk of one step).
     fn first_substep(&mut self, tau: &Vector3<f64>, n: u64) -> CoreResult<()> {
-        self.check_step(tau, n)?;
-        let period = n as f64 * self.cfg.dt;
-        let set = Self::settings(&self.grid, self.cfg.divergence_bound);
-        let (plant, x0) = (&self.cfg.vessel, (&self.eta0, &self.nu0));
-        with_loop!(&mut self.held_loop, l => {
-            l.sampling_mut().hold(*tau, period);
-            let samples = 2 + usize::from(l.stages_received() == 0);
-            l.advance(&set, plant, &NO_CONTROLLER, x0, &NoReference(samples))
-        })
+        self.hold(tau, n)?;
+        self.advance_held(1)
     }
 
     /// Whether lanes can step this plant ([`crate::simulation::lanes`]): still water.
@@ -676,13 +676,16 @@ pub fn step_many_until(
         .filter(|(i, _)| on(*i))
         .map(|(_, (p, tau))| (p, *tau, Ok(())))
         .collect();
-    let work = n.saturating_mul(items.len() as u64);
-    let threads = if work < PARALLEL_WORK { 1 } else { threads };
+    let sub_steps = n.saturating_mul(items.len() as u64);
     let mut work = group_plants(&mut items, n, in_lanes);
     // One piece of work (a group of plants in lanes, say) is stepped on this thread, whatever
     // `threads` says: the threads' path would ask the monitor only between pieces, and so never
     // during it (Ctrl-C would wait for the whole step).
-    let threads = threads.min(work.len());
+    let threads = if sub_steps < PARALLEL_WORK {
+        1
+    } else {
+        threads.min(work.len())
+    };
     let cancel = AtomicBool::new(false);
     if threads <= 1 {
         // The monitor between chunks, once a tick has passed, on this (the calling) thread.
@@ -700,12 +703,12 @@ pub fn step_many_until(
             if stop() {
                 break;
             }
-            w.step(n, &mut stop);
+            step_work(w, n, &mut stop);
         }
     } else {
-        let step = |w: &mut PlantWork<'_, '_>| {
+        let step = |w: &mut Work<&mut Item<'_>>| {
             let mut stop = || cancel.load(Ordering::Relaxed);
-            w.step(n, &mut stop);
+            step_work(w, n, &mut stop);
         };
         for_each_parallel(&mut work, threads, &cancel, DEFAULT_TICK, step, monitor);
     }
@@ -717,19 +720,11 @@ pub fn step_many_until(
 /// A plant of a [`step_many`] call, its force, and how its step went.
 type Item<'p> = (&'p mut PlantStepper, Vector3<f64>, CoreResult<()>);
 
-/// One item for the threads of [`step_many`]: a plant alone, or a group stepped in lanes.
-enum PlantWork<'r, 'p> {
-    One(&'r mut Item<'p>),
-    Lanes(Vec<&'r mut Item<'p>>),
-}
-
-impl PlantWork<'_, '_> {
-    /// Step the work's plants `n` sub-steps, asking `stop` between chunks.
-    fn step(&mut self, n: u64, stop: &mut dyn FnMut() -> bool) {
-        match self {
-            Self::One(item) => item.2 = item.0.step_until(&item.1, n, stop).map(|_| ()),
-            Self::Lanes(group) => step_in_lanes(group, n, stop),
-        }
+/// Step the plants of `w` `n` sub-steps, asking `stop` between chunks.
+fn step_work(w: &mut Work<&mut Item<'_>>, n: u64, stop: &mut dyn FnMut() -> bool) {
+    match w {
+        Work::One(item) => item.2 = item.0.step_until(&item.1, n, stop).map(|_| ()),
+        Work::Lanes(group) => step_in_lanes(group, n, stop),
     }
 }
 
@@ -740,7 +735,7 @@ fn group_plants<'r, 'p>(
     items: &'r mut [Item<'p>],
     n: u64,
     in_lanes: bool,
-) -> Vec<PlantWork<'r, 'p>> {
+) -> Vec<Work<&'r mut Item<'p>>> {
     let width = if in_lanes && n > 1 { lanes::width() } else { 1 };
     let mut work = Vec::with_capacity(items.len());
     let mut groups: [Vec<&'r mut Item<'p>>; 2] = [Vec::new(), Vec::new()];
@@ -749,19 +744,13 @@ fn group_plants<'r, 'p>(
             let g = &mut groups[usize::from(item.0.cfg.vessel.linear_damping)];
             g.push(item);
             if g.len() == width {
-                work.push(PlantWork::Lanes(std::mem::take(g)));
+                work.push(Work::Lanes(std::mem::take(g)));
             }
         } else {
-            work.push(PlantWork::One(item));
+            work.push(Work::One(item));
         }
     }
-    for mut g in groups {
-        match g.len() {
-            0 => {}
-            1 => work.push(PlantWork::One(g.pop().unwrap_or_else(|| unreachable!()))),
-            _ => work.push(PlantWork::Lanes(g)),
-        }
-    }
+    work.extend(groups.into_iter().filter_map(Work::of_group));
     work
 }
 

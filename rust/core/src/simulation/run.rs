@@ -145,7 +145,6 @@ impl Run {
         Ok(Self { cfg, stage_loop })
     }
 
-    /// The run's settings.
     /// The group key of this run for a chunk of `chunk_len` samples, if lanes can step it
     /// there ([`crate::simulation::lanes`]): the paper's loop with C3.
     pub(crate) fn lane_key(&self, chunk_len: usize) -> Option<LaneKey> {
@@ -179,6 +178,7 @@ impl Run {
         }
     }
 
+    /// The run's settings.
     pub fn config(&self) -> &RunConfig {
         &self.cfg
     }
